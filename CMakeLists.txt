@@ -1,0 +1,54 @@
+# Canopy: near-range terrain perception service. Top-level build.
+cmake_minimum_required(VERSION 3.25)
+project(canopy VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+# Every executable lands in build/bin/.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+# CANOPY_SANITIZE: "" (none), "address" (ASan+UBSan) or "thread" (TSan).
+set(CANOPY_SANITIZE "" CACHE STRING "Sanitizer build: '', 'address' or 'thread'")
+if(CANOPY_SANITIZE STREQUAL "address")
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+elseif(CANOPY_SANITIZE STREQUAL "thread")
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+endif()
+
+# Warnings are errors in our code; third-party headers come in as SYSTEM.
+add_compile_options(-Wall -Wextra -Wpedantic -Werror -Wshadow -Wnon-virtual-dtor
+                    -Wold-style-cast -Wcast-align -Woverloaded-virtual -Wnull-dereference
+                    -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
+# C (idlc output) gets the warnings that make sense for C.
+set(CMAKE_C_FLAGS "${CMAKE_C_FLAGS} -Wno-pedantic")
+
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(CycloneDDS REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+pkg_check_modules(DC1394 REQUIRED IMPORTED_TARGET libdc1394-2)
+
+include(GNUInstallDirs)
+enable_testing()
+
+add_subdirectory(dds_idl)
+add_subdirectory(algo)
+add_subdirectory(drivers)
+add_subdirectory(firmware_service)
+add_subdirectory(tests)
+add_subdirectory(deploy)

@@ -1,0 +1,1 @@
+# Install rules for what an operator installs (filled by the deployment work).

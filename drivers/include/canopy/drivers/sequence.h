@@ -1,0 +1,86 @@
+// Reading and writing `terrain-sequence/1` (shared/spec/sequence-format.md).
+//
+// The one implementation of the on-disk sequence layout: the replay source,
+// canopy-sim, canopy-record and canopy-eval all go through this file, so a
+// sequence written by one tool plays in every other. Start-up/offline code:
+// these functions allocate and may throw nothing; errors name the path.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "canopy/common/result.h"
+
+namespace canopy::drivers {
+
+inline constexpr const char* kSequenceFormat = "terrain-sequence/1";
+
+// Contents of sequence.yaml. Units in the names.
+struct SequenceInfo {
+    int imageWidthPx = 0;
+    int imageHeightPx = 0;
+    double fps = 0.0;
+    bool rectified = true;
+    double focalPx = 0.0;   // rectified focal length
+    double cxPx = 0.0;      // rectified principal point, left image
+    double cyPx = 0.0;
+    double baselineM = 0.0;
+    double mountHeightM = 0.0;    // prior, not ground truth
+    double mountPitchDeg = 0.0;   // prior; negative = looking down
+    double polarizerLeftDeg = 0.0;
+    double polarizerRightDeg = 90.0;
+    int frameCount = 0;
+    // Present only when rectified == false (OpenCV stereoCalibrate conventions).
+    cv::Mat K1, D1, K2, D2, R, T;
+
+    // The side whose polarizer is at 0 deg is the reference (brighter on water).
+    bool referenceIsLeft() const;
+};
+
+// Streams inside a sequence folder.
+enum class SequenceStream { kLeft, kRight, kLabels, kDisparity };
+
+const char* streamFolder(SequenceStream stream);
+
+// SEQ/<stream>/NNNNNN.png
+std::filesystem::path framePath(const std::filesystem::path& sequenceDir, SequenceStream stream,
+                                int frameIndex);
+
+// Reads and validates SEQ/sequence.yaml (format string, positive sizes and
+// rates, calibration present when not rectified). Errors name the file and key.
+Result<SequenceInfo> readSequenceInfo(const std::filesystem::path& sequenceDir);
+
+// Writes SEQ/sequence.yaml (creating SEQ and its stream folders).
+Status writeSequenceInfo(const std::filesystem::path& sequenceDir, const SequenceInfo& info);
+
+// One line of timestamps.txt.
+struct FrameTimestamp {
+    int frameIndex = 0;
+    int64_t captureUs = 0;
+};
+
+// Reads SEQ/timestamps.txt if present (empty vector if absent). Errors name
+// the file and line.
+Result<std::vector<FrameTimestamp>> readTimestamps(const std::filesystem::path& sequenceDir);
+Status writeTimestamps(const std::filesystem::path& sequenceDir,
+                       const std::vector<FrameTimestamp>& stamps);
+
+// 16-bit KITTI disparity encoding: value = d * 256, 0 = no value.
+inline constexpr double kDisparityPngScale = 256.0;
+
+// Converts float disparity (px; <= 0 or non-finite = none) to KITTI uint16.
+void encodeDisparityPng(const cv::Mat& disparityPx32f, cv::Mat& encoded16u);
+// Converts KITTI uint16 to float disparity (px), 0 stays 0 (= none).
+void decodeDisparityPng(const cv::Mat& encoded16u, cv::Mat& disparityPx32f);
+
+// Reads one image with checks: exists, decodes, expected size and type.
+// `expectedType` is e.g. CV_8UC3, CV_8UC1, CV_16UC1.
+Result<cv::Mat> readFrameImage(const std::filesystem::path& path, int expectedWidthPx,
+                               int expectedHeightPx, int expectedType);
+
+}  // namespace canopy::drivers

@@ -1,0 +1,266 @@
+// terrain-sequence/1 reader and writer. See sequence.h.
+#include "canopy/drivers/sequence.h"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <system_error>
+
+#include <opencv2/imgcodecs.hpp>
+
+namespace canopy::drivers {
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kInfoFile = "sequence.yaml";
+constexpr const char* kTimestampsFile = "timestamps.txt";
+constexpr int kFrameDigits = 6;
+
+Error keyError(const fs::path& file, const char* key, const std::string& what) {
+    return Error{file.string() + ": key '" + key + "': " + what};
+}
+
+// Reads a numeric key that must exist. cv::FileNode converts int/real freely.
+template <typename T>
+Status readNumber(const cv::FileStorage& fsIn, const fs::path& file, const char* key, T& out) {
+    const cv::FileNode node = fsIn[key];
+    if (node.empty()) return keyError(file, key, "missing");
+    if (!node.isInt() && !node.isReal()) return keyError(file, key, "must be a number");
+    if constexpr (std::is_integral_v<T>) {
+        const double v = node.real();
+        if (v != std::floor(v)) return keyError(file, key, "must be an integer");
+        out = static_cast<T>(v);
+    } else {
+        out = static_cast<T>(node.real());
+    }
+    return {};
+}
+
+Status readMatrix(const cv::FileStorage& fsIn, const fs::path& file, const char* key, int rows,
+                  int cols, cv::Mat& out) {
+    const cv::FileNode node = fsIn[key];
+    if (node.empty()) return keyError(file, key, "missing (required when rectified: 0)");
+    try {
+        node >> out;
+    } catch (const cv::Exception& e) {
+        return keyError(file, key, std::string("not an OpenCV matrix: ") + e.what());
+    }
+    if (out.empty() || (rows > 0 && out.rows != rows) || (cols > 0 && out.cols != cols)) {
+        return keyError(file, key,
+                        "wrong shape " + std::to_string(out.rows) + "x" + std::to_string(out.cols));
+    }
+    out.convertTo(out, CV_64F);
+    return {};
+}
+
+Status validate(const SequenceInfo& info, const fs::path& file) {
+    if (info.imageWidthPx <= 0) return keyError(file, "image_width", "must be > 0");
+    if (info.imageHeightPx <= 0) return keyError(file, "image_height", "must be > 0");
+    if (!(info.fps > 0.0)) return keyError(file, "fps", "must be > 0");
+    if (!(info.focalPx > 0.0)) return keyError(file, "focal_px", "must be > 0");
+    if (!(info.baselineM > 0.0)) return keyError(file, "baseline_m", "must be > 0");
+    if (info.frameCount < 0) return keyError(file, "frame_count", "must be >= 0");
+    if (!(info.mountHeightM >= 0.0)) return keyError(file, "mount_height_m", "must be >= 0");
+    const bool leftRef = std::fabs(info.polarizerLeftDeg) < 1e-6;
+    const bool rightRef = std::fabs(info.polarizerRightDeg) < 1e-6;
+    if (leftRef == rightRef) {
+        return keyError(file, "polarizer_left_deg",
+                        "exactly one of polarizer_left_deg / polarizer_right_deg must be 0");
+    }
+    return {};
+}
+
+}  // namespace
+
+bool SequenceInfo::referenceIsLeft() const { return std::fabs(polarizerLeftDeg) < 1e-6; }
+
+const char* streamFolder(SequenceStream stream) {
+    switch (stream) {
+        case SequenceStream::kLeft: return "left";
+        case SequenceStream::kRight: return "right";
+        case SequenceStream::kLabels: return "labels";
+        case SequenceStream::kDisparity: return "disparity";
+    }
+    return "left";
+}
+
+fs::path framePath(const fs::path& sequenceDir, SequenceStream stream, int frameIndex) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "%0*d.png", kFrameDigits, frameIndex);
+    return sequenceDir / streamFolder(stream) / name;
+}
+
+Result<SequenceInfo> readSequenceInfo(const fs::path& sequenceDir) {
+    const fs::path file = sequenceDir / kInfoFile;
+    std::error_code ec;
+    if (!fs::is_regular_file(file, ec)) return Error{file.string() + ": no such file"};
+    cv::FileStorage in;
+    try {
+        if (!in.open(file.string(), cv::FileStorage::READ)) {
+            return Error{file.string() + ": cannot open as OpenCV YAML"};
+        }
+    } catch (const cv::Exception& e) {
+        return Error{file.string() + ": not valid OpenCV YAML: " + e.what()};
+    }
+    const cv::FileNode formatNode = in["format"];
+    if (formatNode.empty() || !formatNode.isString()) return keyError(file, "format", "missing");
+    if (formatNode.string() != kSequenceFormat) {
+        return keyError(file, "format",
+                        "is '" + formatNode.string() + "', expected '" + kSequenceFormat + "'");
+    }
+    SequenceInfo info;
+    int rectified = 1;
+    Status s;
+    if (!(s = readNumber(in, file, "image_width", info.imageWidthPx))) return s.error();
+    if (!(s = readNumber(in, file, "image_height", info.imageHeightPx))) return s.error();
+    if (!(s = readNumber(in, file, "fps", info.fps))) return s.error();
+    if (!(s = readNumber(in, file, "rectified", rectified))) return s.error();
+    if (!(s = readNumber(in, file, "focal_px", info.focalPx))) return s.error();
+    if (!(s = readNumber(in, file, "cx", info.cxPx))) return s.error();
+    if (!(s = readNumber(in, file, "cy", info.cyPx))) return s.error();
+    if (!(s = readNumber(in, file, "baseline_m", info.baselineM))) return s.error();
+    if (!(s = readNumber(in, file, "mount_height_m", info.mountHeightM))) return s.error();
+    if (!(s = readNumber(in, file, "mount_pitch_deg", info.mountPitchDeg))) return s.error();
+    if (!(s = readNumber(in, file, "polarizer_left_deg", info.polarizerLeftDeg))) return s.error();
+    if (!(s = readNumber(in, file, "polarizer_right_deg", info.polarizerRightDeg))) {
+        return s.error();
+    }
+    if (!(s = readNumber(in, file, "frame_count", info.frameCount))) return s.error();
+    if (rectified != 0 && rectified != 1) return keyError(file, "rectified", "must be 0 or 1");
+    info.rectified = rectified == 1;
+    if (!info.rectified) {
+        if (!(s = readMatrix(in, file, "K1", 3, 3, info.K1))) return s.error();
+        if (!(s = readMatrix(in, file, "D1", 0, 0, info.D1))) return s.error();
+        if (!(s = readMatrix(in, file, "K2", 3, 3, info.K2))) return s.error();
+        if (!(s = readMatrix(in, file, "D2", 0, 0, info.D2))) return s.error();
+        if (!(s = readMatrix(in, file, "R", 3, 3, info.R))) return s.error();
+        if (!(s = readMatrix(in, file, "T", 0, 0, info.T))) return s.error();
+        if (info.T.total() != 3) return keyError(file, "T", "must have 3 elements");
+    }
+    if (!(s = validate(info, file))) return s.error();
+    return info;
+}
+
+Status writeSequenceInfo(const fs::path& sequenceDir, const SequenceInfo& info) {
+    std::error_code ec;
+    for (const auto stream : {SequenceStream::kLeft, SequenceStream::kRight,
+                              SequenceStream::kLabels, SequenceStream::kDisparity}) {
+        fs::create_directories(sequenceDir / streamFolder(stream), ec);
+        if (ec) return Error{(sequenceDir / streamFolder(stream)).string() + ": " + ec.message()};
+    }
+    const fs::path file = sequenceDir / kInfoFile;
+    try {
+        cv::FileStorage out(file.string(), cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
+        if (!out.isOpened()) return Error{file.string() + ": cannot open for writing"};
+        out << "format" << kSequenceFormat;
+        out << "image_width" << info.imageWidthPx << "image_height" << info.imageHeightPx;
+        out << "fps" << info.fps << "rectified" << (info.rectified ? 1 : 0);
+        out << "focal_px" << info.focalPx << "cx" << info.cxPx << "cy" << info.cyPx;
+        out << "baseline_m" << info.baselineM;
+        out << "mount_height_m" << info.mountHeightM << "mount_pitch_deg" << info.mountPitchDeg;
+        out << "polarizer_left_deg" << info.polarizerLeftDeg;
+        out << "polarizer_right_deg" << info.polarizerRightDeg;
+        out << "frame_count" << info.frameCount;
+        if (!info.rectified) {
+            out << "K1" << info.K1 << "D1" << info.D1 << "K2" << info.K2 << "D2" << info.D2;
+            out << "R" << info.R << "T" << info.T;
+        }
+    } catch (const cv::Exception& e) {
+        return Error{file.string() + ": write failed: " + e.what()};
+    }
+    return {};
+}
+
+Result<std::vector<FrameTimestamp>> readTimestamps(const fs::path& sequenceDir) {
+    const fs::path file = sequenceDir / kTimestampsFile;
+    std::vector<FrameTimestamp> stamps;
+    std::error_code ec;
+    if (!fs::exists(file, ec)) return stamps;
+    std::ifstream in(file);
+    if (!in) return Error{file.string() + ": cannot open"};
+    std::string line;
+    int lineNo = 0;
+    while (std::getline(in, line)) {
+        ++lineNo;
+        if (line.empty()) continue;
+        std::istringstream ss(line);
+        FrameTimestamp ts;
+        std::string rest;
+        if (!(ss >> ts.frameIndex >> ts.captureUs) || (ss >> rest)) {
+            return Error{file.string() + ":" + std::to_string(lineNo) +
+                         ": expected '<frame index> <capture time in us>'"};
+        }
+        if (ts.frameIndex != static_cast<int>(stamps.size())) {
+            return Error{file.string() + ":" + std::to_string(lineNo) + ": frame index " +
+                         std::to_string(ts.frameIndex) + " out of order (expected " +
+                         std::to_string(stamps.size()) + ")"};
+        }
+        stamps.push_back(ts);
+    }
+    return stamps;
+}
+
+Status writeTimestamps(const fs::path& sequenceDir, const std::vector<FrameTimestamp>& stamps) {
+    const fs::path file = sequenceDir / kTimestampsFile;
+    std::ofstream out(file);
+    if (!out) return Error{file.string() + ": cannot open for writing"};
+    for (const auto& ts : stamps) out << ts.frameIndex << ' ' << ts.captureUs << '\n';
+    if (!out) return Error{file.string() + ": write failed"};
+    return {};
+}
+
+void encodeDisparityPng(const cv::Mat& disparityPx32f, cv::Mat& encoded16u) {
+    CV_Assert(disparityPx32f.type() == CV_32FC1);
+    encoded16u.create(disparityPx32f.size(), CV_16UC1);
+    constexpr double kMaxEncodable = 65535.0;
+    for (int r = 0; r < disparityPx32f.rows; ++r) {
+        const float* src = disparityPx32f.ptr<float>(r);
+        auto* dst = encoded16u.ptr<uint16_t>(r);
+        for (int c = 0; c < disparityPx32f.cols; ++c) {
+            const double d = src[c];
+            if (!std::isfinite(d) || d <= 0.0) {
+                dst[c] = 0;
+                continue;
+            }
+            const double v = std::min(kMaxEncodable, std::round(d * kDisparityPngScale));
+            dst[c] = static_cast<uint16_t>(std::max(1.0, v));
+        }
+    }
+}
+
+void decodeDisparityPng(const cv::Mat& encoded16u, cv::Mat& disparityPx32f) {
+    CV_Assert(encoded16u.type() == CV_16UC1);
+    encoded16u.convertTo(disparityPx32f, CV_32F, 1.0 / kDisparityPngScale);
+}
+
+Result<cv::Mat> readFrameImage(const fs::path& path, int expectedWidthPx, int expectedHeightPx,
+                               int expectedType) {
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) return Error{path.string() + ": missing"};
+    int flags = cv::IMREAD_UNCHANGED;
+    if (expectedType == CV_8UC3) flags = cv::IMREAD_COLOR;
+    cv::Mat img;
+    try {
+        img = cv::imread(path.string(), flags);
+    } catch (const cv::Exception& e) {
+        return Error{path.string() + ": cannot decode: " + e.what()};
+    }
+    if (img.empty()) return Error{path.string() + ": cannot decode (corrupt or not an image)"};
+    if (expectedType == CV_8UC1 && img.type() == CV_8UC3) {
+        return Error{path.string() + ": expected 1 channel, got 3"};
+    }
+    if (img.type() != expectedType) {
+        return Error{path.string() + ": wrong pixel type (got type " + std::to_string(img.type()) +
+                     ", expected " + std::to_string(expectedType) + ")"};
+    }
+    if (img.cols != expectedWidthPx || img.rows != expectedHeightPx) {
+        return Error{path.string() + ": size " + std::to_string(img.cols) + "x" +
+                     std::to_string(img.rows) + ", expected " + std::to_string(expectedWidthPx) +
+                     "x" + std::to_string(expectedHeightPx)};
+    }
+    return img;
+}
+
+}  // namespace canopy::drivers

@@ -1,0 +1,2 @@
+# firmware_service: canopyd and the tools that wire sources, perception and DDS together.
+add_subdirectory(dds)
