@@ -1,6 +1,13 @@
 # algo: frames in, labels and maps out. OpenCV only; no driver, DDS or systemd headers.
 add_library(canopy_algo
+  src/disparity.cpp
+  src/grid_mapper.cpp
+  src/ground_fit.cpp
+  src/ground_geometry.cpp
+  src/labeler.cpp
   src/pipeline.cpp
+  src/rectifier.cpp
+  src/vdisparity.cpp
 )
 target_include_directories(canopy_algo PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(canopy_algo PUBLIC opencv_core opencv_imgproc opencv_calib3d)

@@ -15,6 +15,7 @@ packages=(
   libgtest-dev libgmock-dev googletest
   libbenchmark-dev
   libosrf-testing-tools-cpp-dev
+  nlohmann-json3-dev
   python3
 )
 

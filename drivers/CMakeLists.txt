@@ -5,3 +5,13 @@ add_library(canopy_sequence
 target_include_directories(canopy_sequence PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                                   ${PROJECT_SOURCE_DIR}/algo/include)
 target_link_libraries(canopy_sequence PUBLIC opencv_core opencv_imgcodecs)
+
+# Frame sources behind the one FrameSource interface.
+add_library(canopy_drivers
+  src/replay_source.cpp
+)
+target_include_directories(canopy_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(canopy_drivers PUBLIC canopy_sequence Threads::Threads)
+add_library(canopy_bumblebee_raw src/bumblebee_raw.cpp)
+target_include_directories(canopy_bumblebee_raw PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/algo/include)
+target_link_libraries(canopy_bumblebee_raw PUBLIC opencv_core opencv_imgproc)

@@ -1,1 +1,23 @@
-# (empty for now)
+# canopy_dds: the one Cyclone DDS adapter. Only this target includes dds/dds.h
+# or the idlc-generated headers; its public headers expose plain C++ types.
+add_library(canopy_dds
+  src/cyclone.cpp
+  src/wire.cpp
+  src/publisher.cpp
+  src/subscriber.cpp
+)
+target_include_directories(canopy_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                      PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# TerrainGrid and the common headers are header-only: no need to link canopy_algo.
+target_include_directories(canopy_dds PUBLIC ${PROJECT_SOURCE_DIR}/algo/include)
+target_link_libraries(canopy_dds PRIVATE canopy_idl CycloneDDS::ddsc)
+
+# canopy-view: planner-side viewer/recorder of the two topics.
+add_library(canopy_map_image STATIC tools/map_image.cpp)
+target_include_directories(canopy_map_image PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools
+                                                   ${PROJECT_SOURCE_DIR}/algo/include)
+target_link_libraries(canopy_map_image PUBLIC opencv_core opencv_imgproc)
+
+add_executable(canopy-view tools/canopy_view.cpp)
+target_link_libraries(canopy-view PRIVATE canopy_dds canopy_map_image opencv_imgcodecs)
+install(TARGETS canopy-view RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,1 +1,31 @@
-# (empty for now)
+# Unit tests of the perception library (label: algo).
+add_library(canopy_algo_testscene STATIC synthetic_scene.cpp)
+target_include_directories(canopy_algo_testscene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(canopy_algo_testscene PUBLIC canopy_algo opencv_core opencv_imgproc)
+
+add_executable(test_algo_disparity test_disparity.cpp)
+target_link_libraries(test_algo_disparity PRIVATE canopy_algo canopy_algo_testscene GTest::gtest_main)
+gtest_discover_tests(test_algo_disparity PROPERTIES LABELS algo)
+
+add_executable(test_algo_ground test_ground.cpp)
+target_link_libraries(test_algo_ground PRIVATE canopy_algo canopy_algo_testscene GTest::gtest_main)
+gtest_discover_tests(test_algo_ground PROPERTIES LABELS algo)
+
+add_executable(test_algo_pipeline test_pipeline.cpp)
+target_link_libraries(test_algo_pipeline PRIVATE canopy_algo canopy_algo_testscene GTest::gtest_main)
+gtest_discover_tests(test_algo_pipeline PROPERTIES LABELS algo)
+
+# Allocation test: counts malloc/realloc/calloc inside process() through the
+# osrf_testing_tools_cpp interposer, which must be LD_PRELOADed.
+find_package(osrf_testing_tools_cpp QUIET PATHS /usr/lib/x86_64-linux-gnu/osrf_testing_tools_cpp/cmake)
+if(osrf_testing_tools_cpp_FOUND)
+  add_executable(test_algo_alloc test_alloc.cpp)
+  target_link_libraries(test_algo_alloc PRIVATE canopy_algo canopy_algo_testscene
+                        osrf_testing_tools_cpp::memory_tools GTest::gtest_main)
+  get_target_property(canopy_memory_tools_env osrf_testing_tools_cpp::memory_tools
+                      LIBRARY_PRELOAD_ENVIRONMENT_VARIABLE)
+  add_test(NAME algo_process_allocations COMMAND test_algo_alloc)
+  set_tests_properties(algo_process_allocations PROPERTIES LABELS algo ENVIRONMENT "${canopy_memory_tools_env}")
+else()
+  message(WARNING "osrf_testing_tools_cpp not found: the algo allocation test is not built")
+endif()

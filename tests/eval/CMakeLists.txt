@@ -1,1 +1,33 @@
-# (empty for now)
+# canopy-eval: the scorer. Library canopy_eval (arithmetic, report, plots),
+# executable canopy-eval, and its tests (LABELS eval).
+add_library(canopy_eval
+  src/disparity_metrics.cpp
+  src/json_writer.cpp
+  src/label_metrics.cpp
+  src/middlebury.cpp
+  src/plots.cpp
+  src/report.cpp
+  src/sequence_eval.cpp
+  src/stats.cpp
+  src/trunk_objects.cpp
+)
+target_include_directories(canopy_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(canopy_eval PUBLIC canopy_sequence opencv_core opencv_imgproc opencv_imgcodecs)
+
+add_executable(canopy-eval src/main.cpp)
+target_link_libraries(canopy-eval PRIVATE canopy_eval)
+
+# Tests (LABELS eval). The Middlebury tests skip when the shared data is absent.
+set(CANOPY_MIDDLEBURY_ROOT "/work/shared/data/middlebury-v2" CACHE PATH "Middlebury v2 scenes for the eval tests")
+
+add_executable(test_eval_metrics test/test_eval_metrics.cpp test/test_eval_middlebury.cpp)
+target_link_libraries(test_eval_metrics PRIVATE canopy_eval GTest::gtest_main)
+target_compile_definitions(test_eval_metrics PRIVATE CANOPY_MIDDLEBURY_ROOT="${CANOPY_MIDDLEBURY_ROOT}")
+gtest_discover_tests(test_eval_metrics PROPERTIES LABELS eval)
+
+add_executable(test_eval_cli test/test_eval_cli.cpp)
+target_link_libraries(test_eval_cli PRIVATE canopy_eval GTest::gtest_main)
+target_compile_definitions(test_eval_cli PRIVATE CANOPY_EVAL_BIN="$<TARGET_FILE:canopy-eval>"
+                                                 CANOPY_MIDDLEBURY_ROOT="${CANOPY_MIDDLEBURY_ROOT}")
+add_dependencies(test_eval_cli canopy-eval)
+gtest_discover_tests(test_eval_cli PROPERTIES LABELS eval)

@@ -55,11 +55,13 @@ struct DisparityParams {
 
 struct GroundParams {
     double maxHeightAboveGroundM = 0.15;  // ground tolerance, metres above the fitted plane
+    double maxObstacleHeightM = 2.5;      // above this (canopy, sky) a pixel stays unknown, metres
     double maxSlopeDeviation = 0.35;      // allowed |m - m_prior| / m_prior of the V-disparity line
     int ransacIterations = 200;
-    double ransacInlierPx = 1.5;          // V-disparity line inlier distance, rows
+    double ransacInlierPx = 1.5;          // V-disparity inlier band: px of disparity from the line, per row
     uint32_t ransacSeed = 12345;          // fixed seed: deterministic output
     int minGroundPoints = 200;
+    int minInlierDisparities = 8;         // the ground line must be supported at this many disparity bins
 };
 
 struct GridParams {
@@ -68,6 +70,7 @@ struct GridParams {
     double yMinM = -10.0;  // left positive
     double yMaxM = 10.0;
     double cellM = 0.1;
+    int minObstaclePixels = 3;  // obstacle wins a cell over ground from this many pixels
 };
 
 struct PipelineConfig {

@@ -1,0 +1,59 @@
+// Projects labelled pixels into the vehicle-frame TerrainGrid (see
+// terrain_grid.h for the frame and the cell layout).
+//
+// Per cell: class by majority, except that obstacle/trunk pixels win over
+// ground from GridParams::minObstaclePixels on (a rock is small); confidence
+// is the mean pixel confidence of the winning class; heightM the highest
+// point above ground; cost 0 ground, 100 obstacle/trunk/water, -1 unknown
+// (nav_msgs/OccupancyGrid).
+//
+// Frame path: create() and prepare() allocate; update() only writes.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "canopy/algo/ground_geometry.h"
+#include "canopy/algo/pipeline.h"
+#include "canopy/algo/terrain_grid.h"
+#include "canopy/common/result.h"
+
+namespace canopy::algo {
+
+inline constexpr int8_t kCostFree = 0;
+inline constexpr int8_t kCostLethal = 100;
+inline constexpr int8_t kCostUnknown = -1;
+
+class GridMapper {
+public:
+    static Result<GridMapper> create(const GridParams& params);
+    static Status validate(const GridParams& params);
+
+    // Sizes a grid for these params (start-up).
+    void prepare(TerrainGrid& grid) const;
+
+    // Clears the grid and fills it from this frame's labels.
+    void update(const cv::Mat& labels, const cv::Mat& confidence, const cv::Mat& disparityPx,
+                const GroundGeometry& geometry, TerrainGrid& grid);
+
+    int widthCells() const { return widthCells_; }
+    int heightCells() const { return heightCells_; }
+
+private:
+    GridMapper() = default;
+    void clear(TerrainGrid& grid);
+    void accumulate(int cell, uint8_t label, uint8_t confidence, float heightM, TerrainGrid& grid);
+    void finalize(TerrainGrid& grid) const;
+
+    GridParams params_;
+    int widthCells_ = 0;
+    int heightCells_ = 0;
+    // Per-cell scratch, indexed like the grid. Class slots: ground, trunk, water, obstacle.
+    std::vector<std::array<uint16_t, 4>> classCount_;
+    std::vector<std::array<uint32_t, 4>> confidenceSum_;
+};
+
+}  // namespace canopy::algo

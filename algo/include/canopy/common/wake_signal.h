@@ -1,0 +1,60 @@
+// A futex-backed wake-up between two threads, with a timed wait.
+//
+// The consumer of a ring waits here instead of spinning or sleep-polling;
+// the producer calls notify() after a push. notify() is one atomic increment
+// plus a FUTEX_WAKE syscall only when a waiter is parked: no lock, no
+// allocation, safe on a real-time thread. Lost wake-ups are impossible
+// because the waiter passes the generation it saw before checking the ring.
+#pragma once
+
+#include <linux/futex.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <climits>
+#include <cstdint>
+#include <ctime>
+
+#include "canopy/common/clock.h"
+
+namespace canopy {
+
+class WakeSignal {
+public:
+    // Current generation; read it BEFORE checking the condition.
+    uint32_t generation() const { return generation_.load(std::memory_order_acquire); }
+
+    // Any thread. Wakes every waiter.
+    void notify() {
+        generation_.fetch_add(1, std::memory_order_acq_rel);
+        if (waiters_.load(std::memory_order_acquire) > 0) {
+            syscall(SYS_futex, futexWord(), FUTEX_WAKE_PRIVATE, INT_MAX, nullptr, nullptr, 0);
+        }
+    }
+
+    // Waits until the generation differs from `seen` or timeoutNs passes.
+    // Returns true when woken by a notify (or the generation already moved).
+    bool waitFor(uint32_t seen, int64_t timeoutNs) {
+        if (generation() != seen) return true;
+        timespec rel{static_cast<time_t>(timeoutNs / kNsPerS),
+                     static_cast<long>(timeoutNs % kNsPerS)};
+        waiters_.fetch_add(1, std::memory_order_acq_rel);
+        const long rc =
+            syscall(SYS_futex, futexWord(), FUTEX_WAIT_PRIVATE, seen, &rel, nullptr, 0);
+        const int err = errno;
+        waiters_.fetch_sub(1, std::memory_order_acq_rel);
+        if (rc == 0 || err == EAGAIN) return generation() != seen;
+        return false;  // ETIMEDOUT or EINTR: caller re-checks its condition anyway
+    }
+
+private:
+    uint32_t* futexWord() { return reinterpret_cast<uint32_t*>(&generation_); }
+
+    static_assert(sizeof(std::atomic<uint32_t>) == sizeof(uint32_t));
+    std::atomic<uint32_t> generation_{0};
+    std::atomic<int32_t> waiters_{0};
+};
+
+}  // namespace canopy

@@ -1,0 +1,197 @@
+// DisparityStage: OpenCV matchers wrapped with preallocated buffers and the
+// validity checks that keep invalid pixels meaningful (see disparity.h).
+#include "canopy/algo/disparity.h"
+
+#include <cmath>
+#include <algorithm>
+#include <cstdlib>
+#include <string>
+
+namespace canopy::algo {
+
+namespace {
+
+constexpr int kDispScale = cv::StereoMatcher::DISP_SCALE;  // OpenCV fixed point: 1/16 px
+constexpr int kMinBlockSizePx = 5;                         // StereoBM lower limit
+constexpr int kMaxBlockSizePx = 255;                       // StereoBM upper limit
+constexpr int kMaxUniquenessPct = 100;
+constexpr int kPreFilterCap = 31;         // clip of the x-gradient prefilter (BM and SGBM)
+constexpr int kSgbmP1PerPx = 8;           // smoothness penalties per block pixel (OpenCV's advice)
+constexpr int kSgbmP2PerPx = 32;
+constexpr int16_t kInvalid16 = -kDispScale;  // minDisparity 0 -> OpenCV marks invalid as -16
+
+Error paramError(const std::string& name, const std::string& why) {
+    return Error{"disparity." + name + ": " + why};
+}
+
+cv::Ptr<cv::StereoMatcher> makeMatcher(const DisparityParams& p) {
+    if (p.algorithm == DisparityAlgorithm::kBlockMatching) {
+        auto bm = cv::StereoBM::create(p.numDisparities, p.blockSizePx);
+        // Gradient prefilter: the thesis matched on edge images because the
+        // 0/90 deg polarizer pair differs in brightness (strongly on water).
+        bm->setPreFilterType(cv::StereoBM::PREFILTER_XSOBEL);
+        bm->setPreFilterCap(kPreFilterCap);
+        bm->setTextureThreshold(p.textureThreshold);
+        bm->setUniquenessRatio(p.uniquenessRatioPct);
+        bm->setSpeckleWindowSize(0);  // we filter after the LR check
+        bm->setDisp12MaxDiff(-1);     // LR check done here (see computeLeftRightCheck)
+        return bm;
+    }
+    const int area = p.blockSizePx * p.blockSizePx;
+    const int mode = p.algorithm == DisparityAlgorithm::kSgbm ? cv::StereoSGBM::MODE_SGBM
+                                                              : cv::StereoSGBM::MODE_SGBM_3WAY;
+    // SGBM matches Birchfield-Tomasi costs on the clipped x-gradient
+    // (preFilterCap), so brightness offsets between the sides cancel too.
+    return cv::StereoSGBM::create(0, p.numDisparities, p.blockSizePx, kSgbmP1PerPx * area,
+                                  kSgbmP2PerPx * area, p.lrMaxDiffPx, kPreFilterCap,
+                                  p.uniquenessRatioPct, 0, 0, mode);
+}
+
+// Clipped |Sobel x| summed over a block, as StereoBM's texture measure with
+// the XSOBEL prefilter; used to apply textureThreshold to SGBM too.
+// grad: CV_32SC1 image scratch, colAcc: 1 x cols CV_32SC1 scratch.
+void clippedGradient(const cv::Mat& gray, cv::Mat& grad) {
+    grad.setTo(0);
+    for (int y = 1; y < gray.rows - 1; ++y) {
+        const uint8_t* r0 = gray.ptr<uint8_t>(y - 1);
+        const uint8_t* r1 = gray.ptr<uint8_t>(y);
+        const uint8_t* r2 = gray.ptr<uint8_t>(y + 1);
+        int* g = grad.ptr<int>(y);
+        for (int x = 1; x < gray.cols - 1; ++x) {
+            const int gx = (r0[x + 1] - r0[x - 1]) + 2 * (r1[x + 1] - r1[x - 1]) + (r2[x + 1] - r2[x - 1]);
+            g[x] = std::min(std::abs(gx), kPreFilterCap);
+        }
+    }
+}
+
+// Horizontal running block sum of one row of column sums; invalidates the
+// disparity where the block texture is below threshold.
+void invalidateRow(const int* colAcc, int cols, int blockSizePx, int threshold, int16_t* disp) {
+    const int radius = blockSizePx / 2;
+    int acc = 0;
+    for (int x = 0; x < cols + radius; ++x) {
+        if (x < cols) acc += colAcc[x];
+        if (x >= blockSizePx) acc -= colAcc[x - blockSizePx];
+        const int xOut = x - radius;
+        if (xOut >= 0 && acc < threshold) disp[xOut] = kInvalid16;
+    }
+}
+
+void invalidateLowTexture(const cv::Mat& gray, int blockSizePx, int threshold, cv::Mat& grad,
+                          cv::Mat& colAcc, cv::Mat& disp16) {
+    clippedGradient(gray, grad);
+    colAcc.setTo(0);
+    int* acc = colAcc.ptr<int>(0);
+    const int radius = blockSizePx / 2;
+    for (int y = 0; y < gray.rows + radius; ++y) {
+        if (y < gray.rows) {
+            const int* in = grad.ptr<int>(y);
+            for (int x = 0; x < gray.cols; ++x) acc[x] += in[x];
+        }
+        if (y >= blockSizePx) {
+            const int* out = grad.ptr<int>(y - blockSizePx);
+            for (int x = 0; x < gray.cols; ++x) acc[x] -= out[x];
+        }
+        const int yOut = y - radius;
+        if (yOut >= 0) invalidateRow(acc, gray.cols, blockSizePx, threshold, disp16.ptr<int16_t>(yOut));
+    }
+}
+
+}  // namespace
+
+Status DisparityStage::validate(const DisparityParams& p, cv::Size size) {
+    if (size.width <= 0 || size.height <= 0)
+        return Error{"disparity: image size must be positive, got " + std::to_string(size.width) +
+                     "x" + std::to_string(size.height)};
+    if (p.numDisparities <= 0 || p.numDisparities % 16 != 0)
+        return paramError("num_disparities", "must be a positive multiple of 16, got " +
+                                                 std::to_string(p.numDisparities));
+    if (p.numDisparities >= size.width)
+        return paramError("num_disparities", "must be smaller than the image width");
+    if (p.blockSizePx % 2 == 0 || p.blockSizePx < kMinBlockSizePx || p.blockSizePx > kMaxBlockSizePx)
+        return paramError("block_size_px", "must be odd and in [5, 255], got " +
+                                               std::to_string(p.blockSizePx));
+    if (p.blockSizePx >= size.height || p.blockSizePx >= size.width)
+        return paramError("block_size_px", "must be smaller than the image");
+    if (p.textureThreshold < 0)
+        return paramError("texture_threshold", "must be >= 0");
+    if (p.uniquenessRatioPct < 0 || p.uniquenessRatioPct > kMaxUniquenessPct)
+        return paramError("uniqueness_ratio_pct", "must be in [0, 100]");
+    if (p.lrMaxDiffPx > p.numDisparities)
+        return paramError("lr_max_diff_px", "must be < 0 (off) or <= num_disparities");
+    if (p.speckleWindowPx < 0)
+        return paramError("speckle_window_px", "must be >= 0 (0 disables)");
+    if (p.speckleRangePx < 0 || (p.speckleWindowPx > 0 && p.speckleRangePx == 0))
+        return paramError("speckle_range_px", "must be > 0 when the speckle filter is on");
+    return Status::success();
+}
+
+Result<DisparityStage> DisparityStage::create(const DisparityParams& params, cv::Size imageSizePx) {
+    if (Status valid = validate(params, imageSizePx); !valid) return valid.error();
+    DisparityStage stage;
+    stage.params_ = params;
+    stage.sizePx_ = imageSizePx;
+    stage.matcher_ = makeMatcher(params);
+    stage.disp16_.create(imageSizePx, CV_16SC1);
+    stage.rightDisp16_.create(imageSizePx, CV_16SC1);
+    stage.leftFlipped_.create(imageSizePx, CV_8UC1);
+    stage.rightFlipped_.create(imageSizePx, CV_8UC1);
+    stage.gradient_.create(imageSizePx, CV_32SC1);
+    stage.colAcc_.create(1, imageSizePx.width, CV_32SC1);
+    // filterSpeckles' own layout: per pixel a Point2s, an int label and a byte.
+    const int speckleBytes = imageSizePx.area() * static_cast<int>(sizeof(cv::Point_<int16_t>) + sizeof(int) + sizeof(uchar));
+    stage.speckleBuf_.create(speckleBytes, 1, CV_8U);
+    return stage;
+}
+
+void DisparityStage::compute(const cv::Mat& leftGray, const cv::Mat& rightGray, cv::Mat& disparityPx) {
+    if (disparityPx.size() != sizePx_ || disparityPx.type() != CV_32FC1)
+        disparityPx.create(sizePx_, CV_32FC1);
+    matcher_->compute(leftGray, rightGray, disp16_);
+    if (params_.algorithm == DisparityAlgorithm::kBlockMatching) {
+        if (params_.lrMaxDiffPx >= 0) computeLeftRightCheck(leftGray, rightGray);
+    } else if (params_.textureThreshold > 0) {
+        invalidateLowTexture(leftGray, params_.blockSizePx, params_.textureThreshold, gradient_, colAcc_,
+                             disp16_);
+    }
+    if (params_.speckleWindowPx > 0)
+        cv::filterSpeckles(disp16_, kInvalid16, params_.speckleWindowPx, params_.speckleRangePx * kDispScale,
+                           speckleBuf_);
+    toFloat(disparityPx);
+}
+
+// StereoBM has no built-in LR check: match the mirrored pair (mirrored right
+// as reference) to get the right-reference disparity, then keep a left pixel
+// only if its partner in the right image agrees within lrMaxDiffPx.
+void DisparityStage::computeLeftRightCheck(const cv::Mat& leftGray, const cv::Mat& rightGray) {
+    cv::flip(rightGray, leftFlipped_, 1);
+    cv::flip(leftGray, rightFlipped_, 1);
+    matcher_->compute(leftFlipped_, rightFlipped_, rightDisp16_);
+    const int cols = sizePx_.width;
+    const int maxDiff16 = params_.lrMaxDiffPx * kDispScale;
+    for (int y = 0; y < sizePx_.height; ++y) {
+        int16_t* dl = disp16_.ptr<int16_t>(y);
+        const int16_t* drFlipped = rightDisp16_.ptr<int16_t>(y);
+        for (int x = 0; x < cols; ++x) {
+            if (dl[x] <= 0) continue;
+            const int xr = x - (dl[x] + kDispScale / 2) / kDispScale;
+            if (xr < 0) { dl[x] = kInvalid16; continue; }
+            // The mirrored match leaves its first numDisparities columns (the
+            // right image's right border) empty: no evidence, keep the pixel.
+            if (cols - 1 - xr < params_.numDisparities) continue;
+            const int16_t dr = drFlipped[cols - 1 - xr];
+            if (dr <= 0 || std::abs(dr - dl[x]) > maxDiff16) dl[x] = kInvalid16;
+        }
+    }
+}
+
+void DisparityStage::toFloat(cv::Mat& disparityPx) const {
+    constexpr float kPxPerUnit = 1.0f / static_cast<float>(kDispScale);
+    for (int y = 0; y < sizePx_.height; ++y) {
+        const int16_t* s = disp16_.ptr<int16_t>(y);
+        float* d = disparityPx.ptr<float>(y);
+        for (int x = 0; x < sizePx_.width; ++x) d[x] = s[x] > 0 ? static_cast<float>(s[x]) * kPxPerUnit : -1.0f;
+    }
+}
+
+}  // namespace canopy::algo

@@ -1,0 +1,126 @@
+// GridMapper (see grid_mapper.h).
+#include "canopy/algo/grid_mapper.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "canopy/common/class_ids.h"
+
+namespace canopy::algo {
+
+namespace {
+
+constexpr int kSlotCount = 4;  // ground, trunk, water, obstacle = ClassId 1..4
+constexpr ClassId kSlotClass[kSlotCount] = {ClassId::kGround, ClassId::kTrunk, ClassId::kWater,
+                                            ClassId::kObstacle};
+
+int slotOf(uint8_t label) {
+    const int slot = static_cast<int>(label) - 1;
+    return slot >= 0 && slot < kSlotCount ? slot : -1;
+}
+
+int cellsAlong(double minM, double maxM, double cellM) {
+    return static_cast<int>(std::lround((maxM - minM) / cellM));
+}
+
+}  // namespace
+
+Status GridMapper::validate(const GridParams& p) {
+    if (!(p.cellM > 0.0)) return Error{"grid.cell_m: must be > 0"};
+    if (!(p.xMaxM > p.xMinM)) return Error{"grid.x_max_m: must be > grid.x_min_m"};
+    if (!(p.yMaxM > p.yMinM)) return Error{"grid.y_max_m: must be > grid.y_min_m"};
+    const double cells = ((p.xMaxM - p.xMinM) / p.cellM) * ((p.yMaxM - p.yMinM) / p.cellM);
+    if (cells > 4.0e6) return Error{"grid.cell_m: grid would exceed 4e6 cells"};
+    if (p.minObstaclePixels <= 0) return Error{"grid.min_obstacle_pixels: must be > 0"};
+    return Status::success();
+}
+
+Result<GridMapper> GridMapper::create(const GridParams& params) {
+    if (Status valid = validate(params); !valid) return valid.error();
+    GridMapper mapper;
+    mapper.params_ = params;
+    mapper.widthCells_ = cellsAlong(params.yMinM, params.yMaxM, params.cellM);
+    mapper.heightCells_ = cellsAlong(params.xMinM, params.xMaxM, params.cellM);
+    const auto n = static_cast<size_t>(mapper.widthCells_) * static_cast<size_t>(mapper.heightCells_);
+    mapper.classCount_.assign(n, {});
+    mapper.confidenceSum_.assign(n, {});
+    return mapper;
+}
+
+void GridMapper::prepare(TerrainGrid& grid) const {
+    grid.allocate(widthCells_, heightCells_);
+    grid.cellM = static_cast<float>(params_.cellM);
+    grid.originXM = static_cast<float>(params_.xMinM);
+    grid.originYM = static_cast<float>(params_.yMinM);
+}
+
+void GridMapper::clear(TerrainGrid& grid) {
+    std::fill(classCount_.begin(), classCount_.end(), std::array<uint16_t, 4>{});
+    std::fill(confidenceSum_.begin(), confidenceSum_.end(), std::array<uint32_t, 4>{});
+    std::fill(grid.classId.begin(), grid.classId.end(), toByte(ClassId::kUnknown));
+    std::fill(grid.confidence.begin(), grid.confidence.end(), uint8_t{0});
+    std::fill(grid.heightM.begin(), grid.heightM.end(), 0.0f);
+    std::fill(grid.observations.begin(), grid.observations.end(), uint16_t{0});
+    std::fill(grid.cost.begin(), grid.cost.end(), kCostUnknown);
+}
+
+void GridMapper::accumulate(int cell, uint8_t label, uint8_t confidence, float heightM, TerrainGrid& grid) {
+    const int slot = slotOf(label);
+    auto& count = classCount_[static_cast<size_t>(cell)];
+    if (count[static_cast<size_t>(slot)] == std::numeric_limits<uint16_t>::max()) return;
+    ++count[static_cast<size_t>(slot)];
+    confidenceSum_[static_cast<size_t>(cell)][static_cast<size_t>(slot)] += confidence;
+    auto& observations = grid.observations[static_cast<size_t>(cell)];
+    if (observations == 0 || heightM > grid.heightM[static_cast<size_t>(cell)])
+        grid.heightM[static_cast<size_t>(cell)] = heightM;
+    if (observations < std::numeric_limits<uint16_t>::max()) ++observations;
+}
+
+void GridMapper::update(const cv::Mat& labels, const cv::Mat& confidence, const cv::Mat& disparityPx,
+                        const GroundGeometry& geometry, TerrainGrid& grid) {
+    clear(grid);
+    const double inverseCell = 1.0 / params_.cellM;
+    const double baselineM = geometry.camera().baselineM;
+    for (int v = 0; v < labels.rows; ++v) {
+        const uint8_t* label = labels.ptr<uint8_t>(v);
+        const uint8_t* conf = confidence.ptr<uint8_t>(v);
+        const float* d = disparityPx.ptr<float>(v);
+        const double heightFactor = baselineM * geometry.rowHeightFactor(v);
+        const double forwardFactor = baselineM * geometry.rowForwardFactor(v);
+        for (int u = 0; u < labels.cols; ++u) {
+            if (slotOf(label[u]) < 0 || !(d[u] > 0.0f)) continue;
+            const double dPx = d[u];
+            const double xM = forwardFactor / dPx;
+            const double yM = geometry.lateralM(u, dPx);
+            const double row = std::floor((xM - params_.xMinM) * inverseCell);
+            const double col = std::floor((yM - params_.yMinM) * inverseCell);
+            if (row < 0.0 || row >= heightCells_ || col < 0.0 || col >= widthCells_) continue;
+            const int cell = static_cast<int>(row) * widthCells_ + static_cast<int>(col);
+            const auto heightM = static_cast<float>(geometry.heightM() - heightFactor / dPx);
+            accumulate(cell, label[u], conf[u], heightM, grid);
+        }
+    }
+    finalize(grid);
+}
+
+void GridMapper::finalize(TerrainGrid& grid) const {
+    const auto ground = static_cast<size_t>(0);
+    for (size_t cell = 0; cell < classCount_.size(); ++cell) {
+        const auto& count = classCount_[cell];
+        if (grid.observations[cell] == 0) continue;
+        // Non-ground slots win over ground once they reach minObstaclePixels;
+        // among them, and otherwise, the majority wins (ties: lower slot).
+        size_t best = ground;
+        for (size_t s = 1; s < count.size(); ++s)
+            if (count[s] >= params_.minObstaclePixels && (best == ground || count[s] > count[best])) best = s;
+        if (best == ground)
+            for (size_t s = 1; s < count.size(); ++s)
+                if (count[s] > count[best]) best = s;
+        grid.classId[cell] = toByte(kSlotClass[best]);
+        grid.confidence[cell] = static_cast<uint8_t>(confidenceSum_[cell][best] / std::max<uint32_t>(count[best], 1));
+        grid.cost[cell] = best == ground ? kCostFree : kCostLethal;
+    }
+}
+
+}  // namespace canopy::algo

@@ -1,0 +1,156 @@
+// Pipeline: rectify -> disparity -> U/V-disparity -> ground -> labels -> map
+// (see pipeline.h for the contract and README.md for the method).
+#include "canopy/algo/pipeline.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include "canopy/algo/disparity.h"
+#include "canopy/algo/grid_mapper.h"
+#include "canopy/algo/ground_fit.h"
+#include "canopy/algo/ground_geometry.h"
+#include "canopy/algo/labeler.h"
+#include "canopy/algo/rectifier.h"
+#include "canopy/algo/vdisparity.h"
+#include "canopy/common/clock.h"
+
+namespace canopy::algo {
+
+const char* stageName(Stage stage) {
+    switch (stage) {
+        case Stage::kRectify: return "rectify";
+        case Stage::kDisparity: return "disparity";
+        case Stage::kVDisparity: return "vdisparity";
+        case Stage::kGround: return "ground";
+        case Stage::kLabels: return "labels";
+        case Stage::kMap: return "map";
+        case Stage::kCount: break;
+    }
+    return "unknown";
+}
+
+namespace {
+
+// Busy-waits (no sleep: the point is a stage that keeps the CPU and does not
+// return), for the daemon's watchdog tests.
+void busyWait(int64_t durationNs) {
+    const int64_t endNs = monotonicNs() + durationNs;
+    while (monotonicNs() < endNs) {
+    }
+}
+
+class PipelineImpl final : public Pipeline {
+public:
+    PipelineImpl(const PipelineConfig& config, Rectifier rectifier, DisparityStage disparity,
+                 GroundFitter ground, GridMapper mapper)
+        : config_(config), rectifier_(std::move(rectifier)), disparity_(std::move(disparity)),
+          ground_(std::move(ground)), mapper_(std::move(mapper)) {
+        const cv::Size size(config.camera.widthPx, config.camera.heightPx);
+        leftGray_.create(size, CV_8UC1);
+        rightGray_.create(size, CV_8UC1);
+        allocateHistograms(size, config.disparity.numDisparities, vdisp_, udisp_);
+    }
+
+    void prepareResult(FrameResult& result) const override {
+        const cv::Size size(config_.camera.widthPx, config_.camera.heightPx);
+        result.labels.create(size, CV_8UC1);
+        result.labels.setTo(0);
+        result.confidence.create(size, CV_8UC1);
+        result.confidence.setTo(0);
+        result.disparityPx.create(size, CV_32FC1);
+        result.disparityPx.setTo(-1.0f);
+        mapper_.prepare(result.grid);
+        result.ground = GroundEstimate{};
+        result.stageNs.fill(0);
+    }
+
+    FrameStatus process(const cv::Mat& leftBgr, const cv::Mat& rightBgr, FrameResult& result) override {
+        if (!inputOk(leftBgr) || !inputOk(rightBgr) || leftBgr.type() != rightBgr.type())
+            return FrameStatus::kBadInput;
+        if (!resultPrepared(result)) prepareResult(result);  // allocates once if the caller did not
+        try {
+            runStages(leftBgr, rightBgr, result);
+        } catch (...) {  // OpenCV asserts throw; nothing may escape the frame path
+            return FrameStatus::kBadInput;
+        }
+        return FrameStatus::kOk;
+    }
+
+    const PipelineConfig& config() const override { return config_; }
+
+    const cv::Mat& vDisparity() const { return vdisp_; }
+
+private:
+    bool inputOk(const cv::Mat& image) const {
+        return image.cols == config_.camera.widthPx && image.rows == config_.camera.heightPx &&
+               (image.type() == CV_8UC3 || image.type() == CV_8UC1);
+    }
+
+    bool resultPrepared(const FrameResult& result) const {
+        const cv::Size size(config_.camera.widthPx, config_.camera.heightPx);
+        return result.labels.size() == size && result.labels.type() == CV_8UC1 &&
+               result.confidence.size() == size && result.confidence.type() == CV_8UC1 &&
+               result.disparityPx.size() == size && result.disparityPx.type() == CV_32FC1 &&
+               result.grid.widthCells == mapper_.widthCells() && result.grid.heightCells == mapper_.heightCells() &&
+               result.grid.cellCount() == static_cast<size_t>(mapper_.widthCells()) * static_cast<size_t>(mapper_.heightCells());
+    }
+
+    void runStages(const cv::Mat& left, const cv::Mat& right, FrameResult& result) {
+        int64_t t = monotonicNs();
+        auto lap = [&t, &result](Stage stage) {
+            const int64_t now = monotonicNs();
+            result.stageNs[static_cast<size_t>(stage)] = now - t;
+            t = now;
+        };
+        rectifier_.toGray(left, right, leftGray_, rightGray_);
+        lap(Stage::kRectify);
+        disparity_.compute(leftGray_, rightGray_, result.disparityPx);
+        lap(Stage::kDisparity);
+        computeUVDisparity(result.disparityPx, vdisp_, udisp_);
+        lap(Stage::kVDisparity);
+        if (config_.testStallNs > 0) busyWait(config_.testStallNs);
+        result.ground = ground_.fit(vdisp_);
+        const GroundGeometry geometry = result.ground.valid
+                                            ? GroundGeometry::fromLine(config_.camera, {result.ground.vdispSlope, result.ground.vdispIntercept})
+                                            : GroundGeometry::fromPrior(config_.camera);
+        lap(Stage::kGround);
+        labelPixels(result.disparityPx, geometry, config_.ground, result.labels, result.confidence);
+        lap(Stage::kLabels);
+        mapper_.update(result.labels, result.confidence, result.disparityPx, geometry, result.grid);
+        lap(Stage::kMap);
+    }
+
+    PipelineConfig config_;
+    Rectifier rectifier_;
+    DisparityStage disparity_;
+    GroundFitter ground_;
+    GridMapper mapper_;
+    cv::Mat leftGray_, rightGray_;  // CV_8UC1 matcher input
+    cv::Mat vdisp_, udisp_;         // CV_32SC1 histograms
+};
+
+Status validateCamera(const CameraModel& camera) {
+    if (camera.widthPx <= 0 || camera.heightPx <= 0) return Error{"camera.width_px/height_px: must be > 0"};
+    if (!(camera.cxPx >= 0.0 && camera.cxPx < camera.widthPx)) return Error{"camera.cx_px: must lie in the image"};
+    if (!(camera.cyPx >= 0.0 && camera.cyPx < camera.heightPx)) return Error{"camera.cy_px: must lie in the image"};
+    return Status::success();
+}
+
+}  // namespace
+
+Result<std::unique_ptr<Pipeline>> Pipeline::create(const PipelineConfig& config) {
+    if (Status valid = validateCamera(config.camera); !valid) return valid.error();
+    if (config.testStallNs < 0) return Error{"test_stall_ns: must be >= 0"};
+    const cv::Size size(config.camera.widthPx, config.camera.heightPx);
+    auto rectifier = Rectifier::create(config.calibration, size);
+    if (!rectifier) return rectifier.error();
+    auto disparity = DisparityStage::create(config.disparity, size);
+    if (!disparity) return disparity.error();
+    auto ground = GroundFitter::create(config.ground, config.camera, config.disparity.numDisparities);
+    if (!ground) return ground.error();
+    auto mapper = GridMapper::create(config.grid);
+    if (!mapper) return mapper.error();
+    return std::unique_ptr<Pipeline>(new PipelineImpl(config, std::move(*rectifier), std::move(*disparity),
+                                                      std::move(*ground), std::move(*mapper)));
+}
+
+}  // namespace canopy::algo

@@ -1,0 +1,55 @@
+// The daemon's DDS writer side: one participant, the terrain_map and health
+// writers, and preallocated wire samples.
+//
+// Threads: create() and the destructor run on the start-up/shutdown thread;
+// publishMap() and publishHealth() on the publish thread only (never on the
+// capture or perception threads: dds_write serialises and sends in the
+// caller and Cyclone allocates for large samples); stats() on any thread.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include "canopy/algo/terrain_grid.h"
+#include "canopy/common/result.h"
+#include "canopy/dds/types.h"
+
+namespace canopy::dds {
+
+struct PublisherStats {
+    uint64_t mapsWritten = 0;
+    uint64_t mapsFailed = 0;         // dds_write returned an error (e.g. timeout)
+    uint64_t mapsRejected = 0;       // grid larger than kMaxMapCells or inconsistent layers
+    uint64_t healthWritten = 0;
+    uint64_t healthFailed = 0;
+    int64_t lastMapWriteNs = 0;      // duration of the last map dds_write call
+    int64_t maxMapWriteNs = 0;
+    uint64_t offeredDeadlineMissed = 0;  // map writer failed its own DEADLINE
+    int32_t mapSubscribers = 0;      // currently matched readers
+    int32_t healthSubscribers = 0;
+};
+
+class Publisher {
+public:
+    static Result<std::unique_ptr<Publisher>> create(const DdsConfig& config);
+    ~Publisher();
+    Publisher(const Publisher&) = delete;
+    Publisher& operator=(const Publisher&) = delete;
+
+    // Publish thread only. Copies the grid into the preallocated sample and
+    // writes it. Returns false (and counts) on failure; a slow reader makes
+    // it fail after DdsConfig::writeMaxBlockingS instead of stalling.
+    bool publishMap(const MapHeaderInfo& info, const algo::TerrainGrid& grid);
+    // Publish thread only. stampRealtimeNs 0 means "now".
+    bool publishHealth(const HealthInfo& health, int64_t stampRealtimeNs = 0);
+
+    PublisherStats stats() const;
+
+    struct Impl;
+
+private:
+    explicit Publisher(std::unique_ptr<Impl> impl);
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace canopy::dds

@@ -1,0 +1,106 @@
+// Plain C++ mirrors of the DDS wire types (dds_idl/canopy.idl) and the
+// configuration of the DDS adapter. No Cyclone type appears here: the daemon,
+// canopy-view and the tests only see these.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <string>
+
+#include "canopy/algo/terrain_grid.h"
+
+namespace canopy::dds {
+
+// Pipeline stages reported in Health, in wire order.
+enum class Stage : uint8_t {
+    kCapture,
+    kRectify,
+    kDisparity,
+    kVDisparity,
+    kGround,
+    kLabels,
+    kMap,
+    kPublish,
+    kEndToEnd,
+};
+inline constexpr int kStageCount = 9;
+inline constexpr std::array<const char*, kStageCount> kStageNames = {
+    "capture", "rectify", "disparity", "vdisparity", "ground", "labels", "map", "publish", "end_to_end",
+};
+inline const char* toString(Stage stage) { return kStageNames[static_cast<size_t>(stage)]; }
+
+// State of the camera source, as Health.source_state.
+enum class SourceState : uint8_t { kStarting, kRunning, kLost, kRecovering, kEnded };
+const char* toString(SourceState state);
+
+// Largest grid a TerrainMap sample carries (IDL MAX_MAP_CELLS): 200 x 200.
+inline constexpr int kMaxMapCells = 40000;
+
+struct DdsConfig {
+    uint32_t domainId = 0;
+    uint32_t sensorId = 0;              // the instance key of every sample we write
+    std::string topicPrefix = "canopy"; // topics <prefix>/terrain_map, <prefix>/health
+    std::string frameId = "base_link";  // at most 31 characters
+    double framePeriodS = 1.0 / 15;     // map DEADLINE is 2 frame periods
+    double livelinessLeaseS = 1.0;      // AUTOMATIC liveliness lease of the map writer
+    double writeMaxBlockingS = 0.005;   // RELIABLE max_blocking_time: bound on a dds_write stall
+};
+
+// What the publish thread knows about the frame a map came from.
+struct MapHeaderInfo {
+    int64_t captureRealtimeNs = 0;   // CLOCK_REALTIME capture time of the left image
+    uint64_t sequence = 0;           // map counter of this daemon
+    int64_t captureToPublishNs = 0;  // capture to the publish call, ns (clamped to uint32 us)
+};
+
+struct StageLatency {
+    uint32_t p50Us = 0;
+    uint32_t p99Us = 0;
+    uint32_t maxUs = 0;
+};
+
+inline constexpr float kUnknownFloat = std::numeric_limits<float>::quiet_NaN();
+
+// Mirrors canopy::msg::Health (minus the header).
+struct HealthInfo {
+    float fps = 0.0f;
+    uint64_t framesCaptured = 0;
+    uint64_t framesProcessed = 0;
+    uint64_t framesPublished = 0;
+    uint64_t dropsRingFull = 0;
+    uint64_t sourceFaults = 0;
+    uint64_t deadlineMisses = 0;
+    std::array<StageLatency, kStageCount> stages{};  // indexed by Stage
+    SourceState sourceState = SourceState::kStarting;
+    std::optional<Stage> stalledStage;  // empty string on the wire when none
+    float cameraGainDb = kUnknownFloat;
+    float cameraShutterMs = kUnknownFloat;
+    float cameraTemperatureC = kUnknownFloat;
+};
+
+// The header of a received sample, in our units.
+struct SampleHeader {
+    int64_t stampRealtimeNs = 0;
+    std::string frameId;
+    uint32_t sensorId = 0;
+    uint64_t sequence = 0;
+    int64_t captureToPublishNs = 0;
+};
+
+struct ReceivedMap {
+    SampleHeader header;
+    int64_t sourceTimestampNs = 0;   // writer's CLOCK_REALTIME at dds_write (DDS sample info)
+    int64_t receiveRealtimeNs = 0;   // our CLOCK_REALTIME when the sample was taken
+    algo::TerrainGrid grid;          // observations layer is not on the wire (left empty)
+};
+
+struct ReceivedHealth {
+    SampleHeader header;
+    int64_t sourceTimestampNs = 0;
+    int64_t receiveRealtimeNs = 0;
+    HealthInfo health;
+};
+
+}  // namespace canopy::dds

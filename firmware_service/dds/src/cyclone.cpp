@@ -1,0 +1,116 @@
+// Cyclone DDS wrappers: entity creation, QoS and error mapping.
+#include "cyclone.h"
+
+#include <cmath>
+
+namespace canopy::dds::cyclone {
+
+namespace {
+
+// Every history in Canopy is KEEP_LAST 1: a planner wants the newest map,
+// never a backlog, and a slow reader must not hold the writer back.
+constexpr int32_t kHistoryDepth = 1;
+// The map deadline allows one late frame before the reader hears about it.
+constexpr double kDeadlineFramePeriods = 2.0;
+
+Result<dds_entity_t> checked(dds_entity_t entity, std::string_view what) {
+    if (entity < 0) {
+        return makeError(what, entity);
+    }
+    return entity;
+}
+
+}  // namespace
+
+Error makeError(std::string_view what, dds_return_t rc) {
+    return Error{"DDS: " + std::string(what) + " failed: " + dds_strretcode(rc) + " (" +
+                 std::to_string(rc) + ")"};
+}
+
+Participant::~Participant() { reset(); }
+
+Participant& Participant::operator=(Participant&& other) noexcept {
+    if (this != &other) {
+        reset();
+        handle_ = other.handle_;
+        other.handle_ = 0;
+    }
+    return *this;
+}
+
+void Participant::reset() {
+    if (handle_ > 0) {
+        dds_delete(handle_);  // nothing useful to do with an error at teardown
+    }
+    handle_ = 0;
+}
+
+dds_duration_t toDuration(double seconds) {
+    if (!std::isfinite(seconds)) {
+        return DDS_INFINITY;
+    }
+    return static_cast<dds_duration_t>(std::llround(seconds * 1e9));
+}
+
+QosPtr mapQos(double framePeriodS, double livelinessLeaseS, double maxBlockingS) {
+    QosPtr qos(dds_create_qos());
+    dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, toDuration(maxBlockingS));
+    dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, kHistoryDepth);
+    dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
+    dds_qset_deadline(qos.get(), toDuration(kDeadlineFramePeriods * framePeriodS));
+    dds_qset_liveliness(qos.get(), DDS_LIVELINESS_AUTOMATIC, toDuration(livelinessLeaseS));
+    return qos;
+}
+
+QosPtr healthQos(double maxBlockingS) {
+    QosPtr qos(dds_create_qos());
+    dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, toDuration(maxBlockingS));
+    dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, kHistoryDepth);
+    dds_qset_durability(qos.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
+    return qos;
+}
+
+std::string mapTopicName(const std::string& prefix) { return prefix + "/terrain_map"; }
+std::string healthTopicName(const std::string& prefix) { return prefix + "/health"; }
+
+Result<Participant> createParticipant(uint32_t domainId) {
+    const dds_entity_t handle = dds_create_participant(domainId, nullptr, nullptr);
+    if (handle < 0) {
+        return makeError("dds_create_participant(domain " + std::to_string(domainId) + ")", handle);
+    }
+    return Participant(handle);
+}
+
+Result<dds_entity_t> createTopic(dds_entity_t participant, const dds_topic_descriptor_t* descriptor,
+                                 const std::string& name) {
+    return checked(dds_create_topic(participant, descriptor, name.c_str(), nullptr, nullptr),
+                   "dds_create_topic(" + name + ")");
+}
+
+Result<dds_entity_t> createWriter(dds_entity_t participant, dds_entity_t topic, const dds_qos_t* qos,
+                                  const dds_listener_t* listener) {
+    return checked(dds_create_writer(participant, topic, qos, listener), "dds_create_writer");
+}
+
+Result<dds_entity_t> createReader(dds_entity_t participant, dds_entity_t topic, const dds_qos_t* qos,
+                                  const dds_listener_t* listener) {
+    return checked(dds_create_reader(participant, topic, qos, listener), "dds_create_reader");
+}
+
+Result<dds_entity_t> createWaitset(dds_entity_t participant) {
+    return checked(dds_create_waitset(participant), "dds_create_waitset");
+}
+
+Status attachReadCondition(dds_entity_t waitset, dds_entity_t reader) {
+    const dds_entity_t condition = dds_create_readcondition(reader, DDS_ANY_STATE);
+    if (condition < 0) {
+        return makeError("dds_create_readcondition", condition);
+    }
+    const dds_return_t rc = dds_waitset_attach(waitset, condition, reader);
+    if (rc < 0) {
+        return makeError("dds_waitset_attach", rc);
+    }
+    return Status::success();
+}
+
+}  // namespace canopy::dds::cyclone

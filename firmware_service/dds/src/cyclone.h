@@ -1,0 +1,71 @@
+// The one place Cyclone DDS calls are wrapped (private to canopy_dds).
+// Every entity-creating dds_* call goes through a function here that maps a
+// negative return code to canopy::Error with context (dds_strretcode).
+#pragma once
+
+#include <dds/dds.h>
+
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include "canopy/common/result.h"
+#include "canopy.h"  // idlc output of dds_idl/canopy.idl
+
+namespace canopy::dds::cyclone {
+
+Error makeError(std::string_view what, dds_return_t rc);
+
+// Owns a participant; dds_delete removes every child entity with it and
+// waits for listener callbacks in progress to return.
+class Participant {
+public:
+    Participant() = default;
+    explicit Participant(dds_entity_t handle) : handle_(handle) {}
+    ~Participant();
+    Participant(Participant&& other) noexcept : handle_(other.handle_) { other.handle_ = 0; }
+    Participant& operator=(Participant&& other) noexcept;
+    Participant(const Participant&) = delete;
+    Participant& operator=(const Participant&) = delete;
+
+    dds_entity_t get() const { return handle_; }
+    void reset();
+
+private:
+    dds_entity_t handle_ = 0;
+};
+
+struct QosDeleter {
+    void operator()(dds_qos_t* qos) const { dds_delete_qos(qos); }
+};
+using QosPtr = std::unique_ptr<dds_qos_t, QosDeleter>;
+
+struct ListenerDeleter {
+    void operator()(dds_listener_t* listener) const { dds_delete_listener(listener); }
+};
+using ListenerPtr = std::unique_ptr<dds_listener_t, ListenerDeleter>;
+
+dds_duration_t toDuration(double seconds);
+
+// Map QoS, shared by writer and reader so they always match:
+// RELIABLE (max_blocking_time as given), KEEP_LAST 1, VOLATILE,
+// DEADLINE 2 frame periods, LIVELINESS AUTOMATIC with the given lease.
+QosPtr mapQos(double framePeriodS, double livelinessLeaseS, double maxBlockingS);
+// Health QoS: RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1 (late joiners get the last one).
+QosPtr healthQos(double maxBlockingS);
+
+std::string mapTopicName(const std::string& prefix);
+std::string healthTopicName(const std::string& prefix);
+
+Result<Participant> createParticipant(uint32_t domainId);
+Result<dds_entity_t> createTopic(dds_entity_t participant, const dds_topic_descriptor_t* descriptor,
+                                 const std::string& name);
+Result<dds_entity_t> createWriter(dds_entity_t participant, dds_entity_t topic, const dds_qos_t* qos,
+                                  const dds_listener_t* listener);
+Result<dds_entity_t> createReader(dds_entity_t participant, dds_entity_t topic, const dds_qos_t* qos,
+                                  const dds_listener_t* listener);
+Result<dds_entity_t> createWaitset(dds_entity_t participant);
+// Read condition on any sample state, attached to `waitset`.
+Status attachReadCondition(dds_entity_t waitset, dds_entity_t reader);
+
+}  // namespace canopy::dds::cyclone

@@ -1,0 +1,389 @@
+// canopy-view: the planner's view of a running canopyd. Subscribes to the
+// terrain_map and health topics, prints rates, latencies and sequence gaps
+// once per second and a one-line summary at the end, and optionally saves
+// what it received (map PNGs, received.csv, health.json).
+//
+// Usage: canopy-view [--domain N] [--prefix canopy] [--sensor-id N|any]
+//                    [--duration-s S] [--max-maps N] [--output DIR] [--quiet]
+// Exit: 0 at the end of the duration, at --max-maps or on SIGINT/SIGTERM;
+//       1 on a DDS or output error; 2 on bad arguments.
+#include <algorithm>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "canopy/common/clock.h"
+#include "canopy/dds/subscriber.h"
+#include "map_image.h"
+
+namespace {
+
+using namespace canopy;
+using namespace canopy::dds;
+
+constexpr int kExitDdsError = 1;
+constexpr int kExitUsage = 2;
+constexpr int64_t kWaitSliceNs = 100 * kNsPerMs;  // bounds the reaction to signals
+constexpr int64_t kReportPeriodNs = kNsPerS;
+constexpr int kPngCompression = 1;                // fast: a map a frame must keep up
+constexpr double kNsPerMsD = 1e6;
+
+// Set by the signal handler, read by the main loop (the only global: a
+// signal handler cannot reach anything else).
+volatile std::sig_atomic_t gStopRequested = 0;
+
+void onSignal(int /*signal*/) { gStopRequested = 1; }
+
+struct ViewOptions {
+    uint32_t domainId = 0;
+    std::string prefix = "canopy";
+    std::optional<uint32_t> sensorId;
+    double durationS = std::numeric_limits<double>::infinity();
+    uint64_t maxMaps = 0;  // 0: no limit
+    std::string outputDir;
+    bool quiet = false;
+};
+
+void printUsage() {
+    std::fprintf(stderr,
+                 "usage: canopy-view [--domain N] [--prefix canopy] [--sensor-id N|any] [--duration-s S]\n"
+                 "                   [--max-maps N] [--output DIR] [--quiet]\n"
+                 "Set CYCLONEDDS_URI (e.g. file://.../deploy/cyclonedds-loopback.xml) to pick the network.\n");
+}
+
+bool parseUnsigned(const char* text, uint64_t& out) {
+    char* end = nullptr;
+    errno = 0;
+    const unsigned long long value = std::strtoull(text, &end, 10);
+    if (errno != 0 || end == text || *end != '\0' || text[0] == '-') {
+        return false;
+    }
+    out = value;
+    return true;
+}
+
+// Applies one "--flag value" pair; false if the flag or value is bad.
+bool applyOption(const std::string& flag, const char* value, ViewOptions& options) {
+    uint64_t number = 0;
+    if (flag == "--domain" && parseUnsigned(value, number) && number <= std::numeric_limits<uint32_t>::max()) {
+        options.domainId = static_cast<uint32_t>(number);
+    } else if (flag == "--prefix" && value[0] != '\0') {
+        options.prefix = value;
+    } else if (flag == "--sensor-id" && std::string(value) == "any") {
+        options.sensorId.reset();
+    } else if (flag == "--sensor-id" && parseUnsigned(value, number) &&
+               number <= std::numeric_limits<uint32_t>::max()) {
+        options.sensorId = static_cast<uint32_t>(number);
+    } else if (flag == "--duration-s") {
+        char* end = nullptr;
+        options.durationS = std::strtod(value, &end);
+        return end != value && *end == '\0' && options.durationS > 0.0;
+    } else if (flag == "--max-maps" && parseUnsigned(value, number)) {
+        options.maxMaps = number;
+    } else if (flag == "--output" && value[0] != '\0') {
+        options.outputDir = value;
+    } else {
+        return false;
+    }
+    return true;
+}
+
+std::optional<ViewOptions> parseArgs(int argc, char** argv) {
+    ViewOptions options;
+    for (int i = 1; i < argc; ++i) {
+        const std::string flag = argv[i];
+        if (flag == "--quiet") {
+            options.quiet = true;
+            continue;
+        }
+        if (i + 1 >= argc || !applyOption(flag, argv[i + 1], options)) {
+            std::fprintf(stderr, "canopy-view: bad or incomplete option '%s'\n", flag.c_str());
+            return std::nullopt;
+        }
+        ++i;
+    }
+    return options;
+}
+
+std::string jsonNumber(float value) {
+    if (!std::isfinite(value)) {
+        return "null";  // NaN: unknown
+    }
+    char text[32];
+    std::snprintf(text, sizeof(text), "%.6g", static_cast<double>(value));
+    return text;
+}
+
+void writeHealthJson(std::ostream& out, const ReceivedHealth& received) {
+    const HealthInfo& h = received.health;
+    out << "{\n  \"sensor_id\": " << received.header.sensorId << ",\n  \"sequence\": " << received.header.sequence
+        << ",\n  \"stamp_ns\": " << received.header.stampRealtimeNs << ",\n  \"receive_ns\": "
+        << received.receiveRealtimeNs << ",\n  \"frame_id\": \"" << received.header.frameId
+        << "\",\n  \"fps\": " << jsonNumber(h.fps) << ",\n  \"frames_captured\": " << h.framesCaptured
+        << ",\n  \"frames_processed\": " << h.framesProcessed << ",\n  \"frames_published\": " << h.framesPublished
+        << ",\n  \"drops_ring_full\": " << h.dropsRingFull << ",\n  \"source_faults\": " << h.sourceFaults
+        << ",\n  \"deadline_misses\": " << h.deadlineMisses << ",\n  \"stages\": {";
+    for (size_t i = 0; i < h.stages.size(); ++i) {
+        out << (i == 0 ? "\n" : ",\n") << "    \"" << kStageNames[i] << "\": {\"p50_us\": " << h.stages[i].p50Us
+            << ", \"p99_us\": " << h.stages[i].p99Us << ", \"max_us\": " << h.stages[i].maxUs << "}";
+    }
+    out << "\n  },\n  \"source_state\": \"" << toString(h.sourceState) << "\",\n  \"stalled_stage\": \""
+        << (h.stalledStage ? toString(*h.stalledStage) : "") << "\",\n  \"camera_gain_db\": "
+        << jsonNumber(h.cameraGainDb) << ",\n  \"camera_shutter_ms\": " << jsonNumber(h.cameraShutterMs)
+        << ",\n  \"camera_temperature_c\": " << jsonNumber(h.cameraTemperatureC) << "\n}\n";
+}
+
+// Saves what arrives under --output: maps/NNNNNN.png (receive order),
+// received.csv (one line per map) and health.json (the newest health).
+class Recorder {
+public:
+    bool open(const std::string& dir) {
+        dir_ = dir;
+        std::error_code error;
+        std::filesystem::create_directories(dir_ / "maps", error);
+        csv_.open(dir_ / "received.csv");
+        if (error || !csv_) {
+            std::fprintf(stderr, "canopy-view: cannot write to %s\n", dir.c_str());
+            return false;
+        }
+        csv_ << "index,sensor_id,sequence,stamp_ns,receive_ns,capture_to_receive_us,capture_to_publish_us,"
+                "publish_to_receive_us,width,height\n";
+        return true;
+    }
+
+    bool writeMap(uint64_t index, const ReceivedMap& map) {
+        char name[32];
+        std::snprintf(name, sizeof(name), "%06llu.png", static_cast<unsigned long long>(index));
+        const bool saved = cv::imwrite((dir_ / "maps" / name).string(), renderMap(map.grid),
+                                       {cv::IMWRITE_PNG_COMPRESSION, kPngCompression});
+        csv_ << index << ',' << map.header.sensorId << ',' << map.header.sequence << ','
+             << map.header.stampRealtimeNs << ',' << map.receiveRealtimeNs << ','
+             << (map.receiveRealtimeNs - map.header.stampRealtimeNs) / kNsPerUs << ','
+             << map.header.captureToPublishNs / kNsPerUs << ','
+             << (map.receiveRealtimeNs - map.sourceTimestampNs) / kNsPerUs << ',' << map.grid.widthCells << ','
+             << map.grid.heightCells << '\n';
+        csv_.flush();
+        return saved && csv_.good();
+    }
+
+    bool writeHealth(const ReceivedHealth& health) {
+        const auto tmp = dir_ / "health.json.tmp";
+        {
+            std::ofstream out(tmp);
+            writeHealthJson(out, health);
+            if (!out) {
+                return false;
+            }
+        }
+        std::error_code error;
+        std::filesystem::rename(tmp, dir_ / "health.json", error);
+        return !error;
+    }
+
+private:
+    std::filesystem::path dir_;
+    std::ofstream csv_;
+};
+
+// Latencies of one report period, milliseconds.
+struct LatencyWindow {
+    std::vector<double> captureToReceive;
+    std::vector<double> captureToPublish;
+    std::vector<double> publishToReceive;
+
+    void clear() {
+        captureToReceive.clear();
+        captureToPublish.clear();
+        publishToReceive.clear();
+    }
+};
+
+double median(std::vector<double>& values) {
+    if (values.empty()) {
+        return std::nan("");
+    }
+    std::nth_element(values.begin(), values.begin() + static_cast<long>(values.size() / 2), values.end());
+    return values[values.size() / 2];
+}
+
+double maxOf(const std::vector<double>& values) {
+    return values.empty() ? std::nan("") : *std::max_element(values.begin(), values.end());
+}
+
+class Viewer {
+public:
+    Viewer(const ViewOptions& options, Subscriber& sub) : options_(options), sub_(sub) {}
+
+    int run();
+
+private:
+    bool drain();
+    void onMap(const ReceivedMap& map);
+    void report(int64_t nowNs);
+    void printSummary() const;
+    bool finished(int64_t nowNs) const;
+
+    const ViewOptions& options_;
+    Subscriber& sub_;
+    Recorder recorder_;
+    bool recording_ = false;
+    bool outputFailed_ = false;
+    ReceivedMap map_;
+    ReceivedHealth health_;
+    std::map<uint32_t, uint64_t> lastSequence_;  // per sensor
+    uint64_t maps_ = 0;
+    uint64_t healthCount_ = 0;
+    uint64_t gaps_ = 0;        // missing sequence numbers
+    uint64_t outOfOrder_ = 0;  // sequence not above the previous one
+    uint64_t windowMaps_ = 0;
+    uint64_t windowHealth_ = 0;
+    LatencyWindow window_;
+    int64_t startNs_ = 0;
+    int64_t lastReportNs_ = 0;
+};
+
+void Viewer::onMap(const ReceivedMap& map) {
+    const auto [it, first] = lastSequence_.try_emplace(map.header.sensorId, map.header.sequence);
+    if (!first) {
+        const uint64_t previous = it->second;
+        if (map.header.sequence <= previous) {
+            ++outOfOrder_;
+        } else {
+            gaps_ += map.header.sequence - previous - 1;
+            it->second = map.header.sequence;
+        }
+    }
+    window_.captureToReceive.push_back(static_cast<double>(map.receiveRealtimeNs - map.header.stampRealtimeNs) /
+                                       kNsPerMsD);
+    window_.captureToPublish.push_back(static_cast<double>(map.header.captureToPublishNs) / kNsPerMsD);
+    window_.publishToReceive.push_back(static_cast<double>(map.receiveRealtimeNs - map.sourceTimestampNs) /
+                                       kNsPerMsD);
+    if (recording_ && !recorder_.writeMap(maps_, map)) {
+        outputFailed_ = true;
+    }
+    ++maps_;
+    ++windowMaps_;
+}
+
+// Takes everything available. False on a DDS error.
+bool Viewer::drain() {
+    while ((options_.maxMaps == 0 || maps_ < options_.maxMaps) && sub_.takeMap(map_)) {
+        onMap(map_);
+    }
+    while (sub_.takeHealth(health_)) {
+        ++healthCount_;
+        ++windowHealth_;
+        if (recording_ && !recorder_.writeHealth(health_)) {
+            outputFailed_ = true;
+        }
+    }
+    return !sub_.lastError().has_value();
+}
+
+void Viewer::report(int64_t nowNs) {
+    if (!options_.quiet) {
+        const SubscriberEvents events = sub_.events();
+        const double periodS = static_cast<double>(nowNs - lastReportNs_) / static_cast<double>(kNsPerS);
+        std::printf("canopy-view: t=%.1fs maps=%llu (%.1f/s) health=%llu | capture->receive p50 %.2f max %.2f ms"
+                    " | capture->publish p50 %.2f ms | publish->receive p50 %.3f max %.3f ms | gaps=%llu"
+                    " out_of_order=%llu deadline_missed=%llu writers=%d\n",
+                    static_cast<double>(nowNs - startNs_) / static_cast<double>(kNsPerS),
+                    static_cast<unsigned long long>(maps_), static_cast<double>(windowMaps_) / periodS,
+                    static_cast<unsigned long long>(healthCount_), median(window_.captureToReceive),
+                    maxOf(window_.captureToReceive), median(window_.captureToPublish),
+                    median(window_.publishToReceive), maxOf(window_.publishToReceive),
+                    static_cast<unsigned long long>(gaps_), static_cast<unsigned long long>(outOfOrder_),
+                    static_cast<unsigned long long>(events.deadlineMissed), events.aliveMapWriters);
+        std::fflush(stdout);
+    }
+    window_.clear();
+    windowMaps_ = 0;
+    windowHealth_ = 0;
+    lastReportNs_ = nowNs;
+}
+
+void Viewer::printSummary() const {
+    const SubscriberEvents events = sub_.events();
+    std::printf("canopy-view: maps=%llu health=%llu gaps=%llu out_of_order=%llu deadline_missed=%llu "
+                "liveliness_lost=%llu\n",
+                static_cast<unsigned long long>(maps_), static_cast<unsigned long long>(healthCount_),
+                static_cast<unsigned long long>(gaps_), static_cast<unsigned long long>(outOfOrder_),
+                static_cast<unsigned long long>(events.deadlineMissed),
+                static_cast<unsigned long long>(events.livelinessLost));
+    std::fflush(stdout);
+}
+
+bool Viewer::finished(int64_t nowNs) const {
+    const double elapsedS = static_cast<double>(nowNs - startNs_) / static_cast<double>(kNsPerS);
+    return gStopRequested != 0 || elapsedS >= options_.durationS ||
+           (options_.maxMaps != 0 && maps_ >= options_.maxMaps);
+}
+
+int Viewer::run() {
+    if (!options_.outputDir.empty()) {
+        recording_ = recorder_.open(options_.outputDir);
+        if (!recording_) {
+            return kExitDdsError;
+        }
+    }
+    startNs_ = lastReportNs_ = monotonicNs();
+    for (int64_t nowNs = startNs_; !finished(nowNs); nowNs = monotonicNs()) {
+        const double leftS = options_.durationS - static_cast<double>(nowNs - startNs_) / static_cast<double>(kNsPerS);
+        const auto sliceNs = static_cast<int64_t>(std::min(static_cast<double>(kWaitSliceNs), leftS * 1e9));
+        sub_.waitForData(std::max<int64_t>(sliceNs, 0));
+        if (!drain()) {
+            std::fprintf(stderr, "canopy-view: %s\n", sub_.lastError()->message.c_str());
+            printSummary();
+            return kExitDdsError;
+        }
+        if (monotonicNs() - lastReportNs_ >= kReportPeriodNs) {
+            report(monotonicNs());
+        }
+    }
+    printSummary();
+    if (outputFailed_) {
+        std::fprintf(stderr, "canopy-view: some outputs could not be written to %s\n", options_.outputDir.c_str());
+        return kExitDdsError;
+    }
+    return EXIT_SUCCESS;
+}
+
+void installSignalHandlers() {
+    struct sigaction action = {};
+    action.sa_handler = onSignal;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGINT, &action, nullptr);
+    sigaction(SIGTERM, &action, nullptr);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    const std::optional<ViewOptions> options = parseArgs(argc, argv);
+    if (!options) {
+        printUsage();
+        return kExitUsage;
+    }
+    installSignalHandlers();
+    SubscriberConfig config;
+    config.domainId = options->domainId;
+    config.topicPrefix = options->prefix;
+    config.sensorId = options->sensorId;
+    auto sub = Subscriber::create(config);
+    if (!sub) {
+        std::fprintf(stderr, "canopy-view: %s\n", sub.error().message.c_str());
+        return kExitDdsError;
+    }
+    Viewer viewer(*options, **sub);
+    return viewer.run();
+}

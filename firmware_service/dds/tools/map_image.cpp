@@ -1,0 +1,97 @@
+// Colour rendering of a TerrainGrid.
+#include "map_image.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "canopy/common/class_ids.h"
+
+namespace canopy::dds {
+
+namespace {
+
+const cv::Vec3b kUnknownBgr{128, 128, 128};
+const cv::Vec3b kWaterBgr{220, 120, 30};
+const cv::Vec3b kTrunkBgr{19, 69, 139};
+const cv::Scalar kGridLineBgr{50, 50, 50};
+const cv::Scalar kVehicleBgr{255, 255, 255};
+constexpr double kFreeGreen = 200.0;  // G channel at cost 0
+constexpr double kLethalRed = 255.0;  // R channel at cost 100
+constexpr double kMaxCost = 100.0;
+constexpr double kGridLineSpacingM = 1.0;
+constexpr int kVehicleHalfWidthPx = 8;
+constexpr int kVehicleLengthPx = 16;
+
+// Image pixel of a vehicle-frame point: rows grow towards -x, columns towards -y.
+cv::Point toPixel(const algo::TerrainGrid& grid, double xM, double yM) {
+    const double cellM = grid.cellM;
+    const double row = (xM - static_cast<double>(grid.originXM)) / cellM;
+    const double col = (yM - static_cast<double>(grid.originYM)) / cellM;
+    return {static_cast<int>(std::lround((grid.widthCells - col) * kMapImagePxPerCell)),
+            static_cast<int>(std::lround((grid.heightCells - row) * kMapImagePxPerCell))};
+}
+
+// One pixel per cell, flipped so forward is up and left is left, then scaled.
+cv::Mat drawCells(const algo::TerrainGrid& grid) {
+    cv::Mat cells(grid.heightCells, grid.widthCells, CV_8UC3);
+    for (int row = 0; row < grid.heightCells; ++row) {
+        auto* out = cells.ptr<cv::Vec3b>(grid.heightCells - 1 - row);
+        for (int col = 0; col < grid.widthCells; ++col) {
+            const auto i = static_cast<size_t>(row) * static_cast<size_t>(grid.widthCells) + static_cast<size_t>(col);
+            out[grid.widthCells - 1 - col] = cellColour(grid.classId[i], grid.cost[i]);
+        }
+    }
+    cv::Mat image;
+    cv::resize(cells, image, {}, kMapImagePxPerCell, kMapImagePxPerCell, cv::INTER_NEAREST);
+    return image;
+}
+
+void drawGridLines(const algo::TerrainGrid& grid, cv::Mat& image) {
+    const double cellM = grid.cellM;
+    const double xMinM = grid.originXM;
+    const double yMinM = grid.originYM;
+    const double xMaxM = xMinM + grid.heightCells * cellM;
+    const double yMaxM = yMinM + grid.widthCells * cellM;
+    for (double x = std::ceil(xMinM / kGridLineSpacingM) * kGridLineSpacingM; x <= xMaxM; x += kGridLineSpacingM) {
+        const int py = toPixel(grid, x, 0.0).y;
+        cv::line(image, {0, py}, {image.cols - 1, py}, kGridLineBgr);
+    }
+    for (double y = std::ceil(yMinM / kGridLineSpacingM) * kGridLineSpacingM; y <= yMaxM; y += kGridLineSpacingM) {
+        const int px = toPixel(grid, 0.0, y).x;
+        cv::line(image, {px, 0}, {px, image.rows - 1}, kGridLineBgr);
+    }
+}
+
+void drawVehicle(const algo::TerrainGrid& grid, cv::Mat& image) {
+    const cv::Point origin = toPixel(grid, 0.0, 0.0);
+    const std::vector<cv::Point> triangle = {{origin.x, origin.y - kVehicleLengthPx},
+                                             {origin.x - kVehicleHalfWidthPx, origin.y},
+                                             {origin.x + kVehicleHalfWidthPx, origin.y}};
+    cv::fillConvexPoly(image, triangle, kVehicleBgr);
+}
+
+}  // namespace
+
+cv::Vec3b cellColour(uint8_t classId, int8_t cost) {
+    if (classId == toByte(ClassId::kWater)) {
+        return kWaterBgr;
+    }
+    if (classId == toByte(ClassId::kTrunk)) {
+        return kTrunkBgr;
+    }
+    if (cost < 0) {
+        return kUnknownBgr;
+    }
+    const double t = std::min(static_cast<double>(cost), kMaxCost) / kMaxCost;
+    return {0, cv::saturate_cast<uchar>(kFreeGreen * (1.0 - t)), cv::saturate_cast<uchar>(kLethalRed * t)};
+}
+
+cv::Mat renderMap(const algo::TerrainGrid& grid) {
+    cv::Mat image = drawCells(grid);
+    drawGridLines(grid, image);
+    drawVehicle(grid, image);
+    return image;
+}
+
+}  // namespace canopy::dds

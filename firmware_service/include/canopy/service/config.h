@@ -1,0 +1,85 @@
+// canopyd's configuration: one TOML file, read with toml++.
+//
+// Every key, its unit and default is documented in docs/config.md. Unknown
+// keys, wrong types and out-of-range values are errors naming the file,
+// line and key; all errors of a file are reported at once.
+// Start-up / reload code only (allocates, not real-time).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include "canopy/algo/pipeline.h"
+#include "canopy/common/result.h"
+#include "canopy/drivers/replay_source.h"
+#include "canopy/service/thread_table.h"
+
+namespace canopy::service {
+
+enum class SourceKind { kReplay };
+
+struct DdsSettings {
+    uint32_t domainId = 0;
+    std::string topicPrefix = "canopy";
+    std::string frameId = "base_link";
+};
+
+// Test-only switches (integration tests of the supervision).
+struct TestSwitches {
+    int64_t stallFrame = -1;  // perception busy-waits at this frame number (-1: never)
+    int64_t stallMs = 0;      // for this long
+};
+
+struct ServiceConfig {
+    // [service]
+    uint32_t sensorId = 0;
+    std::string stateDir;          // "" = $STATE_DIRECTORY, else /var/lib/canopy
+    double frameRateHz = 15.0;     // deadline period = 1 / frameRateHz
+    int poolFrames = 4;            // stereo frame slots
+    int poolResults = 3;           // output map slots
+    bool lockMemory = true;        // mlockall + pre-fault when permitted
+    int statusIntervalMs = 1000;   // STATUS= and health cadence
+    int captureTimeoutMs = 500;    // source read timeout
+    int maxMissEvents = 1024;      // miss events kept for the report (ring)
+    double runDurationS = 0.0;     // > 0: drain and exit after this long (demo, tests)
+
+    // [camera]
+    int imageWidthPx = 640;
+    int imageHeightPx = 480;
+
+    // [source]
+    SourceKind sourceKind = SourceKind::kReplay;
+    drivers::ReplayConfig replay;  // [source.replay]
+    bool exitAtEnd = false;        // [source.replay] exit_at_end
+
+    // [perception]
+    std::string calibrationFile;   // OpenCV YAML; "" = input already rectified
+    algo::PipelineConfig pipeline; // camera model is filled from the source
+
+    // [dds]
+    DdsSettings dds;
+
+    // [threads.<name>]
+    ThreadTable threads = defaultThreadTable();
+
+    // [test]
+    TestSwitches test;
+
+    std::filesystem::path sourceFile;  // where this config came from
+};
+
+// Parses and validates a config file.
+Result<ServiceConfig> loadConfig(const std::filesystem::path& file);
+// Parses a config from text; `name` is used in messages.
+Result<ServiceConfig> parseConfig(const std::string& text, const std::string& name);
+
+// Empty when `next` may replace `current` at run time (SIGHUP); otherwise
+// the names of the keys that need a restart.
+std::string keysNeedingRestart(const ServiceConfig& current, const ServiceConfig& next);
+
+// State directory after defaults: config, then $STATE_DIRECTORY, then /var/lib/canopy.
+std::filesystem::path resolveStateDir(const ServiceConfig& config);
+
+}  // namespace canopy::service

@@ -1,0 +1,369 @@
+// TOML config reader. Each [table] is read by a TableReader that knows its
+// keys; whatever it did not consume is reported as unknown, with its line.
+#include "canopy/service/config.h"
+
+#include <cstdlib>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+namespace canopy::service {
+namespace {
+
+class ErrorList {
+public:
+    explicit ErrorList(std::string file) : file_(std::move(file)) {}
+    void add(const toml::source_region& where, const std::string& key, const std::string& what) {
+        std::ostringstream os;
+        os << file_ << ':' << where.begin.line << ':' << where.begin.column << ": key '" << key
+           << "': " << what;
+        lines_.push_back(os.str());
+    }
+    void addPlain(const std::string& what) { lines_.push_back(file_ + ": " + what); }
+    bool empty() const { return lines_.empty(); }
+    std::string joined() const {
+        std::string out;
+        for (const auto& l : lines_) out += (out.empty() ? "" : "\n") + l;
+        return out;
+    }
+    const std::string& file() const { return file_; }
+
+private:
+    std::string file_;
+    std::vector<std::string> lines_;
+};
+
+class TableReader {
+public:
+    TableReader(const toml::table* table, std::string path, ErrorList& errors)
+        : table_(table), path_(std::move(path)), errors_(errors) {}
+
+    ~TableReader() { reportUnknown(); }
+    TableReader(const TableReader&) = delete;
+    TableReader& operator=(const TableReader&) = delete;
+
+    TableReader sub(const char* key) {
+        used_.insert(key);
+        const toml::node* n = table_ ? table_->get(key) : nullptr;
+        if (n && !n->is_table()) {
+            errors_.add(n->source(), qualified(key), "must be a table");
+            n = nullptr;
+        }
+        return TableReader(n ? n->as_table() : nullptr, qualified(key), errors_);
+    }
+
+    template <typename T>
+    void number(const char* key, T& out, T min, T max) {
+        const toml::node* n = find(key);
+        if (!n) return;
+        double v = 0.0;
+        if (n->is_integer()) {
+            v = static_cast<double>(n->as_integer()->get());
+        } else if (n->is_floating_point() && !std::is_integral_v<T>) {
+            v = n->as_floating_point()->get();
+        } else {
+            errors_.add(n->source(), qualified(key),
+                        std::is_integral_v<T> ? "must be an integer" : "must be a number");
+            return;
+        }
+        if (!(v >= static_cast<double>(min) && v <= static_cast<double>(max))) {
+            std::ostringstream os;
+            os << "value " << v << " out of range [" << min << ", " << max << "]";
+            errors_.add(n->source(), qualified(key), os.str());
+            return;
+        }
+        out = static_cast<T>(v);
+    }
+
+    void boolean(const char* key, bool& out) {
+        const toml::node* n = find(key);
+        if (!n) return;
+        if (!n->is_boolean()) {
+            errors_.add(n->source(), qualified(key), "must be true or false");
+            return;
+        }
+        out = n->as_boolean()->get();
+    }
+
+    void string(const char* key, std::string& out) {
+        const toml::node* n = find(key);
+        if (!n) return;
+        if (!n->is_string()) {
+            errors_.add(n->source(), qualified(key), "must be a string");
+            return;
+        }
+        out = n->as_string()->get();
+    }
+
+    template <typename E>
+    void choice(const char* key, E& out, std::initializer_list<std::pair<const char*, E>> options) {
+        const toml::node* n = find(key);
+        if (!n) return;
+        std::string names;
+        for (const auto& [name, value] : options) {
+            names += (names.empty() ? "" : ", ") + std::string("\"") + name + "\"";
+            if (n->is_string() && n->as_string()->get() == name) {
+                out = value;
+                return;
+            }
+        }
+        errors_.add(n->source(), qualified(key), "must be one of " + names);
+    }
+
+    ErrorList& errors() { return errors_; }
+    const toml::node* node(const char* key) const { return table_ ? table_->get(key) : nullptr; }
+    std::string qualified(const std::string& key) const {
+        return path_.empty() ? key : path_ + "." + key;
+    }
+
+private:
+    const toml::node* find(const char* key) {
+        used_.insert(key);
+        return table_ ? table_->get(key) : nullptr;
+    }
+
+    void reportUnknown() {
+        if (!table_) return;
+        for (auto&& [k, v] : *table_) {
+            if (!used_.count(std::string(k.str()))) {
+                errors_.add(k.source(), qualified(std::string(k.str())), "unknown key");
+            }
+        }
+    }
+
+    const toml::table* table_;
+    std::string path_;
+    ErrorList& errors_;
+    std::set<std::string> used_;
+};
+
+constexpr int kMaxPool = 64;
+constexpr int kMaxImageSidePx = 4096;
+constexpr int kMaxPriority = 99;
+constexpr int kMaxCpu = 1023;
+
+void readService(TableReader t, ServiceConfig& c) {
+    constexpr double kMaxRateHz = 240.0;
+    constexpr int kMaxIntervalMs = 60'000;
+    constexpr int kMaxEvents = 1'000'000;
+    constexpr double kMaxRunS = 1e7;
+    t.number<uint32_t>("sensor_id", c.sensorId, 0, UINT32_MAX);
+    t.string("state_dir", c.stateDir);
+    t.number("frame_rate_hz", c.frameRateHz, 0.1, kMaxRateHz);
+    t.number("pool_frames", c.poolFrames, 2, kMaxPool);
+    t.number("pool_results", c.poolResults, 2, kMaxPool);
+    t.boolean("lock_memory", c.lockMemory);
+    t.number("status_interval_ms", c.statusIntervalMs, 50, kMaxIntervalMs);
+    t.number("capture_timeout_ms", c.captureTimeoutMs, 10, kMaxIntervalMs);
+    t.number("max_miss_events", c.maxMissEvents, 1, kMaxEvents);
+    t.number("run_duration_s", c.runDurationS, 0.0, kMaxRunS);
+}
+
+void readSource(TableReader t, ServiceConfig& c) {
+    t.choice<SourceKind>("kind", c.sourceKind, {{"replay", SourceKind::kReplay}});
+    TableReader r = t.sub("replay");
+    std::string path;
+    r.string("path", path);
+    if (!path.empty()) c.replay.sequenceDir = path;
+    r.boolean("loop", c.replay.loop);
+    r.choice<drivers::ReplayPacing>("pace", c.replay.pacing,
+                                    {{"realtime", drivers::ReplayPacing::kRealTime},
+                                     {"fast", drivers::ReplayPacing::kAsFastAsConsumed}});
+    r.number("prefetch_frames", c.replay.prefetchFrames, 1, kMaxPool);
+    r.boolean("exit_at_end", c.exitAtEnd);
+}
+
+void readPerception(TableReader t, ServiceConfig& c) {
+    constexpr int kMaxDisparities = 256;
+    constexpr int kMaxBlockPx = 51;
+    constexpr int kMaxIterations = 100'000;
+    algo::PipelineConfig& p = c.pipeline;
+    t.string("calibration_file", c.calibrationFile);
+    TableReader d = t.sub("disparity");
+    d.choice<algo::DisparityAlgorithm>("algorithm", p.disparity.algorithm,
+                                       {{"bm", algo::DisparityAlgorithm::kBlockMatching},
+                                        {"sgbm", algo::DisparityAlgorithm::kSgbm},
+                                        {"sgbm3way", algo::DisparityAlgorithm::kSgbm3Way}});
+    d.number("num_disparities", p.disparity.numDisparities, 16, kMaxDisparities);
+    d.number("block_size_px", p.disparity.blockSizePx, 3, kMaxBlockPx);
+    d.number("texture_threshold", p.disparity.textureThreshold, 0, 10'000);
+    d.number("uniqueness_ratio_pct", p.disparity.uniquenessRatioPct, 0, 100);
+    d.number("lr_max_diff_px", p.disparity.lrMaxDiffPx, -1, 64);
+    d.number("speckle_window_px", p.disparity.speckleWindowPx, 0, 10'000);
+    d.number("speckle_range_px", p.disparity.speckleRangePx, 0, 64);
+    if (p.disparity.numDisparities % 16 != 0) {
+        if (const auto* n = d.node("num_disparities")) {
+            d.errors().add(n->source(), d.qualified("num_disparities"),
+                           "must be a multiple of 16");
+        }
+    }
+    if (p.disparity.blockSizePx % 2 == 0) {
+        if (const auto* n = d.node("block_size_px")) {
+            d.errors().add(n->source(), d.qualified("block_size_px"), "must be odd");
+        }
+    }
+    TableReader g = t.sub("ground");
+    g.number("max_height_above_ground_m", p.ground.maxHeightAboveGroundM, 0.0, 5.0);
+    g.number("max_slope_deviation", p.ground.maxSlopeDeviation, 0.0, 1.0);
+    g.number("ransac_iterations", p.ground.ransacIterations, 1, kMaxIterations);
+    g.number("ransac_inlier_px", p.ground.ransacInlierPx, 0.1, 50.0);
+    g.number<uint32_t>("ransac_seed", p.ground.ransacSeed, 0, UINT32_MAX);
+    g.number("min_ground_points", p.ground.minGroundPoints, 2, 10'000'000);
+    TableReader m = t.sub("grid");
+    m.number("x_min_m", p.grid.xMinM, -100.0, 100.0);
+    m.number("x_max_m", p.grid.xMaxM, -100.0, 100.0);
+    m.number("y_min_m", p.grid.yMinM, -100.0, 100.0);
+    m.number("y_max_m", p.grid.yMaxM, -100.0, 100.0);
+    m.number("cell_m", p.grid.cellM, 0.01, 10.0);
+    if (p.grid.xMaxM <= p.grid.xMinM || p.grid.yMaxM <= p.grid.yMinM) {
+        if (const auto* n = m.node("x_max_m") ? m.node("x_max_m") : m.node("y_max_m")) {
+            m.errors().add(n->source(), m.qualified("x_max_m"),
+                           "grid extent must have max > min on both axes");
+        } else {
+            m.errors().addPlain("perception.grid: extent must have max > min on both axes");
+        }
+    }
+}
+
+void readDds(TableReader t, ServiceConfig& c) {
+    constexpr uint32_t kMaxDomain = 232;  // DDS-RTPS port mapping limit
+    t.number<uint32_t>("domain_id", c.dds.domainId, 0, kMaxDomain);
+    t.string("topic_prefix", c.dds.topicPrefix);
+    t.string("frame_id", c.dds.frameId);
+    if (c.dds.topicPrefix.empty()) {
+        if (const auto* n = t.node("topic_prefix")) {
+            t.errors().add(n->source(), t.qualified("topic_prefix"), "must not be empty");
+        }
+    }
+}
+
+void readThreads(TableReader t, ServiceConfig& c) {
+    for (auto& spec : c.threads) {
+        TableReader s = t.sub(spec.name);
+        s.choice<SchedPolicy>("policy", spec.policy,
+                              {{"other", SchedPolicy::kOther},
+                               {"fifo", SchedPolicy::kFifo},
+                               {"rr", SchedPolicy::kRoundRobin}});
+        s.number("priority", spec.priority, 0, kMaxPriority);
+        s.number("cpu", spec.cpu, -1, kMaxCpu);
+        if (spec.policy == SchedPolicy::kOther) spec.priority = 0;
+        if (spec.policy != SchedPolicy::kOther && spec.priority < 1) {
+            const auto* n = s.node("priority") ? s.node("priority") : s.node("policy");
+            if (n) s.errors().add(n->source(), s.qualified("priority"), "must be 1-99 for fifo/rr");
+        }
+    }
+}
+
+void readTest(TableReader t, ServiceConfig& c) {
+    t.number<int64_t>("stall_frame", c.test.stallFrame, -1, INT64_MAX / 2);
+    t.number<int64_t>("stall_ms", c.test.stallMs, 0, 600'000);
+}
+
+void readCamera(TableReader t, ServiceConfig& c) {
+    t.number("image_width", c.imageWidthPx, 16, kMaxImageSidePx);
+    t.number("image_height", c.imageHeightPx, 16, kMaxImageSidePx);
+}
+
+}  // namespace
+
+Result<ServiceConfig> parseConfig(const std::string& text, const std::string& name) {
+    toml::table root;
+    try {
+        root = toml::parse(text, name);
+    } catch (const toml::parse_error& e) {
+        std::ostringstream os;
+        os << name << ':' << e.source().begin.line << ':' << e.source().begin.column
+           << ": TOML syntax error: " << e.description();
+        return Error{os.str()};
+    }
+    ServiceConfig c;
+    c.sourceFile = name;
+    ErrorList errors(name);
+    {
+        TableReader top(&root, "", errors);
+        readService(top.sub("service"), c);
+        readCamera(top.sub("camera"), c);
+        readSource(top.sub("source"), c);
+        readPerception(top.sub("perception"), c);
+        readDds(top.sub("dds"), c);
+        readThreads(top.sub("threads"), c);
+        readTest(top.sub("test"), c);
+    }
+    if (!errors.empty()) return Error{errors.joined()};
+    c.replay.expectedWidthPx = c.imageWidthPx;
+    c.replay.expectedHeightPx = c.imageHeightPx;
+    c.pipeline.camera.widthPx = c.imageWidthPx;
+    c.pipeline.camera.heightPx = c.imageHeightPx;
+    return c;
+}
+
+Result<ServiceConfig> loadConfig(const std::filesystem::path& file) {
+    std::ifstream in(file);
+    if (!in) return Error{file.string() + ": cannot open config file"};
+    std::stringstream ss;
+    ss << in.rdbuf();
+    auto config = parseConfig(ss.str(), file.string());
+    if (!config) return config;
+    // Relative paths in the config are relative to the config file's folder.
+    const auto base = file.parent_path();
+    if (config->replay.sequenceDir.is_relative()) {
+        config->replay.sequenceDir = base / config->replay.sequenceDir;
+    }
+    if (!config->calibrationFile.empty() &&
+        std::filesystem::path(config->calibrationFile).is_relative()) {
+        config->calibrationFile = (base / config->calibrationFile).string();
+    }
+    return config;
+}
+
+std::string keysNeedingRestart(const ServiceConfig& a, const ServiceConfig& b) {
+    std::string keys;
+    auto check = [&keys](bool differs, const char* key) {
+        if (differs) keys += (keys.empty() ? "" : ", ") + std::string(key);
+    };
+    check(a.sensorId != b.sensorId, "service.sensor_id");
+    check(a.poolFrames != b.poolFrames, "service.pool_frames");
+    check(a.poolResults != b.poolResults, "service.pool_results");
+    check(a.stateDir != b.stateDir, "service.state_dir");
+    check(a.imageWidthPx != b.imageWidthPx, "camera.image_width");
+    check(a.imageHeightPx != b.imageHeightPx, "camera.image_height");
+    check(a.sourceKind != b.sourceKind, "source.kind");
+    check(a.replay.sequenceDir != b.replay.sequenceDir, "source.replay.path");
+    check(a.replay.pacing != b.replay.pacing, "source.replay.pace");
+    check(a.replay.loop != b.replay.loop, "source.replay.loop");
+    check(a.replay.prefetchFrames != b.replay.prefetchFrames, "source.replay.prefetch_frames");
+    check(a.calibrationFile != b.calibrationFile, "perception.calibration_file");
+    check(a.pipeline.disparity.numDisparities != b.pipeline.disparity.numDisparities,
+          "perception.disparity.num_disparities");
+    const auto& ga = a.pipeline.grid;
+    const auto& gb = b.pipeline.grid;
+    check(ga.xMinM != gb.xMinM || ga.xMaxM != gb.xMaxM || ga.yMinM != gb.yMinM ||
+              ga.yMaxM != gb.yMaxM || ga.cellM != gb.cellM,
+          "perception.grid");
+    check(a.frameRateHz != b.frameRateHz, "service.frame_rate_hz");
+    check(a.lockMemory != b.lockMemory, "service.lock_memory");
+    check(a.exitAtEnd != b.exitAtEnd, "source.replay.exit_at_end");
+    check(a.dds.domainId != b.dds.domainId, "dds.domain_id");
+    check(a.dds.topicPrefix != b.dds.topicPrefix, "dds.topic_prefix");
+    check(a.dds.frameId != b.dds.frameId, "dds.frame_id");
+    for (int i = 0; i < kThreadCount; ++i) {
+        const auto& x = a.threads[static_cast<size_t>(i)];
+        const auto& y = b.threads[static_cast<size_t>(i)];
+        check(x.policy != y.policy || x.priority != y.priority || x.cpu != y.cpu,
+              x.name);
+    }
+    return keys;
+}
+
+std::filesystem::path resolveStateDir(const ServiceConfig& config) {
+    if (!config.stateDir.empty()) return config.stateDir;
+    if (const char* env = std::getenv("STATE_DIRECTORY"); env && *env) {
+        std::string first(env);
+        return first.substr(0, first.find(':'));  // systemd may pass several, ':'-separated
+    }
+    return "/var/lib/canopy";
+}
+
+}  // namespace canopy::service

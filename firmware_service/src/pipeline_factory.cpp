@@ -1,0 +1,95 @@
+#include "canopy/service/pipeline_factory.h"
+
+#include <opencv2/core/persistence.hpp>
+
+#include "canopy/drivers/replay_source.h"
+
+namespace canopy::service {
+
+namespace {
+Status readMat(const cv::FileStorage& fs, const std::filesystem::path& file, const char* key,
+               cv::Mat& out) {
+    const cv::FileNode n = fs[key];
+    if (n.empty()) return Error{file.string() + ": key '" + key + "' missing"};
+    try {
+        n >> out;
+    } catch (const cv::Exception& e) {
+        return Error{file.string() + ": key '" + key + "' is not a matrix: " + e.what()};
+    }
+    if (out.empty()) return Error{file.string() + ": key '" + key + "' is empty"};
+    out.convertTo(out, CV_64F);
+    return {};
+}
+}  // namespace
+
+Result<algo::StereoCalibration> loadStereoCalibration(const std::filesystem::path& file,
+                                                      int expectedWidthPx, int expectedHeightPx) {
+    cv::FileStorage fs;
+    try {
+        if (!fs.open(file.string(), cv::FileStorage::READ)) {
+            return Error{file.string() + ": cannot open calibration file"};
+        }
+    } catch (const cv::Exception& e) {
+        return Error{file.string() + ": not an OpenCV YAML/XML file: " + e.what()};
+    }
+    algo::StereoCalibration cal;
+    for (auto [key, mat] : {std::pair<const char*, cv::Mat*>{"K1", &cal.K1}, {"D1", &cal.D1},
+                            {"K2", &cal.K2}, {"D2", &cal.D2}, {"R", &cal.R}, {"T", &cal.T}}) {
+        if (Status s = readMat(fs, file, key, *mat); !s) return s.error();
+    }
+    if (cal.K1.size() != cv::Size(3, 3) || cal.K2.size() != cv::Size(3, 3)) {
+        return Error{file.string() + ": K1 and K2 must be 3x3"};
+    }
+    if (cal.R.size() != cv::Size(3, 3)) return Error{file.string() + ": R must be 3x3"};
+    if (cal.T.total() != 3) return Error{file.string() + ": T must have 3 elements"};
+    const cv::FileNode w = fs["image_width"];
+    const cv::FileNode h = fs["image_height"];
+    if (w.empty() || h.empty()) {
+        return Error{file.string() + ": keys 'image_width' and 'image_height' required"};
+    }
+    if (static_cast<int>(w) != expectedWidthPx || static_cast<int>(h) != expectedHeightPx) {
+        return Error{file.string() + ": calibrated for " + std::to_string(static_cast<int>(w)) +
+                     "x" + std::to_string(static_cast<int>(h)) + ", camera delivers " +
+                     std::to_string(expectedWidthPx) + "x" + std::to_string(expectedHeightPx)};
+    }
+    return cal;
+}
+
+Result<algo::PipelineConfig> makePipelineConfig(const ServiceConfig& config,
+                                                const drivers::SourceGeometry& g) {
+    algo::PipelineConfig p = config.pipeline;
+    p.camera.widthPx = g.widthPx;
+    p.camera.heightPx = g.heightPx;
+    p.camera.focalPx = g.focalPx;
+    p.camera.cxPx = g.cxPx;
+    p.camera.cyPx = g.cyPx;
+    p.camera.baselineM = g.baselineM;
+    p.camera.mountHeightM = g.mountHeightM;
+    p.camera.mountPitchDeg = g.mountPitchDeg;
+    p.referenceIsLeft = g.referenceIsLeft;
+    if (!config.calibrationFile.empty()) {
+        auto cal = loadStereoCalibration(config.calibrationFile, g.widthPx, g.heightPx);
+        if (!cal) return cal.error();
+        p.calibration = cal.value();
+    } else if (!g.rectified) {
+        p.calibration = {g.K1, g.D1, g.K2, g.D2, g.R, g.T};
+    }
+    return p;
+}
+
+Result<std::unique_ptr<drivers::FrameSource>> makeSource(const ServiceConfig& config) {
+    switch (config.sourceKind) {
+        case SourceKind::kReplay: {
+            if (config.replay.sequenceDir.empty()) {
+                return Error{config.sourceFile.string() +
+                             ": key 'source.replay.path': required when source.kind = \"replay\""};
+            }
+            auto replay = drivers::ReplaySource::create(config.replay);
+            if (!replay) return replay.error();
+            return std::unique_ptr<drivers::FrameSource>(std::move(replay.value()));
+        }
+    }
+    return Error{"unknown source kind"};
+}
+
+}  // namespace canopy::service

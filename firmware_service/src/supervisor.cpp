@@ -1,0 +1,323 @@
+// The supervisor loop: see supervisor.h.
+#include "canopy/service/supervisor.h"
+
+#include <malloc.h>
+#include <poll.h>
+#include <pthread.h>
+#include <signal.h>
+#include <sys/mman.h>
+#include <sys/signalfd.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
+#include "canopy/common/clock.h"
+#include "canopy/common/log.h"
+#include "canopy/service/alloc_probe.h"
+#include "canopy/service/dds_sink.h"
+#include "canopy/service/deadline_report.h"
+#include "canopy/service/engine.h"
+#include "canopy/service/pipeline_factory.h"
+#include "canopy/service/systemd_notifier.h"
+
+namespace canopy::service {
+namespace {
+
+constexpr const char* kLog = "canopyd";
+
+void logError(const std::string& m) { logMessage(LogLevel::kError, kLog, m); }
+void logWarning(const std::string& m) { logMessage(LogLevel::kWarning, kLog, m); }
+void logInfo(const std::string& m) { logMessage(LogLevel::kInfo, kLog, m); }
+
+// mlockall + keep glibc from returning memory (which would re-fault later).
+void lockMemory(bool wanted) {
+    if (!wanted) return;
+    mallopt(M_TRIM_THRESHOLD, -1);
+    mallopt(M_MMAP_MAX, 0);
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+        logWarning(std::string("mlockall failed (") + std::strerror(errno) +
+                   "); running with pageable memory. Grant LimitMEMLOCK=infinity.");
+    }
+}
+
+EngineConfig engineConfigFrom(const ServiceConfig& c) {
+    EngineConfig e;
+    e.poolFrames = c.poolFrames;
+    e.poolResults = c.poolResults;
+    e.framePeriodNs = static_cast<int64_t>(static_cast<double>(kNsPerS) / c.frameRateHz);
+    e.readTimeoutNs = static_cast<int64_t>(c.captureTimeoutMs) * kNsPerMs;
+    e.waitForSlots = c.replay.pacing == drivers::ReplayPacing::kAsFastAsConsumed;
+    e.exitAtEnd = c.exitAtEnd;
+    e.maxMissEvents = c.maxMissEvents;
+    e.threads = c.threads;
+    e.testStallFrame = c.test.stallFrame;
+    e.testStallNs = c.test.stallMs * kNsPerMs;
+    return e;
+}
+
+class Supervisor {
+public:
+    Supervisor(const DaemonOptions& options, ServiceConfig config)
+        : options_(options), config_(std::move(config)),
+          notifier_(SystemdNotifier::fromEnvironment()) {}
+
+    int run();
+
+private:
+    Status startUp();
+    bool openSignals();
+    void handleSignal(int signo);
+    void reload();
+    void checkProgress(int64_t nowNs);
+    void publishStatus(int64_t nowNs);
+    void writeReport(const char* reason);
+    std::string statusLine(const HealthSnapshot& snap) const;
+
+    DaemonOptions options_;
+    ServiceConfig config_;
+    SystemdNotifier notifier_;
+    std::unique_ptr<Engine> engine_;
+    ReportContext report_;
+    int signalFd_ = -1;
+    bool stopRequested_ = false;
+
+    int64_t checkIntervalNs_ = 0;
+    int64_t nextCheckNs_ = 0;
+    int64_t nextStatusNs_ = 0;
+    int64_t deadlineNs_ = 0;  // run_duration_s end, 0 = none
+    std::array<uint64_t, kThreadCount> lastBeats_{};
+    std::string stalled_;     // thread names without progress in the last interval
+    uint64_t healthSequence_ = 0;
+    uint64_t lastPublished_ = 0;
+    int64_t lastStatusNs_ = 0;
+};
+
+bool Supervisor::openSignals() {
+    sigset_t set;
+    sigemptyset(&set);
+    for (int s : {SIGTERM, SIGINT, SIGHUP, SIGUSR1}) sigaddset(&set, s);
+    // Blocked before any thread starts, so every thread inherits the mask and
+    // only this signalfd sees them.
+    if (pthread_sigmask(SIG_BLOCK, &set, nullptr) != 0) return false;
+    signalFd_ = signalfd(-1, &set, SFD_CLOEXEC | SFD_NONBLOCK);
+    return signalFd_ >= 0;
+}
+
+Status Supervisor::startUp() {
+    lockMemory(config_.lockMemory);
+    if (options_.countAllocations) {
+        report_.allocationCounting = startAllocationCounting();
+        if (!report_.allocationCounting) {
+            logWarning("--count-allocations: osrf memory_tools interposer not preloaded "
+                       "(LD_PRELOAD=libosrf_memory_tools_interpose.so); not counting");
+        }
+    }
+    auto source = makeSource(config_);
+    if (!source) return source.error();
+    auto pipelineConfig = makePipelineConfig(config_, source.value()->geometry());
+    if (!pipelineConfig) return pipelineConfig.error();
+    auto pipeline = algo::Pipeline::create(pipelineConfig.value());
+    if (!pipeline) return Error{"perception: " + pipeline.error().message};
+    auto sink = makeDdsSink(config_);
+    if (!sink) return Error{"dds: " + sink.error().message};
+    report_.sourceKind = source.value()->kind();
+    auto engine = Engine::create(engineConfigFrom(config_), std::move(source.value()),
+                                 std::move(pipeline.value()), std::move(sink.value()));
+    if (!engine) return engine.error();
+    engine_ = std::move(engine.value());
+    if (Status s = engine_->start(); !s) return s;
+    for (const auto& w : engine_->startWarnings()) logWarning(w);
+    if (std::string w = applyToCurrentThread(
+            config_.threads[static_cast<size_t>(ThreadRole::kSupervisor)]);
+        !w.empty()) {
+        logWarning(w);
+    }
+    return {};
+}
+
+void Supervisor::writeReport(const char* reason) {
+    if (!engine_) return;
+    report_.reason = reason;
+    ServiceConfig forDir = config_;
+    if (!options_.stateDirOverride.empty()) forDir.stateDir = options_.stateDirOverride;
+    auto path = writeDeadlineReport(resolveStateDir(forDir), *engine_, report_);
+    if (path) {
+        logInfo("deadline report written: " + path->string());
+    } else {
+        logError("deadline report: " + path.error().message);
+    }
+}
+
+void Supervisor::reload() {
+    notifier_.reloading();
+    auto next = loadConfig(options_.configFile);
+    std::string why;
+    if (!next) {
+        why = next.error().message;
+    } else if (std::string keys = keysNeedingRestart(config_, next.value()); !keys.empty()) {
+        why = "these keys changed and need a restart: " + keys;
+    } else if (auto pc = makePipelineConfig(next.value(), engine_->source().geometry()); !pc) {
+        why = pc.error().message;
+    } else if (auto p = algo::Pipeline::create(pc.value()); !p) {
+        why = "perception: " + p.error().message;
+    } else {
+        engine_->replacePipeline(std::move(p.value()));
+        engine_->setTestStall(next->test.stallFrame, next->test.stallMs * kNsPerMs);
+        config_ = std::move(next.value());
+        ++report_.reloadsApplied;
+        logInfo("reload: applied " + options_.configFile.string());
+        notifier_.ready();
+        return;
+    }
+    ++report_.reloadsRejected;
+    logError("reload rejected, keeping the running config: " + why);
+    notifier_.status("reload rejected: " + why.substr(0, why.find('\n')));
+    notifier_.ready();
+}
+
+void Supervisor::handleSignal(int signo) {
+    switch (signo) {
+        case SIGTERM:
+        case SIGINT: stopRequested_ = true; break;
+        case SIGHUP: reload(); break;
+        case SIGUSR1: writeReport("sigusr1"); break;
+        default: break;
+    }
+}
+
+// The watchdog ping means "every frame-path stage made progress since the
+// last ping": a heartbeat that did not move withholds the ping.
+void Supervisor::checkProgress(int64_t nowNs) {
+    const auto beats = engine_->heartbeats();
+    std::string stalled;
+    for (int t = 0; t < kThreadCount; ++t) {
+        if (static_cast<ThreadRole>(t) == ThreadRole::kSupervisor) continue;
+        if (beats[static_cast<size_t>(t)] == lastBeats_[static_cast<size_t>(t)]) {
+            stalled += (stalled.empty() ? "" : ",") +
+                       std::string(config_.threads[static_cast<size_t>(t)].name);
+        }
+    }
+    lastBeats_ = beats;
+    if (stalled.empty()) {
+        if (notifier_.watchdogPingIntervalNs() > 0) {
+            notifier_.watchdogPing();
+            ++report_.watchdogPings;
+        }
+        if (!stalled_.empty()) logInfo("progress resumed: " + stalled_);
+    } else {
+        ++report_.watchdogWithheld;
+        if (stalled != stalled_) {
+            logError("no progress in stage(s) " + stalled + ": watchdog ping withheld");
+        }
+        notifier_.status("STALLED stage=" + stalled + " (no progress for " +
+                         std::to_string(checkIntervalNs_ / kNsPerMs) + " ms)");
+    }
+    stalled_ = stalled;
+    nextCheckNs_ = nowNs + checkIntervalNs_;
+}
+
+std::string Supervisor::statusLine(const HealthSnapshot& s) const {
+    char line[256];
+    const auto& e2e = s.stages[static_cast<size_t>(MetricStage::kEndToEnd)];
+    std::snprintf(line, sizeof(line),
+                  "fps=%.1f e2e_p99=%.1fms misses=%llu drops=%llu faults=%llu source=%s%s%s", s.fps,
+                  static_cast<double>(e2e.p99Ns) / static_cast<double>(kNsPerMs),
+                  static_cast<unsigned long long>(s.deadlineMisses),
+                  static_cast<unsigned long long>(s.dropsNoFrameSlot + s.dropsNoMapSlot),
+                  static_cast<unsigned long long>(s.sourceFaults), s.sourceState.data(),
+                  stalled_.empty() ? "" : " STALLED stage=", stalled_.c_str());
+    return line;
+}
+
+void Supervisor::publishStatus(int64_t nowNs) {
+    HealthSnapshot snap;
+    engine_->fillSnapshot(snap);
+    snap.sequence = healthSequence_++;
+    snap.stampRealtimeNs = realtimeNs();
+    const double dtS = static_cast<double>(nowNs - lastStatusNs_) / static_cast<double>(kNsPerS);
+    snap.fps = dtS > 0 ? static_cast<double>(snap.framesPublished - lastPublished_) / dtS : 0.0;
+    lastPublished_ = snap.framesPublished;
+    lastStatusNs_ = nowNs;
+    std::strncpy(snap.stalledStage.data(), stalled_.c_str(), snap.stalledStage.size() - 1);
+    if (!engine_->submitHealth(snap)) logWarning("health: publish thread behind, sample dropped");
+    if (stalled_.empty()) notifier_.status(statusLine(snap));
+    engine_->collectRetired();
+    nextStatusNs_ = nowNs + static_cast<int64_t>(config_.statusIntervalMs) * kNsPerMs;
+}
+
+int Supervisor::run() {
+    report_.sensorId = config_.sensorId;
+    report_.configFile = options_.configFile.string();
+    report_.startRealtimeNs = realtimeNs();
+    report_.startMonoNs = monotonicNs();
+    report_.framePeriodNs = static_cast<int64_t>(static_cast<double>(kNsPerS) / config_.frameRateHz);
+    if (!openSignals()) {
+        logError(std::string("signalfd: ") + std::strerror(errno));
+        return 1;
+    }
+    if (Status s = startUp(); !s) {
+        logError("start-up failed: " + s.error().message);
+        notifier_.status("start-up failed: " + s.error().message.substr(0, 200));
+        return 1;
+    }
+    const int64_t statusNs = static_cast<int64_t>(config_.statusIntervalMs) * kNsPerMs;
+    checkIntervalNs_ = notifier_.watchdogPingIntervalNs() > 0 ? notifier_.watchdogPingIntervalNs()
+                                                               : statusNs;
+    const int64_t startNs = monotonicNs();
+    lastStatusNs_ = startNs;
+    nextCheckNs_ = startNs + checkIntervalNs_;
+    nextStatusNs_ = startNs + statusNs;
+    if (config_.runDurationS > 0) {
+        deadlineNs_ = startNs + static_cast<int64_t>(config_.runDurationS * kNsPerS);
+    }
+    lastBeats_ = engine_->heartbeats();
+    notifier_.ready();
+    logInfo("ready: source=" + report_.sourceKind + " sensor_id=" +
+            std::to_string(config_.sensorId) + " watchdog_ping_ms=" +
+            std::to_string(notifier_.watchdogPingIntervalNs() / kNsPerMs));
+    while (!stopRequested_) {
+        const int64_t now = monotonicNs();
+        if (now >= nextCheckNs_) checkProgress(now);
+        if (now >= nextStatusNs_) publishStatus(now);
+        if (engine_->finished()) break;
+        if (deadlineNs_ > 0 && now >= deadlineNs_) break;
+        int64_t wakeNs = std::min(nextCheckNs_, nextStatusNs_);
+        if (deadlineNs_ > 0) wakeNs = std::min(wakeNs, deadlineNs_);
+        constexpr int64_t kMaxPollNs = 100 * kNsPerMs;  // also notices engine_->finished()
+        const int timeoutMs = static_cast<int>(
+            std::clamp<int64_t>((wakeNs - now) / kNsPerMs, 0, kMaxPollNs / kNsPerMs));
+        pollfd pfd{signalFd_, POLLIN, 0};
+        if (poll(&pfd, 1, timeoutMs) > 0) {
+            signalfd_siginfo info{};
+            while (::read(signalFd_, &info, sizeof(info)) == sizeof(info)) {
+                handleSignal(static_cast<int>(info.ssi_signo));
+            }
+        }
+    }
+    notifier_.stopping();
+    notifier_.status("stopping: draining the pipeline");
+    logInfo("stopping: draining");
+    engine_->stopAndDrain();
+    publishStatus(monotonicNs());  // last counters into STATUS
+    writeReport("exit");
+    stopAllocationCounting();
+    close(signalFd_);
+    return 0;
+}
+
+}  // namespace
+
+int runDaemon(const DaemonOptions& options) {
+    auto config = loadConfig(options.configFile);
+    if (!config) {
+        logError("config rejected:\n" + config.error().message);
+        return 1;
+    }
+    Supervisor supervisor(options, std::move(config.value()));
+    return supervisor.run();
+}
+
+}  // namespace canopy::service

@@ -1,0 +1,47 @@
+#include "canopy/service/systemd_notifier.h"
+
+#include <systemd/sd-daemon.h>
+
+#include <cstdlib>
+#include <cstring>
+
+#include "canopy/common/clock.h"
+#include "canopy/common/log.h"
+
+namespace canopy::service {
+
+SystemdNotifier SystemdNotifier::fromEnvironment() {
+    SystemdNotifier n;
+    const char* socket = std::getenv("NOTIFY_SOCKET");
+    n.connected_ = socket && *socket;
+    uint64_t usec = 0;
+    // 0 = unset so the variables stay visible to a restarted child (none here).
+    if (sd_watchdog_enabled(0, &usec) > 0 && usec > 0) {
+        n.pingIntervalNs_ = static_cast<int64_t>(usec) * kNsPerUs / 2;
+    }
+    return n;
+}
+
+void SystemdNotifier::send(const std::string& message) const {
+    if (!connected_) return;
+    const int rc = sd_notify(0, message.c_str());
+    if (rc < 0) {
+        logMessage(LogLevel::kWarning, "systemd",
+                   "sd_notify(\"" + message + "\") failed: " + std::strerror(-rc));
+    }
+}
+
+void SystemdNotifier::ready() const { send("READY=1"); }
+void SystemdNotifier::reloading() const {
+    // systemd >= 253 also wants MONOTONIC_USEC; 252 ignores it, harmless.
+    send("RELOADING=1\nMONOTONIC_USEC=" + std::to_string(monotonicNs() / kNsPerUs));
+}
+void SystemdNotifier::stopping() const { send("STOPPING=1"); }
+void SystemdNotifier::status(const std::string& line) const { send("STATUS=" + line); }
+void SystemdNotifier::watchdogPing() const { send("WATCHDOG=1"); }
+void SystemdNotifier::watchdogTrigger() const { send("WATCHDOG=trigger"); }
+void SystemdNotifier::extendTimeout(int64_t extraNs) const {
+    send("EXTEND_TIMEOUT_USEC=" + std::to_string(extraNs / kNsPerUs));
+}
+
+}  // namespace canopy::service

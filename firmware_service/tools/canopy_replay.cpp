@@ -1,0 +1,181 @@
+// canopy-replay: the offline runner. The same pipeline code as canopyd, frame
+// by frame over a sequence, without DDS or pacing.
+//
+//   canopy-replay --input SEQ --output OUT [--config FILE] [--frames N]
+//
+// Writes OUT/labels/NNNNNN.png (8-bit class ids), OUT/disparity/NNNNNN.png
+// (16-bit KITTI: d*256, left image, 0 = none) and OUT/timing.csv (per-stage
+// milliseconds per frame). Accuracy is measured through this contract.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <opencv2/core/utility.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "canopy/common/clock.h"
+#include "canopy/drivers/sequence.h"
+#include "canopy/service/config.h"
+#include "canopy/service/pipeline_factory.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using canopy::drivers::SequenceStream;
+
+constexpr int kExitOk = 0;
+constexpr int kExitData = 1;
+constexpr int kExitUsage = 2;
+
+struct Options {
+    fs::path input;
+    fs::path output;
+    fs::path config;
+    int frames = -1;
+};
+
+int usage(const char* why) {
+    if (why) std::fprintf(stderr, "canopy-replay: %s\n", why);
+    std::fputs("usage: canopy-replay --input SEQ --output OUT [--config FILE] [--frames N]\n",
+               stderr);
+    return kExitUsage;
+}
+
+canopy::drivers::SourceGeometry geometryOf(const canopy::drivers::SequenceInfo& info) {
+    canopy::drivers::SourceGeometry g;
+    g.widthPx = info.imageWidthPx;
+    g.heightPx = info.imageHeightPx;
+    g.fps = info.fps;
+    g.focalPx = info.focalPx;
+    g.cxPx = info.cxPx;
+    g.cyPx = info.cyPx;
+    g.baselineM = info.baselineM;
+    g.mountHeightM = info.mountHeightM;
+    g.mountPitchDeg = info.mountPitchDeg;
+    g.referenceIsLeft = info.referenceIsLeft();
+    g.rectified = info.rectified;
+    g.K1 = info.K1;
+    g.D1 = info.D1;
+    g.K2 = info.K2;
+    g.D2 = info.D2;
+    g.R = info.R;
+    g.T = info.T;
+    return g;
+}
+
+int run(const Options& opt) {
+    auto info = canopy::drivers::readSequenceInfo(opt.input);
+    if (!info) {
+        std::fprintf(stderr, "canopy-replay: %s\n", info.error().message.c_str());
+        return kExitData;
+    }
+    canopy::service::ServiceConfig config;
+    if (!opt.config.empty()) {
+        auto loaded = canopy::service::loadConfig(opt.config);
+        if (!loaded) {
+            std::fprintf(stderr, "canopy-replay: %s\n", loaded.error().message.c_str());
+            return kExitData;
+        }
+        config = std::move(loaded.value());
+    }
+    auto pc = canopy::service::makePipelineConfig(config, geometryOf(info.value()));
+    if (!pc) {
+        std::fprintf(stderr, "canopy-replay: %s\n", pc.error().message.c_str());
+        return kExitData;
+    }
+    cv::setNumThreads(0);  // same single-threaded execution as the daemon's perception thread
+    auto pipeline = canopy::algo::Pipeline::create(pc.value());
+    if (!pipeline) {
+        std::fprintf(stderr, "canopy-replay: perception: %s\n", pipeline.error().message.c_str());
+        return kExitData;
+    }
+    std::error_code ec;
+    fs::create_directories(opt.output / "labels", ec);
+    fs::create_directories(opt.output / "disparity", ec);
+    if (ec) {
+        std::fprintf(stderr, "canopy-replay: %s: %s\n", opt.output.c_str(), ec.message().c_str());
+        return kExitData;
+    }
+    std::ofstream timing(opt.output / "timing.csv");
+    timing << "frame";
+    for (int s = 0; s < canopy::algo::kStageCount; ++s) {
+        timing << ',' << canopy::algo::stageName(static_cast<canopy::algo::Stage>(s)) << "_ms";
+    }
+    timing << ",total_ms,ground_valid,camera_height_m,camera_pitch_deg,horizon_row\n";
+
+    canopy::algo::FrameResult result;
+    (*pipeline)->prepareResult(result);
+    const int w = info->imageWidthPx;
+    const int h = info->imageHeightPx;
+    const int frames = opt.frames >= 0 ? std::min(opt.frames, info->frameCount) : info->frameCount;
+    int faults = 0;
+    cv::Mat disparity16;
+    for (int f = 0; f < frames; ++f) {
+        auto left = canopy::drivers::readFrameImage(
+            canopy::drivers::framePath(opt.input, SequenceStream::kLeft, f), w, h, CV_8UC3);
+        auto right = canopy::drivers::readFrameImage(
+            canopy::drivers::framePath(opt.input, SequenceStream::kRight, f), w, h, CV_8UC3);
+        if (!left || !right) {
+            std::fprintf(stderr, "canopy-replay: frame %d skipped: %s\n", f,
+                         (!left ? left.error() : right.error()).message.c_str());
+            ++faults;
+            continue;
+        }
+        const int64_t t0 = canopy::monotonicNs();
+        const canopy::FrameStatus st = (*pipeline)->process(*left, *right, result);
+        const int64_t totalNs = canopy::monotonicNs() - t0;
+        if (st != canopy::FrameStatus::kOk) {
+            std::fprintf(stderr, "canopy-replay: frame %d: pipeline: %s\n", f,
+                         canopy::toString(st));
+            ++faults;
+            continue;
+        }
+        cv::imwrite((opt.output / canopy::drivers::framePath("", SequenceStream::kLabels, f))
+                        .string(),
+                    result.labels);
+        canopy::drivers::encodeDisparityPng(result.disparityPx, disparity16);
+        cv::imwrite((opt.output / canopy::drivers::framePath("", SequenceStream::kDisparity, f))
+                        .string(),
+                    disparity16);
+        timing << f;
+        for (int64_t ns : result.stageNs) timing << ',' << static_cast<double>(ns) * 1e-6;
+        timing << ',' << static_cast<double>(totalNs) * 1e-6 << ',' << (result.ground.valid ? 1 : 0)
+               << ',' << result.ground.cameraHeightM << ',' << result.ground.cameraPitchDeg << ','
+               << result.ground.horizonRow << '\n';
+    }
+    std::printf("canopy-replay: %d frames processed, %d skipped -> %s\n", frames - faults, faults,
+                opt.output.c_str());
+    return faults == frames && frames > 0 ? kExitData : kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    Options opt;
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        const bool hasValue = i + 1 < argc;
+        if (a == "--input" && hasValue) {
+            opt.input = argv[++i];
+        } else if (a == "--output" && hasValue) {
+            opt.output = argv[++i];
+        } else if (a == "--config" && hasValue) {
+            opt.config = argv[++i];
+        } else if (a == "--frames" && hasValue) {
+            try {
+                opt.frames = std::stoi(argv[++i]);
+            } catch (...) {
+                return usage("--frames needs a whole number");
+            }
+            if (opt.frames < 0) return usage("--frames must be >= 0");
+        } else if (a == "--help") {
+            usage(nullptr);
+            return kExitOk;
+        } else {
+            return usage(("unknown or incomplete argument '" + a + "'").c_str());
+        }
+    }
+    if (opt.input.empty() || opt.output.empty()) return usage("--input and --output are required");
+    return run(opt);
+}

@@ -1,0 +1,198 @@
+// V-disparity, ground fit, labels and map on analytic flat-ground scenes.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "canopy/algo/grid_mapper.h"
+#include "canopy/algo/ground_fit.h"
+#include "canopy/algo/ground_geometry.h"
+#include "canopy/algo/labeler.h"
+#include "canopy/algo/vdisparity.h"
+#include "canopy/common/class_ids.h"
+#include "synthetic_scene.h"
+
+namespace canopy::algo {
+namespace {
+
+constexpr int kNumDisparities = 64;
+constexpr double kTrueHeightM = 1.22;   // differs from the 1.3 m prior on purpose
+constexpr double kTruePitchDeg = -13.0; // differs from the -15 deg prior on purpose
+constexpr double kHeightToleranceM = 0.05;
+constexpr double kPitchToleranceDeg = 0.5;
+constexpr double kMinLabelAgreement = 0.95;
+constexpr double kMinDisparityPx = 3.0;  // 20 m at f*B = 60 px*m: the map range
+
+test::SceneSpec flatScene(bool withBox) {
+    test::SceneSpec scene;
+    scene.camera = test::scaledCamera(640, 480);
+    scene.trueHeightM = kTrueHeightM;
+    scene.truePitchDeg = kTruePitchDeg;
+    scene.hasBox = withBox;
+    return scene;
+}
+
+struct Histograms {
+    cv::Mat vdisp, udisp;
+};
+
+Histograms histogramsOf(const cv::Mat& disparity) {
+    Histograms h;
+    allocateHistograms(disparity.size(), kNumDisparities, h.vdisp, h.udisp);
+    computeUVDisparity(disparity, h.vdisp, h.udisp);
+    return h;
+}
+
+TEST(VDisparity, FlatPlaneConcentratesOnAnalyticLine) {
+    const test::SceneSpec scene = flatScene(false);
+    const cv::Mat disparity = test::analyticDisparity(scene);
+    const VDisparityLine line = GroundGeometry(scene.camera, kTrueHeightM, kTruePitchDeg * M_PI / 180.0).line();
+
+    const Histograms sut = histogramsOf(disparity);
+
+    int rowsChecked = 0;
+    for (int v = 0; v < disparity.rows; ++v) {
+        const double dAnalytic = (v - line.intercept) / line.slope;
+        const int bin = static_cast<int>(std::lround(dAnalytic));
+        if (bin < 1 || bin >= kNumDisparities || std::abs(dAnalytic - bin) > 0.45) continue;
+        EXPECT_EQ(sut.vdisp.at<int>(v, bin), disparity.cols) << "row " << v;
+        ++rowsChecked;
+    }
+    EXPECT_GT(rowsChecked, disparity.rows / 2);
+    EXPECT_EQ(cv::sum(sut.vdisp)[0], cv::sum(sut.udisp)[0]);
+}
+
+class GroundScene : public ::testing::Test {
+protected:
+    void SetUp() override {
+        scene_ = flatScene(true);
+        camera_ = scene_.camera;  // priors stay at 1.3 m / -15 deg
+        disparity_ = test::analyticDisparity(scene_);
+        truth_ = test::analyticLabels(scene_);
+        hist_ = histogramsOf(disparity_);
+    }
+
+    GroundEstimate fit() {
+        auto fitter = GroundFitter::create(GroundParams{}, camera_, kNumDisparities);
+        EXPECT_TRUE(fitter.ok());
+        return fitter->fit(hist_.vdisp);
+    }
+
+    // Fraction of truth pixels of a class that got that label, within the
+    // map range (d >= kMinDisparityPx) and, for obstacles, clearly above the
+    // ground tolerance (the bottom of the box is ground by definition).
+    double agreement(const cv::Mat& labels, ClassId truthClass) const {
+        const GroundGeometry truthGeometry(camera_, kTrueHeightM, kTruePitchDeg * M_PI / 180.0);
+        const double minObstacleHeightM = 2.0 * GroundParams{}.maxHeightAboveGroundM;
+        int agree = 0, total = 0;
+        for (int v = 0; v < labels.rows; ++v)
+            for (int u = 0; u < labels.cols; ++u) {
+                const double d = disparity_.at<float>(v, u);
+                if (truth_.at<uint8_t>(v, u) != toByte(truthClass) || d < kMinDisparityPx) continue;
+                if (truthClass == ClassId::kObstacle && truthGeometry.heightAboveGroundM(v, d) < minObstacleHeightM)
+                    continue;
+                ++total;
+                agree += labels.at<uint8_t>(v, u) == toByte(truthClass);
+            }
+        return total > 0 ? static_cast<double>(agree) / total : 0.0;
+    }
+
+    test::SceneSpec scene_;
+    CameraModel camera_;
+    cv::Mat disparity_, truth_;
+    Histograms hist_;
+};
+
+TEST_F(GroundScene, FitRecoversHeightAndPitch) {
+    const GroundEstimate sut = fit();
+
+    ASSERT_TRUE(sut.valid);
+    EXPECT_NEAR(sut.cameraHeightM, kTrueHeightM, kHeightToleranceM);
+    EXPECT_NEAR(sut.cameraPitchDeg, kTruePitchDeg, kPitchToleranceDeg);
+    EXPECT_GE(sut.inlierCount, GroundParams{}.minGroundPoints);
+}
+
+TEST_F(GroundScene, FitRejectsSlopeFarFromPrior) {
+    camera_.mountHeightM = 3.0;  // prior slope about 2.5x the scene's
+
+    const GroundEstimate sut = fit();
+
+    EXPECT_FALSE(sut.valid);
+}
+
+TEST_F(GroundScene, LabelsGroundAndObstacle) {
+    const GroundEstimate estimate = fit();
+    ASSERT_TRUE(estimate.valid);
+    const auto geometry = GroundGeometry::fromLine(camera_, {estimate.vdispSlope, estimate.vdispIntercept});
+    cv::Mat labels(disparity_.size(), CV_8UC1), confidence(disparity_.size(), CV_8UC1);
+
+    labelPixels(disparity_, geometry, GroundParams{}, labels, confidence);
+
+    EXPECT_GT(agreement(labels, ClassId::kGround), kMinLabelAgreement);
+    EXPECT_GT(agreement(labels, ClassId::kObstacle), kMinLabelAgreement);
+    EXPECT_EQ(cv::countNonZero(labels.row(0)), 0) << "sky row must stay unknown";
+}
+
+TEST_F(GroundScene, MapPutsObstacleInItsCellWithLethalCost) {
+    const GroundEstimate estimate = fit();
+    ASSERT_TRUE(estimate.valid);
+    const auto geometry = GroundGeometry::fromLine(camera_, {estimate.vdispSlope, estimate.vdispIntercept});
+    cv::Mat labels(disparity_.size(), CV_8UC1), confidence(disparity_.size(), CV_8UC1);
+    labelPixels(disparity_, geometry, GroundParams{}, labels, confidence);
+    const GridParams gridParams;
+    auto sut = GridMapper::create(gridParams);
+    ASSERT_TRUE(sut.ok());
+    TerrainGrid grid;
+    sut->prepare(grid);
+
+    sut->update(labels, confidence, disparity_, geometry, grid);
+
+    auto cellAt = [&](double xM, double yM) {
+        const int row = static_cast<int>(std::floor((xM - gridParams.xMinM) / gridParams.cellM));
+        const int col = static_cast<int>(std::floor((yM - gridParams.yMinM) / gridParams.cellM));
+        return static_cast<size_t>(row * grid.widthCells + col);
+    };
+    const test::BoxObstacle& box = scene_.box;
+    const double yMidM = (box.yMinM + box.yMaxM) / 2;
+    const size_t frontCell = cellAt(box.xNearM - gridParams.cellM / 2, yMidM);
+    const size_t behindFrontCell = cellAt(box.xNearM + gridParams.cellM / 2, yMidM);
+    const bool frontIsObstacle = grid.classId[frontCell] == toByte(ClassId::kObstacle) ||
+                                 grid.classId[behindFrontCell] == toByte(ClassId::kObstacle);
+    EXPECT_TRUE(frontIsObstacle);
+    EXPECT_EQ(std::max(grid.cost[frontCell], grid.cost[behindFrontCell]), kCostLethal);
+    // Every obstacle cell lies on the box footprint (one cell of slack).
+    int obstacleCells = 0;
+    for (int row = 0; row < grid.heightCells; ++row)
+        for (int col = 0; col < grid.widthCells; ++col) {
+            const size_t cell = static_cast<size_t>(row * grid.widthCells + col);
+            if (grid.classId[cell] != toByte(ClassId::kObstacle)) continue;
+            ++obstacleCells;
+            const double xM = gridParams.xMinM + (row + 0.5) * gridParams.cellM;
+            const double yM = gridParams.yMinM + (col + 0.5) * gridParams.cellM;
+            EXPECT_NEAR(xM, box.xNearM + box.depthM / 2, box.depthM / 2 + gridParams.cellM) << "row " << row;
+            EXPECT_NEAR(yM, yMidM, (box.yMaxM - box.yMinM) / 2 + gridParams.cellM) << "col " << col;
+            EXPECT_LE(grid.heightM[cell], box.heightM + 0.05);
+            EXPECT_EQ(grid.cost[cell], kCostLethal);
+        }
+    EXPECT_GT(obstacleCells, 0);
+    const size_t groundCell = cellAt(3.0, 1.5);
+    EXPECT_EQ(grid.classId[groundCell], toByte(ClassId::kGround));
+    EXPECT_EQ(grid.cost[groundCell], kCostFree);
+    const size_t shadowCell = cellAt(box.xNearM + 3.0, yMidM);  // hidden behind the box
+    EXPECT_EQ(grid.cost[shadowCell], kCostUnknown);
+    EXPECT_EQ(grid.observations[shadowCell], 0);
+}
+
+TEST(GroundGeometry, LineRoundTrip) {
+    const CameraModel camera;
+    const GroundGeometry sut(camera, kTrueHeightM, kTruePitchDeg * M_PI / 180.0);
+
+    const GroundGeometry back = GroundGeometry::fromLine(camera, sut.line());
+
+    EXPECT_NEAR(back.heightM(), kTrueHeightM, 1e-9);
+    EXPECT_NEAR(back.pitchRad(), sut.pitchRad(), 1e-9);
+    EXPECT_LT(back.horizonRow(), camera.cyPx) << "looking down puts the horizon above the centre";
+}
+
+}  // namespace
+}  // namespace canopy::algo

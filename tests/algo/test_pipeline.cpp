@@ -1,0 +1,203 @@
+// Pipeline end to end on a rendered scene: config validation, bad input,
+// accuracy, determinism, rectification, stall injection, stage names.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <string>
+
+#include "canopy/algo/pipeline.h"
+#include "canopy/common/class_ids.h"
+#include "canopy/common/clock.h"
+#include "synthetic_scene.h"
+
+namespace canopy::algo {
+namespace {
+
+constexpr int kWidthPx = 320;
+constexpr int kHeightPx = 240;
+constexpr int kNumDisparities = 32;   // f*B = 30 px*m at this size: reaches 1 m
+constexpr uint32_t kTextureSeed = 3;
+constexpr double kTrueHeightM = 1.25;
+constexpr double kTruePitchDeg = -14.0;
+constexpr double kHeightToleranceM = 0.1;  // real matching at quarter resolution
+constexpr double kPitchToleranceDeg = 1.0;
+
+test::SceneSpec scene() {
+    test::SceneSpec s;
+    s.camera = test::scaledCamera(kWidthPx, kHeightPx);
+    s.trueHeightM = kTrueHeightM;
+    s.truePitchDeg = kTruePitchDeg;
+    return s;
+}
+
+PipelineConfig config(DisparityAlgorithm algorithm = DisparityAlgorithm::kBlockMatching) {
+    PipelineConfig c;
+    c.camera = scene().camera;
+    c.disparity.algorithm = algorithm;
+    c.disparity.numDisparities = kNumDisparities;
+    return c;
+}
+
+struct StereoPair {
+    cv::Mat left, right;
+};
+
+const StereoPair& renderedPair() {
+    static const StereoPair pair = [] {
+        StereoPair p;
+        test::renderStereoPair(scene(), kTextureSeed, p.left, p.right);
+        return p;
+    }();
+    return pair;
+}
+
+std::unique_ptr<Pipeline> makePipeline(const PipelineConfig& c) {
+    auto created = Pipeline::create(c);
+    EXPECT_TRUE(created.ok()) << (created.ok() ? "" : created.error().message);
+    return created.ok() ? std::move(created.value()) : nullptr;
+}
+
+bool sameBytes(const cv::Mat& a, const cv::Mat& b) {
+    return a.size() == b.size() && a.type() == b.type() && a.isContinuous() && b.isContinuous() &&
+           std::memcmp(a.data, b.data, a.total() * a.elemSize()) == 0;
+}
+
+TEST(Pipeline, CreateRejectsBadConfigNamingTheParam) {
+    PipelineConfig badDisparity = config();
+    badDisparity.disparity.numDisparities = 40;
+    PipelineConfig badGround = config();
+    badGround.ground.ransacIterations = 0;
+    PipelineConfig badGrid = config();
+    badGrid.grid.cellM = 0.0;
+    const std::pair<PipelineConfig, const char*> cases[] = {
+        {badDisparity, "num_disparities"}, {badGround, "ransac_iterations"}, {badGrid, "cell_m"}};
+    for (const auto& [c, name] : cases) {
+        auto sut = Pipeline::create(c);
+
+        ASSERT_FALSE(sut.ok()) << name;
+        EXPECT_NE(sut.error().message.find(name), std::string::npos) << sut.error().message;
+    }
+}
+
+TEST(Pipeline, WrongInputSizeIsBadInput) {
+    auto sut = makePipeline(config());
+    ASSERT_TRUE(sut);
+    FrameResult result;
+    sut->prepareResult(result);
+    const cv::Mat small(kHeightPx / 2, kWidthPx / 2, CV_8UC3, cv::Scalar::all(0));
+
+    EXPECT_EQ(sut->process(small, small, result), FrameStatus::kBadInput);
+}
+
+TEST(Pipeline, ConfigReturnsTheConfig) {
+    auto sut = makePipeline(config(DisparityAlgorithm::kSgbm));
+    ASSERT_TRUE(sut);
+
+    EXPECT_EQ(sut->config().disparity.algorithm, DisparityAlgorithm::kSgbm);
+    EXPECT_EQ(sut->config().disparity.numDisparities, kNumDisparities);
+}
+
+class PipelineOnScene : public ::testing::TestWithParam<DisparityAlgorithm> {};
+
+TEST_P(PipelineOnScene, RecoversGroundAndMapsTheBox) {
+    auto sut = makePipeline(config(GetParam()));
+    ASSERT_TRUE(sut);
+    FrameResult result;
+    sut->prepareResult(result);
+
+    ASSERT_EQ(sut->process(renderedPair().left, renderedPair().right, result), FrameStatus::kOk);
+
+    ASSERT_TRUE(result.ground.valid);
+    EXPECT_NEAR(result.ground.cameraHeightM, kTrueHeightM, kHeightToleranceM);
+    EXPECT_NEAR(result.ground.cameraPitchDeg, kTruePitchDeg, kPitchToleranceDeg);
+    const test::BoxObstacle box = scene().box;
+    const GridParams& grid = sut->config().grid;
+    int boxObstacleCells = 0;
+    for (double xM = box.xNearM - 0.2; xM <= box.xNearM + box.depthM; xM += grid.cellM)
+        for (double yM = box.yMinM; yM <= box.yMaxM; yM += grid.cellM) {
+            const auto row = static_cast<int>(std::floor((xM - grid.xMinM) / grid.cellM));
+            const auto col = static_cast<int>(std::floor((yM - grid.yMinM) / grid.cellM));
+            const auto cell = static_cast<size_t>(row * result.grid.widthCells + col);
+            boxObstacleCells += result.grid.cost[cell] == 100;
+        }
+    EXPECT_GE(boxObstacleCells, 3);
+    const auto groundCell = static_cast<size_t>(30 * result.grid.widthCells + 115);  // x 3.0 m, y 1.5 m
+    EXPECT_EQ(result.grid.cost[groundCell], 0);
+    for (int s = 0; s < kStageCount; ++s) EXPECT_GE(result.stageNs[static_cast<size_t>(s)], 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Matchers, PipelineOnScene,
+                         ::testing::Values(DisparityAlgorithm::kBlockMatching, DisparityAlgorithm::kSgbm,
+                                           DisparityAlgorithm::kSgbm3Way));
+
+TEST(Pipeline, TwoRunsGiveIdenticalBytes) {
+    auto first = makePipeline(config());
+    auto second = makePipeline(config());
+    ASSERT_TRUE(first && second);
+    FrameResult a, b;
+    first->prepareResult(a);
+    second->prepareResult(b);
+
+    ASSERT_EQ(first->process(renderedPair().left, renderedPair().right, a), FrameStatus::kOk);
+    ASSERT_EQ(second->process(renderedPair().left, renderedPair().right, b), FrameStatus::kOk);
+    ASSERT_EQ(second->process(renderedPair().left, renderedPair().right, b), FrameStatus::kOk);
+
+    EXPECT_TRUE(sameBytes(a.labels, b.labels));
+    EXPECT_TRUE(sameBytes(a.confidence, b.confidence));
+    EXPECT_TRUE(sameBytes(a.disparityPx, b.disparityPx));
+    EXPECT_EQ(a.grid.classId, b.grid.classId);
+    EXPECT_EQ(a.grid.cost, b.grid.cost);
+    EXPECT_EQ(a.grid.heightM, b.grid.heightM);
+    EXPECT_EQ(a.ground.vdispSlope, b.ground.vdispSlope);
+}
+
+TEST(Pipeline, IdentityCalibrationMatchesPassthrough) {
+    PipelineConfig rectified = config();
+    const CameraModel& cam = rectified.camera;
+    const cv::Mat k = (cv::Mat_<double>(3, 3) << cam.focalPx, 0, cam.cxPx, 0, cam.focalPx, cam.cyPx, 0, 0, 1);
+    rectified.calibration = {k, cv::Mat::zeros(1, 5, CV_64F), k.clone(), cv::Mat::zeros(1, 5, CV_64F),
+                             cv::Mat::eye(3, 3, CV_64F), (cv::Mat_<double>(3, 1) << -cam.baselineM, 0, 0)};
+    auto passthrough = makePipeline(config());
+    auto sut = makePipeline(rectified);
+    ASSERT_TRUE(passthrough && sut);
+    FrameResult expected, actual;
+    passthrough->prepareResult(expected);
+    sut->prepareResult(actual);
+
+    ASSERT_EQ(passthrough->process(renderedPair().left, renderedPair().right, expected), FrameStatus::kOk);
+    ASSERT_EQ(sut->process(renderedPair().left, renderedPair().right, actual), FrameStatus::kOk);
+
+    const cv::Mat bothValid = (expected.disparityPx > 0.0f) & (actual.disparityPx > 0.0f);
+    cv::Mat diff;
+    cv::absdiff(expected.disparityPx, actual.disparityPx, diff);
+    const int agreeing = cv::countNonZero((diff <= 0.25f) & bothValid);
+    EXPECT_GT(agreeing, 0.95 * cv::countNonZero(bothValid));
+    EXPECT_GT(cv::countNonZero(bothValid), 0.95 * cv::countNonZero(expected.disparityPx > 0.0f));
+}
+
+TEST(Pipeline, TestStallBusyWaitsInTheGroundStage) {
+    constexpr int64_t kStallNs = 30 * kNsPerMs;
+    PipelineConfig stalled = config();
+    stalled.testStallNs = kStallNs;
+    auto sut = makePipeline(stalled);
+    ASSERT_TRUE(sut);
+    FrameResult result;
+    sut->prepareResult(result);
+
+    ASSERT_EQ(sut->process(renderedPair().left, renderedPair().right, result), FrameStatus::kOk);
+
+    EXPECT_GE(result.stageNs[static_cast<size_t>(Stage::kGround)], kStallNs);
+}
+
+TEST(Pipeline, StageNames) {
+    EXPECT_STREQ(stageName(Stage::kRectify), "rectify");
+    EXPECT_STREQ(stageName(Stage::kDisparity), "disparity");
+    EXPECT_STREQ(stageName(Stage::kVDisparity), "vdisparity");
+    EXPECT_STREQ(stageName(Stage::kGround), "ground");
+    EXPECT_STREQ(stageName(Stage::kLabels), "labels");
+    EXPECT_STREQ(stageName(Stage::kMap), "map");
+}
+
+}  // namespace
+}  // namespace canopy::algo

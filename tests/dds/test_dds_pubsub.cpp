@@ -1,0 +1,400 @@
+// Publisher/Subscriber over real Cyclone DDS on loopback, in one process.
+// Every test uses its own domain id: ctest may run them in parallel.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <thread>
+#include <vector>
+
+#include "canopy/dds/publisher.h"
+#include "canopy/dds/subscriber.h"
+#include "dds_test_util.h"
+
+namespace canopy::dds {
+namespace {
+
+using test::kDiscoveryTimeoutNs;
+using test::makeGrid;
+using test::receiveHealth;
+using test::receiveMap;
+using test::waitUntil;
+
+// Domain ids 150..169 belong to test_dds_pubsub (170..179: test_dds_view).
+constexpr uint32_t kDomainMapRoundTrip = 150;
+constexpr uint32_t kDomainHealthRoundTrip = 151;
+constexpr uint32_t kDomainLateJoiner = 152;
+constexpr uint32_t kDomainTwoSensors = 153;
+constexpr uint32_t kDomainDestroyed = 154;
+constexpr uint32_t kDomainSilent = 155;
+constexpr uint32_t kDomainNoTake = 156;
+constexpr uint32_t kDomainLatency = 157;
+constexpr uint32_t kDomainReject = 158;
+
+constexpr double kFramePeriodS = 1.0 / 15;
+constexpr int64_t kFramePeriodNs = kNsPerS / 15;
+constexpr uint32_t kSensorA = 11;
+constexpr uint32_t kSensorB = 22;
+
+DdsConfig publisherConfig(uint32_t domainId, uint32_t sensorId = kSensorA) {
+    DdsConfig config;
+    config.domainId = domainId;
+    config.sensorId = sensorId;
+    config.frameId = "base_link";
+    config.framePeriodS = kFramePeriodS;
+    return config;
+}
+
+SubscriberConfig subscriberConfig(uint32_t domainId, std::optional<uint32_t> sensorId = std::nullopt) {
+    SubscriberConfig config;
+    config.domainId = domainId;
+    config.sensorId = sensorId;
+    config.framePeriodS = kFramePeriodS;
+    return config;
+}
+
+std::unique_ptr<Publisher> makePublisher(const DdsConfig& config) {
+    auto created = Publisher::create(config);
+    EXPECT_TRUE(created.ok()) << (created.ok() ? "" : created.error().message);
+    return created.ok() ? std::move(created.value()) : nullptr;
+}
+
+std::unique_ptr<Subscriber> makeSubscriber(const SubscriberConfig& config) {
+    auto created = Subscriber::create(config);
+    EXPECT_TRUE(created.ok()) << (created.ok() ? "" : created.error().message);
+    return created.ok() ? std::move(created.value()) : nullptr;
+}
+
+bool mapsMatched(const Publisher& pub, const Subscriber& sub) {
+    return pub.stats().mapSubscribers >= 1 && sub.events().matchedMapWriters >= 1;
+}
+
+HealthInfo makeHealth(int salt) {
+    HealthInfo health;
+    health.fps = 14.5f + static_cast<float>(salt);
+    health.framesCaptured = 1000 + static_cast<uint64_t>(salt);
+    health.framesProcessed = 990 + static_cast<uint64_t>(salt);
+    health.framesPublished = 980 + static_cast<uint64_t>(salt);
+    health.dropsRingFull = 3;
+    health.sourceFaults = 2;
+    health.deadlineMisses = 1;
+    for (int i = 0; i < kStageCount; ++i) {
+        const auto base = static_cast<uint32_t>(100 * (i + 1) + salt);
+        health.stages[static_cast<size_t>(i)] = {base, base + 10, base + 20};
+    }
+    health.sourceState = SourceState::kRecovering;
+    health.stalledStage = Stage::kDisparity;
+    health.cameraGainDb = 6.5f;
+    health.cameraShutterMs = 8.25f;
+    return health;  // temperature stays NaN (unknown)
+}
+
+uint64_t percentile(std::vector<int64_t> values, double fraction) {
+    std::sort(values.begin(), values.end());
+    const auto index = static_cast<size_t>(fraction * static_cast<double>(values.size() - 1));
+    return static_cast<uint64_t>(values[index]);
+}
+
+TEST(DdsPubSub, MapRoundTripCarriesEveryField) {
+    // Arrange
+    const auto config = publisherConfig(kDomainMapRoundTrip);
+    auto sut = makePublisher(config);
+    auto sub = makeSubscriber(subscriberConfig(kDomainMapRoundTrip));
+    ASSERT_TRUE(sut && sub);
+    ASSERT_TRUE(waitUntil([&] { return mapsMatched(*sut, *sub); }));
+    const auto grid = makeGrid(/*salt=*/7);
+    const int64_t captureNs = realtimeNs() - 30 * kNsPerMs;
+    const MapHeaderInfo info{captureNs, /*sequence=*/42, /*captureToPublishNs=*/30 * kNsPerMs};
+
+    // Act
+    ASSERT_TRUE(sut->publishMap(info, grid));
+    ReceivedMap received;
+    ASSERT_TRUE(receiveMap(*sub, received));
+
+    // Assert
+    EXPECT_EQ(received.header.stampRealtimeNs, captureNs);
+    EXPECT_EQ(received.header.frameId, config.frameId);
+    EXPECT_EQ(received.header.sensorId, kSensorA);
+    EXPECT_EQ(received.header.sequence, info.sequence);
+    EXPECT_EQ(received.header.captureToPublishNs, info.captureToPublishNs);
+    EXPECT_EQ(received.grid.widthCells, grid.widthCells);
+    EXPECT_EQ(received.grid.heightCells, grid.heightCells);
+    EXPECT_FLOAT_EQ(received.grid.cellM, grid.cellM);
+    EXPECT_FLOAT_EQ(received.grid.originXM, grid.originXM);
+    EXPECT_FLOAT_EQ(received.grid.originYM, grid.originYM);
+    EXPECT_EQ(received.grid.classId, grid.classId);
+    EXPECT_EQ(received.grid.confidence, grid.confidence);
+    EXPECT_EQ(received.grid.heightM, grid.heightM);
+    EXPECT_EQ(received.grid.cost, grid.cost);
+    EXPECT_GE(received.receiveRealtimeNs, received.sourceTimestampNs);
+    EXPECT_GE(received.sourceTimestampNs, captureNs);
+    EXPECT_EQ(sut->stats().mapsWritten, 1u);
+    EXPECT_GT(sut->stats().lastMapWriteNs, 0);
+}
+
+TEST(DdsPubSub, SmallerGridRoundTripsWithoutStaleCells) {
+    // Arrange
+    auto sut = makePublisher(publisherConfig(kDomainMapRoundTrip + 10));
+    auto sub = makeSubscriber(subscriberConfig(kDomainMapRoundTrip + 10));
+    ASSERT_TRUE(sut && sub);
+    ASSERT_TRUE(waitUntil([&] { return mapsMatched(*sut, *sub); }));
+    constexpr int kSmallWidth = 50;
+    constexpr int kSmallHeight = 80;
+    const auto small = makeGrid(/*salt=*/3, kSmallWidth, kSmallHeight);
+
+    // Act
+    ASSERT_TRUE(sut->publishMap({realtimeNs(), 0, 0}, makeGrid(/*salt=*/1)));
+    ASSERT_TRUE(sut->publishMap({realtimeNs(), 1, 0}, small));
+    ReceivedMap received;
+    ASSERT_TRUE(waitUntil([&] { return receiveMap(*sub, received) && received.header.sequence == 1; }));
+
+    // Assert
+    EXPECT_EQ(received.grid.widthCells, kSmallWidth);
+    EXPECT_EQ(received.grid.heightCells, kSmallHeight);
+    EXPECT_EQ(received.grid.cost, small.cost);
+    EXPECT_EQ(received.grid.heightM, small.heightM);
+}
+
+TEST(DdsPubSub, HealthRoundTripCarriesEveryField) {
+    // Arrange
+    auto sut = makePublisher(publisherConfig(kDomainHealthRoundTrip));
+    auto sub = makeSubscriber(subscriberConfig(kDomainHealthRoundTrip));
+    ASSERT_TRUE(sut && sub);
+    ASSERT_TRUE(waitUntil([&] { return sut->stats().healthSubscribers >= 1; }));
+    const HealthInfo health = makeHealth(/*salt=*/5);
+    const int64_t stampNs = realtimeNs();
+
+    // Act
+    ASSERT_TRUE(sut->publishHealth(health, stampNs));
+    ReceivedHealth received;
+    ASSERT_TRUE(receiveHealth(*sub, received));
+
+    // Assert
+    const HealthInfo& got = received.health;
+    EXPECT_EQ(received.header.sensorId, kSensorA);
+    EXPECT_EQ(received.header.stampRealtimeNs, stampNs);
+    EXPECT_EQ(received.header.sequence, 0u);
+    EXPECT_EQ(received.header.frameId, "base_link");
+    EXPECT_FLOAT_EQ(got.fps, health.fps);
+    EXPECT_EQ(got.framesCaptured, health.framesCaptured);
+    EXPECT_EQ(got.framesProcessed, health.framesProcessed);
+    EXPECT_EQ(got.framesPublished, health.framesPublished);
+    EXPECT_EQ(got.dropsRingFull, health.dropsRingFull);
+    EXPECT_EQ(got.sourceFaults, health.sourceFaults);
+    EXPECT_EQ(got.deadlineMisses, health.deadlineMisses);
+    for (size_t i = 0; i < health.stages.size(); ++i) {
+        EXPECT_EQ(got.stages[i].p50Us, health.stages[i].p50Us) << kStageNames[i];
+        EXPECT_EQ(got.stages[i].p99Us, health.stages[i].p99Us) << kStageNames[i];
+        EXPECT_EQ(got.stages[i].maxUs, health.stages[i].maxUs) << kStageNames[i];
+    }
+    EXPECT_EQ(got.sourceState, health.sourceState);
+    EXPECT_EQ(got.stalledStage, health.stalledStage);
+    EXPECT_FLOAT_EQ(got.cameraGainDb, health.cameraGainDb);
+    EXPECT_FLOAT_EQ(got.cameraShutterMs, health.cameraShutterMs);
+    EXPECT_TRUE(std::isnan(got.cameraTemperatureC));
+}
+
+TEST(DdsPubSub, LateJoiningSubscriberGetsLastHealthAtOnce) {
+    // Arrange: three health samples written before anyone listens.
+    constexpr int kWrites = 3;
+    auto sut = makePublisher(publisherConfig(kDomainLateJoiner));
+    ASSERT_TRUE(sut);
+    for (int i = 0; i < kWrites; ++i) {
+        ASSERT_TRUE(sut->publishHealth(makeHealth(i)));
+    }
+
+    // Act
+    auto sub = makeSubscriber(subscriberConfig(kDomainLateJoiner));
+    ASSERT_TRUE(sub);
+    ReceivedHealth received;
+    ASSERT_TRUE(receiveHealth(*sub, received));
+
+    // Assert: only the newest one (TRANSIENT_LOCAL, KEEP_LAST 1).
+    EXPECT_EQ(received.header.sequence, static_cast<uint64_t>(kWrites - 1));
+    EXPECT_EQ(received.health.framesCaptured, makeHealth(kWrites - 1).framesCaptured);
+    ReceivedHealth extra;
+    EXPECT_FALSE(sub->takeHealth(extra));
+}
+
+TEST(DdsPubSub, TwoSensorsOnOneDomainAreToldApart) {
+    // Arrange
+    auto pubA = makePublisher(publisherConfig(kDomainTwoSensors, kSensorA));
+    auto pubB = makePublisher(publisherConfig(kDomainTwoSensors, kSensorB));
+    auto subAny = makeSubscriber(subscriberConfig(kDomainTwoSensors));
+    auto sut = makeSubscriber(subscriberConfig(kDomainTwoSensors, kSensorB));
+    ASSERT_TRUE(pubA && pubB && subAny && sut);
+    ASSERT_TRUE(waitUntil([&] {
+        return pubA->stats().mapSubscribers == 2 && pubB->stats().mapSubscribers == 2 &&
+               subAny->events().matchedMapWriters == 2;
+    }));
+
+    // Act: both sensors publish the same sequence number.
+    ASSERT_TRUE(pubA->publishMap({realtimeNs(), 5, 0}, makeGrid(kSensorA)));
+    ASSERT_TRUE(pubB->publishMap({realtimeNs(), 5, 0}, makeGrid(kSensorB)));
+    std::vector<uint32_t> anySensors;
+    ReceivedMap received;
+    while (anySensors.size() < 2 && receiveMap(*subAny, received)) {
+        anySensors.push_back(received.header.sensorId);
+        EXPECT_EQ(received.grid.cost, makeGrid(static_cast<int>(received.header.sensorId)).cost);
+    }
+    ReceivedMap filtered;
+    const bool gotFiltered = receiveMap(*sut, filtered);
+
+    // Assert: the unfiltered reader keeps both instances (KEEP_LAST 1 is per
+    // sensor); the filtered one saw sensor B only, although A's sample
+    // reached this process (subAny has it).
+    std::sort(anySensors.begin(), anySensors.end());
+    EXPECT_EQ(anySensors, (std::vector<uint32_t>{kSensorA, kSensorB}));
+    ASSERT_TRUE(gotFiltered);
+    EXPECT_EQ(filtered.header.sensorId, kSensorB);
+    EXPECT_FALSE(sut->takeMap(filtered));
+}
+
+TEST(DdsPubSub, DestroyedPublisherTriggersLivelinessLost) {
+    // Arrange
+    auto pub = makePublisher(publisherConfig(kDomainDestroyed));
+    auto sut = makeSubscriber(subscriberConfig(kDomainDestroyed));
+    ASSERT_TRUE(pub && sut);
+    ASSERT_TRUE(waitUntil([&] { return mapsMatched(*pub, *sut) && sut->events().aliveMapWriters == 1; }));
+    ASSERT_TRUE(pub->publishMap({realtimeNs(), 0, 0}, makeGrid()));
+    ReceivedMap received;
+    ASSERT_TRUE(receiveMap(*sut, received));
+
+    // Act
+    const int64_t destroyedNs = monotonicNs();
+    pub.reset();
+    const bool lost = waitUntil([&] { return sut->events().livelinessLost >= 1; });
+    const int64_t detectNs = monotonicNs() - destroyedNs;
+
+    // Assert
+    EXPECT_TRUE(lost);
+    EXPECT_EQ(sut->events().aliveMapWriters, 0);
+    EXPECT_EQ(sut->events().matchedMapWriters, 0);
+    std::printf("liveliness lost detected %.1f ms after the publisher was destroyed\n",
+                static_cast<double>(detectNs) / 1e6);
+}
+
+TEST(DdsPubSub, SilentPublisherTriggersDeadlineMissed) {
+    // Arrange
+    auto pub = makePublisher(publisherConfig(kDomainSilent));
+    auto sut = makeSubscriber(subscriberConfig(kDomainSilent));
+    ASSERT_TRUE(pub && sut);
+    ASSERT_TRUE(waitUntil([&] { return mapsMatched(*pub, *sut); }));
+    ASSERT_TRUE(pub->publishMap({realtimeNs(), 0, 0}, makeGrid()));
+    ReceivedMap received;
+    ASSERT_TRUE(receiveMap(*sut, received));
+    const uint64_t missedBefore = sut->events().deadlineMissed;
+
+    // Act: no more maps. The deadline is 2 frame periods; allow 10.
+    constexpr int64_t kBoundNs = 10 * kFramePeriodNs;
+    const bool missed = waitUntil([&] { return sut->events().deadlineMissed > missedBefore; }, kBoundNs);
+
+    // Assert: both sides notice.
+    EXPECT_TRUE(missed);
+    EXPECT_TRUE(waitUntil([&] { return pub->stats().offeredDeadlineMissed >= 1; }, kBoundNs));
+}
+
+TEST(DdsPubSub, PublishIntoSubscriberThatNeverTakesDoesNotBlock) {
+    // Arrange
+    constexpr int kMaps = 45;  // 3 s of maps at 15 Hz, written back to back
+    constexpr int64_t kMaxWriteNs = kFramePeriodNs;
+    auto sut = makePublisher(publisherConfig(kDomainNoTake));
+    auto sub = makeSubscriber(subscriberConfig(kDomainNoTake));
+    ASSERT_TRUE(sut && sub);
+    ASSERT_TRUE(waitUntil([&] { return mapsMatched(*sut, *sub); }));
+    const auto grid = makeGrid();
+
+    // Act
+    std::vector<int64_t> callNs;
+    for (int i = 0; i < kMaps; ++i) {
+        const int64_t startNs = monotonicNs();
+        sut->publishMap({realtimeNs(), static_cast<uint64_t>(i), 0}, grid);
+        callNs.push_back(monotonicNs() - startNs);
+    }
+
+    // Assert
+    const PublisherStats stats = sut->stats();
+    EXPECT_EQ(stats.mapsWritten + stats.mapsFailed, static_cast<uint64_t>(kMaps));
+    EXPECT_LT(*std::max_element(callNs.begin(), callNs.end()), kMaxWriteNs);
+    std::printf("never-taking reader: %d maps back to back, publishMap p50 %.3f ms, max %.3f ms, failed %lu\n",
+                kMaps, static_cast<double>(percentile(callNs, 0.5)) / 1e6,
+                static_cast<double>(*std::max_element(callNs.begin(), callNs.end())) / 1e6,
+                static_cast<unsigned long>(stats.mapsFailed));
+}
+
+TEST(DdsPubSub, MapLatencyOnLoopbackStaysWithinAFrame) {
+    // Arrange
+    constexpr int kMaps = 30;  // 2 s at 15 Hz
+    auto sut = makePublisher(publisherConfig(kDomainLatency));
+    auto sub = makeSubscriber(subscriberConfig(kDomainLatency));
+    ASSERT_TRUE(sut && sub);
+    ASSERT_TRUE(waitUntil([&] { return mapsMatched(*sut, *sub); }));
+    const auto grid = makeGrid();
+    std::vector<int64_t> writeNs;
+    std::vector<int64_t> latencyNs;
+    ReceivedMap received;
+    auto nextNs = std::chrono::steady_clock::now();
+
+    // Act: paced like the daemon; each map is taken before the next is sent.
+    for (int i = 0; i < kMaps; ++i) {
+        std::this_thread::sleep_until(nextNs += std::chrono::nanoseconds(kFramePeriodNs));
+        ASSERT_TRUE(sut->publishMap({realtimeNs(), static_cast<uint64_t>(i), 0}, grid));
+        writeNs.push_back(sut->stats().lastMapWriteNs);
+        ASSERT_TRUE(receiveMap(*sub, received));
+        latencyNs.push_back(received.receiveRealtimeNs - received.sourceTimestampNs);
+    }
+
+    // Assert
+    EXPECT_LT(percentile(latencyNs, 0.5), static_cast<uint64_t>(kFramePeriodNs));
+    std::printf("loopback map (%zu B): dds_write p50 %.3f ms p99 %.3f ms; publish-to-receive p50 %.3f ms "
+                "p99 %.3f ms\n",
+                sizeof(float) * grid.cellCount() + 3 * grid.cellCount(),
+                static_cast<double>(percentile(writeNs, 0.5)) / 1e6,
+                static_cast<double>(percentile(writeNs, 0.99)) / 1e6,
+                static_cast<double>(percentile(latencyNs, 0.5)) / 1e6,
+                static_cast<double>(percentile(latencyNs, 0.99)) / 1e6);
+}
+
+TEST(DdsPubSub, OversizeGridIsRejectedAndCounted) {
+    // Arrange
+    constexpr int kTooWide = 300;
+    auto sut = makePublisher(publisherConfig(kDomainReject));
+    ASSERT_TRUE(sut);
+
+    // Act
+    const bool written = sut->publishMap({realtimeNs(), 0, 0}, makeGrid(0, kTooWide, kTooWide));
+
+    // Assert
+    EXPECT_FALSE(written);
+    EXPECT_EQ(sut->stats().mapsRejected, 1u);
+    EXPECT_EQ(sut->stats().mapsWritten, 0u);
+}
+
+TEST(DdsPubSub, TooLongFrameIdFailsCreateWithReason) {
+    // Arrange
+    DdsConfig config = publisherConfig(kDomainReject);
+    config.frameId = std::string(40, 'x');
+
+    // Act
+    auto sut = Publisher::create(config);
+
+    // Assert
+    ASSERT_FALSE(sut.ok());
+    EXPECT_NE(sut.error().message.find("frame id"), std::string::npos);
+}
+
+TEST(DdsPubSub, InvalidDomainFailsCreateWithDdsReason) {
+    // Arrange
+    constexpr uint32_t kInvalidDomain = 300;  // RTPS port mapping tops out at 232
+
+    // Act
+    auto sut = Subscriber::create(subscriberConfig(kInvalidDomain));
+
+    // Assert
+    ASSERT_FALSE(sut.ok());
+    EXPECT_NE(sut.error().message.find("dds_create_participant"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace canopy::dds

@@ -1,0 +1,352 @@
+// Multi-process DDS tests: canopy-view as a child process against a
+// publisher in this process, and a publisher child process that is killed.
+// The test binary doubles as that publisher: `test_dds_view --child-publisher
+// DOMAIN SENSOR` publishes maps at 15 Hz until it is killed.
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "canopy/dds/publisher.h"
+#include "canopy/dds/subscriber.h"
+#include "dds_test_util.h"
+#include "map_image.h"
+
+extern char** environ;
+
+namespace canopy::dds {
+namespace {
+
+using test::makeGrid;
+using test::receiveMap;
+using test::waitUntil;
+
+// Domain ids 170..179 belong to test_dds_view.
+constexpr uint32_t kDomainRecord = 170;
+constexpr uint32_t kDomainSigterm = 171;
+constexpr uint32_t kDomainKilled = 172;
+constexpr uint32_t kInvalidDomain = 300;
+
+constexpr uint32_t kSensorId = 7;
+constexpr uint32_t kOtherSensorId = 8;
+constexpr int64_t kFramePeriodNs = kNsPerS / 15;
+constexpr int64_t kChildTimeoutNs = 20 * kNsPerS;
+constexpr int64_t kExitTimeoutNs = 5 * kNsPerS;
+constexpr int64_t kHealthPeriodNs = kNsPerS;
+constexpr int kMaxMaps = 5;
+constexpr int kLatencySamples = 15;
+constexpr double kLivelinessLeaseS = 1.0;
+// Lease plus Cyclone's lease-check granularity and a loaded 2-core machine.
+constexpr int64_t kLivelinessBoundNs = 3 * kNsPerS;
+
+std::filesystem::path freshDir(const std::string& name) {
+    const auto dir = std::filesystem::temp_directory_path() /
+                     ("canopy_dds_" + name + "_" + std::to_string(getpid()));
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    return dir;
+}
+
+std::string readFile(const std::filesystem::path& path) {
+    std::ifstream in(path);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
+
+// A child process with stdout and stderr in files.
+class Child {
+public:
+    static std::optional<Child> spawn(const std::vector<std::string>& args, const std::filesystem::path& logDir) {
+        Child child;
+        child.stdout_ = logDir / "stdout.txt";
+        child.stderr_ = logDir / "stderr.txt";
+        posix_spawn_file_actions_t actions;
+        posix_spawn_file_actions_init(&actions);
+        posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, child.stdout_.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                         0644);
+        posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, child.stderr_.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                         0644);
+        std::vector<char*> argv;
+        for (const std::string& arg : args) {
+            argv.push_back(const_cast<char*>(arg.c_str()));  // posix_spawn's signature, not modified
+        }
+        argv.push_back(nullptr);
+        const int rc = posix_spawn(&child.pid_, argv[0], &actions, nullptr, argv.data(), environ);
+        posix_spawn_file_actions_destroy(&actions);
+        return rc == 0 ? std::optional<Child>(std::move(child)) : std::nullopt;
+    }
+
+    Child(Child&& other) noexcept
+        : pid_(std::exchange(other.pid_, 0)), stdout_(std::move(other.stdout_)), stderr_(std::move(other.stderr_)) {}
+    Child(const Child&) = delete;
+    Child& operator=(const Child&) = delete;
+    Child& operator=(Child&&) = delete;
+    ~Child() {
+        if (pid_ > 0) {  // a test failed half-way: do not leave it running
+            kill(pid_, SIGKILL);
+            waitpid(pid_, nullptr, 0);
+        }
+    }
+
+    // Exit status if the child has ended (reaps it), nothing if still running.
+    std::optional<int> poll() {
+        int status = 0;
+        if (pid_ <= 0 || waitpid(pid_, &status, WNOHANG) != pid_) {
+            return exitCode_;
+        }
+        pid_ = 0;
+        exitCode_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        return exitCode_;
+    }
+
+    std::optional<int> waitExit(int64_t timeoutNs) {
+        waitUntil([&] { return poll().has_value(); }, timeoutNs);
+        return poll();
+    }
+
+    void signal(int number) const { kill(pid_, number); }
+    std::string out() const { return readFile(stdout_); }
+    std::string err() const { return readFile(stderr_); }
+
+private:
+    Child() = default;
+    pid_t pid_ = 0;
+    std::optional<int> exitCode_;
+    std::filesystem::path stdout_;
+    std::filesystem::path stderr_;
+};
+
+std::vector<std::string> viewArgs(uint32_t domainId, std::vector<std::string> extra) {
+    std::vector<std::string> args = {CANOPY_VIEW_PATH, "--domain", std::to_string(domainId)};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return args;
+}
+
+DdsConfig publisherConfig(uint32_t domainId, uint32_t sensorId) {
+    DdsConfig config;
+    config.domainId = domainId;
+    config.sensorId = sensorId;
+    config.livelinessLeaseS = kLivelinessLeaseS;
+    return config;
+}
+
+// Publishes at 15 Hz (maps) and 1 Hz (health) until `done` or the timeout.
+void publishUntil(Publisher& pub, const std::function<bool()>& done, int64_t timeoutNs) {
+    const auto grid = makeGrid();
+    const int64_t deadlineNs = monotonicNs() + timeoutNs;
+    int64_t nextHealthNs = 0;
+    uint64_t sequence = 0;
+    auto next = std::chrono::steady_clock::now();
+    while (!done() && monotonicNs() < deadlineNs) {
+        if (monotonicNs() >= nextHealthNs) {
+            HealthInfo health;
+            health.sourceState = SourceState::kRunning;
+            health.framesPublished = sequence;
+            pub.publishHealth(health);
+            nextHealthNs = monotonicNs() + kHealthPeriodNs;
+        }
+        const int64_t captureNs = realtimeNs() - 20 * kNsPerMs;  // pretend 20 ms of perception
+        pub.publishMap({captureNs, sequence++, realtimeNs() - captureNs}, grid);
+        std::this_thread::sleep_until(next += std::chrono::nanoseconds(kFramePeriodNs));
+    }
+}
+
+int countLines(const std::string& text) { return static_cast<int>(std::count(text.begin(), text.end(), '\n')); }
+
+// Values of one CSV column (0-based), header line skipped.
+std::vector<double> csvColumn(const std::string& csv, int column) {
+    std::istringstream lines(csv);
+    std::string line;
+    std::getline(lines, line);
+    std::vector<double> values;
+    while (std::getline(lines, line)) {
+        std::istringstream cells(line);
+        std::string cell;
+        for (int i = 0; i <= column && std::getline(cells, cell, ','); ++i) {
+        }
+        values.push_back(std::stod(cell));
+    }
+    return values;
+}
+
+double median(std::vector<double> values) {
+    std::sort(values.begin(), values.end());
+    return values.empty() ? -1.0 : values[values.size() / 2];
+}
+
+TEST(DdsView, CanopyViewReceivesMapsAndSavesOutputs) {
+    // Arrange
+    const auto dir = freshDir("record");
+    auto pub = Publisher::create(publisherConfig(kDomainRecord, kSensorId));
+    auto other = Publisher::create(publisherConfig(kDomainRecord, kOtherSensorId));  // filtered out
+    ASSERT_TRUE(pub.ok() && other.ok());
+    auto sut = Child::spawn(viewArgs(kDomainRecord, {"--sensor-id", std::to_string(kSensorId), "--max-maps",
+                                                     std::to_string(kMaxMaps), "--duration-s", "20", "--output",
+                                                     (dir / "out").string()}),
+                            dir);
+    ASSERT_TRUE(sut);
+
+    // Act
+    (*other)->publishMap({realtimeNs(), 0, 0}, makeGrid());
+    publishUntil(**pub, [&] { return sut->poll().has_value(); }, kChildTimeoutNs);
+    const std::optional<int> exitCode = sut->waitExit(kExitTimeoutNs);
+
+    // Assert
+    ASSERT_EQ(exitCode, 0) << sut->err();
+    const std::string out = sut->out();
+    EXPECT_NE(out.find("canopy-view: maps=5 health="), std::string::npos) << out;
+    EXPECT_NE(out.find("gaps=0 out_of_order=0 deadline_missed=0 liveliness_lost=0"), std::string::npos) << out;
+    EXPECT_EQ(out.find("health=0 "), std::string::npos) << out;  // the TRANSIENT_LOCAL health got through
+    const int expectedPx = test::kGridCells * kMapImagePxPerCell;
+    for (int i = 0; i < kMaxMaps; ++i) {
+        char name[16];
+        std::snprintf(name, sizeof(name), "%06d.png", i);
+        const cv::Mat image = cv::imread((dir / "out" / "maps" / name).string());
+        EXPECT_EQ(image.cols, expectedPx) << name;
+        EXPECT_EQ(image.rows, expectedPx) << name;
+    }
+    const std::string csv = readFile(dir / "out" / "received.csv");
+    EXPECT_EQ(countLines(csv), 1 + kMaxMaps) << csv;
+    constexpr int kSensorColumn = 1;
+    for (const double sensor : csvColumn(csv, kSensorColumn)) {
+        EXPECT_EQ(sensor, kSensorId) << "sensor " << kOtherSensorId << " must be filtered out";
+    }
+    const std::string health = readFile(dir / "out" / "health.json");
+    EXPECT_NE(health.find("\"sensor_id\": 7"), std::string::npos) << health;
+    EXPECT_NE(health.find("\"source_state\": \"running\""), std::string::npos) << health;
+    constexpr int kPublishToReceiveColumn = 7;
+    std::printf("two processes on loopback: publish-to-receive p50 %.0f us (canopy-view received.csv)\n",
+                median(csvColumn(csv, kPublishToReceiveColumn)));
+    std::filesystem::remove_all(dir);
+}
+
+TEST(DdsView, CanopyViewEndsCleanlyOnSigterm) {
+    // Arrange
+    const auto dir = freshDir("sigterm");
+    auto pub = Publisher::create(publisherConfig(kDomainSigterm, kSensorId));
+    ASSERT_TRUE(pub.ok());
+    auto sut = Child::spawn(viewArgs(kDomainSigterm, {"--duration-s", "60", "--quiet"}), dir);
+    ASSERT_TRUE(sut);
+    ASSERT_TRUE(waitUntil([&] { return (*pub)->stats().mapSubscribers >= 1; }));
+
+    // Act
+    sut->signal(SIGTERM);
+    const std::optional<int> exitCode = sut->waitExit(kExitTimeoutNs);
+
+    // Assert
+    EXPECT_EQ(exitCode, 0) << sut->err();
+    EXPECT_NE(sut->out().find("canopy-view: maps=0 health=0 gaps=0"), std::string::npos) << sut->out();
+    std::filesystem::remove_all(dir);
+}
+
+TEST(DdsView, CanopyViewFailsClearlyOnDdsError) {
+    // Arrange
+    const auto dir = freshDir("error");
+    auto sut = Child::spawn(viewArgs(kInvalidDomain, {"--duration-s", "1"}), dir);
+    ASSERT_TRUE(sut);
+
+    // Act
+    const std::optional<int> exitCode = sut->waitExit(kExitTimeoutNs);
+
+    // Assert
+    ASSERT_TRUE(exitCode.has_value());
+    EXPECT_NE(*exitCode, 0);
+    EXPECT_NE(sut->err().find("canopy-view: DDS: dds_create_participant"), std::string::npos) << sut->err();
+    std::filesystem::remove_all(dir);
+}
+
+TEST(DdsView, CanopyViewRejectsBadArguments) {
+    // Arrange
+    constexpr int kExitUsage = 2;
+    const auto dir = freshDir("usage");
+    auto sut = Child::spawn({CANOPY_VIEW_PATH, "--max-maps", "-3"}, dir);
+    ASSERT_TRUE(sut);
+
+    // Act
+    const std::optional<int> exitCode = sut->waitExit(kExitTimeoutNs);
+
+    // Assert
+    EXPECT_EQ(exitCode, kExitUsage);
+    EXPECT_NE(sut->err().find("--max-maps"), std::string::npos) << sut->err();
+    std::filesystem::remove_all(dir);
+}
+
+TEST(DdsView, KilledPublisherProcessTriggersLivelinessLostWithinBound) {
+    // Arrange
+    const auto dir = freshDir("killed");
+    SubscriberConfig config;
+    config.domainId = kDomainKilled;
+    config.livelinessLeaseS = kLivelinessLeaseS;
+    auto sub = Subscriber::create(config);
+    ASSERT_TRUE(sub.ok());
+    auto child = Child::spawn({"/proc/self/exe", "--child-publisher", std::to_string(kDomainKilled),
+                               std::to_string(kSensorId)},
+                              dir);
+    ASSERT_TRUE(child);
+    ReceivedMap received;
+    ASSERT_TRUE(receiveMap(**sub, received, kChildTimeoutNs)) << child->err();
+    ASSERT_EQ(received.header.sensorId, kSensorId);
+    ASSERT_TRUE(waitUntil([&] { return (*sub)->events().aliveMapWriters == 1; }));
+    std::vector<int64_t> latencyNs;  // measured on the way: another process, real loopback
+    for (int i = 0; i < kLatencySamples && receiveMap(**sub, received); ++i) {
+        latencyNs.push_back(received.receiveRealtimeNs - received.sourceTimestampNs);
+    }
+    std::sort(latencyNs.begin(), latencyNs.end());
+    ASSERT_EQ(latencyNs.size(), static_cast<size_t>(kLatencySamples));
+    std::printf("map from another process over loopback: publish-to-receive p50 %.3f ms max %.3f ms (%d maps)\n",
+                static_cast<double>(latencyNs[latencyNs.size() / 2]) / 1e6,
+                static_cast<double>(latencyNs.back()) / 1e6, kLatencySamples);
+    const uint64_t missedBefore = (*sub)->events().deadlineMissed;
+
+    // Act: no goodbye, as in a crash.
+    const int64_t killedNs = monotonicNs();
+    child->signal(SIGKILL);
+    const bool lost = waitUntil([&] { return (*sub)->events().livelinessLost >= 1; }, kLivelinessBoundNs);
+    const int64_t detectNs = monotonicNs() - killedNs;
+
+    // Assert
+    EXPECT_TRUE(lost);
+    EXPECT_GT((*sub)->events().deadlineMissed, missedBefore);
+    std::printf("SIGKILLed publisher: liveliness lost after %.0f ms (lease %.1f s)\n",
+                static_cast<double>(detectNs) / 1e6, kLivelinessLeaseS);
+    std::filesystem::remove_all(dir);
+}
+
+// Child mode: publish until killed (bounded, in case the parent died).
+int runChildPublisher(uint32_t domainId, uint32_t sensorId) {
+    auto pub = Publisher::create(publisherConfig(domainId, sensorId));
+    if (!pub) {
+        std::fprintf(stderr, "%s\n", pub.error().message.c_str());
+        return 1;
+    }
+    publishUntil(**pub, [] { return false; }, kChildTimeoutNs);
+    return 0;
+}
+
+}  // namespace
+}  // namespace canopy::dds
+
+int main(int argc, char** argv) {
+    constexpr int kChildArgs = 4;
+    if (argc == kChildArgs && std::strcmp(argv[1], "--child-publisher") == 0) {
+        return canopy::dds::runChildPublisher(static_cast<uint32_t>(std::stoul(argv[2])),
+                                              static_cast<uint32_t>(std::stoul(argv[3])));
+    }
+    testing::InitGoogleTest(&argc, argv);
+    return RUN_ALL_TESTS();
+}

@@ -1,0 +1,70 @@
+// Scores canopy-replay output folders against ground-truth sequences
+// (terrain-sequence/1): labels per class and range bin, trunks as objects,
+// disparity bad-pixel rates. Aggregates over any number of pairs.
+//
+// Result folder layout (written by canopy-replay):
+//   OUT/labels/NNNNNN.png     8-bit class ids (required, one per truth frame)
+//   OUT/disparity/NNNNNN.png  16-bit KITTI disparity (optional)
+//   OUT/trunks.csv            trunk detections (optional; else class-2 components)
+// Offline code: never throws; errors name the path.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "canopy/common/result.h"
+#include "canopy/eval/disparity_metrics.h"
+#include "canopy/eval/label_metrics.h"
+#include "canopy/eval/trunk_objects.h"
+
+namespace canopy::eval {
+
+inline constexpr double kDefaultMaxRangeM = 10.0;
+inline constexpr const char* kTrunksCsvName = "trunks.csv";
+
+struct EvalConfig {
+    double maxRangeM = kDefaultMaxRangeM;  // --max-range: extra summary + trunk/disparity limit
+    TrunkMatchConfig trunks;               // its maxRangeM is overwritten by maxRangeM
+};
+
+// What one truth/result pair contributed.
+struct PairSummary {
+    std::string truthDir;
+    std::string resultDir;
+    int frames = 0;
+    bool hasResultDisparity = false;
+    bool trunksFromCsv = false;
+};
+
+class SequenceEvaluator {
+  public:
+    explicit SequenceEvaluator(EvalConfig config = {});
+
+    // Scores every frame of one pair. On error nothing of this pair is kept
+    // half-way meaningful: treat the evaluator as failed.
+    Status addSequence(const std::filesystem::path& truthDir,
+                       const std::filesystem::path& resultDir);
+
+    const EvalConfig& config() const { return config_; }
+    const LabelScorer& labels() const { return labels_; }
+    const TrunkScorer& trunks() const { return trunks_; }
+    const DisparityCounts& disparityAll() const { return disparityAll_; }
+    const DisparityCounts& disparityWithinRange() const { return disparityWithinRange_; }
+    const std::vector<PairSummary>& pairs() const { return pairs_; }
+    // True when at least one pair had a result disparity folder.
+    bool hasDisparity() const;
+
+  private:
+    struct PairInputs;
+    Status scoreFrame(const PairInputs& inputs, int frameIndex);
+
+    EvalConfig config_;
+    LabelScorer labels_;
+    TrunkScorer trunks_;
+    DisparityCounts disparityAll_;
+    DisparityCounts disparityWithinRange_;
+    std::vector<PairSummary> pairs_;
+};
+
+}  // namespace canopy::eval

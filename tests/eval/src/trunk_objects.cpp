@@ -1,0 +1,219 @@
+// Trunk object extraction, trunks.csv reading and matching (trunk_objects.h).
+#include "canopy/eval/trunk_objects.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <tuple>
+
+#include <opencv2/imgproc.hpp>
+
+#include "canopy/eval/stats.h"
+
+namespace canopy::eval {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr int kConnectivity = 8;
+
+// Pixels of one component, gathered in a single pass over the image.
+struct ComponentPixels {
+    std::vector<double> disparitiesPx;  // valid (> 0) disparities only
+    std::vector<double> rowCounts;      // pixels per row, from the bounding-box top
+};
+
+std::vector<ComponentPixels> gatherComponents(const cv::Mat& componentIds, const cv::Mat& stats,
+                                              const cv::Mat& disparityPx, int count) {
+    std::vector<ComponentPixels> parts(static_cast<size_t>(count));
+    for (int k = 1; k < count; ++k) {
+        parts[static_cast<size_t>(k)].rowCounts.assign(
+            static_cast<size_t>(stats.at<int>(k, cv::CC_STAT_HEIGHT)), 0.0);
+    }
+    for (int r = 0; r < componentIds.rows; ++r) {
+        const auto* ids = componentIds.ptr<int>(r);
+        const float* disparity = disparityPx.empty() ? nullptr : disparityPx.ptr<float>(r);
+        for (int c = 0; c < componentIds.cols; ++c) {
+            if (ids[c] == 0) continue;
+            auto& part = parts[static_cast<size_t>(ids[c])];
+            part.rowCounts[static_cast<size_t>(r - stats.at<int>(ids[c], cv::CC_STAT_TOP))] += 1.0;
+            if (disparity != nullptr && disparity[c] > 0.0F)
+                part.disparitiesPx.push_back(disparity[c]);
+        }
+    }
+    return parts;
+}
+
+// Splits one CSV line on commas (no quoting in trunks.csv).
+std::vector<std::string> splitCsv(const std::string& line) {
+    std::vector<std::string> fields;
+    std::stringstream stream(line);
+    std::string field;
+    while (std::getline(stream, field, ',')) fields.push_back(field);
+    if (!line.empty() && line.back() == ',') fields.emplace_back();
+    return fields;
+}
+
+// Parses a number; empty or "nan" -> NaN. False if not a number.
+bool parseNumber(const std::string& text, double& value) {
+    std::string trimmed = text;
+    trimmed.erase(std::remove_if(trimmed.begin(), trimmed.end(),
+                                 [](char ch) { return ch == ' ' || ch == '\r' || ch == '\t'; }),
+                  trimmed.end());
+    if (trimmed.empty()) {
+        value = kNaN;
+        return true;
+    }
+    char* end = nullptr;
+    value = std::strtod(trimmed.c_str(), &end);
+    return end != nullptr && *end == '\0';
+}
+
+}  // namespace
+
+std::vector<TrunkObject> extractObjects(const cv::Mat& labels, const cv::Mat& disparityPx,
+                                        const StereoGeometry& geometry, int minPixels,
+                                        ClassId classId) {
+    CV_Assert(labels.type() == CV_8UC1);
+    CV_Assert(disparityPx.empty() ||
+              (disparityPx.type() == CV_32FC1 && disparityPx.size() == labels.size()));
+    const cv::Mat mask = labels == toByte(classId);
+    cv::Mat componentIds, stats, centroids;
+    const int count = cv::connectedComponentsWithStats(mask, componentIds, stats, centroids,
+                                                       kConnectivity, CV_32S);
+    const auto parts = gatherComponents(componentIds, stats, disparityPx, count);
+    std::vector<TrunkObject> objects;
+    for (int k = 1; k < count; ++k) {
+        const int area = stats.at<int>(k, cv::CC_STAT_AREA);
+        if (area < minPixels) continue;
+        const auto& part = parts[static_cast<size_t>(k)];
+        TrunkObject object;
+        object.uMinPx = stats.at<int>(k, cv::CC_STAT_LEFT);
+        object.uMaxPx = object.uMinPx + stats.at<int>(k, cv::CC_STAT_WIDTH) - 1;
+        object.pixelCount = area;
+        object.rangeM =
+            part.disparitiesPx.empty() ? kNaN : geometry.rangeM(median(part.disparitiesPx));
+        object.diameterM = median(part.rowCounts) * object.rangeM / geometry.focalPx;
+        objects.push_back(object);
+    }
+    return objects;
+}
+
+double columnIou(const TrunkObject& a, const TrunkObject& b) {
+    const int intersection =
+        std::max(0, std::min(a.uMaxPx, b.uMaxPx) - std::max(a.uMinPx, b.uMinPx) + 1);
+    const int unionPx = (a.uMaxPx - a.uMinPx + 1) + (b.uMaxPx - b.uMinPx + 1) - intersection;
+    if (unionPx <= 0) return 0.0;
+    return static_cast<double>(intersection) / unionPx;
+}
+
+Result<TrunkDetections> readTrunksCsv(const std::filesystem::path& path) {
+    std::ifstream file(path);
+    if (!file) return Error{path.string() + ": cannot open"};
+    std::string line;
+    if (!std::getline(file, line)) return Error{path.string() + ": empty (no header line)"};
+    const auto header = splitCsv(line);
+    const std::vector<std::string> names = {"frame",   "u_min",      "u_max",
+                                            "range_m", "diameter_m", "confidence"};
+    std::vector<int> column(names.size(), -1);
+    for (size_t n = 0; n < names.size(); ++n) {
+        for (size_t h = 0; h < header.size(); ++h) {
+            std::string name = header[h];
+            std::erase_if(name, [](char ch) { return ch == ' ' || ch == '\r'; });
+            if (name == names[n]) column[n] = static_cast<int>(h);
+        }
+        if (column[n] < 0 && n < 3)
+            return Error{path.string() + ": header lacks column '" + names[n] + "'"};
+    }
+    TrunkDetections detections;
+    for (int lineNumber = 2; std::getline(file, line); ++lineNumber) {
+        if (line.empty() || line == "\r") continue;
+        const auto fields = splitCsv(line);
+        std::array<double, 6> values{};
+        for (size_t n = 0; n < names.size(); ++n) {
+            values[n] = n == 5 ? 1.0 : kNaN;
+            if (column[n] < 0) continue;
+            const auto index = static_cast<size_t>(column[n]);
+            if (index >= fields.size() || !parseNumber(fields[index], values[n]) ||
+                (n < 3 && !std::isfinite(values[n]))) {
+                return Error{path.string() + ":" + std::to_string(lineNumber) +
+                             ": bad value in column '" + names[n] + "'"};
+            }
+        }
+        TrunkObject object;
+        object.uMinPx = static_cast<int>(values[1]);
+        object.uMaxPx = static_cast<int>(values[2]);
+        object.rangeM = values[3];
+        object.diameterM = values[4];
+        object.confidence = values[5];
+        detections[static_cast<int>(values[0])].push_back(object);
+    }
+    return detections;
+}
+
+TrunkRates ratesOf(const TrunkCounts& counts) {
+    TrunkRates rates;
+    rates.recall = counts.truthObjects == 0 ? kNaN
+                                            : static_cast<double>(counts.matchedTruth) /
+                                                  static_cast<double>(counts.truthObjects);
+    rates.precision = counts.detections == 0 ? kNaN
+                                             : static_cast<double>(counts.matchedDetections) /
+                                                   static_cast<double>(counts.detections);
+    rates.falseTrunksPerFrame =
+        counts.frames == 0 ? kNaN : static_cast<double>(counts.falseTrunks()) / counts.frames;
+    rates.medianDiameterRelError = median(counts.diameterRelErrors);
+    return rates;
+}
+
+bool TrunkScorer::compatible(const TrunkObject& truth, const TrunkObject& detected) const {
+    if (columnIou(truth, detected) < config_.minColumnIou) return false;
+    if (std::isnan(detected.rangeM) || std::isnan(truth.rangeM)) return true;
+    return std::abs(detected.rangeM - truth.rangeM) <=
+           config_.rangeToleranceFraction * truth.rangeM;
+}
+
+bool TrunkScorer::inRange(const TrunkObject& object) const {
+    return std::isnan(object.rangeM) || object.rangeM < config_.maxRangeM;
+}
+
+void TrunkScorer::addFrame(const std::vector<TrunkObject>& truth,
+                           const std::vector<TrunkObject>& detected) {
+    // Candidate pairs, best column overlap first (ties: lower indices first).
+    std::vector<std::tuple<double, size_t, size_t>> pairs;
+    for (size_t t = 0; t < truth.size(); ++t) {
+        for (size_t d = 0; d < detected.size(); ++d) {
+            if (compatible(truth[t], detected[d]))
+                pairs.emplace_back(-columnIou(truth[t], detected[d]), t, d);
+        }
+    }
+    std::sort(pairs.begin(), pairs.end());
+    std::vector<bool> truthMatched(truth.size(), false);
+    std::vector<bool> detectedMatched(detected.size(), false);
+    for (const auto& [negIou, t, d] : pairs) {
+        if (truthMatched[t] || detectedMatched[d]) continue;
+        truthMatched[t] = detectedMatched[d] = true;
+        const double truthD = truth[t].diameterM;
+        const double detD = detected[d].diameterM;
+        if (inRange(truth[t]) && std::isfinite(truthD) && std::isfinite(detD) && truthD > 0.0) {
+            counts_.diameterRelErrors.push_back(std::abs(detD - truthD) / truthD);
+        }
+    }
+    for (size_t t = 0; t < truth.size(); ++t) {
+        // A GT trunk of unknown range cannot be placed in or out of range: not scored.
+        if (std::isnan(truth[t].rangeM) || !inRange(truth[t])) continue;
+        ++counts_.truthObjects;
+        if (truthMatched[t]) ++counts_.matchedTruth;
+    }
+    for (size_t d = 0; d < detected.size(); ++d) {
+        if (!inRange(detected[d])) continue;
+        ++counts_.detections;
+        if (detectedMatched[d]) ++counts_.matchedDetections;
+    }
+    ++counts_.frames;
+}
+
+}  // namespace canopy::eval

@@ -1,0 +1,124 @@
+// Configuration of the polarized-stereo scene simulator (canopy-sim).
+//
+// SimConfig says how the rig is built and driven (sizes, optics, mount,
+// motion, polarizers, sensor); ScenePreset says what the world looks like
+// (ground shape, trunks, obstacles, water, light). A preset name picks one
+// of the built-in scenes; tests may pass their own ScenePreset.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "canopy/common/result.h"
+
+namespace canopy::sim {
+
+// Reference focal length at the reference width (Bumblebee2, 3.8 mm lens).
+inline constexpr double kReferenceFocalPx = 500.0;
+inline constexpr int kReferenceWidthPx = 640;
+
+// Physics switches, so tests can isolate one effect (all on by default).
+struct PhysicsKnobs {
+    bool sensorNoise = true;        // shot + read noise
+    bool gainMismatch = true;       // per-sequence right/left gain ratio + auto-gain drift
+    double fixedRightGain = 0.0;    // > 0: use this right/left gain ratio instead of the drawn one
+    bool poseJitter = true;         // rough-ground pitch/roll/height jitter
+    double waterBodyScale = 1.0;    // scales light from below the water surface (0 = mirror only)
+    double exposureScale = 1.0;     // multiplies the preset exposure
+    double gamma = 2.2;             // sensor output gamma (encode: v^(1/gamma))
+};
+
+struct SimConfig {
+    std::string preset = "moderate";
+    uint32_t seed = 1;
+    int widthPx = kReferenceWidthPx;
+    int heightPx = 480;
+    double focalPx = 0.0;            // <= 0: kReferenceFocalPx scaled with width
+    double baselineM = 0.12;
+    double mountHeightM = 1.3;
+    double mountPitchDeg = -15.0;    // negative looks down
+    double fps = 15.0;
+    double speedMps = 1.0;           // forward speed along world +x
+    double polarizerLeftDeg = 0.0;   // transmission axis, degrees from horizontal
+    double polarizerRightDeg = 90.0;
+    int threads = 1;                 // rows are split over this many threads
+    PhysicsKnobs physics;
+
+    double effectiveFocalPx() const {
+        return focalPx > 0.0 ? focalPx : kReferenceFocalPx * widthPx / kReferenceWidthPx;
+    }
+};
+
+// Checks ranges; the error names the offending field.
+Status validate(const SimConfig& config);
+
+enum class GroundKind {
+    kFlat,      // z = 0 plus small bumps
+    kSloped,    // constant uphill slope along x plus a lateral tilt
+    kDownhill,  // flat up to a crest, then downhill (non-linear profile)
+    kBumpy,     // flat with large bumps
+};
+
+Result<GroundKind> parseGroundKind(std::string_view name);
+const char* toString(GroundKind kind);
+
+// A trunk placed by hand (tests): base on the ground at (xM, yM).
+struct PlacedTrunk {
+    double xM = 0.0;
+    double yM = 0.0;
+    double radiusM = 0.3;
+    double tiltDeg = 0.0;       // from vertical
+    double tiltAzimuthDeg = 0.0;
+};
+
+enum class WaterKind { kNone, kStanding, kRunning };
+
+// Everything that makes a scene. Densities per 100 m^2 of ground.
+struct ScenePreset {
+    std::string name;
+    GroundKind ground = GroundKind::kFlat;
+    double bumpAmplitudeM = 0.03;
+    double bumpWavelengthM = 1.6;
+    double slopeAlong = 0.0;        // dz/dx (uphill > 0), sloped ground
+    double slopeLateral = 0.0;      // dz/dy
+    double crestDistanceM = 8.0;    // downhill: crest x
+    double downhillSlope = -0.22;   // downhill: dz/dx after the crest
+    double trunkDensity = 3.0;
+    double maxTrunkTiltDeg = 5.0;
+    bool laneTrunks = true;         // one trunk near the path every kLaneSpacingM
+    double rockDensity = 1.0;
+    double bushDensity = 1.0;
+    WaterKind water = WaterKind::kNone;
+    double canopyHeightM = 12.0;
+    double canopyGapFraction = 0.25;  // fraction of canopy that is open sky
+    double sunElevationDeg = 55.0;
+    double sunAzimuthDeg = 40.0;      // from +x (ahead), towards +y (left)
+    double sunRadiance = 2.5;
+    double ambientRadiance = 0.55;
+    double skyRadiance = 1.6;
+    double glareStrength = 0.0;       // veiling glare around the sun (back-lit)
+    double exposure = 2.4;
+    double jitterPitchDeg = 1.2;      // amplitude of rough-ground pitch oscillation
+    double jitterRollDeg = 0.8;
+    double jitterHeightM = 0.02;
+    std::vector<PlacedTrunk> placedTrunks;  // added to the random ones
+    bool randomObjects = true;              // false: only placedTrunks (tests)
+};
+
+// Built-in preset names, in a stable order.
+const std::vector<std::string>& presetNames();
+Result<ScenePreset> findPreset(std::string_view name);
+
+// Fresnel reflectance of a dielectric interface for the s (perpendicular)
+// and p (parallel) components; `cosIncidence` in (0, 1], `n` relative index.
+struct Reflectance {
+    double rs = 0.0;
+    double rp = 0.0;
+};
+Reflectance fresnelReflectance(double cosIncidence, double n);
+
+inline constexpr double kWaterRefractiveIndex = 1.33;
+
+}  // namespace canopy::sim

@@ -1,0 +1,98 @@
+// Deterministic procedural noise: integer hashing and multi-octave value noise.
+//
+// Everything the scene draws comes from these pure functions of (seed,
+// coordinates), so output never depends on time, threads or addresses.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+namespace canopy::sim {
+
+// Avalanching 32-bit integer hash (lowbias32).
+inline uint32_t hash32(uint32_t x) {
+    x ^= x >> 16;
+    x *= 0x7feb352dU;
+    x ^= x >> 15;
+    x *= 0x846ca68bU;
+    x ^= x >> 16;
+    return x;
+}
+
+inline uint32_t hashCombine(uint32_t seed, uint32_t value) {
+    return hash32(seed ^ (value + 0x9e3779b9U + (seed << 6) + (seed >> 2)));
+}
+
+inline uint32_t hash2(uint32_t seed, int32_t ix, int32_t iy) {
+    return hashCombine(hashCombine(seed, static_cast<uint32_t>(ix)), static_cast<uint32_t>(iy));
+}
+
+inline constexpr double kHashToUnit = 1.0 / 4294967296.0;
+
+// Uniform in [0, 1) from a hash.
+inline double unitFromHash(uint32_t h) { return static_cast<double>(h) * kHashToUnit; }
+
+// Lattice value in [0, 1): one multiply-xor mix plus one avalanche (hot path).
+inline double latticeValue(uint32_t seed, int32_t ix, int32_t iy) {
+    constexpr uint32_t kPrimeX = 0x8da6b343U;
+    constexpr uint32_t kPrimeY = 0xd8163841U;
+    return unitFromHash(
+        hash32((static_cast<uint32_t>(ix) * kPrimeX) ^ (static_cast<uint32_t>(iy) * kPrimeY) ^ seed));
+}
+
+inline double smoothStep01(double t) { return t * t * (3.0 - 2.0 * t); }
+
+inline double smoothStep(double edge0, double edge1, double x) {
+    const double t = std::fmin(1.0, std::fmax(0.0, (x - edge0) / (edge1 - edge0)));
+    return smoothStep01(t);
+}
+
+// Bilinear value noise with smoothstep fade, values in [0, 1), period 1.
+inline double valueNoise(uint32_t seed, double x, double y) {
+    const double fx = std::floor(x);
+    const double fy = std::floor(y);
+    const auto ix = static_cast<int32_t>(fx);
+    const auto iy = static_cast<int32_t>(fy);
+    const double tx = smoothStep01(x - fx);
+    const double ty = smoothStep01(y - fy);
+    const double v00 = latticeValue(seed, ix, iy);
+    const double v10 = latticeValue(seed, ix + 1, iy);
+    const double v01 = latticeValue(seed, ix, iy + 1);
+    const double v11 = latticeValue(seed, ix + 1, iy + 1);
+    const double a = v00 + (v10 - v00) * tx;
+    const double b = v01 + (v11 - v01) * tx;
+    return a + (b - a) * ty;
+}
+
+// Fractal sum of `octaves` value-noise octaves (frequency x2, amplitude x0.5),
+// normalised to [0, 1). Each octave gets its own seed and a rotation-like
+// offset so lattice lines do not align across octaves.
+inline double fbm(uint32_t seed, double x, double y, int octaves) {
+    constexpr double kLacunarity = 2.03;
+    constexpr double kGain = 0.5;
+    constexpr double kOctaveShift = 17.31;
+    double sum = 0.0;
+    double norm = 0.0;
+    double amp = 1.0;
+    for (int o = 0; o < octaves; ++o) {
+        sum += amp * valueNoise(hashCombine(seed, static_cast<uint32_t>(o)), x + o * kOctaveShift,
+                                y - o * kOctaveShift);
+        norm += amp;
+        amp *= kGain;
+        x *= kLacunarity;
+        y *= kLacunarity;
+    }
+    return norm > 0.0 ? sum / norm : 0.5;
+}
+
+// Approximately standard-normal value from a hash (sum of three uniforms,
+// rescaled to unit variance): cheap and deterministic sensor noise.
+inline double gaussianFromHash(uint32_t h) {
+    constexpr double kUnitVarianceScale = 2.0;  // var(sum of 3 U(0,1)) = 1/4
+    const double a = unitFromHash(h);
+    const double b = unitFromHash(hash32(h ^ 0x68e31da4U));
+    const double c = unitFromHash(hash32(h ^ 0xb5297a4dU));
+    return (a + b + c - 1.5) * kUnitVarianceScale;
+}
+
+}  // namespace canopy::sim

@@ -1,0 +1,176 @@
+// Built-in scenes matching the thesis test sets, config validation, Fresnel.
+#include <algorithm>
+#include <cmath>
+
+#include "canopy/sim/sim_config.h"
+
+namespace canopy::sim {
+namespace {
+
+ScenePreset simplePreset() {
+    ScenePreset p;
+    p.name = "simple";
+    p.ground = GroundKind::kFlat;
+    p.bumpAmplitudeM = 0.015;
+    p.trunkDensity = 0.6;
+    p.rockDensity = 0.3;
+    p.bushDensity = 0.2;
+    p.canopyGapFraction = 0.45;
+    p.ambientRadiance = 0.75;
+    p.sunRadiance = 1.8;
+    p.exposure = 2.2;
+    p.jitterPitchDeg = 0.5;
+    p.jitterRollDeg = 0.3;
+    p.jitterHeightM = 0.01;
+    return p;
+}
+
+ScenePreset moderatePreset() {
+    ScenePreset p;
+    p.name = "moderate";
+    p.ground = GroundKind::kSloped;
+    p.slopeAlong = 0.06;
+    p.slopeLateral = 0.03;
+    p.bumpAmplitudeM = 0.04;
+    p.trunkDensity = 3.0;
+    p.maxTrunkTiltDeg = 8.0;
+    p.rockDensity = 1.0;
+    p.bushDensity = 1.2;
+    return p;
+}
+
+ScenePreset complexPreset() {
+    ScenePreset p;
+    p.name = "complex";
+    p.ground = GroundKind::kBumpy;
+    p.bumpAmplitudeM = 0.12;
+    p.bumpWavelengthM = 1.3;
+    p.trunkDensity = 6.0;
+    p.maxTrunkTiltDeg = 20.0;
+    p.rockDensity = 2.0;
+    p.bushDensity = 3.0;
+    p.canopyHeightM = 10.0;
+    p.canopyGapFraction = 0.15;
+    p.sunRadiance = 3.0;
+    p.ambientRadiance = 0.45;
+    p.exposure = 2.8;
+    p.jitterPitchDeg = 2.0;
+    p.jitterRollDeg = 1.5;
+    p.jitterHeightM = 0.04;
+    return p;
+}
+
+ScenePreset standingWaterPreset() {
+    ScenePreset p = moderatePreset();
+    p.name = "standing-water";
+    p.ground = GroundKind::kFlat;
+    p.bumpAmplitudeM = 0.03;
+    p.water = WaterKind::kStanding;
+    p.trunkDensity = 2.5;
+    p.canopyGapFraction = 0.3;
+    return p;
+}
+
+ScenePreset runningWaterPreset() {
+    ScenePreset p = standingWaterPreset();
+    p.name = "running-water";
+    p.water = WaterKind::kRunning;
+    return p;
+}
+
+ScenePreset backlitPreset() {
+    ScenePreset p = moderatePreset();
+    p.name = "backlit";
+    p.ground = GroundKind::kFlat;
+    p.sunElevationDeg = 6.0;
+    p.sunAzimuthDeg = 4.0;
+    p.sunRadiance = 3.0;
+    p.canopyGapFraction = 0.4;
+    p.glareStrength = 1.2;
+    p.exposure = 3.2;
+    return p;
+}
+
+}  // namespace
+
+const std::vector<std::string>& presetNames() {
+    static const std::vector<std::string> kNames = {"simple",         "moderate",
+                                                    "complex",        "standing-water",
+                                                    "running-water",  "backlit"};
+    return kNames;
+}
+
+Result<ScenePreset> findPreset(std::string_view name) {
+    if (name == "simple") return simplePreset();
+    if (name == "moderate") return moderatePreset();
+    if (name == "complex") return complexPreset();
+    if (name == "standing-water") return standingWaterPreset();
+    if (name == "running-water") return runningWaterPreset();
+    if (name == "backlit") return backlitPreset();
+    std::string known;
+    for (const auto& n : presetNames()) known += (known.empty() ? "" : ", ") + n;
+    return Error{"preset '" + std::string(name) + "': unknown (known: " + known + ")"};
+}
+
+Result<GroundKind> parseGroundKind(std::string_view name) {
+    if (name == "flat") return GroundKind::kFlat;
+    if (name == "sloped") return GroundKind::kSloped;
+    if (name == "downhill") return GroundKind::kDownhill;
+    if (name == "bumpy") return GroundKind::kBumpy;
+    return Error{"ground '" + std::string(name) + "': expected flat, sloped, downhill or bumpy"};
+}
+
+const char* toString(GroundKind kind) {
+    switch (kind) {
+        case GroundKind::kFlat: return "flat";
+        case GroundKind::kSloped: return "sloped";
+        case GroundKind::kDownhill: return "downhill";
+        case GroundKind::kBumpy: return "bumpy";
+    }
+    return "flat";
+}
+
+Status validate(const SimConfig& c) {
+    constexpr int kMinSizePx = 16;
+    constexpr int kMaxSizePx = 4096;
+    constexpr double kMaxAbsPitchDeg = 60.0;
+    constexpr int kMaxThreads = 64;
+    auto bad = [](const char* field, const std::string& what) {
+        return Error{std::string(field) + ": " + what};
+    };
+    if (c.widthPx < kMinSizePx || c.widthPx > kMaxSizePx || c.widthPx % 2 != 0) {
+        return bad("width", "must be even and in [16, 4096], got " + std::to_string(c.widthPx));
+    }
+    if (c.heightPx < kMinSizePx || c.heightPx > kMaxSizePx || c.heightPx % 2 != 0) {
+        return bad("height", "must be even and in [16, 4096], got " + std::to_string(c.heightPx));
+    }
+    if (!(c.focalPx >= 0.0) || !std::isfinite(c.focalPx)) return bad("focal-px", "must be > 0");
+    if (!(c.baselineM > 0.0) || c.baselineM > 2.0) return bad("baseline-m", "must be in (0, 2]");
+    if (!(c.mountHeightM > 0.1) || c.mountHeightM > 5.0) {
+        return bad("mount-height-m", "must be in (0.1, 5]");
+    }
+    if (!(std::fabs(c.mountPitchDeg) <= kMaxAbsPitchDeg)) {
+        return bad("mount-pitch-deg", "must be in [-60, 60]");
+    }
+    if (!(c.fps > 0.0) || c.fps > 1000.0) return bad("fps", "must be in (0, 1000]");
+    if (!(c.speedMps >= 0.0) || c.speedMps > 20.0) return bad("speed-mps", "must be in [0, 20]");
+    const bool leftRef = std::fabs(c.polarizerLeftDeg) < 1e-6;
+    const bool rightRef = std::fabs(c.polarizerRightDeg) < 1e-6;
+    if (leftRef == rightRef) {
+        return bad("polarizer-left-deg", "exactly one of the two polarizers must be at 0 deg");
+    }
+    if (c.threads < 1 || c.threads > kMaxThreads) return bad("threads", "must be in [1, 64]");
+    if (!(c.physics.gamma > 0.0)) return bad("gamma", "must be > 0");
+    return {};
+}
+
+Reflectance fresnelReflectance(double cosIncidence, double n) {
+    const double ci = std::clamp(cosIncidence, 0.0, 1.0);
+    const double si2 = 1.0 - ci * ci;
+    const double ct = std::sqrt(std::max(0.0, 1.0 - si2 / (n * n)));
+    const double rsAmp = (ci - n * ct) / (ci + n * ct);
+    const double rpAmp = (ct - n * ci) / (ct + n * ci);
+    return {rsAmp * rsAmp, rpAmp * rpAmp};
+}
+
+}  // namespace canopy::sim

@@ -1,0 +1,522 @@
+// Ray-casting stereo renderer of canopy-sim. See renderer.h.
+//
+// Per frame: place the rig (motion + rough-ground jitter), gather the
+// world's objects near the rig, bin them into screen tiles for each view
+// (and for each view's mirror image in the water plane, which is where
+// reflection rays look), then trace every pixel of both views. Each pixel
+// is a pure function of (world, pose, pixel), so rows can be split over
+// threads without changing a byte.
+#include "canopy/sim/renderer.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <thread>
+#include <vector>
+
+#include "canopy/common/class_ids.h"
+#include "noise.h"
+#include "world.h"
+
+namespace canopy::sim {
+namespace {
+
+constexpr double kDegToRad = std::numbers::pi / 180.0;
+constexpr double kNearM = 0.05;           // closest visible surface along a ray
+constexpr double kMaxRangeM = 80.0;       // objects/ground are traced up to here
+constexpr double kCanopyRangeM = 400.0;   // the canopy layer is seen up to here
+constexpr double kLabelRangeM = 40.0;     // depth beyond which labels are 255 (ignore)
+constexpr double kFogDistanceM = 70.0;    // e-folding distance of the haze
+constexpr double kGatherBehindM = 6.0;    // objects gathered behind the rig...
+constexpr double kGatherAheadM = 75.0;    // ...and ahead of it
+constexpr double kGatherSideM = 50.0;     // ...and to each side
+constexpr int kTilePx = 16;
+constexpr int kMirrorMarginRunningPx = 96;  // ripples bend reflection rays off their tile
+constexpr int kLutSize = 4096;               // 12-bit ADC before the gamma LUT
+constexpr double kReadNoise = 0.003;         // linear units (1 = full scale)
+constexpr double kShotNoise = 0.0006;        // variance per unit signal
+constexpr double kSunDiskCos = 0.99995;      // ~0.57 deg radius
+constexpr double kSunDiskRadiance = 60.0;
+
+// Random-but-fixed sequence parameters, all from the seed.
+enum ParamTag : uint32_t { kTagGain = 101, kTagJitter, kTagNoise, kTagAutoGain };
+
+// Objects binned by screen tile for one camera; `always` holds objects
+// straddling the camera plane (their projection is unbounded).
+struct TileGrid {
+    int tilesX = 0;
+    int tilesY = 0;
+    std::vector<std::vector<uint32_t>> cells;
+    std::vector<uint32_t> always;
+
+    void reset(int tx, int ty) {
+        tilesX = tx;
+        tilesY = ty;
+        cells.resize(static_cast<size_t>(tx) * static_cast<size_t>(ty));
+        for (auto& c : cells) c.clear();
+        always.clear();
+    }
+    const std::vector<uint32_t>& at(int u, int v) const {
+        return cells[static_cast<size_t>(v / kTilePx) * static_cast<size_t>(tilesX) +
+                     static_cast<size_t>(u / kTilePx)];
+    }
+};
+
+struct CameraFrame {
+    Vec3 origin;
+    Vec3 x;  // right
+    Vec3 y;  // down
+    Vec3 z;  // optical axis
+};
+
+Vec3 mirrorZ(Vec3 v, double level) { return {v.x, v.y, 2.0 * level - v.z}; }
+Vec3 flipZ(Vec3 v) { return {v.x, v.y, -v.z}; }
+
+enum class SurfaceKind : uint8_t { kNone, kGround, kWater, kPrimitive, kCanopy };
+
+struct Sample {
+    Vec3 radiance;
+    uint8_t label = toByte(ClassId::kIgnore);
+    double depthM = 0.0;  // along the optical axis, 0 = none
+};
+
+}  // namespace
+
+struct Renderer::Impl {
+    SimConfig config;
+    ScenePreset scene;
+    World world;
+    double focalPx = 0.0;
+    double cxPx = 0.0;
+    double cyPx = 0.0;
+    uint32_t seed = 0;
+    std::array<uint8_t, kLutSize> gammaLut{};
+    // Per-frame scratch, reused.
+    std::vector<Primitive> prims;
+    TileGrid tiles[2];
+    TileGrid mirrorTiles[2];
+
+    Impl(const SimConfig& c, const ScenePreset& s)
+        : config(c), scene(s), world(s, c.seed), seed(hash32(c.seed ^ 0x5eedU)) {
+        focalPx = c.effectiveFocalPx();
+        cxPx = 0.5 * (c.widthPx - 1);
+        cyPx = 0.5 * (c.heightPx - 1);
+        for (int i = 0; i < kLutSize; ++i) {
+            const double v = static_cast<double>(i) / (kLutSize - 1);
+            gammaLut[static_cast<size_t>(i)] =
+                static_cast<uint8_t>(std::lround(255.0 * std::pow(v, 1.0 / c.physics.gamma)));
+        }
+    }
+
+    double timeS(int frame) const { return frame / config.fps; }
+    double smoothJitter(uint32_t tag, int frame, double f1Hz, double f2Hz) const;
+    CameraFrame leftCamera(int frame) const;
+    double autoGain(int frame) const;
+    double rightRatio(int frame) const;
+    void buildTiles(const CameraFrame& cam, int marginPx, TileGrid& grid) const;
+    Sample tracePrimary(const CameraFrame& cam, const TileGrid& grid, const TileGrid& mirror,
+                        Vec3 dir, double cosAxis, int u, int v, double polarizerRad,
+                        double tSec) const;
+    Vec3 traceReflection(const TileGrid& mirror, Vec3 origin, Vec3 dir, int u, int v) const;
+    Vec3 shadePrimitive(const Primitive& prim, Vec3 p, double footprintM) const;
+    Vec3 shadeGround(Vec3 p, double footprintM) const;
+    Vec3 skyRadiance(Vec3 dir) const;
+    Vec3 canopyOrSky(Vec3 origin, Vec3 dir, double& depthAlongRay) const;
+    Vec3 fog(Vec3 radiance, double t) const;
+    Vec3 glare(Vec3 dir) const;
+    void renderRows(int side, const CameraFrame& cam, int frame, int firstRow, int rowStep,
+                    RenderedFrame& out) const;
+};
+
+double Renderer::Impl::smoothJitter(uint32_t tag, int frame, double f1Hz, double f2Hz) const {
+    // Two slow oscillations (body modes over rough ground) plus a small
+    // per-frame kick; in [-1, 1] roughly.
+    const double t = timeS(frame);
+    const double ph1 = 2.0 * std::numbers::pi * unitFromHash(hash2(seed, tag, 1));
+    const double ph2 = 2.0 * std::numbers::pi * unitFromHash(hash2(seed, tag, 2));
+    const double kick = gaussianFromHash(hash2(seed ^ tag, frame, 3));
+    return 0.6 * std::sin(2.0 * std::numbers::pi * f1Hz * t + ph1) +
+           0.3 * std::sin(2.0 * std::numbers::pi * f2Hz * t + ph2) + 0.1 * kick;
+}
+
+CameraFrame Renderer::Impl::leftCamera(int frame) const {
+    const bool jitter = config.physics.poseJitter;
+    const double x = config.speedMps * timeS(frame);
+    const double pitchJ = jitter ? scene.jitterPitchDeg * smoothJitter(kTagJitter, frame, 0.7, 1.9)
+                                 : 0.0;
+    const double rollJ = jitter ? scene.jitterRollDeg * smoothJitter(kTagJitter + 10, frame, 0.5, 1.3)
+                                : 0.0;
+    const double dh = jitter ? scene.jitterHeightM * smoothJitter(kTagJitter + 20, frame, 0.9, 2.3)
+                             : 0.0;
+    const double pitch = config.mountPitchDeg * kDegToRad +
+                         std::atan(world.baseSlopeAlong(x)) + pitchJ * kDegToRad;
+    const double roll = rollJ * kDegToRad;
+    const double cp = std::cos(pitch);
+    const double sp = std::sin(pitch);
+    const Vec3 forward{cp, 0.0, sp};
+    const Vec3 right0{0.0, -1.0, 0.0};
+    const Vec3 down0{sp, 0.0, -cp};
+    CameraFrame cam;
+    cam.z = forward;
+    cam.x = right0 * std::cos(roll) - down0 * std::sin(roll);
+    cam.y = right0 * std::sin(roll) + down0 * std::cos(roll);
+    cam.origin = {x, 0.0, world.baseHeight(x, 0.0) + config.mountHeightM + dh};
+    return cam;
+}
+
+double Renderer::Impl::autoGain(int frame) const {
+    if (!config.physics.gainMismatch) return 1.0;
+    constexpr double kDriftAmplitude = 0.03;
+    constexpr double kDriftPeriodS = 7.0;
+    const double ph = 2.0 * std::numbers::pi * unitFromHash(hash2(seed, kTagAutoGain, 0));
+    return 1.0 + kDriftAmplitude *
+                     std::sin(2.0 * std::numbers::pi * timeS(frame) / kDriftPeriodS + ph);
+}
+
+double Renderer::Impl::rightRatio(int frame) const {
+    if (config.physics.fixedRightGain > 0.0) return config.physics.fixedRightGain;
+    if (!config.physics.gainMismatch) return 1.0;
+    constexpr double kMinRatio = 0.9;
+    constexpr double kMaxRatio = 1.1;
+    constexpr double kWander = 0.01;
+    constexpr double kWanderPeriodS = 11.0;
+    const double base = kMinRatio + (kMaxRatio - kMinRatio) * unitFromHash(hash2(seed, kTagGain, 0));
+    const double ph = 2.0 * std::numbers::pi * unitFromHash(hash2(seed, kTagGain, 1));
+    return base * (1.0 + kWander * std::sin(2.0 * std::numbers::pi * timeS(frame) /
+                                                kWanderPeriodS + ph));
+}
+
+void Renderer::Impl::buildTiles(const CameraFrame& cam, int marginPx, TileGrid& grid) const {
+    const int w = config.widthPx;
+    const int h = config.heightPx;
+    grid.reset((w + kTilePx - 1) / kTilePx, (h + kTilePx - 1) / kTilePx);
+    for (size_t i = 0; i < prims.size(); ++i) {
+        const Primitive& p = prims[i];
+        double uMin = 1e30, uMax = -1e30, vMin = 1e30, vMax = -1e30;
+        int behind = 0;
+        for (int c = 0; c < 8; ++c) {
+            const Vec3 corner{(c & 1) ? p.boxMax.x : p.boxMin.x, (c & 2) ? p.boxMax.y : p.boxMin.y,
+                              (c & 4) ? p.boxMax.z : p.boxMin.z};
+            const Vec3 rel = corner - cam.origin;
+            const double zc = dot(rel, cam.z);
+            if (zc < kNearM) {
+                ++behind;
+                continue;
+            }
+            const double u = focalPx * dot(rel, cam.x) / zc + cxPx;
+            const double v = focalPx * dot(rel, cam.y) / zc + cyPx;
+            uMin = std::min(uMin, u);
+            uMax = std::max(uMax, u);
+            vMin = std::min(vMin, v);
+            vMax = std::max(vMax, v);
+        }
+        if (behind == 8) continue;
+        const auto index = static_cast<uint32_t>(i);
+        if (behind > 0) {
+            grid.always.push_back(index);
+            continue;
+        }
+        const int u0 = std::max(0, static_cast<int>(std::floor(uMin)) - 1 - marginPx);
+        const int u1 = std::min(w - 1, static_cast<int>(std::ceil(uMax)) + 1 + marginPx);
+        const int v0 = std::max(0, static_cast<int>(std::floor(vMin)) - 1 - marginPx);
+        const int v1 = std::min(h - 1, static_cast<int>(std::ceil(vMax)) + 1 + marginPx);
+        if (u0 > u1 || v0 > v1) continue;
+        for (int ty = v0 / kTilePx; ty <= v1 / kTilePx; ++ty) {
+            for (int tx = u0 / kTilePx; tx <= u1 / kTilePx; ++tx) {
+                grid.cells[static_cast<size_t>(ty) * static_cast<size_t>(grid.tilesX) +
+                           static_cast<size_t>(tx)]
+                    .push_back(index);
+            }
+        }
+    }
+}
+
+Vec3 Renderer::Impl::fog(Vec3 radiance, double t) const {
+    const Vec3 haze = Vec3{0.25, 0.3, 0.27} * scene.ambientRadiance;
+    return lerp(radiance, haze, 1.0 - std::exp(-t / kFogDistanceM));
+}
+
+Vec3 Renderer::Impl::skyRadiance(Vec3 dir) const {
+    const double cosSun = dot(dir, world.sunDirection());
+    if (cosSun > kSunDiskCos) return Vec3{1.0, 0.97, 0.9} * kSunDiskRadiance;
+    constexpr double kAureoleWidth = 30.0;
+    const double aureole = 1.0 + 3.0 * std::exp(-(1.0 - cosSun) * kAureoleWidth);
+    return Vec3{0.75, 0.85, 1.0} * (scene.skyRadiance * aureole);
+}
+
+Vec3 Renderer::Impl::glare(Vec3 dir) const {
+    if (scene.glareStrength <= 0.0) return {};
+    const double oneMinusCos = 1.0 - dot(dir, world.sunDirection());
+    constexpr double kCoreWidth = 150.0;
+    constexpr double kHaloWidth = 15.0;
+    const double g = std::exp(-oneMinusCos * kCoreWidth) + 0.2 * std::exp(-oneMinusCos * kHaloWidth);
+    return Vec3{1.0, 0.95, 0.85} * (scene.glareStrength * scene.sunRadiance * g);
+}
+
+Vec3 Renderer::Impl::canopyOrSky(Vec3 origin, Vec3 dir, double& depthAlongRay) const {
+    depthAlongRay = 0.0;
+    const double t = world.canopyCrossing(origin, dir, kCanopyRangeM);
+    if (t <= 0.0) return fog(Vec3{0.05, 0.07, 0.04} * scene.ambientRadiance, kMaxRangeM);
+    const Vec3 p = origin + dir * t;
+    const double gap = world.canopyGap(p.x, p.y);
+    // Leaves seen from below are lit through by the sky (translucent).
+    const Vec3 leaves = world.canopyAlbedo(p.x, p.y) * (scene.skyRadiance * 0.6);
+    if (gap < 0.5) depthAlongRay = t;
+    return lerp(fog(leaves, t), skyRadiance(dir), gap);
+}
+
+Vec3 Renderer::Impl::shadeGround(Vec3 p, double footprintM) const {
+    const Vec3 n = world.groundNormal(p.x, p.y);
+    const double sun = std::max(0.0, dot(n, world.sunDirection())) * world.sunVisibility(p);
+    return world.groundAlbedo(p.x, p.y, footprintM) *
+           (scene.ambientRadiance * (0.7 + 0.3 * n.z) + scene.sunRadiance * sun);
+}
+
+Vec3 Renderer::Impl::shadePrimitive(const Primitive& prim, Vec3 p, double footprintM) const {
+    const Vec3 n = primitiveNormal(prim, p);
+    const double sun = std::max(0.0, dot(n, world.sunDirection())) * world.sunVisibility(p);
+    // Sky light comes mostly from above; sides facing down get less.
+    const double ambient = scene.ambientRadiance * (0.65 + 0.35 * n.z);
+    return world.primitiveAlbedo(prim, p, footprintM) * (ambient + scene.sunRadiance * sun);
+}
+
+Vec3 Renderer::Impl::traceReflection(const TileGrid& mirror, Vec3 origin, Vec3 dir, int u,
+                                     int v) const {
+    double tBest = kMaxRangeM;
+    const Primitive* hit = nullptr;
+    auto test = [&](const std::vector<uint32_t>& list) {
+        for (const uint32_t i : list) {
+            double t = 0.0;
+            if (intersectPrimitive(prims[i], origin, dir, kNearM, tBest, t)) {
+                tBest = t;
+                hit = &prims[i];
+            }
+        }
+    };
+    test(mirror.at(u, v));
+    test(mirror.always);
+    if (hit != nullptr) {
+        const Vec3 p = origin + dir * tBest;
+        return fog(shadePrimitive(*hit, p, tBest / focalPx), tBest);
+    }
+    double depth = 0.0;
+    return canopyOrSky(origin, dir, depth);
+}
+
+Sample Renderer::Impl::tracePrimary(const CameraFrame& cam, const TileGrid& grid,
+                                    const TileGrid& mirror, Vec3 dir, double cosAxis, int u,
+                                    int v, double polarizerRad, double tSec) const {
+    const Vec3 o = cam.origin;
+    double tBest = kMaxRangeM;
+    SurfaceKind kind = SurfaceKind::kNone;
+    const Primitive* hitPrim = nullptr;
+    auto test = [&](const std::vector<uint32_t>& list) {
+        for (const uint32_t i : list) {
+            double t = 0.0;
+            if (intersectPrimitive(prims[i], o, dir, kNearM, tBest, t)) {
+                tBest = t;
+                hitPrim = &prims[i];
+                kind = SurfaceKind::kPrimitive;
+            }
+        }
+    };
+    test(grid.at(u, v));
+    test(grid.always);
+    bool running = false;
+    double t = 0.0;
+    if (world.intersectWater(o, dir, kNearM, tBest, t, running)) {
+        tBest = t;
+        kind = SurfaceKind::kWater;
+    }
+    if (world.intersectGround(o, dir, kNearM, tBest, t)) {
+        tBest = t;
+        kind = SurfaceKind::kGround;
+    }
+    Sample s;
+    const Vec3 p = o + dir * tBest;
+    const double footprintM = tBest / focalPx;
+    switch (kind) {
+        case SurfaceKind::kGround:
+            s.radiance = shadeGround(p, footprintM);
+            s.label = toByte(ClassId::kGround);
+            break;
+        case SurfaceKind::kPrimitive:
+            s.radiance = shadePrimitive(*hitPrim, p, footprintM);
+            s.label = toByte(hitPrim->kind == Primitive::Kind::kTrunk ? ClassId::kTrunk
+                                                                       : ClassId::kObstacle);
+            break;
+        case SurfaceKind::kWater: {
+            const Vec3 n = running ? world.runningWaterNormal(p, tSec) : Vec3{0.0, 0.0, 1.0};
+            const Reflectance r = fresnelReflectance(-dot(dir, n), kWaterRefractiveIndex);
+            Vec3 refl = reflect(dir, n);
+            if (refl.z < 0.02) refl = normalize(Vec3{refl.x, refl.y, 0.02});
+            const Vec3 mirrored = traceReflection(mirror, p, refl, u, v);
+            // Polarizer at angle phi from horizontal passes the s (horizontal)
+            // part as cos^2 and the p part as sin^2; its 50 % loss on
+            // unpolarized light is folded into the exposure.
+            const double c2 = std::cos(polarizerRad) * std::cos(polarizerRad);
+            const double specular = r.rs * c2 + r.rp * (1.0 - c2);
+            const double body = config.physics.waterBodyScale * (1.0 - 0.5 * (r.rs + r.rp));
+            const Vec3 murk = Vec3{0.06, 0.05, 0.035} *
+                              (scene.ambientRadiance + 0.5 * scene.sunRadiance *
+                                                           world.sunVisibility(p));
+            s.radiance = mirrored * specular + murk * body;
+            s.label = toByte(ClassId::kWater);
+            break;
+        }
+        case SurfaceKind::kNone:
+        case SurfaceKind::kCanopy: {
+            double along = 0.0;
+            s.radiance = canopyOrSky(o, dir, along);
+            s.depthM = along * cosAxis;
+            return s;
+        }
+    }
+    s.radiance = fog(s.radiance, tBest);
+    s.depthM = tBest * cosAxis;
+    if (s.depthM > kLabelRangeM) s.label = toByte(ClassId::kIgnore);
+    return s;
+}
+
+void Renderer::Impl::renderRows(int side, const CameraFrame& cam, int frame, int firstRow,
+                                int rowStep, RenderedFrame& out) const {
+    const int w = config.widthPx;
+    const double polarizer =
+        (side == 0 ? config.polarizerLeftDeg : config.polarizerRightDeg) * kDegToRad;
+    const double gain = scene.exposure * config.physics.exposureScale * autoGain(frame) *
+                        (side == 0 ? 1.0 : rightRatio(frame));
+    const double tSec = timeS(frame);
+    const uint32_t noiseSeed = hash2(hashCombine(seed, kTagNoise), frame, side);
+    const double fb = focalPx * config.baselineM;
+    cv::Mat& image = side == 0 ? out.left : out.right;
+    for (int v = firstRow; v < config.heightPx; v += rowStep) {
+        auto* px = image.ptr<uint8_t>(v);
+        auto* label = out.labels.ptr<uint8_t>(v);
+        auto* disp = out.disparityPx.ptr<float>(v);
+        const Vec3 rowDir = cam.z + cam.y * ((v - cyPx) / focalPx);
+        for (int u = 0; u < w; ++u) {
+            const Vec3 raw = rowDir + cam.x * ((u - cxPx) / focalPx);
+            const double inv = 1.0 / length(raw);
+            const Vec3 dir = raw * inv;
+            Sample s = tracePrimary(cam, tiles[side], mirrorTiles[side], dir, inv, u, v,
+                                    polarizer, tSec);
+            s.radiance = s.radiance + glare(dir);
+            const uint32_t h = hash32(noiseSeed + static_cast<uint32_t>(v * w + u));
+            const double rgb[3] = {s.radiance.z, s.radiance.y, s.radiance.x};  // BGR
+            for (int c = 0; c < 3; ++c) {
+                double value = rgb[c] * gain;
+                if (config.physics.sensorNoise) {
+                    const double sigma = std::sqrt(kReadNoise * kReadNoise +
+                                                   kShotNoise * std::max(0.0, value));
+                    value += sigma * gaussianFromHash(hash32(h + static_cast<uint32_t>(c)));
+                }
+                const double clamped = std::clamp(value, 0.0, 1.0);
+                px[3 * u + c] = gammaLut[static_cast<size_t>(std::lround(clamped * (kLutSize - 1)))];
+            }
+            if (side == 0) {
+                label[u] = s.label;
+                disp[u] = s.depthM > 0.0 ? static_cast<float>(fb / s.depthM) : 0.0F;
+            }
+        }
+    }
+}
+
+Renderer::Renderer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Renderer::Renderer(Renderer&&) noexcept = default;
+Renderer& Renderer::operator=(Renderer&&) noexcept = default;
+Renderer::~Renderer() = default;
+
+Result<Renderer> Renderer::create(const SimConfig& config) {
+    auto preset = findPreset(config.preset);
+    if (!preset) return preset.error();
+    return create(config, preset.value());
+}
+
+Result<Renderer> Renderer::create(const SimConfig& config, const ScenePreset& scene) {
+    if (Status s = validate(config); !s) return s.error();
+    return Renderer(std::make_unique<Impl>(config, scene));
+}
+
+void Renderer::render(int frameIndex, RenderedFrame& out) {
+    Impl& im = *impl_;
+    const int w = im.config.widthPx;
+    const int h = im.config.heightPx;
+    out.frameIndex = frameIndex;
+    out.captureUs = std::llround(frameIndex * 1e6 / im.config.fps);
+    out.left.create(h, w, CV_8UC3);
+    out.right.create(h, w, CV_8UC3);
+    out.labels.create(h, w, CV_8UC1);
+    out.disparityPx.create(h, w, CV_32FC1);
+
+    CameraFrame cams[2];
+    cams[0] = im.leftCamera(frameIndex);
+    cams[1] = cams[0];
+    cams[1].origin = cams[0].origin + cams[0].x * im.config.baselineM;
+    const Vec3 at = cams[0].origin;
+    im.world.gatherPrimitives(at.x - kGatherBehindM, at.x + kGatherAheadM, at.y - kGatherSideM,
+                              at.y + kGatherSideM, im.prims);
+    const double level = im.world.waterLevel();
+    const int mirrorMargin =
+        im.scene.water == WaterKind::kRunning ? kMirrorMarginRunningPx : 0;
+    for (int side = 0; side < 2; ++side) {
+        im.buildTiles(cams[side], 0, im.tiles[side]);
+        if (im.world.hasWater()) {
+            CameraFrame m{mirrorZ(cams[side].origin, level), flipZ(cams[side].x),
+                          flipZ(cams[side].y), flipZ(cams[side].z)};
+            im.buildTiles(m, mirrorMargin, im.mirrorTiles[side]);
+        } else {
+            im.mirrorTiles[side].reset(im.tiles[side].tilesX, im.tiles[side].tilesY);
+        }
+    }
+    const int threads = im.config.threads;
+    auto work = [&](int k) {
+        for (int side = 0; side < 2; ++side) im.renderRows(side, cams[side], frameIndex, k, threads, out);
+    };
+    if (threads == 1) {
+        work(0);
+        return;
+    }
+    std::vector<std::thread> pool;
+    pool.reserve(static_cast<size_t>(threads - 1));
+    for (int k = 1; k < threads; ++k) pool.emplace_back(work, k);
+    work(0);
+    for (auto& t : pool) t.join();
+}
+
+drivers::SequenceInfo Renderer::sequenceInfo(int frameCount) const {
+    drivers::SequenceInfo info;
+    info.imageWidthPx = impl_->config.widthPx;
+    info.imageHeightPx = impl_->config.heightPx;
+    info.fps = impl_->config.fps;
+    info.rectified = true;
+    info.focalPx = impl_->focalPx;
+    info.cxPx = impl_->cxPx;
+    info.cyPx = impl_->cyPx;
+    info.baselineM = impl_->config.baselineM;
+    info.mountHeightM = impl_->config.mountHeightM;
+    info.mountPitchDeg = impl_->config.mountPitchDeg;
+    info.polarizerLeftDeg = impl_->config.polarizerLeftDeg;
+    info.polarizerRightDeg = impl_->config.polarizerRightDeg;
+    info.frameCount = frameCount;
+    return info;
+}
+
+CameraPose Renderer::cameraPose(int frameIndex) const {
+    const CameraFrame cam = impl_->leftCamera(frameIndex);
+    CameraPose pose;
+    const Vec3* src[4] = {&cam.origin, &cam.x, &cam.y, &cam.z};
+    double* dst[4] = {pose.positionM, pose.xAxis, pose.yAxis, pose.zAxis};
+    for (int i = 0; i < 4; ++i) {
+        dst[i][0] = src[i]->x;
+        dst[i][1] = src[i]->y;
+        dst[i][2] = src[i]->z;
+    }
+    return pose;
+}
+
+double Renderer::rightGain(int frameIndex) const { return impl_->rightRatio(frameIndex); }
+const SimConfig& Renderer::config() const { return impl_->config; }
+const ScenePreset& Renderer::scene() const { return impl_->scene; }
+
+}  // namespace canopy::sim

@@ -1,0 +1,604 @@
+// Procedural world of canopy-sim. See world.h.
+#include "world.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "noise.h"
+
+namespace canopy::sim {
+namespace {
+
+constexpr double kDegToRad = std::numbers::pi / 180.0;
+
+// Guaranteed features near the path, one per slot along x (metres).
+constexpr double kLaneStartM = 4.0;
+constexpr double kLaneSpacingM = 7.0;
+constexpr double kPondStartM = 4.5;
+constexpr double kPondSpacingM = 9.0;
+constexpr double kStreamStartM = 5.0;
+constexpr double kStreamSpacingM = 14.0;
+constexpr int kMaxSlots = 256;
+
+// Random objects are generated per square cell of this size.
+constexpr double kCellM = 6.0;
+constexpr double kCellAreaPer100M2 = kCellM * kCellM / 100.0;
+
+constexpr double kCorridorHalfWidthM = 0.6;  // the drive path kept free of trunks
+constexpr double kWaterLevelM = -0.04;       // surface of all water bodies
+constexpr double kTrunkBuryM = 0.5;          // trunks start below the ground
+constexpr double kNormalStepM = 0.02;        // finite-difference step for normals
+
+// Distinct seeds per use, so features do not correlate.
+enum SeedTag : uint32_t {
+    kTagBumps = 1, kTagCanopy, kTagSoil, kTagLitter, kTagGrain, kTagLeaf, kTagPond, kTagStream,
+    kTagLane, kTagCellTrunk, kTagCellRock, kTagCellBush, kTagCrest, kTagShore, kTagBark,
+    kTagRipple,
+};
+
+// Deterministic uniform stream from a base hash.
+class HashStream {
+public:
+    explicit HashStream(uint32_t state) : state_(state) {}
+    double next() {
+        state_ = hash32(state_ + 0x9e3779b9U);
+        return unitFromHash(state_);
+    }
+    double range(double lo, double hi) { return lo + (hi - lo) * next(); }
+
+private:
+    uint32_t state_;
+};
+
+int poisson(double lambda, HashStream& rng) {
+    const double limit = std::exp(-lambda);
+    constexpr int kMaxCount = 32;
+    int k = 0;
+    double p = rng.next();
+    while (p > limit && k < kMaxCount) {
+        p *= rng.next();
+        ++k;
+    }
+    return k;
+}
+
+Vec3 mixColor(Vec3 a, Vec3 b, double w) { return lerp(a, b, std::clamp(w, 0.0, 1.0)); }
+
+// Number of fbm octaves whose wavelength is above two pixel footprints.
+int lodOctaves(double baseWavelengthM, double footprintM, int maxOctaves) {
+    int octaves = 0;
+    double wavelength = baseWavelengthM;
+    while (octaves < maxOctaves && wavelength > 2.0 * footprintM) {
+        ++octaves;
+        wavelength *= 0.5;
+    }
+    return std::max(1, octaves);
+}
+
+void boxOfSegment(Vec3 a, Vec3 b, double r, Vec3& lo, Vec3& hi) {
+    lo = {std::min(a.x, b.x) - r, std::min(a.y, b.y) - r, std::min(a.z, b.z) - r};
+    hi = {std::max(a.x, b.x) + r, std::max(a.y, b.y) + r, std::max(a.z, b.z) + r};
+}
+
+}  // namespace
+
+Primitive makeTrunk(Vec3 base, double radiusM, double lengthM, double tiltDeg, double azimuthDeg,
+                    uint32_t seed) {
+    Primitive p;
+    p.kind = Primitive::Kind::kTrunk;
+    const double tilt = tiltDeg * kDegToRad;
+    const double az = azimuthDeg * kDegToRad;
+    p.axis = {std::sin(tilt) * std::cos(az), std::sin(tilt) * std::sin(az), std::cos(tilt)};
+    p.anchor = base - p.axis * kTrunkBuryM;
+    p.radiusM = radiusM;
+    p.lengthM = lengthM + kTrunkBuryM;
+    // Bark angle reference points forward (+x), so the texture seam faces
+    // away from a camera approaching from -x.
+    p.textureU = normalize(Vec3{1, 0, 0} - p.axis * p.axis.x);
+    p.textureV = cross(p.axis, p.textureU);
+    p.seed = seed;
+    boxOfSegment(p.anchor, p.anchor + p.axis * p.lengthM, radiusM, p.boxMin, p.boxMax);
+    return p;
+}
+
+Primitive makeBlob(Primitive::Kind kind, Vec3 centre, Vec3 radii, uint32_t seed) {
+    Primitive p;
+    p.kind = kind;
+    p.anchor = centre;
+    p.radii = radii;
+    p.seed = seed;
+    p.boxMin = centre - radii;
+    p.boxMax = centre + radii;
+    return p;
+}
+
+bool intersectPrimitive(const Primitive& prim, Vec3 origin, Vec3 dir, double tMin, double tMax,
+                        double& t) {
+    if (prim.kind == Primitive::Kind::kTrunk) {
+        const Vec3 w = origin - prim.anchor;
+        const double wa = dot(w, prim.axis);
+        const double da = dot(dir, prim.axis);
+        const Vec3 wp = w - prim.axis * wa;
+        const Vec3 dp = dir - prim.axis * da;
+        const double a = dot(dp, dp);
+        const double b = dot(wp, dp);
+        const double c = dot(wp, wp) - prim.radiusM * prim.radiusM;
+        if (c < 0.0 || a < 1e-12) return false;  // inside, or parallel to the axis
+        const double disc = b * b - a * c;
+        if (disc < 0.0) return false;
+        const double hit = (-b - std::sqrt(disc)) / a;
+        if (hit <= tMin || hit >= tMax) return false;
+        const double s = wa + hit * da;
+        if (s < 0.0 || s > prim.lengthM) return false;
+        t = hit;
+        return true;
+    }
+    const Vec3 inv{1.0 / prim.radii.x, 1.0 / prim.radii.y, 1.0 / prim.radii.z};
+    const Vec3 o = mul(origin - prim.anchor, inv);
+    const Vec3 d = mul(dir, inv);
+    const double a = dot(d, d);
+    const double b = dot(o, d);
+    const double c = dot(o, o) - 1.0;
+    if (c < 0.0) return false;
+    const double disc = b * b - a * c;
+    if (disc < 0.0) return false;
+    const double hit = (-b - std::sqrt(disc)) / a;
+    if (hit <= tMin || hit >= tMax) return false;
+    t = hit;
+    return true;
+}
+
+Vec3 primitiveNormal(const Primitive& prim, Vec3 point) {
+    const Vec3 w = point - prim.anchor;
+    if (prim.kind == Primitive::Kind::kTrunk) return normalize(w - prim.axis * dot(w, prim.axis));
+    const Vec3 r2{prim.radii.x * prim.radii.x, prim.radii.y * prim.radii.y,
+                  prim.radii.z * prim.radii.z};
+    return normalize(Vec3{w.x / r2.x, w.y / r2.y, w.z / r2.z});
+}
+
+World::World(const ScenePreset& preset, uint32_t seed) : preset_(preset), seed_(hash32(seed)) {
+    switch (preset_.ground) {
+        case GroundKind::kFlat:
+        case GroundKind::kBumpy: break;
+        case GroundKind::kSloped:
+            slopeBefore_ = slopeAfter_ = preset_.slopeAlong;
+            lateral_ = preset_.slopeLateral;
+            break;
+        case GroundKind::kDownhill: {
+            constexpr double kCrestJitterM = 1.5;
+            HashStream rng(hashCombine(seed_, kTagCrest));
+            crestX_ = preset_.crestDistanceM + rng.range(-kCrestJitterM, kCrestJitterM);
+            slopeAfter_ = preset_.downhillSlope;
+            break;
+        }
+    }
+    const double el = preset_.sunElevationDeg * kDegToRad;
+    const double az = preset_.sunAzimuthDeg * kDegToRad;
+    sunDir_ = {std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)};
+    // fbm of 3 octaves is roughly normal around 0.5 with sd ~0.1.
+    constexpr double kGapSpread = 0.32;
+    gapThreshold_ = 0.5 + (0.5 - preset_.canopyGapFraction) * kGapSpread;
+    waterLevel_ = kWaterLevelM;
+    buildFeatures();
+    double maxDepth = 0.0;
+    for (const auto& p : ponds_) maxDepth = std::max(maxDepth, p.depthM);
+    for (const auto& s : streams_) maxDepth = std::max(maxDepth, s.depthM);
+    reliefMin_ = -preset_.bumpAmplitudeM - maxDepth;
+    reliefMax_ = preset_.bumpAmplitudeM;
+}
+
+void World::buildFeatures() {
+    if (preset_.water == WaterKind::kStanding) {
+        for (int k = 0; k < kMaxSlots; ++k) {
+            HashStream rng(hash2(seed_, kTagPond, k));
+            Pond p;
+            p.cx = kPondStartM + k * kPondSpacingM + rng.range(-0.5, 0.5);
+            p.cy = rng.range(-0.6, 0.6);
+            p.rx = rng.range(1.6, 2.4);
+            p.ry = rng.range(1.6, 3.0);
+            p.depthM = rng.range(0.2, 0.35);
+            p.levelZ = kWaterLevelM;
+            p.seed = hash2(seed_, kTagShore, k);
+            ponds_.push_back(p);
+        }
+    } else if (preset_.water == WaterKind::kRunning) {
+        for (int k = 0; k < kMaxSlots; ++k) {
+            HashStream rng(hash2(seed_, kTagStream, k));
+            Stream s;
+            s.x0 = kStreamStartM + k * kStreamSpacingM + rng.range(-0.5, 0.5);
+            s.meanderAmpM = rng.range(0.3, 1.0);
+            s.meanderPeriodM = rng.range(4.0, 8.0);
+            s.phase = rng.range(0.0, 2.0 * std::numbers::pi);
+            s.halfWidthM = rng.range(1.0, 1.5);
+            s.depthM = rng.range(0.2, 0.3);
+            s.levelZ = kWaterLevelM;
+            s.flowSign = rng.next() < 0.5 ? -1.0 : 1.0;
+            s.seed = hash2(seed_, kTagShore, k);
+            streams_.push_back(s);
+        }
+    }
+}
+
+double World::baseHeight(double x, double y) const {
+    const double slope = x < crestX_ ? slopeBefore_ : slopeAfter_;
+    return lateral_ * y + slope * (x - crestX_);
+}
+
+double World::baseSlopeAlong(double x) const { return x < crestX_ ? slopeBefore_ : slopeAfter_; }
+
+double World::depression(double x, double y) const {
+    constexpr double kShoreNoise = 0.3;
+    constexpr double kShoreScale = 0.8;
+    constexpr double kBound = 1.4;
+    double depth = 0.0;
+    if (!ponds_.empty()) {
+        const int k0 = static_cast<int>(std::lround((x - kPondStartM) / kPondSpacingM));
+        for (int k = std::max(0, k0 - 1); k <= std::min(kMaxSlots - 1, k0 + 1); ++k) {
+            const Pond& p = ponds_[static_cast<size_t>(k)];
+            const double nx = (x - p.cx) / p.rx;
+            const double ny = (y - p.cy) / p.ry;
+            if (std::fabs(nx) > kBound || std::fabs(ny) > kBound) continue;
+            const double wobble = 1.0 + kShoreNoise * (valueNoise(p.seed, x * kShoreScale,
+                                                                  y * kShoreScale) - 0.5);
+            const double rho = std::sqrt(nx * nx + ny * ny) * wobble;
+            depth += p.depthM * (1.0 - smoothStep(0.55, 1.0, rho));
+        }
+    }
+    if (!streams_.empty()) {
+        const int k0 = static_cast<int>(std::lround((x - kStreamStartM) / kStreamSpacingM));
+        for (int k = std::max(0, k0 - 1); k <= std::min(kMaxSlots - 1, k0 + 1); ++k) {
+            const Stream& s = streams_[static_cast<size_t>(k)];
+            const double xc = s.x0 + s.meanderAmpM * std::sin(y / s.meanderPeriodM * 2.0 *
+                                                                  std::numbers::pi + s.phase);
+            const double dist = std::fabs(x - xc) / s.halfWidthM;
+            if (dist > kBound) continue;
+            const double wobble = 1.0 + kShoreNoise * (valueNoise(s.seed, x * kShoreScale,
+                                                                  y * kShoreScale) - 0.5);
+            depth += s.depthM * (1.0 - smoothStep(0.6, 1.0, dist * wobble));
+        }
+    }
+    return depth;
+}
+
+double World::relief(double x, double y) const {
+    double r = 0.0;
+    if (preset_.bumpAmplitudeM > 0.0) {
+        const double inv = 1.0 / preset_.bumpWavelengthM;
+        r = preset_.bumpAmplitudeM * (2.0 * fbm(hashCombine(seed_, kTagBumps), x * inv, y * inv, 2)
+                                      - 1.0);
+    }
+    if (hasWater()) r -= depression(x, y);
+    return r;
+}
+
+Vec3 World::groundNormal(double x, double y) const {
+    const double h = groundHeight(x, y);
+    const double hx = groundHeight(x + kNormalStepM, y);
+    const double hy = groundHeight(x, y + kNormalStepM);
+    return normalize(Vec3{-(hx - h) / kNormalStepM, -(hy - h) / kNormalStepM, 1.0});
+}
+
+bool World::segmentLinear(Vec3 o, Vec3 d, bool beforeCrest, double offset, double& g0,
+                          double& g1) const {
+    const double slope = beforeCrest ? slopeBefore_ : slopeAfter_;
+    g0 = o.z - lateral_ * o.y - slope * (o.x - crestX_) - offset;
+    g1 = d.z - lateral_ * d.y - slope * d.x;
+    return true;
+}
+
+bool World::intersectGround(Vec3 o, Vec3 d, double tMin, double tMax, double& tHit) const {
+    // Split the ray where it crosses the crest; on each piece the height
+    // above the base is linear in t, so the relief slab [reliefMin_,
+    // reliefMax_] bounds the search to a short interval, marched and refined.
+    double cuts[3] = {tMin, tMax, tMax};
+    int pieces = 1;
+    if (std::fabs(d.x) > 1e-12) {
+        const double tc = (crestX_ - o.x) / d.x;
+        if (tc > tMin && tc < tMax) {
+            cuts[1] = tc;
+            cuts[2] = tMax;
+            pieces = 2;
+        }
+    }
+    for (int i = 0; i < pieces; ++i) {
+        const double ta = cuts[i];
+        const double tb = cuts[i + 1];
+        const double mid = 0.5 * (ta + tb);
+        double g0 = 0.0;
+        double g1 = 0.0;
+        segmentLinear(o, d, o.x + mid * d.x < crestX_, 0.0, g0, g1);
+        auto f = [&](double t) { return g0 + g1 * t - relief(o.x + t * d.x, o.y + t * d.y); };
+        double lo = ta;
+        double hi = tb;
+        if (std::fabs(g1) > 1e-12) {
+            const double t1 = (reliefMax_ - g0) / g1;
+            const double t2 = (reliefMin_ - g0) / g1;
+            lo = std::max(ta, std::min(t1, t2));
+            hi = std::min(tb, std::max(t1, t2));
+        } else if (g0 > reliefMax_ || g0 < reliefMin_) {
+            continue;
+        }
+        if (lo > hi) continue;
+        if (reliefMax_ - reliefMin_ < 1e-9) {  // no relief: exact plane hit
+            if (g1 >= 0.0) continue;
+            tHit = (reliefMax_ - g0) / g1;
+            if (tHit > ta && tHit < tb) return true;
+            continue;
+        }
+        constexpr double kStepBaseM = 0.12;
+        constexpr double kStepPerM = 0.012;
+        double tPrev = lo;
+        double fPrev = f(lo);
+        if (fPrev <= 0.0) {
+            if (lo > tMin) {
+                tHit = lo;
+                return true;
+            }
+            continue;
+        }
+        while (tPrev < hi) {
+            const double tNext = std::min(hi, tPrev + kStepBaseM + kStepPerM * tPrev);
+            const double fNext = f(tNext);
+            if (fNext <= 0.0) {
+                // Illinois regula falsi on [tPrev, tNext].
+                double a = tPrev, fa = fPrev, b = tNext, fb = fNext;
+                int side = 0;
+                constexpr int kRefineIterations = 12;
+                constexpr double kToleranceM = 1e-7;
+                for (int it = 0; it < kRefineIterations && (b - a) > kToleranceM; ++it) {
+                    const double c = (a * fb - b * fa) / (fb - fa);
+                    const double fc = f(c);
+                    if (fc > 0.0) {
+                        a = c;
+                        fa = fc;
+                        if (side == -1) fb *= 0.5;
+                        side = -1;
+                    } else {
+                        b = c;
+                        fb = fc;
+                        if (side == 1) fa *= 0.5;
+                        side = 1;
+                    }
+                    if (std::fabs(fc) < kToleranceM) break;
+                }
+                tHit = (a * fb - b * fa) / (fb - fa);
+                return true;
+            }
+            tPrev = tNext;
+            fPrev = fNext;
+        }
+    }
+    return false;
+}
+
+bool World::inWaterArea(double x, double y, double marginM) const {
+    for (const auto& p : ponds_) {
+        if (std::fabs(x - p.cx) > p.rx + marginM + 1.0) continue;
+        const double nx = (x - p.cx) / (p.rx + marginM);
+        const double ny = (y - p.cy) / (p.ry + marginM);
+        if (nx * nx + ny * ny < 1.0) return true;
+    }
+    for (const auto& s : streams_) {
+        if (std::fabs(x - s.x0) > s.halfWidthM + s.meanderAmpM + marginM + 1.0) continue;
+        const double xc = s.x0 + s.meanderAmpM * std::sin(y / s.meanderPeriodM * 2.0 *
+                                                              std::numbers::pi + s.phase);
+        if (std::fabs(x - xc) < s.halfWidthM + marginM) return true;
+    }
+    return false;
+}
+
+bool World::intersectWater(Vec3 o, Vec3 d, double tMin, double tMax, double& t,
+                           bool& running) const {
+    if (!hasWater() || d.z >= 0.0 || o.z <= waterLevel_) return false;
+    const double hit = (waterLevel_ - o.z) / d.z;
+    if (hit <= tMin || hit >= tMax) return false;
+    const double x = o.x + hit * d.x;
+    const double y = o.y + hit * d.y;
+    if (groundHeight(x, y) >= waterLevel_) return false;
+    t = hit;
+    running = !streams_.empty();
+    return true;
+}
+
+Vec3 World::runningWaterNormal(Vec3 p, double timeS) const {
+    // Ripples drift downstream (along y, sign per world); slopes in m/m.
+    constexpr int kWaves = 4;
+    constexpr double kWavelengthM[kWaves] = {0.55, 0.31, 0.19, 0.12};
+    constexpr double kSlope[kWaves] = {0.06, 0.05, 0.04, 0.03};
+    constexpr double kAngleRad[kWaves] = {0.15, -0.5, 0.9, -1.2};
+    constexpr double kFlowMps = 0.6;
+    const double flow = streams_.empty() ? 1.0 : streams_.front().flowSign;
+    double gx = 0.0;
+    double gy = 0.0;
+    for (int i = 0; i < kWaves; ++i) {
+        const double k = 2.0 * std::numbers::pi / kWavelengthM[i];
+        const double kx = k * std::sin(kAngleRad[i]);
+        const double ky = k * std::cos(kAngleRad[i]) * flow;
+        const double phase = kx * p.x + ky * (p.y - flow * kFlowMps * timeS) + i * 1.7;
+        const double c = std::cos(phase) * kSlope[i];
+        gx += c * std::sin(kAngleRad[i]);
+        gy += c * std::cos(kAngleRad[i]);
+    }
+    const double turbulence = 0.04 * (valueNoise(hashCombine(seed_, kTagRipple), p.x * 4.0,
+                                                 (p.y - flow * kFlowMps * timeS) * 4.0) - 0.5);
+    return normalize(Vec3{-gx - turbulence, -gy + turbulence, 1.0});
+}
+
+double World::canopyCrossing(Vec3 o, Vec3 d, double tMax) const {
+    if (d.z <= 0.0) return -1.0;
+    double g0 = 0.0;
+    double g1 = 0.0;
+    // Piece the ray starts on first, then the other side of the crest.
+    for (const bool before : {o.x < crestX_, !(o.x < crestX_)}) {
+        segmentLinear(o, d, before, preset_.canopyHeightM, g0, g1);
+        if (g1 <= 1e-12) continue;
+        const double t = -g0 / g1;
+        if (t <= 0.0 || t > tMax) continue;
+        if ((o.x + t * d.x < crestX_) == before) return t;
+    }
+    return -1.0;
+}
+
+double World::canopyGap(double x, double y) const {
+    constexpr double kGapScaleM = 4.0;
+    constexpr double kGapSoftness = 0.03;
+    const double n = fbm(hashCombine(seed_, kTagCanopy), x / kGapScaleM, y / kGapScaleM, 3);
+    return smoothStep(gapThreshold_ - kGapSoftness, gapThreshold_ + kGapSoftness, n);
+}
+
+double World::sunVisibility(Vec3 p) const {
+    if (sunDir_.z <= 1e-3) return 0.0;
+    const double rise = baseHeight(p.x, p.y) + preset_.canopyHeightM - p.z;
+    const double s = std::max(0.0, rise) / sunDir_.z;
+    return canopyGap(p.x + sunDir_.x * s, p.y + sunDir_.y * s);
+}
+
+void World::addLaneTrunk(int slot, double xMin, double xMax, double yMin, double yMax,
+                         std::vector<Primitive>& out) const {
+    HashStream rng(hash2(seed_, kTagLane, slot));
+    const double x = kLaneStartM + slot * kLaneSpacingM + rng.range(-0.5, 0.5);
+    const double side = rng.next() < 0.5 ? -1.0 : 1.0;
+    double y = side * rng.range(0.8, 1.6);
+    const double r = rng.range(0.14, 0.32);
+    const double tilt = rng.range(0.0, std::min(preset_.maxTrunkTiltDeg, 8.0));
+    const double az = rng.range(0.0, 360.0);
+    const uint32_t texSeed = hash2(seed_, kTagBark, slot);
+    constexpr double kPushStepM = 0.3;
+    constexpr int kMaxPushes = 16;
+    for (int i = 0; i < kMaxPushes && inWaterArea(x, y, r + 0.2); ++i) y += side * kPushStepM;
+    if (inWaterArea(x, y, r + 0.2)) return;
+    if (x < xMin || x >= xMax || y < yMin || y >= yMax) return;
+    out.push_back(makeTrunk({x, y, groundHeight(x, y)}, r,
+                            preset_.canopyHeightM + 1.0, tilt, az, texSeed));
+}
+
+void World::addCellObjects(int ix, int iy, std::vector<Primitive>& out) const {
+    const double x0 = ix * kCellM;
+    const double y0 = iy * kCellM;
+    auto nearStart = [](double x, double y) { return x > -3.0 && x < 2.5 && std::fabs(y) < 2.0; };
+    {
+        HashStream rng(hash2(hashCombine(seed_, kTagCellTrunk), ix, iy));
+        const int n = poisson(preset_.trunkDensity * kCellAreaPer100M2, rng);
+        for (int i = 0; i < n; ++i) {
+            const double x = x0 + rng.range(0.0, kCellM);
+            const double y = y0 + rng.range(0.0, kCellM);
+            const double u = rng.next();
+            const double r = 0.1 + 0.5 * u * u;
+            const double tilt = rng.range(0.0, preset_.maxTrunkTiltDeg);
+            const double az = rng.range(0.0, 360.0);
+            const uint32_t texSeed = hash32(static_cast<uint32_t>(rng.next() * 4294967295.0));
+            if (std::fabs(y) < r + kCorridorHalfWidthM || nearStart(x, y)) continue;
+            if (inWaterArea(x, y, r + 0.2)) continue;
+            out.push_back(makeTrunk({x, y, groundHeight(x, y)}, r,
+                                    preset_.canopyHeightM + 1.0, tilt, az, texSeed));
+        }
+    }
+    for (const bool bush : {false, true}) {
+        HashStream rng(hash2(hashCombine(seed_, bush ? kTagCellBush : kTagCellRock), ix, iy));
+        const double density = bush ? preset_.bushDensity : preset_.rockDensity;
+        const int n = poisson(density * kCellAreaPer100M2, rng);
+        for (int i = 0; i < n; ++i) {
+            const double x = x0 + rng.range(0.0, kCellM);
+            const double y = y0 + rng.range(0.0, kCellM);
+            const Vec3 radii = bush ? Vec3{rng.range(0.3, 0.8), rng.range(0.3, 0.8),
+                                           rng.range(0.3, 0.7)}
+                                    : Vec3{rng.range(0.15, 0.5), rng.range(0.15, 0.5),
+                                           rng.range(0.1, 0.35)};
+            const uint32_t texSeed = hash32(static_cast<uint32_t>(rng.next() * 4294967295.0));
+            if (nearStart(x, y) || inWaterArea(x, y, std::max(radii.x, radii.y))) continue;
+            const double sink = bush ? 0.45 : 0.35;  // fraction of the height below ground
+            const Vec3 c{x, y, groundHeight(x, y) + radii.z * (1.0 - 2.0 * sink)};
+            out.push_back(makeBlob(bush ? Primitive::Kind::kBush : Primitive::Kind::kRock, c,
+                                   radii, texSeed));
+        }
+    }
+}
+
+void World::gatherPrimitives(double xMin, double xMax, double yMin, double yMax,
+                             std::vector<Primitive>& out) const {
+    out.clear();
+    for (const auto& placed : preset_.placedTrunks) {
+        if (placed.xM < xMin || placed.xM >= xMax || placed.yM < yMin || placed.yM >= yMax) continue;
+        out.push_back(makeTrunk({placed.xM, placed.yM, groundHeight(placed.xM, placed.yM)},
+                                placed.radiusM, preset_.canopyHeightM + 1.0, placed.tiltDeg,
+                                placed.tiltAzimuthDeg, hash2(seed_, kTagBark, -1)));
+    }
+    if (!preset_.randomObjects) return;
+    if (preset_.laneTrunks) {
+        const int kLo = std::max(0, static_cast<int>(std::floor((xMin - kLaneStartM) / kLaneSpacingM)));
+        const int kHi = std::min(kMaxSlots - 1,
+                                 static_cast<int>(std::ceil((xMax - kLaneStartM) / kLaneSpacingM)));
+        for (int k = kLo; k <= kHi; ++k) addLaneTrunk(k, xMin, xMax, yMin, yMax, out);
+    }
+    const int ix0 = static_cast<int>(std::floor(xMin / kCellM));
+    const int ix1 = static_cast<int>(std::floor(xMax / kCellM));
+    const int iy0 = static_cast<int>(std::floor(yMin / kCellM));
+    const int iy1 = static_cast<int>(std::floor(yMax / kCellM));
+    for (int ix = ix0; ix <= ix1; ++ix) {
+        for (int iy = iy0; iy <= iy1; ++iy) addCellObjects(ix, iy, out);
+    }
+}
+
+Vec3 World::groundAlbedo(double x, double y, double footprintM) const {
+    const Vec3 soil{0.17, 0.12, 0.08};
+    const Vec3 darkSoil{0.08, 0.06, 0.04};
+    const Vec3 litterA{0.34, 0.21, 0.10};
+    const Vec3 litterB{0.22, 0.16, 0.09};
+    const Vec3 moss{0.10, 0.15, 0.05};
+    const double patches = fbm(hashCombine(seed_, kTagSoil), x * 0.6, y * 0.6, 3);
+    Vec3 base = mixColor(soil, litterB, smoothStep(0.42, 0.58, patches));
+    const double mossy = fbm(hashCombine(seed_, kTagSoil + 100U), x * 0.35, y * 0.35, 2);
+    base = mixColor(base, moss, 0.6 * smoothStep(0.6, 0.72, mossy));
+    // Leaves: hashed cells on a rotated lattice (~7 cm), faded out when a
+    // pixel covers several leaves (their mean colour then).
+    constexpr double kLeafCellM = 0.07;
+    const double xr = (0.866 * x - 0.5 * y) / kLeafCellM;
+    const double yr = (0.5 * x + 0.866 * y) / kLeafCellM;
+    const double leafWeight = 1.0 - smoothStep(0.5 * kLeafCellM, 1.5 * kLeafCellM, footprintM);
+    const double leaf = latticeValue(hashCombine(seed_, kTagLeaf), static_cast<int32_t>(std::floor(xr)),
+                                     static_cast<int32_t>(std::floor(yr)));
+    const Vec3 leafColor = leaf < 0.33 ? litterA : (leaf < 0.66 ? litterB : darkSoil);
+    const double litterAmount = smoothStep(0.35, 0.6, patches);
+    base = mixColor(base, leafColor, litterAmount * leafWeight * 0.8);
+    // Fine grain: multi-octave noise down to ~2 cm, limited by footprint.
+    constexpr double kGrainWavelengthM = 0.25;
+    const int octaves = lodOctaves(kGrainWavelengthM, footprintM, 4);
+    const double grain = fbm(hashCombine(seed_, kTagGrain), x / kGrainWavelengthM,
+                             y / kGrainWavelengthM, octaves);
+    return base * (0.55 + 0.9 * grain);
+}
+
+Vec3 World::primitiveAlbedo(const Primitive& prim, Vec3 p, double footprintM) const {
+    const Vec3 w = p - prim.anchor;
+    if (prim.kind == Primitive::Kind::kTrunk) {
+        const double along = dot(w, prim.axis);
+        const double angle = std::atan2(dot(w, prim.textureV), dot(w, prim.textureU));
+        const double arc = angle * prim.radiusM;
+        const double tone = unitFromHash(prim.seed);
+        const Vec3 bark = mixColor(Vec3{0.16, 0.12, 0.085}, Vec3{0.24, 0.22, 0.19}, tone);
+        // Vertical bark furrows: stretched noise, plus fine grain.
+        const double furrows = fbm(hashCombine(prim.seed, kTagBark), arc * 9.0, along * 1.2, 2);
+        const int octaves = lodOctaves(0.1, footprintM, 3);
+        const double grain = fbm(hashCombine(prim.seed, kTagGrain), arc * 10.0, along * 10.0,
+                                 octaves);
+        const double lichen = smoothStep(0.62, 0.7, fbm(hashCombine(prim.seed, kTagLeaf),
+                                                        arc * 2.0, along * 1.0, 2));
+        Vec3 c = bark * (0.45 + 0.7 * furrows) * (0.7 + 0.6 * grain);
+        return mixColor(c, Vec3{0.3, 0.32, 0.24}, 0.5 * lichen);
+    }
+    const double n = fbm(prim.seed, p.x * 6.0, (p.y + p.z) * 6.0, lodOctaves(0.16, footprintM, 4));
+    if (prim.kind == Primitive::Kind::kRock) {
+        return mixColor(Vec3{0.2, 0.19, 0.17}, Vec3{0.34, 0.33, 0.3}, n) * 1.0;
+    }
+    const double leaves = fbm(hashCombine(prim.seed, kTagLeaf), p.x * 14.0, (p.y - p.z) * 14.0,
+                              lodOctaves(0.07, footprintM, 3));
+    return mixColor(Vec3{0.04, 0.12, 0.03}, Vec3{0.12, 0.24, 0.06}, 0.5 * n + 0.5 * leaves);
+}
+
+Vec3 World::canopyAlbedo(double x, double y) const {
+    const double n = fbm(hashCombine(seed_, kTagCanopy + 50U), x * 1.5, y * 1.5, 3);
+    return mixColor(Vec3{0.02, 0.05, 0.015}, Vec3{0.07, 0.14, 0.04}, n);
+}
+
+}  // namespace canopy::sim

@@ -1,0 +1,122 @@
+// The simulated world: ground height field, water bodies, trunks, rocks,
+// bushes, canopy and sky, all procedural and fixed in WORLD coordinates
+// (x forward along the drive, y left, z up; metres). Pure functions of
+// (preset, seed): any view of the world at any time sees the same scene.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "canopy/sim/sim_config.h"
+#include "vec3.h"
+
+namespace canopy::sim {
+
+// One scene object. Trunks are finite cylinders; rocks and bushes are
+// axis-aligned ellipsoids.
+struct Primitive {
+    enum class Kind : uint8_t { kTrunk, kRock, kBush };
+    Kind kind = Kind::kTrunk;
+    Vec3 anchor;           // trunk: base point on the axis; blob: centre
+    Vec3 axis{0, 0, 1};    // trunk axis (unit)
+    Vec3 radii;            // blob semi-axes
+    Vec3 textureU;         // trunk: unit radial reference for the bark angle
+    Vec3 textureV;         // trunk: axis x textureU
+    double radiusM = 0.0;  // trunk radius
+    double lengthM = 0.0;  // trunk length along the axis
+    uint32_t seed = 0;
+    Vec3 boxMin;           // world bounding box
+    Vec3 boxMax;
+};
+
+// Ray-primitive test for t in (tMin, tMax); unit direction.
+bool intersectPrimitive(const Primitive& prim, Vec3 origin, Vec3 dir, double tMin, double tMax,
+                        double& t);
+Vec3 primitiveNormal(const Primitive& prim, Vec3 point);
+
+struct Pond {
+    double cx = 0.0, cy = 0.0, rx = 1.0, ry = 1.0, depthM = 0.3, levelZ = 0.0;
+    uint32_t seed = 0;
+};
+
+struct Stream {
+    double x0 = 0.0, meanderAmpM = 0.5, meanderPeriodM = 6.0, phase = 0.0;
+    double halfWidthM = 1.0, depthM = 0.3, levelZ = 0.0, flowSign = 1.0;
+    uint32_t seed = 0;
+};
+
+class World {
+public:
+    World(const ScenePreset& preset, uint32_t seed);
+
+    const ScenePreset& preset() const { return preset_; }
+    bool hasWater() const { return preset_.water != WaterKind::kNone; }
+
+    // Ground: base (piecewise-linear profile along x + lateral tilt) plus
+    // relief (bumps and water depressions).
+    double baseHeight(double x, double y) const;
+    double baseSlopeAlong(double x) const;
+    double relief(double x, double y) const;
+    double groundHeight(double x, double y) const { return baseHeight(x, y) + relief(x, y); }
+    Vec3 groundNormal(double x, double y) const;
+
+    // First ground hit in (tMin, tMax).
+    bool intersectGround(Vec3 origin, Vec3 dir, double tMin, double tMax, double& t) const;
+    // First water-surface hit in (tMin, tMax): a horizontal surface at the
+    // body's level where the ground lies below it. `running` tells the kind.
+    bool intersectWater(Vec3 origin, Vec3 dir, double tMin, double tMax, double& t,
+                        bool& running) const;
+    // Level of the standing/running water surfaces (one level per world).
+    double waterLevel() const { return waterLevel_; }
+    // Rippled normal of running water at `p` at time `timeS`.
+    Vec3 runningWaterNormal(Vec3 p, double timeS) const;
+
+    // Ray parameter where the ray meets the canopy layer (base + canopy
+    // height) going up, or a negative value if it never does.
+    double canopyCrossing(Vec3 origin, Vec3 dir, double tMax) const;
+    // Openness of the canopy above (x, y): 1 = sky gap, 0 = leaves.
+    double canopyGap(double x, double y) const;
+    // Fraction of direct sun reaching `p` through the canopy (light map).
+    double sunVisibility(Vec3 p) const;
+    Vec3 sunDirection() const { return sunDir_; }
+
+    // Objects whose anchors lie in the given x/y window.
+    void gatherPrimitives(double xMin, double xMax, double yMin, double yMax,
+                          std::vector<Primitive>& out) const;
+
+    // Linear-RGB albedos. `footprintM`: pixel size on the surface (texture LOD).
+    Vec3 groundAlbedo(double x, double y, double footprintM) const;
+    Vec3 primitiveAlbedo(const Primitive& prim, Vec3 point, double footprintM) const;
+    Vec3 canopyAlbedo(double x, double y) const;
+
+private:
+    void buildFeatures();
+    double depression(double x, double y) const;
+    void addLaneTrunk(int slot, double xMin, double xMax, double yMin, double yMax,
+                      std::vector<Primitive>& out) const;
+    void addCellObjects(int ix, int iy, std::vector<Primitive>& out) const;
+    bool inWaterArea(double x, double y, double marginM) const;
+    bool segmentLinear(Vec3 origin, Vec3 dir, bool beforeCrest, double offset, double& g0,
+                       double& g1) const;
+
+    ScenePreset preset_;
+    uint32_t seed_;
+    double crestX_ = 0.0;
+    double slopeBefore_ = 0.0;
+    double slopeAfter_ = 0.0;
+    double lateral_ = 0.0;
+    double reliefMin_ = 0.0;
+    double reliefMax_ = 0.0;
+    double gapThreshold_ = 0.5;
+    double waterLevel_ = 0.0;
+    Vec3 sunDir_;
+    std::vector<Pond> ponds_;
+    std::vector<Stream> streams_;
+};
+
+// Helpers to build primitives (tests place trunks by hand).
+Primitive makeTrunk(Vec3 base, double radiusM, double lengthM, double tiltDeg,
+                    double azimuthDeg, uint32_t seed);
+Primitive makeBlob(Primitive::Kind kind, Vec3 centre, Vec3 radii, uint32_t seed);
+
+}  // namespace canopy::sim
