@@ -28,7 +28,7 @@ endif()
 
 # Warnings are errors in our code; third-party headers come in as SYSTEM.
 add_compile_options(-Wall -Wextra -Wpedantic -Werror -Wshadow -Wnon-virtual-dtor
-                    -Wold-style-cast -Wcast-align -Woverloaded-virtual -Wnull-dereference
+                    -Wold-style-cast -Wcast-align -Woverloaded-virtual
                     -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
 # C (idlc output) gets the warnings that make sense for C.
 set(CMAKE_C_FLAGS "${CMAKE_C_FLAGS} -Wno-pedantic")

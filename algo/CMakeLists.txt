@@ -1,5 +1,6 @@
 # algo: frames in, labels and maps out. OpenCV only; no driver, DDS or systemd headers.
 add_library(canopy_algo
+  src/block_matcher.cpp
   src/disparity.cpp
   src/grid_mapper.cpp
   src/ground_fit.cpp
@@ -11,3 +12,5 @@ add_library(canopy_algo
 )
 target_include_directories(canopy_algo PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(canopy_algo PUBLIC opencv_core opencv_imgproc opencv_calib3d)
+# The matcher's inner loops over disparity are written to be vectorised.
+set_source_files_properties(src/block_matcher.cpp PROPERTIES COMPILE_OPTIONS "-O3")

@@ -1,5 +1,16 @@
 # Tests mirror the source tree. Each folder owns its CMakeLists.
 include(GoogleTest)
+
+# Test data is rendered at test time by the project's own generator, never
+# committed. Fixtures: seq_small (320x240, moderate preset, 24 frames).
+set(CANOPY_TESTDATA ${CMAKE_BINARY_DIR}/testdata)
+set(CANOPY_TEST_SEQ ${CANOPY_TESTDATA}/moderate-320)
+set(CANOPY_LOOPBACK_URI file://${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml)
+add_test(NAME fixture.render_seq_small
+         COMMAND canopy-sim --preset moderate --seed 7 --frames 24 --width 320 --height 240
+                 --output ${CANOPY_TEST_SEQ})
+set_tests_properties(fixture.render_seq_small PROPERTIES FIXTURES_SETUP seq_small LABELS fixture)
+
 add_subdirectory(sim)
 add_subdirectory(eval)
 add_subdirectory(algo)

@@ -2,9 +2,12 @@
 // validity checks that keep invalid pixels meaningful (see disparity.h).
 #include "canopy/algo/disparity.h"
 
+#include "block_matcher.h"
+
 #include <cmath>
 #include <algorithm>
 #include <cstdlib>
+#include <memory>
 #include <string>
 
 namespace canopy::algo {
@@ -24,24 +27,12 @@ Error paramError(const std::string& name, const std::string& why) {
     return Error{"disparity." + name + ": " + why};
 }
 
-cv::Ptr<cv::StereoMatcher> makeMatcher(const DisparityParams& p) {
-    if (p.algorithm == DisparityAlgorithm::kBlockMatching) {
-        auto bm = cv::StereoBM::create(p.numDisparities, p.blockSizePx);
-        // Gradient prefilter: the thesis matched on edge images because the
-        // 0/90 deg polarizer pair differs in brightness (strongly on water).
-        bm->setPreFilterType(cv::StereoBM::PREFILTER_XSOBEL);
-        bm->setPreFilterCap(kPreFilterCap);
-        bm->setTextureThreshold(p.textureThreshold);
-        bm->setUniquenessRatio(p.uniquenessRatioPct);
-        bm->setSpeckleWindowSize(0);  // we filter after the LR check
-        bm->setDisp12MaxDiff(-1);     // LR check done here (see computeLeftRightCheck)
-        return bm;
-    }
+// SGBM matches Birchfield-Tomasi costs on the clipped x-gradient
+// (preFilterCap), so brightness offsets between the sides cancel too.
+cv::Ptr<cv::StereoMatcher> makeSgbm(const DisparityParams& p) {
     const int area = p.blockSizePx * p.blockSizePx;
     const int mode = p.algorithm == DisparityAlgorithm::kSgbm ? cv::StereoSGBM::MODE_SGBM
                                                               : cv::StereoSGBM::MODE_SGBM_3WAY;
-    // SGBM matches Birchfield-Tomasi costs on the clipped x-gradient
-    // (preFilterCap), so brightness offsets between the sides cancel too.
     return cv::StereoSGBM::create(0, p.numDisparities, p.blockSizePx, kSgbmP1PerPx * area,
                                   kSgbmP2PerPx * area, p.lrMaxDiffPx, kPreFilterCap,
                                   p.uniquenessRatioPct, 0, 0, mode);
@@ -51,7 +42,7 @@ cv::Ptr<cv::StereoMatcher> makeMatcher(const DisparityParams& p) {
 // the XSOBEL prefilter; used to apply textureThreshold to SGBM too.
 // grad: CV_32SC1 image scratch, colAcc: 1 x cols CV_32SC1 scratch.
 void clippedGradient(const cv::Mat& gray, cv::Mat& grad) {
-    grad.setTo(0);
+    std::fill(grad.ptr<int>(0), grad.ptr<int>(0) + grad.total(), 0);
     for (int y = 1; y < gray.rows - 1; ++y) {
         const uint8_t* r0 = gray.ptr<uint8_t>(y - 1);
         const uint8_t* r1 = gray.ptr<uint8_t>(y);
@@ -80,8 +71,8 @@ void invalidateRow(const int* colAcc, int cols, int blockSizePx, int threshold, 
 void invalidateLowTexture(const cv::Mat& gray, int blockSizePx, int threshold, cv::Mat& grad,
                           cv::Mat& colAcc, cv::Mat& disp16) {
     clippedGradient(gray, grad);
-    colAcc.setTo(0);
     int* acc = colAcc.ptr<int>(0);
+    std::fill(acc, acc + gray.cols, 0);
     const int radius = blockSizePx / 2;
     for (int y = 0; y < gray.rows + radius; ++y) {
         if (y < gray.rows) {
@@ -111,6 +102,10 @@ Status DisparityStage::validate(const DisparityParams& p, cv::Size size) {
     if (p.blockSizePx % 2 == 0 || p.blockSizePx < kMinBlockSizePx || p.blockSizePx > kMaxBlockSizePx)
         return paramError("block_size_px", "must be odd and in [5, 255], got " +
                                                std::to_string(p.blockSizePx));
+    if (p.algorithm == DisparityAlgorithm::kBlockMatching && p.numDisparities > detail::kBmMaxDisparities)
+        return paramError("num_disparities", "must be <= 256 for block matching");
+    if (p.algorithm == DisparityAlgorithm::kBlockMatching && p.blockSizePx > detail::kBmMaxBlockSizePx)
+        return paramError("block_size_px", "must be <= 31 for block matching, got " + std::to_string(p.blockSizePx));
     if (p.blockSizePx >= size.height || p.blockSizePx >= size.width)
         return paramError("block_size_px", "must be smaller than the image");
     if (p.textureThreshold < 0)
@@ -131,11 +126,15 @@ Result<DisparityStage> DisparityStage::create(const DisparityParams& params, cv:
     DisparityStage stage;
     stage.params_ = params;
     stage.sizePx_ = imageSizePx;
-    stage.matcher_ = makeMatcher(params);
+    if (params.algorithm == DisparityAlgorithm::kBlockMatching) {
+        stage.blockMatcher_ = std::make_shared<detail::BlockMatcher>();
+        stage.blockMatcher_->allocate(imageSizePx, params.numDisparities, params.blockSizePx, kPreFilterCap);
+        stage.leftPre_.create(imageSizePx, CV_8UC1);
+        stage.rightPre_.create(imageSizePx, CV_8UC1);
+    } else {
+        stage.sgbm_ = makeSgbm(params);
+    }
     stage.disp16_.create(imageSizePx, CV_16SC1);
-    stage.rightDisp16_.create(imageSizePx, CV_16SC1);
-    stage.leftFlipped_.create(imageSizePx, CV_8UC1);
-    stage.rightFlipped_.create(imageSizePx, CV_8UC1);
     stage.gradient_.create(imageSizePx, CV_32SC1);
     stage.colAcc_.create(1, imageSizePx.width, CV_32SC1);
     // filterSpeckles' own layout: per pixel a Point2s, an int label and a byte.
@@ -147,42 +146,19 @@ Result<DisparityStage> DisparityStage::create(const DisparityParams& params, cv:
 void DisparityStage::compute(const cv::Mat& leftGray, const cv::Mat& rightGray, cv::Mat& disparityPx) {
     if (disparityPx.size() != sizePx_ || disparityPx.type() != CV_32FC1)
         disparityPx.create(sizePx_, CV_32FC1);
-    matcher_->compute(leftGray, rightGray, disp16_);
     if (params_.algorithm == DisparityAlgorithm::kBlockMatching) {
-        if (params_.lrMaxDiffPx >= 0) computeLeftRightCheck(leftGray, rightGray);
-    } else if (params_.textureThreshold > 0) {
-        invalidateLowTexture(leftGray, params_.blockSizePx, params_.textureThreshold, gradient_, colAcc_,
-                             disp16_);
+        detail::prefilterXSobel(leftGray, kPreFilterCap, leftPre_);
+        detail::prefilterXSobel(rightGray, kPreFilterCap, rightPre_);
+        blockMatcher_->match(leftPre_, rightPre_, params_.uniquenessRatioPct, params_.lrMaxDiffPx, kInvalid16, disp16_);
+    } else {
+        sgbm_->compute(leftGray, rightGray, disp16_);  // LR check inside (disp12MaxDiff)
     }
+    if (params_.textureThreshold > 0)
+        invalidateLowTexture(leftGray, params_.blockSizePx, params_.textureThreshold, gradient_, colAcc_, disp16_);
     if (params_.speckleWindowPx > 0)
         cv::filterSpeckles(disp16_, kInvalid16, params_.speckleWindowPx, params_.speckleRangePx * kDispScale,
                            speckleBuf_);
     toFloat(disparityPx);
-}
-
-// StereoBM has no built-in LR check: match the mirrored pair (mirrored right
-// as reference) to get the right-reference disparity, then keep a left pixel
-// only if its partner in the right image agrees within lrMaxDiffPx.
-void DisparityStage::computeLeftRightCheck(const cv::Mat& leftGray, const cv::Mat& rightGray) {
-    cv::flip(rightGray, leftFlipped_, 1);
-    cv::flip(leftGray, rightFlipped_, 1);
-    matcher_->compute(leftFlipped_, rightFlipped_, rightDisp16_);
-    const int cols = sizePx_.width;
-    const int maxDiff16 = params_.lrMaxDiffPx * kDispScale;
-    for (int y = 0; y < sizePx_.height; ++y) {
-        int16_t* dl = disp16_.ptr<int16_t>(y);
-        const int16_t* drFlipped = rightDisp16_.ptr<int16_t>(y);
-        for (int x = 0; x < cols; ++x) {
-            if (dl[x] <= 0) continue;
-            const int xr = x - (dl[x] + kDispScale / 2) / kDispScale;
-            if (xr < 0) { dl[x] = kInvalid16; continue; }
-            // The mirrored match leaves its first numDisparities columns (the
-            // right image's right border) empty: no evidence, keep the pixel.
-            if (cols - 1 - xr < params_.numDisparities) continue;
-            const int16_t dr = drFlipped[cols - 1 - xr];
-            if (dr <= 0 || std::abs(dr - dl[x]) > maxDiff16) dl[x] = kInvalid16;
-        }
-    }
 }
 
 void DisparityStage::toFloat(cv::Mat& disparityPx) const {

@@ -1,6 +1,9 @@
 // Rectifier (see rectifier.h).
 #include "canopy/algo/rectifier.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -9,6 +12,8 @@ namespace canopy::algo {
 namespace {
 
 constexpr double kRectifyAlpha = 0.0;  // crop to valid pixels: no black border in the matcher input
+constexpr int kWeightBits = 10;
+constexpr int kWeightOne = 1 << kWeightBits;  // bilinear weights in 1/1024
 
 bool isMatrix(const cv::Mat& m, int rows, int cols) { return m.rows == rows && m.cols == cols; }
 
@@ -33,16 +38,61 @@ Result<Rectifier> Rectifier::create(const StereoCalibration& calibration, cv::Si
         cv::stereoRectify(calibration.K1, calibration.D1, calibration.K2, calibration.D2, imageSizePx,
                           calibration.R, calibration.T, r1, r2, p1, p2, q, cv::CALIB_ZERO_DISPARITY,
                           kRectifyAlpha, imageSizePx);
-        cv::initUndistortRectifyMap(calibration.K1, calibration.D1, r1, p1, imageSizePx, CV_16SC2,
-                                    rectifier.leftMap1_, rectifier.leftMap2_);
-        cv::initUndistortRectifyMap(calibration.K2, calibration.D2, r2, p2, imageSizePx, CV_16SC2,
-                                    rectifier.rightMap1_, rectifier.rightMap2_);
+        cv::Mat mapX, mapY;
+        cv::initUndistortRectifyMap(calibration.K1, calibration.D1, r1, p1, imageSizePx, CV_32FC1, mapX, mapY);
+        rectifier.leftTable_ = buildTable(mapX, mapY);
+        cv::initUndistortRectifyMap(calibration.K2, calibration.D2, r2, p2, imageSizePx, CV_32FC1, mapX, mapY);
+        rectifier.rightTable_ = buildTable(mapX, mapY);
         rectifier.leftProjection_ = p1;
     } catch (const cv::Exception& e) {
         return Error{std::string("calibration: stereoRectify failed: ") + e.what()};
     }
+    rectifier.leftRaw_.create(imageSizePx, CV_8UC1);
+    rectifier.rightRaw_.create(imageSizePx, CV_8UC1);
     rectifier.passthrough_ = false;
     return rectifier;
+}
+
+Rectifier::RemapTable Rectifier::buildTable(const cv::Mat& mapX, const cv::Mat& mapY) {
+    RemapTable table;
+    const size_t n = mapX.total();
+    table.sourceOffset.assign(n, -1);
+    table.weights.assign(n, {});
+    const int cols = mapX.cols, rows = mapX.rows;
+    for (int v = 0; v < rows; ++v)
+        for (int u = 0; u < cols; ++u) {
+            const double x = mapX.at<float>(v, u), y = mapY.at<float>(v, u);
+            if (!(x >= 0.0 && y >= 0.0 && x <= cols - 1 && y <= rows - 1)) continue;  // outside: black
+            // Clamp so the 2x2 neighbourhood stays inside (the last row/column
+            // then interpolates with weight 1 on its own pixel).
+            const double x0 = std::min(std::floor(x), cols - 2.0), y0 = std::min(std::floor(y), rows - 2.0);
+            const auto i = static_cast<size_t>(v * cols + u);
+            const auto fx = static_cast<int>(std::lround((x - x0) * kWeightOne));
+            const auto fy = static_cast<int>(std::lround((y - y0) * kWeightOne));
+            // Weights sum to kWeightOne * kWeightOne; stored per axis product >> kWeightBits.
+            const int w00 = ((kWeightOne - fx) * (kWeightOne - fy)) >> kWeightBits;
+            const int w01 = (fx * (kWeightOne - fy)) >> kWeightBits;
+            const int w10 = ((kWeightOne - fx) * fy) >> kWeightBits;
+            const int w11 = kWeightOne - w00 - w01 - w10;
+            table.sourceOffset[i] = static_cast<int32_t>(y0) * cols + static_cast<int32_t>(x0);
+            table.weights[i] = {static_cast<uint16_t>(w00), static_cast<uint16_t>(w01), static_cast<uint16_t>(w10),
+                                static_cast<uint16_t>(w11)};
+        }
+    return table;
+}
+
+void Rectifier::remapGray(const cv::Mat& in, const RemapTable& table, cv::Mat& out) {
+    const uint8_t* src = in.ptr<uint8_t>(0);  // continuous: our own buffer
+    uint8_t* dst = out.ptr<uint8_t>(0);       // continuous: caller's preallocated image
+    const int cols = in.cols;
+    for (size_t i = 0; i < table.sourceOffset.size(); ++i) {
+        const int32_t offset = table.sourceOffset[i];
+        if (offset < 0) { dst[i] = 0; continue; }
+        const uint8_t* p = src + offset;
+        const auto& w = table.weights[i];
+        const int value = w[0] * p[0] + w[1] * p[1] + w[2] * p[cols] + w[3] * p[cols + 1];
+        dst[i] = static_cast<uint8_t>((value + kWeightOne / 2) >> kWeightBits);
+    }
 }
 
 void Rectifier::convert(const cv::Mat& in, cv::Mat& gray) const {
@@ -58,12 +108,10 @@ void Rectifier::toGray(const cv::Mat& leftIn, const cv::Mat& rightIn, cv::Mat& l
         convert(rightIn, rightGray);
         return;
     }
-    leftRect_.create(leftIn.size(), leftIn.type());  // no-op after the first frame
-    rightRect_.create(rightIn.size(), rightIn.type());
-    cv::remap(leftIn, leftRect_, leftMap1_, leftMap2_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
-    cv::remap(rightIn, rightRect_, rightMap1_, rightMap2_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
-    convert(leftRect_, leftGray);
-    convert(rightRect_, rightGray);
+    convert(leftIn, leftRaw_);
+    convert(rightIn, rightRaw_);
+    remapGray(leftRaw_, leftTable_, leftGray);
+    remapGray(rightRaw_, rightTable_, rightGray);
 }
 
 }  // namespace canopy::algo

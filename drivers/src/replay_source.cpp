@@ -126,7 +126,9 @@ void ReplaySource::decoderLoop() {
     // capture thread pushes into freeSlots_ (SPSC).
     constexpr uint32_t kNoSlot = UINT32_MAX;
     uint32_t slot = kNoSlot;
+    int64_t decodedFrames = 0;
     while (!stopping_.load(std::memory_order_acquire)) {
+        if (config_.maxFrames > 0 && decodedFrames >= config_.maxFrames) break;
         if (frameIndex >= info_.frameCount) {
             if (!config_.loop) break;
             frameIndex = 0;
@@ -140,6 +142,7 @@ void ReplaySource::decoderLoop() {
         if (decodeInto(frameIndex, decoded_[slot])) {
             (void)readySlots_.tryPush(slot);  // cannot fail: capacity == slot count
             slot = kNoSlot;
+            ++decodedFrames;
             readySignal_.notify();
         } else {
             counters_.faults.fetch_add(1, std::memory_order_relaxed);

@@ -11,6 +11,13 @@ target_include_directories(canopy_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
 # TerrainGrid and the common headers are header-only: no need to link canopy_algo.
 target_include_directories(canopy_dds PUBLIC ${PROJECT_SOURCE_DIR}/algo/include)
 target_link_libraries(canopy_dds PRIVATE canopy_idl CycloneDDS::ddsc)
+# TSan builds: Cyclone (and GDAL, behind OpenCV imgcodecs) are not
+# instrumented, so TSan reports races inside them. Every executable that
+# links canopy_dds compiles these suppressions in (INTERFACE source: a
+# static archive member nobody references would be dropped by the linker).
+if(CANOPY_SANITIZE STREQUAL "thread")
+  target_sources(canopy_dds INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src/tsan_suppressions.cpp)
+endif()
 
 # canopy-view: planner-side viewer/recorder of the two topics.
 add_library(canopy_map_image STATIC tools/map_image.cpp)

@@ -172,6 +172,7 @@ void readSource(TableReader t, ServiceConfig& c) {
                                     {{"realtime", drivers::ReplayPacing::kRealTime},
                                      {"fast", drivers::ReplayPacing::kAsFastAsConsumed}});
     r.number("prefetch_frames", c.replay.prefetchFrames, 1, kMaxPool);
+    r.number<int64_t>("max_frames", c.replay.maxFrames, 0, INT64_MAX / 2);
     r.boolean("exit_at_end", c.exitAtEnd);
 }
 
@@ -333,6 +334,7 @@ std::string keysNeedingRestart(const ServiceConfig& a, const ServiceConfig& b) {
     check(a.replay.sequenceDir != b.replay.sequenceDir, "source.replay.path");
     check(a.replay.pacing != b.replay.pacing, "source.replay.pace");
     check(a.replay.loop != b.replay.loop, "source.replay.loop");
+    check(a.replay.maxFrames != b.replay.maxFrames, "source.replay.max_frames");
     check(a.replay.prefetchFrames != b.replay.prefetchFrames, "source.replay.prefetch_frames");
     check(a.calibrationFile != b.calibrationFile, "perception.calibration_file");
     check(a.pipeline.disparity.numDisparities != b.pipeline.disparity.numDisparities,

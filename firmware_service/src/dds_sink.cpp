@@ -40,7 +40,7 @@ public:
         w.framesCaptured = h.framesCaptured;
         w.framesProcessed = h.framesProcessed;
         w.framesPublished = h.framesPublished;
-        w.dropsRingFull = h.dropsNoFrameSlot + h.dropsNoMapSlot;
+        w.dropsRingFull = h.dropsNoFrameSlot + h.dropsNoMapSlot + h.dropsStale;
         w.sourceFaults = h.sourceFaults;
         w.deadlineMisses = h.deadlineMisses;
         static_assert(kMetricStageCount == dds::kStageCount, "stage lists must match");

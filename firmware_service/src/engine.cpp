@@ -268,11 +268,21 @@ void Engine::perceptionLoop() {
     for (;;) {
         beat(ThreadRole::kPerception);
         const uint32_t seen = frameReady_.generation();
-        const auto slot = readyFrames_.tryPop();
+        auto slot = readyFrames_.tryPop();
         if (!slot) {
             if (captureDone_.load(std::memory_order_acquire) && readyFrames_.empty()) break;
             frameReady_.waitFor(seen, config_.idleWaitNs);
             continue;
+        }
+        if (!config_.waitForSlots) {
+            // Real time: a queued older frame is stale once a newer one is
+            // waiting; process the newest so latency stays one frame deep.
+            while (const auto newer = readyFrames_.tryPop()) {
+                (void)freeFrames_.tryPush(*slot);
+                counters_.dropsStale.fetch_add(1, std::memory_order_relaxed);
+                slot = newer;
+            }
+            frameFreed_.notify();
         }
         adoptPendingPipeline();
         processFrame(*slot);
@@ -395,6 +405,7 @@ void Engine::fillSnapshot(HealthSnapshot& out) const {
     out.framesPublished = counters_.published.load();
     out.dropsNoFrameSlot = counters_.dropsNoFrameSlot.load();
     out.dropsNoMapSlot = counters_.dropsNoMapSlot.load();
+    out.dropsStale = counters_.dropsStale.load();
     out.deadlineMisses = counters_.deadlineMisses.load();
     out.publishFailures = counters_.publishFailures.load();
     const auto& sc = source_->counters();

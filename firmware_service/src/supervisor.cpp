@@ -226,7 +226,7 @@ std::string Supervisor::statusLine(const HealthSnapshot& s) const {
                   "fps=%.1f e2e_p99=%.1fms misses=%llu drops=%llu faults=%llu source=%s%s%s", s.fps,
                   static_cast<double>(e2e.p99Ns) / static_cast<double>(kNsPerMs),
                   static_cast<unsigned long long>(s.deadlineMisses),
-                  static_cast<unsigned long long>(s.dropsNoFrameSlot + s.dropsNoMapSlot),
+                  static_cast<unsigned long long>(s.dropsNoFrameSlot + s.dropsNoMapSlot + s.dropsStale),
                   static_cast<unsigned long long>(s.sourceFaults), s.sourceState.data(),
                   stalled_.empty() ? "" : " STALLED stage=", stalled_.c_str());
     return line;

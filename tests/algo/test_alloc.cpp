@@ -3,9 +3,12 @@
 // OpenCV sequential (cv::setNumThreads(0)) as in the daemon's pipeline thread.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <cstdlib>
 
+#include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 #include <osrf_testing_tools_cpp/memory_tools/memory_tools.hpp>
 
 #include "canopy/algo/pipeline.h"
@@ -17,7 +20,7 @@ namespace {
 namespace mt = osrf_testing_tools_cpp::memory_tools;
 
 constexpr int kFrames = 50;
-constexpr int kMaxBacktraces = 40;  // printed for the first offenders, to find them
+constexpr int kMaxBacktraces = 3;  // printed for the first offenders, to find them
 constexpr uint32_t kTextureSeed = 5;
 
 struct AllocationCounter {
@@ -28,7 +31,7 @@ struct AllocationCounter {
     }
 };
 
-class ProcessAllocations : public ::testing::TestWithParam<std::pair<DisparityAlgorithm, bool>> {
+class Allocations : public ::testing::Test {
 protected:
     void SetUp() override {
         cv::setNumThreads(0);
@@ -37,55 +40,99 @@ protected:
         const bool working = mt::is_working();
         mt::disable_monitoring();
         ASSERT_TRUE(working) << "run with LD_PRELOAD=libosrf_memory_tools_interpose.so";
+        test::SceneSpec scene;
+        scene.camera = test::scaledCamera(320, 240);
+        test::renderStereoPair(scene, kTextureSeed, left_, right_);
+        config_.camera = scene.camera;
+        config_.disparity.numDisparities = 32;
     }
     void TearDown() override { mt::uninitialize(); }
+
+    void addIdentityCalibration() {
+        const CameraModel& c = config_.camera;
+        const cv::Mat k = (cv::Mat_<double>(3, 3) << c.focalPx, 0, c.cxPx, 0, c.focalPx, c.cyPx, 0, 0, 1);
+        config_.calibration = {k, cv::Mat::zeros(1, 5, CV_64F), k.clone(), cv::Mat::zeros(1, 5, CV_64F),
+                               cv::Mat::eye(3, 3, CV_64F), (cv::Mat_<double>(3, 1) << -c.baselineM, 0, 0)};
+    }
+
+    // Counts malloc/realloc/calloc while `work` runs kFrames times.
+    template <typename Work>
+    static int countAllocations(Work&& work) {
+        AllocationCounter counter;
+        auto callback = [&counter](mt::MemoryToolsService& service) { counter(service); };
+        mt::on_malloc(callback);
+        mt::on_realloc(callback);
+        mt::on_calloc(callback);
+        mt::enable_monitoring();
+        for (int i = 0; i < kFrames; ++i) work();
+        mt::disable_monitoring();
+        mt::on_malloc(nullptr);
+        mt::on_realloc(nullptr);
+        mt::on_calloc(nullptr);
+        return counter.count;
+    }
+
+    // Allocations of kFrames process() calls after one warm-up frame.
+    int processAllocations() {
+        auto created = Pipeline::create(config_);
+        EXPECT_TRUE(created.ok());
+        if (!created.ok()) return -1;
+        auto& sut = *created;
+        FrameResult result;
+        sut->prepareResult(result);
+        EXPECT_EQ(sut->process(left_, right_, result), FrameStatus::kOk);  // warm-up
+        int failures = 0;
+        const int count = countAllocations([&] { failures += sut->process(left_, right_, result) != FrameStatus::kOk; });
+        EXPECT_EQ(failures, 0);
+        return count;
+    }
+
+    cv::Mat left_, right_;
+    PipelineConfig config_;
 };
 
-TEST_P(ProcessAllocations, NoneAfterWarmUp) {
-    const auto [algorithm, withCalibration] = GetParam();
-    test::SceneSpec scene;
-    scene.camera = test::scaledCamera(320, 240);
-    cv::Mat left, right;
-    test::renderStereoPair(scene, kTextureSeed, left, right);
-    PipelineConfig config;
-    config.camera = scene.camera;
-    config.disparity.algorithm = algorithm;
-    config.disparity.numDisparities = 32;
-    if (withCalibration) {
-        const cv::Mat k = (cv::Mat_<double>(3, 3) << config.camera.focalPx, 0, config.camera.cxPx, 0,
-                           config.camera.focalPx, config.camera.cyPx, 0, 0, 1);
-        config.calibration = {k, cv::Mat::zeros(1, 5, CV_64F), k.clone(), cv::Mat::zeros(1, 5, CV_64F),
-                              cv::Mat::eye(3, 3, CV_64F), (cv::Mat_<double>(3, 1) << -config.camera.baselineM, 0, 0)};
-    }
-    auto created = Pipeline::create(config);
-    ASSERT_TRUE(created.ok());
-    auto& sut = *created;
-    FrameResult result;
-    sut->prepareResult(result);
-    ASSERT_EQ(sut->process(left, right, result), FrameStatus::kOk);  // warm-up
-    AllocationCounter counter;
-    auto callback = [&counter](mt::MemoryToolsService& service) { counter(service); };
-    mt::on_malloc(callback);
-    mt::on_realloc(callback);
-    mt::on_calloc(callback);
-    int failures = 0;
+TEST_F(Allocations, BlockMatchingProcessAllocatesNothing) {
+    config_.disparity.algorithm = DisparityAlgorithm::kBlockMatching;
 
-    mt::enable_monitoring();
-    for (int i = 0; i < kFrames; ++i) failures += sut->process(left, right, result) != FrameStatus::kOk;
-    mt::disable_monitoring();
-
-    mt::on_malloc(nullptr);
-    mt::on_realloc(nullptr);
-    mt::on_calloc(nullptr);
-    EXPECT_EQ(failures, 0);
-    EXPECT_EQ(counter.count, 0) << "allocations in " << kFrames << " frames";
+    EXPECT_EQ(processAllocations(), 0) << "allocations in " << kFrames << " frames";
 }
 
-INSTANTIATE_TEST_SUITE_P(Matchers, ProcessAllocations,
-                         ::testing::Values(std::pair{DisparityAlgorithm::kBlockMatching, false},
-                                           std::pair{DisparityAlgorithm::kSgbm, false},
-                                           std::pair{DisparityAlgorithm::kSgbm3Way, false},
-                                           std::pair{DisparityAlgorithm::kBlockMatching, true}));
+TEST_F(Allocations, BlockMatchingWithRectificationAllocatesNothing) {
+    config_.disparity.algorithm = DisparityAlgorithm::kBlockMatching;
+    addIdentityCalibration();
+
+    EXPECT_EQ(processAllocations(), 0) << "allocations in " << kFrames << " frames";
+}
+
+// OpenCV 4.6's StereoSGBM allocates its work area (cv::utils::BufferArea)
+// inside every compute(). The pipeline must add nothing on top: process()
+// allocates exactly as often as the bare matcher does.
+class SgbmAllocations : public Allocations, public ::testing::WithParamInterface<DisparityAlgorithm> {};
+
+TEST_P(SgbmAllocations, OnlyOpenCvsMatcherAllocates) {
+    config_.disparity.algorithm = GetParam();
+    const DisparityParams& p = config_.disparity;
+    const int area = p.blockSizePx * p.blockSizePx;
+    auto bare = cv::StereoSGBM::create(0, p.numDisparities, p.blockSizePx, 8 * area, 32 * area, p.lrMaxDiffPx, 31,
+                                       p.uniquenessRatioPct, 0, 0,
+                                       GetParam() == DisparityAlgorithm::kSgbm ? cv::StereoSGBM::MODE_SGBM
+                                                                               : cv::StereoSGBM::MODE_SGBM_3WAY);
+    cv::Mat leftGray, rightGray, disp16;
+    cv::cvtColor(left_, leftGray, cv::COLOR_BGR2GRAY);
+    cv::cvtColor(right_, rightGray, cv::COLOR_BGR2GRAY);
+    bare->compute(leftGray, rightGray, disp16);  // warm-up
+    const int bareCount = countAllocations([&] { bare->compute(leftGray, rightGray, disp16); });
+
+    const int processCount = processAllocations();
+
+    EXPECT_GT(bareCount, 0) << "OpenCV's SGBM stopped allocating: make this test expect zero";
+    EXPECT_EQ(processCount, bareCount);
+    std::printf("[ info ] %s: %d allocations per frame, all inside cv::StereoSGBM::compute\n",
+                GetParam() == DisparityAlgorithm::kSgbm ? "SGBM" : "SGBM_3WAY", processCount / kFrames);
+}
+
+INSTANTIATE_TEST_SUITE_P(Modes, SgbmAllocations,
+                         ::testing::Values(DisparityAlgorithm::kSgbm, DisparityAlgorithm::kSgbm3Way));
 
 }  // namespace
 }  // namespace canopy::algo

@@ -131,6 +131,30 @@ INSTANTIATE_TEST_SUITE_P(Matchers, PipelineOnScene,
                          ::testing::Values(DisparityAlgorithm::kBlockMatching, DisparityAlgorithm::kSgbm,
                                            DisparityAlgorithm::kSgbm3Way));
 
+// The 90 deg polarizer side is darker (strongly on water): matching on
+// clipped x-gradients (no absolute brightness) keeps working.
+TEST_P(PipelineOnScene, DarkerRightImageStillMatches) {
+    constexpr double kRightGain = 0.6;
+    cv::Mat left, right;
+    test::renderStereoPair(scene(), kTextureSeed, left, right, kRightGain);
+    auto reference = makePipeline(config(GetParam()));
+    auto sut = makePipeline(config(GetParam()));
+    ASSERT_TRUE(reference && sut);
+    FrameResult expected, actual;
+    reference->prepareResult(expected);
+    sut->prepareResult(actual);
+    ASSERT_EQ(reference->process(renderedPair().left, renderedPair().right, expected), FrameStatus::kOk);
+
+    ASSERT_EQ(sut->process(left, right, actual), FrameStatus::kOk);
+
+    const int validEqualGain = cv::countNonZero(expected.disparityPx > 0.0f);
+    const int validDarker = cv::countNonZero(actual.disparityPx > 0.0f);
+    EXPECT_GT(validDarker, 0.9 * validEqualGain);
+    ASSERT_TRUE(actual.ground.valid);
+    EXPECT_NEAR(actual.ground.cameraHeightM, kTrueHeightM, kHeightToleranceM);
+    EXPECT_NEAR(actual.ground.cameraPitchDeg, kTruePitchDeg, kPitchToleranceDeg);
+}
+
 TEST(Pipeline, TwoRunsGiveIdenticalBytes) {
     auto first = makePipeline(config());
     auto second = makePipeline(config());

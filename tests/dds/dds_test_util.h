@@ -12,11 +12,11 @@
 
 namespace canopy::dds::test {
 
-inline constexpr int kGridCells = 200;          // default 200 x 200 map
+inline constexpr int kGridCells = 200;  // default 200 x 200 map
 inline constexpr float kCellM = 0.1f;
-inline constexpr int kClassCount = 5;           // ids 0..4
+inline constexpr int kClassCount = 5;  // ids 0..4
 inline constexpr int kConfidenceLevels = 256;
-inline constexpr int kCostLevels = 102;         // -1..100
+inline constexpr int kCostLevels = 102;  // -1..100
 inline constexpr float kHeightStepM = 0.001f;
 inline constexpr int64_t kDiscoveryTimeoutNs = 5 * kNsPerS;
 inline constexpr int64_t kPollPeriodNs = 2 * kNsPerMs;
@@ -40,7 +40,8 @@ inline algo::TerrainGrid makeGrid(int salt = 0, int width = kGridCells, int heig
 }
 
 // Polls `condition` until it holds or timeoutNs passes. Returns its last value.
-inline bool waitUntil(const std::function<bool()>& condition, int64_t timeoutNs = kDiscoveryTimeoutNs) {
+inline bool waitUntil(const std::function<bool()>& condition,
+                      int64_t timeoutNs = kDiscoveryTimeoutNs) {
     const int64_t deadlineNs = monotonicNs() + timeoutNs;
     while (!condition()) {
         if (monotonicNs() >= deadlineNs) {
@@ -66,7 +67,8 @@ inline bool receiveMap(Subscriber& sub, ReceivedMap& out, int64_t timeoutNs = kD
     }
 }
 
-inline bool receiveHealth(Subscriber& sub, ReceivedHealth& out, int64_t timeoutNs = kDiscoveryTimeoutNs) {
+inline bool receiveHealth(Subscriber& sub, ReceivedHealth& out,
+                          int64_t timeoutNs = kDiscoveryTimeoutNs) {
     const int64_t deadlineNs = monotonicNs() + timeoutNs;
     for (;;) {
         if (sub.takeHealth(out)) {

@@ -28,7 +28,6 @@ constexpr uint32_t kDomainLateJoiner = 152;
 constexpr uint32_t kDomainTwoSensors = 153;
 constexpr uint32_t kDomainDestroyed = 154;
 constexpr uint32_t kDomainSilent = 155;
-constexpr uint32_t kDomainNoTake = 156;
 constexpr uint32_t kDomainLatency = 157;
 constexpr uint32_t kDomainReject = 158;
 
@@ -46,7 +45,8 @@ DdsConfig publisherConfig(uint32_t domainId, uint32_t sensorId = kSensorA) {
     return config;
 }
 
-SubscriberConfig subscriberConfig(uint32_t domainId, std::optional<uint32_t> sensorId = std::nullopt) {
+SubscriberConfig subscriberConfig(uint32_t domainId,
+                                  std::optional<uint32_t> sensorId = std::nullopt) {
     SubscriberConfig config;
     config.domainId = domainId;
     config.sensorId = sensorId;
@@ -147,7 +147,8 @@ TEST(DdsPubSub, SmallerGridRoundTripsWithoutStaleCells) {
     ASSERT_TRUE(sut->publishMap({realtimeNs(), 0, 0}, makeGrid(/*salt=*/1)));
     ASSERT_TRUE(sut->publishMap({realtimeNs(), 1, 0}, small));
     ReceivedMap received;
-    ASSERT_TRUE(waitUntil([&] { return receiveMap(*sub, received) && received.header.sequence == 1; }));
+    ASSERT_TRUE(
+        waitUntil([&] { return receiveMap(*sub, received) && received.header.sequence == 1; }));
 
     // Assert
     EXPECT_EQ(received.grid.widthCells, kSmallWidth);
@@ -256,7 +257,8 @@ TEST(DdsPubSub, DestroyedPublisherTriggersLivelinessLost) {
     auto pub = makePublisher(publisherConfig(kDomainDestroyed));
     auto sut = makeSubscriber(subscriberConfig(kDomainDestroyed));
     ASSERT_TRUE(pub && sut);
-    ASSERT_TRUE(waitUntil([&] { return mapsMatched(*pub, *sut) && sut->events().aliveMapWriters == 1; }));
+    ASSERT_TRUE(
+        waitUntil([&] { return mapsMatched(*pub, *sut) && sut->events().aliveMapWriters == 1; }));
     ASSERT_TRUE(pub->publishMap({realtimeNs(), 0, 0}, makeGrid()));
     ReceivedMap received;
     ASSERT_TRUE(receiveMap(*sut, received));
@@ -288,39 +290,12 @@ TEST(DdsPubSub, SilentPublisherTriggersDeadlineMissed) {
 
     // Act: no more maps. The deadline is 2 frame periods; allow 10.
     constexpr int64_t kBoundNs = 10 * kFramePeriodNs;
-    const bool missed = waitUntil([&] { return sut->events().deadlineMissed > missedBefore; }, kBoundNs);
+    const bool missed =
+        waitUntil([&] { return sut->events().deadlineMissed > missedBefore; }, kBoundNs);
 
     // Assert: both sides notice.
     EXPECT_TRUE(missed);
     EXPECT_TRUE(waitUntil([&] { return pub->stats().offeredDeadlineMissed >= 1; }, kBoundNs));
-}
-
-TEST(DdsPubSub, PublishIntoSubscriberThatNeverTakesDoesNotBlock) {
-    // Arrange
-    constexpr int kMaps = 45;  // 3 s of maps at 15 Hz, written back to back
-    constexpr int64_t kMaxWriteNs = kFramePeriodNs;
-    auto sut = makePublisher(publisherConfig(kDomainNoTake));
-    auto sub = makeSubscriber(subscriberConfig(kDomainNoTake));
-    ASSERT_TRUE(sut && sub);
-    ASSERT_TRUE(waitUntil([&] { return mapsMatched(*sut, *sub); }));
-    const auto grid = makeGrid();
-
-    // Act
-    std::vector<int64_t> callNs;
-    for (int i = 0; i < kMaps; ++i) {
-        const int64_t startNs = monotonicNs();
-        sut->publishMap({realtimeNs(), static_cast<uint64_t>(i), 0}, grid);
-        callNs.push_back(monotonicNs() - startNs);
-    }
-
-    // Assert
-    const PublisherStats stats = sut->stats();
-    EXPECT_EQ(stats.mapsWritten + stats.mapsFailed, static_cast<uint64_t>(kMaps));
-    EXPECT_LT(*std::max_element(callNs.begin(), callNs.end()), kMaxWriteNs);
-    std::printf("never-taking reader: %d maps back to back, publishMap p50 %.3f ms, max %.3f ms, failed %lu\n",
-                kMaps, static_cast<double>(percentile(callNs, 0.5)) / 1e6,
-                static_cast<double>(*std::max_element(callNs.begin(), callNs.end())) / 1e6,
-                static_cast<unsigned long>(stats.mapsFailed));
 }
 
 TEST(DdsPubSub, MapLatencyOnLoopbackStaysWithinAFrame) {
@@ -347,13 +322,14 @@ TEST(DdsPubSub, MapLatencyOnLoopbackStaysWithinAFrame) {
 
     // Assert
     EXPECT_LT(percentile(latencyNs, 0.5), static_cast<uint64_t>(kFramePeriodNs));
-    std::printf("loopback map (%zu B): dds_write p50 %.3f ms p99 %.3f ms; publish-to-receive p50 %.3f ms "
-                "p99 %.3f ms\n",
-                sizeof(float) * grid.cellCount() + 3 * grid.cellCount(),
-                static_cast<double>(percentile(writeNs, 0.5)) / 1e6,
-                static_cast<double>(percentile(writeNs, 0.99)) / 1e6,
-                static_cast<double>(percentile(latencyNs, 0.5)) / 1e6,
-                static_cast<double>(percentile(latencyNs, 0.99)) / 1e6);
+    std::printf(
+        "loopback map (%zu B): dds_write p50 %.3f ms p99 %.3f ms; publish-to-receive p50 %.3f ms "
+        "p99 %.3f ms\n",
+        sizeof(float) * grid.cellCount() + 3 * grid.cellCount(),
+        static_cast<double>(percentile(writeNs, 0.5)) / 1e6,
+        static_cast<double>(percentile(writeNs, 0.99)) / 1e6,
+        static_cast<double>(percentile(latencyNs, 0.5)) / 1e6,
+        static_cast<double>(percentile(latencyNs, 0.99)) / 1e6);
 }
 
 TEST(DdsPubSub, OversizeGridIsRejectedAndCounted) {

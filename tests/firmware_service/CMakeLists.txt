@@ -1,1 +1,33 @@
-# (empty for now)
+set(CANOPY_OSRF_INTERPOSE /usr/lib/x86_64-linux-gnu/libosrf_memory_tools_interpose.so)
+
+add_executable(test_spsc_ring test_spsc_ring.cpp)
+target_link_libraries(test_spsc_ring PRIVATE canopy_algo GTest::gtest_main Threads::Threads)
+gtest_discover_tests(test_spsc_ring PROPERTIES LABELS "service;unit;tsan")
+
+add_executable(test_service_units test_latency_histogram.cpp test_config.cpp)
+target_link_libraries(test_service_units PRIVATE canopy_service GTest::gtest_main)
+gtest_discover_tests(test_service_units PROPERTIES LABELS "service;unit")
+
+# Multi-process tests against the real canopyd, real NOTIFY_SOCKET, real DDS.
+set(CANOPY_DAEMON_TEST_ENV
+    "CANOPY_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+    "CANOPY_TEST_SEQ=${CANOPY_TEST_SEQ}"
+    "CYCLONEDDS_URI=${CANOPY_LOOPBACK_URI}"
+    "CANOPY_OSRF_INTERPOSE=${CANOPY_OSRF_INTERPOSE}")
+
+add_executable(test_daemon_integration test_daemon_integration.cpp)
+target_link_libraries(test_daemon_integration PRIVATE canopy_dds GTest::gtest_main)
+add_dependencies(test_daemon_integration canopyd)
+gtest_discover_tests(test_daemon_integration
+  DISCOVERY_MODE PRE_TEST
+  PROPERTIES LABELS "service;integration" FIXTURES_REQUIRED seq_small
+             ENVIRONMENT "${CANOPY_DAEMON_TEST_ENV}" TIMEOUT 180 RESOURCE_LOCK cpu_heavy)
+
+find_package(nlohmann_json 3 REQUIRED)
+add_executable(test_frame_path_allocations test_frame_path_allocations.cpp)
+target_link_libraries(test_frame_path_allocations PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json)
+add_dependencies(test_frame_path_allocations canopyd)
+gtest_discover_tests(test_frame_path_allocations
+  DISCOVERY_MODE PRE_TEST
+  PROPERTIES LABELS "service;integration;alloc" FIXTURES_REQUIRED seq_small
+             ENVIRONMENT "${CANOPY_DAEMON_TEST_ENV}" TIMEOUT 400 RESOURCE_LOCK cpu_heavy)

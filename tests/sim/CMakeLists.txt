@@ -9,18 +9,12 @@ target_include_directories(canopy_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                       PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(canopy_sim PUBLIC canopy_sequence canopy_bumblebee_raw opencv_core
                                         opencv_imgcodecs Threads::Threads)
-# The renderer is the hot path of every sim-based test: optimise it even in
-# Debug builds would be nice, but keep the project's flags; -O2 comes from
-# RelWithDebInfo.
-
 add_executable(canopy-sim tools/canopy_sim_main.cpp)
 target_link_libraries(canopy-sim PRIVATE canopy_sim)
 
+# Tests (label: sim). Small images (160x120) keep the whole set to a few seconds.
 foreach(name test_sim_geometry test_sim_determinism test_sim_polarization test_bumblebee_raw)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)
-    add_executable(${name} ${name}.cpp)
-    target_link_libraries(${name} PRIVATE canopy_sim GTest::gtest_main)
-    target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-    gtest_discover_tests(${name} PROPERTIES LABELS sim DISCOVERY_TIMEOUT 30)
-  endif()
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE canopy_sim GTest::gtest_main)
+  gtest_discover_tests(${name} PROPERTIES LABELS sim DISCOVERY_TIMEOUT 30)
 endforeach()

@@ -27,7 +27,9 @@ Error makeError(std::string_view what, dds_return_t rc) {
                  std::to_string(rc) + ")"};
 }
 
-Participant::~Participant() { reset(); }
+Participant::~Participant() {
+    reset();
+}
 
 Participant& Participant::operator=(Participant&& other) noexcept {
     if (this != &other) {
@@ -70,8 +72,12 @@ QosPtr healthQos(double maxBlockingS) {
     return qos;
 }
 
-std::string mapTopicName(const std::string& prefix) { return prefix + "/terrain_map"; }
-std::string healthTopicName(const std::string& prefix) { return prefix + "/health"; }
+std::string mapTopicName(const std::string& prefix) {
+    return prefix + "/terrain_map";
+}
+std::string healthTopicName(const std::string& prefix) {
+    return prefix + "/health";
+}
 
 Result<Participant> createParticipant(uint32_t domainId) {
     const dds_entity_t handle = dds_create_participant(domainId, nullptr, nullptr);
@@ -87,13 +93,13 @@ Result<dds_entity_t> createTopic(dds_entity_t participant, const dds_topic_descr
                    "dds_create_topic(" + name + ")");
 }
 
-Result<dds_entity_t> createWriter(dds_entity_t participant, dds_entity_t topic, const dds_qos_t* qos,
-                                  const dds_listener_t* listener) {
+Result<dds_entity_t> createWriter(dds_entity_t participant, dds_entity_t topic,
+                                  const dds_qos_t* qos, const dds_listener_t* listener) {
     return checked(dds_create_writer(participant, topic, qos, listener), "dds_create_writer");
 }
 
-Result<dds_entity_t> createReader(dds_entity_t participant, dds_entity_t topic, const dds_qos_t* qos,
-                                  const dds_listener_t* listener) {
+Result<dds_entity_t> createReader(dds_entity_t participant, dds_entity_t topic,
+                                  const dds_qos_t* qos, const dds_listener_t* listener) {
     return checked(dds_create_reader(participant, topic, qos, listener), "dds_create_reader");
 }
 

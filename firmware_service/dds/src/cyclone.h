@@ -9,8 +9,8 @@
 #include <string>
 #include <string_view>
 
-#include "canopy/common/result.h"
 #include "canopy.h"  // idlc output of dds_idl/canopy.idl
+#include "canopy/common/result.h"
 
 namespace canopy::dds::cyclone {
 
@@ -19,7 +19,7 @@ Error makeError(std::string_view what, dds_return_t rc);
 // Owns a participant; dds_delete removes every child entity with it and
 // waits for listener callbacks in progress to return.
 class Participant {
-public:
+  public:
     Participant() = default;
     explicit Participant(dds_entity_t handle) : handle_(handle) {}
     ~Participant();
@@ -31,7 +31,7 @@ public:
     dds_entity_t get() const { return handle_; }
     void reset();
 
-private:
+  private:
     dds_entity_t handle_ = 0;
 };
 
@@ -60,10 +60,10 @@ std::string healthTopicName(const std::string& prefix);
 Result<Participant> createParticipant(uint32_t domainId);
 Result<dds_entity_t> createTopic(dds_entity_t participant, const dds_topic_descriptor_t* descriptor,
                                  const std::string& name);
-Result<dds_entity_t> createWriter(dds_entity_t participant, dds_entity_t topic, const dds_qos_t* qos,
-                                  const dds_listener_t* listener);
-Result<dds_entity_t> createReader(dds_entity_t participant, dds_entity_t topic, const dds_qos_t* qos,
-                                  const dds_listener_t* listener);
+Result<dds_entity_t> createWriter(dds_entity_t participant, dds_entity_t topic,
+                                  const dds_qos_t* qos, const dds_listener_t* listener);
+Result<dds_entity_t> createReader(dds_entity_t participant, dds_entity_t topic,
+                                  const dds_qos_t* qos, const dds_listener_t* listener);
 Result<dds_entity_t> createWaitset(dds_entity_t participant);
 // Read condition on any sample state, attached to `waitset`.
 Status attachReadCondition(dds_entity_t waitset, dds_entity_t reader);

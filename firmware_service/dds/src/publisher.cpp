@@ -17,12 +17,13 @@ struct WriterEvents {
     std::atomic<uint64_t> deadlineMissed{0};
 };
 
-void onPublicationMatched(dds_entity_t /*writer*/, const dds_publication_matched_status_t status, void* arg) {
+void onPublicationMatched(dds_entity_t /*writer*/, const dds_publication_matched_status_t status,
+                          void* arg) {
     static_cast<WriterEvents*>(arg)->matched.store(static_cast<int32_t>(status.current_count));
 }
 
-void onOfferedDeadlineMissed(dds_entity_t /*writer*/, const dds_offered_deadline_missed_status_t /*status*/,
-                             void* arg) {
+void onOfferedDeadlineMissed(dds_entity_t /*writer*/,
+                             const dds_offered_deadline_missed_status_t /*status*/, void* arg) {
     static_cast<WriterEvents*>(arg)->deadlineMissed.fetch_add(1);
 }
 
@@ -37,11 +38,16 @@ cyclone::ListenerPtr makeListener(WriterEvents& events) {
 
 const char* toString(SourceState state) {
     switch (state) {
-        case SourceState::kStarting: return "starting";
-        case SourceState::kRunning: return "running";
-        case SourceState::kLost: return "lost";
-        case SourceState::kRecovering: return "recovering";
-        case SourceState::kEnded: return "ended";
+        case SourceState::kStarting:
+            return "starting";
+        case SourceState::kRunning:
+            return "running";
+        case SourceState::kLost:
+            return "lost";
+        case SourceState::kRecovering:
+            return "recovering";
+        case SourceState::kEnded:
+            return "ended";
     }
     return "unknown";
 }
@@ -92,8 +98,10 @@ Status Publisher::Impl::open(const DdsConfig& config) {
     if (!healthTopic) {
         return healthTopic.error();
     }
-    const auto mapQos = cyclone::mapQos(config.framePeriodS, config.livelinessLeaseS, config.writeMaxBlockingS);
-    auto writer = cyclone::createWriter(participant.get(), *mapTopic, mapQos.get(), makeListener(mapEvents).get());
+    const auto mapQos =
+        cyclone::mapQos(config.framePeriodS, config.livelinessLeaseS, config.writeMaxBlockingS);
+    auto writer = cyclone::createWriter(participant.get(), *mapTopic, mapQos.get(),
+                                        makeListener(mapEvents).get());
     if (!writer) {
         return writer.error();
     }
@@ -133,7 +141,8 @@ bool Publisher::publishMap(const MapHeaderInfo& info, const algo::TerrainGrid& g
         s.mapsRejected.fetch_add(1, std::memory_order_relaxed);
         return false;
     }
-    wire::setStamp(s.mapSample->header, info.captureRealtimeNs, info.sequence, info.captureToPublishNs);
+    wire::setStamp(s.mapSample->header, info.captureRealtimeNs, info.sequence,
+                   info.captureToPublishNs);
     wire::copyGrid(grid, *s.mapSample, s.usedCells);
     s.usedCells = grid.widthCells * grid.heightCells;
 

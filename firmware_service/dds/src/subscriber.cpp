@@ -16,7 +16,8 @@ namespace {
 // Readers ask for nothing shorter than this from a writer, whatever it offers.
 constexpr double kReaderMaxBlockingS = 0.1;
 // Both wire types start with their Header, so one filter serves both topics.
-static_assert(offsetof(canopy_msg_TerrainMap, header) == 0 && offsetof(canopy_msg_Health, header) == 0);
+static_assert(offsetof(canopy_msg_TerrainMap, header) == 0 &&
+              offsetof(canopy_msg_Health, header) == 0);
 
 // Written by Cyclone's listener threads, read by events() on any thread.
 struct ReaderEvents {
@@ -27,12 +28,14 @@ struct ReaderEvents {
     std::atomic<int32_t> matched{0};
 };
 
-void onDeadlineMissed(dds_entity_t /*reader*/, const dds_requested_deadline_missed_status_t status, void* arg) {
-    static_cast<ReaderEvents*>(arg)->deadlineMissed.fetch_add(static_cast<uint64_t>(
-        status.total_count_change > 0 ? status.total_count_change : 1));
+void onDeadlineMissed(dds_entity_t /*reader*/, const dds_requested_deadline_missed_status_t status,
+                      void* arg) {
+    static_cast<ReaderEvents*>(arg)->deadlineMissed.fetch_add(
+        static_cast<uint64_t>(status.total_count_change > 0 ? status.total_count_change : 1));
 }
 
-void onLivelinessChanged(dds_entity_t /*reader*/, const dds_liveliness_changed_status_t status, void* arg) {
+void onLivelinessChanged(dds_entity_t /*reader*/, const dds_liveliness_changed_status_t status,
+                         void* arg) {
     auto& events = *static_cast<ReaderEvents*>(arg);
     events.alive.store(static_cast<int32_t>(status.alive_count));
     if (status.alive_count_change < 0) {
@@ -42,7 +45,8 @@ void onLivelinessChanged(dds_entity_t /*reader*/, const dds_liveliness_changed_s
     }
 }
 
-void onSubscriptionMatched(dds_entity_t /*reader*/, const dds_subscription_matched_status_t status, void* arg) {
+void onSubscriptionMatched(dds_entity_t /*reader*/, const dds_subscription_matched_status_t status,
+                           void* arg) {
     static_cast<ReaderEvents*>(arg)->matched.store(static_cast<int32_t>(status.current_count));
 }
 
@@ -56,7 +60,8 @@ cyclone::ListenerPtr makeListener(ReaderEvents& events) {
 
 // Runs on Cyclone's receive thread for every incoming sample.
 bool acceptSensor(const void* sample, void* arg) {
-    return static_cast<const canopy_msg_Header*>(sample)->sensor_id == *static_cast<const uint32_t*>(arg);
+    return static_cast<const canopy_msg_Header*>(sample)->sensor_id ==
+           *static_cast<const uint32_t*>(arg);
 }
 
 }  // namespace
@@ -78,13 +83,14 @@ struct Subscriber::Impl {
 
     Status open(const SubscriberConfig& config);
     Status openWaitsets();
-    Result<dds_entity_t> openTopic(const dds_topic_descriptor_t* descriptor, const std::string& name, bool filter);
+    Result<dds_entity_t> openTopic(const dds_topic_descriptor_t* descriptor,
+                                   const std::string& name, bool filter);
     // Takes one valid sample into `sample`; skips instance-state-only notifications.
     bool takeOne(dds_entity_t reader, void* sample, dds_sample_info_t& info);
 };
 
-Result<dds_entity_t> Subscriber::Impl::openTopic(const dds_topic_descriptor_t* descriptor, const std::string& name,
-                                                 bool filter) {
+Result<dds_entity_t> Subscriber::Impl::openTopic(const dds_topic_descriptor_t* descriptor,
+                                                 const std::string& name, bool filter) {
     auto topic = cyclone::createTopic(participant.get(), descriptor, name);
     if (topic && filter) {
         const dds_return_t rc = dds_set_topic_filter_and_arg(*topic, acceptSensor, &sensorFilter);
@@ -103,16 +109,20 @@ Status Subscriber::Impl::open(const SubscriberConfig& config) {
     }
     participant = std::move(created.value());
     const bool filter = config.sensorId.has_value();
-    auto mapTopic = openTopic(&canopy_msg_TerrainMap_desc, cyclone::mapTopicName(config.topicPrefix), filter);
+    auto mapTopic =
+        openTopic(&canopy_msg_TerrainMap_desc, cyclone::mapTopicName(config.topicPrefix), filter);
     if (!mapTopic) {
         return mapTopic.error();
     }
-    auto healthTopic = openTopic(&canopy_msg_Health_desc, cyclone::healthTopicName(config.topicPrefix), filter);
+    auto healthTopic =
+        openTopic(&canopy_msg_Health_desc, cyclone::healthTopicName(config.topicPrefix), filter);
     if (!healthTopic) {
         return healthTopic.error();
     }
-    const auto mapQos = cyclone::mapQos(config.framePeriodS, config.livelinessLeaseS, kReaderMaxBlockingS);
-    auto reader = cyclone::createReader(participant.get(), *mapTopic, mapQos.get(), makeListener(mapEvents).get());
+    const auto mapQos =
+        cyclone::mapQos(config.framePeriodS, config.livelinessLeaseS, kReaderMaxBlockingS);
+    auto reader = cyclone::createReader(participant.get(), *mapTopic, mapQos.get(),
+                                        makeListener(mapEvents).get());
     if (!reader) {
         return reader.error();
     }
@@ -138,8 +148,9 @@ Status Subscriber::Impl::openWaitsets() {
     const auto any = static_cast<size_t>(WaitFor::kAny);
     const auto map = static_cast<size_t>(WaitFor::kMap);
     const auto health = static_cast<size_t>(WaitFor::kHealth);
-    for (const auto& [index, reader] : {std::pair{any, mapReader}, std::pair{any, healthReader},
-                                        std::pair{map, mapReader}, std::pair{health, healthReader}}) {
+    for (const auto& [index, reader] :
+         {std::pair{any, mapReader}, std::pair{any, healthReader}, std::pair{map, mapReader},
+          std::pair{health, healthReader}}) {
         if (Status attached = cyclone::attachReadCondition(waitsets[index], reader); !attached) {
             return attached;
         }
@@ -226,6 +237,8 @@ SubscriberEvents Subscriber::events() const {
     return out;
 }
 
-const std::optional<Error>& Subscriber::lastError() const { return impl_->lastError; }
+const std::optional<Error>& Subscriber::lastError() const {
+    return impl_->lastError;
+}
 
 }  // namespace canopy::dds

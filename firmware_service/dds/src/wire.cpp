@@ -32,22 +32,32 @@ uint32_t toClampedUs(int64_t ns) {
 
 canopy_msg_SourceState toWire(SourceState state) {
     switch (state) {
-        case SourceState::kStarting: return canopy_msg_SOURCE_STARTING;
-        case SourceState::kRunning: return canopy_msg_SOURCE_RUNNING;
-        case SourceState::kLost: return canopy_msg_SOURCE_LOST;
-        case SourceState::kRecovering: return canopy_msg_SOURCE_RECOVERING;
-        case SourceState::kEnded: return canopy_msg_SOURCE_ENDED;
+        case SourceState::kStarting:
+            return canopy_msg_SOURCE_STARTING;
+        case SourceState::kRunning:
+            return canopy_msg_SOURCE_RUNNING;
+        case SourceState::kLost:
+            return canopy_msg_SOURCE_LOST;
+        case SourceState::kRecovering:
+            return canopy_msg_SOURCE_RECOVERING;
+        case SourceState::kEnded:
+            return canopy_msg_SOURCE_ENDED;
     }
     return canopy_msg_SOURCE_STARTING;
 }
 
 SourceState fromWire(canopy_msg_SourceState state) {
     switch (state) {
-        case canopy_msg_SOURCE_STARTING: return SourceState::kStarting;
-        case canopy_msg_SOURCE_RUNNING: return SourceState::kRunning;
-        case canopy_msg_SOURCE_LOST: return SourceState::kLost;
-        case canopy_msg_SOURCE_RECOVERING: return SourceState::kRecovering;
-        case canopy_msg_SOURCE_ENDED: return SourceState::kEnded;
+        case canopy_msg_SOURCE_STARTING:
+            return SourceState::kStarting;
+        case canopy_msg_SOURCE_RUNNING:
+            return SourceState::kRunning;
+        case canopy_msg_SOURCE_LOST:
+            return SourceState::kLost;
+        case canopy_msg_SOURCE_RECOVERING:
+            return SourceState::kRecovering;
+        case canopy_msg_SOURCE_ENDED:
+            return SourceState::kEnded;
     }
     return SourceState::kStarting;
 }
@@ -83,7 +93,8 @@ void initHealth(canopy_msg_Health& sample) {
     }
 }
 
-void setStamp(canopy_msg_Header& header, int64_t realtimeNs, uint64_t sequence, int64_t captureToPublishNs) {
+void setStamp(canopy_msg_Header& header, int64_t realtimeNs, uint64_t sequence,
+              int64_t captureToPublishNs) {
     const int64_t clampedNs = std::max<int64_t>(realtimeNs, 0);
     header.stamp.sec = static_cast<int32_t>(clampedNs / kNsPerS);
     header.stamp.nanosec = static_cast<uint32_t>(clampedNs % kNsPerS);

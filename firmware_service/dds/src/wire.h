@@ -16,7 +16,8 @@ void initHeader(canopy_msg_Header& header, uint32_t sensorId, const std::string&
 // Stage names never change either.
 void initHealth(canopy_msg_Health& sample);
 
-void setStamp(canopy_msg_Header& header, int64_t realtimeNs, uint64_t sequence, int64_t captureToPublishNs);
+void setStamp(canopy_msg_Header& header, int64_t realtimeNs, uint64_t sequence,
+              int64_t captureToPublishNs);
 
 // True if the grid fits a sample and its layers are consistently sized.
 bool fits(const algo::TerrainGrid& grid);

@@ -35,14 +35,16 @@ constexpr int kExitDdsError = 1;
 constexpr int kExitUsage = 2;
 constexpr int64_t kWaitSliceNs = 100 * kNsPerMs;  // bounds the reaction to signals
 constexpr int64_t kReportPeriodNs = kNsPerS;
-constexpr int kPngCompression = 1;                // fast: a map a frame must keep up
+constexpr int kPngCompression = 1;  // fast: a map a frame must keep up
 constexpr double kNsPerMsD = 1e6;
 
 // Set by the signal handler, read by the main loop (the only global: a
 // signal handler cannot reach anything else).
 volatile std::sig_atomic_t gStopRequested = 0;
 
-void onSignal(int /*signal*/) { gStopRequested = 1; }
+void onSignal(int /*signal*/) {
+    gStopRequested = 1;
+}
 
 struct ViewOptions {
     uint32_t domainId = 0;
@@ -55,10 +57,12 @@ struct ViewOptions {
 };
 
 void printUsage() {
-    std::fprintf(stderr,
-                 "usage: canopy-view [--domain N] [--prefix canopy] [--sensor-id N|any] [--duration-s S]\n"
-                 "                   [--max-maps N] [--output DIR] [--quiet]\n"
-                 "Set CYCLONEDDS_URI (e.g. file://.../deploy/cyclonedds-loopback.xml) to pick the network.\n");
+    std::fprintf(
+        stderr,
+        "usage: canopy-view [--domain N] [--prefix canopy] [--sensor-id N|any] [--duration-s S]\n"
+        "                   [--max-maps N] [--output DIR] [--quiet]\n"
+        "Set CYCLONEDDS_URI (e.g. file://.../deploy/cyclonedds-loopback.xml) to pick the "
+        "network.\n");
 }
 
 bool parseUnsigned(const char* text, uint64_t& out) {
@@ -75,7 +79,8 @@ bool parseUnsigned(const char* text, uint64_t& out) {
 // Applies one "--flag value" pair; false if the flag or value is bad.
 bool applyOption(const std::string& flag, const char* value, ViewOptions& options) {
     uint64_t number = 0;
-    if (flag == "--domain" && parseUnsigned(value, number) && number <= std::numeric_limits<uint32_t>::max()) {
+    if (flag == "--domain" && parseUnsigned(value, number) &&
+        number <= std::numeric_limits<uint32_t>::max()) {
         options.domainId = static_cast<uint32_t>(number);
     } else if (flag == "--prefix" && value[0] != '\0') {
         options.prefix = value;
@@ -126,27 +131,33 @@ std::string jsonNumber(float value) {
 
 void writeHealthJson(std::ostream& out, const ReceivedHealth& received) {
     const HealthInfo& h = received.health;
-    out << "{\n  \"sensor_id\": " << received.header.sensorId << ",\n  \"sequence\": " << received.header.sequence
-        << ",\n  \"stamp_ns\": " << received.header.stampRealtimeNs << ",\n  \"receive_ns\": "
-        << received.receiveRealtimeNs << ",\n  \"frame_id\": \"" << received.header.frameId
-        << "\",\n  \"fps\": " << jsonNumber(h.fps) << ",\n  \"frames_captured\": " << h.framesCaptured
-        << ",\n  \"frames_processed\": " << h.framesProcessed << ",\n  \"frames_published\": " << h.framesPublished
-        << ",\n  \"drops_ring_full\": " << h.dropsRingFull << ",\n  \"source_faults\": " << h.sourceFaults
+    out << "{\n  \"sensor_id\": " << received.header.sensorId
+        << ",\n  \"sequence\": " << received.header.sequence
+        << ",\n  \"stamp_ns\": " << received.header.stampRealtimeNs
+        << ",\n  \"receive_ns\": " << received.receiveRealtimeNs << ",\n  \"frame_id\": \""
+        << received.header.frameId << "\",\n  \"fps\": " << jsonNumber(h.fps)
+        << ",\n  \"frames_captured\": " << h.framesCaptured
+        << ",\n  \"frames_processed\": " << h.framesProcessed
+        << ",\n  \"frames_published\": " << h.framesPublished
+        << ",\n  \"drops_ring_full\": " << h.dropsRingFull
+        << ",\n  \"source_faults\": " << h.sourceFaults
         << ",\n  \"deadline_misses\": " << h.deadlineMisses << ",\n  \"stages\": {";
     for (size_t i = 0; i < h.stages.size(); ++i) {
-        out << (i == 0 ? "\n" : ",\n") << "    \"" << kStageNames[i] << "\": {\"p50_us\": " << h.stages[i].p50Us
-            << ", \"p99_us\": " << h.stages[i].p99Us << ", \"max_us\": " << h.stages[i].maxUs << "}";
+        out << (i == 0 ? "\n" : ",\n") << "    \"" << kStageNames[i]
+            << "\": {\"p50_us\": " << h.stages[i].p50Us << ", \"p99_us\": " << h.stages[i].p99Us
+            << ", \"max_us\": " << h.stages[i].maxUs << "}";
     }
-    out << "\n  },\n  \"source_state\": \"" << toString(h.sourceState) << "\",\n  \"stalled_stage\": \""
-        << (h.stalledStage ? toString(*h.stalledStage) : "") << "\",\n  \"camera_gain_db\": "
-        << jsonNumber(h.cameraGainDb) << ",\n  \"camera_shutter_ms\": " << jsonNumber(h.cameraShutterMs)
+    out << "\n  },\n  \"source_state\": \"" << toString(h.sourceState)
+        << "\",\n  \"stalled_stage\": \"" << (h.stalledStage ? toString(*h.stalledStage) : "")
+        << "\",\n  \"camera_gain_db\": " << jsonNumber(h.cameraGainDb)
+        << ",\n  \"camera_shutter_ms\": " << jsonNumber(h.cameraShutterMs)
         << ",\n  \"camera_temperature_c\": " << jsonNumber(h.cameraTemperatureC) << "\n}\n";
 }
 
 // Saves what arrives under --output: maps/NNNNNN.png (receive order),
 // received.csv (one line per map) and health.json (the newest health).
 class Recorder {
-public:
+  public:
     bool open(const std::string& dir) {
         dir_ = dir;
         std::error_code error;
@@ -156,7 +167,8 @@ public:
             std::fprintf(stderr, "canopy-view: cannot write to %s\n", dir.c_str());
             return false;
         }
-        csv_ << "index,sensor_id,sequence,stamp_ns,receive_ns,capture_to_receive_us,capture_to_publish_us,"
+        csv_ << "index,sensor_id,sequence,stamp_ns,receive_ns,capture_to_receive_us,capture_to_"
+                "publish_us,"
                 "publish_to_receive_us,width,height\n";
         return true;
     }
@@ -170,8 +182,8 @@ public:
              << map.header.stampRealtimeNs << ',' << map.receiveRealtimeNs << ','
              << (map.receiveRealtimeNs - map.header.stampRealtimeNs) / kNsPerUs << ','
              << map.header.captureToPublishNs / kNsPerUs << ','
-             << (map.receiveRealtimeNs - map.sourceTimestampNs) / kNsPerUs << ',' << map.grid.widthCells << ','
-             << map.grid.heightCells << '\n';
+             << (map.receiveRealtimeNs - map.sourceTimestampNs) / kNsPerUs << ','
+             << map.grid.widthCells << ',' << map.grid.heightCells << '\n';
         csv_.flush();
         return saved && csv_.good();
     }
@@ -190,7 +202,7 @@ public:
         return !error;
     }
 
-private:
+  private:
     std::filesystem::path dir_;
     std::ofstream csv_;
 };
@@ -212,7 +224,8 @@ double median(std::vector<double>& values) {
     if (values.empty()) {
         return std::nan("");
     }
-    std::nth_element(values.begin(), values.begin() + static_cast<long>(values.size() / 2), values.end());
+    std::nth_element(values.begin(), values.begin() + static_cast<long>(values.size() / 2),
+                     values.end());
     return values[values.size() / 2];
 }
 
@@ -221,12 +234,12 @@ double maxOf(const std::vector<double>& values) {
 }
 
 class Viewer {
-public:
+  public:
     Viewer(const ViewOptions& options, Subscriber& sub) : options_(options), sub_(sub) {}
 
     int run();
 
-private:
+  private:
     bool drain();
     void onMap(const ReceivedMap& map);
     void report(int64_t nowNs);
@@ -263,11 +276,12 @@ void Viewer::onMap(const ReceivedMap& map) {
             it->second = map.header.sequence;
         }
     }
-    window_.captureToReceive.push_back(static_cast<double>(map.receiveRealtimeNs - map.header.stampRealtimeNs) /
+    window_.captureToReceive.push_back(
+        static_cast<double>(map.receiveRealtimeNs - map.header.stampRealtimeNs) / kNsPerMsD);
+    window_.captureToPublish.push_back(static_cast<double>(map.header.captureToPublishNs) /
                                        kNsPerMsD);
-    window_.captureToPublish.push_back(static_cast<double>(map.header.captureToPublishNs) / kNsPerMsD);
-    window_.publishToReceive.push_back(static_cast<double>(map.receiveRealtimeNs - map.sourceTimestampNs) /
-                                       kNsPerMsD);
+    window_.publishToReceive.push_back(
+        static_cast<double>(map.receiveRealtimeNs - map.sourceTimestampNs) / kNsPerMsD);
     if (recording_ && !recorder_.writeMap(maps_, map)) {
         outputFailed_ = true;
     }
@@ -293,17 +307,20 @@ bool Viewer::drain() {
 void Viewer::report(int64_t nowNs) {
     if (!options_.quiet) {
         const SubscriberEvents events = sub_.events();
-        const double periodS = static_cast<double>(nowNs - lastReportNs_) / static_cast<double>(kNsPerS);
-        std::printf("canopy-view: t=%.1fs maps=%llu (%.1f/s) health=%llu | capture->receive p50 %.2f max %.2f ms"
-                    " | capture->publish p50 %.2f ms | publish->receive p50 %.3f max %.3f ms | gaps=%llu"
-                    " out_of_order=%llu deadline_missed=%llu writers=%d\n",
-                    static_cast<double>(nowNs - startNs_) / static_cast<double>(kNsPerS),
-                    static_cast<unsigned long long>(maps_), static_cast<double>(windowMaps_) / periodS,
-                    static_cast<unsigned long long>(healthCount_), median(window_.captureToReceive),
-                    maxOf(window_.captureToReceive), median(window_.captureToPublish),
-                    median(window_.publishToReceive), maxOf(window_.publishToReceive),
-                    static_cast<unsigned long long>(gaps_), static_cast<unsigned long long>(outOfOrder_),
-                    static_cast<unsigned long long>(events.deadlineMissed), events.aliveMapWriters);
+        const double periodS =
+            static_cast<double>(nowNs - lastReportNs_) / static_cast<double>(kNsPerS);
+        std::printf(
+            "canopy-view: t=%.1fs maps=%llu (%.1f/s) health=%llu | capture->receive p50 %.2f max "
+            "%.2f ms"
+            " | capture->publish p50 %.2f ms | publish->receive p50 %.3f max %.3f ms | gaps=%llu"
+            " out_of_order=%llu deadline_missed=%llu writers=%d\n",
+            static_cast<double>(nowNs - startNs_) / static_cast<double>(kNsPerS),
+            static_cast<unsigned long long>(maps_), static_cast<double>(windowMaps_) / periodS,
+            static_cast<unsigned long long>(healthCount_), median(window_.captureToReceive),
+            maxOf(window_.captureToReceive), median(window_.captureToPublish),
+            median(window_.publishToReceive), maxOf(window_.publishToReceive),
+            static_cast<unsigned long long>(gaps_), static_cast<unsigned long long>(outOfOrder_),
+            static_cast<unsigned long long>(events.deadlineMissed), events.aliveMapWriters);
         std::fflush(stdout);
     }
     window_.clear();
@@ -314,12 +331,13 @@ void Viewer::report(int64_t nowNs) {
 
 void Viewer::printSummary() const {
     const SubscriberEvents events = sub_.events();
-    std::printf("canopy-view: maps=%llu health=%llu gaps=%llu out_of_order=%llu deadline_missed=%llu "
-                "liveliness_lost=%llu\n",
-                static_cast<unsigned long long>(maps_), static_cast<unsigned long long>(healthCount_),
-                static_cast<unsigned long long>(gaps_), static_cast<unsigned long long>(outOfOrder_),
-                static_cast<unsigned long long>(events.deadlineMissed),
-                static_cast<unsigned long long>(events.livelinessLost));
+    std::printf(
+        "canopy-view: maps=%llu health=%llu gaps=%llu out_of_order=%llu deadline_missed=%llu "
+        "liveliness_lost=%llu\n",
+        static_cast<unsigned long long>(maps_), static_cast<unsigned long long>(healthCount_),
+        static_cast<unsigned long long>(gaps_), static_cast<unsigned long long>(outOfOrder_),
+        static_cast<unsigned long long>(events.deadlineMissed),
+        static_cast<unsigned long long>(events.livelinessLost));
     std::fflush(stdout);
 }
 
@@ -338,8 +356,10 @@ int Viewer::run() {
     }
     startNs_ = lastReportNs_ = monotonicNs();
     for (int64_t nowNs = startNs_; !finished(nowNs); nowNs = monotonicNs()) {
-        const double leftS = options_.durationS - static_cast<double>(nowNs - startNs_) / static_cast<double>(kNsPerS);
-        const auto sliceNs = static_cast<int64_t>(std::min(static_cast<double>(kWaitSliceNs), leftS * 1e9));
+        const double leftS = options_.durationS -
+                             static_cast<double>(nowNs - startNs_) / static_cast<double>(kNsPerS);
+        const auto sliceNs =
+            static_cast<int64_t>(std::min(static_cast<double>(kWaitSliceNs), leftS * 1e9));
         sub_.waitForData(std::max<int64_t>(sliceNs, 0));
         if (!drain()) {
             std::fprintf(stderr, "canopy-view: %s\n", sub_.lastError()->message.c_str());
@@ -352,7 +372,8 @@ int Viewer::run() {
     }
     printSummary();
     if (outputFailed_) {
-        std::fprintf(stderr, "canopy-view: some outputs could not be written to %s\n", options_.outputDir.c_str());
+        std::fprintf(stderr, "canopy-view: some outputs could not be written to %s\n",
+                     options_.outputDir.c_str());
         return kExitDdsError;
     }
     return EXIT_SUCCESS;

@@ -38,7 +38,8 @@ cv::Mat drawCells(const algo::TerrainGrid& grid) {
     for (int row = 0; row < grid.heightCells; ++row) {
         auto* out = cells.ptr<cv::Vec3b>(grid.heightCells - 1 - row);
         for (int col = 0; col < grid.widthCells; ++col) {
-            const auto i = static_cast<size_t>(row) * static_cast<size_t>(grid.widthCells) + static_cast<size_t>(col);
+            const auto i = static_cast<size_t>(row) * static_cast<size_t>(grid.widthCells) +
+                           static_cast<size_t>(col);
             out[grid.widthCells - 1 - col] = cellColour(grid.classId[i], grid.cost[i]);
         }
     }
@@ -53,11 +54,13 @@ void drawGridLines(const algo::TerrainGrid& grid, cv::Mat& image) {
     const double yMinM = grid.originYM;
     const double xMaxM = xMinM + grid.heightCells * cellM;
     const double yMaxM = yMinM + grid.widthCells * cellM;
-    for (double x = std::ceil(xMinM / kGridLineSpacingM) * kGridLineSpacingM; x <= xMaxM; x += kGridLineSpacingM) {
+    for (double x = std::ceil(xMinM / kGridLineSpacingM) * kGridLineSpacingM; x <= xMaxM;
+         x += kGridLineSpacingM) {
         const int py = toPixel(grid, x, 0.0).y;
         cv::line(image, {0, py}, {image.cols - 1, py}, kGridLineBgr);
     }
-    for (double y = std::ceil(yMinM / kGridLineSpacingM) * kGridLineSpacingM; y <= yMaxM; y += kGridLineSpacingM) {
+    for (double y = std::ceil(yMinM / kGridLineSpacingM) * kGridLineSpacingM; y <= yMaxM;
+         y += kGridLineSpacingM) {
         const int px = toPixel(grid, 0.0, y).x;
         cv::line(image, {px, 0}, {px, image.rows - 1}, kGridLineBgr);
     }
@@ -84,7 +87,8 @@ cv::Vec3b cellColour(uint8_t classId, int8_t cost) {
         return kUnknownBgr;
     }
     const double t = std::min(static_cast<double>(cost), kMaxCost) / kMaxCost;
-    return {0, cv::saturate_cast<uchar>(kFreeGreen * (1.0 - t)), cv::saturate_cast<uchar>(kLethalRed * t)};
+    return {0, cv::saturate_cast<uchar>(kFreeGreen * (1.0 - t)),
+            cv::saturate_cast<uchar>(kLethalRed * t)};
 }
 
 cv::Mat renderMap(const algo::TerrainGrid& grid) {

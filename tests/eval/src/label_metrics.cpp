@@ -70,7 +70,7 @@ ClassRates ratesOf(const ConfusionCounts& c) {
     return rates;
 }
 
-LabelScorer::LabelScorer(std::vector<double> extraSummaryRangesM)
+LabelScorer::LabelScorer(const std::vector<double>& extraSummaryRangesM)
     : summaryRangesM_(kStandardSummaryRangesM.begin(), kStandardSummaryRangesM.end()) {
     for (double limit : extraSummaryRangesM) {
         if (std::find(summaryRangesM_.begin(), summaryRangesM_.end(), limit) ==

@@ -153,10 +153,7 @@ int runMiddlebury(const Options& options) {
     return kExitOk;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-    const std::vector<std::string> args(argv + 1, argv + argc);
+int run(const std::vector<std::string>& args) {
     Options options;
     if (const std::string problem = parse(args, options); !problem.empty()) {
         if (problem == "help") {
@@ -167,4 +164,17 @@ int main(int argc, char** argv) {
         return kExitUsage;
     }
     return options.middleburyRoot.empty() ? runSequences(options) : runMiddlebury(options);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    // Offline tool edge: anything thrown below (OpenCV, allocation, filesystem)
+    // becomes a data error with its message instead of an abort.
+    try {
+        return run(std::vector<std::string>(argv + 1, argv + argc));
+    } catch (const std::exception& e) {
+        std::cerr << "canopy-eval: error: " << e.what() << '\n';
+        return kExitDataError;
+    }
 }

@@ -48,13 +48,18 @@ inline double smoothStep(double edge0, double edge1, double x) {
 }
 
 // Bilinear value noise with smoothstep fade, values in [0, 1), period 1.
+// floor() without a libm call (baseline x86-64 has no SSE4.1 round);
+// valid for |x| < 2^31.
+inline int32_t fastFloor(double x) {
+    const auto i = static_cast<int32_t>(x);
+    return x < static_cast<double>(i) ? i - 1 : i;
+}
+
 inline double valueNoise(uint32_t seed, double x, double y) {
-    const double fx = std::floor(x);
-    const double fy = std::floor(y);
-    const auto ix = static_cast<int32_t>(fx);
-    const auto iy = static_cast<int32_t>(fy);
-    const double tx = smoothStep01(x - fx);
-    const double ty = smoothStep01(y - fy);
+    const int32_t ix = fastFloor(x);
+    const int32_t iy = fastFloor(y);
+    const double tx = smoothStep01(x - ix);
+    const double ty = smoothStep01(y - iy);
     const double v00 = latticeValue(seed, ix, iy);
     const double v10 = latticeValue(seed, ix + 1, iy);
     const double v01 = latticeValue(seed, ix, iy + 1);

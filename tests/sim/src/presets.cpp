@@ -86,7 +86,7 @@ ScenePreset backlitPreset() {
     p.sunAzimuthDeg = 4.0;
     p.sunRadiance = 3.0;
     p.canopyGapFraction = 0.4;
-    p.glareStrength = 1.2;
+    p.glareStrength = 0.6;
     p.exposure = 3.2;
     return p;
 }

@@ -31,7 +31,8 @@ constexpr double kFogDistanceM = 70.0;    // e-folding distance of the haze
 constexpr double kGatherBehindM = 6.0;    // objects gathered behind the rig...
 constexpr double kGatherAheadM = 75.0;    // ...and ahead of it
 constexpr double kGatherSideM = 50.0;     // ...and to each side
-constexpr int kTilePx = 16;
+constexpr int kTileWidthPx = 8;   // trunks are tall and thin: narrow tiles
+constexpr int kTileHeightPx = 16;
 constexpr int kMirrorMarginRunningPx = 96;  // ripples bend reflection rays off their tile
 constexpr int kLutSize = 4096;               // 12-bit ADC before the gamma LUT
 constexpr double kReadNoise = 0.003;         // linear units (1 = full scale)
@@ -47,8 +48,10 @@ enum ParamTag : uint32_t { kTagGain = 101, kTagJitter, kTagNoise, kTagAutoGain }
 struct TileGrid {
     int tilesX = 0;
     int tilesY = 0;
-    std::vector<std::vector<uint32_t>> cells;
+    std::vector<std::vector<uint32_t>> cells;  // each list sorted by nearM
     std::vector<uint32_t> always;
+    std::vector<double> nearM;    // per primitive: distance camera -> bounding box
+    std::vector<uint32_t> order;  // primitives by increasing nearM
 
     void reset(int tx, int ty) {
         tilesX = tx;
@@ -58,8 +61,8 @@ struct TileGrid {
         always.clear();
     }
     const std::vector<uint32_t>& at(int u, int v) const {
-        return cells[static_cast<size_t>(v / kTilePx) * static_cast<size_t>(tilesX) +
-                     static_cast<size_t>(u / kTilePx)];
+        return cells[static_cast<size_t>(v / kTileHeightPx) * static_cast<size_t>(tilesX) +
+                     static_cast<size_t>(u / kTileWidthPx)];
     }
 };
 
@@ -73,7 +76,7 @@ struct CameraFrame {
 Vec3 mirrorZ(Vec3 v, double level) { return {v.x, v.y, 2.0 * level - v.z}; }
 Vec3 flipZ(Vec3 v) { return {v.x, v.y, -v.z}; }
 
-enum class SurfaceKind : uint8_t { kNone, kGround, kWater, kPrimitive, kCanopy };
+enum class SurfaceKind : uint8_t { kNone, kGround, kWater, kPrimitive };
 
 struct Sample {
     Vec3 radiance;
@@ -118,9 +121,12 @@ struct Renderer::Impl {
     Sample tracePrimary(const CameraFrame& cam, const TileGrid& grid, const TileGrid& mirror,
                         Vec3 dir, double cosAxis, int u, int v, double polarizerRad,
                         double tSec) const;
-    Vec3 traceReflection(const TileGrid& mirror, Vec3 origin, Vec3 dir, int u, int v) const;
+    Vec3 traceReflection(const TileGrid& mirror, Vec3 mirrorOrigin, Vec3 origin, Vec3 dir, int u,
+                         int v) const;
     Vec3 shadePrimitive(const Primitive& prim, Vec3 p, double footprintM) const;
     Vec3 shadeGround(Vec3 p, double footprintM) const;
+    Vec3 shadeWater(Vec3 eye, const TileGrid& mirror, Vec3 p, Vec3 dir, bool running, int u,
+                    int v, double polarizerRad, double tSec) const;
     Vec3 skyRadiance(Vec3 dir) const;
     Vec3 canopyOrSky(Vec3 origin, Vec3 dir, double& depthAlongRay) const;
     Vec3 fog(Vec3 radiance, double t) const;
@@ -190,8 +196,24 @@ double Renderer::Impl::rightRatio(int frame) const {
 void Renderer::Impl::buildTiles(const CameraFrame& cam, int marginPx, TileGrid& grid) const {
     const int w = config.widthPx;
     const int h = config.heightPx;
-    grid.reset((w + kTilePx - 1) / kTilePx, (h + kTilePx - 1) / kTilePx);
+    grid.reset((w + kTileWidthPx - 1) / kTileWidthPx, (h + kTileHeightPx - 1) / kTileHeightPx);
+    // Bin nearest first, so a ray can stop once its hit is nearer than the
+    // next candidate's box.
+    grid.nearM.resize(prims.size());
+    grid.order.resize(prims.size());
     for (size_t i = 0; i < prims.size(); ++i) {
+        const Primitive& p = prims[i];
+        const Vec3 c = cam.origin;
+        const Vec3 gap{std::max({p.boxMin.x - c.x, 0.0, c.x - p.boxMax.x}),
+                       std::max({p.boxMin.y - c.y, 0.0, c.y - p.boxMax.y}),
+                       std::max({p.boxMin.z - c.z, 0.0, c.z - p.boxMax.z})};
+        grid.nearM[i] = length(gap);
+        grid.order[i] = static_cast<uint32_t>(i);
+    }
+    std::sort(grid.order.begin(), grid.order.end(), [&grid](uint32_t a, uint32_t b) {
+        return grid.nearM[a] != grid.nearM[b] ? grid.nearM[a] < grid.nearM[b] : a < b;
+    });
+    for (const uint32_t i : grid.order) {
         const Primitive& p = prims[i];
         double uMin = 1e30, uMax = -1e30, vMin = 1e30, vMax = -1e30;
         int behind = 0;
@@ -212,7 +234,7 @@ void Renderer::Impl::buildTiles(const CameraFrame& cam, int marginPx, TileGrid& 
             vMax = std::max(vMax, v);
         }
         if (behind == 8) continue;
-        const auto index = static_cast<uint32_t>(i);
+        const uint32_t index = i;
         if (behind > 0) {
             grid.always.push_back(index);
             continue;
@@ -222,8 +244,8 @@ void Renderer::Impl::buildTiles(const CameraFrame& cam, int marginPx, TileGrid& 
         const int v0 = std::max(0, static_cast<int>(std::floor(vMin)) - 1 - marginPx);
         const int v1 = std::min(h - 1, static_cast<int>(std::ceil(vMax)) + 1 + marginPx);
         if (u0 > u1 || v0 > v1) continue;
-        for (int ty = v0 / kTilePx; ty <= v1 / kTilePx; ++ty) {
-            for (int tx = u0 / kTilePx; tx <= u1 / kTilePx; ++tx) {
+        for (int ty = v0 / kTileHeightPx; ty <= v1 / kTileHeightPx; ++ty) {
+            for (int tx = u0 / kTileWidthPx; tx <= u1 / kTileWidthPx; ++tx) {
                 grid.cells[static_cast<size_t>(ty) * static_cast<size_t>(grid.tilesX) +
                            static_cast<size_t>(tx)]
                     .push_back(index);
@@ -233,6 +255,7 @@ void Renderer::Impl::buildTiles(const CameraFrame& cam, int marginPx, TileGrid& 
 }
 
 Vec3 Renderer::Impl::fog(Vec3 radiance, double t) const {
+    if (!config.physics.haze) return radiance;
     const Vec3 haze = Vec3{0.25, 0.3, 0.27} * scene.ambientRadiance;
     return lerp(radiance, haze, 1.0 - std::exp(-t / kFogDistanceM));
 }
@@ -248,9 +271,11 @@ Vec3 Renderer::Impl::skyRadiance(Vec3 dir) const {
 Vec3 Renderer::Impl::glare(Vec3 dir) const {
     if (scene.glareStrength <= 0.0) return {};
     const double oneMinusCos = 1.0 - dot(dir, world.sunDirection());
-    constexpr double kCoreWidth = 150.0;
-    constexpr double kHaloWidth = 15.0;
-    const double g = std::exp(-oneMinusCos * kCoreWidth) + 0.2 * std::exp(-oneMinusCos * kHaloWidth);
+    constexpr double kCoreWidth = 400.0;  // ~4 deg core
+    constexpr double kHaloWidth = 20.0;   // ~18 deg halo
+    constexpr double kHaloWeight = 0.08;
+    const double g = std::exp(-oneMinusCos * kCoreWidth) +
+                     kHaloWeight * std::exp(-oneMinusCos * kHaloWidth);
     return Vec3{1.0, 0.95, 0.85} * (scene.glareStrength * scene.sunRadiance * g);
 }
 
@@ -267,7 +292,7 @@ Vec3 Renderer::Impl::canopyOrSky(Vec3 origin, Vec3 dir, double& depthAlongRay) c
 }
 
 Vec3 Renderer::Impl::shadeGround(Vec3 p, double footprintM) const {
-    const Vec3 n = world.groundNormal(p.x, p.y);
+    const Vec3 n = world.groundNormal(p.x, p.y, p.z);  // p is on the ground
     const double sun = std::max(0.0, dot(n, world.sunDirection())) * world.sunVisibility(p);
     return world.groundAlbedo(p.x, p.y, footprintM) *
            (scene.ambientRadiance * (0.7 + 0.3 * n.z) + scene.sunRadiance * sun);
@@ -281,12 +306,15 @@ Vec3 Renderer::Impl::shadePrimitive(const Primitive& prim, Vec3 p, double footpr
     return world.primitiveAlbedo(prim, p, footprintM) * (ambient + scene.sunRadiance * sun);
 }
 
-Vec3 Renderer::Impl::traceReflection(const TileGrid& mirror, Vec3 origin, Vec3 dir, int u,
-                                     int v) const {
+Vec3 Renderer::Impl::traceReflection(const TileGrid& mirror, Vec3 mirrorOrigin, Vec3 origin,
+                                     Vec3 dir, int u, int v) const {
     double tBest = kMaxRangeM;
     const Primitive* hit = nullptr;
+    // The ray starts on the water, `offset` along the mirror camera's ray.
+    const double offset = length(origin - mirrorOrigin);
     auto test = [&](const std::vector<uint32_t>& list) {
         for (const uint32_t i : list) {
+            if (mirror.nearM[i] - offset >= tBest) break;
             double t = 0.0;
             if (intersectPrimitive(prims[i], origin, dir, kNearM, tBest, t)) {
                 tBest = t;
@@ -304,6 +332,27 @@ Vec3 Renderer::Impl::traceReflection(const TileGrid& mirror, Vec3 origin, Vec3 d
     return canopyOrSky(origin, dir, depth);
 }
 
+Vec3 Renderer::Impl::shadeWater(Vec3 eye, const TileGrid& mirror, Vec3 p, Vec3 dir,
+                                bool running, int u, int v, double polarizerRad,
+                                double tSec) const {
+    const Vec3 n = running ? world.runningWaterNormal(p, tSec) : Vec3{0.0, 0.0, 1.0};
+    const Reflectance r = fresnelReflectance(-dot(dir, n), kWaterRefractiveIndex);
+    constexpr double kMinReflectedRise = 0.02;  // ripples must not reflect into the water
+    Vec3 refl = reflect(dir, n);
+    if (refl.z < kMinReflectedRise) refl = normalize(Vec3{refl.x, refl.y, kMinReflectedRise});
+    const Vec3 mirrored = traceReflection(mirror, mirrorZ(eye, world.waterLevel()), p, refl, u, v);
+    // A polarizer at angle phi from horizontal passes the s (horizontal)
+    // reflected part as cos^2(phi) and the p part as sin^2(phi); its 50 %
+    // loss on unpolarized light is folded into the exposure, so diffuse
+    // light passes unchanged on both sides.
+    const double c2 = std::cos(polarizerRad) * std::cos(polarizerRad);
+    const double specular = r.rs * c2 + r.rp * (1.0 - c2);
+    const double body = config.physics.waterBodyScale * (1.0 - 0.5 * (r.rs + r.rp));
+    const Vec3 murk = Vec3{0.06, 0.05, 0.035} *
+                      (scene.ambientRadiance + 0.5 * scene.sunRadiance * world.sunVisibility(p));
+    return mirrored * specular + murk * body;
+}
+
 Sample Renderer::Impl::tracePrimary(const CameraFrame& cam, const TileGrid& grid,
                                     const TileGrid& mirror, Vec3 dir, double cosAxis, int u,
                                     int v, double polarizerRad, double tSec) const {
@@ -311,18 +360,6 @@ Sample Renderer::Impl::tracePrimary(const CameraFrame& cam, const TileGrid& grid
     double tBest = kMaxRangeM;
     SurfaceKind kind = SurfaceKind::kNone;
     const Primitive* hitPrim = nullptr;
-    auto test = [&](const std::vector<uint32_t>& list) {
-        for (const uint32_t i : list) {
-            double t = 0.0;
-            if (intersectPrimitive(prims[i], o, dir, kNearM, tBest, t)) {
-                tBest = t;
-                hitPrim = &prims[i];
-                kind = SurfaceKind::kPrimitive;
-            }
-        }
-    };
-    test(grid.at(u, v));
-    test(grid.always);
     bool running = false;
     double t = 0.0;
     if (world.intersectWater(o, dir, kNearM, tBest, t, running)) {
@@ -333,6 +370,18 @@ Sample Renderer::Impl::tracePrimary(const CameraFrame& cam, const TileGrid& grid
         tBest = t;
         kind = SurfaceKind::kGround;
     }
+    auto test = [&](const std::vector<uint32_t>& list) {
+        for (const uint32_t i : list) {
+            if (grid.nearM[i] >= tBest) break;
+            if (intersectPrimitive(prims[i], o, dir, kNearM, tBest, t)) {
+                tBest = t;
+                hitPrim = &prims[i];
+                kind = SurfaceKind::kPrimitive;
+            }
+        }
+    };
+    test(grid.at(u, v));
+    test(grid.always);
     Sample s;
     const Vec3 p = o + dir * tBest;
     const double footprintM = tBest / focalPx;
@@ -346,27 +395,11 @@ Sample Renderer::Impl::tracePrimary(const CameraFrame& cam, const TileGrid& grid
             s.label = toByte(hitPrim->kind == Primitive::Kind::kTrunk ? ClassId::kTrunk
                                                                        : ClassId::kObstacle);
             break;
-        case SurfaceKind::kWater: {
-            const Vec3 n = running ? world.runningWaterNormal(p, tSec) : Vec3{0.0, 0.0, 1.0};
-            const Reflectance r = fresnelReflectance(-dot(dir, n), kWaterRefractiveIndex);
-            Vec3 refl = reflect(dir, n);
-            if (refl.z < 0.02) refl = normalize(Vec3{refl.x, refl.y, 0.02});
-            const Vec3 mirrored = traceReflection(mirror, p, refl, u, v);
-            // Polarizer at angle phi from horizontal passes the s (horizontal)
-            // part as cos^2 and the p part as sin^2; its 50 % loss on
-            // unpolarized light is folded into the exposure.
-            const double c2 = std::cos(polarizerRad) * std::cos(polarizerRad);
-            const double specular = r.rs * c2 + r.rp * (1.0 - c2);
-            const double body = config.physics.waterBodyScale * (1.0 - 0.5 * (r.rs + r.rp));
-            const Vec3 murk = Vec3{0.06, 0.05, 0.035} *
-                              (scene.ambientRadiance + 0.5 * scene.sunRadiance *
-                                                           world.sunVisibility(p));
-            s.radiance = mirrored * specular + murk * body;
+        case SurfaceKind::kWater:
+            s.radiance = shadeWater(cam.origin, mirror, p, dir, running, u, v, polarizerRad, tSec);
             s.label = toByte(ClassId::kWater);
             break;
-        }
-        case SurfaceKind::kNone:
-        case SurfaceKind::kCanopy: {
+        case SurfaceKind::kNone: {
             double along = 0.0;
             s.radiance = canopyOrSky(o, dir, along);
             s.depthM = along * cosAxis;
@@ -412,7 +445,7 @@ void Renderer::Impl::renderRows(int side, const CameraFrame& cam, int frame, int
                     value += sigma * gaussianFromHash(hash32(h + static_cast<uint32_t>(c)));
                 }
                 const double clamped = std::clamp(value, 0.0, 1.0);
-                px[3 * u + c] = gammaLut[static_cast<size_t>(std::lround(clamped * (kLutSize - 1)))];
+                px[3 * u + c] = gammaLut[static_cast<size_t>(clamped * (kLutSize - 1) + 0.5)];
             }
             if (side == 0) {
                 label[u] = s.label;

@@ -46,6 +46,10 @@ public:
         return unitFromHash(state_);
     }
     double range(double lo, double hi) { return lo + (hi - lo) * next(); }
+    uint32_t nextHash() {
+        next();
+        return hash32(state_);
+    }
 
 private:
     uint32_t state_;
@@ -79,6 +83,31 @@ int lodOctaves(double baseWavelengthM, double footprintM, int maxOctaves) {
 void boxOfSegment(Vec3 a, Vec3 b, double r, Vec3& lo, Vec3& hi) {
     lo = {std::min(a.x, b.x) - r, std::min(a.y, b.y) - r, std::min(a.z, b.z) - r};
     hi = {std::max(a.x, b.x) + r, std::max(a.y, b.y) + r, std::max(a.z, b.z) + r};
+}
+
+// Root of f in [a, b] with f(a) > 0 >= f(b): Illinois regula falsi.
+template <typename F>
+double refineRoot(const F& f, double a, double fa, double b, double fb) {
+    constexpr int kRefineIterations = 12;
+    constexpr double kToleranceM = 1e-6;
+    int side = 0;
+    for (int it = 0; it < kRefineIterations && (b - a) > kToleranceM; ++it) {
+        const double c = (a * fb - b * fa) / (fb - fa);
+        const double fc = f(c);
+        if (fc > 0.0) {
+            a = c;
+            fa = fc;
+            if (side == -1) fb *= 0.5;
+            side = -1;
+        } else {
+            b = c;
+            fb = fc;
+            if (side == 1) fa *= 0.5;
+            side = 1;
+        }
+        if (std::fabs(fc) < kToleranceM) break;
+    }
+    return (a * fb - b * fa) / (fb - fa);
 }
 
 }  // namespace
@@ -249,6 +278,7 @@ double World::depression(double x, double y) const {
         const int k0 = static_cast<int>(std::lround((x - kStreamStartM) / kStreamSpacingM));
         for (int k = std::max(0, k0 - 1); k <= std::min(kMaxSlots - 1, k0 + 1); ++k) {
             const Stream& s = streams_[static_cast<size_t>(k)];
+            if (std::fabs(x - s.x0) > s.meanderAmpM + kBound * s.halfWidthM) continue;
             const double xc = s.x0 + s.meanderAmpM * std::sin(y / s.meanderPeriodM * 2.0 *
                                                                   std::numbers::pi + s.phase);
             const double dist = std::fabs(x - xc) / s.halfWidthM;
@@ -273,18 +303,21 @@ double World::relief(double x, double y) const {
 }
 
 Vec3 World::groundNormal(double x, double y) const {
-    const double h = groundHeight(x, y);
+    return groundNormal(x, y, groundHeight(x, y));
+}
+
+Vec3 World::groundNormal(double x, double y, double heightM) const {
+    const double h = heightM;
     const double hx = groundHeight(x + kNormalStepM, y);
     const double hy = groundHeight(x, y + kNormalStepM);
     return normalize(Vec3{-(hx - h) / kNormalStepM, -(hy - h) / kNormalStepM, 1.0});
 }
 
-bool World::segmentLinear(Vec3 o, Vec3 d, bool beforeCrest, double offset, double& g0,
+void World::segmentLinear(Vec3 o, Vec3 d, bool beforeCrest, double offset, double& g0,
                           double& g1) const {
     const double slope = beforeCrest ? slopeBefore_ : slopeAfter_;
     g0 = o.z - lateral_ * o.y - slope * (o.x - crestX_) - offset;
     g1 = d.z - lateral_ * d.y - slope * d.x;
-    return true;
 }
 
 bool World::intersectGround(Vec3 o, Vec3 d, double tMin, double tMax, double& tHit) const {
@@ -326,7 +359,7 @@ bool World::intersectGround(Vec3 o, Vec3 d, double tMin, double tMax, double& tH
             if (tHit > ta && tHit < tb) return true;
             continue;
         }
-        constexpr double kStepBaseM = 0.12;
+        constexpr double kStepBaseM = 0.2;
         constexpr double kStepPerM = 0.012;
         double tPrev = lo;
         double fPrev = f(lo);
@@ -341,28 +374,7 @@ bool World::intersectGround(Vec3 o, Vec3 d, double tMin, double tMax, double& tH
             const double tNext = std::min(hi, tPrev + kStepBaseM + kStepPerM * tPrev);
             const double fNext = f(tNext);
             if (fNext <= 0.0) {
-                // Illinois regula falsi on [tPrev, tNext].
-                double a = tPrev, fa = fPrev, b = tNext, fb = fNext;
-                int side = 0;
-                constexpr int kRefineIterations = 12;
-                constexpr double kToleranceM = 1e-7;
-                for (int it = 0; it < kRefineIterations && (b - a) > kToleranceM; ++it) {
-                    const double c = (a * fb - b * fa) / (fb - fa);
-                    const double fc = f(c);
-                    if (fc > 0.0) {
-                        a = c;
-                        fa = fc;
-                        if (side == -1) fb *= 0.5;
-                        side = -1;
-                    } else {
-                        b = c;
-                        fb = fc;
-                        if (side == 1) fa *= 0.5;
-                        side = 1;
-                    }
-                    if (std::fabs(fc) < kToleranceM) break;
-                }
-                tHit = (a * fb - b * fa) / (fb - fa);
+                tHit = refineRoot(f, tPrev, fPrev, tNext, fNext);
                 return true;
             }
             tPrev = tNext;
@@ -443,7 +455,7 @@ double World::canopyCrossing(Vec3 o, Vec3 d, double tMax) const {
 double World::canopyGap(double x, double y) const {
     constexpr double kGapScaleM = 4.0;
     constexpr double kGapSoftness = 0.03;
-    const double n = fbm(hashCombine(seed_, kTagCanopy), x / kGapScaleM, y / kGapScaleM, 3);
+    const double n = fbm(hashCombine(seed_, kTagCanopy), x / kGapScaleM, y / kGapScaleM, 2);
     return smoothStep(gapThreshold_ - kGapSoftness, gapThreshold_ + kGapSoftness, n);
 }
 
@@ -487,7 +499,7 @@ void World::addCellObjects(int ix, int iy, std::vector<Primitive>& out) const {
             const double r = 0.1 + 0.5 * u * u;
             const double tilt = rng.range(0.0, preset_.maxTrunkTiltDeg);
             const double az = rng.range(0.0, 360.0);
-            const uint32_t texSeed = hash32(static_cast<uint32_t>(rng.next() * 4294967295.0));
+            const uint32_t texSeed = rng.nextHash();
             if (std::fabs(y) < r + kCorridorHalfWidthM || nearStart(x, y)) continue;
             if (inWaterArea(x, y, r + 0.2)) continue;
             out.push_back(makeTrunk({x, y, groundHeight(x, y)}, r,
@@ -505,7 +517,7 @@ void World::addCellObjects(int ix, int iy, std::vector<Primitive>& out) const {
                                            rng.range(0.3, 0.7)}
                                     : Vec3{rng.range(0.15, 0.5), rng.range(0.15, 0.5),
                                            rng.range(0.1, 0.35)};
-            const uint32_t texSeed = hash32(static_cast<uint32_t>(rng.next() * 4294967295.0));
+            const uint32_t texSeed = rng.nextHash();
             if (nearStart(x, y) || inWaterArea(x, y, std::max(radii.x, radii.y))) continue;
             const double sink = bush ? 0.45 : 0.35;  // fraction of the height below ground
             const Vec3 c{x, y, groundHeight(x, y) + radii.z * (1.0 - 2.0 * sink)};
@@ -548,25 +560,30 @@ Vec3 World::groundAlbedo(double x, double y, double footprintM) const {
     const Vec3 moss{0.10, 0.15, 0.05};
     const double patches = fbm(hashCombine(seed_, kTagSoil), x * 0.6, y * 0.6, 3);
     Vec3 base = mixColor(soil, litterB, smoothStep(0.42, 0.58, patches));
-    const double mossy = fbm(hashCombine(seed_, kTagSoil + 100U), x * 0.35, y * 0.35, 2);
+    const double mossy = valueNoise(hashCombine(seed_, kTagSoil + 100U), x * 0.35, y * 0.35);
     base = mixColor(base, moss, 0.6 * smoothStep(0.6, 0.72, mossy));
-    // Leaves: hashed cells on a rotated lattice (~7 cm), faded out when a
-    // pixel covers several leaves (their mean colour then).
-    constexpr double kLeafCellM = 0.07;
-    const double xr = (0.866 * x - 0.5 * y) / kLeafCellM;
-    const double yr = (0.5 * x + 0.866 * y) / kLeafCellM;
-    const double leafWeight = 1.0 - smoothStep(0.5 * kLeafCellM, 1.5 * kLeafCellM, footprintM);
-    const double leaf = latticeValue(hashCombine(seed_, kTagLeaf), static_cast<int32_t>(std::floor(xr)),
-                                     static_cast<int32_t>(std::floor(yr)));
-    const Vec3 leafColor = leaf < 0.33 ? litterA : (leaf < 0.66 ? litterB : darkSoil);
+    // Leaves: thresholded value noise at leaf size (~6 cm) gives rounded
+    // blobs of two litter tones; faded to their mean once a pixel covers
+    // several leaves.
+    constexpr double kLeafM = 0.06;
+    const double xr = (0.866 * x - 0.5 * y) / kLeafM;
+    const double yr = (0.5 * x + 0.866 * y) / (1.6 * kLeafM);  // leaves are elongated
+    const double leafWeight = 1.0 - smoothStep(0.4 * kLeafM, 1.2 * kLeafM, footprintM);
+    const double leafA = valueNoise(hashCombine(seed_, kTagLeaf), xr, yr);
+    const double leafB = valueNoise(hashCombine(seed_, kTagLeaf + 7U), yr * 1.3 + 3.1, xr * 1.3);
+    Vec3 leafColor = mixColor(darkSoil, litterA, smoothStep(0.45, 0.6, leafA));
+    leafColor = mixColor(leafColor, litterB, smoothStep(0.55, 0.7, leafB));
+    const Vec3 leafMean = (darkSoil + litterA + litterB) * (1.0 / 3.0);
     const double litterAmount = smoothStep(0.35, 0.6, patches);
-    base = mixColor(base, leafColor, litterAmount * leafWeight * 0.8);
+    base = mixColor(base, mixColor(leafMean, leafColor, leafWeight), litterAmount * 0.8);
     // Fine grain: multi-octave noise down to ~2 cm, limited by footprint.
-    constexpr double kGrainWavelengthM = 0.25;
-    const int octaves = lodOctaves(kGrainWavelengthM, footprintM, 4);
+    // Fine grain (soil crumbs, twigs): octaves from 16 cm down to 1 cm,
+    // limited by the pixel footprint so distant ground does not alias.
+    constexpr double kGrainWavelengthM = 0.16;
+    const int octaves = lodOctaves(kGrainWavelengthM, footprintM, 5);
     const double grain = fbm(hashCombine(seed_, kTagGrain), x / kGrainWavelengthM,
                              y / kGrainWavelengthM, octaves);
-    return base * (0.55 + 0.9 * grain);
+    return base * (0.35 + 1.3 * grain);
 }
 
 Vec3 World::primitiveAlbedo(const Primitive& prim, Vec3 p, double footprintM) const {

@@ -59,6 +59,8 @@ public:
     double relief(double x, double y) const;
     double groundHeight(double x, double y) const { return baseHeight(x, y) + relief(x, y); }
     Vec3 groundNormal(double x, double y) const;
+    // Same, given the ground height at (x, y) (saves one evaluation).
+    Vec3 groundNormal(double x, double y, double heightM) const;
 
     // First ground hit in (tMin, tMax).
     bool intersectGround(Vec3 origin, Vec3 dir, double tMin, double tMax, double& t) const;
@@ -96,7 +98,8 @@ private:
                       std::vector<Primitive>& out) const;
     void addCellObjects(int ix, int iy, std::vector<Primitive>& out) const;
     bool inWaterArea(double x, double y, double marginM) const;
-    bool segmentLinear(Vec3 origin, Vec3 dir, bool beforeCrest, double offset, double& g0,
+    // Height of the ray above (base + offset) on one side of the crest: g0 + g1 * t.
+    void segmentLinear(Vec3 origin, Vec3 dir, bool beforeCrest, double offset, double& g0,
                        double& g1) const;
 
     ScenePreset preset_;

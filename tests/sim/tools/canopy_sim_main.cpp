@@ -2,6 +2,8 @@
 // truth and writes it as terrain-sequence/1 (optionally with raw Bumblebee2
 // frames). Usage: canopy-sim --help.
 #include <chrono>
+#include <cmath>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -168,6 +170,7 @@ int run(const Options& o) {
         return 2;
     }
     const auto start = std::chrono::steady_clock::now();
+    const std::clock_t cpuStart = std::clock();
     if (o.bench) {
         canopy::sim::RenderedFrame frame;
         for (int i = 0; i < o.frames; ++i) renderer->render(i, frame);
@@ -178,10 +181,13 @@ int run(const Options& o) {
     }
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::printf("canopy-sim: %d frames %dx%d preset %s seed %u in %.2f s (%.2f frames/s, %d thread%s)%s\n",
+    const double cpuSeconds = static_cast<double>(std::clock() - cpuStart) / CLOCKS_PER_SEC;
+    std::printf("canopy-sim: %d frames %dx%d preset %s seed %u: %.2f s wall (%.2f frames/s, "
+                "%d thread%s), %.2f s CPU (%.2f frames/CPU-s)%s\n",
                 o.frames, o.config.widthPx, o.config.heightPx, o.config.preset.c_str(),
                 o.config.seed, seconds, o.frames / seconds, o.config.threads,
-                o.config.threads == 1 ? "" : "s", o.bench ? " [bench, nothing written]" : "");
+                o.config.threads == 1 ? "" : "s", cpuSeconds, o.frames / cpuSeconds,
+                o.bench ? " [bench: nothing written]" : "");
     return 0;
 }
 

@@ -1,11 +1,15 @@
-// Dense disparity for one rectified grey stereo pair: OpenCV StereoBM or
-// StereoSGBM (full / 3-way), left-right consistency, uniqueness, texture and
-// speckle filtering, subpixel float output.
+// Dense disparity for one rectified grey stereo pair: block matching (our
+// allocation-free SAD matcher on x-gradient images, StereoBM semantics) or
+// OpenCV StereoSGBM (full / 3-way), with left-right consistency, uniqueness,
+// texture and speckle filtering, subpixel float output.
 //
 // Threading: one instance per thread. create() allocates every buffer;
-// compute() reuses them (no allocation once sized, when OpenCV runs
-// sequentially, cv::setNumThreads(0)).
+// compute() with kBlockMatching never allocates. OpenCV 4.6's SGBM
+// allocates its working buffers (cv::utils::BufferArea) inside every
+// compute() call, so kSgbm / kSgbm3Way are not allocation-free.
 #pragma once
+
+#include <memory>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
@@ -14,6 +18,10 @@
 #include "canopy/common/result.h"
 
 namespace canopy::algo {
+
+namespace detail {
+class BlockMatcher;
+}
 
 class DisparityStage {
 public:
@@ -32,18 +40,16 @@ public:
 
 private:
     DisparityStage() = default;
-    void computeLeftRightCheck(const cv::Mat& leftGray, const cv::Mat& rightGray);
     void toFloat(cv::Mat& disparityPx) const;
 
     DisparityParams params_;
     cv::Size sizePx_;
-    cv::Ptr<cv::StereoMatcher> matcher_;
+    std::shared_ptr<detail::BlockMatcher> blockMatcher_;  // kBlockMatching (own, allocation-free)
+    cv::Ptr<cv::StereoMatcher> sgbm_;                     // kSgbm / kSgbm3Way (OpenCV)
     cv::Mat disp16_;        // CV_16SC1, 1/16 px fixed point, left reference
-    cv::Mat rightDisp16_;   // CV_16SC1, right reference (LR check)
-    cv::Mat leftFlipped_;   // CV_8UC1 scratch for the right-reference match
-    cv::Mat rightFlipped_;
-    cv::Mat gradient_;      // CV_32SC1, SGBM texture check scratch
-    cv::Mat colAcc_;        // 1 x cols CV_32SC1, SGBM texture check scratch
+    cv::Mat leftPre_, rightPre_;                  // CV_8UC1 x-gradient prefiltered
+    cv::Mat gradient_;      // CV_32SC1, texture check scratch
+    cv::Mat colAcc_;        // 1 x cols CV_32SC1, texture check scratch
     cv::Mat speckleBuf_;    // filterSpeckles scratch
 };
 

@@ -2,9 +2,15 @@
 // matcher. With an empty calibration the input is taken as rectified and
 // only converted (no copy of the colour images).
 //
-// Frame path: create() computes the fixed-point remap tables and allocates
-// every buffer; toGray() only writes into them.
+// Frame path: create() computes fixed-point bilinear remap tables and
+// allocates every buffer; toGray() only writes into them. The remap is our
+// own loop: OpenCV 4.6's cv::remap allocates per-stripe buffers on every call.
+// Order: colour -> grey, then remap the grey image (a third of the work).
 #pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -28,11 +34,19 @@ public:
 
 private:
     Rectifier() = default;
+    // Per output pixel: offset of the top-left source pixel (-1: outside,
+    // output 0) and the four bilinear weights in 1/kWeightOne.
+    struct RemapTable {
+        std::vector<int32_t> sourceOffset;
+        std::vector<std::array<uint16_t, 4>> weights;
+    };
+    static RemapTable buildTable(const cv::Mat& mapX, const cv::Mat& mapY);
+    static void remapGray(const cv::Mat& in, const RemapTable& table, cv::Mat& out);
     void convert(const cv::Mat& in, cv::Mat& gray) const;
 
     bool passthrough_ = true;
-    cv::Mat leftMap1_, leftMap2_, rightMap1_, rightMap2_;  // CV_16SC2 + CV_16UC1 fixed point
-    cv::Mat leftRect_, rightRect_;                         // remapped input, input type
+    RemapTable leftTable_, rightTable_;
+    cv::Mat leftRaw_, rightRaw_;  // CV_8UC1 grey before rectification
     cv::Mat leftProjection_;
 };
 

@@ -31,6 +31,7 @@ struct ReplayConfig {
     std::filesystem::path sequenceDir;
     ReplayPacing pacing = ReplayPacing::kRealTime;
     bool loop = true;        // restart at frame 0 after the last frame
+    int64_t maxFrames = 0;   // > 0: end of stream after this many frames (bounded runs)
     int prefetchFrames = 4;  // decoded slots ahead of the capture thread
     int expectedWidthPx = 0;   // 0: take the sequence's size
     int expectedHeightPx = 0;

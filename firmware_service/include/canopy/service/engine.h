@@ -16,7 +16,9 @@
 //   into a scratch slot and dropped: `drops.no_frame_slot`. With no free
 //   map slot, perception drops the frame before processing it:
 //   `drops.no_map_slot`. The newest frame is the one dropped, so the ring
-//   stays strictly single-producer/single-consumer.
+//   stays strictly single-producer/single-consumer. Perception itself takes
+//   the NEWEST queued frame and returns older ones unprocessed:
+//   `drops.stale` (latency stays one frame deep when perception is slow).
 //   as-fast-as-consumed pacing (offline, benchmarks): the stages wait for
 //   slots instead, so every frame is processed and none is dropped.
 #pragma once

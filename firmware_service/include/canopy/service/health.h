@@ -39,6 +39,7 @@ struct EngineCounters {
     std::atomic<uint64_t> captured{0};          // capture: frames read from the source
     std::atomic<uint64_t> dropsNoFrameSlot{0};  // capture: pool full, frame dropped
     std::atomic<uint64_t> dropsNoMapSlot{0};    // perception: publisher behind, frame dropped
+    std::atomic<uint64_t> dropsStale{0};        // perception: older queued frame skipped for a newer
     std::atomic<uint64_t> processed{0};         // perception
     std::atomic<uint64_t> badFrames{0};         // perception: pipeline rejected the input
     std::atomic<uint64_t> published{0};         // publish: maps written
@@ -68,6 +69,7 @@ struct HealthSnapshot {
     uint64_t framesPublished = 0;
     uint64_t dropsNoFrameSlot = 0;
     uint64_t dropsNoMapSlot = 0;
+    uint64_t dropsStale = 0;
     uint64_t sourceFaults = 0;
     uint64_t sourceTimeouts = 0;
     uint64_t sourceSkipped = 0;

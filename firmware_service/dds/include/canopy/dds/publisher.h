@@ -18,19 +18,19 @@ namespace canopy::dds {
 
 struct PublisherStats {
     uint64_t mapsWritten = 0;
-    uint64_t mapsFailed = 0;         // dds_write returned an error (e.g. timeout)
-    uint64_t mapsRejected = 0;       // grid larger than kMaxMapCells or inconsistent layers
+    uint64_t mapsFailed = 0;    // dds_write returned an error (e.g. timeout)
+    uint64_t mapsRejected = 0;  // grid larger than kMaxMapCells or inconsistent layers
     uint64_t healthWritten = 0;
     uint64_t healthFailed = 0;
-    int64_t lastMapWriteNs = 0;      // duration of the last map dds_write call
+    int64_t lastMapWriteNs = 0;  // duration of the last map dds_write call
     int64_t maxMapWriteNs = 0;
     uint64_t offeredDeadlineMissed = 0;  // map writer failed its own DEADLINE
-    int32_t mapSubscribers = 0;      // currently matched readers
+    int32_t mapSubscribers = 0;          // currently matched readers
     int32_t healthSubscribers = 0;
 };
 
 class Publisher {
-public:
+  public:
     static Result<std::unique_ptr<Publisher>> create(const DdsConfig& config);
     ~Publisher();
     Publisher(const Publisher&) = delete;
@@ -47,7 +47,7 @@ public:
 
     struct Impl;
 
-private:
+  private:
     explicit Publisher(std::unique_ptr<Impl> impl);
     std::unique_ptr<Impl> impl_;
 };

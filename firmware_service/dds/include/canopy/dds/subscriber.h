@@ -25,9 +25,9 @@ struct SubscriberConfig {
 };
 
 struct SubscriberEvents {
-    uint64_t deadlineMissed = 0;   // requested-deadline-missed events (per instance, cumulative)
-    uint64_t livelinessLost = 0;   // map writers that went from alive to not alive / gone
-    uint64_t livelinessGained = 0; // map writers that became alive
+    uint64_t deadlineMissed = 0;    // requested-deadline-missed events (per instance, cumulative)
+    uint64_t livelinessLost = 0;    // map writers that went from alive to not alive / gone
+    uint64_t livelinessGained = 0;  // map writers that became alive
     int32_t aliveMapWriters = 0;
     int32_t matchedMapWriters = 0;
     int32_t matchedHealthWriters = 0;
@@ -37,7 +37,7 @@ struct SubscriberEvents {
 enum class WaitFor : uint8_t { kAny, kMap, kHealth };
 
 class Subscriber {
-public:
+  public:
     static Result<std::unique_ptr<Subscriber>> create(const SubscriberConfig& config);
     ~Subscriber();
     Subscriber(const Subscriber&) = delete;
@@ -57,7 +57,7 @@ public:
 
     struct Impl;
 
-private:
+  private:
     explicit Subscriber(std::unique_ptr<Impl> impl);
     std::unique_ptr<Impl> impl_;
 };

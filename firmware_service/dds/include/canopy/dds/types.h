@@ -27,9 +27,12 @@ enum class Stage : uint8_t {
 };
 inline constexpr int kStageCount = 9;
 inline constexpr std::array<const char*, kStageCount> kStageNames = {
-    "capture", "rectify", "disparity", "vdisparity", "ground", "labels", "map", "publish", "end_to_end",
+    "capture", "rectify", "disparity", "vdisparity", "ground",
+    "labels",  "map",     "publish",   "end_to_end",
 };
-inline const char* toString(Stage stage) { return kStageNames[static_cast<size_t>(stage)]; }
+inline const char* toString(Stage stage) {
+    return kStageNames[static_cast<size_t>(stage)];
+}
 
 // State of the camera source, as Health.source_state.
 enum class SourceState : uint8_t { kStarting, kRunning, kLost, kRecovering, kEnded };
@@ -40,12 +43,12 @@ inline constexpr int kMaxMapCells = 40000;
 
 struct DdsConfig {
     uint32_t domainId = 0;
-    uint32_t sensorId = 0;              // the instance key of every sample we write
-    std::string topicPrefix = "canopy"; // topics <prefix>/terrain_map, <prefix>/health
-    std::string frameId = "base_link";  // at most 31 characters
-    double framePeriodS = 1.0 / 15;     // map DEADLINE is 2 frame periods
-    double livelinessLeaseS = 1.0;      // AUTOMATIC liveliness lease of the map writer
-    double writeMaxBlockingS = 0.005;   // RELIABLE max_blocking_time: bound on a dds_write stall
+    uint32_t sensorId = 0;               // the instance key of every sample we write
+    std::string topicPrefix = "canopy";  // topics <prefix>/terrain_map, <prefix>/health
+    std::string frameId = "base_link";   // at most 31 characters
+    double framePeriodS = 1.0 / 15;      // map DEADLINE is 2 frame periods
+    double livelinessLeaseS = 1.0;       // AUTOMATIC liveliness lease of the map writer
+    double writeMaxBlockingS = 0.005;    // RELIABLE max_blocking_time: bound on a dds_write stall
 };
 
 // What the publish thread knows about the frame a map came from.
@@ -91,9 +94,9 @@ struct SampleHeader {
 
 struct ReceivedMap {
     SampleHeader header;
-    int64_t sourceTimestampNs = 0;   // writer's CLOCK_REALTIME at dds_write (DDS sample info)
-    int64_t receiveRealtimeNs = 0;   // our CLOCK_REALTIME when the sample was taken
-    algo::TerrainGrid grid;          // observations layer is not on the wire (left empty)
+    int64_t sourceTimestampNs = 0;  // writer's CLOCK_REALTIME at dds_write (DDS sample info)
+    int64_t receiveRealtimeNs = 0;  // our CLOCK_REALTIME when the sample was taken
+    algo::TerrainGrid grid;         // observations layer is not on the wire (left empty)
 };
 
 struct ReceivedHealth {

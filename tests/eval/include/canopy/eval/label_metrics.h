@@ -77,7 +77,7 @@ class LabelScorer {
   public:
     // `summaryRangesM`: extra "within M" summaries beside kStandardSummaryRangesM
     // (duplicates are dropped).
-    explicit LabelScorer(std::vector<double> extraSummaryRangesM = {});
+    explicit LabelScorer(const std::vector<double>& extraSummaryRangesM = {});
 
     // truthLabels, resultLabels: CV_8UC1 class ids; truthDisparity: CV_32FC1
     // px (0 = none). All the same size; a mismatch is an error.

@@ -26,6 +26,7 @@ struct PhysicsKnobs {
     double fixedRightGain = 0.0;    // > 0: use this right/left gain ratio instead of the drawn one
     bool poseJitter = true;         // rough-ground pitch/roll/height jitter
     double waterBodyScale = 1.0;    // scales light from below the water surface (0 = mirror only)
+    bool haze = true;               // distance haze (unpolarized air light)
     double exposureScale = 1.0;     // multiplies the preset exposure
     double gamma = 2.2;             // sensor output gamma (encode: v^(1/gamma))
 };
@@ -99,7 +100,7 @@ struct ScenePreset {
     double ambientRadiance = 0.55;
     double skyRadiance = 1.6;
     double glareStrength = 0.0;       // veiling glare around the sun (back-lit)
-    double exposure = 2.4;
+    double exposure = 1.9;
     double jitterPitchDeg = 1.2;      // amplitude of rough-ground pitch oscillation
     double jitterRollDeg = 0.8;
     double jitterHeightM = 0.02;

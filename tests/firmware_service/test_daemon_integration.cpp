@@ -1,0 +1,187 @@
+// canopyd end to end as systemd would run it: a real NOTIFY_SOCKET with
+// WATCHDOG_USEC, a real Cyclone DDS subscriber on loopback, signals.
+// The replay sequence is rendered by canopy-sim in a CTest fixture
+// (CANOPY_TEST_SEQ).
+#include <gtest/gtest.h>
+
+#include "canopy/dds/subscriber.h"
+#include "process_harness.h"
+
+namespace canopy::test {
+namespace {
+
+constexpr int64_t kSecondNs = 1'000'000'000;
+constexpr int64_t kWatchdogUs = 1'000'000;               // WatchdogSec=1s -> ping every 0.5 s
+constexpr int64_t kPingNs = kWatchdogUs * 1000 / 2;
+constexpr int64_t kReadyTimeoutNs = 30 * kSecondNs;
+constexpr int64_t kExitTimeoutNs = 30 * kSecondNs;
+
+std::string baseConfig(const std::filesystem::path& stateDir, uint32_t domain,
+                       const std::string& extra = "") {
+    return "[service]\nstate_dir = \"" + stateDir.string() +
+           "\"\nstatus_interval_ms = 250\nlock_memory = false\n"
+           "[camera]\nimage_width = 320\nimage_height = 240\n"
+           "[source.replay]\npath = \"" + envOr("CANOPY_TEST_SEQ", "") +
+           "\"\nloop = true\npace = \"realtime\"\n"
+           "[dds]\ndomain_id = " + std::to_string(domain) +
+           "\n[threads.capture]\npolicy = \"other\"\n[threads.perception]\npolicy = \"other\"\n" +
+           extra;
+}
+
+class DaemonTest : public ::testing::Test {
+protected:
+    void startDaemon(uint32_t domain, const std::string& extraConfig = "") {
+        domain_ = domain;
+        configPath_ = dir_.path() / "canopyd.toml";
+        writeFile(configPath_, baseConfig(dir_.path() / "state", domain, extraConfig));
+        notify_ = std::make_unique<NotifyListener>(dir_.path() / "notify.sock");
+        ASSERT_TRUE(notify_->bound());
+        daemon_ = std::make_unique<ChildProcess>(
+            std::vector<std::string>{binPath("canopyd"), "--config", configPath_.string()},
+            std::map<std::string, std::string>{{"NOTIFY_SOCKET", notify_->path().string()},
+                                               {"WATCHDOG_USEC", std::to_string(kWatchdogUs)}},
+            dir_.path() / "canopyd.log");
+        ASSERT_TRUE(daemon_->spawned());
+    }
+
+    std::unique_ptr<dds::Subscriber> subscribe() {
+        dds::SubscriberConfig cfg;
+        cfg.domainId = domain_;
+        auto sub = dds::Subscriber::create(cfg);
+        EXPECT_TRUE(sub.ok()) << (sub.ok() ? "" : sub.error().message);
+        return sub.ok() ? std::move(sub.value()) : nullptr;
+    }
+
+    // Takes maps for `durationNs`; returns their sequence numbers.
+    static std::vector<uint64_t> collectMaps(dds::Subscriber& sub, int64_t durationNs) {
+        std::vector<uint64_t> seqs;
+        dds::ReceivedMap map;
+        const int64_t until = steadyNowNs() + durationNs;
+        while (steadyNowNs() < until) {
+            if (!sub.waitForData(until - steadyNowNs(), dds::WaitFor::kMap)) continue;
+            while (sub.takeMap(map)) seqs.push_back(map.header.sequence);
+        }
+        return seqs;
+    }
+
+    TempDir dir_;
+    uint32_t domain_ = 0;
+    std::filesystem::path configPath_;
+    std::unique_ptr<NotifyListener> notify_;
+    std::unique_ptr<ChildProcess> daemon_;
+};
+
+TEST_F(DaemonTest, LifecycleReadyStatusWatchdogReloadAndDrain) {
+    constexpr uint32_t kDomain = 61;
+    auto sub = subscribe();
+    ASSERT_TRUE(sub);
+    startDaemon(kDomain);
+    const auto ready = notify_->waitFor("READY=1", kReadyTimeoutNs);
+    ASSERT_TRUE(ready.has_value()) << daemon_->log();
+
+    // Maps arrive, in order.
+    const auto seqs = collectMaps(*sub, 3 * kSecondNs);
+    ASSERT_GE(seqs.size(), 5u) << daemon_->log();
+    EXPECT_TRUE(std::is_sorted(seqs.begin(), seqs.end()));
+    EXPECT_EQ(std::adjacent_find(seqs.begin(), seqs.end()), seqs.end());  // no duplicates
+
+    // STATUS= carries fps, p99, misses and drops; pings are regular.
+    ASSERT_TRUE(notify_->waitFor("STATUS=fps=", 2 * kSecondNs, *ready));
+    notify_->pump(0);
+    const auto pings = notify_->timesOf("WATCHDOG=1", *ready);
+    ASSERT_GE(pings.size(), 4u) << daemon_->log();
+    for (size_t i = 1; i < pings.size(); ++i) {
+        EXPECT_LT(pings[i] - pings[i - 1], 2 * kPingNs) << "ping gap at " << i;
+    }
+    const std::string status = notify_->messages()[*notify_->waitFor("STATUS=fps=", 0)].text;
+    EXPECT_NE(status.find("e2e_p99="), std::string::npos) << status;
+    EXPECT_NE(status.find("misses="), std::string::npos) << status;
+    EXPECT_NE(status.find("drops="), std::string::npos) << status;
+
+    // SIGHUP with a bad config: rejected, the old one keeps running.
+    const std::string good = readFile(configPath_);
+    writeFile(configPath_, good + "[perception.disparity]\nnum_disparities = 33\n");
+    size_t mark = notify_->messages().size();
+    daemon_->signal(SIGHUP);
+    const auto reloading = notify_->waitFor("RELOADING=1", 5 * kSecondNs, mark);
+    ASSERT_TRUE(reloading) << daemon_->log();
+    ASSERT_TRUE(notify_->waitFor("reload rejected", 5 * kSecondNs, *reloading)) << daemon_->log();
+    ASSERT_TRUE(notify_->waitFor("READY=1", 5 * kSecondNs, *reloading));
+    EXPECT_TRUE(daemon_->running());
+    EXPECT_NE(daemon_->log().find("canopyd.toml:"), std::string::npos);  // names file and line
+    EXPECT_GE(collectMaps(*sub, kSecondNs).size(), 3u) << "maps stopped after a rejected reload";
+
+    // SIGHUP with a good (changed) config: applied.
+    writeFile(configPath_, good + "[perception.ground]\nmax_height_above_ground_m = 0.2\n");
+    mark = notify_->messages().size();
+    daemon_->signal(SIGHUP);
+    const auto reloading2 = notify_->waitFor("RELOADING=1", 5 * kSecondNs, mark);
+    ASSERT_TRUE(reloading2);
+    ASSERT_TRUE(notify_->waitFor("READY=1", 5 * kSecondNs, *reloading2));
+    EXPECT_NE(daemon_->log().find("reload: applied"), std::string::npos) << daemon_->log();
+    EXPECT_GE(collectMaps(*sub, kSecondNs).size(), 3u) << "maps stopped after a reload";
+
+    // SIGTERM: STOPPING=1, clean exit, report written.
+    mark = notify_->messages().size();
+    daemon_->signal(SIGTERM);
+    ASSERT_TRUE(notify_->waitFor("STOPPING=1", 10 * kSecondNs, mark));
+    EXPECT_EQ(daemon_->waitExit(kExitTimeoutNs), 0) << daemon_->log();
+    const auto report = dir_.path() / "state" / "deadline-report-latest.json";
+    ASSERT_TRUE(std::filesystem::exists(report)) << daemon_->log();
+    const std::string json = readFile(report);
+    EXPECT_NE(json.find("\"schema\": \"canopy-deadline-report/1\""), std::string::npos);
+    EXPECT_NE(json.find("\"reason\": \"exit\""), std::string::npos);
+    EXPECT_NE(json.find("\"applied\": 1"), std::string::npos) << json.substr(0, 2000);
+    EXPECT_NE(json.find("\"rejected\": 1"), std::string::npos);
+}
+
+TEST_F(DaemonTest, StalledPerceptionWithholdsWatchdogUntilItRecovers) {
+    constexpr uint32_t kDomain = 62;
+    constexpr int kStallFrame = 20;
+    constexpr int64_t kStallMs = 2500;
+    startDaemon(kDomain, "[test]\nstall_frame = " + std::to_string(kStallFrame) +
+                             "\nstall_ms = " + std::to_string(kStallMs) + "\n");
+    const auto ready = notify_->waitFor("READY=1", kReadyTimeoutNs);
+    ASSERT_TRUE(ready) << daemon_->log();
+    const auto stalled = notify_->waitFor("STALLED stage=perception", 20 * kSecondNs, *ready);
+    ASSERT_TRUE(stalled) << daemon_->log();
+    // After the stall the pings come back.
+    const auto resumed = notify_->waitFor("WATCHDOG=1", 10 * kSecondNs, *stalled);
+    ASSERT_TRUE(resumed) << daemon_->log();
+    notify_->pump(0);
+    const auto pings = notify_->timesOf("WATCHDOG=1", *ready);
+    // Find the longest ping gap: it must cover the stall, and the last ping
+    // before it came no later than one watchdog interval after the stall
+    // began (gap >= stall - one interval).
+    int64_t longestGap = 0;
+    for (size_t i = 1; i < pings.size(); ++i) longestGap = std::max(longestGap, pings[i] - pings[i - 1]);
+    const int64_t stallNs = kStallMs * 1'000'000;
+    EXPECT_GE(longestGap, stallNs - kWatchdogUs * 1000) << "pings continued during the stall";
+    EXPECT_LE(longestGap, stallNs + 2 * kWatchdogUs * 1000) << "pings resumed late";
+    // Before the stall, pings were regular (none withheld for no reason).
+    ASSERT_GE(pings.size(), 3u);
+    EXPECT_LT(pings[1] - pings[0], 2 * kPingNs);
+    daemon_->signal(SIGTERM);
+    EXPECT_EQ(daemon_->waitExit(kExitTimeoutNs), 0) << daemon_->log();
+}
+
+TEST_F(DaemonTest, BadConfigAtStartExitsNonZeroNamingTheKey) {
+    constexpr uint32_t kDomain = 63;
+    startDaemon(kDomain, "[service]\nbogus_key = 1\n");
+    EXPECT_EQ(daemon_->waitExit(kExitTimeoutNs), 1);
+    EXPECT_NE(daemon_->log().find("unknown key"), std::string::npos) << daemon_->log();
+    EXPECT_EQ(notify_->waitFor("READY=1", kSecondNs / 10), std::nullopt);
+}
+
+TEST_F(DaemonTest, MissingSequenceFailsStartUpWithItsPath) {
+    configPath_ = dir_.path() / "missing.toml";
+    writeFile(configPath_,
+              "[source.replay]\npath = \"/nonexistent/seq\"\n[service]\nlock_memory = false\n");
+    ChildProcess sut({binPath("canopyd"), "--config", configPath_.string()}, {},
+                     dir_.path() / "missing.log");
+    EXPECT_EQ(sut.waitExit(kExitTimeoutNs), 1);
+    EXPECT_NE(sut.log().find("/nonexistent/seq/sequence.yaml"), std::string::npos) << sut.log();
+}
+
+}  // namespace
+}  // namespace canopy::test
