@@ -48,6 +48,7 @@ public:
         leftGray_.create(size, CV_8UC1);
         rightGray_.create(size, CV_8UC1);
         allocateHistograms(size, config.disparity.numDisparities, vdisp_, udisp_);
+        obstacleUdisp_ = udisp_.clone();
     }
 
     void prepareResult(FrameResult& result) const override {
@@ -114,6 +115,8 @@ private:
                                             : GroundGeometry::fromPrior(config_.camera);
         lap(Stage::kGround);
         labelPixels(result.disparityPx, geometry, config_.ground, result.labels, result.confidence);
+        if (config_.trunk.enabled)
+            labelTrunks(result.disparityPx, config_.camera.baselineM, config_.trunk, obstacleUdisp_, result.labels);
         lap(Stage::kLabels);
         mapper_.update(result.labels, result.confidence, result.disparityPx, geometry, result.grid);
         lap(Stage::kMap);
@@ -126,6 +129,7 @@ private:
     GridMapper mapper_;
     cv::Mat leftGray_, rightGray_;  // CV_8UC1 matcher input
     cv::Mat vdisp_, udisp_;         // CV_32SC1 histograms
+    cv::Mat obstacleUdisp_;         // CV_32SC1 U-disparity of obstacle pixels (trunk test)
 };
 
 Status validateCamera(const CameraModel& camera) {
@@ -140,6 +144,7 @@ Status validateCamera(const CameraModel& camera) {
 Result<std::unique_ptr<Pipeline>> Pipeline::create(const PipelineConfig& config) {
     if (Status valid = validateCamera(config.camera); !valid) return valid.error();
     if (config.testStallNs < 0) return Error{"test_stall_ns: must be >= 0"};
+    if (config.trunk.enabled && !(config.trunk.minHeightM > 0.0)) return Error{"trunk.min_height_m: must be > 0"};
     const cv::Size size(config.camera.widthPx, config.camera.heightPx);
     auto rectifier = Rectifier::create(config.calibration, size);
     if (!rectifier) return rectifier.error();

@@ -19,10 +19,14 @@ constexpr int kR = 2;
 
 Tile tileOf(BayerPattern pattern) {
     switch (pattern) {
-        case BayerPattern::kRggb: return {{{kR, kG}, {kG, kB}}};
-        case BayerPattern::kGbrg: return {{{kG, kB}, {kR, kG}}};
-        case BayerPattern::kGrbg: return {{{kG, kR}, {kB, kG}}};
-        case BayerPattern::kBggr: return {{{kB, kG}, {kG, kR}}};
+        case BayerPattern::kRggb:
+            return {{{kR, kG}, {kG, kB}}};
+        case BayerPattern::kGbrg:
+            return {{{kG, kB}, {kR, kG}}};
+        case BayerPattern::kGrbg:
+            return {{{kG, kR}, {kB, kG}}};
+        case BayerPattern::kBggr:
+            return {{{kB, kG}, {kG, kR}}};
     }
     return {{{kR, kG}, {kG, kB}}};
 }
@@ -63,10 +67,14 @@ Result<BayerPattern> parseBayerPattern(std::string_view name) {
 
 const char* toString(BayerPattern pattern) {
     switch (pattern) {
-        case BayerPattern::kRggb: return "RGGB";
-        case BayerPattern::kGbrg: return "GBRG";
-        case BayerPattern::kGrbg: return "GRBG";
-        case BayerPattern::kBggr: return "BGGR";
+        case BayerPattern::kRggb:
+            return "RGGB";
+        case BayerPattern::kGbrg:
+            return "GBRG";
+        case BayerPattern::kGrbg:
+            return "GRBG";
+        case BayerPattern::kBggr:
+            return "BGGR";
     }
     return "RGGB";
 }
@@ -91,10 +99,14 @@ const char* toString(StereoOrder order) {
 
 int openCvBayerToBgrCode(BayerPattern pattern) {
     switch (pattern) {
-        case BayerPattern::kRggb: return cv::COLOR_BayerBG2BGR;
-        case BayerPattern::kGbrg: return cv::COLOR_BayerGR2BGR;
-        case BayerPattern::kGrbg: return cv::COLOR_BayerGB2BGR;
-        case BayerPattern::kBggr: return cv::COLOR_BayerRG2BGR;
+        case BayerPattern::kRggb:
+            return cv::COLOR_BayerBG2BGR;
+        case BayerPattern::kGbrg:
+            return cv::COLOR_BayerGR2BGR;
+        case BayerPattern::kGrbg:
+            return cv::COLOR_BayerGB2BGR;
+        case BayerPattern::kBggr:
+            return cv::COLOR_BayerRG2BGR;
     }
     return cv::COLOR_BayerBG2BGR;
 }
@@ -114,8 +126,8 @@ FrameStatus mosaic(const cv::Mat& bgr, BayerPattern pattern, cv::Mat& bayer8u) {
 
 FrameStatus interleaveStereo(const cv::Mat& leftBayer8u, const cv::Mat& rightBayer8u,
                              StereoOrder order, cv::Mat& raw16) {
-    if (leftBayer8u.empty() || leftBayer8u.type() != CV_8UC1 ||
-        rightBayer8u.type() != CV_8UC1 || leftBayer8u.size() != rightBayer8u.size()) {
+    if (leftBayer8u.empty() || leftBayer8u.type() != CV_8UC1 || rightBayer8u.type() != CV_8UC1 ||
+        leftBayer8u.size() != rightBayer8u.size()) {
         return FrameStatus::kBadInput;
     }
     raw16.create(leftBayer8u.size(), CV_8UC2);
@@ -171,7 +183,8 @@ uint32_t cycleTimeFromUs(int64_t captureUs) {
     const int64_t ticks = remUs * kTicksPerS / usPerS;
     const auto cycle = static_cast<uint32_t>(ticks / kTicksPerCycle);
     const auto offset = static_cast<uint32_t>(ticks % kTicksPerCycle);
-    const auto sec = static_cast<uint32_t>(((seconds % kSecondsWrap) + kSecondsWrap) % kSecondsWrap);
+    const auto sec =
+        static_cast<uint32_t>(((seconds % kSecondsWrap) + kSecondsWrap) % kSecondsWrap);
     return (sec << kSecondsShift) | ((cycle & kCycleMask) << kCycleShift) | (offset & kOffsetMask);
 }
 

@@ -202,8 +202,12 @@ FrameStatus ReplaySource::read(StereoFrame& out, int64_t timeoutNs) {
         readySignal_.waitFor(seen, giveUpNs - now);
     }
     const int64_t now = monotonicNs();
-    out.captureMonoNs = now;
-    out.captureRealtimeNs = realtimeNs();
+    // Real time: the frame's exposure is its slot in the schedule, so a late
+    // decoder shows up as capture latency, as a late camera driver would.
+    const int64_t exposureNs =
+        config_.pacing == ReplayPacing::kRealTime ? nextDeliveryMonoNs_ : now;
+    out.captureMonoNs = exposureNs;
+    out.captureRealtimeNs = realtimeNs() - (now - exposureNs);
     out.referenceIsLeft = geometry_.referenceIsLeft;
     out.sequence = sequence_++;
     if (config_.pacing == ReplayPacing::kRealTime) {

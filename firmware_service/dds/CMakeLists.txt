@@ -5,6 +5,7 @@ add_library(canopy_dds
   src/wire.cpp
   src/publisher.cpp
   src/subscriber.cpp
+  src/types.cpp
 )
 target_include_directories(canopy_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                       PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -35,6 +35,7 @@ int64_t LatencyHistogram::percentileNs(double q) const {
     for (size_t i = 0; i < kBinCount; ++i) {
         seen += bins_[i].load(std::memory_order_relaxed);
         if (seen >= std::max<uint64_t>(rank, 1)) {
+            if (i == kBinCount - 1) return maxNs();  // overflow bin: only the max is known
             // Upper bin edge, but never above the true maximum.
             return std::min(static_cast<int64_t>(i + 1) * kBinWidthNs, maxNs());
         }

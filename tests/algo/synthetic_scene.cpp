@@ -66,6 +66,39 @@ algo::CameraModel scaledCamera(int widthPx, int heightPx) {
     return camera;
 }
 
+namespace {
+
+// Nearest hit of the ray (camera at lateral offset cameraOffsetXM) with one
+// box's front, top and side faces, if closer than hit.depthM.
+void traceBox(const SceneSpec& scene, const BoxObstacle& box, bool isTrunk, double rx, double down, double fwd,
+              double cameraOffsetXM, RayHit& hit) {
+    const double h = scene.trueHeightM;
+    constexpr double kEps = 1e-9;
+    auto inside = [&](double t) {
+        const double lateralY = -(cameraOffsetXM + t * rx), x = t * fwd, z = h - t * down;
+        return t > 0.0 && x >= box.xNearM - kEps && x <= box.xNearM + box.depthM + kEps && lateralY >= box.yMinM - kEps &&
+               lateralY <= box.yMaxM + kEps && z >= -kEps && z <= box.heightM + kEps;
+    };
+    const Candidate faces[] = {
+        {box.xNearM / fwd, fwd > 0.0},                    // front face x = xNear
+        {(h - box.heightM) / down, down > 0.0},           // top face z = H
+        {(-box.yMaxM - cameraOffsetXM) / rx, rx != 0.0},  // left side y = yMax
+        {(-box.yMinM - cameraOffsetXM) / rx, rx != 0.0},  // right side y = yMin
+    };
+    for (int i = 0; i < 4; ++i) {
+        const double t = faces[i].t;
+        if (!faces[i].valid || !inside(t) || (hit.depthM > 0.0 && t >= hit.depthM)) continue;
+        const double lateralY = -(cameraOffsetXM + t * rx), x = t * fwd, z = h - t * down;
+        hit.depthM = t;
+        hit.onBox = !isTrunk;
+        hit.onTrunk = isTrunk;
+        hit.texU = i >= 2 ? x : lateralY;
+        hit.texV = i == 1 ? x : z;
+    }
+}
+
+}  // namespace
+
 RayHit traceRay(const SceneSpec& scene, double uPx, double vPx, double cameraOffsetXM) {
     const auto& cam = scene.camera;
     const double tilt = -scene.truePitchDeg * kRadPerDeg;
@@ -74,27 +107,13 @@ RayHit traceRay(const SceneSpec& scene, double uPx, double vPx, double cameraOff
     const double fwd = -ry * std::sin(tilt) + std::cos(tilt);    // level-frame Z per unit zc
     const double h = scene.trueHeightM;
     RayHit hit;
-    if (down > 0.0) hit = {h / down, false, rx * h / down + cameraOffsetXM, fwd * h / down};
-    if (!scene.hasBox) return hit;
-    const BoxObstacle& box = scene.box;
-    auto inside = [&](double t, double eps) {
-        const double lateralY = -(cameraOffsetXM + t * rx), x = t * fwd, z = h - t * down;
-        return t > 0.0 && x >= box.xNearM - eps && x <= box.xNearM + box.depthM + eps && lateralY >= box.yMinM - eps &&
-               lateralY <= box.yMaxM + eps && z >= -eps && z <= box.heightM + eps;
-    };
-    constexpr double kEps = 1e-9;
-    const Candidate faces[] = {
-        {box.xNearM / fwd, fwd > 0.0},                                   // front face x = xNear
-        {(h - box.heightM) / down, down > 0.0},                          // top face z = H
-        {(-box.yMaxM - cameraOffsetXM) / rx, rx != 0.0},                 // left side y = yMax
-        {(-box.yMinM - cameraOffsetXM) / rx, rx != 0.0},                 // right side y = yMin
-    };
-    for (int i = 0; i < 4; ++i) {
-        const double t = faces[i].t;
-        if (!faces[i].valid || !inside(t, kEps) || (hit.depthM > 0.0 && t >= hit.depthM)) continue;
-        const double lateralY = -(cameraOffsetXM + t * rx), x = t * fwd, z = h - t * down;
-        hit = {t, true, i == 1 ? lateralY : (i == 0 ? lateralY : x), i == 1 ? x : z};
+    if (down > 0.0) {
+        hit.depthM = h / down;
+        hit.texU = rx * h / down + cameraOffsetXM;
+        hit.texV = fwd * h / down;
     }
+    if (scene.hasBox) traceBox(scene, scene.box, false, rx, down, fwd, cameraOffsetXM, hit);
+    if (scene.hasTrunk) traceBox(scene, scene.trunk, true, rx, down, fwd, cameraOffsetXM, hit);
     return hit;
 }
 
@@ -115,7 +134,10 @@ cv::Mat analyticLabels(const SceneSpec& scene) {
     for (int v = 0; v < cam.heightPx; ++v)
         for (int u = 0; u < cam.widthPx; ++u) {
             const RayHit hit = traceRay(scene, u, v, 0.0);
-            const ClassId id = hit.depthM <= 0.0 ? ClassId::kUnknown : (hit.onBox ? ClassId::kObstacle : ClassId::kGround);
+            const ClassId id = hit.depthM <= 0.0 ? ClassId::kUnknown
+                               : hit.onTrunk ? ClassId::kTrunk
+                               : hit.onBox   ? ClassId::kObstacle
+                                             : ClassId::kGround;
             labels.at<uint8_t>(v, u) = toByte(id);
         }
     return labels;
@@ -133,7 +155,8 @@ cv::Mat renderView(const SceneSpec& scene, uint32_t seed, double cameraOffsetXM,
                 for (int sx = 0; sx < kSupersample; ++sx) {
                     const double su = u + (sx + 0.5) / kSupersample - 0.5, sv = v + (sy + 0.5) / kSupersample - 0.5;
                     const RayHit hit = traceRay(scene, su, sv, cameraOffsetXM);
-                    sum += hit.depthM > 0.0 ? texture(hit.texU, hit.texV, hit.onBox ? seed + 17u : seed, hit.onBox) : kSkyGrey;
+                    const bool upright = hit.onBox || hit.onTrunk;
+                    sum += hit.depthM > 0.0 ? texture(hit.texU, hit.texV, upright ? seed + 17u : seed, upright) : kSkyGrey;
                 }
             grey.at<uint8_t>(v, u) = cv::saturate_cast<uint8_t>(gain * sum / (kSupersample * kSupersample));
         }

@@ -29,6 +29,9 @@ struct SceneSpec {
     double truePitchDeg = -15.0;
     bool hasBox = true;
     BoxObstacle box;
+    // Optional tall narrow box standing in for a tree trunk.
+    bool hasTrunk = false;
+    BoxObstacle trunk{8.0, 0.4, 1.8, 2.2, 4.0};
 };
 
 // Camera model at a reduced size (same field of view as 640x480, f = 500).
@@ -39,6 +42,7 @@ algo::CameraModel scaledCamera(int widthPx, int heightPx);
 struct RayHit {
     double depthM = 0.0;
     bool onBox = false;
+    bool onTrunk = false;
     double texU = 0.0;  // surface coordinates for texturing, metres
     double texV = 0.0;
 };
@@ -49,7 +53,7 @@ RayHit traceRay(const SceneSpec& scene, double uPx, double vPx, double cameraOff
 // CV_32FC1 analytic left disparity, -1 where the ray sees sky.
 cv::Mat analyticDisparity(const SceneSpec& scene);
 
-// CV_8UC1 ground truth of the analytic scene: 1 ground, 4 box, 0 sky.
+// CV_8UC1 ground truth of the analytic scene: 1 ground, 4 box, 2 trunk, 0 sky.
 cv::Mat analyticLabels(const SceneSpec& scene);
 
 // Textured BGR pair (value-noise texture fixed to the surfaces, 2x2

@@ -79,8 +79,8 @@ protected:
     }
 
     // Fraction of truth pixels of a class that got that label, within the
-    // map range (d >= kMinDisparityPx) and, for obstacles, clearly above the
-    // ground tolerance (the bottom of the box is ground by definition).
+    // map range (d >= kMinDisparityPx) and, for obstacles and trunks, clearly
+    // above the ground tolerance and below maxObstacleHeightM.
     double agreement(const cv::Mat& labels, ClassId truthClass) const {
         const GroundGeometry truthGeometry(camera_, kTrueHeightM, kTruePitchDeg * M_PI / 180.0);
         const double minObstacleHeightM = 2.0 * GroundParams{}.maxHeightAboveGroundM;
@@ -89,8 +89,10 @@ protected:
             for (int u = 0; u < labels.cols; ++u) {
                 const double d = disparity_.at<float>(v, u);
                 if (truth_.at<uint8_t>(v, u) != toByte(truthClass) || d < kMinDisparityPx) continue;
-                if (truthClass == ClassId::kObstacle && truthGeometry.heightAboveGroundM(v, d) < minObstacleHeightM)
-                    continue;
+                const bool upright = truthClass == ClassId::kObstacle || truthClass == ClassId::kTrunk;
+                const double trueHeightM = truthGeometry.heightAboveGroundM(v, d);
+                if (upright && (trueHeightM < minObstacleHeightM || trueHeightM > GroundParams{}.maxObstacleHeightM))
+                    continue;  // by definition ground / unknown (canopy height)
                 ++total;
                 agree += labels.at<uint8_t>(v, u) == toByte(truthClass);
             }
@@ -181,6 +183,27 @@ TEST_F(GroundScene, MapPutsObstacleInItsCellWithLethalCost) {
     const size_t shadowCell = cellAt(box.xNearM + 3.0, yMidM);  // hidden behind the box
     EXPECT_EQ(grid.cost[shadowCell], kCostUnknown);
     EXPECT_EQ(grid.observations[shadowCell], 0);
+}
+
+TEST_F(GroundScene, TallUprightStructureBecomesTrunkShortOneStaysObstacle) {
+    scene_.hasTrunk = true;
+    disparity_ = test::analyticDisparity(scene_);
+    truth_ = test::analyticLabels(scene_);
+    hist_ = histogramsOf(disparity_);
+    const GroundEstimate estimate = fit();
+    ASSERT_TRUE(estimate.valid);
+    const auto geometry = GroundGeometry::fromLine(camera_, {estimate.vdispSlope, estimate.vdispIntercept});
+    cv::Mat labels(disparity_.size(), CV_8UC1), confidence(disparity_.size(), CV_8UC1);
+    labelPixels(disparity_, geometry, GroundParams{}, labels, confidence);
+    cv::Mat scratch = hist_.udisp.clone();
+
+    labelTrunks(disparity_, camera_.baselineM, TrunkParams{}, scratch, labels);
+
+    // Under pitch, vertical edges slant in the image: columns at the trunk's
+    // silhouette hold only part of its height and stay obstacle (about 9 %).
+    constexpr double kMinTrunkAgreement = 0.85;
+    EXPECT_GT(agreement(labels, ClassId::kTrunk), kMinTrunkAgreement);
+    EXPECT_GT(agreement(labels, ClassId::kObstacle), kMinLabelAgreement);
 }
 
 TEST(GroundGeometry, LineRoundTrip) {

@@ -15,7 +15,6 @@
 namespace canopy::dds {
 namespace {
 
-using test::kDiscoveryTimeoutNs;
 using test::makeGrid;
 using test::receiveHealth;
 using test::receiveMap;
@@ -30,6 +29,7 @@ constexpr uint32_t kDomainDestroyed = 154;
 constexpr uint32_t kDomainSilent = 155;
 constexpr uint32_t kDomainLatency = 157;
 constexpr uint32_t kDomainReject = 158;
+constexpr uint32_t kDomainIncompatible = 159;
 
 constexpr double kFramePeriodS = 1.0 / 15;
 constexpr int64_t kFramePeriodNs = kNsPerS / 15;
@@ -330,6 +330,24 @@ TEST(DdsPubSub, MapLatencyOnLoopbackStaysWithinAFrame) {
         static_cast<double>(percentile(writeNs, 0.99)) / 1e6,
         static_cast<double>(percentile(latencyNs, 0.5)) / 1e6,
         static_cast<double>(percentile(latencyNs, 0.99)) / 1e6);
+}
+
+TEST(DdsPubSub, SubscriberReportsWriterWithLongerDeadlineAsIncompatible) {
+    // Arrange: a 5 Hz daemon offers a 400 ms deadline; we ask for 133 ms.
+    constexpr double kSlowFramePeriodS = 0.2;
+    DdsConfig slow = publisherConfig(kDomainIncompatible);
+    slow.framePeriodS = kSlowFramePeriodS;
+    auto pub = makePublisher(slow);
+    auto sut = makeSubscriber(subscriberConfig(kDomainIncompatible));
+    ASSERT_TRUE(pub && sut);
+
+    // Act
+    const bool reported = waitUntil([&] { return sut->events().incompatibleQos >= 1; });
+
+    // Assert: health still matches (no deadline there); maps do not.
+    EXPECT_TRUE(reported);
+    EXPECT_TRUE(waitUntil([&] { return sut->events().matchedHealthWriters == 1; }));
+    EXPECT_EQ(sut->events().matchedMapWriters, 0);
 }
 
 TEST(DdsPubSub, OversizeGridIsRejectedAndCounted) {

@@ -50,13 +50,14 @@ constexpr int64_t kExitTimeoutNs = 5 * kNsPerS;
 constexpr int64_t kHealthPeriodNs = kNsPerS;
 constexpr int kMaxMaps = 5;
 constexpr int kLatencySamples = 15;
+constexpr int64_t kPerceptionNs = 20 * kNsPerMs;  // pretended capture-to-publish time
 constexpr double kLivelinessLeaseS = 1.0;
 // Lease plus Cyclone's lease-check granularity and a loaded 2-core machine.
 constexpr int64_t kLivelinessBoundNs = 3 * kNsPerS;
 
 std::filesystem::path freshDir(const std::string& name) {
-    const auto dir = std::filesystem::temp_directory_path() /
-                     ("canopy_dds_" + name + "_" + std::to_string(getpid()));
+    auto dir = std::filesystem::temp_directory_path() /
+               ("canopy_dds_" + name + "_" + std::to_string(getpid()));
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     return dir;
@@ -84,9 +85,10 @@ class Child {
         posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, child.stderr_.c_str(),
                                          O_WRONLY | O_CREAT | O_TRUNC, 0644);
         std::vector<char*> argv;
+        argv.reserve(args.size() + 1);
         for (const std::string& arg : args) {
-            argv.push_back(
-                const_cast<char*>(arg.c_str()));  // posix_spawn's signature, not modified
+            // posix_spawn takes char* const[] but does not modify the strings.
+            argv.push_back(const_cast<char*>(arg.c_str()));
         }
         argv.push_back(nullptr);
         const int rc = posix_spawn(&child.pid_, argv[0], &actions, nullptr, argv.data(), environ);
@@ -165,8 +167,8 @@ void publishUntil(Publisher& pub, const std::function<bool()>& done, int64_t tim
             pub.publishHealth(health);
             nextHealthNs = monotonicNs() + kHealthPeriodNs;
         }
-        const int64_t captureNs = realtimeNs() - 20 * kNsPerMs;  // pretend 20 ms of perception
-        pub.publishMap({captureNs, sequence++, realtimeNs() - captureNs}, grid);
+        const int64_t captureNs = realtimeNs() - kPerceptionNs;
+        pub.publishMap({captureNs, sequence++, kPerceptionNs}, grid);
         std::this_thread::sleep_until(next += std::chrono::nanoseconds(kFramePeriodNs));
     }
 }
@@ -199,11 +201,6 @@ double summaryValue(const std::string& out, const std::string& key) {
         return -1.0;
     }
     return std::stod(out.substr(at + key.size() + 2));
-}
-
-double median(std::vector<double> values) {
-    std::sort(values.begin(), values.end());
-    return values.empty() ? -1.0 : values[values.size() / 2];
 }
 
 TEST(DdsView, CanopyViewReceivesMapsAndSavesOutputs) {
@@ -256,10 +253,14 @@ TEST(DdsView, CanopyViewReceivesMapsAndSavesOutputs) {
     const std::string health = readFile(dir / "out" / "health.json");
     EXPECT_NE(health.find("\"sensor_id\": 7"), std::string::npos) << health;
     EXPECT_NE(health.find("\"source_state\": \"running\""), std::string::npos) << health;
+    constexpr int kCaptureToPublishColumn = 6;
     constexpr int kPublishToReceiveColumn = 7;
-    std::printf(
-        "two processes on loopback: publish-to-receive p50 %.0f us (canopy-view received.csv)\n",
-        median(csvColumn(csv, kPublishToReceiveColumn)));
+    for (const double us : csvColumn(csv, kCaptureToPublishColumn)) {
+        EXPECT_EQ(us, static_cast<double>(kPerceptionNs / kNsPerUs));
+    }
+    for (const double us : csvColumn(csv, kPublishToReceiveColumn)) {
+        EXPECT_GE(us, 0.0);  // same host clock: never before the write
+    }
     std::filesystem::remove_all(dir);
 }
 

@@ -9,25 +9,28 @@ target_link_libraries(test_service_units PRIVATE canopy_service GTest::gtest_mai
 gtest_discover_tests(test_service_units PROPERTIES LABELS "service;unit")
 
 # Multi-process tests against the real canopyd, real NOTIFY_SOCKET, real DDS.
-set(CANOPY_DAEMON_TEST_ENV
-    "CANOPY_BIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
-    "CANOPY_TEST_SEQ=${CANOPY_TEST_SEQ}"
-    "CYCLONEDDS_URI=${CANOPY_LOOPBACK_URI}"
-    "CANOPY_OSRF_INTERPOSE=${CANOPY_OSRF_INTERPOSE}")
+# Paths are compiled in (process_harness.h); the environment can override them.
+set(CANOPY_DAEMON_TEST_DEFS
+    CANOPY_DEFAULT_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+    CANOPY_DEFAULT_TEST_SEQ="${CANOPY_TEST_SEQ}"
+    CANOPY_DEFAULT_CYCLONEDDS_URI="${CANOPY_LOOPBACK_URI}"
+    CANOPY_DEFAULT_OSRF_INTERPOSE="${CANOPY_OSRF_INTERPOSE}")
 
 add_executable(test_daemon_integration test_daemon_integration.cpp)
 target_link_libraries(test_daemon_integration PRIVATE canopy_dds GTest::gtest_main)
+target_compile_definitions(test_daemon_integration PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
 add_dependencies(test_daemon_integration canopyd)
 gtest_discover_tests(test_daemon_integration
   DISCOVERY_MODE PRE_TEST
   PROPERTIES LABELS "service;integration" FIXTURES_REQUIRED seq_small
-             ENVIRONMENT "${CANOPY_DAEMON_TEST_ENV}" TIMEOUT 180 RESOURCE_LOCK cpu_heavy)
+             TIMEOUT 180 RESOURCE_LOCK cpu_heavy)
 
 find_package(nlohmann_json 3 REQUIRED)
 add_executable(test_frame_path_allocations test_frame_path_allocations.cpp)
 target_link_libraries(test_frame_path_allocations PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json)
+target_compile_definitions(test_frame_path_allocations PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
 add_dependencies(test_frame_path_allocations canopyd)
 gtest_discover_tests(test_frame_path_allocations
   DISCOVERY_MODE PRE_TEST
   PROPERTIES LABELS "service;integration;alloc" FIXTURES_REQUIRED seq_small
-             ENVIRONMENT "${CANOPY_DAEMON_TEST_ENV}" TIMEOUT 400 RESOURCE_LOCK cpu_heavy)
+             TIMEOUT 400 RESOURCE_LOCK cpu_heavy)

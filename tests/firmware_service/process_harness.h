@@ -199,15 +199,37 @@ private:
     bool exited_ = false;
 };
 
-// Path of a built tool, from the CANOPY_BIN_DIR the CMake test sets.
-inline std::string binPath(const char* tool) {
-    const char* dir = std::getenv("CANOPY_BIN_DIR");
-    return std::string(dir ? dir : ".") + "/" + tool;
-}
-
 inline std::string envOr(const char* name, const char* fallback) {
     const char* v = std::getenv(name);
     return v && *v ? v : fallback;
+}
+
+#ifndef CANOPY_DEFAULT_BIN_DIR
+#define CANOPY_DEFAULT_BIN_DIR "."
+#endif
+#ifndef CANOPY_DEFAULT_TEST_SEQ
+#define CANOPY_DEFAULT_TEST_SEQ ""
+#endif
+#ifndef CANOPY_DEFAULT_CYCLONEDDS_URI
+#define CANOPY_DEFAULT_CYCLONEDDS_URI ""
+#endif
+#ifndef CANOPY_DEFAULT_OSRF_INTERPOSE
+#define CANOPY_DEFAULT_OSRF_INTERPOSE ""
+#endif
+
+// Built tools: CANOPY_BIN_DIR, else the build's bin/ compiled in by CMake.
+inline std::string binPath(const char* tool) {
+    return envOr("CANOPY_BIN_DIR", CANOPY_DEFAULT_BIN_DIR) + "/" + tool;
+}
+inline std::string testSequence() { return envOr("CANOPY_TEST_SEQ", CANOPY_DEFAULT_TEST_SEQ); }
+inline std::string osrfInterposer() {
+    return envOr("CANOPY_OSRF_INTERPOSE", CANOPY_DEFAULT_OSRF_INTERPOSE);
+}
+
+// Every DDS participant of a test (ours and the children's) uses the
+// loopback-only configuration. Set before the first participant exists.
+inline void useLoopbackDds() {
+    setenv("CYCLONEDDS_URI", envOr("CYCLONEDDS_URI", CANOPY_DEFAULT_CYCLONEDDS_URI).c_str(), 1);
 }
 
 }  // namespace canopy::test

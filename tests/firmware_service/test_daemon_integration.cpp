@@ -21,7 +21,7 @@ std::string baseConfig(const std::filesystem::path& stateDir, uint32_t domain,
     return "[service]\nstate_dir = \"" + stateDir.string() +
            "\"\nstatus_interval_ms = 250\nlock_memory = false\n"
            "[camera]\nimage_width = 320\nimage_height = 240\n"
-           "[source.replay]\npath = \"" + envOr("CANOPY_TEST_SEQ", "") +
+           "[source.replay]\npath = \"" + testSequence() +
            "\"\nloop = true\npace = \"realtime\"\n"
            "[dds]\ndomain_id = " + std::to_string(domain) +
            "\n[threads.capture]\npolicy = \"other\"\n[threads.perception]\npolicy = \"other\"\n" +
@@ -30,6 +30,8 @@ std::string baseConfig(const std::filesystem::path& stateDir, uint32_t domain,
 
 class DaemonTest : public ::testing::Test {
 protected:
+    void SetUp() override { useLoopbackDds(); }
+
     void startDaemon(uint32_t domain, const std::string& extraConfig = "") {
         domain_ = domain;
         configPath_ = dir_.path() / "canopyd.toml";
@@ -44,9 +46,9 @@ protected:
         ASSERT_TRUE(daemon_->spawned());
     }
 
-    std::unique_ptr<dds::Subscriber> subscribe() {
+    std::unique_ptr<dds::Subscriber> subscribe(uint32_t domain) {
         dds::SubscriberConfig cfg;
-        cfg.domainId = domain_;
+        cfg.domainId = domain;
         auto sub = dds::Subscriber::create(cfg);
         EXPECT_TRUE(sub.ok()) << (sub.ok() ? "" : sub.error().message);
         return sub.ok() ? std::move(sub.value()) : nullptr;
@@ -73,7 +75,7 @@ protected:
 
 TEST_F(DaemonTest, LifecycleReadyStatusWatchdogReloadAndDrain) {
     constexpr uint32_t kDomain = 61;
-    auto sub = subscribe();
+    auto sub = subscribe(kDomain);
     ASSERT_TRUE(sub);
     startDaemon(kDomain);
     const auto ready = notify_->waitFor("READY=1", kReadyTimeoutNs);
@@ -167,7 +169,7 @@ TEST_F(DaemonTest, StalledPerceptionWithholdsWatchdogUntilItRecovers) {
 
 TEST_F(DaemonTest, BadConfigAtStartExitsNonZeroNamingTheKey) {
     constexpr uint32_t kDomain = 63;
-    startDaemon(kDomain, "[service]\nbogus_key = 1\n");
+    startDaemon(kDomain, "[servce]\nbogus_key = 1\n");
     EXPECT_EQ(daemon_->waitExit(kExitTimeoutNs), 1);
     EXPECT_NE(daemon_->log().find("unknown key"), std::string::npos) << daemon_->log();
     EXPECT_EQ(notify_->waitFor("READY=1", kSecondNs / 10), std::nullopt);

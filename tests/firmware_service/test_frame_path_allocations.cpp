@@ -17,20 +17,21 @@ constexpr int kFrames = 330;
 constexpr int64_t kRunTimeoutNs = 300LL * 1'000'000'000;
 
 TEST(FramePathAllocations, ZeroAfterWarmupOver300Frames) {
+    useLoopbackDds();
     TempDir dir;
     const auto state = dir.path() / "state";
     const auto config = dir.path() / "alloc.toml";
     writeFile(config, "[service]\nstate_dir = \"" + state.string() +
                           "\"\nlock_memory = false\n"
                           "[camera]\nimage_width = 320\nimage_height = 240\n"
-                          "[source.replay]\npath = \"" + envOr("CANOPY_TEST_SEQ", "") +
+                          "[source.replay]\npath = \"" + testSequence() +
                           "\"\nloop = true\npace = \"fast\"\nexit_at_end = true\nmax_frames = " +
                           std::to_string(kFrames) +
                           "\n[dds]\ndomain_id = 65\n"
                           "[threads.capture]\npolicy = \"other\"\n"
                           "[threads.perception]\npolicy = \"other\"\n");
     ChildProcess daemon({binPath("canopyd"), "--config", config.string(), "--count-allocations"},
-                        {{"LD_PRELOAD", envOr("CANOPY_OSRF_INTERPOSE", "")}},
+                        {{"LD_PRELOAD", osrfInterposer()}},
                         dir.path() / "canopyd.log");
     ASSERT_TRUE(daemon.spawned());
     ASSERT_EQ(daemon.waitExit(kRunTimeoutNs), 0) << daemon.log();

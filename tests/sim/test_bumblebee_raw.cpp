@@ -27,7 +27,8 @@ constexpr int kTileImagePx = 8;
 cv::Mat patternedBytes(int rows, int cols, int seed) {
     cv::Mat m(rows, cols, CV_8UC1);
     for (int r = 0; r < rows; ++r) {
-        for (int c = 0; c < cols; ++c) m.at<uint8_t>(r, c) = static_cast<uint8_t>((r * 31 + c * 7 + seed) & 0xFF);
+        for (int c = 0; c < cols; ++c)
+            m.at<uint8_t>(r, c) = static_cast<uint8_t>((r * 31 + c * 7 + seed) & 0xFF);
     }
     return m;
 }
@@ -39,7 +40,8 @@ TEST(BumblebeeRaw, HandMadeRggbTileDebayersToItsColours) {
         for (int c = 0; c < kTileImagePx; ++c) {
             const bool evenRow = r % 2 == 0;
             const bool evenCol = c % 2 == 0;
-            bayer.at<uint8_t>(r, c) = evenRow ? (evenCol ? kRed : kGreen) : (evenCol ? kGreen : kBlue);
+            bayer.at<uint8_t>(r, c) =
+                evenRow ? (evenCol ? kRed : kGreen) : (evenCol ? kGreen : kBlue);
         }
     }
     cv::Mat sut;
@@ -162,7 +164,7 @@ TEST(BumblebeeRaw, CycleTimeDeltaHandlesTheWrap) {
 }
 
 class SimRawOutput : public ::testing::Test {
-protected:
+  protected:
     static constexpr int kWidthPx = 160;
     static constexpr int kHeightPx = 120;
     sim::SimConfig config() const {
@@ -185,23 +187,27 @@ TEST_F(SimRawOutput, MosaicThenDebayerReproducesTheRenderedPair) {
     cv::Mat leftBayer, rightBayer, raw, sutLeftBayer, sutRightBayer, sutLeft, sutRight;
     ASSERT_EQ(mosaic(frame.left, BayerPattern::kGbrg, leftBayer), FrameStatus::kOk);
     ASSERT_EQ(mosaic(frame.right, BayerPattern::kGbrg, rightBayer), FrameStatus::kOk);
-    ASSERT_EQ(interleaveStereo(leftBayer, rightBayer, StereoOrder::kRightFirst, raw), FrameStatus::kOk);
+    ASSERT_EQ(interleaveStereo(leftBayer, rightBayer, StereoOrder::kRightFirst, raw),
+              FrameStatus::kOk);
     ASSERT_EQ(deinterlaceStereo(raw.ptr<uint8_t>(0), kWidthPx, kHeightPx, StereoOrder::kRightFirst,
                                 sutLeftBayer, sutRightBayer),
               FrameStatus::kOk);
     ASSERT_EQ(debayer(sutLeftBayer, BayerPattern::kGbrg, sutLeft), FrameStatus::kOk);
     ASSERT_EQ(debayer(sutRightBayer, BayerPattern::kGbrg, sutRight), FrameStatus::kOk);
-    const double errLeft = cv::norm(sutLeft, frame.left, cv::NORM_L1) / static_cast<double>(frame.left.total() * 3);
-    const double errRight = cv::norm(sutRight, frame.right, cv::NORM_L1) / static_cast<double>(frame.right.total() * 3);
-    std::printf("mosaic->debayer mean abs error: left %.2f right %.2f (8-bit levels)\n", errLeft, errRight);
+    const double errLeft =
+        cv::norm(sutLeft, frame.left, cv::NORM_L1) / static_cast<double>(frame.left.total() * 3);
+    const double errRight =
+        cv::norm(sutRight, frame.right, cv::NORM_L1) / static_cast<double>(frame.right.total() * 3);
+    std::printf("mosaic->debayer mean abs error: left %.2f right %.2f (8-bit levels)\n", errLeft,
+                errRight);
     EXPECT_LT(errLeft, kMaxMeanAbsError);
     EXPECT_LT(errRight, kMaxMeanAbsError);
 }
 
-TEST_F(SimRawOutput, WrittenRawFramesCarryTheirFrameCounter) {
+TEST_F(SimRawOutput, WrittenSequenceReadsBackAndRawFramesCarryTheirCounter) {
     constexpr int kFrames = 2;
-    const auto dir = std::filesystem::temp_directory_path() /
-                     ("canopy_sim_raw_" + std::to_string(::getpid()));
+    const auto dir =
+        std::filesystem::temp_directory_path() / ("canopy_sim_raw_" + std::to_string(::getpid()));
     std::filesystem::remove_all(dir);
     auto renderer = sim::Renderer::create(config());
     ASSERT_TRUE(renderer.ok());
@@ -213,12 +219,22 @@ TEST_F(SimRawOutput, WrittenRawFramesCarryTheirFrameCounter) {
     ASSERT_TRUE(written.ok()) << written.error().message;
     for (int i = 0; i < kFrames; ++i) {
         std::ifstream in(sim::rawFramePath(dir, i), std::ios::binary);
-        std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                   std::istreambuf_iterator<char>());
         ASSERT_EQ(bytes.size(), rawStereoFrameBytes(kWidthPx, kHeightPx));
         EmbeddedFrameInfo sut;
         ASSERT_EQ(readFrameInfo(bytes.data(), bytes.size(), sut), FrameStatus::kOk);
         EXPECT_EQ(sut.frameCounter, static_cast<uint32_t>(i));
     }
+    auto sequence = readSequenceInfo(dir);  // the terrain-sequence/1 part reads back
+    ASSERT_TRUE(sequence.ok()) << sequence.error().message;
+    EXPECT_EQ(sequence->frameCount, kFrames);
+    auto stamps = readTimestamps(dir);
+    ASSERT_TRUE(stamps.ok());
+    EXPECT_EQ(stamps->size(), static_cast<size_t>(kFrames));
+    EXPECT_TRUE(
+        readFrameImage(framePath(dir, SequenceStream::kDisparity, 1), kWidthPx, kHeightPx, CV_16UC1)
+            .ok());
     cv::FileStorage info((dir / "raw" / "raw.yaml").string(), cv::FileStorage::READ);
     ASSERT_TRUE(info.isOpened());
     EXPECT_EQ(static_cast<int>(info["width"]), kWidthPx);

@@ -112,8 +112,10 @@ ContentCount countContent(const RenderedFrame& f, double focalBaselinePxM) {
                 ++c.lowerPixels;
                 if (label == toByte(ClassId::kGround)) ++c.lowerGround;
             }
-            if (label == toByte(ClassId::kTrunk) && z >= kTrunkMinM && z <= kTrunkMaxM) ++c.nearTrunk;
-            if (label == toByte(ClassId::kWater) && z >= kWaterMinM && z <= kWaterMaxM) ++c.nearWater;
+            if (label == toByte(ClassId::kTrunk) && z >= kTrunkMinM && z <= kTrunkMaxM)
+                ++c.nearTrunk;
+            if (label == toByte(ClassId::kWater) && z >= kWaterMinM && z <= kWaterMaxM)
+                ++c.nearWater;
         }
     }
     return c;
@@ -134,8 +136,10 @@ TEST(SimPresets, EveryPresetHasGroundTrunksAndItsWater) {
             SCOPED_TRACE(preset + " seed " + std::to_string(seed));
             EXPECT_GT(c.lowerGround, kMinLowerGroundFraction * c.lowerPixels);
             EXPECT_GT(c.nearTrunk, kMinPixels);
-            if (sut->scene().water != WaterKind::kNone) EXPECT_GT(c.nearWater, kMinPixels);
-            else EXPECT_EQ(c.nearWater, 0);
+            if (sut->scene().water != WaterKind::kNone)
+                EXPECT_GT(c.nearWater, kMinPixels);
+            else
+                EXPECT_EQ(c.nearWater, 0);
         }
     }
 }

@@ -32,8 +32,8 @@ struct Analytic {
 
 Analytic analyticOf(const Renderer& r) {
     const auto info = r.sequenceInfo(1);
-    return {info.focalPx, info.cxPx, info.cyPx, info.baselineM, info.mountHeightM,
-            info.mountPitchDeg * kDegToRad};
+    return {info.focalPx,   info.cxPx,         info.cyPx,
+            info.baselineM, info.mountHeightM, info.mountPitchDeg * kDegToRad};
 }
 
 TEST(SimGeometry, FlatGroundDisparityMatchesThePlaneRowByRow) {
@@ -53,7 +53,9 @@ TEST(SimGeometry, FlatGroundDisparityMatchesThePlaneRowByRow) {
         const double expected = a.focalPx * a.baselineM / z;
         for (int u = 0; u < frame.disparityPx.cols; ++u) {
             ASSERT_EQ(frame.labels.at<uint8_t>(v, u), toByte(ClassId::kGround)) << v << "," << u;
-            maxError = std::max(maxError, std::fabs(static_cast<double>(frame.disparityPx.at<float>(v, u)) - expected));
+            maxError = std::max(
+                maxError,
+                std::fabs(static_cast<double>(frame.disparityPx.at<float>(v, u)) - expected));
         }
         ++checkedRows;
     }
@@ -77,7 +79,7 @@ TEST(SimGeometry, RowsAboveTheHorizonHaveNoGroundLabel) {
 }
 
 class TrunkGeometry : public ::testing::Test {
-protected:
+  protected:
     static constexpr double kTrunkDistanceM = 5.0;
     static constexpr double kTrunkRadiusM = 0.3;
     static constexpr double kRowAboveCentre = 0.2;  // tan of the row angle above the axis
@@ -98,10 +100,12 @@ protected:
 };
 
 TEST_F(TrunkGeometry, TrunkWidthMatchesItsProjection) {
-    const int v = static_cast<int>(std::lround(analytic_.cyPx - kRowAboveCentre * analytic_.focalPx));
+    const int v =
+        static_cast<int>(std::lround(analytic_.cyPx - kRowAboveCentre * analytic_.focalPx));
     const double b = (v - analytic_.cyPx) / analytic_.focalPx;
     // Depth of the trunk axis in this row, centre column.
-    const double axisDepthM = kTrunkDistanceM / (std::cos(analytic_.pitchRad) + b * std::sin(analytic_.pitchRad));
+    const double axisDepthM =
+        kTrunkDistanceM / (std::cos(analytic_.pitchRad) + b * std::sin(analytic_.pitchRad));
     const double expectedWidthPx = 2.0 * kTrunkRadiusM * analytic_.focalPx / axisDepthM;
     int width = 0;
     for (int u = 0; u < frame_.labels.cols; ++u) {
@@ -112,7 +116,8 @@ TEST_F(TrunkGeometry, TrunkWidthMatchesItsProjection) {
 }
 
 TEST_F(TrunkGeometry, TrunkFrontDisparityIsFocalTimesBaselineOverDepth) {
-    const int v = static_cast<int>(std::lround(analytic_.cyPx - kRowAboveCentre * analytic_.focalPx));
+    const int v =
+        static_cast<int>(std::lround(analytic_.cyPx - kRowAboveCentre * analytic_.focalPx));
     const int u = static_cast<int>(std::floor(analytic_.cxPx));
     const double b = (v - analytic_.cyPx) / analytic_.focalPx;
     const double lateralM = (u - analytic_.cxPx) / analytic_.focalPx;  // per metre of depth, tiny
@@ -121,12 +126,72 @@ TEST_F(TrunkGeometry, TrunkFrontDisparityIsFocalTimesBaselineOverDepth) {
     // minus the chord half-depth at the ray's lateral offset).
     const double depthGuess = (kTrunkDistanceM - kTrunkRadiusM) / forward;
     const double offset = lateralM * depthGuess;
-    const double frontM = kTrunkDistanceM - std::sqrt(kTrunkRadiusM * kTrunkRadiusM - offset * offset);
+    const double frontM =
+        kTrunkDistanceM - std::sqrt(kTrunkRadiusM * kTrunkRadiusM - offset * offset);
     const double expectedZ = frontM / forward;
     ASSERT_EQ(frame_.labels.at<uint8_t>(v, u), toByte(ClassId::kTrunk));
     const double z = analytic_.focalPx * analytic_.baselineM /
                      static_cast<double>(frame_.disparityPx.at<float>(v, u));
     EXPECT_NEAR(z, expectedZ, kRelativeDepthTolerance * expectedZ);
+}
+
+// Image position of a world point in the left camera.
+struct Pixel {
+    double u, v;
+};
+
+Pixel project(const CameraPose& pose, const Analytic& a, const double point[3]) {
+    double rel[3], x = 0.0, y = 0.0, z = 0.0;
+    for (int i = 0; i < 3; ++i) rel[i] = point[i] - pose.positionM[i];
+    for (int i = 0; i < 3; ++i) {
+        x += rel[i] * pose.xAxis[i];
+        y += rel[i] * pose.yAxis[i];
+        z += rel[i] * pose.zAxis[i];
+    }
+    return {a.focalPx * x / z + a.cxPx, a.focalPx * y / z + a.cyPx};
+}
+
+// Centre column of the trunk-labelled run in row v (-1 if none).
+double trunkRunCentre(const cv::Mat& labels, int v) {
+    int first = -1, last = -1;
+    for (int u = 0; u < labels.cols; ++u) {
+        if (labels.at<uint8_t>(v, u) != toByte(ClassId::kTrunk)) continue;
+        if (first < 0) first = u;
+        last = u;
+    }
+    return first < 0 ? -1.0 : 0.5 * (first + last);
+}
+
+TEST(SimGeometry, SlantedTrunkLeansAlongItsProjectedAxis) {
+    // Arrange: a 20 deg trunk leaning to the left (+y), 5 m ahead.
+    constexpr double kDistanceM = 5.0;
+    constexpr double kRadiusM = 0.2;
+    constexpr double kTiltDeg = 20.0;
+    constexpr double kLeanLeftAzimuthDeg = 90.0;
+    constexpr double kLowHeightM = 0.6;
+    constexpr double kHighHeightM = 1.6;
+    constexpr double kTolerancePx = 1.5;
+    constexpr double kMinLeanPx = 5.0;
+    ScenePreset scene = bareFlatScene();
+    scene.placedTrunks.push_back({kDistanceM, 0.0, kRadiusM, kTiltDeg, kLeanLeftAzimuthDeg});
+    auto sut = Renderer::create(cleanConfig("simple"), scene);
+    ASSERT_TRUE(sut.ok());
+    const Analytic a = analyticOf(sut.value());
+    RenderedFrame frame;
+    // Act
+    sut->render(0, frame);
+    // Assert: the labelled trunk centre follows the projected axis.
+    const double lean = std::tan(kTiltDeg * kDegToRad);
+    Pixel axis[2];
+    const double heights[2] = {kLowHeightM, kHighHeightM};
+    for (int i = 0; i < 2; ++i) {
+        const double point[3] = {kDistanceM, lean * heights[i], heights[i]};
+        axis[i] = project(sut->cameraPose(0), a, point);
+        const int v = static_cast<int>(std::lround(axis[i].v));
+        EXPECT_NEAR(trunkRunCentre(frame.labels, v), axis[i].u, kTolerancePx)
+            << "height " << heights[i];
+    }
+    EXPECT_GT(axis[0].u - axis[1].u, kMinLeanPx);  // leaning left = smaller u higher up
 }
 
 // Mean |left(u, v) - right(u - shift, v)| over ground pixels, grey levels.

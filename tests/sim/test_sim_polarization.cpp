@@ -20,7 +20,9 @@ using testing::pixelRay;
 constexpr int kMinLevel = 20;
 constexpr int kMaxLevel = 245;
 
-int sumLevels(const cv::Vec3b& px) { return px[0] + px[1] + px[2]; }
+int sumLevels(const cv::Vec3b& px) {
+    return px[0] + px[1] + px[2];
+}
 
 bool usable(const cv::Vec3b& px) {
     for (int c = 0; c < 3; ++c) {
@@ -143,7 +145,8 @@ TEST(SimPolarization, DefaultSequenceHasWaterDarkerOnTheNinetyDegreeSide) {
     for (int v = 0; v < f.labels.rows; ++v) {
         for (int u = 0; u < f.labels.cols; ++u) {
             if (f.labels.at<uint8_t>(v, u) != toByte(ClassId::kWater)) continue;
-            const int ur = static_cast<int>(std::lround(u - static_cast<double>(f.disparityPx.at<float>(v, u))));
+            const int ur = static_cast<int>(
+                std::lround(u - static_cast<double>(f.disparityPx.at<float>(v, u))));
             if (ur < 0) continue;
             leftLevels += sumLevels(f.left.at<cv::Vec3b>(v, u));
             rightLevels += sumLevels(f.right.at<cv::Vec3b>(v, ur));

@@ -36,22 +36,6 @@ cyclone::ListenerPtr makeListener(WriterEvents& events) {
 
 }  // namespace
 
-const char* toString(SourceState state) {
-    switch (state) {
-        case SourceState::kStarting:
-            return "starting";
-        case SourceState::kRunning:
-            return "running";
-        case SourceState::kLost:
-            return "lost";
-        case SourceState::kRecovering:
-            return "recovering";
-        case SourceState::kEnded:
-            return "ended";
-    }
-    return "unknown";
-}
-
 struct Publisher::Impl {
     // Counters first: the participant (declared after) is deleted first,
     // which waits for listener callbacks that still point here.

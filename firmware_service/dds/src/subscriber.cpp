@@ -26,6 +26,7 @@ struct ReaderEvents {
     std::atomic<uint64_t> livelinessGained{0};
     std::atomic<int32_t> alive{0};
     std::atomic<int32_t> matched{0};
+    std::atomic<uint64_t> incompatibleQos{0};
 };
 
 void onDeadlineMissed(dds_entity_t /*reader*/, const dds_requested_deadline_missed_status_t status,
@@ -50,11 +51,17 @@ void onSubscriptionMatched(dds_entity_t /*reader*/, const dds_subscription_match
     static_cast<ReaderEvents*>(arg)->matched.store(static_cast<int32_t>(status.current_count));
 }
 
+void onIncompatibleQos(dds_entity_t /*reader*/,
+                       const dds_requested_incompatible_qos_status_t /*status*/, void* arg) {
+    static_cast<ReaderEvents*>(arg)->incompatibleQos.fetch_add(1);
+}
+
 cyclone::ListenerPtr makeListener(ReaderEvents& events) {
     cyclone::ListenerPtr listener(dds_create_listener(&events));
     dds_lset_requested_deadline_missed(listener.get(), onDeadlineMissed);
     dds_lset_liveliness_changed(listener.get(), onLivelinessChanged);
     dds_lset_subscription_matched(listener.get(), onSubscriptionMatched);
+    dds_lset_requested_incompatible_qos(listener.get(), onIncompatibleQos);
     return listener;
 }
 
@@ -234,6 +241,8 @@ SubscriberEvents Subscriber::events() const {
     out.aliveMapWriters = s.mapEvents.alive.load();
     out.matchedMapWriters = s.mapEvents.matched.load();
     out.matchedHealthWriters = s.healthEvents.matched.load();
+    out.incompatibleQos =
+        s.mapEvents.incompatibleQos.load() + s.healthEvents.incompatibleQos.load();
     return out;
 }
 

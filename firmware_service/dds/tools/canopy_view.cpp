@@ -3,7 +3,7 @@
 // once per second and a one-line summary at the end, and optionally saves
 // what it received (map PNGs, received.csv, health.json).
 //
-// Usage: canopy-view [--domain N] [--prefix canopy] [--sensor-id N|any]
+// Usage: canopy-view [--domain N] [--prefix canopy] [--sensor-id N|any] [--fps F]
 //                    [--duration-s S] [--max-maps N] [--output DIR] [--quiet]
 // Exit: 0 at the end of the duration, at --max-maps or on SIGINT/SIGTERM;
 //       1 on a DDS or output error; 2 on bad arguments.
@@ -50,6 +50,7 @@ struct ViewOptions {
     uint32_t domainId = 0;
     std::string prefix = "canopy";
     std::optional<uint32_t> sensorId;
+    double fps = 15.0;  // the daemon's frame rate: our requested DEADLINE is 2 periods
     double durationS = std::numeric_limits<double>::infinity();
     uint64_t maxMaps = 0;  // 0: no limit
     std::string outputDir;
@@ -59,8 +60,10 @@ struct ViewOptions {
 void printUsage() {
     std::fprintf(
         stderr,
-        "usage: canopy-view [--domain N] [--prefix canopy] [--sensor-id N|any] [--duration-s S]\n"
-        "                   [--max-maps N] [--output DIR] [--quiet]\n"
+        "usage: canopy-view [--domain N] [--prefix canopy] [--sensor-id N|any] [--fps F]\n"
+        "                   [--duration-s S] [--max-maps N] [--output DIR] [--quiet]\n"
+        "--fps: the daemon's frame rate (default 15); the map DEADLINE we request is 2 periods,\n"
+        "       which must not be shorter than the daemon's.\n"
         "Set CYCLONEDDS_URI (e.g. file://.../deploy/cyclonedds-loopback.xml) to pick the "
         "network.\n");
 }
@@ -74,6 +77,12 @@ bool parseUnsigned(const char* text, uint64_t& out) {
     }
     out = value;
     return true;
+}
+
+bool parsePositive(const char* text, double& out) {
+    char* end = nullptr;
+    out = std::strtod(text, &end);
+    return end != text && *end == '\0' && out > 0.0;
 }
 
 // Applies one "--flag value" pair; false if the flag or value is bad.
@@ -90,9 +99,9 @@ bool applyOption(const std::string& flag, const char* value, ViewOptions& option
                number <= std::numeric_limits<uint32_t>::max()) {
         options.sensorId = static_cast<uint32_t>(number);
     } else if (flag == "--duration-s") {
-        char* end = nullptr;
-        options.durationS = std::strtod(value, &end);
-        return end != value && *end == '\0' && options.durationS > 0.0;
+        return parsePositive(value, options.durationS);
+    } else if (flag == "--fps") {
+        return parsePositive(value, options.fps);
     } else if (flag == "--max-maps" && parseUnsigned(value, number)) {
         options.maxMaps = number;
     } else if (flag == "--output" && value[0] != '\0') {
@@ -244,6 +253,7 @@ class Viewer {
     void onMap(const ReceivedMap& map);
     void report(int64_t nowNs);
     void printSummary() const;
+    void warnOnIncompatibleQos();
     bool finished(int64_t nowNs) const;
 
     const ViewOptions& options_;
@@ -263,7 +273,20 @@ class Viewer {
     LatencyWindow window_;
     int64_t startNs_ = 0;
     int64_t lastReportNs_ = 0;
+    uint64_t incompatibleQosSeen_ = 0;
 };
+
+// A writer whose QoS does not match ours is silently ignored by DDS: say so.
+void Viewer::warnOnIncompatibleQos() {
+    const uint64_t count = sub_.events().incompatibleQos;
+    if (count > incompatibleQosSeen_) {
+        std::fprintf(stderr,
+                     "canopy-view: warning: a writer on these topics has incompatible QoS and is "
+                     "ignored (its frame period is longer than --fps %.1f allows?)\n",
+                     options_.fps);
+        incompatibleQosSeen_ = count;
+    }
+}
 
 void Viewer::onMap(const ReceivedMap& map) {
     const auto [it, first] = lastSequence_.try_emplace(map.header.sensorId, map.header.sequence);
@@ -366,6 +389,7 @@ int Viewer::run() {
             printSummary();
             return kExitDdsError;
         }
+        warnOnIncompatibleQos();
         if (monotonicNs() - lastReportNs_ >= kReportPeriodNs) {
             report(monotonicNs());
         }
@@ -400,6 +424,7 @@ int main(int argc, char** argv) {
     config.domainId = options->domainId;
     config.topicPrefix = options->prefix;
     config.sensorId = options->sensorId;
+    config.framePeriodS = 1.0 / options->fps;
     auto sub = Subscriber::create(config);
     if (!sub) {
         std::fprintf(stderr, "canopy-view: %s\n", sub.error().message.c_str());

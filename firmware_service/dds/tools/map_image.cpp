@@ -25,7 +25,7 @@ constexpr int kVehicleLengthPx = 16;
 
 // Image pixel of a vehicle-frame point: rows grow towards -x, columns towards -y.
 cv::Point toPixel(const algo::TerrainGrid& grid, double xM, double yM) {
-    const double cellM = grid.cellM;
+    const auto cellM = static_cast<double>(grid.cellM);
     const double row = (xM - static_cast<double>(grid.originXM)) / cellM;
     const double col = (yM - static_cast<double>(grid.originYM)) / cellM;
     return {static_cast<int>(std::lround((grid.widthCells - col) * kMapImagePxPerCell)),
@@ -49,9 +49,9 @@ cv::Mat drawCells(const algo::TerrainGrid& grid) {
 }
 
 void drawGridLines(const algo::TerrainGrid& grid, cv::Mat& image) {
-    const double cellM = grid.cellM;
-    const double xMinM = grid.originXM;
-    const double yMinM = grid.originYM;
+    const auto cellM = static_cast<double>(grid.cellM);
+    const auto xMinM = static_cast<double>(grid.originXM);
+    const auto yMinM = static_cast<double>(grid.originYM);
     const double xMaxM = xMinM + grid.heightCells * cellM;
     const double yMaxM = yMinM + grid.widthCells * cellM;
     for (double x = std::ceil(xMinM / kGridLineSpacingM) * kGridLineSpacingM; x <= xMaxM;

@@ -30,17 +30,21 @@ inline uint32_t hash2(uint32_t seed, int32_t ix, int32_t iy) {
 inline constexpr double kHashToUnit = 1.0 / 4294967296.0;
 
 // Uniform in [0, 1) from a hash.
-inline double unitFromHash(uint32_t h) { return static_cast<double>(h) * kHashToUnit; }
+inline double unitFromHash(uint32_t h) {
+    return static_cast<double>(h) * kHashToUnit;
+}
 
 // Lattice value in [0, 1): one multiply-xor mix plus one avalanche (hot path).
 inline double latticeValue(uint32_t seed, int32_t ix, int32_t iy) {
     constexpr uint32_t kPrimeX = 0x8da6b343U;
     constexpr uint32_t kPrimeY = 0xd8163841U;
-    return unitFromHash(
-        hash32((static_cast<uint32_t>(ix) * kPrimeX) ^ (static_cast<uint32_t>(iy) * kPrimeY) ^ seed));
+    return unitFromHash(hash32((static_cast<uint32_t>(ix) * kPrimeX) ^
+                               (static_cast<uint32_t>(iy) * kPrimeY) ^ seed));
 }
 
-inline double smoothStep01(double t) { return t * t * (3.0 - 2.0 * t); }
+inline double smoothStep01(double t) {
+    return t * t * (3.0 - 2.0 * t);
+}
 
 inline double smoothStep(double edge0, double edge1, double x) {
     const double t = std::fmin(1.0, std::fmax(0.0, (x - edge0) / (edge1 - edge0)));

@@ -94,9 +94,8 @@ ScenePreset backlitPreset() {
 }  // namespace
 
 const std::vector<std::string>& presetNames() {
-    static const std::vector<std::string> kNames = {"simple",         "moderate",
-                                                    "complex",        "standing-water",
-                                                    "running-water",  "backlit"};
+    static const std::vector<std::string> kNames = {"simple",         "moderate",      "complex",
+                                                    "standing-water", "running-water", "backlit"};
     return kNames;
 }
 
@@ -122,10 +121,14 @@ Result<GroundKind> parseGroundKind(std::string_view name) {
 
 const char* toString(GroundKind kind) {
     switch (kind) {
-        case GroundKind::kFlat: return "flat";
-        case GroundKind::kSloped: return "sloped";
-        case GroundKind::kDownhill: return "downhill";
-        case GroundKind::kBumpy: return "bumpy";
+        case GroundKind::kFlat:
+            return "flat";
+        case GroundKind::kSloped:
+            return "sloped";
+        case GroundKind::kDownhill:
+            return "downhill";
+        case GroundKind::kBumpy:
+            return "bumpy";
     }
     return "flat";
 }

@@ -23,21 +23,21 @@ namespace canopy::sim {
 namespace {
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
-constexpr double kNearM = 0.05;           // closest visible surface along a ray
-constexpr double kMaxRangeM = 80.0;       // objects/ground are traced up to here
-constexpr double kCanopyRangeM = 400.0;   // the canopy layer is seen up to here
-constexpr double kLabelRangeM = 40.0;     // depth beyond which labels are 255 (ignore)
-constexpr double kFogDistanceM = 70.0;    // e-folding distance of the haze
-constexpr double kGatherBehindM = 6.0;    // objects gathered behind the rig...
-constexpr double kGatherAheadM = 75.0;    // ...and ahead of it
-constexpr double kGatherSideM = 50.0;     // ...and to each side
-constexpr int kTileWidthPx = 8;   // trunks are tall and thin: narrow tiles
+constexpr double kNearM = 0.05;          // closest visible surface along a ray
+constexpr double kMaxRangeM = 80.0;      // objects/ground are traced up to here
+constexpr double kCanopyRangeM = 400.0;  // the canopy layer is seen up to here
+constexpr double kLabelRangeM = 40.0;    // depth beyond which labels are 255 (ignore)
+constexpr double kFogDistanceM = 70.0;   // e-folding distance of the haze
+constexpr double kGatherBehindM = 6.0;   // objects gathered behind the rig...
+constexpr double kGatherAheadM = 75.0;   // ...and ahead of it
+constexpr double kGatherSideM = 50.0;    // ...and to each side
+constexpr int kTileWidthPx = 8;          // trunks are tall and thin: narrow tiles
 constexpr int kTileHeightPx = 16;
 constexpr int kMirrorMarginRunningPx = 96;  // ripples bend reflection rays off their tile
-constexpr int kLutSize = 4096;               // 12-bit ADC before the gamma LUT
-constexpr double kReadNoise = 0.003;         // linear units (1 = full scale)
-constexpr double kShotNoise = 0.0006;        // variance per unit signal
-constexpr double kSunDiskCos = 0.99995;      // ~0.57 deg radius
+constexpr int kLutSize = 4096;              // 12-bit ADC before the gamma LUT
+constexpr double kReadNoise = 0.003;        // linear units (1 = full scale)
+constexpr double kShotNoise = 0.0006;       // variance per unit signal
+constexpr double kSunDiskCos = 0.99995;     // ~0.57 deg radius
 constexpr double kSunDiskRadiance = 60.0;
 
 // Random-but-fixed sequence parameters, all from the seed.
@@ -73,8 +73,12 @@ struct CameraFrame {
     Vec3 z;  // optical axis
 };
 
-Vec3 mirrorZ(Vec3 v, double level) { return {v.x, v.y, 2.0 * level - v.z}; }
-Vec3 flipZ(Vec3 v) { return {v.x, v.y, -v.z}; }
+Vec3 mirrorZ(Vec3 v, double level) {
+    return {v.x, v.y, 2.0 * level - v.z};
+}
+Vec3 flipZ(Vec3 v) {
+    return {v.x, v.y, -v.z};
+}
 
 enum class SurfaceKind : uint8_t { kNone, kGround, kWater, kPrimitive };
 
@@ -125,8 +129,8 @@ struct Renderer::Impl {
                          int v) const;
     Vec3 shadePrimitive(const Primitive& prim, Vec3 p, double footprintM) const;
     Vec3 shadeGround(Vec3 p, double footprintM) const;
-    Vec3 shadeWater(Vec3 eye, const TileGrid& mirror, Vec3 p, Vec3 dir, bool running, int u,
-                    int v, double polarizerRad, double tSec) const;
+    Vec3 shadeWater(Vec3 eye, const TileGrid& mirror, Vec3 p, Vec3 dir, bool running, int u, int v,
+                    double polarizerRad, double tSec) const;
     Vec3 skyRadiance(Vec3 dir) const;
     Vec3 canopyOrSky(Vec3 origin, Vec3 dir, double& depthAlongRay) const;
     Vec3 fog(Vec3 radiance, double t) const;
@@ -149,14 +153,14 @@ double Renderer::Impl::smoothJitter(uint32_t tag, int frame, double f1Hz, double
 CameraFrame Renderer::Impl::leftCamera(int frame) const {
     const bool jitter = config.physics.poseJitter;
     const double x = config.speedMps * timeS(frame);
-    const double pitchJ = jitter ? scene.jitterPitchDeg * smoothJitter(kTagJitter, frame, 0.7, 1.9)
-                                 : 0.0;
-    const double rollJ = jitter ? scene.jitterRollDeg * smoothJitter(kTagJitter + 10, frame, 0.5, 1.3)
-                                : 0.0;
-    const double dh = jitter ? scene.jitterHeightM * smoothJitter(kTagJitter + 20, frame, 0.9, 2.3)
-                             : 0.0;
-    const double pitch = config.mountPitchDeg * kDegToRad +
-                         std::atan(world.baseSlopeAlong(x)) + pitchJ * kDegToRad;
+    const double pitchJ =
+        jitter ? scene.jitterPitchDeg * smoothJitter(kTagJitter, frame, 0.7, 1.9) : 0.0;
+    const double rollJ =
+        jitter ? scene.jitterRollDeg * smoothJitter(kTagJitter + 10, frame, 0.5, 1.3) : 0.0;
+    const double dh =
+        jitter ? scene.jitterHeightM * smoothJitter(kTagJitter + 20, frame, 0.9, 2.3) : 0.0;
+    const double pitch =
+        config.mountPitchDeg * kDegToRad + std::atan(world.baseSlopeAlong(x)) + pitchJ * kDegToRad;
     const double roll = rollJ * kDegToRad;
     const double cp = std::cos(pitch);
     const double sp = std::sin(pitch);
@@ -176,8 +180,8 @@ double Renderer::Impl::autoGain(int frame) const {
     constexpr double kDriftAmplitude = 0.03;
     constexpr double kDriftPeriodS = 7.0;
     const double ph = 2.0 * std::numbers::pi * unitFromHash(hash2(seed, kTagAutoGain, 0));
-    return 1.0 + kDriftAmplitude *
-                     std::sin(2.0 * std::numbers::pi * timeS(frame) / kDriftPeriodS + ph);
+    return 1.0 +
+           kDriftAmplitude * std::sin(2.0 * std::numbers::pi * timeS(frame) / kDriftPeriodS + ph);
 }
 
 double Renderer::Impl::rightRatio(int frame) const {
@@ -187,10 +191,11 @@ double Renderer::Impl::rightRatio(int frame) const {
     constexpr double kMaxRatio = 1.1;
     constexpr double kWander = 0.01;
     constexpr double kWanderPeriodS = 11.0;
-    const double base = kMinRatio + (kMaxRatio - kMinRatio) * unitFromHash(hash2(seed, kTagGain, 0));
+    const double base =
+        kMinRatio + (kMaxRatio - kMinRatio) * unitFromHash(hash2(seed, kTagGain, 0));
     const double ph = 2.0 * std::numbers::pi * unitFromHash(hash2(seed, kTagGain, 1));
-    return base * (1.0 + kWander * std::sin(2.0 * std::numbers::pi * timeS(frame) /
-                                                kWanderPeriodS + ph));
+    return base *
+           (1.0 + kWander * std::sin(2.0 * std::numbers::pi * timeS(frame) / kWanderPeriodS + ph));
 }
 
 void Renderer::Impl::buildTiles(const CameraFrame& cam, int marginPx, TileGrid& grid) const {
@@ -274,8 +279,8 @@ Vec3 Renderer::Impl::glare(Vec3 dir) const {
     constexpr double kCoreWidth = 400.0;  // ~4 deg core
     constexpr double kHaloWidth = 20.0;   // ~18 deg halo
     constexpr double kHaloWeight = 0.08;
-    const double g = std::exp(-oneMinusCos * kCoreWidth) +
-                     kHaloWeight * std::exp(-oneMinusCos * kHaloWidth);
+    const double g =
+        std::exp(-oneMinusCos * kCoreWidth) + kHaloWeight * std::exp(-oneMinusCos * kHaloWidth);
     return Vec3{1.0, 0.95, 0.85} * (scene.glareStrength * scene.sunRadiance * g);
 }
 
@@ -332,9 +337,8 @@ Vec3 Renderer::Impl::traceReflection(const TileGrid& mirror, Vec3 mirrorOrigin, 
     return canopyOrSky(origin, dir, depth);
 }
 
-Vec3 Renderer::Impl::shadeWater(Vec3 eye, const TileGrid& mirror, Vec3 p, Vec3 dir,
-                                bool running, int u, int v, double polarizerRad,
-                                double tSec) const {
+Vec3 Renderer::Impl::shadeWater(Vec3 eye, const TileGrid& mirror, Vec3 p, Vec3 dir, bool running,
+                                int u, int v, double polarizerRad, double tSec) const {
     const Vec3 n = running ? world.runningWaterNormal(p, tSec) : Vec3{0.0, 0.0, 1.0};
     const Reflectance r = fresnelReflectance(-dot(dir, n), kWaterRefractiveIndex);
     constexpr double kMinReflectedRise = 0.02;  // ripples must not reflect into the water
@@ -354,8 +358,8 @@ Vec3 Renderer::Impl::shadeWater(Vec3 eye, const TileGrid& mirror, Vec3 p, Vec3 d
 }
 
 Sample Renderer::Impl::tracePrimary(const CameraFrame& cam, const TileGrid& grid,
-                                    const TileGrid& mirror, Vec3 dir, double cosAxis, int u,
-                                    int v, double polarizerRad, double tSec) const {
+                                    const TileGrid& mirror, Vec3 dir, double cosAxis, int u, int v,
+                                    double polarizerRad, double tSec) const {
     const Vec3 o = cam.origin;
     double tBest = kMaxRangeM;
     SurfaceKind kind = SurfaceKind::kNone;
@@ -393,7 +397,7 @@ Sample Renderer::Impl::tracePrimary(const CameraFrame& cam, const TileGrid& grid
         case SurfaceKind::kPrimitive:
             s.radiance = shadePrimitive(*hitPrim, p, footprintM);
             s.label = toByte(hitPrim->kind == Primitive::Kind::kTrunk ? ClassId::kTrunk
-                                                                       : ClassId::kObstacle);
+                                                                      : ClassId::kObstacle);
             break;
         case SurfaceKind::kWater:
             s.radiance = shadeWater(cam.origin, mirror, p, dir, running, u, v, polarizerRad, tSec);
@@ -432,16 +436,16 @@ void Renderer::Impl::renderRows(int side, const CameraFrame& cam, int frame, int
             const Vec3 raw = rowDir + cam.x * ((u - cxPx) / focalPx);
             const double inv = 1.0 / length(raw);
             const Vec3 dir = raw * inv;
-            Sample s = tracePrimary(cam, tiles[side], mirrorTiles[side], dir, inv, u, v,
-                                    polarizer, tSec);
+            Sample s =
+                tracePrimary(cam, tiles[side], mirrorTiles[side], dir, inv, u, v, polarizer, tSec);
             s.radiance = s.radiance + glare(dir);
             const uint32_t h = hash32(noiseSeed + static_cast<uint32_t>(v * w + u));
             const double rgb[3] = {s.radiance.z, s.radiance.y, s.radiance.x};  // BGR
             for (int c = 0; c < 3; ++c) {
                 double value = rgb[c] * gain;
                 if (config.physics.sensorNoise) {
-                    const double sigma = std::sqrt(kReadNoise * kReadNoise +
-                                                   kShotNoise * std::max(0.0, value));
+                    const double sigma =
+                        std::sqrt(kReadNoise * kReadNoise + kShotNoise * std::max(0.0, value));
                     value += sigma * gaussianFromHash(hash32(h + static_cast<uint32_t>(c)));
                 }
                 const double clamped = std::clamp(value, 0.0, 1.0);
@@ -490,8 +494,7 @@ void Renderer::render(int frameIndex, RenderedFrame& out) {
     im.world.gatherPrimitives(at.x - kGatherBehindM, at.x + kGatherAheadM, at.y - kGatherSideM,
                               at.y + kGatherSideM, im.prims);
     const double level = im.world.waterLevel();
-    const int mirrorMargin =
-        im.scene.water == WaterKind::kRunning ? kMirrorMarginRunningPx : 0;
+    const int mirrorMargin = im.scene.water == WaterKind::kRunning ? kMirrorMarginRunningPx : 0;
     for (int side = 0; side < 2; ++side) {
         im.buildTiles(cams[side], 0, im.tiles[side]);
         if (im.world.hasWater()) {
@@ -504,7 +507,8 @@ void Renderer::render(int frameIndex, RenderedFrame& out) {
     }
     const int threads = im.config.threads;
     auto work = [&](int k) {
-        for (int side = 0; side < 2; ++side) im.renderRows(side, cams[side], frameIndex, k, threads, out);
+        for (int side = 0; side < 2; ++side)
+            im.renderRows(side, cams[side], frameIndex, k, threads, out);
     };
     if (threads == 1) {
         work(0);
@@ -548,8 +552,14 @@ CameraPose Renderer::cameraPose(int frameIndex) const {
     return pose;
 }
 
-double Renderer::rightGain(int frameIndex) const { return impl_->rightRatio(frameIndex); }
-const SimConfig& Renderer::config() const { return impl_->config; }
-const ScenePreset& Renderer::scene() const { return impl_->scene; }
+double Renderer::rightGain(int frameIndex) const {
+    return impl_->rightRatio(frameIndex);
+}
+const SimConfig& Renderer::config() const {
+    return impl_->config;
+}
+const ScenePreset& Renderer::scene() const {
+    return impl_->scene;
+}
 
 }  // namespace canopy::sim

@@ -35,7 +35,8 @@ Status writeRawInfo(const fs::path& sequenceDir, const drivers::SequenceInfo& in
         out << "format" << kRawFormat;
         out << "width" << info.imageWidthPx << "height" << info.imageHeightPx;
         out << "bytes_per_frame"
-            << static_cast<int>(drivers::rawStereoFrameBytes(info.imageWidthPx, info.imageHeightPx));
+            << static_cast<int>(
+                   drivers::rawStereoFrameBytes(info.imageWidthPx, info.imageHeightPx));
         out << "bayer_pattern" << drivers::toString(raw.pattern);
         out << "image_order" << drivers::toString(raw.order);
         out << "frame_info" << (raw.frameInfo ? 1 : 0);
@@ -50,8 +51,9 @@ Status writeRawInfo(const fs::path& sequenceDir, const drivers::SequenceInfo& in
 
 // Mosaics and interleaves one rendered pair into a raw frame file.
 class RawWriter {
-public:
-    RawWriter(const fs::path& dir, const RawOutputOptions& options) : dir_(dir), options_(options) {}
+  public:
+    RawWriter(const fs::path& dir, const RawOutputOptions& options)
+        : dir_(dir), options_(options) {}
 
     Status write(const RenderedFrame& frame) {
         drivers::mosaic(frame.left, options_.pattern, leftBayer_);
@@ -71,7 +73,7 @@ public:
         return {};
     }
 
-private:
+  private:
     fs::path dir_;
     RawOutputOptions options_;
     cv::Mat leftBayer_, rightBayer_, raw_;

@@ -32,14 +32,27 @@ constexpr double kNormalStepM = 0.02;        // finite-difference step for norma
 
 // Distinct seeds per use, so features do not correlate.
 enum SeedTag : uint32_t {
-    kTagBumps = 1, kTagCanopy, kTagSoil, kTagLitter, kTagGrain, kTagLeaf, kTagPond, kTagStream,
-    kTagLane, kTagCellTrunk, kTagCellRock, kTagCellBush, kTagCrest, kTagShore, kTagBark,
+    kTagBumps = 1,
+    kTagCanopy,
+    kTagSoil,
+    kTagLitter,
+    kTagGrain,
+    kTagLeaf,
+    kTagPond,
+    kTagStream,
+    kTagLane,
+    kTagCellTrunk,
+    kTagCellRock,
+    kTagCellBush,
+    kTagCrest,
+    kTagShore,
+    kTagBark,
     kTagRipple,
 };
 
 // Deterministic uniform stream from a base hash.
 class HashStream {
-public:
+  public:
     explicit HashStream(uint32_t state) : state_(state) {}
     double next() {
         state_ = hash32(state_ + 0x9e3779b9U);
@@ -51,7 +64,7 @@ public:
         return hash32(state_);
     }
 
-private:
+  private:
     uint32_t state_;
 };
 
@@ -67,7 +80,9 @@ int poisson(double lambda, HashStream& rng) {
     return k;
 }
 
-Vec3 mixColor(Vec3 a, Vec3 b, double w) { return lerp(a, b, std::clamp(w, 0.0, 1.0)); }
+Vec3 mixColor(Vec3 a, Vec3 b, double w) {
+    return lerp(a, b, std::clamp(w, 0.0, 1.0));
+}
 
 // Number of fbm octaves whose wavelength is above two pixel footprints.
 int lodOctaves(double baseWavelengthM, double footprintM, int maxOctaves) {
@@ -189,7 +204,8 @@ Vec3 primitiveNormal(const Primitive& prim, Vec3 point) {
 World::World(const ScenePreset& preset, uint32_t seed) : preset_(preset), seed_(hash32(seed)) {
     switch (preset_.ground) {
         case GroundKind::kFlat:
-        case GroundKind::kBumpy: break;
+        case GroundKind::kBumpy:
+            break;
         case GroundKind::kSloped:
             slopeBefore_ = slopeAfter_ = preset_.slopeAlong;
             lateral_ = preset_.slopeLateral;
@@ -254,7 +270,9 @@ double World::baseHeight(double x, double y) const {
     return lateral_ * y + slope * (x - crestX_);
 }
 
-double World::baseSlopeAlong(double x) const { return x < crestX_ ? slopeBefore_ : slopeAfter_; }
+double World::baseSlopeAlong(double x) const {
+    return x < crestX_ ? slopeBefore_ : slopeAfter_;
+}
 
 double World::depression(double x, double y) const {
     constexpr double kShoreNoise = 0.3;
@@ -268,8 +286,8 @@ double World::depression(double x, double y) const {
             const double nx = (x - p.cx) / p.rx;
             const double ny = (y - p.cy) / p.ry;
             if (std::fabs(nx) > kBound || std::fabs(ny) > kBound) continue;
-            const double wobble = 1.0 + kShoreNoise * (valueNoise(p.seed, x * kShoreScale,
-                                                                  y * kShoreScale) - 0.5);
+            const double wobble =
+                1.0 + kShoreNoise * (valueNoise(p.seed, x * kShoreScale, y * kShoreScale) - 0.5);
             const double rho = std::sqrt(nx * nx + ny * ny) * wobble;
             depth += p.depthM * (1.0 - smoothStep(0.55, 1.0, rho));
         }
@@ -279,12 +297,13 @@ double World::depression(double x, double y) const {
         for (int k = std::max(0, k0 - 1); k <= std::min(kMaxSlots - 1, k0 + 1); ++k) {
             const Stream& s = streams_[static_cast<size_t>(k)];
             if (std::fabs(x - s.x0) > s.meanderAmpM + kBound * s.halfWidthM) continue;
-            const double xc = s.x0 + s.meanderAmpM * std::sin(y / s.meanderPeriodM * 2.0 *
-                                                                  std::numbers::pi + s.phase);
+            const double xc =
+                s.x0 +
+                s.meanderAmpM * std::sin(y / s.meanderPeriodM * 2.0 * std::numbers::pi + s.phase);
             const double dist = std::fabs(x - xc) / s.halfWidthM;
             if (dist > kBound) continue;
-            const double wobble = 1.0 + kShoreNoise * (valueNoise(s.seed, x * kShoreScale,
-                                                                  y * kShoreScale) - 0.5);
+            const double wobble =
+                1.0 + kShoreNoise * (valueNoise(s.seed, x * kShoreScale, y * kShoreScale) - 0.5);
             depth += s.depthM * (1.0 - smoothStep(0.6, 1.0, dist * wobble));
         }
     }
@@ -295,8 +314,8 @@ double World::relief(double x, double y) const {
     double r = 0.0;
     if (preset_.bumpAmplitudeM > 0.0) {
         const double inv = 1.0 / preset_.bumpWavelengthM;
-        r = preset_.bumpAmplitudeM * (2.0 * fbm(hashCombine(seed_, kTagBumps), x * inv, y * inv, 2)
-                                      - 1.0);
+        r = preset_.bumpAmplitudeM *
+            (2.0 * fbm(hashCombine(seed_, kTagBumps), x * inv, y * inv, 2) - 1.0);
     }
     if (hasWater()) r -= depression(x, y);
     return r;
@@ -393,8 +412,9 @@ bool World::inWaterArea(double x, double y, double marginM) const {
     }
     for (const auto& s : streams_) {
         if (std::fabs(x - s.x0) > s.halfWidthM + s.meanderAmpM + marginM + 1.0) continue;
-        const double xc = s.x0 + s.meanderAmpM * std::sin(y / s.meanderPeriodM * 2.0 *
-                                                              std::numbers::pi + s.phase);
+        const double xc =
+            s.x0 +
+            s.meanderAmpM * std::sin(y / s.meanderPeriodM * 2.0 * std::numbers::pi + s.phase);
         if (std::fabs(x - xc) < s.halfWidthM + marginM) return true;
     }
     return false;
@@ -433,7 +453,8 @@ Vec3 World::runningWaterNormal(Vec3 p, double timeS) const {
         gy += c * std::cos(kAngleRad[i]);
     }
     const double turbulence = 0.04 * (valueNoise(hashCombine(seed_, kTagRipple), p.x * 4.0,
-                                                 (p.y - flow * kFlowMps * timeS) * 4.0) - 0.5);
+                                                 (p.y - flow * kFlowMps * timeS) * 4.0) -
+                                      0.5);
     return normalize(Vec3{-gx - turbulence, -gy + turbulence, 1.0});
 }
 
@@ -481,8 +502,8 @@ void World::addLaneTrunk(int slot, double xMin, double xMax, double yMin, double
     for (int i = 0; i < kMaxPushes && inWaterArea(x, y, r + 0.2); ++i) y += side * kPushStepM;
     if (inWaterArea(x, y, r + 0.2)) return;
     if (x < xMin || x >= xMax || y < yMin || y >= yMax) return;
-    out.push_back(makeTrunk({x, y, groundHeight(x, y)}, r,
-                            preset_.canopyHeightM + 1.0, tilt, az, texSeed));
+    out.push_back(
+        makeTrunk({x, y, groundHeight(x, y)}, r, preset_.canopyHeightM + 1.0, tilt, az, texSeed));
 }
 
 void World::addCellObjects(int ix, int iy, std::vector<Primitive>& out) const {
@@ -502,8 +523,8 @@ void World::addCellObjects(int ix, int iy, std::vector<Primitive>& out) const {
             const uint32_t texSeed = rng.nextHash();
             if (std::fabs(y) < r + kCorridorHalfWidthM || nearStart(x, y)) continue;
             if (inWaterArea(x, y, r + 0.2)) continue;
-            out.push_back(makeTrunk({x, y, groundHeight(x, y)}, r,
-                                    preset_.canopyHeightM + 1.0, tilt, az, texSeed));
+            out.push_back(makeTrunk({x, y, groundHeight(x, y)}, r, preset_.canopyHeightM + 1.0,
+                                    tilt, az, texSeed));
         }
     }
     for (const bool bush : {false, true}) {
@@ -513,16 +534,15 @@ void World::addCellObjects(int ix, int iy, std::vector<Primitive>& out) const {
         for (int i = 0; i < n; ++i) {
             const double x = x0 + rng.range(0.0, kCellM);
             const double y = y0 + rng.range(0.0, kCellM);
-            const Vec3 radii = bush ? Vec3{rng.range(0.3, 0.8), rng.range(0.3, 0.8),
-                                           rng.range(0.3, 0.7)}
-                                    : Vec3{rng.range(0.15, 0.5), rng.range(0.15, 0.5),
-                                           rng.range(0.1, 0.35)};
+            const Vec3 radii =
+                bush ? Vec3{rng.range(0.3, 0.8), rng.range(0.3, 0.8), rng.range(0.3, 0.7)}
+                     : Vec3{rng.range(0.15, 0.5), rng.range(0.15, 0.5), rng.range(0.1, 0.35)};
             const uint32_t texSeed = rng.nextHash();
             if (nearStart(x, y) || inWaterArea(x, y, std::max(radii.x, radii.y))) continue;
             const double sink = bush ? 0.45 : 0.35;  // fraction of the height below ground
             const Vec3 c{x, y, groundHeight(x, y) + radii.z * (1.0 - 2.0 * sink)};
-            out.push_back(makeBlob(bush ? Primitive::Kind::kBush : Primitive::Kind::kRock, c,
-                                   radii, texSeed));
+            out.push_back(makeBlob(bush ? Primitive::Kind::kBush : Primitive::Kind::kRock, c, radii,
+                                   texSeed));
         }
     }
 }
@@ -531,14 +551,16 @@ void World::gatherPrimitives(double xMin, double xMax, double yMin, double yMax,
                              std::vector<Primitive>& out) const {
     out.clear();
     for (const auto& placed : preset_.placedTrunks) {
-        if (placed.xM < xMin || placed.xM >= xMax || placed.yM < yMin || placed.yM >= yMax) continue;
+        if (placed.xM < xMin || placed.xM >= xMax || placed.yM < yMin || placed.yM >= yMax)
+            continue;
         out.push_back(makeTrunk({placed.xM, placed.yM, groundHeight(placed.xM, placed.yM)},
                                 placed.radiusM, preset_.canopyHeightM + 1.0, placed.tiltDeg,
                                 placed.tiltAzimuthDeg, hash2(seed_, kTagBark, -1)));
     }
     if (!preset_.randomObjects) return;
     if (preset_.laneTrunks) {
-        const int kLo = std::max(0, static_cast<int>(std::floor((xMin - kLaneStartM) / kLaneSpacingM)));
+        const int kLo =
+            std::max(0, static_cast<int>(std::floor((xMin - kLaneStartM) / kLaneSpacingM)));
         const int kHi = std::min(kMaxSlots - 1,
                                  static_cast<int>(std::ceil((xMax - kLaneStartM) / kLaneSpacingM)));
         for (int k = kLo; k <= kHi; ++k) addLaneTrunk(k, xMin, xMax, yMin, yMax, out);
@@ -581,8 +603,8 @@ Vec3 World::groundAlbedo(double x, double y, double footprintM) const {
     // limited by the pixel footprint so distant ground does not alias.
     constexpr double kGrainWavelengthM = 0.16;
     const int octaves = lodOctaves(kGrainWavelengthM, footprintM, 5);
-    const double grain = fbm(hashCombine(seed_, kTagGrain), x / kGrainWavelengthM,
-                             y / kGrainWavelengthM, octaves);
+    const double grain =
+        fbm(hashCombine(seed_, kTagGrain), x / kGrainWavelengthM, y / kGrainWavelengthM, octaves);
     return base * (0.35 + 1.3 * grain);
 }
 
@@ -597,10 +619,10 @@ Vec3 World::primitiveAlbedo(const Primitive& prim, Vec3 p, double footprintM) co
         // Vertical bark furrows: stretched noise, plus fine grain.
         const double furrows = fbm(hashCombine(prim.seed, kTagBark), arc * 9.0, along * 1.2, 2);
         const int octaves = lodOctaves(0.1, footprintM, 3);
-        const double grain = fbm(hashCombine(prim.seed, kTagGrain), arc * 10.0, along * 10.0,
-                                 octaves);
-        const double lichen = smoothStep(0.62, 0.7, fbm(hashCombine(prim.seed, kTagLeaf),
-                                                        arc * 2.0, along * 1.0, 2));
+        const double grain =
+            fbm(hashCombine(prim.seed, kTagGrain), arc * 10.0, along * 10.0, octaves);
+        const double lichen =
+            smoothStep(0.62, 0.7, fbm(hashCombine(prim.seed, kTagLeaf), arc * 2.0, along * 1.0, 2));
         Vec3 c = bark * (0.45 + 0.7 * furrows) * (0.7 + 0.6 * grain);
         return mixColor(c, Vec3{0.3, 0.32, 0.24}, 0.5 * lichen);
     }

@@ -25,7 +25,7 @@ struct Primitive {
     double radiusM = 0.0;  // trunk radius
     double lengthM = 0.0;  // trunk length along the axis
     uint32_t seed = 0;
-    Vec3 boxMin;           // world bounding box
+    Vec3 boxMin;  // world bounding box
     Vec3 boxMax;
 };
 
@@ -46,7 +46,7 @@ struct Stream {
 };
 
 class World {
-public:
+  public:
     World(const ScenePreset& preset, uint32_t seed);
 
     const ScenePreset& preset() const { return preset_; }
@@ -91,7 +91,7 @@ public:
     Vec3 primitiveAlbedo(const Primitive& prim, Vec3 point, double footprintM) const;
     Vec3 canopyAlbedo(double x, double y) const;
 
-private:
+  private:
     void buildFeatures();
     double depression(double x, double y) const;
     void addLaneTrunk(int slot, double xMin, double xMax, double yMin, double yMax,
@@ -118,8 +118,8 @@ private:
 };
 
 // Helpers to build primitives (tests place trunks by hand).
-Primitive makeTrunk(Vec3 base, double radiusM, double lengthM, double tiltDeg,
-                    double azimuthDeg, uint32_t seed);
+Primitive makeTrunk(Vec3 base, double radiusM, double lengthM, double tiltDeg, double azimuthDeg,
+                    uint32_t seed);
 Primitive makeBlob(Primitive::Kind kind, Vec3 centre, Vec3 radii, uint32_t seed);
 
 }  // namespace canopy::sim

@@ -3,10 +3,10 @@
 // frames). Usage: canopy-sim --help.
 #include <chrono>
 #include <cmath>
-#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <string>
 #include <string_view>
 
@@ -24,7 +24,8 @@ constexpr const char* kUsage =
     "                  [--speed-mps V] [--mount-height-m H] [--mount-pitch-deg P]\n"
     "                  [--ground flat|sloped|downhill|bumpy]\n"
     "                  [--polarizer-left-deg A --polarizer-right-deg A]\n"
-    "                  [--raw] [--bayer RGGB|GBRG|GRBG|BGGR] [--image-order left-first|right-first]\n"
+    "                  [--raw] [--bayer RGGB|GBRG|GRBG|BGGR] [--image-order "
+    "left-first|right-first]\n"
     "                  [--frame-info] [--threads N] [--bench] [--list-presets] [--help]\n"
     "  --bench renders without writing and prints the frame rate (no --output needed).\n";
 
@@ -174,7 +175,8 @@ int run(const Options& o) {
     if (o.bench) {
         canopy::sim::RenderedFrame frame;
         for (int i = 0; i < o.frames; ++i) renderer->render(i, frame);
-    } else if (Status s = canopy::sim::writeSimSequence(renderer.value(), o.frames, o.output, o.raw);
+    } else if (Status s =
+                   canopy::sim::writeSimSequence(renderer.value(), o.frames, o.output, o.raw);
                !s) {
         std::fprintf(stderr, "canopy-sim: %s\n", s.error().message.c_str());
         return 1;
@@ -182,12 +184,12 @@ int run(const Options& o) {
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const double cpuSeconds = static_cast<double>(std::clock() - cpuStart) / CLOCKS_PER_SEC;
-    std::printf("canopy-sim: %d frames %dx%d preset %s seed %u: %.2f s wall (%.2f frames/s, "
-                "%d thread%s), %.2f s CPU (%.2f frames/CPU-s)%s\n",
-                o.frames, o.config.widthPx, o.config.heightPx, o.config.preset.c_str(),
-                o.config.seed, seconds, o.frames / seconds, o.config.threads,
-                o.config.threads == 1 ? "" : "s", cpuSeconds, o.frames / cpuSeconds,
-                o.bench ? " [bench: nothing written]" : "");
+    std::printf(
+        "canopy-sim: %d frames %dx%d preset %s seed %u: %.2f s wall (%.2f frames/s, "
+        "%d thread%s), %.2f s CPU (%.2f frames/CPU-s)%s\n",
+        o.frames, o.config.widthPx, o.config.heightPx, o.config.preset.c_str(), o.config.seed,
+        seconds, o.frames / seconds, o.config.threads, o.config.threads == 1 ? "" : "s", cpuSeconds,
+        o.frames / cpuSeconds, o.bench ? " [bench: nothing written]" : "");
     return 0;
 }
 

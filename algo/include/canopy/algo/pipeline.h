@@ -64,6 +64,13 @@ struct GroundParams {
     int minInlierDisparities = 8;         // the ground line must be supported at this many disparity bins
 };
 
+// Trunks: obstacle pixels whose U-disparity column (of obstacle pixels)
+// holds an upright structure at least minHeightM tall become trunk (2).
+struct TrunkParams {
+    bool enabled = true;
+    double minHeightM = 1.5;  // visible upright extent that makes a trunk, metres
+};
+
 struct GridParams {
     double xMinM = 0.0;    // forward, vehicle frame
     double xMaxM = 20.0;
@@ -79,6 +86,7 @@ struct PipelineConfig {
     bool referenceIsLeft = true;    // side with the 0 deg polarizer
     DisparityParams disparity;
     GroundParams ground;
+    TrunkParams trunk;
     GridParams grid;
     // Test-only: busy-waits this long inside the ground stage of every frame
     // to simulate a stalled stage (integration tests of the watchdog).

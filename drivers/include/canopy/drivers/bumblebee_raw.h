@@ -81,7 +81,7 @@ FrameStatus debayer(const cv::Mat& bayer8u, BayerPattern pattern, cv::Mat& bgr);
 inline constexpr size_t kFrameInfoBytes = 8;
 
 struct EmbeddedFrameInfo {
-    uint32_t cycleTime = 0;     // IEEE-1394 cycle-time layout
+    uint32_t cycleTime = 0;  // IEEE-1394 cycle-time layout
     uint32_t frameCounter = 0;
 };
 

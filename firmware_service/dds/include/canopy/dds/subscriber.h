@@ -31,6 +31,9 @@ struct SubscriberEvents {
     int32_t aliveMapWriters = 0;
     int32_t matchedMapWriters = 0;
     int32_t matchedHealthWriters = 0;
+    // Writers seen but not matched because their QoS is incompatible with
+    // ours (typically a longer DEADLINE: set framePeriodS >= the daemon's).
+    uint64_t incompatibleQos = 0;
 };
 
 // What waitForData() waits for.

@@ -38,7 +38,7 @@ struct CameraPose {
 };
 
 class Renderer {
-public:
+  public:
     // Validates the config and builds the world of `config.preset`.
     static Result<Renderer> create(const SimConfig& config);
     // Same with a caller-made scene (config.preset is ignored).
@@ -61,7 +61,7 @@ public:
     const SimConfig& config() const;
     const ScenePreset& scene() const;
 
-private:
+  private:
     struct Impl;
     explicit Renderer(std::unique_ptr<Impl> impl);
     std::unique_ptr<Impl> impl_;

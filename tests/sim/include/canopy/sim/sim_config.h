@@ -21,14 +21,14 @@ inline constexpr int kReferenceWidthPx = 640;
 
 // Physics switches, so tests can isolate one effect (all on by default).
 struct PhysicsKnobs {
-    bool sensorNoise = true;        // shot + read noise
-    bool gainMismatch = true;       // per-sequence right/left gain ratio + auto-gain drift
-    double fixedRightGain = 0.0;    // > 0: use this right/left gain ratio instead of the drawn one
-    bool poseJitter = true;         // rough-ground pitch/roll/height jitter
-    double waterBodyScale = 1.0;    // scales light from below the water surface (0 = mirror only)
-    bool haze = true;               // distance haze (unpolarized air light)
-    double exposureScale = 1.0;     // multiplies the preset exposure
-    double gamma = 2.2;             // sensor output gamma (encode: v^(1/gamma))
+    bool sensorNoise = true;      // shot + read noise
+    bool gainMismatch = true;     // per-sequence right/left gain ratio + auto-gain drift
+    double fixedRightGain = 0.0;  // > 0: use this right/left gain ratio instead of the drawn one
+    bool poseJitter = true;       // rough-ground pitch/roll/height jitter
+    double waterBodyScale = 1.0;  // scales light from below the water surface (0 = mirror only)
+    bool haze = true;             // distance haze (unpolarized air light)
+    double exposureScale = 1.0;   // multiplies the preset exposure
+    double gamma = 2.2;           // sensor output gamma (encode: v^(1/gamma))
 };
 
 struct SimConfig {
@@ -36,15 +36,15 @@ struct SimConfig {
     uint32_t seed = 1;
     int widthPx = kReferenceWidthPx;
     int heightPx = 480;
-    double focalPx = 0.0;            // <= 0: kReferenceFocalPx scaled with width
+    double focalPx = 0.0;  // <= 0: kReferenceFocalPx scaled with width
     double baselineM = 0.12;
     double mountHeightM = 1.3;
-    double mountPitchDeg = -15.0;    // negative looks down
+    double mountPitchDeg = -15.0;  // negative looks down
     double fps = 15.0;
-    double speedMps = 1.0;           // forward speed along world +x
-    double polarizerLeftDeg = 0.0;   // transmission axis, degrees from horizontal
+    double speedMps = 1.0;          // forward speed along world +x
+    double polarizerLeftDeg = 0.0;  // transmission axis, degrees from horizontal
     double polarizerRightDeg = 90.0;
-    int threads = 1;                 // rows are split over this many threads
+    int threads = 1;  // rows are split over this many threads
     PhysicsKnobs physics;
 
     double effectiveFocalPx() const {
@@ -70,7 +70,7 @@ struct PlacedTrunk {
     double xM = 0.0;
     double yM = 0.0;
     double radiusM = 0.3;
-    double tiltDeg = 0.0;       // from vertical
+    double tiltDeg = 0.0;  // from vertical
     double tiltAzimuthDeg = 0.0;
 };
 
@@ -82,26 +82,26 @@ struct ScenePreset {
     GroundKind ground = GroundKind::kFlat;
     double bumpAmplitudeM = 0.03;
     double bumpWavelengthM = 1.6;
-    double slopeAlong = 0.0;        // dz/dx (uphill > 0), sloped ground
-    double slopeLateral = 0.0;      // dz/dy
-    double crestDistanceM = 8.0;    // downhill: crest x
-    double downhillSlope = -0.22;   // downhill: dz/dx after the crest
+    double slopeAlong = 0.0;       // dz/dx (uphill > 0), sloped ground
+    double slopeLateral = 0.0;     // dz/dy
+    double crestDistanceM = 8.0;   // downhill: crest x
+    double downhillSlope = -0.22;  // downhill: dz/dx after the crest
     double trunkDensity = 3.0;
     double maxTrunkTiltDeg = 5.0;
-    bool laneTrunks = true;         // one trunk near the path every kLaneSpacingM
+    bool laneTrunks = true;  // one trunk near the path every kLaneSpacingM
     double rockDensity = 1.0;
     double bushDensity = 1.0;
     WaterKind water = WaterKind::kNone;
     double canopyHeightM = 12.0;
     double canopyGapFraction = 0.25;  // fraction of canopy that is open sky
     double sunElevationDeg = 55.0;
-    double sunAzimuthDeg = 40.0;      // from +x (ahead), towards +y (left)
+    double sunAzimuthDeg = 40.0;  // from +x (ahead), towards +y (left)
     double sunRadiance = 2.5;
     double ambientRadiance = 0.55;
     double skyRadiance = 1.6;
-    double glareStrength = 0.0;       // veiling glare around the sun (back-lit)
+    double glareStrength = 0.0;  // veiling glare around the sun (back-lit)
     double exposure = 1.9;
-    double jitterPitchDeg = 1.2;      // amplitude of rough-ground pitch oscillation
+    double jitterPitchDeg = 1.2;  // amplitude of rough-ground pitch oscillation
     double jitterRollDeg = 0.8;
     double jitterHeightM = 0.02;
     std::vector<PlacedTrunk> placedTrunks;  // added to the random ones
