@@ -137,7 +137,8 @@ FrameStatus interleaveStereo(const cv::Mat& leftBayer8u, const cv::Mat& rightBay
         const uint8_t* e = even.ptr<uint8_t>(r);
         const uint8_t* o = odd.ptr<uint8_t>(r);
         uint8_t* dst = raw16.ptr<uint8_t>(r);
-        for (int c = 0; c < raw16.cols; ++c) {
+        const auto cols = static_cast<size_t>(raw16.cols);
+        for (size_t c = 0; c < cols; ++c) {
             dst[2 * c] = e[c];
             dst[2 * c + 1] = o[c];
         }
@@ -157,7 +158,7 @@ FrameStatus deinterlaceStereo(const uint8_t* raw, int widthPx, int heightPx, Ste
         const uint8_t* src = raw + static_cast<size_t>(r) * rowBytes;
         uint8_t* e = even.ptr<uint8_t>(r);
         uint8_t* o = odd.ptr<uint8_t>(r);
-        for (int c = 0; c < widthPx; ++c) {
+        for (size_t c = 0; c < static_cast<size_t>(widthPx); ++c) {
             e[c] = src[2 * c];
             o[c] = src[2 * c + 1];
         }

@@ -1,11 +1,12 @@
 // canopy-replay: the offline runner. The same pipeline code as canopyd, frame
 // by frame over a sequence, without DDS or pacing.
 //
-//   canopy-replay --input SEQ --output OUT [--config FILE] [--frames N]
+//   canopy-replay --input SEQ --output OUT [--config FILE] [--frames N] [--overlays]
 //
 // Writes OUT/labels/NNNNNN.png (8-bit class ids), OUT/disparity/NNNNNN.png
 // (16-bit KITTI: d*256, left image, 0 = none) and OUT/timing.csv (per-stage
 // milliseconds per frame). Accuracy is measured through this contract.
+// --overlays also writes OUT/overlay/NNNNNN.png: the left image tinted by class.
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -33,11 +34,33 @@ struct Options {
     fs::path output;
     fs::path config;
     int frames = -1;
+    bool overlays = false;
 };
+
+// Class colours (BGR) for overlays: ground green, trunk brown, water blue,
+// obstacle red; unknown keeps the image.
+void drawOverlay(const cv::Mat& leftBgr, const cv::Mat& labels, cv::Mat& out) {
+    static const cv::Vec3b kColours[] = {{0, 0, 0},       {60, 200, 60}, {30, 80, 160},
+                                         {230, 120, 20}, {40, 40, 230}};
+    constexpr int kClassCount = 5;
+    constexpr float kTint = 0.45f;
+    leftBgr.copyTo(out);
+    for (int r = 0; r < out.rows; ++r) {
+        const auto* l = labels.ptr<uint8_t>(r);
+        auto* o = out.ptr<cv::Vec3b>(r);
+        for (int c = 0; c < out.cols; ++c) {
+            if (l[c] == 0 || l[c] >= kClassCount) continue;
+            for (int k = 0; k < 3; ++k) {
+                o[c][k] = cv::saturate_cast<uint8_t>((1.0f - kTint) * o[c][k] +
+                                                     kTint * kColours[l[c]][k]);
+            }
+        }
+    }
+}
 
 int usage(const char* why) {
     if (why) std::fprintf(stderr, "canopy-replay: %s\n", why);
-    std::fputs("usage: canopy-replay --input SEQ --output OUT [--config FILE] [--frames N]\n",
+    std::fputs("usage: canopy-replay --input SEQ --output OUT [--config FILE] [--frames N] [--overlays]\n",
                stderr);
     return kExitUsage;
 }
@@ -93,6 +116,7 @@ int run(const Options& opt) {
     std::error_code ec;
     fs::create_directories(opt.output / "labels", ec);
     fs::create_directories(opt.output / "disparity", ec);
+    if (opt.overlays) fs::create_directories(opt.output / "overlay", ec);
     if (ec) {
         std::fprintf(stderr, "canopy-replay: %s: %s\n", opt.output.c_str(), ec.message().c_str());
         return kExitData;
@@ -111,6 +135,7 @@ int run(const Options& opt) {
     const int frames = opt.frames >= 0 ? std::min(opt.frames, info->frameCount) : info->frameCount;
     int faults = 0;
     cv::Mat disparity16;
+    cv::Mat overlay;
     for (int f = 0; f < frames; ++f) {
         auto left = canopy::drivers::readFrameImage(
             canopy::drivers::framePath(opt.input, SequenceStream::kLeft, f), w, h, CV_8UC3);
@@ -134,6 +159,12 @@ int run(const Options& opt) {
         cv::imwrite((opt.output / canopy::drivers::framePath("", SequenceStream::kLabels, f))
                         .string(),
                     result.labels);
+        if (opt.overlays) {
+            drawOverlay(*left, result.labels, overlay);
+            char name[32];
+            std::snprintf(name, sizeof(name), "overlay/%06d.png", f);
+            cv::imwrite((opt.output / name).string(), overlay);
+        }
         canopy::drivers::encodeDisparityPng(result.disparityPx, disparity16);
         cv::imwrite((opt.output / canopy::drivers::framePath("", SequenceStream::kDisparity, f))
                         .string(),
@@ -169,6 +200,8 @@ int main(int argc, char** argv) {
                 return usage("--frames needs a whole number");
             }
             if (opt.frames < 0) return usage("--frames must be >= 0");
+        } else if (a == "--overlays") {
+            opt.overlays = true;
         } else if (a == "--help") {
             usage(nullptr);
             return kExitOk;

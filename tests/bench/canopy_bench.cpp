@@ -24,6 +24,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "canopy/algo/disparity.h"
+#include "canopy/algo/ground_fit.h"
 #include "canopy/algo/pipeline.h"
 #include "canopy/algo/vdisparity.h"
 #include "canopy/common/class_ids.h"
@@ -164,8 +165,15 @@ bool renderSim(const Options& o, Input& in) {
     in.camera.baselineM = info.baselineM;
     in.camera.mountHeightM = info.mountHeightM;
     in.camera.mountPitchDeg = info.mountPitchDeg;
-    in.trueHeightM = config.mountHeightM;
-    in.truePitchDeg = config.mountPitchDeg;
+    // Truth from the rendered poses (mount plus jitter); ground at z = 0 (+ bumps).
+    double sumZ = 0, sumPitch = 0;
+    for (int i = 0; i < o.distinct; ++i) {
+        const sim::CameraPose pose = renderer->cameraPose(i);
+        sumZ += pose.positionM[2];
+        sumPitch += std::asin(std::clamp(pose.zAxis[2], -1.0, 1.0)) * 180.0 / M_PI;
+    }
+    in.trueHeightM = sumZ / o.distinct;
+    in.truePitchDeg = sumPitch / o.distinct;
     for (int i = 0; i < o.distinct; ++i) {
         sim::RenderedFrame r;
         renderer->render(i, r);
@@ -379,6 +387,19 @@ void singleCore(const Input& in, const Options& o) {
     } else {
         std::printf("  ground: no valid fit on %zu distinct frames\n", n);
     }
+    // The same fit on ground-truth disparity separates fit error from matcher error.
+    GroundStats truthGround;
+    for (const Frame& f : in.frames) {
+        if (f.truthDisparityPx.empty()) continue;
+        cv::Mat vdisp, udisp;
+        allocateHistograms(f.truthDisparityPx.size(), o.numDisparities, vdisp, udisp);
+        computeUVDisparity(f.truthDisparityPx, vdisp, udisp);
+        auto fitter = GroundFitter::create(GroundParams{}, in.camera, o.numDisparities);
+        if (fitter) truthGround.add(fitter->fit(vdisp));
+    }
+    if (truthGround.valid > 0)
+        std::printf("  ground fit on truth disparity: height %.3f m, pitch %.2f deg (mean of %d)\n",
+                    truthGround.sumH / truthGround.valid, truthGround.sumP / truthGround.valid, truthGround.valid);
     if (labels.groundTruth > 0)
         std::printf("  labels: ground recall %.1f %%, obstacle(+trunk) recall %.1f %%, ground/non-ground error on labelled px %.1f %%\n",
                     100.0 * labels.groundHit / labels.groundTruth,

@@ -449,7 +449,10 @@ void Renderer::Impl::renderRows(int side, const CameraFrame& cam, int frame, int
                     value += sigma * gaussianFromHash(hash32(h + static_cast<uint32_t>(c)));
                 }
                 const double clamped = std::clamp(value, 0.0, 1.0);
-                px[3 * u + c] = gammaLut[static_cast<size_t>(clamped * (kLutSize - 1) + 0.5)];
+                // clamped >= 0, so +0.5 and truncation round correctly (and
+                // avoid a libm call per channel).
+                px[3 * u + c] = gammaLut[static_cast<size_t>(
+                    clamped * (kLutSize - 1) + 0.5)];  // NOLINT(bugprone-incorrect-roundings)
             }
             if (side == 0) {
                 label[u] = s.label;

@@ -250,7 +250,7 @@ void World::buildFeatures() {
     } else if (preset_.water == WaterKind::kRunning) {
         for (int k = 0; k < kMaxSlots; ++k) {
             HashStream rng(hash2(seed_, kTagStream, k));
-            Stream s;
+            StreamChannel s;
             s.x0 = kStreamStartM + k * kStreamSpacingM + rng.range(-0.5, 0.5);
             s.meanderAmpM = rng.range(0.3, 1.0);
             s.meanderPeriodM = rng.range(4.0, 8.0);
@@ -295,7 +295,7 @@ double World::depression(double x, double y) const {
     if (!streams_.empty()) {
         const int k0 = static_cast<int>(std::lround((x - kStreamStartM) / kStreamSpacingM));
         for (int k = std::max(0, k0 - 1); k <= std::min(kMaxSlots - 1, k0 + 1); ++k) {
-            const Stream& s = streams_[static_cast<size_t>(k)];
+            const StreamChannel& s = streams_[static_cast<size_t>(k)];
             if (std::fabs(x - s.x0) > s.meanderAmpM + kBound * s.halfWidthM) continue;
             const double xc =
                 s.x0 +

@@ -39,7 +39,7 @@ struct Pond {
     uint32_t seed = 0;
 };
 
-struct Stream {
+struct StreamChannel {
     double x0 = 0.0, meanderAmpM = 0.5, meanderPeriodM = 6.0, phase = 0.0;
     double halfWidthM = 1.0, depthM = 0.3, levelZ = 0.0, flowSign = 1.0;
     uint32_t seed = 0;
@@ -114,7 +114,7 @@ class World {
     double waterLevel_ = 0.0;
     Vec3 sunDir_;
     std::vector<Pond> ponds_;
-    std::vector<Stream> streams_;
+    std::vector<StreamChannel> streams_;
 };
 
 // Helpers to build primitives (tests place trunks by hand).

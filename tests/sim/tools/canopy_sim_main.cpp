@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+#include <exception>
 #include <string>
 #include <string_view>
 
@@ -193,9 +194,7 @@ int run(const Options& o) {
     return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int mainImpl(int argc, char** argv) {
     Options o;
     if (Status s = parseArgs(argc, argv, o); !s) {
         std::fprintf(stderr, "canopy-sim: %s\n%s", s.error().message.c_str(), kUsage);
@@ -214,4 +213,15 @@ int main(int argc, char** argv) {
         return 2;
     }
     return run(o);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    try {
+        return mainImpl(argc, argv);
+    } catch (const std::exception& e) {  // start-up edge: turn into a message
+        std::fprintf(stderr, "canopy-sim: %s\n", e.what());
+        return 1;
+    }
 }

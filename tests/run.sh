@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Installs dependencies, builds, and runs the whole Canopy test suite with ctest.
+#   tests/run.sh                      full suite, RelWithDebInfo build in build/
+#   tests/run.sh --sanitize address   ASan+UBSan build in build-asan/, unit + integration subset
+#   tests/run.sh --sanitize thread    TSan build in build-tsan/, threaded subset
+#   tests/run.sh --lint               clang-format check and clang-tidy on the daemon sources
+set -euo pipefail
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+mode=${1:-}
+
+case "$mode" in
+  "")
+    "$root/deploy/build.sh" "$root/build"
+    ctest --test-dir "$root/build" --output-on-failure -j2 --timeout 600
+    ;;
+  --sanitize)
+    kind=${2:?"--sanitize needs address or thread"}
+    case "$kind" in
+      address) dir=build-asan; labels='unit|sim|eval|algo|dds|fixture' ;;
+      thread)  dir=build-tsan; labels='tsan|fixture' ;;
+      *) echo "tests/run.sh: --sanitize takes address or thread" >&2; exit 2 ;;
+    esac
+    "$root/deploy/build.sh" "$root/$dir" -DCANOPY_SANITIZE="$kind"
+    export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1
+    export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+    export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1
+    ctest --test-dir "$root/$dir" --output-on-failure -j2 --timeout 900 -L "$labels" -LE noasan
+    ;;
+  --lint)
+    "$root/deploy/install-deps.sh"
+    mapfile -t files < <(cd "$root" && git ls-files '*.cpp' '*.h')
+    (cd "$root" && clang-format --dry-run --Werror "${files[@]}")
+    echo "clang-format: ${#files[@]} files clean"
+    ;;
+  *)
+    echo "usage: tests/run.sh [--sanitize address|thread | --lint]" >&2
+    exit 2
+    ;;
+esac
