@@ -28,7 +28,8 @@ void prefilterXSobel(const cv::Mat& gray, int cap, cv::Mat& out) {
         uint8_t* o = out.ptr<uint8_t>(y);
         o[0] = o[cols - 1] = static_cast<uint8_t>(cap);
         for (int x = 1; x < cols - 1; ++x) {
-            const int gx = (r0[x + 1] - r0[x - 1]) + 2 * (r1[x + 1] - r1[x - 1]) + (r2[x + 1] - r2[x - 1]);
+            const int gx =
+                (r0[x + 1] - r0[x - 1]) + 2 * (r1[x + 1] - r1[x - 1]) + (r2[x + 1] - r2[x - 1]);
             o[x] = static_cast<uint8_t>(std::clamp(gx, -cap, cap) + cap);
         }
     }
@@ -63,98 +64,78 @@ void BlockMatcher::reverseRight(const cv::Mat& rightPre) {
 
 namespace {
 
-// Hot loops as free functions so that they can be cloned for AVX2 (picked
-// at load time by the CPU; the default clone is plain x86-64 SSE2).
+// Everything a row kernel reads and writes.
+struct RowContext {
+    const uint16_t* columnSad;
+    int width;
+    int numDisparities;
+    int radius;
+    int uniquenessPct;
+    uint16_t* blockSad;
+    uint16_t* rightBestCost;
+    uint8_t* rightBestD;
+    int* leftBestD;
+    int16_t* out;
+};
+
+namespace generic {
+#include "block_matcher_kernels.inc"
+}  // namespace generic
+
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define CANOPY_HOT_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define CANOPY_HOT_CLONES
+#define CANOPY_HAVE_AVX2_KERNELS 1
+#pragma GCC push_options
+#pragma GCC target("avx2")
+namespace avx2 {
+#include "block_matcher_kernels.inc"
+}  // namespace avx2
+#pragma GCC pop_options
 #endif
 
-CANOPY_HOT_CLONES
-void accumulate(const uint8_t* left, const uint8_t* reversed, int width, int nd, bool add, uint16_t* columnSad) {
-    for (int x = 0; x < width; ++x) {
-        const int l = left[x];
-        const uint8_t* __restrict r = reversed + (width - 1 - x);
-        uint16_t* __restrict col = columnSad + static_cast<size_t>(x) * static_cast<size_t>(nd);
-        if (add)
-            for (int d = 0; d < nd; ++d) col[d] = static_cast<uint16_t>(col[d] + std::abs(l - r[d]));
-        else
-            for (int d = 0; d < nd; ++d) col[d] = static_cast<uint16_t>(col[d] - std::abs(l - r[d]));
-    }
-}
-
-CANOPY_HOT_CLONES
-void slide(uint16_t* __restrict sad, const uint16_t* __restrict in, const uint16_t* __restrict out, int nd) {
-    for (int d = 0; d < nd; ++d) sad[d] = static_cast<uint16_t>(sad[d] + in[d] - out[d]);
-}
-
-CANOPY_HOT_CLONES
-uint16_t minimum(const uint16_t* __restrict sad, int nd) {
-    uint16_t best = sad[0];
-    for (int d = 1; d < nd; ++d) best = std::min(best, sad[d]);
-    return best;
-}
-
-// Right-reference winner: right pixel xr sees cost sad[d] from left pixel
-// x = xr + d. With the right row stored reversed (j = W-1-xr), the d loop
-// runs over contiguous memory.
-CANOPY_HOT_CLONES
-void updateRightWinner(const uint16_t* __restrict sad, uint16_t* __restrict bestCost, uint8_t* __restrict bestD, int nd) {
-    for (int d = 0; d < nd; ++d) {
-        const bool better = sad[d] < bestCost[d];
-        bestCost[d] = better ? sad[d] : bestCost[d];
-        bestD[d] = better ? static_cast<uint8_t>(d) : bestD[d];
-    }
-}
-
-CANOPY_HOT_CLONES
-int countRivals(const uint16_t* __restrict sad, int nd, int threshold, int bestD) {
-    int rivals = 0;
-    for (int d = 0; d < nd; ++d) rivals += (sad[d] <= threshold) & ((d < bestD - 1) | (d > bestD + 1));
-    return rivals;
+bool useAvx2() {
+#ifdef CANOPY_HAVE_AVX2_KERNELS
+    static const bool supported = __builtin_cpu_supports("avx2");
+    return supported;
+#else
+    return false;
+#endif
 }
 
 }  // namespace
 
 void BlockMatcher::accumulateRow(const cv::Mat& leftPre, int y, bool add) {
-    const uint8_t* reversed = rightReversed_.data() + static_cast<size_t>(y) * static_cast<size_t>(width_ + numDisparities_);
-    accumulate(leftPre.ptr<uint8_t>(y), reversed, width_, numDisparities_, add, columnSad_.data());
+    const uint8_t* reversed =
+        rightReversed_.data() +
+        static_cast<size_t>(y) * static_cast<size_t>(width_ + numDisparities_);
+#ifdef CANOPY_HAVE_AVX2_KERNELS
+    if (useAvx2()) {
+        avx2::accumulateRowDispatch(leftPre.ptr<uint8_t>(y), reversed, width_, numDisparities_, add,
+                                    columnSad_.data());
+        return;
+    }
+#endif
+    generic::accumulateRowDispatch(leftPre.ptr<uint8_t>(y), reversed, width_, numDisparities_, add,
+                                   columnSad_.data());
 }
 
 // Slides the block along row y and decides each pixel whose full search
 // range lies inside the image (x >= numDisparities - 1 + radius, like StereoBM).
 void BlockMatcher::evaluateRow(int uniquenessPct, int16_t invalidValue, int16_t* out) {
-    const int nd = numDisparities_;
-    const int r = radius_;
-    uint16_t* sad = blockSad_.data();
-    std::fill(sad, sad + nd, uint16_t{0});
     std::fill(out, out + width_, invalidValue);
     std::fill(rightBestCost_.begin(), rightBestCost_.end(), std::numeric_limits<uint16_t>::max());
     std::fill(leftBestD_.begin(), leftBestD_.end(), -1);
-    for (int x = 0; x < 2 * r + 1 && x < width_; ++x) {
-        const uint16_t* col = columnSad_.data() + static_cast<size_t>(x) * static_cast<size_t>(nd);
-        for (int d = 0; d < nd; ++d) sad[d] = static_cast<uint16_t>(sad[d] + col[d]);
+    const RowContext context{columnSad_.data(),     width_,
+                             numDisparities_,       radius_,
+                             uniquenessPct,         blockSad_.data(),
+                             rightBestCost_.data(), rightBestD_.data(),
+                             leftBestD_.data(),     out};
+#ifdef CANOPY_HAVE_AVX2_KERNELS
+    if (useAvx2()) {
+        avx2::evaluateRowDispatch(context);
+        return;
     }
-    const int firstX = nd - 1 + r;
-    for (int x = r; x < width_ - r; ++x) {
-        if (x > r)
-            slide(sad, columnSad_.data() + static_cast<size_t>(x + r) * static_cast<size_t>(nd),
-                  columnSad_.data() + static_cast<size_t>(x - r - 1) * static_cast<size_t>(nd), nd);
-        if (x < firstX) continue;
-        const auto j = static_cast<size_t>(width_ - 1 - x);
-        updateRightWinner(sad, rightBestCost_.data() + j, rightBestD_.data() + j, nd);
-        const uint16_t best = minimum(sad, nd);
-        int bestD = 0;
-        while (sad[bestD] != best) ++bestD;
-        if (uniquenessPct > 0 && countRivals(sad, nd, best + best * uniquenessPct / kPercent, bestD) > 0) continue;
-        if (bestD == 0 || bestD == nd - 1) continue;  // no interpolation at the range ends: no decision
-        const int next = sad[bestD + 1], prev = sad[bestD - 1];
-        const int denom = 2 * (std::max(next, prev) - best);
-        const int offset16 = denom > 0 ? ((prev - next) * kSubpixelScale + (prev > next ? denom / 2 : -denom / 2)) / denom : 0;
-        out[x] = static_cast<int16_t>(bestD * kSubpixelScale + offset16);
-        leftBestD_[static_cast<size_t>(x)] = bestD;
-    }
+#endif
+    generic::evaluateRowDispatch(context);
 }
 
 // Left-right consistency at integer precision (as StereoSGBM's
@@ -171,15 +152,16 @@ void BlockMatcher::checkRow(int lrMaxDiffPx, int16_t invalidValue, int16_t* out)
     }
 }
 
-void BlockMatcher::match(const cv::Mat& leftPre, const cv::Mat& rightPre, int uniquenessPct, int lrMaxDiffPx,
-                         int16_t invalidValue, cv::Mat& disp16) {
+void BlockMatcher::match(const cv::Mat& leftPre, const cv::Mat& rightPre, int uniquenessPct,
+                         int lrMaxDiffPx, int16_t invalidValue, cv::Mat& disp16) {
     reverseRight(rightPre);
     std::fill(columnSad_.begin(), columnSad_.end(), uint16_t{0});
     for (int y = 0; y < height_; ++y) {
         int16_t* out = disp16.ptr<int16_t>(y);
         if (y - radius_ < 0 || y + radius_ >= height_) {
             for (int x = 0; x < width_; ++x) out[x] = invalidValue;
-            if (y - radius_ < 0) accumulateRow(leftPre, y, true);  // rows 0 .. r-1 of the first block
+            if (y - radius_ < 0)
+                accumulateRow(leftPre, y, true);  // rows 0 .. r-1 of the first block
             continue;
         }
         if (y == radius_)

@@ -19,7 +19,7 @@
 
 namespace canopy::algo::detail {
 
-inline constexpr int kBmMaxBlockSizePx = 31;  // keeps every block SAD within uint16
+inline constexpr int kBmMaxBlockSizePx = 31;   // keeps every block SAD within uint16
 inline constexpr int kBmMaxDisparities = 256;  // winners stored as uint8
 
 // Clipped horizontal Sobel, offset by cap: out = clamp(gx, -cap, cap) + cap.
@@ -27,7 +27,7 @@ inline constexpr int kBmMaxDisparities = 256;  // winners stored as uint8
 void prefilterXSobel(const cv::Mat& gray, int cap, cv::Mat& out);
 
 class BlockMatcher {
-public:
+  public:
     void allocate(cv::Size sizePx, int numDisparities, int blockSizePx, int cap);
 
     // leftPre/rightPre: prefiltered CV_8UC1. disp16: preallocated CV_16SC1,
@@ -36,7 +36,7 @@ public:
     void match(const cv::Mat& leftPre, const cv::Mat& rightPre, int uniquenessPct, int lrMaxDiffPx,
                int16_t invalidValue, cv::Mat& disp16);
 
-private:
+  private:
     void reverseRight(const cv::Mat& rightPre);
     void accumulateRow(const cv::Mat& leftPre, int y, bool add);
     void evaluateRow(int uniquenessPct, int16_t invalidValue, int16_t* out);
@@ -49,9 +49,9 @@ private:
     std::vector<uint8_t> rightReversed_;  // per row: right pixels reversed, then numDisparities pad
     std::vector<uint16_t> columnSad_;     // [x][d] vertical block sums
     std::vector<uint16_t> blockSad_;      // [d] running horizontal sum for the current x
-    std::vector<uint16_t> rightBestCost_; // per reversed right column of the current row
-    std::vector<uint8_t> rightBestD_;     // its winning disparity (numDisparities <= 256)
-    std::vector<int> leftBestD_;          // integer winner per left column, -1 none
+    std::vector<uint16_t> rightBestCost_;  // per reversed right column of the current row
+    std::vector<uint8_t> rightBestD_;      // its winning disparity (numDisparities <= 256)
+    std::vector<int> leftBestD_;           // integer winner per left column, -1 none
 };
 
 }  // namespace canopy::algo::detail

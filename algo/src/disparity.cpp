@@ -1,25 +1,27 @@
-// DisparityStage: OpenCV matchers wrapped with preallocated buffers and the
-// validity checks that keep invalid pixels meaningful (see disparity.h).
+// DisparityStage: our block matcher or OpenCV's SGBM, with preallocated
+// buffers and the validity checks that keep invalid pixels meaningful (see
+// disparity.h).
 #include "canopy/algo/disparity.h"
 
-#include "block_matcher.h"
-
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <memory>
 #include <string>
+
+#include "block_matcher.h"
 
 namespace canopy::algo {
 
 namespace {
 
 constexpr int kDispScale = cv::StereoMatcher::DISP_SCALE;  // OpenCV fixed point: 1/16 px
-constexpr int kMinBlockSizePx = 5;                         // StereoBM lower limit
-constexpr int kMaxBlockSizePx = 255;                       // StereoBM upper limit
+constexpr int kMinBlockSizePx = 5;  // block matching lower limit (as StereoBM)
+constexpr int kMinSgbmBlockSizePx = 3;
+constexpr int kMaxBlockSizePx = 255;  // StereoBM upper limit
 constexpr int kMaxUniquenessPct = 100;
-constexpr int kPreFilterCap = 31;         // clip of the x-gradient prefilter (BM and SGBM)
-constexpr int kSgbmP1PerPx = 8;           // smoothness penalties per block pixel (OpenCV's advice)
+constexpr int kPreFilterCap = 31;  // clip of the x-gradient prefilter (BM and SGBM)
+constexpr int kSgbmP1PerPx = 8;    // smoothness penalties per block pixel (OpenCV's advice)
 constexpr int kSgbmP2PerPx = 32;
 constexpr int16_t kInvalid16 = -kDispScale;  // minDisparity 0 -> OpenCV marks invalid as -16
 
@@ -49,7 +51,8 @@ void clippedGradient(const cv::Mat& gray, cv::Mat& grad) {
         const uint8_t* r2 = gray.ptr<uint8_t>(y + 1);
         int* g = grad.ptr<int>(y);
         for (int x = 1; x < gray.cols - 1; ++x) {
-            const int gx = (r0[x + 1] - r0[x - 1]) + 2 * (r1[x + 1] - r1[x - 1]) + (r2[x + 1] - r2[x - 1]);
+            const int gx =
+                (r0[x + 1] - r0[x - 1]) + 2 * (r1[x + 1] - r1[x - 1]) + (r2[x + 1] - r2[x - 1]);
             g[x] = std::min(std::abs(gx), kPreFilterCap);
         }
     }
@@ -84,7 +87,8 @@ void invalidateLowTexture(const cv::Mat& gray, int blockSizePx, int threshold, c
             for (int x = 0; x < gray.cols; ++x) acc[x] -= out[x];
         }
         const int yOut = y - radius;
-        if (yOut >= 0) invalidateRow(acc, gray.cols, blockSizePx, threshold, disp16.ptr<int16_t>(yOut));
+        if (yOut >= 0)
+            invalidateRow(acc, gray.cols, blockSizePx, threshold, disp16.ptr<int16_t>(yOut));
     }
 }
 
@@ -99,27 +103,34 @@ Status DisparityStage::validate(const DisparityParams& p, cv::Size size) {
                                                  std::to_string(p.numDisparities));
     if (p.numDisparities >= size.width)
         return paramError("num_disparities", "must be smaller than the image width");
-    if (p.blockSizePx % 2 == 0 || p.blockSizePx < kMinBlockSizePx || p.blockSizePx > kMaxBlockSizePx)
-        return paramError("block_size_px", "must be odd and in [5, 255], got " +
-                                               std::to_string(p.blockSizePx));
-    if (p.algorithm == DisparityAlgorithm::kBlockMatching && p.numDisparities > detail::kBmMaxDisparities)
+    const int minBlock =
+        p.algorithm == DisparityAlgorithm::kBlockMatching ? kMinBlockSizePx : kMinSgbmBlockSizePx;
+    if (p.blockSizePx % 2 == 0 || p.blockSizePx < minBlock || p.blockSizePx > kMaxBlockSizePx)
+        return paramError("block_size_px", "must be odd and in [" + std::to_string(minBlock) +
+                                               ", 255], got " + std::to_string(p.blockSizePx));
+    if (p.algorithm == DisparityAlgorithm::kBlockMatching &&
+        p.numDisparities > detail::kBmMaxDisparities)
         return paramError("num_disparities", "must be <= 256 for block matching");
-    if (p.algorithm == DisparityAlgorithm::kBlockMatching && p.blockSizePx > detail::kBmMaxBlockSizePx)
-        return paramError("block_size_px", "must be <= 31 for block matching, got " + std::to_string(p.blockSizePx));
+    if (p.algorithm == DisparityAlgorithm::kBlockMatching &&
+        p.blockSizePx > detail::kBmMaxBlockSizePx)
+        return paramError("block_size_px",
+                          "must be <= 31 for block matching, got " + std::to_string(p.blockSizePx));
     if (p.blockSizePx >= size.height || p.blockSizePx >= size.width)
         return paramError("block_size_px", "must be smaller than the image");
-    if (p.textureThreshold < 0)
-        return paramError("texture_threshold", "must be >= 0");
+    if (p.textureThreshold < 0) return paramError("texture_threshold", "must be >= 0");
     if (p.uniquenessRatioPct < 0 || p.uniquenessRatioPct > kMaxUniquenessPct)
         return paramError("uniqueness_ratio_pct", "must be in [0, 100]");
     if (p.lrMaxDiffPx > p.numDisparities)
         return paramError("lr_max_diff_px", "must be < 0 (off) or <= num_disparities");
-    if (p.speckleWindowPx < 0)
-        return paramError("speckle_window_px", "must be >= 0 (0 disables)");
+    if (p.speckleWindowPx < 0) return paramError("speckle_window_px", "must be >= 0 (0 disables)");
     if (p.speckleRangePx < 0 || (p.speckleWindowPx > 0 && p.speckleRangePx == 0))
         return paramError("speckle_range_px", "must be > 0 when the speckle filter is on");
     return Status::success();
 }
+
+DisparityStage::DisparityStage(DisparityStage&&) noexcept = default;
+DisparityStage& DisparityStage::operator=(DisparityStage&&) noexcept = default;
+DisparityStage::~DisparityStage() = default;
 
 Result<DisparityStage> DisparityStage::create(const DisparityParams& params, cv::Size imageSizePx) {
     if (Status valid = validate(params, imageSizePx); !valid) return valid.error();
@@ -127,8 +138,9 @@ Result<DisparityStage> DisparityStage::create(const DisparityParams& params, cv:
     stage.params_ = params;
     stage.sizePx_ = imageSizePx;
     if (params.algorithm == DisparityAlgorithm::kBlockMatching) {
-        stage.blockMatcher_ = std::make_shared<detail::BlockMatcher>();
-        stage.blockMatcher_->allocate(imageSizePx, params.numDisparities, params.blockSizePx, kPreFilterCap);
+        stage.blockMatcher_ = std::make_unique<detail::BlockMatcher>();
+        stage.blockMatcher_->allocate(imageSizePx, params.numDisparities, params.blockSizePx,
+                                      kPreFilterCap);
         stage.leftPre_.create(imageSizePx, CV_8UC1);
         stage.rightPre_.create(imageSizePx, CV_8UC1);
     } else {
@@ -138,26 +150,30 @@ Result<DisparityStage> DisparityStage::create(const DisparityParams& params, cv:
     stage.gradient_.create(imageSizePx, CV_32SC1);
     stage.colAcc_.create(1, imageSizePx.width, CV_32SC1);
     // filterSpeckles' own layout: per pixel a Point2s, an int label and a byte.
-    const int speckleBytes = imageSizePx.area() * static_cast<int>(sizeof(cv::Point_<int16_t>) + sizeof(int) + sizeof(uchar));
+    const int speckleBytes = imageSizePx.area() * static_cast<int>(sizeof(cv::Point_<int16_t>) +
+                                                                   sizeof(int) + sizeof(uchar));
     stage.speckleBuf_.create(speckleBytes, 1, CV_8U);
     return stage;
 }
 
-void DisparityStage::compute(const cv::Mat& leftGray, const cv::Mat& rightGray, cv::Mat& disparityPx) {
+void DisparityStage::compute(const cv::Mat& leftGray, const cv::Mat& rightGray,
+                             cv::Mat& disparityPx) {
     if (disparityPx.size() != sizePx_ || disparityPx.type() != CV_32FC1)
         disparityPx.create(sizePx_, CV_32FC1);
     if (params_.algorithm == DisparityAlgorithm::kBlockMatching) {
         detail::prefilterXSobel(leftGray, kPreFilterCap, leftPre_);
         detail::prefilterXSobel(rightGray, kPreFilterCap, rightPre_);
-        blockMatcher_->match(leftPre_, rightPre_, params_.uniquenessRatioPct, params_.lrMaxDiffPx, kInvalid16, disp16_);
+        blockMatcher_->match(leftPre_, rightPre_, params_.uniquenessRatioPct, params_.lrMaxDiffPx,
+                             kInvalid16, disp16_);
     } else {
         sgbm_->compute(leftGray, rightGray, disp16_);  // LR check inside (disp12MaxDiff)
     }
     if (params_.textureThreshold > 0)
-        invalidateLowTexture(leftGray, params_.blockSizePx, params_.textureThreshold, gradient_, colAcc_, disp16_);
+        invalidateLowTexture(leftGray, params_.blockSizePx, params_.textureThreshold, gradient_,
+                             colAcc_, disp16_);
     if (params_.speckleWindowPx > 0)
-        cv::filterSpeckles(disp16_, kInvalid16, params_.speckleWindowPx, params_.speckleRangePx * kDispScale,
-                           speckleBuf_);
+        cv::filterSpeckles(disp16_, kInvalid16, params_.speckleWindowPx,
+                           params_.speckleRangePx * kDispScale, speckleBuf_);
     toFloat(disparityPx);
 }
 
@@ -166,7 +182,8 @@ void DisparityStage::toFloat(cv::Mat& disparityPx) const {
     for (int y = 0; y < sizePx_.height; ++y) {
         const int16_t* s = disp16_.ptr<int16_t>(y);
         float* d = disparityPx.ptr<float>(y);
-        for (int x = 0; x < sizePx_.width; ++x) d[x] = s[x] > 0 ? static_cast<float>(s[x]) * kPxPerUnit : -1.0f;
+        for (int x = 0; x < sizePx_.width; ++x)
+            d[x] = s[x] > 0 ? static_cast<float>(s[x]) * kPxPerUnit : -1.0f;
     }
 }
 

@@ -42,7 +42,8 @@ Result<GridMapper> GridMapper::create(const GridParams& params) {
     mapper.params_ = params;
     mapper.widthCells_ = cellsAlong(params.yMinM, params.yMaxM, params.cellM);
     mapper.heightCells_ = cellsAlong(params.xMinM, params.xMaxM, params.cellM);
-    const auto n = static_cast<size_t>(mapper.widthCells_) * static_cast<size_t>(mapper.heightCells_);
+    const auto n =
+        static_cast<size_t>(mapper.widthCells_) * static_cast<size_t>(mapper.heightCells_);
     mapper.classCount_.assign(n, {});
     mapper.confidenceSum_.assign(n, {});
     return mapper;
@@ -65,7 +66,8 @@ void GridMapper::clear(TerrainGrid& grid) {
     std::fill(grid.cost.begin(), grid.cost.end(), kCostUnknown);
 }
 
-void GridMapper::accumulate(int cell, uint8_t label, uint8_t confidence, float heightM, TerrainGrid& grid) {
+void GridMapper::accumulate(int cell, uint8_t label, uint8_t confidence, float heightM,
+                            TerrainGrid& grid) {
     const int slot = slotOf(label);
     auto& count = classCount_[static_cast<size_t>(cell)];
     if (count[static_cast<size_t>(slot)] == std::numeric_limits<uint16_t>::max()) return;
@@ -77,8 +79,9 @@ void GridMapper::accumulate(int cell, uint8_t label, uint8_t confidence, float h
     if (observations < std::numeric_limits<uint16_t>::max()) ++observations;
 }
 
-void GridMapper::update(const cv::Mat& labels, const cv::Mat& confidence, const cv::Mat& disparityPx,
-                        const GroundGeometry& geometry, TerrainGrid& grid) {
+void GridMapper::update(const cv::Mat& labels, const cv::Mat& confidence,
+                        const cv::Mat& disparityPx, const GroundGeometry& geometry,
+                        TerrainGrid& grid) {
     clear(grid);
     const double inverseCell = 1.0 / params_.cellM;
     const double baselineM = geometry.camera().baselineM;
@@ -113,12 +116,14 @@ void GridMapper::finalize(TerrainGrid& grid) const {
         // among them, and otherwise, the majority wins (ties: lower slot).
         size_t best = ground;
         for (size_t s = 1; s < count.size(); ++s)
-            if (count[s] >= params_.minObstaclePixels && (best == ground || count[s] > count[best])) best = s;
+            if (count[s] >= params_.minObstaclePixels && (best == ground || count[s] > count[best]))
+                best = s;
         if (best == ground)
             for (size_t s = 1; s < count.size(); ++s)
                 if (count[s] > count[best]) best = s;
         grid.classId[cell] = toByte(kSlotClass[best]);
-        grid.confidence[cell] = static_cast<uint8_t>(confidenceSum_[cell][best] / std::max<uint32_t>(count[best], 1));
+        grid.confidence[cell] =
+            static_cast<uint8_t>(confidenceSum_[cell][best] / std::max<uint32_t>(count[best], 1));
         grid.cost[cell] = best == ground ? kCostFree : kCostLethal;
     }
 }

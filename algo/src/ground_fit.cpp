@@ -12,7 +12,8 @@ namespace canopy::algo {
 namespace {
 
 constexpr int kRefineRounds = 2;  // LS on the band, re-band, LS again
-constexpr int64_t kMinBinSupportPx = 10;  // a disparity bin "supports" the line from this many pixels
+constexpr int64_t kMinBinSupportPx =
+    10;  // a disparity bin "supports" the line from this many pixels
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 // splitmix64: tiny, portable and fully determined by the seed.
@@ -31,7 +32,8 @@ Error groundError(const std::string& name, const std::string& why) {
 }  // namespace
 
 Status GroundFitter::validate(const GroundParams& p, const CameraModel& camera) {
-    if (!(p.maxHeightAboveGroundM > 0.0)) return groundError("max_height_above_ground_m", "must be > 0");
+    if (!(p.maxHeightAboveGroundM > 0.0))
+        return groundError("max_height_above_ground_m", "must be > 0");
     if (!(p.maxObstacleHeightM > p.maxHeightAboveGroundM))
         return groundError("max_obstacle_height_m", "must be > max_height_above_ground_m");
     if (!(p.maxSlopeDeviation > 0.0) || p.maxSlopeDeviation >= 1.0)
@@ -43,7 +45,8 @@ Status GroundFitter::validate(const GroundParams& p, const CameraModel& camera) 
     if (!(camera.focalPx > 0.0)) return Error{"camera.focal_px: must be > 0"};
     if (!(camera.baselineM > 0.0)) return Error{"camera.baseline_m: must be > 0"};
     if (!(camera.mountHeightM > 0.0)) return Error{"camera.mount_height_m: must be > 0"};
-    if (!(std::abs(camera.mountPitchDeg) < 80.0)) return Error{"camera.mount_pitch_deg: must be in (-80, 80)"};
+    if (!(std::abs(camera.mountPitchDeg) < 80.0))
+        return Error{"camera.mount_pitch_deg: must be in (-80, 80)"};
     return Status::success();
 }
 
@@ -56,7 +59,8 @@ Result<GroundFitter> GroundFitter::create(const GroundParams& params, const Came
     fitter.numDisparities_ = numDisparities;
     fitter.priorSlope_ = GroundGeometry::fromPrior(camera).line().slope;
     fitter.binSupport_.assign(static_cast<size_t>(numDisparities), 0);
-    fitter.cumulative_.assign(static_cast<size_t>(camera.heightPx) * static_cast<size_t>(numDisparities), 0);
+    fitter.cumulative_.assign(
+        static_cast<size_t>(camera.heightPx) * static_cast<size_t>(numDisparities), 0);
     return fitter;
 }
 
@@ -75,7 +79,8 @@ int GroundFitter::pickCell(uint64_t& rng) const {
 // that row, d(v) = (v - c)/m. The band runs along rows because v is exact
 // and d carries the matching and binning error.
 template <typename Visit>
-void forEachBandCell(const cv::Mat& vdisp, const VDisparityLine& line, double tolerancePx, Visit&& visit) {
+void forEachBandCell(const cv::Mat& vdisp, const VDisparityLine& line, double tolerancePx,
+                     Visit&& visit) {
     const int maxBin = vdisp.cols - 1;
     for (int v = 0; v < vdisp.rows; ++v) {
         const double dLine = (v - line.intercept) / line.slope;
@@ -89,7 +94,8 @@ void forEachBandCell(const cv::Mat& vdisp, const VDisparityLine& line, double to
 
 int64_t GroundFitter::bandScore(const cv::Mat& vdisp, double slope, double intercept) const {
     int64_t score = 0;
-    forEachBandCell(vdisp, {slope, intercept}, params_.ransacInlierPx, [&score](int, int, int count) { score += count; });
+    forEachBandCell(vdisp, {slope, intercept}, params_.ransacInlierPx,
+                    [&score](int, int, int count) { score += count; });
     return score;
 }
 
@@ -101,7 +107,11 @@ bool GroundFitter::refine(const cv::Mat& vdisp, VDisparityLine& line) const {
         double sw = 0.0, sv = 0.0, sd = 0.0, svv = 0.0, svd = 0.0;
         forEachBandCell(vdisp, line, params_.ransacInlierPx, [&](int v, int d, int count) {
             const double w = count;
-            sw += w; sv += w * v; sd += w * d; svv += w * v * v; svd += w * v * d;
+            sw += w;
+            sv += w * v;
+            sd += w * d;
+            svv += w * v * v;
+            svd += w * v * d;
         });
         const double det = sw * svv - sv * sv;
         if (sw <= 0.0 || std::abs(det) < 1e-9) return false;
@@ -118,8 +128,9 @@ bool GroundFitter::refine(const cv::Mat& vdisp, VDisparityLine& line) const {
 // only crosses an obstacle column or a single row gathers few.
 int GroundFitter::supportedBins(const cv::Mat& vdisp, const VDisparityLine& line) {
     std::fill(binSupport_.begin(), binSupport_.end(), 0);
-    forEachBandCell(vdisp, line, params_.ransacInlierPx,
-                    [this](int, int d, int count) { binSupport_[static_cast<size_t>(d)] += count; });
+    forEachBandCell(vdisp, line, params_.ransacInlierPx, [this](int, int d, int count) {
+        binSupport_[static_cast<size_t>(d)] += count;
+    });
     return static_cast<int>(std::count_if(binSupport_.begin(), binSupport_.end(),
                                           [](int64_t n) { return n >= kMinBinSupportPx; }));
 }
@@ -140,15 +151,20 @@ GroundEstimate GroundFitter::fit(const cv::Mat& vdisp) {
         const int b = pickCell(rng);
         const int da = a % numDisparities_, db = b % numDisparities_;
         if (da == db) continue;
-        const double slope = static_cast<double>(b / numDisparities_ - a / numDisparities_) / (db - da);
+        const double slope =
+            static_cast<double>(b / numDisparities_ - a / numDisparities_) / (db - da);
         if (!slopeAllowed(slope)) continue;
         const double intercept = a / numDisparities_ - slope * da;
         const int64_t score = bandScore(vdisp, slope, intercept);
-        if (score > bestScore) { bestScore = score; best = {slope, intercept}; }
+        if (score > bestScore) {
+            bestScore = score;
+            best = {slope, intercept};
+        }
     }
     if (bestScore == 0 || !refine(vdisp, best) || !slopeAllowed(best.slope)) return estimate;
     const int64_t inliers = bandScore(vdisp, best.slope, best.intercept);
-    if (inliers < params_.minGroundPoints || supportedBins(vdisp, best) < params_.minInlierDisparities)
+    if (inliers < params_.minGroundPoints ||
+        supportedBins(vdisp, best) < params_.minInlierDisparities)
         return estimate;
 
     const GroundGeometry geometry = GroundGeometry::fromLine(camera_, best);
@@ -157,7 +173,8 @@ GroundEstimate GroundFitter::fit(const cv::Mat& vdisp) {
     estimate.vdispIntercept = best.intercept;
     estimate.cameraHeightM = geometry.heightM();
     estimate.cameraPitchDeg = geometry.pitchRad() * kRadToDeg;
-    estimate.horizonRow = std::clamp(static_cast<int>(std::lround(best.intercept)), 0, camera_.heightPx - 1);
+    estimate.horizonRow =
+        std::clamp(static_cast<int>(std::lround(best.intercept)), 0, camera_.heightPx - 1);
     estimate.inlierCount = static_cast<int>(inliers);
     return estimate;
 }

@@ -10,7 +10,10 @@ constexpr double kRadPerDeg = std::numbers::pi / 180.0;
 }
 
 GroundGeometry::GroundGeometry(const CameraModel& camera, double heightM, double pitchRad)
-    : camera_(camera), heightM_(heightM), tiltRad_(-pitchRad), cosTilt_(std::cos(-pitchRad)),
+    : camera_(camera),
+      heightM_(heightM),
+      tiltRad_(-pitchRad),
+      cosTilt_(std::cos(-pitchRad)),
       sinTilt_(std::sin(-pitchRad)) {}
 
 GroundGeometry GroundGeometry::fromPrior(const CameraModel& camera) {

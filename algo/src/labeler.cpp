@@ -18,19 +18,21 @@ constexpr double kMinDecisionConfidence = 128.0;  // a labelled pixel is at leas
 // the tolerance. Obstacle: rising from kMinDecisionConfidence at the
 // tolerance to full at twice the tolerance.
 uint8_t groundConfidence(double heightM, double toleranceM) {
-    const double c = kMaxConfidence - (kMaxConfidence - kMinDecisionConfidence) * std::abs(heightM) / toleranceM;
+    const double c =
+        kMaxConfidence - (kMaxConfidence - kMinDecisionConfidence) * std::abs(heightM) / toleranceM;
     return static_cast<uint8_t>(std::clamp(c, kMinDecisionConfidence, kMaxConfidence));
 }
 
 uint8_t obstacleConfidence(double heightM, double toleranceM) {
-    const double c = kMinDecisionConfidence + (kMaxConfidence - kMinDecisionConfidence) * (heightM - toleranceM) / toleranceM;
+    const double c = kMinDecisionConfidence + (kMaxConfidence - kMinDecisionConfidence) *
+                                                  (heightM - toleranceM) / toleranceM;
     return static_cast<uint8_t>(std::clamp(c, kMinDecisionConfidence, kMaxConfidence));
 }
 
 }  // namespace
 
-void labelPixels(const cv::Mat& disparityPx, const GroundGeometry& geometry, const GroundParams& params,
-                 cv::Mat& labels, cv::Mat& confidence) {
+void labelPixels(const cv::Mat& disparityPx, const GroundGeometry& geometry,
+                 const GroundParams& params, cv::Mat& labels, cv::Mat& confidence) {
     const double horizon = geometry.horizonRow();
     const double baselineM = geometry.camera().baselineM;
     const double tol = params.maxHeightAboveGroundM;
@@ -61,7 +63,8 @@ namespace {
 constexpr int kMinTrunkPixels = 20;  // floor of the column count, against noise at small d
 
 void countObstacleColumns(const cv::Mat& disparityPx, const cv::Mat& labels, cv::Mat& udisp) {
-    std::fill(udisp.ptr<int>(0), udisp.ptr<int>(0) + udisp.total(), 0);  // continuous: allocateHistograms
+    std::fill(udisp.ptr<int>(0), udisp.ptr<int>(0) + udisp.total(),
+              0);  // continuous: allocateHistograms
     for (int v = 0; v < disparityPx.rows; ++v) {
         const float* d = disparityPx.ptr<float>(v);
         const uint8_t* label = labels.ptr<uint8_t>(v);
@@ -75,8 +78,8 @@ void countObstacleColumns(const cv::Mat& disparityPx, const cv::Mat& labels, cv:
 
 }  // namespace
 
-void labelTrunks(const cv::Mat& disparityPx, double baselineM, const TrunkParams& params, cv::Mat& obstacleUdisp,
-                 cv::Mat& labels) {
+void labelTrunks(const cv::Mat& disparityPx, double baselineM, const TrunkParams& params,
+                 cv::Mat& obstacleUdisp, cv::Mat& labels) {
     countObstacleColumns(disparityPx, labels, obstacleUdisp);
     const int maxBin = obstacleUdisp.rows - 1;
     const double rowsPerBin = params.minHeightM / baselineM;  // threshold rows per px of disparity
@@ -90,7 +93,8 @@ void labelTrunks(const cv::Mat& disparityPx, double baselineM, const TrunkParams
             int count = obstacleUdisp.ptr<int>(bin)[u];
             if (bin > 1) count += obstacleUdisp.ptr<int>(bin - 1)[u];
             if (bin < maxBin) count += obstacleUdisp.ptr<int>(bin + 1)[u];
-            if (count >= kMinTrunkPixels && count >= rowsPerBin * bin) label[u] = toByte(ClassId::kTrunk);
+            if (count >= kMinTrunkPixels && count >= rowsPerBin * bin)
+                label[u] = toByte(ClassId::kTrunk);
         }
     }
 }

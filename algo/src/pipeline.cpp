@@ -17,13 +17,20 @@ namespace canopy::algo {
 
 const char* stageName(Stage stage) {
     switch (stage) {
-        case Stage::kRectify: return "rectify";
-        case Stage::kDisparity: return "disparity";
-        case Stage::kVDisparity: return "vdisparity";
-        case Stage::kGround: return "ground";
-        case Stage::kLabels: return "labels";
-        case Stage::kMap: return "map";
-        case Stage::kCount: break;
+        case Stage::kRectify:
+            return "rectify";
+        case Stage::kDisparity:
+            return "disparity";
+        case Stage::kVDisparity:
+            return "vdisparity";
+        case Stage::kGround:
+            return "ground";
+        case Stage::kLabels:
+            return "labels";
+        case Stage::kMap:
+            return "map";
+        case Stage::kCount:
+            break;
     }
     return "unknown";
 }
@@ -39,11 +46,14 @@ void busyWait(int64_t durationNs) {
 }
 
 class PipelineImpl final : public Pipeline {
-public:
+  public:
     PipelineImpl(const PipelineConfig& config, Rectifier rectifier, DisparityStage disparity,
                  GroundFitter ground, GridMapper mapper)
-        : config_(config), rectifier_(std::move(rectifier)), disparity_(std::move(disparity)),
-          ground_(std::move(ground)), mapper_(std::move(mapper)) {
+        : config_(config),
+          rectifier_(std::move(rectifier)),
+          disparity_(std::move(disparity)),
+          ground_(std::move(ground)),
+          mapper_(std::move(mapper)) {
         const cv::Size size(config.camera.widthPx, config.camera.heightPx);
         leftGray_.create(size, CV_8UC1);
         rightGray_.create(size, CV_8UC1);
@@ -64,7 +74,8 @@ public:
         result.stageNs.fill(0);
     }
 
-    FrameStatus process(const cv::Mat& leftBgr, const cv::Mat& rightBgr, FrameResult& result) override {
+    FrameStatus process(const cv::Mat& leftBgr, const cv::Mat& rightBgr,
+                        FrameResult& result) override {
         if (!inputOk(leftBgr) || !inputOk(rightBgr) || leftBgr.type() != rightBgr.type())
             return FrameStatus::kBadInput;
         if (!resultPrepared(result)) prepareResult(result);  // allocates once if the caller did not
@@ -80,7 +91,7 @@ public:
 
     const cv::Mat& vDisparity() const { return vdisp_; }
 
-private:
+  private:
     bool inputOk(const cv::Mat& image) const {
         return image.cols == config_.camera.widthPx && image.rows == config_.camera.heightPx &&
                (image.type() == CV_8UC3 || image.type() == CV_8UC1);
@@ -91,8 +102,10 @@ private:
         return result.labels.size() == size && result.labels.type() == CV_8UC1 &&
                result.confidence.size() == size && result.confidence.type() == CV_8UC1 &&
                result.disparityPx.size() == size && result.disparityPx.type() == CV_32FC1 &&
-               result.grid.widthCells == mapper_.widthCells() && result.grid.heightCells == mapper_.heightCells() &&
-               result.grid.cellCount() == static_cast<size_t>(mapper_.widthCells()) * static_cast<size_t>(mapper_.heightCells());
+               result.grid.widthCells == mapper_.widthCells() &&
+               result.grid.heightCells == mapper_.heightCells() &&
+               result.grid.cellCount() == static_cast<size_t>(mapper_.widthCells()) *
+                                              static_cast<size_t>(mapper_.heightCells());
     }
 
     void runStages(const cv::Mat& left, const cv::Mat& right, FrameResult& result) {
@@ -110,13 +123,16 @@ private:
         lap(Stage::kVDisparity);
         if (config_.testStallNs > 0) busyWait(config_.testStallNs);
         result.ground = ground_.fit(vdisp_);
-        const GroundGeometry geometry = result.ground.valid
-                                            ? GroundGeometry::fromLine(config_.camera, {result.ground.vdispSlope, result.ground.vdispIntercept})
-                                            : GroundGeometry::fromPrior(config_.camera);
+        const GroundGeometry geometry =
+            result.ground.valid
+                ? GroundGeometry::fromLine(config_.camera,
+                                           {result.ground.vdispSlope, result.ground.vdispIntercept})
+                : GroundGeometry::fromPrior(config_.camera);
         lap(Stage::kGround);
         labelPixels(result.disparityPx, geometry, config_.ground, result.labels, result.confidence);
         if (config_.trunk.enabled)
-            labelTrunks(result.disparityPx, config_.camera.baselineM, config_.trunk, obstacleUdisp_, result.labels);
+            labelTrunks(result.disparityPx, config_.camera.baselineM, config_.trunk, obstacleUdisp_,
+                        result.labels);
         lap(Stage::kLabels);
         mapper_.update(result.labels, result.confidence, result.disparityPx, geometry, result.grid);
         lap(Stage::kMap);
@@ -133,9 +149,12 @@ private:
 };
 
 Status validateCamera(const CameraModel& camera) {
-    if (camera.widthPx <= 0 || camera.heightPx <= 0) return Error{"camera.width_px/height_px: must be > 0"};
-    if (!(camera.cxPx >= 0.0 && camera.cxPx < camera.widthPx)) return Error{"camera.cx_px: must lie in the image"};
-    if (!(camera.cyPx >= 0.0 && camera.cyPx < camera.heightPx)) return Error{"camera.cy_px: must lie in the image"};
+    if (camera.widthPx <= 0 || camera.heightPx <= 0)
+        return Error{"camera.width_px/height_px: must be > 0"};
+    if (!(camera.cxPx >= 0.0 && camera.cxPx < camera.widthPx))
+        return Error{"camera.cx_px: must lie in the image"};
+    if (!(camera.cyPx >= 0.0 && camera.cyPx < camera.heightPx))
+        return Error{"camera.cy_px: must lie in the image"};
     return Status::success();
 }
 
@@ -144,18 +163,21 @@ Status validateCamera(const CameraModel& camera) {
 Result<std::unique_ptr<Pipeline>> Pipeline::create(const PipelineConfig& config) {
     if (Status valid = validateCamera(config.camera); !valid) return valid.error();
     if (config.testStallNs < 0) return Error{"test_stall_ns: must be >= 0"};
-    if (config.trunk.enabled && !(config.trunk.minHeightM > 0.0)) return Error{"trunk.min_height_m: must be > 0"};
+    if (config.trunk.enabled && !(config.trunk.minHeightM > 0.0))
+        return Error{"trunk.min_height_m: must be > 0"};
     const cv::Size size(config.camera.widthPx, config.camera.heightPx);
     auto rectifier = Rectifier::create(config.calibration, size);
     if (!rectifier) return rectifier.error();
     auto disparity = DisparityStage::create(config.disparity, size);
     if (!disparity) return disparity.error();
-    auto ground = GroundFitter::create(config.ground, config.camera, config.disparity.numDisparities);
+    auto ground =
+        GroundFitter::create(config.ground, config.camera, config.disparity.numDisparities);
     if (!ground) return ground.error();
     auto mapper = GridMapper::create(config.grid);
     if (!mapper) return mapper.error();
-    return std::unique_ptr<Pipeline>(new PipelineImpl(config, std::move(*rectifier), std::move(*disparity),
-                                                      std::move(*ground), std::move(*mapper)));
+    return std::unique_ptr<Pipeline>(new PipelineImpl(config, std::move(*rectifier),
+                                                      std::move(*disparity), std::move(*ground),
+                                                      std::move(*mapper)));
 }
 
 }  // namespace canopy::algo

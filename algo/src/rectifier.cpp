@@ -15,7 +15,9 @@ constexpr double kRectifyAlpha = 0.0;  // crop to valid pixels: no black border 
 constexpr int kWeightBits = 10;
 constexpr int kWeightOne = 1 << kWeightBits;  // bilinear weights in 1/1024
 
-bool isMatrix(const cv::Mat& m, int rows, int cols) { return m.rows == rows && m.cols == cols; }
+bool isMatrix(const cv::Mat& m, int rows, int cols) {
+    return m.rows == rows && m.cols == cols;
+}
 
 Status validateCalibration(const StereoCalibration& c) {
     if (!isMatrix(c.K1, 3, 3)) return Error{"calibration.K1: must be 3x3"};
@@ -35,13 +37,15 @@ Result<Rectifier> Rectifier::create(const StereoCalibration& calibration, cv::Si
     if (Status valid = validateCalibration(calibration); !valid) return valid.error();
     try {
         cv::Mat r1, r2, p1, p2, q;
-        cv::stereoRectify(calibration.K1, calibration.D1, calibration.K2, calibration.D2, imageSizePx,
-                          calibration.R, calibration.T, r1, r2, p1, p2, q, cv::CALIB_ZERO_DISPARITY,
-                          kRectifyAlpha, imageSizePx);
+        cv::stereoRectify(calibration.K1, calibration.D1, calibration.K2, calibration.D2,
+                          imageSizePx, calibration.R, calibration.T, r1, r2, p1, p2, q,
+                          cv::CALIB_ZERO_DISPARITY, kRectifyAlpha, imageSizePx);
         cv::Mat mapX, mapY;
-        cv::initUndistortRectifyMap(calibration.K1, calibration.D1, r1, p1, imageSizePx, CV_32FC1, mapX, mapY);
+        cv::initUndistortRectifyMap(calibration.K1, calibration.D1, r1, p1, imageSizePx, CV_32FC1,
+                                    mapX, mapY);
         rectifier.leftTable_ = buildTable(mapX, mapY);
-        cv::initUndistortRectifyMap(calibration.K2, calibration.D2, r2, p2, imageSizePx, CV_32FC1, mapX, mapY);
+        cv::initUndistortRectifyMap(calibration.K2, calibration.D2, r2, p2, imageSizePx, CV_32FC1,
+                                    mapX, mapY);
         rectifier.rightTable_ = buildTable(mapX, mapY);
         rectifier.leftProjection_ = p1;
     } catch (const cv::Exception& e) {
@@ -62,10 +66,12 @@ Rectifier::RemapTable Rectifier::buildTable(const cv::Mat& mapX, const cv::Mat& 
     for (int v = 0; v < rows; ++v)
         for (int u = 0; u < cols; ++u) {
             const double x = mapX.at<float>(v, u), y = mapY.at<float>(v, u);
-            if (!(x >= 0.0 && y >= 0.0 && x <= cols - 1 && y <= rows - 1)) continue;  // outside: black
+            if (!(x >= 0.0 && y >= 0.0 && x <= cols - 1 && y <= rows - 1))
+                continue;  // outside: black
             // Clamp so the 2x2 neighbourhood stays inside (the last row/column
             // then interpolates with weight 1 on its own pixel).
-            const double x0 = std::min(std::floor(x), cols - 2.0), y0 = std::min(std::floor(y), rows - 2.0);
+            const double x0 = std::min(std::floor(x), cols - 2.0),
+                         y0 = std::min(std::floor(y), rows - 2.0);
             const auto i = static_cast<size_t>(v * cols + u);
             const auto fx = static_cast<int>(std::lround((x - x0) * kWeightOne));
             const auto fy = static_cast<int>(std::lround((y - y0) * kWeightOne));
@@ -75,8 +81,8 @@ Rectifier::RemapTable Rectifier::buildTable(const cv::Mat& mapX, const cv::Mat& 
             const int w10 = ((kWeightOne - fx) * fy) >> kWeightBits;
             const int w11 = kWeightOne - w00 - w01 - w10;
             table.sourceOffset[i] = static_cast<int32_t>(y0) * cols + static_cast<int32_t>(x0);
-            table.weights[i] = {static_cast<uint16_t>(w00), static_cast<uint16_t>(w01), static_cast<uint16_t>(w10),
-                                static_cast<uint16_t>(w11)};
+            table.weights[i] = {static_cast<uint16_t>(w00), static_cast<uint16_t>(w01),
+                                static_cast<uint16_t>(w10), static_cast<uint16_t>(w11)};
         }
     return table;
 }
@@ -87,7 +93,10 @@ void Rectifier::remapGray(const cv::Mat& in, const RemapTable& table, cv::Mat& o
     const int cols = in.cols;
     for (size_t i = 0; i < table.sourceOffset.size(); ++i) {
         const int32_t offset = table.sourceOffset[i];
-        if (offset < 0) { dst[i] = 0; continue; }
+        if (offset < 0) {
+            dst[i] = 0;
+            continue;
+        }
         const uint8_t* p = src + offset;
         const auto& w = table.weights[i];
         const int value = w[0] * p[0] + w[1] * p[1] + w[2] * p[cols] + w[3] * p[cols + 1];
@@ -102,7 +111,8 @@ void Rectifier::convert(const cv::Mat& in, cv::Mat& gray) const {
         cv::cvtColor(in, gray, cv::COLOR_BGR2GRAY);
 }
 
-void Rectifier::toGray(const cv::Mat& leftIn, const cv::Mat& rightIn, cv::Mat& leftGray, cv::Mat& rightGray) {
+void Rectifier::toGray(const cv::Mat& leftIn, const cv::Mat& rightIn, cv::Mat& leftGray,
+                       cv::Mat& rightGray) {
     if (passthrough_) {
         convert(leftIn, leftGray);
         convert(rightIn, rightGray);

@@ -15,7 +15,8 @@ void allocateHistograms(cv::Size imageSizePx, int numDisparities, cv::Mat& vdisp
 void computeUVDisparity(const cv::Mat& disparityPx, cv::Mat& vdisp, cv::Mat& udisp) {
     const int numDisparities = vdisp.cols;
     // std::fill, not Mat::setTo: setTo allocates a scratch block per call in OpenCV 4.6.
-    std::fill(vdisp.ptr<int>(0), vdisp.ptr<int>(0) + vdisp.total(), 0);  // continuous: allocateHistograms
+    std::fill(vdisp.ptr<int>(0), vdisp.ptr<int>(0) + vdisp.total(),
+              0);  // continuous: allocateHistograms
     std::fill(udisp.ptr<int>(0), udisp.ptr<int>(0) + udisp.total(), 0);
     for (int v = 0; v < disparityPx.rows; ++v) {
         const float* d = disparityPx.ptr<float>(v);

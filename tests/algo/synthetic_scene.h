@@ -16,16 +16,16 @@ namespace canopy::test {
 
 // Axis-aligned box on the ground, vehicle frame (x forward, y left), metres.
 struct BoxObstacle {
-    double xNearM = 6.0;   // front face
-    double depthM = 0.5;   // along x
+    double xNearM = 6.0;  // front face
+    double depthM = 0.5;  // along x
     double yMinM = -0.5;
     double yMaxM = 0.5;
     double heightM = 0.8;
 };
 
 struct SceneSpec {
-    algo::CameraModel camera;   // intrinsics + baseline; mount* = priors
-    double trueHeightM = 1.3;   // actual camera height of the scene
+    algo::CameraModel camera;  // intrinsics + baseline; mount* = priors
+    double trueHeightM = 1.3;  // actual camera height of the scene
     double truePitchDeg = -15.0;
     bool hasBox = true;
     BoxObstacle box;
@@ -64,6 +64,7 @@ void renderStereoPair(const SceneSpec& scene, uint32_t seed, cv::Mat& leftBgr, c
 
 // Smoothed random-dot CV_8UC1 pair; right(x) = left(x + shiftPx), so the
 // true left disparity is shiftPx everywhere.
-void randomDotPair(cv::Size sizePx, int shiftPx, uint32_t seed, cv::Mat& leftGray, cv::Mat& rightGray);
+void randomDotPair(cv::Size sizePx, int shiftPx, uint32_t seed, cv::Mat& leftGray,
+                   cv::Mat& rightGray);
 
 }  // namespace canopy::test

@@ -26,13 +26,14 @@ constexpr uint32_t kTextureSeed = 5;
 struct AllocationCounter {
     int count = 0;
     void operator()(mt::MemoryToolsService& service) {
-        if (++count <= kMaxBacktraces && std::getenv("CANOPY_ALLOC_BACKTRACE") != nullptr) service.print_backtrace();
+        if (++count <= kMaxBacktraces && std::getenv("CANOPY_ALLOC_BACKTRACE") != nullptr)
+            service.print_backtrace();
         service.ignore();
     }
 };
 
 class Allocations : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
         cv::setNumThreads(0);
         mt::initialize();
@@ -50,9 +51,14 @@ protected:
 
     void addIdentityCalibration() {
         const CameraModel& c = config_.camera;
-        const cv::Mat k = (cv::Mat_<double>(3, 3) << c.focalPx, 0, c.cxPx, 0, c.focalPx, c.cyPx, 0, 0, 1);
-        config_.calibration = {k, cv::Mat::zeros(1, 5, CV_64F), k.clone(), cv::Mat::zeros(1, 5, CV_64F),
-                               cv::Mat::eye(3, 3, CV_64F), (cv::Mat_<double>(3, 1) << -c.baselineM, 0, 0)};
+        const cv::Mat k =
+            (cv::Mat_<double>(3, 3) << c.focalPx, 0, c.cxPx, 0, c.focalPx, c.cyPx, 0, 0, 1);
+        config_.calibration = {k,
+                               cv::Mat::zeros(1, 5, CV_64F),
+                               k.clone(),
+                               cv::Mat::zeros(1, 5, CV_64F),
+                               cv::Mat::eye(3, 3, CV_64F),
+                               (cv::Mat_<double>(3, 1) << -c.baselineM, 0, 0)};
     }
 
     // Counts malloc/realloc/calloc while `work` runs kFrames times.
@@ -82,7 +88,8 @@ protected:
         sut->prepareResult(result);
         EXPECT_EQ(sut->process(left_, right_, result), FrameStatus::kOk);  // warm-up
         int failures = 0;
-        const int count = countAllocations([&] { failures += sut->process(left_, right_, result) != FrameStatus::kOk; });
+        const int count = countAllocations(
+            [&] { failures += sut->process(left_, right_, result) != FrameStatus::kOk; });
         EXPECT_EQ(failures, 0);
         return count;
     }
@@ -107,16 +114,18 @@ TEST_F(Allocations, BlockMatchingWithRectificationAllocatesNothing) {
 // OpenCV 4.6's StereoSGBM allocates its work area (cv::utils::BufferArea)
 // inside every compute(). The pipeline must add nothing on top: process()
 // allocates exactly as often as the bare matcher does.
-class SgbmAllocations : public Allocations, public ::testing::WithParamInterface<DisparityAlgorithm> {};
+class SgbmAllocations : public Allocations,
+                        public ::testing::WithParamInterface<DisparityAlgorithm> {};
 
 TEST_P(SgbmAllocations, OnlyOpenCvsMatcherAllocates) {
     config_.disparity.algorithm = GetParam();
     const DisparityParams& p = config_.disparity;
     const int area = p.blockSizePx * p.blockSizePx;
-    auto bare = cv::StereoSGBM::create(0, p.numDisparities, p.blockSizePx, 8 * area, 32 * area, p.lrMaxDiffPx, 31,
-                                       p.uniquenessRatioPct, 0, 0,
-                                       GetParam() == DisparityAlgorithm::kSgbm ? cv::StereoSGBM::MODE_SGBM
-                                                                               : cv::StereoSGBM::MODE_SGBM_3WAY);
+    auto bare = cv::StereoSGBM::create(0, p.numDisparities, p.blockSizePx, 8 * area, 32 * area,
+                                       p.lrMaxDiffPx, 31, p.uniquenessRatioPct, 0, 0,
+                                       GetParam() == DisparityAlgorithm::kSgbm
+                                           ? cv::StereoSGBM::MODE_SGBM
+                                           : cv::StereoSGBM::MODE_SGBM_3WAY);
     cv::Mat leftGray, rightGray, disp16;
     cv::cvtColor(left_, leftGray, cv::COLOR_BGR2GRAY);
     cv::cvtColor(right_, rightGray, cv::COLOR_BGR2GRAY);
@@ -128,11 +137,13 @@ TEST_P(SgbmAllocations, OnlyOpenCvsMatcherAllocates) {
     EXPECT_GT(bareCount, 0) << "OpenCV's SGBM stopped allocating: make this test expect zero";
     EXPECT_EQ(processCount, bareCount);
     std::printf("[ info ] %s: %d allocations per frame, all inside cv::StereoSGBM::compute\n",
-                GetParam() == DisparityAlgorithm::kSgbm ? "SGBM" : "SGBM_3WAY", processCount / kFrames);
+                GetParam() == DisparityAlgorithm::kSgbm ? "SGBM" : "SGBM_3WAY",
+                processCount / kFrames);
 }
 
 INSTANTIATE_TEST_SUITE_P(Modes, SgbmAllocations,
-                         ::testing::Values(DisparityAlgorithm::kSgbm, DisparityAlgorithm::kSgbm3Way));
+                         ::testing::Values(DisparityAlgorithm::kSgbm,
+                                           DisparityAlgorithm::kSgbm3Way));
 
 }  // namespace
 }  // namespace canopy::algo

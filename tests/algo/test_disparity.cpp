@@ -23,7 +23,9 @@ double accurateFraction(const cv::Mat& disparityPx, int marginPx) {
     int accurate = 0, total = 0;
     for (int v = marginPx; v < disparityPx.rows - marginPx; ++v)
         for (int u = marginPx + 64; u < disparityPx.cols - marginPx; ++u, ++total)
-            if (std::abs(static_cast<double>(disparityPx.at<float>(v, u)) - kShiftPx) <= kTolerancePx) ++accurate;
+            if (std::abs(static_cast<double>(disparityPx.at<float>(v, u)) - kShiftPx) <=
+                kTolerancePx)
+                ++accurate;
     return static_cast<double>(accurate) / total;
 }
 
@@ -47,7 +49,8 @@ TEST_P(DisparityAccuracy, RandomDotShiftRecoveredWithinQuarterPixel) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllMatchers, DisparityAccuracy,
-                         ::testing::Values(DisparityAlgorithm::kBlockMatching, DisparityAlgorithm::kSgbm,
+                         ::testing::Values(DisparityAlgorithm::kBlockMatching,
+                                           DisparityAlgorithm::kSgbm,
                                            DisparityAlgorithm::kSgbm3Way));
 
 TEST(DisparityStage, TexturelessImageIsInvalidNotZero) {
@@ -61,7 +64,8 @@ TEST(DisparityStage, TexturelessImageIsInvalidNotZero) {
 
         sut->compute(flat, flat, disparity);
 
-        EXPECT_EQ(cv::countNonZero(disparity > 0.0f), 0) << "algorithm " << static_cast<int>(algorithm);
+        EXPECT_EQ(cv::countNonZero(disparity > 0.0f), 0)
+            << "algorithm " << static_cast<int>(algorithm);
     }
 }
 

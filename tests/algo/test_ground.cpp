@@ -16,8 +16,8 @@ namespace canopy::algo {
 namespace {
 
 constexpr int kNumDisparities = 64;
-constexpr double kTrueHeightM = 1.22;   // differs from the 1.3 m prior on purpose
-constexpr double kTruePitchDeg = -13.0; // differs from the -15 deg prior on purpose
+constexpr double kTrueHeightM = 1.22;    // differs from the 1.3 m prior on purpose
+constexpr double kTruePitchDeg = -13.0;  // differs from the -15 deg prior on purpose
 constexpr double kHeightToleranceM = 0.05;
 constexpr double kPitchToleranceDeg = 0.5;
 constexpr double kMinLabelAgreement = 0.95;
@@ -46,7 +46,8 @@ Histograms histogramsOf(const cv::Mat& disparity) {
 TEST(VDisparity, FlatPlaneConcentratesOnAnalyticLine) {
     const test::SceneSpec scene = flatScene(false);
     const cv::Mat disparity = test::analyticDisparity(scene);
-    const VDisparityLine line = GroundGeometry(scene.camera, kTrueHeightM, kTruePitchDeg * M_PI / 180.0).line();
+    const VDisparityLine line =
+        GroundGeometry(scene.camera, kTrueHeightM, kTruePitchDeg * M_PI / 180.0).line();
 
     const Histograms sut = histogramsOf(disparity);
 
@@ -63,7 +64,7 @@ TEST(VDisparity, FlatPlaneConcentratesOnAnalyticLine) {
 }
 
 class GroundScene : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
         scene_ = flatScene(true);
         camera_ = scene_.camera;  // priors stay at 1.3 m / -15 deg
@@ -89,9 +90,11 @@ protected:
             for (int u = 0; u < labels.cols; ++u) {
                 const double d = disparity_.at<float>(v, u);
                 if (truth_.at<uint8_t>(v, u) != toByte(truthClass) || d < kMinDisparityPx) continue;
-                const bool upright = truthClass == ClassId::kObstacle || truthClass == ClassId::kTrunk;
+                const bool upright =
+                    truthClass == ClassId::kObstacle || truthClass == ClassId::kTrunk;
                 const double trueHeightM = truthGeometry.heightAboveGroundM(v, d);
-                if (upright && (trueHeightM < minObstacleHeightM || trueHeightM > GroundParams{}.maxObstacleHeightM))
+                if (upright && (trueHeightM < minObstacleHeightM ||
+                                trueHeightM > GroundParams{}.maxObstacleHeightM))
                     continue;  // by definition ground / unknown (canopy height)
                 ++total;
                 agree += labels.at<uint8_t>(v, u) == toByte(truthClass);
@@ -125,7 +128,8 @@ TEST_F(GroundScene, FitRejectsSlopeFarFromPrior) {
 TEST_F(GroundScene, LabelsGroundAndObstacle) {
     const GroundEstimate estimate = fit();
     ASSERT_TRUE(estimate.valid);
-    const auto geometry = GroundGeometry::fromLine(camera_, {estimate.vdispSlope, estimate.vdispIntercept});
+    const auto geometry =
+        GroundGeometry::fromLine(camera_, {estimate.vdispSlope, estimate.vdispIntercept});
     cv::Mat labels(disparity_.size(), CV_8UC1), confidence(disparity_.size(), CV_8UC1);
 
     labelPixels(disparity_, geometry, GroundParams{}, labels, confidence);
@@ -138,7 +142,8 @@ TEST_F(GroundScene, LabelsGroundAndObstacle) {
 TEST_F(GroundScene, MapPutsObstacleInItsCellWithLethalCost) {
     const GroundEstimate estimate = fit();
     ASSERT_TRUE(estimate.valid);
-    const auto geometry = GroundGeometry::fromLine(camera_, {estimate.vdispSlope, estimate.vdispIntercept});
+    const auto geometry =
+        GroundGeometry::fromLine(camera_, {estimate.vdispSlope, estimate.vdispIntercept});
     cv::Mat labels(disparity_.size(), CV_8UC1), confidence(disparity_.size(), CV_8UC1);
     labelPixels(disparity_, geometry, GroundParams{}, labels, confidence);
     const GridParams gridParams;
@@ -171,7 +176,8 @@ TEST_F(GroundScene, MapPutsObstacleInItsCellWithLethalCost) {
             ++obstacleCells;
             const double xM = gridParams.xMinM + (row + 0.5) * gridParams.cellM;
             const double yM = gridParams.yMinM + (col + 0.5) * gridParams.cellM;
-            EXPECT_NEAR(xM, box.xNearM + box.depthM / 2, box.depthM / 2 + gridParams.cellM) << "row " << row;
+            EXPECT_NEAR(xM, box.xNearM + box.depthM / 2, box.depthM / 2 + gridParams.cellM)
+                << "row " << row;
             EXPECT_NEAR(yM, yMidM, (box.yMaxM - box.yMinM) / 2 + gridParams.cellM) << "col " << col;
             EXPECT_LE(grid.heightM[cell], box.heightM + 0.05);
             EXPECT_EQ(grid.cost[cell], kCostLethal);
@@ -192,7 +198,8 @@ TEST_F(GroundScene, TallUprightStructureBecomesTrunkShortOneStaysObstacle) {
     hist_ = histogramsOf(disparity_);
     const GroundEstimate estimate = fit();
     ASSERT_TRUE(estimate.valid);
-    const auto geometry = GroundGeometry::fromLine(camera_, {estimate.vdispSlope, estimate.vdispIntercept});
+    const auto geometry =
+        GroundGeometry::fromLine(camera_, {estimate.vdispSlope, estimate.vdispIntercept});
     cv::Mat labels(disparity_.size(), CV_8UC1), confidence(disparity_.size(), CV_8UC1);
     labelPixels(disparity_, geometry, GroundParams{}, labels, confidence);
     cv::Mat scratch = hist_.udisp.clone();
@@ -204,6 +211,46 @@ TEST_F(GroundScene, TallUprightStructureBecomesTrunkShortOneStaysObstacle) {
     constexpr double kMinTrunkAgreement = 0.85;
     EXPECT_GT(agreement(labels, ClassId::kTrunk), kMinTrunkAgreement);
     EXPECT_GT(agreement(labels, ClassId::kObstacle), kMinLabelAgreement);
+}
+
+// A small obstacle (a rock: few pixels) must win its cell over the ground
+// pixels around it from minObstaclePixels on, and lose below that.
+TEST(GridMapper, ObstacleWinsCellFromMinObstaclePixels) {
+    const CameraModel camera = test::scaledCamera(640, 480);
+    const auto geometry = GroundGeometry::fromPrior(camera);
+    const GridParams params;
+    auto sut = GridMapper::create(params);
+    ASSERT_TRUE(sut.ok());
+    TerrainGrid grid;
+    sut->prepare(grid);
+    // One image row of ground at about 5 m: pixels u0.. fall into the cell of u0.
+    constexpr int kRow = 300;
+    const double dGround = camera.baselineM * geometry.rowHeightFactor(kRow) / camera.mountHeightM;
+    auto cellOf = [&](int u) {
+        const double x = geometry.forwardM(kRow, dGround), y = geometry.lateralM(u, dGround);
+        return static_cast<int>(std::floor((x - params.xMinM) / params.cellM)) * grid.widthCells +
+               static_cast<int>(std::floor((y - params.yMinM) / params.cellM));
+    };
+    const int u0 = static_cast<int>(camera.cxPx) + 1;  // y just right of 0: a cell edge lies at u = cx
+    int sameCell = 0;
+    while (cellOf(u0 + sameCell) == cellOf(u0)) ++sameCell;
+    ASSERT_GT(sameCell, params.minObstaclePixels + 1);
+    for (int obstaclePixels : {params.minObstaclePixels - 1, params.minObstaclePixels}) {
+        cv::Mat labels(camera.heightPx, camera.widthPx, CV_8UC1, cv::Scalar(0));
+        cv::Mat confidence(labels.size(), CV_8UC1, cv::Scalar(200));
+        cv::Mat disparity(labels.size(), CV_32FC1, cv::Scalar(static_cast<float>(dGround)));
+        for (int i = 0; i < sameCell; ++i)
+            labels.at<uint8_t>(kRow, u0 + i) = toByte(i < obstaclePixels ? ClassId::kObstacle : ClassId::kGround);
+
+        sut->update(labels, confidence, disparity, geometry, grid);
+
+        const auto cell = static_cast<size_t>(cellOf(u0));
+        const bool obstacleWins = obstaclePixels >= params.minObstaclePixels;
+        EXPECT_EQ(grid.classId[cell], toByte(obstacleWins ? ClassId::kObstacle : ClassId::kGround)) << obstaclePixels;
+        EXPECT_EQ(grid.cost[cell], obstacleWins ? kCostLethal : kCostFree);
+        EXPECT_EQ(grid.observations[cell], sameCell);
+        EXPECT_EQ(grid.confidence[cell], 200);
+    }
 }
 
 TEST(GroundGeometry, LineRoundTrip) {

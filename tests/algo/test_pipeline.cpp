@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <string>
 
@@ -16,7 +17,7 @@ namespace {
 
 constexpr int kWidthPx = 320;
 constexpr int kHeightPx = 240;
-constexpr int kNumDisparities = 32;   // f*B = 30 px*m at this size: reaches 1 m
+constexpr int kNumDisparities = 32;  // f*B = 30 px*m at this size: reaches 1 m
 constexpr uint32_t kTextureSeed = 3;
 constexpr double kTrueHeightM = 1.25;
 constexpr double kTruePitchDeg = -14.0;
@@ -111,6 +112,10 @@ TEST_P(PipelineOnScene, RecoversGroundAndMapsTheBox) {
     ASSERT_TRUE(result.ground.valid);
     EXPECT_NEAR(result.ground.cameraHeightM, kTrueHeightM, kHeightToleranceM);
     EXPECT_NEAR(result.ground.cameraPitchDeg, kTruePitchDeg, kPitchToleranceDeg);
+    // Metrics in the log, so that a change in accuracy shows in review.
+    std::printf("[ metric ] matcher %d: height %.3f m (truth %.3f), pitch %.2f deg (truth %.2f), valid px %.1f %%\n",
+                static_cast<int>(GetParam()), result.ground.cameraHeightM, kTrueHeightM, result.ground.cameraPitchDeg,
+                kTruePitchDeg, 100.0 * cv::countNonZero(result.disparityPx > 0.0f) / result.disparityPx.total());
     const test::BoxObstacle box = scene().box;
     const GridParams& grid = sut->config().grid;
     int boxObstacleCells = 0;
@@ -122,13 +127,15 @@ TEST_P(PipelineOnScene, RecoversGroundAndMapsTheBox) {
             boxObstacleCells += result.grid.cost[cell] == 100;
         }
     EXPECT_GE(boxObstacleCells, 3);
-    const auto groundCell = static_cast<size_t>(30 * result.grid.widthCells + 115);  // x 3.0 m, y 1.5 m
+    const auto groundCell =
+        static_cast<size_t>(30 * result.grid.widthCells + 115);  // x 3.0 m, y 1.5 m
     EXPECT_EQ(result.grid.cost[groundCell], 0);
     for (int s = 0; s < kStageCount; ++s) EXPECT_GE(result.stageNs[static_cast<size_t>(s)], 0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Matchers, PipelineOnScene,
-                         ::testing::Values(DisparityAlgorithm::kBlockMatching, DisparityAlgorithm::kSgbm,
+                         ::testing::Values(DisparityAlgorithm::kBlockMatching,
+                                           DisparityAlgorithm::kSgbm,
                                            DisparityAlgorithm::kSgbm3Way));
 
 // The 90 deg polarizer side is darker (strongly on water): matching on
@@ -143,7 +150,8 @@ TEST_P(PipelineOnScene, DarkerRightImageStillMatches) {
     FrameResult expected, actual;
     reference->prepareResult(expected);
     sut->prepareResult(actual);
-    ASSERT_EQ(reference->process(renderedPair().left, renderedPair().right, expected), FrameStatus::kOk);
+    ASSERT_EQ(reference->process(renderedPair().left, renderedPair().right, expected),
+              FrameStatus::kOk);
 
     ASSERT_EQ(sut->process(left, right, actual), FrameStatus::kOk);
 
@@ -179,9 +187,14 @@ TEST(Pipeline, TwoRunsGiveIdenticalBytes) {
 TEST(Pipeline, IdentityCalibrationMatchesPassthrough) {
     PipelineConfig rectified = config();
     const CameraModel& cam = rectified.camera;
-    const cv::Mat k = (cv::Mat_<double>(3, 3) << cam.focalPx, 0, cam.cxPx, 0, cam.focalPx, cam.cyPx, 0, 0, 1);
-    rectified.calibration = {k, cv::Mat::zeros(1, 5, CV_64F), k.clone(), cv::Mat::zeros(1, 5, CV_64F),
-                             cv::Mat::eye(3, 3, CV_64F), (cv::Mat_<double>(3, 1) << -cam.baselineM, 0, 0)};
+    const cv::Mat k =
+        (cv::Mat_<double>(3, 3) << cam.focalPx, 0, cam.cxPx, 0, cam.focalPx, cam.cyPx, 0, 0, 1);
+    rectified.calibration = {k,
+                             cv::Mat::zeros(1, 5, CV_64F),
+                             k.clone(),
+                             cv::Mat::zeros(1, 5, CV_64F),
+                             cv::Mat::eye(3, 3, CV_64F),
+                             (cv::Mat_<double>(3, 1) << -cam.baselineM, 0, 0)};
     auto passthrough = makePipeline(config());
     auto sut = makePipeline(rectified);
     ASSERT_TRUE(passthrough && sut);
@@ -189,7 +202,8 @@ TEST(Pipeline, IdentityCalibrationMatchesPassthrough) {
     passthrough->prepareResult(expected);
     sut->prepareResult(actual);
 
-    ASSERT_EQ(passthrough->process(renderedPair().left, renderedPair().right, expected), FrameStatus::kOk);
+    ASSERT_EQ(passthrough->process(renderedPair().left, renderedPair().right, expected),
+              FrameStatus::kOk);
     ASSERT_EQ(sut->process(renderedPair().left, renderedPair().right, actual), FrameStatus::kOk);
 
     const cv::Mat bothValid = (expected.disparityPx > 0.0f) & (actual.disparityPx > 0.0f);

@@ -47,7 +47,7 @@ constexpr int kHeightPx = 480;
 constexpr double kBadPx = 1.0;  // "bad pixel" threshold of the disparity error
 
 struct Frame {
-    cv::Mat left, right;  // CV_8UC3
+    cv::Mat left, right;       // CV_8UC3
     cv::Mat truthDisparityPx;  // CV_32FC1, <= 0 none; empty if unknown
     cv::Mat truthLabels;       // CV_8UC1; empty if unknown
 };
@@ -79,10 +79,14 @@ void usage() {
 }
 
 bool parseAlgorithm(const std::string& s, DisparityAlgorithm& out) {
-    if (s == "bm") out = DisparityAlgorithm::kBlockMatching;
-    else if (s == "sgbm") out = DisparityAlgorithm::kSgbm;
-    else if (s == "sgbm3way") out = DisparityAlgorithm::kSgbm3Way;
-    else return false;
+    if (s == "bm")
+        out = DisparityAlgorithm::kBlockMatching;
+    else if (s == "sgbm")
+        out = DisparityAlgorithm::kSgbm;
+    else if (s == "sgbm3way")
+        out = DisparityAlgorithm::kSgbm3Way;
+    else
+        return false;
     return true;
 }
 
@@ -92,24 +96,36 @@ bool parseOptions(int argc, char** argv, Options& o) {
         auto next = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
         const char* v = nullptr;
         if (a == "--help" || a == "-h") return false;
-        if ((a == "--input" || a == "--sim" || a == "--frames" || a == "--distinct" || a == "--num-disparities" ||
-             a == "--algorithm") && (v = next()) == nullptr) return false;
-        if (a == "--input") o.inputDir = v;
-        else if (a == "--sim") o.simPreset = v;
-        else if (a == "--frames") o.frames = std::atoi(v);
-        else if (a == "--distinct") o.distinct = std::atoi(v);
-        else if (a == "--num-disparities") o.numDisparities = std::atoi(v);
-        else if (a == "--algorithm") { if (!parseAlgorithm(v, o.pipelineAlgorithm)) return false; }
-        else return false;
+        if ((a == "--input" || a == "--sim" || a == "--frames" || a == "--distinct" ||
+             a == "--num-disparities" || a == "--algorithm") &&
+            (v = next()) == nullptr)
+            return false;
+        if (a == "--input")
+            o.inputDir = v;
+        else if (a == "--sim")
+            o.simPreset = v;
+        else if (a == "--frames")
+            o.frames = std::atoi(v);
+        else if (a == "--distinct")
+            o.distinct = std::atoi(v);
+        else if (a == "--num-disparities")
+            o.numDisparities = std::atoi(v);
+        else if (a == "--algorithm") {
+            if (!parseAlgorithm(v, o.pipelineAlgorithm)) return false;
+        } else
+            return false;
     }
     return o.frames > 0 && o.distinct > 0;
 }
 
 const char* algorithmName(DisparityAlgorithm a) {
     switch (a) {
-        case DisparityAlgorithm::kBlockMatching: return "bm";
-        case DisparityAlgorithm::kSgbm: return "sgbm";
-        case DisparityAlgorithm::kSgbm3Way: return "sgbm3way";
+        case DisparityAlgorithm::kBlockMatching:
+            return "bm";
+        case DisparityAlgorithm::kSgbm:
+            return "sgbm";
+        case DisparityAlgorithm::kSgbm3Way:
+            return "sgbm3way";
     }
     return "?";
 }
@@ -118,7 +134,10 @@ const char* algorithmName(DisparityAlgorithm a) {
 
 bool loadSequence(const Options& o, Input& in) {
     auto info = drivers::readSequenceInfo(o.inputDir);
-    if (!info) { std::fprintf(stderr, "canopy-bench: %s\n", info.error().message.c_str()); return false; }
+    if (!info) {
+        std::fprintf(stderr, "canopy-bench: %s\n", info.error().message.c_str());
+        return false;
+    }
     in.camera.widthPx = info->imageWidthPx;
     in.camera.heightPx = info->imageHeightPx;
     in.camera.focalPx = info->focalPx;
@@ -130,23 +149,32 @@ bool loadSequence(const Options& o, Input& in) {
     const int count = std::min(o.distinct, info->frameCount);
     for (int i = 0; i < count; ++i) {
         Frame f;
-        auto l = drivers::readFrameImage(drivers::framePath(o.inputDir, drivers::SequenceStream::kLeft, i),
-                                         in.camera.widthPx, in.camera.heightPx, CV_8UC3);
-        auto r = drivers::readFrameImage(drivers::framePath(o.inputDir, drivers::SequenceStream::kRight, i),
-                                         in.camera.widthPx, in.camera.heightPx, CV_8UC3);
-        if (!l || !r) { std::fprintf(stderr, "canopy-bench: %s\n", (!l ? l.error() : r.error()).message.c_str()); return false; }
+        auto l = drivers::readFrameImage(
+            drivers::framePath(o.inputDir, drivers::SequenceStream::kLeft, i), in.camera.widthPx,
+            in.camera.heightPx, CV_8UC3);
+        auto r = drivers::readFrameImage(
+            drivers::framePath(o.inputDir, drivers::SequenceStream::kRight, i), in.camera.widthPx,
+            in.camera.heightPx, CV_8UC3);
+        if (!l || !r) {
+            std::fprintf(stderr, "canopy-bench: %s\n",
+                         (!l ? l.error() : r.error()).message.c_str());
+            return false;
+        }
         f.left = *l;
         f.right = *r;
-        auto d = drivers::readFrameImage(drivers::framePath(o.inputDir, drivers::SequenceStream::kDisparity, i),
-                                         in.camera.widthPx, in.camera.heightPx, CV_16UC1);
+        auto d = drivers::readFrameImage(
+            drivers::framePath(o.inputDir, drivers::SequenceStream::kDisparity, i),
+            in.camera.widthPx, in.camera.heightPx, CV_16UC1);
         if (d) drivers::decodeDisparityPng(*d, f.truthDisparityPx);
-        auto lab = drivers::readFrameImage(drivers::framePath(o.inputDir, drivers::SequenceStream::kLabels, i),
-                                           in.camera.widthPx, in.camera.heightPx, CV_8UC1);
+        auto lab = drivers::readFrameImage(
+            drivers::framePath(o.inputDir, drivers::SequenceStream::kLabels, i), in.camera.widthPx,
+            in.camera.heightPx, CV_8UC1);
         if (lab) f.truthLabels = *lab;
         in.frames.push_back(std::move(f));
     }
     in.description = "sequence " + o.inputDir + " (" + std::to_string(count) + " distinct frames)";
-    if (!info->rectified) std::printf("note: sequence is raw; the bench feeds it without rectification\n");
+    if (!info->rectified)
+        std::printf("note: sequence is raw; the bench feeds it without rectification\n");
     return !in.frames.empty();
 }
 
@@ -155,7 +183,10 @@ bool renderSim(const Options& o, Input& in) {
     sim::SimConfig config;
     config.preset = o.simPreset;
     auto renderer = sim::Renderer::create(config);
-    if (!renderer) { std::fprintf(stderr, "canopy-bench: %s\n", renderer.error().message.c_str()); return false; }
+    if (!renderer) {
+        std::fprintf(stderr, "canopy-bench: %s\n", renderer.error().message.c_str());
+        return false;
+    }
     const drivers::SequenceInfo info = renderer->sequenceInfo(o.distinct);
     in.camera.widthPx = info.imageWidthPx;
     in.camera.heightPx = info.imageHeightPx;
@@ -165,7 +196,8 @@ bool renderSim(const Options& o, Input& in) {
     in.camera.baselineM = info.baselineM;
     in.camera.mountHeightM = info.mountHeightM;
     in.camera.mountPitchDeg = info.mountPitchDeg;
-    // Truth from the rendered poses (mount plus jitter); ground at z = 0 (+ bumps).
+    // Truth from the rendered poses (mount plus jitter), in the world frame: on
+    // sloped presets the fit measures pitch and height relative to the slope.
     double sumZ = 0, sumPitch = 0;
     for (int i = 0; i < o.distinct; ++i) {
         const sim::CameraPose pose = renderer->cameraPose(i);
@@ -177,9 +209,11 @@ bool renderSim(const Options& o, Input& in) {
     for (int i = 0; i < o.distinct; ++i) {
         sim::RenderedFrame r;
         renderer->render(i, r);
-        in.frames.push_back({r.left.clone(), r.right.clone(), r.disparityPx.clone(), r.labels.clone()});
+        in.frames.push_back(
+            {r.left.clone(), r.right.clone(), r.disparityPx.clone(), r.labels.clone()});
     }
-    in.description = "canopy_sim preset '" + o.simPreset + "' (" + std::to_string(o.distinct) + " distinct frames)";
+    in.description = "canopy_sim preset '" + o.simPreset + "' (" + std::to_string(o.distinct) +
+                     " distinct frames)";
     return true;
 }
 #endif
@@ -225,10 +259,14 @@ Percentiles percentilesMs(std::vector<int64_t> ns) {
 }
 
 void printRow(const char* name, const Percentiles& p) {
-    std::printf("  %-22s %8.2f %8.2f %8.2f %8.2f %8.2f\n", name, p.mean, p.p50, p.p99, p.p999, p.max);
+    std::printf("  %-22s %8.2f %8.2f %8.2f %8.2f %8.2f\n", name, p.mean, p.p50, p.p99, p.p999,
+                p.max);
 }
 
-void printHeader() { std::printf("  %-22s %8s %8s %8s %8s %8s   (ms)\n", "step", "mean", "p50", "p99", "p99.9", "max"); }
+void printHeader() {
+    std::printf("  %-22s %8s %8s %8s %8s %8s   (ms)\n", "step", "mean", "p50", "p99", "p99.9",
+                "max");
+}
 
 template <typename F>
 std::vector<int64_t> timeRuns(int runs, F&& f) {
@@ -254,7 +292,8 @@ DisparityAccuracy disparityAccuracy(const cv::Mat& est, const cv::Mat& truth, in
     long withTruth = 0, valid = 0, bad = 0;
     double sumErr = 0;
     for (int v = 0; v < est.rows; ++v)
-        for (int u = numDisparities; u < est.cols; ++u) {  // left border: no search range for any matcher
+        for (int u = numDisparities; u < est.cols;
+             ++u) {  // left border: no search range for any matcher
             const double t = truth.at<float>(v, u);
             if (!(t > 0.0) || t >= numDisparities) continue;
             ++withTruth;
@@ -276,28 +315,40 @@ void compareMatchers(const Input& in, const Options& o, const std::vector<cv::Ma
                      const std::vector<cv::Mat>& rightGray) {
     const cv::Size size(in.camera.widthPx, in.camera.heightPx);
     const int runs = std::min(o.frames, 60);
-    std::printf("\nDisparity matchers, %dx%d, %d disparities, %d runs each (single thread)\n", size.width, size.height,
-                o.numDisparities, runs);
-    std::printf("  %-34s %8s %8s %8s %9s %8s %8s\n", "matcher", "mean ms", "p50", "p99", "valid %", "MAE px", "bad1 %");
-    auto report = [&](const char* name, const std::vector<int64_t>& ns, const cv::Mat& lastDisparity, size_t lastFrame) {
+    std::printf("\nDisparity matchers, %dx%d, %d disparities, %d runs each (single thread)\n",
+                size.width, size.height, o.numDisparities, runs);
+    std::printf("  %-34s %8s %8s %8s %9s %8s %8s\n", "matcher", "mean ms", "p50", "p99", "valid %",
+                "MAE px", "bad1 %");
+    auto report = [&](const char* name, const std::vector<int64_t>& ns,
+                      const cv::Mat& lastDisparity, size_t lastFrame) {
         const Percentiles p = percentilesMs(ns);
-        const DisparityAccuracy a = disparityAccuracy(lastDisparity, in.frames[lastFrame].truthDisparityPx, o.numDisparities);
-        std::printf("  %-34s %8.2f %8.2f %8.2f %9.1f %8.3f %8.1f\n", name, p.mean, p.p50, p.p99, 100 * a.validFraction,
-                    a.meanAbsErrorPx, 100 * a.badFraction);
+        const DisparityAccuracy a = disparityAccuracy(
+            lastDisparity, in.frames[lastFrame].truthDisparityPx, o.numDisparities);
+        std::printf("  %-34s %8.2f %8.2f %8.2f %9.1f %8.3f %8.1f\n", name, p.mean, p.p50, p.p99,
+                    100 * a.validFraction, a.meanAbsErrorPx, 100 * a.badFraction);
     };
     const size_t n = leftGray.size();
-    for (auto algorithm : {DisparityAlgorithm::kBlockMatching, DisparityAlgorithm::kSgbm, DisparityAlgorithm::kSgbm3Way}) {
-        for (int block : {algorithm == DisparityAlgorithm::kBlockMatching ? 11 : 5, algorithm == DisparityAlgorithm::kBlockMatching ? 15 : 7}) {
+    for (auto algorithm : {DisparityAlgorithm::kBlockMatching, DisparityAlgorithm::kSgbm,
+                           DisparityAlgorithm::kSgbm3Way}) {
+        for (int block : {algorithm == DisparityAlgorithm::kBlockMatching ? 11 : 5,
+                          algorithm == DisparityAlgorithm::kBlockMatching ? 15 : 7}) {
             DisparityParams p;
             p.algorithm = algorithm;
             p.numDisparities = o.numDisparities;
             p.blockSizePx = block;
             auto stage = DisparityStage::create(p, size);
-            if (!stage) { std::printf("  %s: %s\n", algorithmName(algorithm), stage.error().message.c_str()); continue; }
+            if (!stage) {
+                std::printf("  %s: %s\n", algorithmName(algorithm), stage.error().message.c_str());
+                continue;
+            }
             cv::Mat disparity;
             stage->compute(leftGray[0], rightGray[0], disparity);
-            const auto ns = timeRuns(runs, [&](int i) { stage->compute(leftGray[static_cast<size_t>(i) % n], rightGray[static_cast<size_t>(i) % n], disparity); });
-            const std::string name = std::string("DisparityStage ") + algorithmName(algorithm) + " block " + std::to_string(block);
+            const auto ns = timeRuns(runs, [&](int i) {
+                stage->compute(leftGray[static_cast<size_t>(i) % n],
+                               rightGray[static_cast<size_t>(i) % n], disparity);
+            });
+            const std::string name = std::string("DisparityStage ") + algorithmName(algorithm) +
+                                     " block " + std::to_string(block);
             report(name.c_str(), ns, disparity, static_cast<size_t>(runs - 1) % n);
         }
     }
@@ -309,7 +360,10 @@ void compareMatchers(const Input& in, const Options& o, const std::vector<cv::Ma
     bm->setSpeckleRange(32);
     cv::Mat disp16, disparity;
     bm->compute(leftGray[0], rightGray[0], disp16);
-    const auto ns = timeRuns(runs, [&](int i) { bm->compute(leftGray[static_cast<size_t>(i) % n], rightGray[static_cast<size_t>(i) % n], disp16); });
+    const auto ns = timeRuns(runs, [&](int i) {
+        bm->compute(leftGray[static_cast<size_t>(i) % n], rightGray[static_cast<size_t>(i) % n],
+                    disp16);
+    });
     disp16.convertTo(disparity, CV_32F, 1.0 / 16.0);
     report("reference cv::StereoBM block 11", ns, disparity, static_cast<size_t>(runs - 1) % n);
 }
@@ -328,25 +382,38 @@ struct GroundStats {
     void add(const GroundEstimate& g) {
         if (!g.valid) return;
         ++valid;
-        sumH += g.cameraHeightM; sumH2 += g.cameraHeightM * g.cameraHeightM;
-        sumP += g.cameraPitchDeg; sumP2 += g.cameraPitchDeg * g.cameraPitchDeg;
+        sumH += g.cameraHeightM;
+        sumH2 += g.cameraHeightM * g.cameraHeightM;
+        sumP += g.cameraPitchDeg;
+        sumP2 += g.cameraPitchDeg * g.cameraPitchDeg;
     }
 };
 
 struct LabelStats {
-    long groundTruth = 0, groundHit = 0, obstacleTruth = 0, obstacleHit = 0, labelled = 0, labelledWrong = 0;
+    long groundTruth = 0, groundHit = 0, obstacleTruth = 0, obstacleHit = 0, labelled = 0,
+         labelledWrong = 0;
     void add(const cv::Mat& labels, const cv::Mat& truth) {
         if (truth.empty()) return;
         for (int v = 0; v < labels.rows; ++v)
             for (int u = 0; u < labels.cols; ++u) {
                 const uint8_t t = truth.at<uint8_t>(v, u), l = labels.at<uint8_t>(v, u);
-                const bool tObstacle = t == toByte(ClassId::kObstacle) || t == toByte(ClassId::kTrunk);
-                const bool lObstacle = l == toByte(ClassId::kObstacle) || l == toByte(ClassId::kTrunk);
-                if (t == toByte(ClassId::kGround)) { ++groundTruth; groundHit += l == toByte(ClassId::kGround); }
-                if (tObstacle) { ++obstacleTruth; obstacleHit += lObstacle; }
-                if (l != toByte(ClassId::kUnknown) && t != toByte(ClassId::kIgnore) && t != toByte(ClassId::kUnknown)) {
+                const bool tObstacle =
+                    t == toByte(ClassId::kObstacle) || t == toByte(ClassId::kTrunk);
+                const bool lObstacle =
+                    l == toByte(ClassId::kObstacle) || l == toByte(ClassId::kTrunk);
+                if (t == toByte(ClassId::kGround)) {
+                    ++groundTruth;
+                    groundHit += l == toByte(ClassId::kGround);
+                }
+                if (tObstacle) {
+                    ++obstacleTruth;
+                    obstacleHit += lObstacle;
+                }
+                if (l != toByte(ClassId::kUnknown) && t != toByte(ClassId::kIgnore) &&
+                    t != toByte(ClassId::kUnknown)) {
                     ++labelled;
-                    labelledWrong += (l == toByte(ClassId::kGround)) != (t == toByte(ClassId::kGround));
+                    labelledWrong +=
+                        (l == toByte(ClassId::kGround)) != (t == toByte(ClassId::kGround));
                 }
             }
     }
@@ -354,7 +421,10 @@ struct LabelStats {
 
 void singleCore(const Input& in, const Options& o) {
     auto created = Pipeline::create(pipelineConfig(in, o));
-    if (!created) { std::printf("pipeline: %s\n", created.error().message.c_str()); return; }
+    if (!created) {
+        std::printf("pipeline: %s\n", created.error().message.c_str());
+        return;
+    }
     auto& pipeline = *created;
     FrameResult result;
     pipeline->prepareResult(result);
@@ -367,22 +437,32 @@ void singleCore(const Input& in, const Options& o) {
     const auto total = timeRuns(o.frames, [&](int i) {
         const Frame& f = in.frames[static_cast<size_t>(i) % n];
         (void)pipeline->process(f.left, f.right, result);
-        for (int s = 0; s < kStageCount; ++s) stageNs[static_cast<size_t>(s)].push_back(result.stageNs[static_cast<size_t>(s)]);
-        if (static_cast<size_t>(i) < n) { ground.add(result.ground); labels.add(result.labels, f.truthLabels); }
+        for (int s = 0; s < kStageCount; ++s)
+            stageNs[static_cast<size_t>(s)].push_back(result.stageNs[static_cast<size_t>(s)]);
+        if (static_cast<size_t>(i) < n) {
+            ground.add(result.ground);
+            labels.add(result.labels, f.truthLabels);
+        }
     });
     const double wallS = static_cast<double>(monotonicNs() - wall0) / kNsPerS;
-    std::printf("\nPipeline, single core (cv::setNumThreads(0)), matcher %s, %d frames\n", algorithmName(o.pipelineAlgorithm), o.frames);
+    std::printf("\nPipeline, single core (cv::setNumThreads(0)), matcher %s, %d frames\n",
+                algorithmName(o.pipelineAlgorithm), o.frames);
     printHeader();
-    for (int s = 0; s < kStageCount; ++s) printRow(stageName(static_cast<Stage>(s)), percentilesMs(stageNs[static_cast<size_t>(s)]));
+    for (int s = 0; s < kStageCount; ++s)
+        printRow(stageName(static_cast<Stage>(s)), percentilesMs(stageNs[static_cast<size_t>(s)]));
     const Percentiles e2e = percentilesMs(total);
     printRow("end-to-end", e2e);
-    std::printf("  max sustained: %.1f fps (1 / mean), measured throughput %.1f fps\n", 1000.0 / e2e.mean, o.frames / wallS);
+    std::printf("  max sustained: %.1f fps (1 / mean), measured throughput %.1f fps\n",
+                1000.0 / e2e.mean, o.frames / wallS);
     if (ground.valid > 0) {
         const double mh = ground.sumH / ground.valid, mp = ground.sumP / ground.valid;
-        std::printf("  ground: valid %d/%zu distinct frames, height %.3f m (sd %.3f), pitch %.2f deg (sd %.2f)",
-                    ground.valid, n, mh, std::sqrt(std::max(0.0, ground.sumH2 / ground.valid - mh * mh)), mp,
-                    std::sqrt(std::max(0.0, ground.sumP2 / ground.valid - mp * mp)));
-        if (!std::isnan(in.trueHeightM)) std::printf("; truth %.3f m, %.2f deg", in.trueHeightM, in.truePitchDeg);
+        std::printf(
+            "  ground: valid %d/%zu distinct frames, height %.3f m (sd %.3f), pitch %.2f deg (sd "
+            "%.2f)",
+            ground.valid, n, mh, std::sqrt(std::max(0.0, ground.sumH2 / ground.valid - mh * mh)),
+            mp, std::sqrt(std::max(0.0, ground.sumP2 / ground.valid - mp * mp)));
+        if (!std::isnan(in.trueHeightM))
+            std::printf("; truth %.3f m, %.2f deg", in.trueHeightM, in.truePitchDeg);
         std::printf("\n");
     } else {
         std::printf("  ground: no valid fit on %zu distinct frames\n", n);
@@ -399,12 +479,15 @@ void singleCore(const Input& in, const Options& o) {
     }
     if (truthGround.valid > 0)
         std::printf("  ground fit on truth disparity: height %.3f m, pitch %.2f deg (mean of %d)\n",
-                    truthGround.sumH / truthGround.valid, truthGround.sumP / truthGround.valid, truthGround.valid);
+                    truthGround.sumH / truthGround.valid, truthGround.sumP / truthGround.valid,
+                    truthGround.valid);
     if (labels.groundTruth > 0)
-        std::printf("  labels: ground recall %.1f %%, obstacle(+trunk) recall %.1f %%, ground/non-ground error on labelled px %.1f %%\n",
-                    100.0 * labels.groundHit / labels.groundTruth,
-                    labels.obstacleTruth ? 100.0 * labels.obstacleHit / labels.obstacleTruth : 0.0,
-                    labels.labelled ? 100.0 * labels.labelledWrong / labels.labelled : 0.0);
+        std::printf(
+            "  labels: ground recall %.1f %%, obstacle(+trunk) recall %.1f %%, ground/non-ground "
+            "error on labelled px %.1f %%\n",
+            100.0 * labels.groundHit / labels.groundTruth,
+            labels.obstacleTruth ? 100.0 * labels.obstacleHit / labels.obstacleTruth : 0.0,
+            labels.labelled ? 100.0 * labels.labelledWrong / labels.labelled : 0.0);
 }
 
 void twoCore(const Input& in, const Options& o) {
@@ -441,28 +524,41 @@ void twoCore(const Input& in, const Options& o) {
     std::printf("\nPipeline, two cores (two instances, alternate frames), %d frames\n", o.frames);
     printHeader();
     printRow("end-to-end per frame", percentilesMs(all));
-    std::printf("  max sustained: %.1f fps (measured throughput; machine has %u hardware threads)\n", o.frames / wallS,
-                std::thread::hardware_concurrency());
+    std::printf(
+        "  max sustained: %.1f fps (measured throughput; machine has %u hardware threads)\n",
+        o.frames / wallS, std::thread::hardware_concurrency());
 }
 
-void references(const Input& in, const Options& o, const std::vector<cv::Mat>& leftGray, const std::vector<cv::Mat>& rightGray) {
+void references(const Input& in, const Options& o, const std::vector<cv::Mat>& leftGray,
+                const std::vector<cv::Mat>& rightGray) {
     const int runs = std::min(o.frames, 100);
     const cv::Size size(in.camera.widthPx, in.camera.heightPx);
     std::printf("\nOpenCV-only references of single steps, %d runs\n", runs);
     printHeader();
     cv::Mat gray;
-    printRow("cv::cvtColor BGR2GRAY", percentilesMs(timeRuns(runs, [&](int) { cv::cvtColor(in.frames[0].left, gray, cv::COLOR_BGR2GRAY); })));
+    printRow("cv::cvtColor BGR2GRAY", percentilesMs(timeRuns(runs, [&](int) {
+                 cv::cvtColor(in.frames[0].left, gray, cv::COLOR_BGR2GRAY);
+             })));
     // Rectification with identity-like maps: cv::remap (fixed point) on BGR and on grey.
-    cv::Mat k = (cv::Mat_<double>(3, 3) << in.camera.focalPx, 0, in.camera.cxPx, 0, in.camera.focalPx, in.camera.cyPx, 0, 0, 1);
+    cv::Mat k = (cv::Mat_<double>(3, 3) << in.camera.focalPx, 0, in.camera.cxPx, 0,
+                 in.camera.focalPx, in.camera.cyPx, 0, 0, 1);
     cv::Mat d = (cv::Mat_<double>(1, 5) << -0.05, 0.01, 0, 0, 0);
     cv::Mat m1, m2, out;
     cv::initUndistortRectifyMap(k, d, cv::Mat(), k, size, CV_16SC2, m1, m2);
-    printRow("cv::remap BGR", percentilesMs(timeRuns(runs, [&](int) { cv::remap(in.frames[0].left, out, m1, m2, cv::INTER_LINEAR); })));
-    printRow("cv::remap grey", percentilesMs(timeRuns(runs, [&](int) { cv::remap(leftGray[0], out, m1, m2, cv::INTER_LINEAR); })));
+    printRow("cv::remap BGR", percentilesMs(timeRuns(runs, [&](int) {
+                 cv::remap(in.frames[0].left, out, m1, m2, cv::INTER_LINEAR);
+             })));
+    printRow("cv::remap grey", percentilesMs(timeRuns(runs, [&](int) {
+                 cv::remap(leftGray[0], out, m1, m2, cv::INTER_LINEAR);
+             })));
     // Pipeline rectify stage with a calibration (our table remap, both sides).
     {
         PipelineConfig c = pipelineConfig(in, o);
-        c.calibration = {k, d, k.clone(), d.clone(), cv::Mat::eye(3, 3, CV_64F),
+        c.calibration = {k,
+                         d,
+                         k.clone(),
+                         d.clone(),
+                         cv::Mat::eye(3, 3, CV_64F),
                          (cv::Mat_<double>(3, 1) << -in.camera.baselineM, 0, 0)};
         auto p = Pipeline::create(c);
         if (p) {
@@ -484,7 +580,9 @@ void references(const Input& in, const Options& o, const std::vector<cv::Mat>& l
     stage->compute(leftGray[0], rightGray[0], disparity);
     cv::Mat vdisp, udisp;
     allocateHistograms(size, o.numDisparities, vdisp, udisp);
-    printRow("computeUVDisparity (V+U)", percentilesMs(timeRuns(runs, [&](int) { computeUVDisparity(disparity, vdisp, udisp); })));
+    printRow(
+        "computeUVDisparity (V+U)",
+        percentilesMs(timeRuns(runs, [&](int) { computeUVDisparity(disparity, vdisp, udisp); })));
     const int channels[] = {0};
     const int bins[] = {o.numDisparities};
     const float range[] = {0.5f, o.numDisparities + 0.5f};
@@ -502,7 +600,10 @@ void references(const Input& in, const Options& o, const std::vector<cv::Mat>& l
 
 int main(int argc, char** argv) {
     Options o;
-    if (!parseOptions(argc, argv, o)) { usage(); return 2; }
+    if (!parseOptions(argc, argv, o)) {
+        usage();
+        return 2;
+    }
     cv::setNumThreads(0);
     Input in;
     if (!o.inputDir.empty()) {
@@ -517,8 +618,8 @@ int main(int argc, char** argv) {
     } else {
         makeSynthetic(o, in);
     }
-    std::printf("canopy-bench: %s, %dx%d, f %.1f px, B %.3f m\n", in.description.c_str(), in.camera.widthPx,
-                in.camera.heightPx, in.camera.focalPx, in.camera.baselineM);
+    std::printf("canopy-bench: %s, %dx%d, f %.1f px, B %.3f m\n", in.description.c_str(),
+                in.camera.widthPx, in.camera.heightPx, in.camera.focalPx, in.camera.baselineM);
     std::vector<cv::Mat> leftGray, rightGray;
     for (const Frame& f : in.frames) {
         leftGray.emplace_back();

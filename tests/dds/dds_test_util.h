@@ -18,7 +18,16 @@ inline constexpr int kClassCount = 5;  // ids 0..4
 inline constexpr int kConfidenceLevels = 256;
 inline constexpr int kCostLevels = 102;  // -1..100
 inline constexpr float kHeightStepM = 0.001f;
-inline constexpr int64_t kDiscoveryTimeoutNs = 5 * kNsPerS;
+// Sanitizers slow memcpy, serialisation and scheduling by an order of
+// magnitude: timing bounds are multiplied by this (1 in normal builds).
+#if defined(__SANITIZE_THREAD__)
+inline constexpr int64_t kTimingScale = 20;
+#elif defined(__SANITIZE_ADDRESS__)
+inline constexpr int64_t kTimingScale = 4;
+#else
+inline constexpr int64_t kTimingScale = 1;
+#endif
+inline constexpr int64_t kDiscoveryTimeoutNs = 5 * kNsPerS * kTimingScale;
 inline constexpr int64_t kPollPeriodNs = 2 * kNsPerMs;
 
 // A full-size grid whose every layer differs from cell to cell, salted so

@@ -283,13 +283,13 @@ TEST(DdsPubSub, SilentPublisherTriggersDeadlineMissed) {
     auto sut = makeSubscriber(subscriberConfig(kDomainSilent));
     ASSERT_TRUE(pub && sut);
     ASSERT_TRUE(waitUntil([&] { return mapsMatched(*pub, *sut); }));
+    const uint64_t missedBefore = sut->events().deadlineMissed;  // no instance yet: 0
     ASSERT_TRUE(pub->publishMap({realtimeNs(), 0, 0}, makeGrid()));
     ReceivedMap received;
     ASSERT_TRUE(receiveMap(*sut, received));
-    const uint64_t missedBefore = sut->events().deadlineMissed;
 
     // Act: no more maps. The deadline is 2 frame periods; allow 10.
-    constexpr int64_t kBoundNs = 10 * kFramePeriodNs;
+    constexpr int64_t kBoundNs = 10 * kFramePeriodNs * test::kTimingScale;
     const bool missed =
         waitUntil([&] { return sut->events().deadlineMissed > missedBefore; }, kBoundNs);
 

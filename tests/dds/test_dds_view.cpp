@@ -53,7 +53,7 @@ constexpr int kLatencySamples = 15;
 constexpr int64_t kPerceptionNs = 20 * kNsPerMs;  // pretended capture-to-publish time
 constexpr double kLivelinessLeaseS = 1.0;
 // Lease plus Cyclone's lease-check granularity and a loaded 2-core machine.
-constexpr int64_t kLivelinessBoundNs = 3 * kNsPerS;
+constexpr int64_t kLivelinessBoundNs = 3 * kNsPerS * test::kTimingScale;
 
 std::filesystem::path freshDir(const std::string& name) {
     auto dir = std::filesystem::temp_directory_path() /
@@ -153,7 +153,9 @@ DdsConfig publisherConfig(uint32_t domainId, uint32_t sensorId) {
 }
 
 // Publishes at 15 Hz (maps) and 1 Hz (health) until `done` or the timeout.
-void publishUntil(Publisher& pub, const std::function<bool()>& done, int64_t timeoutNs) {
+// Map sequence numbers advance by `sequenceStep` (> 1 simulates lost maps).
+void publishUntil(Publisher& pub, const std::function<bool()>& done, int64_t timeoutNs,
+                  uint64_t sequenceStep = 1) {
     const auto grid = makeGrid();
     const int64_t deadlineNs = monotonicNs() + timeoutNs;
     int64_t nextHealthNs = 0;
@@ -168,7 +170,8 @@ void publishUntil(Publisher& pub, const std::function<bool()>& done, int64_t tim
             nextHealthNs = monotonicNs() + kHealthPeriodNs;
         }
         const int64_t captureNs = realtimeNs() - kPerceptionNs;
-        pub.publishMap({captureNs, sequence++, kPerceptionNs}, grid);
+        pub.publishMap({captureNs, sequence, kPerceptionNs}, grid);
+        sequence += sequenceStep;
         std::this_thread::sleep_until(next += std::chrono::nanoseconds(kFramePeriodNs));
     }
 }
@@ -218,8 +221,9 @@ TEST(DdsView, CanopyViewReceivesMapsAndSavesOutputs) {
 
     // Act
     (*other)->publishMap({realtimeNs(), 0, 0}, makeGrid());
+    constexpr uint64_t kSequenceStep = 2;  // one missing sequence number per map
     publishUntil(
-        **pub, [&] { return sut->poll().has_value(); }, kChildTimeoutNs);
+        **pub, [&] { return sut->poll().has_value(); }, kChildTimeoutNs, kSequenceStep);
     const std::optional<int> exitCode = sut->waitExit(kExitTimeoutNs);
 
     // Assert
@@ -241,10 +245,13 @@ TEST(DdsView, CanopyViewReceivesMapsAndSavesOutputs) {
     EXPECT_EQ(countLines(csv), 1 + kMaxMaps) << csv;
     constexpr int kSequenceColumn = 2;
     const std::vector<double> sequences = csvColumn(csv, kSequenceColumn);
-    double expectedGaps = 0;  // a slow viewer (sanitizer build) loses maps by design: KEEP_LAST 1
+    // Every step skips one number; a slow viewer (sanitizer build) also
+    // loses whole maps by design (KEEP_LAST 1). Either way: gaps = holes.
+    double expectedGaps = 0;
     for (size_t i = 1; i < sequences.size(); ++i) {
         expectedGaps += sequences[i] - sequences[i - 1] - 1;
     }
+    EXPECT_GE(expectedGaps, static_cast<double>(kMaxMaps - 1));
     EXPECT_EQ(summaryValue(out, "gaps"), expectedGaps) << out << csv;
     constexpr int kSensorColumn = 1;
     for (const double sensor : csvColumn(csv, kSensorColumn)) {
@@ -376,7 +383,7 @@ std::vector<int64_t> publishBackToBack(Publisher& pub, int count) {
 TEST(DdsView, PublishIntoReaderThatNeverTakesOrIsStoppedStaysBounded) {
     // Arrange: a reader in another process that never takes.
     constexpr int kMaps = 45;  // 3 s worth of maps at 15 Hz, back to back
-    constexpr int64_t kMaxCallNs = kFramePeriodNs;
+    constexpr int64_t kMaxCallNs = kFramePeriodNs * test::kTimingScale;
     const auto dir = freshDir("slow");
     DdsConfig config = publisherConfig(kDomainSlowReader, kSensorId);
     auto sut = Publisher::create(config);

@@ -34,3 +34,10 @@ gtest_discover_tests(test_frame_path_allocations
   DISCOVERY_MODE PRE_TEST
   PROPERTIES LABELS "service;integration;alloc" FIXTURES_REQUIRED seq_small
              TIMEOUT 400 RESOURCE_LOCK cpu_heavy)
+
+add_executable(test_engine test_engine.cpp)
+target_link_libraries(test_engine PRIVATE canopy_service GTest::gtest_main)
+target_compile_definitions(test_engine PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
+gtest_discover_tests(test_engine
+  DISCOVERY_MODE PRE_TEST
+  PROPERTIES LABELS "service;unit;tsan" FIXTURES_REQUIRED seq_small TIMEOUT 300)

@@ -18,3 +18,15 @@ foreach(name test_sim_geometry test_sim_determinism test_sim_polarization test_b
   target_link_libraries(${name} PRIVATE canopy_sim GTest::gtest_main)
   gtest_discover_tests(${name} PROPERTIES LABELS sim DISCOVERY_TIMEOUT 30)
 endforeach()
+
+# The CLI itself: a tiny sequence with raw frames, and a bad argument that must fail.
+add_test(NAME sim_cli_writes_sequence
+         COMMAND canopy-sim --preset standing-water --seed 3 --frames 2 --width 64 --height 48
+                 --raw --frame-info --output ${CMAKE_CURRENT_BINARY_DIR}/cli_sequence)
+add_test(NAME sim_cli_rejects_bad_argument
+         COMMAND canopy-sim --preset simple --seed not-a-number --frames 1
+                 --output ${CMAKE_CURRENT_BINARY_DIR}/cli_bad)
+set_tests_properties(sim_cli_writes_sequence sim_cli_rejects_bad_argument PROPERTIES LABELS sim)
+# Passes only if the error message names the bad argument.
+set_tests_properties(sim_cli_rejects_bad_argument PROPERTIES
+                     PASS_REGULAR_EXPRESSION "--seed: expected an integer")

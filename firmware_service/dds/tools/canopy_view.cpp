@@ -120,6 +120,10 @@ std::optional<ViewOptions> parseArgs(int argc, char** argv) {
             options.quiet = true;
             continue;
         }
+        if (flag == "--help" || flag == "-h") {
+            printUsage();
+            std::exit(EXIT_SUCCESS);
+        }
         if (i + 1 >= argc || !applyOption(flag, argv[i + 1], options)) {
             std::fprintf(stderr, "canopy-view: bad or incomplete option '%s'\n", flag.c_str());
             return std::nullopt;

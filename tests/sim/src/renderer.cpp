@@ -40,6 +40,15 @@ constexpr double kShotNoise = 0.0006;       // variance per unit signal
 constexpr double kSunDiskCos = 0.99995;     // ~0.57 deg radius
 constexpr double kSunDiskRadiance = 60.0;
 
+// Linear-RGB colours of light and media (x = R, y = G, z = B).
+constexpr Vec3 kHazeColor{0.25, 0.3, 0.27};  // x ambient radiance
+constexpr Vec3 kSkyColor{0.75, 0.85, 1.0};   // x sky radiance
+constexpr Vec3 kSunColor{1.0, 0.97, 0.9};
+constexpr Vec3 kGlareColor{1.0, 0.95, 0.85};
+constexpr Vec3 kFarForestColor{0.05, 0.07, 0.04};  // x ambient radiance
+constexpr Vec3 kWaterMurk{0.06, 0.05, 0.035};      // light from below the surface
+constexpr Vec3 kUp{0.0, 0.0, 1.0};
+
 // Random-but-fixed sequence parameters, all from the seed.
 enum ParamTag : uint32_t { kTagGain = 101, kTagJitter, kTagNoise, kTagAutoGain };
 
@@ -63,6 +72,45 @@ struct TileGrid {
     const std::vector<uint32_t>& at(int u, int v) const {
         return cells[static_cast<size_t>(v / kTileHeightPx) * static_cast<size_t>(tilesX) +
                      static_cast<size_t>(u / kTileWidthPx)];
+    }
+};
+
+// Trunk shadows on the ground: each trunk's shadow is a 2D strip from its
+// base away from the sun; strips are binned in a world-xy grid per frame.
+struct ShadowGrid {
+    static constexpr double kCellM = 1.0;
+    double x0 = 0.0;
+    double y0 = 0.0;
+    int nx = 0;
+    int ny = 0;
+    std::vector<std::vector<uint32_t>> cells;
+    struct Strip {
+        double ax, ay, bx, by, radiusM;
+    };
+    std::vector<Strip> strips;
+
+    void reset(double xMin, double yMin, double xMax, double yMax) {
+        x0 = xMin;
+        y0 = yMin;
+        nx = static_cast<int>(std::ceil((xMax - xMin) / kCellM));
+        ny = static_cast<int>(std::ceil((yMax - yMin) / kCellM));
+        cells.resize(static_cast<size_t>(nx) * static_cast<size_t>(ny));
+        for (auto& c : cells) c.clear();
+        strips.clear();
+    }
+    long indexOf(double x, double y) const {
+        const int ix = static_cast<int>(std::floor((x - x0) / kCellM));
+        const int iy = static_cast<int>(std::floor((y - y0) / kCellM));
+        if (ix < 0 || iy < 0 || ix >= nx || iy >= ny) return -1;
+        return static_cast<long>(iy) * nx + ix;
+    }
+    const std::vector<uint32_t>* at(double x, double y) const {
+        const long i = indexOf(x, y);
+        return i < 0 ? nullptr : &cells[static_cast<size_t>(i)];
+    }
+    std::vector<uint32_t>* at(double x, double y) {
+        const long i = indexOf(x, y);
+        return i < 0 ? nullptr : &cells[static_cast<size_t>(i)];
     }
 };
 
@@ -103,6 +151,7 @@ struct Renderer::Impl {
     std::vector<Primitive> prims;
     TileGrid tiles[2];
     TileGrid mirrorTiles[2];
+    ShadowGrid shadows;
 
     Impl(const SimConfig& c, const ScenePreset& s)
         : config(c), scene(s), world(s, c.seed), seed(hash32(c.seed ^ 0x5eedU)) {
@@ -129,6 +178,8 @@ struct Renderer::Impl {
                          int v) const;
     Vec3 shadePrimitive(const Primitive& prim, Vec3 p, double footprintM) const;
     Vec3 shadeGround(Vec3 p, double footprintM) const;
+    void buildShadows(Vec3 rigPosition);
+    double trunkShadow(Vec3 p, double footprintM) const;
     Vec3 shadeWater(Vec3 eye, const TileGrid& mirror, Vec3 p, Vec3 dir, bool running, int u, int v,
                     double polarizerRad, double tSec) const;
     Vec3 skyRadiance(Vec3 dir) const;
@@ -261,16 +312,16 @@ void Renderer::Impl::buildTiles(const CameraFrame& cam, int marginPx, TileGrid& 
 
 Vec3 Renderer::Impl::fog(Vec3 radiance, double t) const {
     if (!config.physics.haze) return radiance;
-    const Vec3 haze = Vec3{0.25, 0.3, 0.27} * scene.ambientRadiance;
+    const Vec3 haze = kHazeColor * scene.ambientRadiance;
     return lerp(radiance, haze, 1.0 - std::exp(-t / kFogDistanceM));
 }
 
 Vec3 Renderer::Impl::skyRadiance(Vec3 dir) const {
     const double cosSun = dot(dir, world.sunDirection());
-    if (cosSun > kSunDiskCos) return Vec3{1.0, 0.97, 0.9} * kSunDiskRadiance;
+    if (cosSun > kSunDiskCos) return kSunColor * kSunDiskRadiance;
     constexpr double kAureoleWidth = 30.0;
     const double aureole = 1.0 + 3.0 * std::exp(-(1.0 - cosSun) * kAureoleWidth);
-    return Vec3{0.75, 0.85, 1.0} * (scene.skyRadiance * aureole);
+    return kSkyColor * (scene.skyRadiance * aureole);
 }
 
 Vec3 Renderer::Impl::glare(Vec3 dir) const {
@@ -281,13 +332,13 @@ Vec3 Renderer::Impl::glare(Vec3 dir) const {
     constexpr double kHaloWeight = 0.08;
     const double g =
         std::exp(-oneMinusCos * kCoreWidth) + kHaloWeight * std::exp(-oneMinusCos * kHaloWidth);
-    return Vec3{1.0, 0.95, 0.85} * (scene.glareStrength * scene.sunRadiance * g);
+    return kGlareColor * (scene.glareStrength * scene.sunRadiance * g);
 }
 
 Vec3 Renderer::Impl::canopyOrSky(Vec3 origin, Vec3 dir, double& depthAlongRay) const {
     depthAlongRay = 0.0;
     const double t = world.canopyCrossing(origin, dir, kCanopyRangeM);
-    if (t <= 0.0) return fog(Vec3{0.05, 0.07, 0.04} * scene.ambientRadiance, kMaxRangeM);
+    if (t <= 0.0) return fog(kFarForestColor * scene.ambientRadiance, kMaxRangeM);
     const Vec3 p = origin + dir * t;
     const double gap = world.canopyGap(p.x, p.y);
     // Leaves seen from below are lit through by the sky (translucent).
@@ -296,9 +347,70 @@ Vec3 Renderer::Impl::canopyOrSky(Vec3 origin, Vec3 dir, double& depthAlongRay) c
     return lerp(fog(leaves, t), skyRadiance(dir), gap);
 }
 
+void Renderer::Impl::buildShadows(Vec3 rig) {
+    constexpr double kShadowBehindM = 8.0;
+    constexpr double kShadowAheadM = 40.0;
+    constexpr double kShadowSideM = 25.0;
+    constexpr double kMaxShadowLengthM = 15.0;
+    shadows.reset(rig.x - kShadowBehindM, rig.y - kShadowSideM, rig.x + kShadowAheadM,
+                  rig.y + kShadowSideM);
+    const Vec3 sun = world.sunDirection();
+    if (sun.z <= 1e-3) return;
+    for (const Primitive& p : prims) {
+        if (p.kind != Primitive::Kind::kTrunk) continue;
+        // Base where the axis meets its ground height, top projected along
+        // the sun onto that level; the strip is capped in length.
+        const Vec3 base = p.anchor + p.axis * kTrunkBuryM;
+        const Vec3 top = p.anchor + p.axis * p.lengthM;
+        const Vec3 tip = top - sun * ((top.z - base.z) / sun.z);
+        Vec3 along = tip - base;
+        along.z = 0.0;
+        const double len = length(along);
+        if (len > kMaxShadowLengthM) along = along * (kMaxShadowLengthM / len);
+        const ShadowGrid::Strip s{base.x, base.y, base.x + along.x, base.y + along.y, p.radiusM};
+        const auto index = static_cast<uint32_t>(shadows.strips.size());
+        shadows.strips.push_back(s);
+        const double pad = p.radiusM + ShadowGrid::kCellM;
+        for (double y = std::min(s.ay, s.by) - pad; y <= std::max(s.ay, s.by) + pad;
+             y += ShadowGrid::kCellM) {
+            for (double x = std::min(s.ax, s.bx) - pad; x <= std::max(s.ax, s.bx) + pad;
+                 x += ShadowGrid::kCellM) {
+                // Cells the strip's bounding box touches (x, y step by whole cells).
+                if (std::vector<uint32_t>* cell = shadows.at(x, y)) {
+                    if (cell->empty() || cell->back() != index) cell->push_back(index);
+                }
+            }
+        }
+    }
+}
+
+double Renderer::Impl::trunkShadow(Vec3 p, double footprintM) const {
+    const std::vector<uint32_t>* cell = shadows.at(p.x, p.y);
+    if (cell == nullptr) return 0.0;
+    double shadow = 0.0;
+    for (const uint32_t i : *cell) {
+        const ShadowGrid::Strip& s = shadows.strips[i];
+        const double dx = s.bx - s.ax;
+        const double dy = s.by - s.ay;
+        const double len2 = dx * dx + dy * dy;
+        double w = len2 > 0.0 ? ((p.x - s.ax) * dx + (p.y - s.ay) * dy) / len2 : 0.0;
+        if (w < 0.0 || w > 1.0) continue;
+        const double ex = p.x - (s.ax + w * dx);
+        const double ey = p.y - (s.ay + w * dy);
+        const double dist = std::sqrt(ex * ex + ey * ey);
+        // Penumbra widens along the strip (sun disk ~0.5 deg), at least a pixel.
+        constexpr double kPenumbraPerM = 0.01;
+        const double soft = std::max(footprintM, kPenumbraPerM * w * std::sqrt(len2));
+        shadow = std::max(shadow, 1.0 - smoothStep(s.radiusM - soft, s.radiusM + soft, dist));
+    }
+    return shadow;
+}
+
 Vec3 Renderer::Impl::shadeGround(Vec3 p, double footprintM) const {
     const Vec3 n = world.groundNormal(p.x, p.y, p.z);  // p is on the ground
-    const double sun = std::max(0.0, dot(n, world.sunDirection())) * world.sunVisibility(p);
+    double sun = std::max(0.0, dot(n, world.sunDirection())) * world.sunVisibility(p);
+    constexpr double kNoSun = 1e-4;  // skip the shadow test where no direct sun arrives
+    if (sun > kNoSun) sun *= 1.0 - trunkShadow(p, footprintM);
     return world.groundAlbedo(p.x, p.y, footprintM) *
            (scene.ambientRadiance * (0.7 + 0.3 * n.z) + scene.sunRadiance * sun);
 }
@@ -339,7 +451,7 @@ Vec3 Renderer::Impl::traceReflection(const TileGrid& mirror, Vec3 mirrorOrigin, 
 
 Vec3 Renderer::Impl::shadeWater(Vec3 eye, const TileGrid& mirror, Vec3 p, Vec3 dir, bool running,
                                 int u, int v, double polarizerRad, double tSec) const {
-    const Vec3 n = running ? world.runningWaterNormal(p, tSec) : Vec3{0.0, 0.0, 1.0};
+    const Vec3 n = running ? world.runningWaterNormal(p, tSec) : kUp;
     const Reflectance r = fresnelReflectance(-dot(dir, n), kWaterRefractiveIndex);
     constexpr double kMinReflectedRise = 0.02;  // ripples must not reflect into the water
     Vec3 refl = reflect(dir, n);
@@ -352,8 +464,8 @@ Vec3 Renderer::Impl::shadeWater(Vec3 eye, const TileGrid& mirror, Vec3 p, Vec3 d
     const double c2 = std::cos(polarizerRad) * std::cos(polarizerRad);
     const double specular = r.rs * c2 + r.rp * (1.0 - c2);
     const double body = config.physics.waterBodyScale * (1.0 - 0.5 * (r.rs + r.rp));
-    const Vec3 murk = Vec3{0.06, 0.05, 0.035} *
-                      (scene.ambientRadiance + 0.5 * scene.sunRadiance * world.sunVisibility(p));
+    const Vec3 murk =
+        kWaterMurk * (scene.ambientRadiance + 0.5 * scene.sunRadiance * world.sunVisibility(p));
     return mirrored * specular + murk * body;
 }
 
@@ -496,6 +608,7 @@ void Renderer::render(int frameIndex, RenderedFrame& out) {
     const Vec3 at = cams[0].origin;
     im.world.gatherPrimitives(at.x - kGatherBehindM, at.x + kGatherAheadM, at.y - kGatherSideM,
                               at.y + kGatherSideM, im.prims);
+    im.buildShadows(at);
     const double level = im.world.waterLevel();
     const int mirrorMargin = im.scene.water == WaterKind::kRunning ? kMirrorMarginRunningPx : 0;
     for (int side = 0; side < 2; ++side) {

@@ -27,7 +27,6 @@ constexpr double kCellAreaPer100M2 = kCellM * kCellM / 100.0;
 
 constexpr double kCorridorHalfWidthM = 0.6;  // the drive path kept free of trunks
 constexpr double kWaterLevelM = -0.04;       // surface of all water bodies
-constexpr double kTrunkBuryM = 0.5;          // trunks start below the ground
 constexpr double kNormalStepM = 0.02;        // finite-difference step for normals
 
 // Distinct seeds per use, so features do not correlate.
@@ -49,6 +48,25 @@ enum SeedTag : uint32_t {
     kTagBark,
     kTagRipple,
 };
+
+// Linear-RGB albedos (x = R, y = G, z = B). Bark spans the soil's range on
+// purpose: colour alone must not separate trunks from ground.
+namespace palette {
+constexpr Vec3 kSoil{0.17, 0.12, 0.08};
+constexpr Vec3 kDarkSoil{0.08, 0.06, 0.04};
+constexpr Vec3 kLitterA{0.34, 0.21, 0.10};
+constexpr Vec3 kLitterB{0.22, 0.16, 0.09};
+constexpr Vec3 kMoss{0.10, 0.15, 0.05};
+constexpr Vec3 kBarkDark{0.16, 0.12, 0.085};
+constexpr Vec3 kBarkGrey{0.24, 0.22, 0.19};
+constexpr Vec3 kLichen{0.3, 0.32, 0.24};
+constexpr Vec3 kRockDark{0.2, 0.19, 0.17};
+constexpr Vec3 kRockLight{0.34, 0.33, 0.3};
+constexpr Vec3 kBushDark{0.04, 0.12, 0.03};
+constexpr Vec3 kBushLight{0.12, 0.24, 0.06};
+constexpr Vec3 kCanopyDark{0.02, 0.05, 0.015};
+constexpr Vec3 kCanopyLight{0.07, 0.14, 0.04};
+}  // namespace palette
 
 // Deterministic uniform stream from a base hash.
 class HashStream {
@@ -490,17 +508,23 @@ double World::sunVisibility(Vec3 p) const {
 void World::addLaneTrunk(int slot, double xMin, double xMax, double yMin, double yMax,
                          std::vector<Primitive>& out) const {
     HashStream rng(hash2(seed_, kTagLane, slot));
-    const double x = kLaneStartM + slot * kLaneSpacingM + rng.range(-0.5, 0.5);
+    double x = kLaneStartM + slot * kLaneSpacingM + rng.range(-0.5, 0.5);
     const double side = rng.next() < 0.5 ? -1.0 : 1.0;
     double y = side * rng.range(0.8, 1.6);
     const double r = rng.range(0.14, 0.32);
     const double tilt = rng.range(0.0, std::min(preset_.maxTrunkTiltDeg, 8.0));
     const double az = rng.range(0.0, 360.0);
     const uint32_t texSeed = hash2(seed_, kTagBark, slot);
+    // Out of the water: first to its far shore (stays near the path and in
+    // view), else sideways.
     constexpr double kPushStepM = 0.3;
     constexpr int kMaxPushes = 16;
-    for (int i = 0; i < kMaxPushes && inWaterArea(x, y, r + 0.2); ++i) y += side * kPushStepM;
-    if (inWaterArea(x, y, r + 0.2)) return;
+    const double margin = r + 0.2;
+    const double x0 = x;
+    for (int i = 0; i < kMaxPushes && inWaterArea(x, y, margin); ++i) x += kPushStepM;
+    if (inWaterArea(x, y, margin)) x = x0;
+    for (int i = 0; i < kMaxPushes && inWaterArea(x, y, margin); ++i) y += side * kPushStepM;
+    if (inWaterArea(x, y, margin)) return;
     if (x < xMin || x >= xMax || y < yMin || y >= yMax) return;
     out.push_back(
         makeTrunk({x, y, groundHeight(x, y)}, r, preset_.canopyHeightM + 1.0, tilt, az, texSeed));
@@ -575,11 +599,11 @@ void World::gatherPrimitives(double xMin, double xMax, double yMin, double yMax,
 }
 
 Vec3 World::groundAlbedo(double x, double y, double footprintM) const {
-    const Vec3 soil{0.17, 0.12, 0.08};
-    const Vec3 darkSoil{0.08, 0.06, 0.04};
-    const Vec3 litterA{0.34, 0.21, 0.10};
-    const Vec3 litterB{0.22, 0.16, 0.09};
-    const Vec3 moss{0.10, 0.15, 0.05};
+    const Vec3 soil = palette::kSoil;
+    const Vec3 darkSoil = palette::kDarkSoil;
+    const Vec3 litterA = palette::kLitterA;
+    const Vec3 litterB = palette::kLitterB;
+    const Vec3 moss = palette::kMoss;
     const double patches = fbm(hashCombine(seed_, kTagSoil), x * 0.6, y * 0.6, 3);
     Vec3 base = mixColor(soil, litterB, smoothStep(0.42, 0.58, patches));
     const double mossy = valueNoise(hashCombine(seed_, kTagSoil + 100U), x * 0.35, y * 0.35);
@@ -615,7 +639,7 @@ Vec3 World::primitiveAlbedo(const Primitive& prim, Vec3 p, double footprintM) co
         const double angle = std::atan2(dot(w, prim.textureV), dot(w, prim.textureU));
         const double arc = angle * prim.radiusM;
         const double tone = unitFromHash(prim.seed);
-        const Vec3 bark = mixColor(Vec3{0.16, 0.12, 0.085}, Vec3{0.24, 0.22, 0.19}, tone);
+        const Vec3 bark = mixColor(palette::kBarkDark, palette::kBarkGrey, tone);
         // Vertical bark furrows: stretched noise, plus fine grain.
         const double furrows = fbm(hashCombine(prim.seed, kTagBark), arc * 9.0, along * 1.2, 2);
         const int octaves = lodOctaves(0.1, footprintM, 3);
@@ -624,20 +648,20 @@ Vec3 World::primitiveAlbedo(const Primitive& prim, Vec3 p, double footprintM) co
         const double lichen =
             smoothStep(0.62, 0.7, fbm(hashCombine(prim.seed, kTagLeaf), arc * 2.0, along * 1.0, 2));
         Vec3 c = bark * (0.45 + 0.7 * furrows) * (0.7 + 0.6 * grain);
-        return mixColor(c, Vec3{0.3, 0.32, 0.24}, 0.5 * lichen);
+        return mixColor(c, palette::kLichen, 0.5 * lichen);
     }
     const double n = fbm(prim.seed, p.x * 6.0, (p.y + p.z) * 6.0, lodOctaves(0.16, footprintM, 4));
     if (prim.kind == Primitive::Kind::kRock) {
-        return mixColor(Vec3{0.2, 0.19, 0.17}, Vec3{0.34, 0.33, 0.3}, n) * 1.0;
+        return mixColor(palette::kRockDark, palette::kRockLight, n);
     }
     const double leaves = fbm(hashCombine(prim.seed, kTagLeaf), p.x * 14.0, (p.y - p.z) * 14.0,
                               lodOctaves(0.07, footprintM, 3));
-    return mixColor(Vec3{0.04, 0.12, 0.03}, Vec3{0.12, 0.24, 0.06}, 0.5 * n + 0.5 * leaves);
+    return mixColor(palette::kBushDark, palette::kBushLight, 0.5 * n + 0.5 * leaves);
 }
 
 Vec3 World::canopyAlbedo(double x, double y) const {
     const double n = fbm(hashCombine(seed_, kTagCanopy + 50U), x * 1.5, y * 1.5, 3);
-    return mixColor(Vec3{0.02, 0.05, 0.015}, Vec3{0.07, 0.14, 0.04}, n);
+    return mixColor(palette::kCanopyDark, palette::kCanopyLight, n);
 }
 
 }  // namespace canopy::sim

@@ -12,6 +12,10 @@
 
 namespace canopy::sim {
 
+// Trunks start this far below their base point on the ground (metres along
+// the axis), so a slanted trunk on sloped ground leaves no gap.
+inline constexpr double kTrunkBuryM = 0.5;
+
 // One scene object. Trunks are finite cylinders; rocks and bushes are
 // axis-aligned ellipsoids.
 struct Primitive {

@@ -24,9 +24,14 @@ class BlockMatcher;
 }
 
 class DisparityStage {
-public:
+  public:
     // Validates params (errors name the param) and preallocates buffers.
     static Result<DisparityStage> create(const DisparityParams& params, cv::Size imageSizePx);
+
+    // Move-only: the workspaces belong to one instance (one thread).
+    DisparityStage(DisparityStage&&) noexcept;
+    DisparityStage& operator=(DisparityStage&&) noexcept;
+    ~DisparityStage();
 
     // leftGray/rightGray: CV_8UC1 rectified, imageSizePx. disparityPx:
     // CV_32FC1 (sized by create if empty or mis-sized), <= 0 = invalid.
@@ -38,19 +43,19 @@ public:
     // Validation shared with Pipeline::create(); errors name the param.
     static Status validate(const DisparityParams& params, cv::Size imageSizePx);
 
-private:
+  private:
     DisparityStage() = default;
     void toFloat(cv::Mat& disparityPx) const;
 
     DisparityParams params_;
     cv::Size sizePx_;
-    std::shared_ptr<detail::BlockMatcher> blockMatcher_;  // kBlockMatching (own, allocation-free)
+    std::unique_ptr<detail::BlockMatcher> blockMatcher_;  // kBlockMatching (own, allocation-free)
     cv::Ptr<cv::StereoMatcher> sgbm_;                     // kSgbm / kSgbm3Way (OpenCV)
-    cv::Mat disp16_;        // CV_16SC1, 1/16 px fixed point, left reference
-    cv::Mat leftPre_, rightPre_;                  // CV_8UC1 x-gradient prefiltered
-    cv::Mat gradient_;      // CV_32SC1, texture check scratch
-    cv::Mat colAcc_;        // 1 x cols CV_32SC1, texture check scratch
-    cv::Mat speckleBuf_;    // filterSpeckles scratch
+    cv::Mat disp16_;              // CV_16SC1, 1/16 px fixed point, left reference
+    cv::Mat leftPre_, rightPre_;  // CV_8UC1 x-gradient prefiltered
+    cv::Mat gradient_;            // CV_32SC1, texture check scratch
+    cv::Mat colAcc_;              // 1 x cols CV_32SC1, texture check scratch
+    cv::Mat speckleBuf_;          // filterSpeckles scratch
 };
 
 }  // namespace canopy::algo

@@ -28,7 +28,7 @@ inline constexpr int8_t kCostLethal = 100;
 inline constexpr int8_t kCostUnknown = -1;
 
 class GridMapper {
-public:
+  public:
     static Result<GridMapper> create(const GridParams& params);
     static Status validate(const GridParams& params);
 
@@ -42,7 +42,7 @@ public:
     int widthCells() const { return widthCells_; }
     int heightCells() const { return heightCells_; }
 
-private:
+  private:
     GridMapper() = default;
     void clear(TerrainGrid& grid);
     void accumulate(int cell, uint8_t label, uint8_t confidence, float heightM, TerrainGrid& grid);

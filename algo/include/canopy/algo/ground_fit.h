@@ -17,7 +17,7 @@
 namespace canopy::algo {
 
 class GroundFitter {
-public:
+  public:
     static Result<GroundFitter> create(const GroundParams& params, const CameraModel& camera,
                                        int numDisparities);
     static Status validate(const GroundParams& params, const CameraModel& camera);
@@ -27,7 +27,7 @@ public:
 
     double priorSlope() const { return priorSlope_; }
 
-private:
+  private:
     GroundFitter() = default;
     int64_t bandScore(const cv::Mat& vdisp, double slope, double intercept) const;
     bool refine(const cv::Mat& vdisp, VDisparityLine& line) const;
@@ -39,7 +39,8 @@ private:
     CameraModel camera_;
     int numDisparities_ = 0;
     double priorSlope_ = 0.0;
-    std::vector<int64_t> cumulative_;  // running count over cells (row-major), for weighted sampling
+    std::vector<int64_t>
+        cumulative_;  // running count over cells (row-major), for weighted sampling
     int64_t total_ = 0;
     std::vector<int64_t> binSupport_;  // band pixels per disparity bin
 };

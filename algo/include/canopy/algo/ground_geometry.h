@@ -32,7 +32,7 @@ struct VDisparityLine {
 };
 
 class GroundGeometry {
-public:
+  public:
     GroundGeometry() = default;
     GroundGeometry(const CameraModel& camera, double heightM, double pitchRad);
 
@@ -46,19 +46,27 @@ public:
 
     // Per-row factor k(v) = (v - cy)*cos(tilt) + f*sin(tilt): height above
     // ground is h - B*k/d. Precompute per row in hot loops.
-    double rowHeightFactor(double vPx) const { return (vPx - camera_.cyPx) * cosTilt_ + camera_.focalPx * sinTilt_; }
+    double rowHeightFactor(double vPx) const {
+        return (vPx - camera_.cyPx) * cosTilt_ + camera_.focalPx * sinTilt_;
+    }
     // Per-row factor g(v) = f*cos(tilt) - (v - cy)*sin(tilt): forward x = B*g/d.
-    double rowForwardFactor(double vPx) const { return camera_.focalPx * cosTilt_ - (vPx - camera_.cyPx) * sinTilt_; }
+    double rowForwardFactor(double vPx) const {
+        return camera_.focalPx * cosTilt_ - (vPx - camera_.cyPx) * sinTilt_;
+    }
 
     double heightAboveGroundM(double vPx, double dPx) const {
         return heightM_ - camera_.baselineM * rowHeightFactor(vPx) / dPx;
     }
-    double forwardM(double vPx, double dPx) const { return camera_.baselineM * rowForwardFactor(vPx) / dPx; }
-    double lateralM(double uPx, double dPx) const { return -(uPx - camera_.cxPx) * camera_.baselineM / dPx; }
+    double forwardM(double vPx, double dPx) const {
+        return camera_.baselineM * rowForwardFactor(vPx) / dPx;
+    }
+    double lateralM(double uPx, double dPx) const {
+        return -(uPx - camera_.cxPx) * camera_.baselineM / dPx;
+    }
 
     const CameraModel& camera() const { return camera_; }
 
-private:
+  private:
     CameraModel camera_;
     double heightM_ = 0.0;
     double tiltRad_ = 0.0;

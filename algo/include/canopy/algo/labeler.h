@@ -15,15 +15,15 @@
 namespace canopy::algo {
 
 // disparityPx CV_32FC1; labels, confidence CV_8UC1 of the same size.
-void labelPixels(const cv::Mat& disparityPx, const GroundGeometry& geometry, const GroundParams& params,
-                 cv::Mat& labels, cv::Mat& confidence);
+void labelPixels(const cv::Mat& disparityPx, const GroundGeometry& geometry,
+                 const GroundParams& params, cv::Mat& labels, cv::Mat& confidence);
 
 // Relabels obstacle pixels as trunk. A vertical surface at disparity d
 // spans about heightM * d / B image rows (f/Z = d/B), so a column u whose
 // obstacle pixels at bins d-1..d+1 number at least minHeightM * d / B holds
 // an upright structure that tall. obstacleUdisp: numDisparities x cols
 // CV_32SC1 scratch (allocateHistograms' udisp shape), refilled here.
-void labelTrunks(const cv::Mat& disparityPx, double baselineM, const TrunkParams& params, cv::Mat& obstacleUdisp,
-                 cv::Mat& labels);
+void labelTrunks(const cv::Mat& disparityPx, double baselineM, const TrunkParams& params,
+                 cv::Mat& obstacleUdisp, cv::Mat& labels);
 
 }  // namespace canopy::algo

@@ -20,19 +20,20 @@
 namespace canopy::algo {
 
 class Rectifier {
-public:
+  public:
     static Result<Rectifier> create(const StereoCalibration& calibration, cv::Size imageSizePx);
 
     bool passthrough() const { return passthrough_; }
 
     // leftIn/rightIn: CV_8UC3 BGR or CV_8UC1, imageSizePx. Outputs CV_8UC1,
     // preallocated by the caller at imageSizePx.
-    void toGray(const cv::Mat& leftIn, const cv::Mat& rightIn, cv::Mat& leftGray, cv::Mat& rightGray);
+    void toGray(const cv::Mat& leftIn, const cv::Mat& rightIn, cv::Mat& leftGray,
+                cv::Mat& rightGray);
 
     // Rectified projection of the left camera (3x4, CV_64F); empty when passthrough.
     const cv::Mat& leftProjection() const { return leftProjection_; }
 
-private:
+  private:
     Rectifier() = default;
     // Per output pixel: offset of the top-left source pixel (-1: outside,
     // output 0) and the four bilinear weights in 1/kWeightOne.
