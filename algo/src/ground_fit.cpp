@@ -149,12 +149,13 @@ GroundEstimate GroundFitter::fit(const cv::Mat& vdisp) {
     for (int it = 0; it < params_.ransacIterations; ++it) {
         const int a = pickCell(rng);
         const int b = pickCell(rng);
+        // Cell index = row * numDisparities + disparity bin.
         const int da = a % numDisparities_, db = b % numDisparities_;
+        const int va = a / numDisparities_, vb = b / numDisparities_;
         if (da == db) continue;
-        const double slope =
-            static_cast<double>(b / numDisparities_ - a / numDisparities_) / (db - da);
+        const double slope = static_cast<double>(vb - va) / (db - da);
         if (!slopeAllowed(slope)) continue;
-        const double intercept = a / numDisparities_ - slope * da;
+        const double intercept = va - slope * da;
         const int64_t score = bandScore(vdisp, slope, intercept);
         if (score > bestScore) {
             bestScore = score;

@@ -50,7 +50,7 @@ public:
             w.stages[s].maxUs = toUs(h.stages[s].maxNs);
         }
         w.sourceState = toWire(h.sourceState.data());
-        w.stalledStage = stalledStageToWire(h.stalledStage.data());
+        w.stalledStage = h.stalledStage.data();
         w.cameraGainDb = h.cameraGainDb;
         w.cameraShutterMs = h.cameraShutterMs;
         w.cameraTemperatureC = h.cameraTemperatureC;
@@ -58,14 +58,6 @@ public:
     }
 
 private:
-    static std::optional<dds::Stage> stalledStageToWire(const char* thread) {
-        if (!thread || !*thread) return std::nullopt;
-        if (std::strcmp(thread, "capture") == 0) return dds::Stage::kCapture;
-        if (std::strcmp(thread, "publish") == 0) return dds::Stage::kPublish;
-        // The perception thread runs rectify..map; the first is reported.
-        return dds::Stage::kRectify;
-    }
-
     std::unique_ptr<dds::Publisher> publisher_;
 };
 

@@ -84,7 +84,7 @@ HealthInfo makeHealth(int salt) {
         health.stages[static_cast<size_t>(i)] = {base, base + 10, base + 20};
     }
     health.sourceState = SourceState::kRecovering;
-    health.stalledStage = Stage::kDisparity;
+    health.stalledStage = "perception";
     health.cameraGainDb = 6.5f;
     health.cameraShutterMs = 8.25f;
     return health;  // temperature stays NaN (unknown)

@@ -62,15 +62,6 @@ SourceState fromWire(canopy_msg_SourceState state) {
     return SourceState::kStarting;
 }
 
-std::optional<Stage> stageFromName(const std::string& name) {
-    for (int i = 0; i < kStageCount; ++i) {
-        if (name == kStageNames[static_cast<size_t>(i)]) {
-            return static_cast<Stage>(i);
-        }
-    }
-    return std::nullopt;
-}
-
 template <typename T>
 void copyLayer(const std::vector<T>& src, T* dst, size_t used, size_t previous) {
     std::memcpy(dst, src.data(), used * sizeof(T));
@@ -141,7 +132,7 @@ void copyHealth(const HealthInfo& health, canopy_msg_Health& sample) {
         sample.stages[i].max_us = stage.maxUs;
     }
     sample.source_state = toWire(health.sourceState);
-    copyName(sample.stalled_stage, health.stalledStage ? toString(*health.stalledStage) : "");
+    copyName(sample.stalled_stage, health.stalledStage.c_str());
     sample.camera_gain_db = health.cameraGainDb;
     sample.camera_shutter_ms = health.cameraShutterMs;
     sample.camera_temperature_c = health.cameraTemperatureC;
@@ -189,7 +180,7 @@ void readHealth(const canopy_msg_Health& sample, HealthInfo& out) {
         stage.maxUs = sample.stages[i].max_us;
     }
     out.sourceState = fromWire(sample.source_state);
-    out.stalledStage = stageFromName(readName(sample.stalled_stage));
+    out.stalledStage = readName(sample.stalled_stage);
     out.cameraGainDb = sample.camera_gain_db;
     out.cameraShutterMs = sample.camera_shutter_ms;
     out.cameraTemperatureC = sample.camera_temperature_c;

@@ -161,7 +161,7 @@ void writeHealthJson(std::ostream& out, const ReceivedHealth& received) {
             << ", \"max_us\": " << h.stages[i].maxUs << "}";
     }
     out << "\n  },\n  \"source_state\": \"" << toString(h.sourceState)
-        << "\",\n  \"stalled_stage\": \"" << (h.stalledStage ? toString(*h.stalledStage) : "")
+        << "\",\n  \"stalled_stage\": \"" << h.stalledStage
         << "\",\n  \"camera_gain_db\": " << jsonNumber(h.cameraGainDb)
         << ",\n  \"camera_shutter_ms\": " << jsonNumber(h.cameraShutterMs)
         << ",\n  \"camera_temperature_c\": " << jsonNumber(h.cameraTemperatureC) << "\n}\n";

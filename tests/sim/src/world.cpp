@@ -122,7 +122,7 @@ void boxOfSegment(Vec3 a, Vec3 b, double r, Vec3& lo, Vec3& hi) {
 template <typename F>
 double refineRoot(const F& f, double a, double fa, double b, double fb) {
     constexpr int kRefineIterations = 12;
-    constexpr double kToleranceM = 1e-6;
+    constexpr double kToleranceM = 1e-5;  // 10 um: far below 1/256 px of disparity
     int side = 0;
     for (int it = 0; it < kRefineIterations && (b - a) > kToleranceM; ++it) {
         const double c = (a * fb - b * fa) / (fb - fa);
@@ -293,36 +293,40 @@ double World::baseSlopeAlong(double x) const {
 }
 
 double World::depression(double x, double y) const {
+    // Ponds reach at most ~3.4 m from their centre and are 9 m apart; stream
+    // beds at most ~3.1 m from their mean line and 14 m apart. So only the
+    // nearest slot of each can contain (x, y).
     constexpr double kShoreNoise = 0.3;
     constexpr double kShoreScale = 0.8;
     constexpr double kBound = 1.4;
+    auto wobble = [&](uint32_t seed) {
+        return 1.0 + kShoreNoise * (valueNoise(seed, x * kShoreScale, y * kShoreScale) - 0.5);
+    };
     double depth = 0.0;
     if (!ponds_.empty()) {
-        const int k0 = static_cast<int>(std::lround((x - kPondStartM) / kPondSpacingM));
-        for (int k = std::max(0, k0 - 1); k <= std::min(kMaxSlots - 1, k0 + 1); ++k) {
+        const int k = static_cast<int>(std::lround((x - kPondStartM) / kPondSpacingM));
+        if (k >= 0 && k < kMaxSlots) {
             const Pond& p = ponds_[static_cast<size_t>(k)];
             const double nx = (x - p.cx) / p.rx;
             const double ny = (y - p.cy) / p.ry;
-            if (std::fabs(nx) > kBound || std::fabs(ny) > kBound) continue;
-            const double wobble =
-                1.0 + kShoreNoise * (valueNoise(p.seed, x * kShoreScale, y * kShoreScale) - 0.5);
-            const double rho = std::sqrt(nx * nx + ny * ny) * wobble;
-            depth += p.depthM * (1.0 - smoothStep(0.55, 1.0, rho));
+            if (std::fabs(nx) < kBound && std::fabs(ny) < kBound) {
+                const double rho = std::sqrt(nx * nx + ny * ny) * wobble(p.seed);
+                depth += p.depthM * (1.0 - smoothStep(0.55, 1.0, rho));
+            }
         }
     }
     if (!streams_.empty()) {
-        const int k0 = static_cast<int>(std::lround((x - kStreamStartM) / kStreamSpacingM));
-        for (int k = std::max(0, k0 - 1); k <= std::min(kMaxSlots - 1, k0 + 1); ++k) {
+        const int k = static_cast<int>(std::lround((x - kStreamStartM) / kStreamSpacingM));
+        if (k >= 0 && k < kMaxSlots) {
             const StreamChannel& s = streams_[static_cast<size_t>(k)];
-            if (std::fabs(x - s.x0) > s.meanderAmpM + kBound * s.halfWidthM) continue;
-            const double xc =
-                s.x0 +
-                s.meanderAmpM * std::sin(y / s.meanderPeriodM * 2.0 * std::numbers::pi + s.phase);
-            const double dist = std::fabs(x - xc) / s.halfWidthM;
-            if (dist > kBound) continue;
-            const double wobble =
-                1.0 + kShoreNoise * (valueNoise(s.seed, x * kShoreScale, y * kShoreScale) - 0.5);
-            depth += s.depthM * (1.0 - smoothStep(0.6, 1.0, dist * wobble));
+            if (std::fabs(x - s.x0) < s.meanderAmpM + kBound * s.halfWidthM) {
+                const double phase = y / s.meanderPeriodM * 2.0 * std::numbers::pi + s.phase;
+                const double dist =
+                    std::fabs(x - (s.x0 + s.meanderAmpM * std::sin(phase))) / s.halfWidthM;
+                if (dist < kBound) {
+                    depth += s.depthM * (1.0 - smoothStep(0.6, 1.0, dist * wobble(s.seed)));
+                }
+            }
         }
     }
     return depth;
@@ -396,8 +400,10 @@ bool World::intersectGround(Vec3 o, Vec3 d, double tMin, double tMax, double& tH
             if (tHit > ta && tHit < tb) return true;
             continue;
         }
-        constexpr double kStepBaseM = 0.2;
-        constexpr double kStepPerM = 0.012;
+        // March step: fine near the rig, coarser far away (bump wavelengths
+        // are >= 1.3 m, their second octave >= 0.65 m).
+        constexpr double kStepBaseM = 0.22;
+        constexpr double kStepPerM = 0.015;
         double tPrev = lo;
         double fPrev = f(lo);
         if (fPrev <= 0.0) {
@@ -604,7 +610,7 @@ Vec3 World::groundAlbedo(double x, double y, double footprintM) const {
     const Vec3 litterA = palette::kLitterA;
     const Vec3 litterB = palette::kLitterB;
     const Vec3 moss = palette::kMoss;
-    const double patches = fbm(hashCombine(seed_, kTagSoil), x * 0.6, y * 0.6, 3);
+    const double patches = fbm(hashCombine(seed_, kTagSoil), x * 0.6, y * 0.6, 2);
     Vec3 base = mixColor(soil, litterB, smoothStep(0.42, 0.58, patches));
     const double mossy = valueNoise(hashCombine(seed_, kTagSoil + 100U), x * 0.35, y * 0.35);
     base = mixColor(base, moss, 0.6 * smoothStep(0.6, 0.72, mossy));

@@ -57,7 +57,7 @@ struct StageLatency {
     uint64_t count = 0;
 };
 
-inline constexpr int kStateTextBytes = 16;
+inline constexpr int kStateTextBytes = 32;
 
 // One health sample (supervisor -> publish thread). Fixed size, no heap.
 struct HealthSnapshot {

@@ -77,7 +77,9 @@ struct HealthInfo {
     uint64_t deadlineMisses = 0;
     std::array<StageLatency, kStageCount> stages{};  // indexed by Stage
     SourceState sourceState = SourceState::kStarting;
-    std::optional<Stage> stalledStage;  // empty string on the wire when none
+    // Frame-path threads without progress ("perception", ...); "" when none.
+    // At most 31 characters on the wire.
+    std::string stalledStage;
     float cameraGainDb = kUnknownFloat;
     float cameraShutterMs = kUnknownFloat;
     float cameraTemperatureC = kUnknownFloat;
