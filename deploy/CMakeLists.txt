@@ -1,3 +1,30 @@
 # What an operator installs besides the binaries.
 install(FILES config/canopyd.toml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/canopy)
 install(FILES cyclonedds-loopback.xml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/canopy)
+
+# systemd integration (docs/operations.md). Destinations are relative to
+# CMAKE_INSTALL_PREFIX (default /usr/local). Packagers configure with
+# -DCMAKE_INSTALL_PREFIX=/usr -DCMAKE_INSTALL_SYSCONFDIR=/etc, which gives the
+# paths written in deploy/systemd/canopyd.service as they are.
+# The installed unit names the binary and the config where this install puts them.
+if(IS_ABSOLUTE "${CMAKE_INSTALL_SYSCONFDIR}")
+  set(CANOPY_INSTALLED_CONFDIR "${CMAKE_INSTALL_SYSCONFDIR}/canopy")
+else()
+  set(CANOPY_INSTALLED_CONFDIR "${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_SYSCONFDIR}/canopy")
+endif()
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/systemd/canopyd.service canopy_unit)
+string(REPLACE "/usr/bin/canopyd" "${CMAKE_INSTALL_FULL_BINDIR}/canopyd" canopy_unit "${canopy_unit}")
+string(REPLACE "/etc/canopy/" "${CANOPY_INSTALLED_CONFDIR}/" canopy_unit "${canopy_unit}")
+string(REPLACE "/usr/share/doc/canopy/" "${CMAKE_INSTALL_FULL_DOCDIR}/" canopy_unit "${canopy_unit}")
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/canopyd.service CONTENT "${canopy_unit}")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+             ${CMAKE_CURRENT_SOURCE_DIR}/systemd/canopyd.service)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/canopyd.service DESTINATION lib/systemd/system)
+install(FILES systemd/canopy.sysusers DESTINATION lib/sysusers.d RENAME canopy.conf)
+install(FILES systemd/canopy.tmpfiles DESTINATION lib/tmpfiles.d RENAME canopy.conf)
+if(EXISTS ${PROJECT_SOURCE_DIR}/docs/operations.md)
+  install(FILES ${PROJECT_SOURCE_DIR}/docs/operations.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/udev/99-canopy-bumblebee.rules)
+  install(FILES udev/99-canopy-bumblebee.rules DESTINATION lib/udev/rules.d)
+endif()

@@ -40,7 +40,7 @@ void BlockMatcher::allocate(cv::Size sizePx, int numDisparities, int blockSizePx
     height_ = sizePx.height;
     numDisparities_ = numDisparities;
     radius_ = blockSizePx / 2;
-    const auto rowLength = static_cast<size_t>(width_ + numDisparities_);
+    const size_t rowLength = static_cast<size_t>(width_) + static_cast<size_t>(numDisparities_);
     // The pad after each reversed row stands for pixels left of the image:
     // "no gradient", so costs there are finite and never used for output.
     rightReversed_.assign(rowLength * static_cast<size_t>(height_), static_cast<uint8_t>(cap));
@@ -54,7 +54,7 @@ void BlockMatcher::allocate(cv::Size sizePx, int numDisparities, int blockSizePx
 // rightReversed_[y][j] = right[y][W-1-j]: then right[x-d] = reversed[W-1-x+d],
 // contiguous and increasing in d.
 void BlockMatcher::reverseRight(const cv::Mat& rightPre) {
-    const size_t rowLength = static_cast<size_t>(width_ + numDisparities_);
+    const size_t rowLength = static_cast<size_t>(width_) + static_cast<size_t>(numDisparities_);
     for (int y = 0; y < height_; ++y) {
         const uint8_t* src = rightPre.ptr<uint8_t>(y);
         uint8_t* dst = rightReversed_.data() + static_cast<size_t>(y) * rowLength;
@@ -92,14 +92,12 @@ namespace avx2 {
 #pragma GCC pop_options
 #endif
 
-bool useAvx2() {
 #ifdef CANOPY_HAVE_AVX2_KERNELS
+bool useAvx2() {
     static const bool supported = __builtin_cpu_supports("avx2");
     return supported;
-#else
-    return false;
-#endif
 }
+#endif
 
 }  // namespace
 

@@ -93,7 +93,7 @@ void GridMapper::update(const cv::Mat& labels, const cv::Mat& confidence,
         const double forwardFactor = baselineM * geometry.rowForwardFactor(v);
         for (int u = 0; u < labels.cols; ++u) {
             if (slotOf(label[u]) < 0 || !(d[u] > 0.0f)) continue;
-            const double dPx = d[u];
+            const auto dPx = static_cast<double>(d[u]);
             const double xM = forwardFactor / dPx;
             const double yM = geometry.lateralM(u, dPx);
             const double row = std::floor((xM - params_.xMinM) * inverseCell);

@@ -41,6 +41,8 @@ Status GroundFitter::validate(const GroundParams& p, const CameraModel& camera) 
     if (p.ransacIterations <= 0) return groundError("ransac_iterations", "must be > 0");
     if (!(p.ransacInlierPx > 0.0)) return groundError("ransac_inlier_px", "must be > 0");
     if (p.minGroundPoints <= 0) return groundError("min_ground_points", "must be > 0");
+    if (!(p.smoothingAlpha >= 0.0 && p.smoothingAlpha < 1.0))
+        return groundError("smoothing_alpha", "must be in [0, 1)");
     if (p.minInlierDisparities <= 1) return groundError("min_inlier_disparities", "must be > 1");
     if (!(camera.focalPx > 0.0)) return Error{"camera.focal_px: must be > 0"};
     if (!(camera.baselineM > 0.0)) return Error{"camera.baseline_m: must be > 0"};
@@ -168,16 +170,29 @@ GroundEstimate GroundFitter::fit(const cv::Mat& vdisp) {
         supportedBins(vdisp, best) < params_.minInlierDisparities)
         return estimate;
 
-    const GroundGeometry geometry = GroundGeometry::fromLine(camera_, best);
+    return estimateFromLine(camera_, best, static_cast<int>(inliers));
+}
+
+GroundEstimate estimateFromLine(const CameraModel& camera, const VDisparityLine& line, int inlierCount) {
+    const GroundGeometry geometry = GroundGeometry::fromLine(camera, line);
+    GroundEstimate estimate;
     estimate.valid = true;
-    estimate.vdispSlope = best.slope;
-    estimate.vdispIntercept = best.intercept;
+    estimate.vdispSlope = line.slope;
+    estimate.vdispIntercept = line.intercept;
     estimate.cameraHeightM = geometry.heightM();
     estimate.cameraPitchDeg = geometry.pitchRad() * kRadToDeg;
     estimate.horizonRow =
-        std::clamp(static_cast<int>(std::lround(best.intercept)), 0, camera_.heightPx - 1);
-    estimate.inlierCount = static_cast<int>(inliers);
+        std::clamp(static_cast<int>(std::lround(line.intercept)), 0, camera.heightPx - 1);
+    estimate.inlierCount = inlierCount;
     return estimate;
+}
+
+void smoothEstimate(const CameraModel& camera, double alpha, const GroundEstimate& previous,
+                    GroundEstimate& current) {
+    if (!(alpha > 0.0) || !previous.valid || !current.valid) return;
+    const VDisparityLine line{alpha * previous.vdispSlope + (1.0 - alpha) * current.vdispSlope,
+                              alpha * previous.vdispIntercept + (1.0 - alpha) * current.vdispIntercept};
+    current = estimateFromLine(camera, line, current.inlierCount);
 }
 
 }  // namespace canopy::algo

@@ -68,7 +68,7 @@ class PipelineImpl final : public Pipeline {
         result.confidence.create(size, CV_8UC1);
         result.confidence.setTo(0);
         result.disparityPx.create(size, CV_32FC1);
-        result.disparityPx.setTo(-1.0f);
+        result.disparityPx.setTo(cv::Scalar(-1.0));
         mapper_.prepare(result.grid);
         result.ground = GroundEstimate{};
         result.stageNs.fill(0);
@@ -123,6 +123,8 @@ class PipelineImpl final : public Pipeline {
         lap(Stage::kVDisparity);
         if (config_.testStallNs > 0) busyWait(config_.testStallNs);
         result.ground = ground_.fit(vdisp_);
+        smoothEstimate(config_.camera, config_.ground.smoothingAlpha, previousGround_, result.ground);
+        previousGround_ = result.ground;
         const GroundGeometry geometry =
             result.ground.valid
                 ? GroundGeometry::fromLine(config_.camera,
@@ -145,6 +147,7 @@ class PipelineImpl final : public Pipeline {
     GridMapper mapper_;
     cv::Mat leftGray_, rightGray_;  // CV_8UC1 matcher input
     cv::Mat vdisp_, udisp_;         // CV_32SC1 histograms
+    GroundEstimate previousGround_;  // last frame's (smoothed) estimate, for smoothingAlpha
     cv::Mat obstacleUdisp_;         // CV_32SC1 U-disparity of obstacle pixels (trunk test)
 };
 

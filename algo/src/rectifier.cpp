@@ -65,14 +65,16 @@ Rectifier::RemapTable Rectifier::buildTable(const cv::Mat& mapX, const cv::Mat& 
     const int cols = mapX.cols, rows = mapX.rows;
     for (int v = 0; v < rows; ++v)
         for (int u = 0; u < cols; ++u) {
-            const double x = mapX.at<float>(v, u), y = mapY.at<float>(v, u);
+            const auto x = static_cast<double>(mapX.at<float>(v, u));
+            const auto y = static_cast<double>(mapY.at<float>(v, u));
             if (!(x >= 0.0 && y >= 0.0 && x <= cols - 1 && y <= rows - 1))
                 continue;  // outside: black
             // Clamp so the 2x2 neighbourhood stays inside (the last row/column
             // then interpolates with weight 1 on its own pixel).
             const double x0 = std::min(std::floor(x), cols - 2.0),
                          y0 = std::min(std::floor(y), rows - 2.0);
-            const auto i = static_cast<size_t>(v * cols + u);
+            const size_t i =
+                static_cast<size_t>(v) * static_cast<size_t>(cols) + static_cast<size_t>(u);
             const auto fx = static_cast<int>(std::lround((x - x0) * kWeightOne));
             const auto fy = static_cast<int>(std::lround((y - y0) * kWeightOne));
             // Weights sum to kWeightOne * kWeightOne; stored per axis product >> kWeightBits.

@@ -64,13 +64,13 @@ TEST(DisparityStage, TexturelessImageIsInvalidNotZero) {
 
         sut->compute(flat, flat, disparity);
 
-        EXPECT_EQ(cv::countNonZero(disparity > 0.0f), 0)
+        EXPECT_EQ(cv::countNonZero(disparity > 0.0), 0)
             << "algorithm " << static_cast<int>(algorithm);
     }
 }
 
 struct BadParam {
-    const char* name;  // expected in the error message
+    const char* name = nullptr;  // expected in the error message
     DisparityParams params;
 };
 

@@ -88,7 +88,7 @@ class GroundScene : public ::testing::Test {
         int agree = 0, total = 0;
         for (int v = 0; v < labels.rows; ++v)
             for (int u = 0; u < labels.cols; ++u) {
-                const double d = disparity_.at<float>(v, u);
+                const auto d = static_cast<double>(disparity_.at<float>(v, u));
                 if (truth_.at<uint8_t>(v, u) != toByte(truthClass) || d < kMinDisparityPx) continue;
                 const bool upright =
                     truthClass == ClassId::kObstacle || truthClass == ClassId::kTrunk;
@@ -157,7 +157,8 @@ TEST_F(GroundScene, MapPutsObstacleInItsCellWithLethalCost) {
     auto cellAt = [&](double xM, double yM) {
         const int row = static_cast<int>(std::floor((xM - gridParams.xMinM) / gridParams.cellM));
         const int col = static_cast<int>(std::floor((yM - gridParams.yMinM) / gridParams.cellM));
-        return static_cast<size_t>(row * grid.widthCells + col);
+        return static_cast<size_t>(row) * static_cast<size_t>(grid.widthCells) +
+               static_cast<size_t>(col);
     };
     const test::BoxObstacle& box = scene_.box;
     const double yMidM = (box.yMinM + box.yMaxM) / 2;
@@ -171,7 +172,8 @@ TEST_F(GroundScene, MapPutsObstacleInItsCellWithLethalCost) {
     int obstacleCells = 0;
     for (int row = 0; row < grid.heightCells; ++row)
         for (int col = 0; col < grid.widthCells; ++col) {
-            const size_t cell = static_cast<size_t>(row * grid.widthCells + col);
+            const size_t cell = static_cast<size_t>(row) * static_cast<size_t>(grid.widthCells) +
+                                static_cast<size_t>(col);
             if (grid.classId[cell] != toByte(ClassId::kObstacle)) continue;
             ++obstacleCells;
             const double xM = gridParams.xMinM + (row + 0.5) * gridParams.cellM;
@@ -231,22 +233,25 @@ TEST(GridMapper, ObstacleWinsCellFromMinObstaclePixels) {
         return static_cast<int>(std::floor((x - params.xMinM) / params.cellM)) * grid.widthCells +
                static_cast<int>(std::floor((y - params.yMinM) / params.cellM));
     };
-    const int u0 = static_cast<int>(camera.cxPx) + 1;  // y just right of 0: a cell edge lies at u = cx
+    const int u0 =
+        static_cast<int>(camera.cxPx) + 1;  // y just right of 0: a cell edge lies at u = cx
     int sameCell = 0;
     while (cellOf(u0 + sameCell) == cellOf(u0)) ++sameCell;
     ASSERT_GT(sameCell, params.minObstaclePixels + 1);
     for (int obstaclePixels : {params.minObstaclePixels - 1, params.minObstaclePixels}) {
         cv::Mat labels(camera.heightPx, camera.widthPx, CV_8UC1, cv::Scalar(0));
         cv::Mat confidence(labels.size(), CV_8UC1, cv::Scalar(200));
-        cv::Mat disparity(labels.size(), CV_32FC1, cv::Scalar(static_cast<float>(dGround)));
+        cv::Mat disparity(labels.size(), CV_32FC1, cv::Scalar(dGround));
         for (int i = 0; i < sameCell; ++i)
-            labels.at<uint8_t>(kRow, u0 + i) = toByte(i < obstaclePixels ? ClassId::kObstacle : ClassId::kGround);
+            labels.at<uint8_t>(kRow, u0 + i) =
+                toByte(i < obstaclePixels ? ClassId::kObstacle : ClassId::kGround);
 
         sut->update(labels, confidence, disparity, geometry, grid);
 
         const auto cell = static_cast<size_t>(cellOf(u0));
         const bool obstacleWins = obstaclePixels >= params.minObstaclePixels;
-        EXPECT_EQ(grid.classId[cell], toByte(obstacleWins ? ClassId::kObstacle : ClassId::kGround)) << obstaclePixels;
+        EXPECT_EQ(grid.classId[cell], toByte(obstacleWins ? ClassId::kObstacle : ClassId::kGround))
+            << obstaclePixels;
         EXPECT_EQ(grid.cost[cell], obstacleWins ? kCostLethal : kCostFree);
         EXPECT_EQ(grid.observations[cell], sameCell);
         EXPECT_EQ(grid.confidence[cell], 200);

@@ -113,9 +113,12 @@ TEST_P(PipelineOnScene, RecoversGroundAndMapsTheBox) {
     EXPECT_NEAR(result.ground.cameraHeightM, kTrueHeightM, kHeightToleranceM);
     EXPECT_NEAR(result.ground.cameraPitchDeg, kTruePitchDeg, kPitchToleranceDeg);
     // Metrics in the log, so that a change in accuracy shows in review.
-    std::printf("[ metric ] matcher %d: height %.3f m (truth %.3f), pitch %.2f deg (truth %.2f), valid px %.1f %%\n",
-                static_cast<int>(GetParam()), result.ground.cameraHeightM, kTrueHeightM, result.ground.cameraPitchDeg,
-                kTruePitchDeg, 100.0 * cv::countNonZero(result.disparityPx > 0.0f) / result.disparityPx.total());
+    std::printf(
+        "[ metric ] matcher %d: height %.3f m (truth %.3f), pitch %.2f deg (truth %.2f), valid px "
+        "%.1f %%\n",
+        static_cast<int>(GetParam()), result.ground.cameraHeightM, kTrueHeightM,
+        result.ground.cameraPitchDeg, kTruePitchDeg,
+        100.0 * cv::countNonZero(result.disparityPx > 0.0) / result.disparityPx.total());
     const test::BoxObstacle box = scene().box;
     const GridParams& grid = sut->config().grid;
     int boxObstacleCells = 0;
@@ -123,12 +126,14 @@ TEST_P(PipelineOnScene, RecoversGroundAndMapsTheBox) {
         for (double yM = box.yMinM; yM <= box.yMaxM; yM += grid.cellM) {
             const auto row = static_cast<int>(std::floor((xM - grid.xMinM) / grid.cellM));
             const auto col = static_cast<int>(std::floor((yM - grid.yMinM) / grid.cellM));
-            const auto cell = static_cast<size_t>(row * result.grid.widthCells + col);
+            const size_t cell =
+                static_cast<size_t>(row) * static_cast<size_t>(result.grid.widthCells) +
+                static_cast<size_t>(col);
             boxObstacleCells += result.grid.cost[cell] == 100;
         }
     EXPECT_GE(boxObstacleCells, 3);
-    const auto groundCell =
-        static_cast<size_t>(30 * result.grid.widthCells + 115);  // x 3.0 m, y 1.5 m
+    const auto groundCell = static_cast<size_t>(30) * static_cast<size_t>(result.grid.widthCells) +
+                            115;  // x 3.0 m, y 1.5 m
     EXPECT_EQ(result.grid.cost[groundCell], 0);
     for (int s = 0; s < kStageCount; ++s) EXPECT_GE(result.stageNs[static_cast<size_t>(s)], 0);
 }
@@ -155,8 +160,8 @@ TEST_P(PipelineOnScene, DarkerRightImageStillMatches) {
 
     ASSERT_EQ(sut->process(left, right, actual), FrameStatus::kOk);
 
-    const int validEqualGain = cv::countNonZero(expected.disparityPx > 0.0f);
-    const int validDarker = cv::countNonZero(actual.disparityPx > 0.0f);
+    const int validEqualGain = cv::countNonZero(expected.disparityPx > 0.0);
+    const int validDarker = cv::countNonZero(actual.disparityPx > 0.0);
     EXPECT_GT(validDarker, 0.9 * validEqualGain);
     ASSERT_TRUE(actual.ground.valid);
     EXPECT_NEAR(actual.ground.cameraHeightM, kTrueHeightM, kHeightToleranceM);
@@ -206,12 +211,12 @@ TEST(Pipeline, IdentityCalibrationMatchesPassthrough) {
               FrameStatus::kOk);
     ASSERT_EQ(sut->process(renderedPair().left, renderedPair().right, actual), FrameStatus::kOk);
 
-    const cv::Mat bothValid = (expected.disparityPx > 0.0f) & (actual.disparityPx > 0.0f);
+    const cv::Mat bothValid = (expected.disparityPx > 0.0) & (actual.disparityPx > 0.0);
     cv::Mat diff;
     cv::absdiff(expected.disparityPx, actual.disparityPx, diff);
-    const int agreeing = cv::countNonZero((diff <= 0.25f) & bothValid);
+    const int agreeing = cv::countNonZero((diff <= 0.25) & bothValid);
     EXPECT_GT(agreeing, 0.95 * cv::countNonZero(bothValid));
-    EXPECT_GT(cv::countNonZero(bothValid), 0.95 * cv::countNonZero(expected.disparityPx > 0.0f));
+    EXPECT_GT(cv::countNonZero(bothValid), 0.95 * cv::countNonZero(expected.disparityPx > 0.0));
 }
 
 TEST(Pipeline, TestStallBusyWaitsInTheGroundStage) {

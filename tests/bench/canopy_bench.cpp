@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <numeric>
 #include <string>
 #include <thread>
@@ -55,8 +56,8 @@ struct Frame {
 struct Input {
     std::string description;
     CameraModel camera;
-    double trueHeightM = NAN;
-    double truePitchDeg = NAN;
+    double trueHeightM = std::nan("");
+    double truePitchDeg = std::nan("");
     std::vector<Frame> frames;
 };
 
@@ -294,10 +295,10 @@ DisparityAccuracy disparityAccuracy(const cv::Mat& est, const cv::Mat& truth, in
     for (int v = 0; v < est.rows; ++v)
         for (int u = numDisparities; u < est.cols;
              ++u) {  // left border: no search range for any matcher
-            const double t = truth.at<float>(v, u);
+            const auto t = static_cast<double>(truth.at<float>(v, u));
             if (!(t > 0.0) || t >= numDisparities) continue;
             ++withTruth;
-            const double e = est.at<float>(v, u);
+            const auto e = static_cast<double>(est.at<float>(v, u));
             if (!(e > 0.0)) continue;
             ++valid;
             sumErr += std::abs(e - t);
@@ -596,9 +597,7 @@ void references(const Input& in, const Options& o, const std::vector<cv::Mat>& l
              })));
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
     Options o;
     if (!parseOptions(argc, argv, o)) {
         usage();
@@ -632,4 +631,15 @@ int main(int argc, char** argv) {
     twoCore(in, o);
     references(in, o, leftGray, rightGray);
     return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    try {
+        return run(argc, argv);
+    } catch (const std::exception& e) {  // OpenCV or std errors: report, do not abort
+        std::fprintf(stderr, "canopy-bench: %s\n", e.what());
+        return 1;
+    }
 }

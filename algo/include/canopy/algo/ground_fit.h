@@ -45,4 +45,12 @@ class GroundFitter {
     std::vector<int64_t> binSupport_;  // band pixels per disparity bin
 };
 
+// The estimate (height, pitch, horizon) that a V-disparity line implies.
+GroundEstimate estimateFromLine(const CameraModel& camera, const VDisparityLine& line, int inlierCount);
+
+// Temporal smoothing: current line = alpha * previous + (1 - alpha) *
+// current, when both are valid (an invalid frame resets the filter).
+void smoothEstimate(const CameraModel& camera, double alpha, const GroundEstimate& previous,
+                    GroundEstimate& current);
+
 }  // namespace canopy::algo

@@ -62,6 +62,7 @@ struct GroundParams {
     uint32_t ransacSeed = 12345;          // fixed seed: deterministic output
     int minGroundPoints = 200;
     int minInlierDisparities = 8;         // the ground line must be supported at this many disparity bins
+    double smoothingAlpha = 0.0;          // weight of the previous frame's line, [0, 1); 0 = per-frame fit
 };
 
 // Trunks: obstacle pixels whose U-disparity column (of obstacle pixels)

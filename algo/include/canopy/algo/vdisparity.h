@@ -21,7 +21,8 @@ void computeUVDisparity(const cv::Mat& disparityPx, cv::Mat& vdisp, cv::Mat& udi
 // out of range.
 inline int disparityBin(float dPx, int numDisparities) {
     if (!(dPx > 0.0f)) return 0;
-    const int bin = static_cast<int>(dPx + 0.5f);
+    // d > 0 here, so truncating d + 0.5 rounds to nearest (lround is a call per pixel).
+    const int bin = static_cast<int>(dPx + 0.5f);  // NOLINT(bugprone-incorrect-roundings)
     return bin < numDisparities ? bin : 0;
 }
 

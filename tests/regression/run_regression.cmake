@@ -1,0 +1,71 @@
+# One preset of the regression suite (invoked by ctest, see CMakeLists.txt).
+# Inputs: PRESET, BIN_DIR, WORK_DIR, FLOORS.
+cmake_minimum_required(VERSION 3.25)
+include(${FLOORS})
+
+set(seeds ${CANOPY_REGRESSION_SEEDS})
+set(truths)
+set(results)
+foreach(seed IN LISTS seeds)
+  set(seq ${WORK_DIR}/${PRESET}-${seed})
+  set(out ${WORK_DIR}/${PRESET}-${seed}-result)
+  file(REMOVE_RECURSE ${seq} ${out})
+  execute_process(COMMAND ${BIN_DIR}/canopy-sim --preset ${PRESET} --seed ${seed}
+                          --frames ${CANOPY_REGRESSION_FRAMES} --output ${seq} --threads 1
+                  RESULT_VARIABLE rc OUTPUT_QUIET)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "canopy-sim failed for ${PRESET} seed ${seed}: ${rc}")
+  endif()
+  execute_process(COMMAND ${BIN_DIR}/canopy-replay --input ${seq} --output ${out}
+                  RESULT_VARIABLE rc OUTPUT_QUIET)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "canopy-replay failed for ${PRESET} seed ${seed}: ${rc}")
+  endif()
+  list(APPEND truths ${seq})
+  list(APPEND results ${out})
+endforeach()
+
+set(json ${WORK_DIR}/${PRESET}.json)
+execute_process(COMMAND ${BIN_DIR}/canopy-eval --truth ${truths} --result ${results}
+                        --json ${json} --plots ${WORK_DIR}/${PRESET}-plots
+                RESULT_VARIABLE rc OUTPUT_VARIABLE table)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "canopy-eval failed for ${PRESET}: ${rc}\n${table}")
+endif()
+file(READ ${json} text)
+
+# within[] index of a range summary: 0 = 7 m, 1 = 8 m, 2 = 10 m.
+function(rate class within key out)
+  string(JSON v ERROR_VARIABLE err GET "${text}" classes ${class} within ${within} ${key})
+  if(err OR v STREQUAL "null" OR v STREQUAL "NOTFOUND")
+    set(v "nan")
+  endif()
+  set(${out} ${v} PARENT_SCOPE)
+endfunction()
+
+set(summary "regression ${PRESET} (${CANOPY_REGRESSION_FRAMES} frames x seeds ${seeds}):")
+set(failures "")
+foreach(check IN LISTS CANOPY_FLOORS_${PRESET})
+  # check = class:within_index:key:min|max:threshold
+  string(REPLACE ":" ";" parts "${check}")
+  list(GET parts 0 class)
+  list(GET parts 1 within)
+  list(GET parts 2 key)
+  list(GET parts 3 bound)
+  list(GET parts 4 threshold)
+  rate(${class} ${within} ${key} value)
+  list(GET CANOPY_WITHIN_M ${within} metres)
+  string(APPEND summary " ${class}.${key}@${metres}m=${value}")
+  if(value STREQUAL "nan")
+    string(APPEND failures "\n  ${class} ${key} within ${metres} m: undefined (no pixels?)")
+  elseif(bound STREQUAL "min" AND value LESS threshold)
+    string(APPEND failures "\n  ${class} ${key} within ${metres} m = ${value} < floor ${threshold}")
+  elseif(bound STREQUAL "max" AND value GREATER threshold)
+    string(APPEND failures "\n  ${class} ${key} within ${metres} m = ${value} > ceiling ${threshold}")
+  endif()
+endforeach()
+file(WRITE ${WORK_DIR}/${PRESET}.summary.txt "${summary}\n")
+message("${summary}")
+if(failures)
+  message(FATAL_ERROR "regression ${PRESET} below floors:${failures}\n${table}")
+endif()
