@@ -30,3 +30,4 @@ add_executable(canopy-replay tools/canopy_replay.cpp)
 target_link_libraries(canopy-replay PRIVATE canopy_service opencv_imgcodecs)
 
 install(TARGETS canopyd canopy-replay RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+add_subdirectory(tools)

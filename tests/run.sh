@@ -11,7 +11,13 @@ mode=${1:-}
 case "$mode" in
   "")
     "$root/deploy/build.sh" "$root/build"
-    ctest --test-dir "$root/build" --output-on-failure -j2 --timeout 600
+    status=0
+    ctest --test-dir "$root/build" --output-on-failure -j2 --timeout 600 || status=$?
+    if compgen -G "$root/build/regression/*.summary.txt" > /dev/null; then
+      echo "== regression metrics (canopy-eval over canopy-sim presets) =="
+      cat "$root/build/regression/"*.summary.txt
+    fi
+    exit "$status"
     ;;
   --sanitize)
     kind=${2:?"--sanitize needs address or thread"}

@@ -173,7 +173,8 @@ GroundEstimate GroundFitter::fit(const cv::Mat& vdisp) {
     return estimateFromLine(camera_, best, static_cast<int>(inliers));
 }
 
-GroundEstimate estimateFromLine(const CameraModel& camera, const VDisparityLine& line, int inlierCount) {
+GroundEstimate estimateFromLine(const CameraModel& camera, const VDisparityLine& line,
+                                int inlierCount) {
     const GroundGeometry geometry = GroundGeometry::fromLine(camera, line);
     GroundEstimate estimate;
     estimate.valid = true;
@@ -190,8 +191,9 @@ GroundEstimate estimateFromLine(const CameraModel& camera, const VDisparityLine&
 void smoothEstimate(const CameraModel& camera, double alpha, const GroundEstimate& previous,
                     GroundEstimate& current) {
     if (!(alpha > 0.0) || !previous.valid || !current.valid) return;
-    const VDisparityLine line{alpha * previous.vdispSlope + (1.0 - alpha) * current.vdispSlope,
-                              alpha * previous.vdispIntercept + (1.0 - alpha) * current.vdispIntercept};
+    const VDisparityLine line{
+        alpha * previous.vdispSlope + (1.0 - alpha) * current.vdispSlope,
+        alpha * previous.vdispIntercept + (1.0 - alpha) * current.vdispIntercept};
     current = estimateFromLine(camera, line, current.inlierCount);
 }
 

@@ -123,7 +123,8 @@ class PipelineImpl final : public Pipeline {
         lap(Stage::kVDisparity);
         if (config_.testStallNs > 0) busyWait(config_.testStallNs);
         result.ground = ground_.fit(vdisp_);
-        smoothEstimate(config_.camera, config_.ground.smoothingAlpha, previousGround_, result.ground);
+        smoothEstimate(config_.camera, config_.ground.smoothingAlpha, previousGround_,
+                       result.ground);
         previousGround_ = result.ground;
         const GroundGeometry geometry =
             result.ground.valid
@@ -145,10 +146,10 @@ class PipelineImpl final : public Pipeline {
     DisparityStage disparity_;
     GroundFitter ground_;
     GridMapper mapper_;
-    cv::Mat leftGray_, rightGray_;  // CV_8UC1 matcher input
-    cv::Mat vdisp_, udisp_;         // CV_32SC1 histograms
+    cv::Mat leftGray_, rightGray_;   // CV_8UC1 matcher input
+    cv::Mat vdisp_, udisp_;          // CV_32SC1 histograms
     GroundEstimate previousGround_;  // last frame's (smoothed) estimate, for smoothingAlpha
-    cv::Mat obstacleUdisp_;         // CV_32SC1 U-disparity of obstacle pixels (trunk test)
+    cv::Mat obstacleUdisp_;          // CV_32SC1 U-disparity of obstacle pixels (trunk test)
 };
 
 Status validateCamera(const CameraModel& camera) {

@@ -219,6 +219,38 @@ TEST(Pipeline, IdentityCalibrationMatchesPassthrough) {
     EXPECT_GT(cv::countNonZero(bothValid), 0.95 * cv::countNonZero(expected.disparityPx > 0.0));
 }
 
+TEST(Pipeline, GroundSmoothingBlendsWithThePreviousFrame) {
+    constexpr double kAlpha = 0.5;
+    test::SceneSpec steeper = scene();
+    steeper.truePitchDeg = kTruePitchDeg - 2.0;
+    cv::Mat steeperLeft, steeperRight;
+    test::renderStereoPair(steeper, kTextureSeed, steeperLeft, steeperRight);
+    auto perFrame = makePipeline(config());
+    PipelineConfig smoothed = config();
+    smoothed.ground.smoothingAlpha = kAlpha;
+    auto sut = makePipeline(smoothed);
+    ASSERT_TRUE(perFrame && sut);
+    FrameResult first, second, result;
+    perFrame->prepareResult(first);
+    perFrame->prepareResult(second);
+    sut->prepareResult(result);
+    ASSERT_EQ(perFrame->process(renderedPair().left, renderedPair().right, first),
+              FrameStatus::kOk);
+    ASSERT_EQ(perFrame->process(steeperLeft, steeperRight, second), FrameStatus::kOk);
+    ASSERT_TRUE(first.ground.valid && second.ground.valid);
+    ASSERT_EQ(sut->process(renderedPair().left, renderedPair().right, result), FrameStatus::kOk);
+
+    ASSERT_EQ(sut->process(steeperLeft, steeperRight, result), FrameStatus::kOk);
+
+    constexpr double kExact = 1e-9;
+    EXPECT_NEAR(result.ground.vdispIntercept,
+                kAlpha * first.ground.vdispIntercept + (1 - kAlpha) * second.ground.vdispIntercept,
+                kExact);
+    EXPECT_NEAR(result.ground.vdispSlope,
+                kAlpha * first.ground.vdispSlope + (1 - kAlpha) * second.ground.vdispSlope, kExact);
+    EXPECT_LT(second.ground.cameraPitchDeg, result.ground.cameraPitchDeg);
+}
+
 TEST(Pipeline, TestStallBusyWaitsInTheGroundStage) {
     constexpr int64_t kStallNs = 30 * kNsPerMs;
     PipelineConfig stalled = config();

@@ -30,3 +30,7 @@ set_tests_properties(sim_cli_writes_sequence sim_cli_rejects_bad_argument PROPER
 # Passes only if the error message names the bad argument.
 set_tests_properties(sim_cli_rejects_bad_argument PROPERTIES
                      PASS_REGULAR_EXPRESSION "--seed: expected an integer")
+
+# Contact sheet of sequences (docs/images/presets.png).
+add_executable(canopy-contact-sheet tools/contact_sheet.cpp)
+target_link_libraries(canopy-contact-sheet PRIVATE canopy_sequence opencv_imgproc opencv_imgcodecs)

@@ -46,7 +46,8 @@ class GroundFitter {
 };
 
 // The estimate (height, pitch, horizon) that a V-disparity line implies.
-GroundEstimate estimateFromLine(const CameraModel& camera, const VDisparityLine& line, int inlierCount);
+GroundEstimate estimateFromLine(const CameraModel& camera, const VDisparityLine& line,
+                                int inlierCount);
 
 // Temporal smoothing: current line = alpha * previous + (1 - alpha) *
 // current, when both are valid (an invalid frame resets the filter).

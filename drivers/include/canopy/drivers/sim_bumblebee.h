@@ -1,0 +1,174 @@
+// A simulated Bumblebee2 on a simulated IEEE-1394 bus, behind the same
+// Dc1394Bus / Dc1394Camera wrapper as the real camera.
+//
+// It models what the driver depends on: the PGR register file (0x884 image
+// order, 0x1048 byte order, 0x1040 Bayer tile, 0x1F20 serial, 0x1F28 board
+// info, 0x12F8 FRAME_INFO), gain and shutter (manual / auto / one-push,
+// absolute and raw), Format7 mode 3 RAW16 with the frame rate set by the
+// packet size, iso bandwidth, a DMA ring of N buffers that overflows when
+// the host is late, and a capture fd (eventfd) readable when a frame is
+// queued. Frames are the sensor images of a SimScene (from a folder written
+// by `canopy-sim --raw`, or handed in by a test), interleaved at dequeue
+// according to the registers, scaled by the exposure (shutter x gain
+// relative to the scene's reference exposure) and stamped with FRAME_INFO.
+//
+// Faults are injected on command from any thread (SimBumblebee methods).
+//
+// Threads: in paced mode a ticker thread queues one frame per period while
+// transmitting; in stepped mode (paced = false) only emitFrames() does, so
+// tests are deterministic. One mutex guards the device; this is a test and
+// demo back-end, not a real-time one.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "canopy/drivers/bumblebee_raw.h"
+#include "canopy/drivers/dc1394_api.h"
+
+namespace canopy::drivers {
+
+// What the two sensors see, frame by frame (cycled): CV_8UC1 Bayer images.
+struct SimScene {
+    std::vector<cv::Mat> leftBayer;
+    std::vector<cv::Mat> rightBayer;
+    BayerPattern pattern = BayerPattern::kRggb;
+    float referenceGainDb = 0.0F;     // exposure at which the images were rendered
+    float referenceShutterMs = 10.0F;
+};
+
+// Reads SEQ/raw/raw.yaml and SEQ/raw/NNNNNN.raw (canopy-sim --raw). At most
+// maxFrames frames (0 = all). Errors name the file.
+Result<SimScene> loadSimScene(const std::filesystem::path& sequenceDir, int maxFrames);
+
+struct SimBumblebeeConfig {
+    uint64_t guid = 0x00B09D0100C0FFEEULL;
+    uint32_t serialNumber = 7340123;
+    bool mono = false;                 // BB2 mono model: MONO16, tile "YYYY"
+    bool frameInfoPresent = true;
+    bool paced = true;                 // false: frames only on emitFrames()
+    std::string model = "Bumblebee2 BB2-08S2C";
+    int64_t cycleEpochUs = 0;          // device clock at the first frame
+};
+
+// The device. Shared by the bus, the open camera and the test that injects faults.
+class SimBumblebee {
+public:
+    static Result<std::shared_ptr<SimBumblebee>> create(const SimBumblebeeConfig& config,
+                                                        SimScene scene);
+    ~SimBumblebee();
+    SimBumblebee(const SimBumblebee&) = delete;
+    SimBumblebee& operator=(const SimBumblebee&) = delete;
+
+    // ---- fault injection (any thread) ----
+    void failBandwidthAllocations(int count);  // next `count` setupCapture() calls fail
+    void stall(int frames);                    // camera sends nothing for `frames` periods
+    void busReset();                           // open cameras lose capture; device stays
+    void unplug();                             // device gone: capture lost, open() fails
+    void replug();
+    void corruptFrames(int count);             // garbage header + image bytes
+    void shortFrames(int count);               // truncated transfers
+    void stickCounter(int count);              // FRAME_INFO counter repeats
+    void emitFrames(int count);                // stepped mode: queue frames now
+
+    // ---- inspection ----
+    uint32_t registerValue(uint64_t offset) const;
+    FeatureMode featureMode(CameraFeature feature) const;
+    float featureAbsolute(CameraFeature feature) const;  // dB / s
+    bool absoluteControl(CameraFeature feature) const;
+    bool transmitting() const;
+    int openCount() const;
+    int isoReleaseCount() const;
+    double framePeriodS() const;
+    const SimBumblebeeConfig& config() const { return config_; }
+
+private:
+    friend class SimCamera;
+    friend class SimBus;
+    struct Queued {
+        uint32_t counter;
+        uint32_t cycleTime;
+        uint64_t sceneIndex;
+    };
+    struct Feature {
+        FeatureMode mode = FeatureMode::kManual;
+        bool absolute = true;
+        float value = 0.0F;  // absolute units
+    };
+
+    SimBumblebee(const SimBumblebeeConfig& config, SimScene scene);
+    void tickerLoop();
+    void tickLocked();
+    void notifyFdLocked(uint64_t count);
+    void updateLutLocked();
+    bool sessionValidLocked(uint64_t session) const;
+    Feature& featureLocked(CameraFeature feature);
+    const Feature& featureLocked(CameraFeature feature) const;
+    FeatureRange rangeOf(CameraFeature feature) const;
+    float toAbsolute(CameraFeature feature, uint32_t raw) const;
+
+    SimBumblebeeConfig config_;
+    SimScene scene_;
+    int widthPx_ = 0;
+    int heightPx_ = 0;
+
+    mutable std::mutex mutex_;
+    std::condition_variable tickerWake_;
+    std::thread ticker_;
+    bool stopping_ = false;
+
+    // Device state (mutex_).
+    bool plugged_ = true;
+    uint64_t session_ = 0;        // bumps on bus reset / unplug: old handles go stale
+    uint32_t imageOrder_ = 0;     // 0x884
+    uint32_t byteOrder_ = 0x80000001;
+    uint32_t frameInfo_ = 0;      // 0x12F8 (enable bits)
+    Feature gain_;
+    Feature shutter_;
+    uint32_t packetBytes_ = 0;
+    bool format7Set_ = false;
+    bool transmitting_ = false;
+    bool captureSetUp_ = false;
+    int dmaBuffers_ = 0;
+    int eventFd_ = -1;
+    std::deque<Queued> queued_;
+    uint32_t counter_ = 0;
+    uint64_t ticks_ = 0;
+    int openCount_ = 0;
+    int isoReleases_ = 0;
+
+    // Pending faults (mutex_).
+    int failBandwidth_ = 0;
+    int stallFrames_ = 0;
+    int corruptFrames_ = 0;
+    int shortFrames_ = 0;
+    int stuckFrames_ = 0;
+
+    // DMA buffers and conversion scratch, sized at setupCapture (mutex_).
+    std::vector<std::vector<uint8_t>> dma_;
+    size_t nextDma_ = 0;
+    cv::Mat lut_;
+    cv::Mat scaledLeft_;
+    cv::Mat scaledRight_;
+};
+
+// The bus with one simulated camera on it (plugged or not).
+class SimBus final : public Dc1394Bus {
+public:
+    explicit SimBus(std::shared_ptr<SimBumblebee> device) : device_(std::move(device)) {}
+    Result<std::vector<CameraInfo>> enumerate() override;
+    Result<std::unique_ptr<Dc1394Camera>> open(uint64_t guid) override;
+
+private:
+    std::shared_ptr<SimBumblebee> device_;
+};
+
+}  // namespace canopy::drivers

@@ -1,0 +1,506 @@
+// canopy-report: turns canopyd deadline reports (canopy-deadline-report/1,
+// docs/deadline-report.md) into a summary a person reads in a minute and
+// PNG plots.
+//
+//   canopy-report REPORT.json... [--output DIR]
+//
+// Prints the summary to stdout. With --output also writes DIR/summary.txt,
+// DIR/hist-<stage>.png (latency histogram per stage, from the report's bins)
+// and DIR/timeline-misses.png (end-to-end latency of each deadline miss over
+// time, deadline marked). Several reports: one section each, then a combined
+// section whose percentiles come from the merged histograms; the timeline
+// puts the reports one after the other (argument order).
+// Exit 0 ok, 1 a report is missing or malformed (the message names the file
+// and the key), 2 usage.
+#include <algorithm>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::ordered_json;  // keeps the report's stage order
+
+constexpr int kExitOk = 0;
+constexpr int kExitData = 1;
+constexpr int kExitUsage = 2;
+constexpr const char* kSchema = "canopy-deadline-report/1";
+constexpr const char* kEndToEnd = "end_to_end";
+constexpr int kWorstMissesShown = 5;
+constexpr double kPercent = 100.0;
+
+struct Options {
+    std::vector<fs::path> reports;
+    fs::path output;
+};
+
+struct StageStats {
+    std::string name;
+    double count = 0;
+    double p50Ms = 0, p99Ms = 0, p999Ms = 0, maxMs = 0;
+    std::map<double, double> histogram;  // bin upper edge ms -> count
+};
+
+struct MissEvent {
+    double frame = 0, tS = 0, endToEndMs = 0, latenessMs = 0, stageMs = 0;
+    std::string stage;
+};
+
+struct Report {
+    fs::path file;
+    std::string reason, startedUtc;
+    double durationS = 0, periodMs = 0, fps = 0;
+    double captured = 0, processed = 0, published = 0, badInput = 0, publishFailures = 0;
+    double dropsNoFrameSlot = 0, dropsNoMapSlot = 0, dropsStale = 0, misses = 0;
+    std::string sourceKind, sourceState;
+    double sourceFaults = 0, sourceTimeouts = 0, sourceSkipped = 0;
+    std::vector<StageStats> stages;
+    std::vector<MissEvent> missEvents;
+};
+
+// Reads typed values by dotted key, remembering the first problem so one
+// message names the file and the key.
+class Reader {
+public:
+    Reader(const Json& root, std::string file) : root_(root), file_(std::move(file)) {}
+
+    const Json* find(const Json& from, const std::string& dotted, const std::string& shown) {
+        const Json* node = &from;
+        std::stringstream parts(dotted);
+        for (std::string part; std::getline(parts, part, '.');) {
+            if (!node->is_object() || !node->contains(part)) {
+                fail("missing key '" + shown + "'");
+                return nullptr;
+            }
+            node = &(*node)[part];
+        }
+        return node;
+    }
+    double number(const std::string& key) { return numberIn(root_, key, key); }
+    double numberIn(const Json& from, const std::string& key, const std::string& shown) {
+        const Json* n = find(from, key, shown);
+        if (n && !n->is_number()) fail("key '" + shown + "' is not a number");
+        return n && n->is_number() ? n->get<double>() : 0.0;
+    }
+    std::string text(const std::string& key) { return textIn(root_, key, key); }
+    std::string textIn(const Json& from, const std::string& key, const std::string& shown) {
+        const Json* n = find(from, key, shown);
+        if (n && !n->is_string()) fail("key '" + shown + "' is not a string");
+        return n && n->is_string() ? n->get<std::string>() : std::string();
+    }
+    void fail(const std::string& why) {
+        if (error_.empty()) error_ = file_ + ": " + why;
+    }
+    const std::string& error() const { return error_; }
+    bool ok() const { return error_.empty(); }
+
+private:
+    const Json& root_;
+    std::string file_;
+    std::string error_;
+};
+
+void readStage(Reader& in, const std::string& name, const Json& node, StageStats& s) {
+    const std::string at = "stages." + name + ".";
+    s.name = name;
+    s.count = in.numberIn(node, "count", at + "count");
+    s.p50Ms = in.numberIn(node, "p50_ms", at + "p50_ms");
+    s.p99Ms = in.numberIn(node, "p99_ms", at + "p99_ms");
+    s.p999Ms = in.numberIn(node, "p999_ms", at + "p999_ms");
+    s.maxMs = in.numberIn(node, "max_ms", at + "max_ms");
+    const Json* bins = in.find(node, "histogram", at + "histogram");
+    if (!bins) return;
+    if (!bins->is_array()) return in.fail("key '" + at + "histogram' is not an array");
+    for (const auto& bin : *bins) {
+        if (!bin.is_array() || bin.size() != 2 || !bin[0].is_number() || !bin[1].is_number()) {
+            return in.fail("key '" + at + "histogram' has a bin that is not [upper_ms, count]");
+        }
+        s.histogram[bin[0].get<double>()] += bin[1].get<double>();
+    }
+}
+
+void readStages(Reader& in, const Json& root, Report& r) {
+    const Json* stages = in.find(root, "stages", "stages");
+    if (!stages) return;
+    if (!stages->is_object()) return in.fail("key 'stages' is not an object");
+    if (!stages->contains(kEndToEnd)) return in.fail("missing key 'stages.end_to_end'");
+    for (const auto& [name, node] : stages->items()) {
+        StageStats s;
+        readStage(in, name, node, s);
+        r.stages.push_back(std::move(s));
+    }
+}
+
+void readMissEvents(Reader& in, const Json& root, Report& r) {
+    const Json* events = in.find(root, "miss_events", "miss_events");
+    if (!events) return;
+    if (!events->is_array()) return in.fail("key 'miss_events' is not an array");
+    for (size_t i = 0; i < events->size() && in.ok(); ++i) {
+        const std::string at = "miss_events[" + std::to_string(i) + "].";
+        const Json& e = (*events)[i];
+        MissEvent m;
+        m.frame = in.numberIn(e, "frame", at + "frame");
+        m.tS = in.numberIn(e, "t_s", at + "t_s");
+        m.endToEndMs = in.numberIn(e, "end_to_end_ms", at + "end_to_end_ms");
+        m.latenessMs = in.numberIn(e, "lateness_ms", at + "lateness_ms");
+        m.stage = in.textIn(e, "stage", at + "stage");
+        m.stageMs = in.numberIn(e, "stage_ms", at + "stage_ms");
+        r.missEvents.push_back(m);
+    }
+}
+
+void readCounters(Reader& in, Report& r) {
+    r.reason = in.text("reason");
+    r.startedUtc = in.text("started_utc");
+    r.durationS = in.number("duration_s");
+    r.periodMs = in.number("frame_period_ms");
+    r.fps = in.number("fps");
+    r.captured = in.number("frames.captured");
+    r.processed = in.number("frames.processed");
+    r.published = in.number("frames.published");
+    r.badInput = in.number("frames.bad_input");
+    r.publishFailures = in.number("frames.publish_failures");
+    r.dropsNoFrameSlot = in.number("drops.no_frame_slot");
+    r.dropsNoMapSlot = in.number("drops.no_map_slot");
+    r.dropsStale = in.number("drops.stale");
+    r.misses = in.number("deadline_misses");
+    r.sourceKind = in.text("source.kind");
+    r.sourceState = in.text("source.state");
+    r.sourceFaults = in.number("source.faults");
+    r.sourceTimeouts = in.number("source.timeouts");
+    r.sourceSkipped = in.number("source.skipped");
+}
+
+// Returns an empty string on success, else the message naming file and key.
+std::string loadReport(const fs::path& file, Report& r) {
+    std::ifstream stream(file);
+    if (!stream) return file.string() + ": cannot open";
+    const Json root = Json::parse(stream, nullptr, /*allow_exceptions=*/false);
+    if (root.is_discarded()) return file.string() + ": not valid JSON";
+    if (!root.is_object()) return file.string() + ": not a JSON object";
+    Reader in(root, file.string());
+    if (const std::string schema = in.text("schema"); in.ok() && schema != kSchema) {
+        return file.string() + ": schema '" + schema + "', expected '" + kSchema + "'";
+    }
+    r.file = file;
+    readCounters(in, r);
+    if (in.ok()) readStages(in, root, r);
+    if (in.ok()) readMissEvents(in, root, r);
+    return in.error();
+}
+
+// Percentile from histogram bins: the upper edge of the bin holding the
+// q-th sample (same convention as canopyd), capped at the maximum.
+double percentileMs(const std::map<double, double>& bins, double q, double maxMs) {
+    double total = 0;
+    for (const auto& [edge, count] : bins) total += count;
+    if (total <= 0) return 0;
+    const double rank = std::ceil(q * total);
+    double seen = 0;
+    for (const auto& [edge, count] : bins) {
+        seen += count;
+        if (seen >= rank) return std::min(edge, maxMs);
+    }
+    return maxMs;
+}
+
+// All reports as one run: counters summed, histograms merged, percentiles recomputed.
+Report combine(const std::vector<Report>& reports) {
+    Report all;
+    all.file = "all " + std::to_string(reports.size()) + " reports";
+    all.periodMs = reports.front().periodMs;
+    double offsetS = 0;
+    for (const auto& r : reports) {
+        all.durationS += r.durationS;
+        all.captured += r.captured;
+        all.processed += r.processed;
+        all.published += r.published;
+        all.badInput += r.badInput;
+        all.publishFailures += r.publishFailures;
+        all.dropsNoFrameSlot += r.dropsNoFrameSlot;
+        all.dropsNoMapSlot += r.dropsNoMapSlot;
+        all.dropsStale += r.dropsStale;
+        all.misses += r.misses;
+        all.sourceFaults += r.sourceFaults;
+        all.sourceTimeouts += r.sourceTimeouts;
+        all.sourceSkipped += r.sourceSkipped;
+        all.periodMs = std::min(all.periodMs, r.periodMs);
+        for (const auto& s : r.stages) {
+            auto it = std::find_if(all.stages.begin(), all.stages.end(),
+                                   [&](const StageStats& a) { return a.name == s.name; });
+            if (it == all.stages.end()) it = all.stages.insert(all.stages.end(), StageStats{});
+            it->name = s.name;
+            it->count += s.count;
+            it->maxMs = std::max(it->maxMs, s.maxMs);
+            for (const auto& [edge, count] : s.histogram) it->histogram[edge] += count;
+        }
+        for (auto m : r.missEvents) {
+            m.tS += offsetS;
+            all.missEvents.push_back(m);
+        }
+        offsetS += r.durationS;
+    }
+    constexpr double kP50 = 0.5, kP99 = 0.99, kP999 = 0.999;
+    for (auto& s : all.stages) {
+        s.p50Ms = percentileMs(s.histogram, kP50, s.maxMs);
+        s.p99Ms = percentileMs(s.histogram, kP99, s.maxMs);
+        s.p999Ms = percentileMs(s.histogram, kP999, s.maxMs);
+    }
+    all.fps = all.durationS > 0 ? all.published / all.durationS : 0;
+    all.sourceKind = reports.front().sourceKind;
+    all.sourceState = reports.back().sourceState;
+    return all;
+}
+
+[[gnu::format(printf, 1, 2)]] std::string format(const char* fmt, ...) {
+    char line[512];
+    va_list args;
+    va_start(args, fmt);
+    std::vsnprintf(line, sizeof(line), fmt, args);
+    va_end(args);
+    return line;
+}
+
+void summarizeStages(const Report& r, std::string& out) {
+    out += format("  %-12s %9s %9s %9s %9s %9s\n", "stage", "count", "p50 ms", "p99 ms",
+                  "p99.9 ms", "max ms");
+    for (const auto& s : r.stages) {
+        out += format("  %-12s %9.0f %9.2f %9.2f %9.2f %9.2f%s\n", s.name.c_str(), s.count,
+                      s.p50Ms, s.p99Ms, s.p999Ms, s.maxMs,
+                      s.maxMs > r.periodMs ? "  (max over deadline)" : "");
+    }
+}
+
+void summarizeMisses(const Report& r, std::string& out) {
+    std::vector<MissEvent> worst = r.missEvents;
+    std::sort(worst.begin(), worst.end(),
+              [](const MissEvent& a, const MissEvent& b) { return a.latenessMs > b.latenessMs; });
+    if (worst.size() > kWorstMissesShown) worst.resize(kWorstMissesShown);
+    for (const auto& m : worst) {
+        out += format("    frame %.0f at %.2f s: %.2f ms (+%.2f), longest stage %s %.2f ms\n",
+                      m.frame, m.tS, m.endToEndMs, m.latenessMs, m.stage.c_str(), m.stageMs);
+    }
+}
+
+std::string summarize(const Report& r) {
+    std::string out = r.file.string() + "\n";
+    if (!r.reason.empty()) {
+        out += format("  written on %s, started %s\n", r.reason.c_str(), r.startedUtc.c_str());
+    }
+    out += format("  %.1f s, deadline %.2f ms, fps %.2f\n", r.durationS, r.periodMs, r.fps);
+    out += format("  frames captured %.0f  processed %.0f  published %.0f  bad_input %.0f  "
+                  "publish_failures %.0f\n",
+                  r.captured, r.processed, r.published, r.badInput, r.publishFailures);
+    const double missPct = r.published > 0 ? kPercent * r.misses / r.published : 0;
+    out += format("  deadline misses %.0f (%.2f %% of published)\n", r.misses, missPct);
+    out += format("  drops %.0f: no_frame_slot %.0f  no_map_slot %.0f  stale %.0f\n",
+                  r.dropsNoFrameSlot + r.dropsNoMapSlot + r.dropsStale, r.dropsNoFrameSlot,
+                  r.dropsNoMapSlot, r.dropsStale);
+    out += format("  source %s (%s): faults %.0f  timeouts %.0f  skipped %.0f\n",
+                  r.sourceKind.c_str(), r.sourceState.c_str(), r.sourceFaults, r.sourceTimeouts,
+                  r.sourceSkipped);
+    summarizeStages(r, out);
+    if (!r.missEvents.empty()) {
+        out += format("  worst misses (of %zu kept):\n", r.missEvents.size());
+        summarizeMisses(r, out);
+    }
+    return out;
+}
+
+// --- plots -----------------------------------------------------------------
+
+constexpr int kPlotWidthPx = 900;
+constexpr int kPlotHeightPx = 420;
+constexpr int kMarginLeftPx = 70, kMarginRightPx = 20, kMarginTopPx = 40, kMarginBottomPx = 50;
+constexpr int kHistogramColumns = 120;
+constexpr double kFontScale = 0.45;
+constexpr double kHeadroom = 1.1;
+const cv::Scalar kWhite{255, 255, 255}, kBlack{0, 0, 0}, kGrey{200, 200, 200};
+const cv::Scalar kBlue{200, 110, 30}, kRed{40, 40, 220}, kGreen{60, 160, 60};
+
+// A linear plot area: data coordinates to pixels.
+struct Axes {
+    cv::Rect area{kMarginLeftPx, kMarginTopPx, kPlotWidthPx - kMarginLeftPx - kMarginRightPx,
+                  kPlotHeightPx - kMarginTopPx - kMarginBottomPx};
+    double x0 = 0, x1 = 1, y0 = 0, y1 = 1;
+    int px(double x) const { return area.x + static_cast<int>((x - x0) / (x1 - x0) * area.width); }
+    int py(double y) const {
+        return area.y + area.height - static_cast<int>((y - y0) / (y1 - y0) * area.height);
+    }
+};
+
+// A 1-2-5 step giving about `ticks` ticks over `span`.
+double niceStep(double span, int ticks) {
+    const double raw = span / ticks;
+    const double magnitude = std::pow(10.0, std::floor(std::log10(raw)));
+    for (double m : {1.0, 2.0, 5.0}) {
+        if (raw <= m * magnitude) return m * magnitude;
+    }
+    return 10.0 * magnitude;
+}
+
+void text(cv::Mat& img, const std::string& s, cv::Point at, const cv::Scalar& colour = kBlack) {
+    cv::putText(img, s, at, cv::FONT_HERSHEY_SIMPLEX, kFontScale, colour, 1, cv::LINE_AA);
+}
+
+cv::Mat drawAxes(const Axes& ax, const std::string& title, const std::string& xLabel,
+                 const std::string& yLabel) {
+    constexpr int kTicks = 8, kTickPx = 4, kLabelGapPx = 18;
+    cv::Mat img(kPlotHeightPx, kPlotWidthPx, CV_8UC3, kWhite);
+    const double xs = niceStep(ax.x1 - ax.x0, kTicks), ys = niceStep(ax.y1 - ax.y0, kTicks);
+    for (double x = std::ceil(ax.x0 / xs) * xs; x <= ax.x1; x += xs) {
+        cv::line(img, {ax.px(x), ax.area.y}, {ax.px(x), ax.area.br().y}, kGrey);
+        text(img, format("%g", x), {ax.px(x) - kTickPx * 2, ax.area.br().y + kLabelGapPx});
+    }
+    for (double y = std::ceil(ax.y0 / ys) * ys; y <= ax.y1; y += ys) {
+        cv::line(img, {ax.area.x, ax.py(y)}, {ax.area.br().x, ax.py(y)}, kGrey);
+        text(img, format("%g", y), {kTickPx, ax.py(y) + kTickPx});
+    }
+    cv::rectangle(img, ax.area, kBlack);
+    text(img, title, {ax.area.x, kMarginTopPx - kLabelGapPx / 2});
+    text(img, xLabel, {ax.area.x + ax.area.width / 2, kPlotHeightPx - kTickPx * 2});
+    text(img, yLabel, {kTickPx, kMarginTopPx - kLabelGapPx / 2 - kLabelGapPx});
+    return img;
+}
+
+void markX(cv::Mat& img, const Axes& ax, double x, const std::string& label,
+           const cv::Scalar& colour) {
+    if (x < ax.x0 || x > ax.x1) return;
+    cv::line(img, {ax.px(x), ax.area.y}, {ax.px(x), ax.area.br().y}, colour, 2);
+    text(img, label, {ax.px(x) + 3, ax.area.y + 14}, colour);
+}
+
+// Bins regrouped into kHistogramColumns display columns from 0 to the maximum.
+cv::Mat plotHistogram(const StageStats& s, double periodMs) {
+    Axes ax;
+    ax.x1 = std::max(s.maxMs, s.histogram.empty() ? 1.0 : s.histogram.rbegin()->first);
+    if (s.name == kEndToEnd) ax.x1 = std::max(ax.x1, periodMs);
+    ax.x1 *= kHeadroom;
+    std::vector<double> columns(kHistogramColumns, 0.0);
+    for (const auto& [edge, count] : s.histogram) {
+        const auto c = static_cast<size_t>(edge / ax.x1 * kHistogramColumns);
+        columns[std::min(c, columns.size() - 1)] += count;
+    }
+    ax.y1 = std::max(1.0, *std::max_element(columns.begin(), columns.end()) * kHeadroom);
+    cv::Mat img = drawAxes(ax,
+                           format("%s: %.0f samples, p50 %.2f ms, p99 %.2f ms, max %.2f ms",
+                                  s.name.c_str(), s.count, s.p50Ms, s.p99Ms, s.maxMs),
+                           "latency (ms)", "frames");
+    const double colMs = ax.x1 / kHistogramColumns;
+    for (size_t c = 0; c < columns.size(); ++c) {
+        if (columns[c] <= 0) continue;
+        const double left = static_cast<double>(c) * colMs;
+        cv::rectangle(img, cv::Point{ax.px(left), ax.py(columns[c])},
+                      cv::Point{ax.px(left + colMs) - 1, ax.py(0)}, kBlue, cv::FILLED);
+    }
+    markX(img, ax, s.p99Ms, "p99", kGreen);
+    markX(img, ax, periodMs, "deadline", kRed);
+    return img;
+}
+
+cv::Mat plotTimeline(const Report& all) {
+    constexpr int kDotRadiusPx = 3;
+    Axes ax;
+    ax.x1 = std::max(all.durationS, 1.0);
+    double yMax = all.periodMs;
+    for (const auto& m : all.missEvents) {
+        ax.x1 = std::max(ax.x1, m.tS);
+        yMax = std::max(yMax, m.endToEndMs);
+    }
+    ax.y1 = yMax * kHeadroom;
+    cv::Mat img = drawAxes(ax,
+                           format("deadline misses: %.0f (%zu kept), end-to-end latency; "
+                                  "deadline %.2f ms",
+                                  all.misses, all.missEvents.size(), all.periodMs),
+                           "time since start (s)", "end to end (ms)");
+    cv::line(img, {ax.area.x, ax.py(all.periodMs)}, {ax.area.br().x, ax.py(all.periodMs)}, kRed, 2);
+    text(img, "deadline", {ax.area.x + 4, ax.py(all.periodMs) - 4}, kRed);
+    for (const auto& m : all.missEvents) {
+        cv::circle(img, {ax.px(m.tS), ax.py(m.endToEndMs)}, kDotRadiusPx, kBlue, cv::FILLED);
+    }
+    if (all.missEvents.empty()) {
+        text(img, "no deadline misses", {ax.area.x + ax.area.width / 3, ax.area.y + ax.area.height / 2});
+    }
+    return img;
+}
+
+// Returns an empty string on success, else what failed.
+std::string writeOutputs(const fs::path& dir, const std::string& summary, const Report& all) {
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) return dir.string() + ": " + ec.message();
+    std::ofstream(dir / "summary.txt") << summary;
+    for (const auto& s : all.stages) {
+        const fs::path png = dir / ("hist-" + s.name + ".png");
+        if (!cv::imwrite(png.string(), plotHistogram(s, all.periodMs))) return png.string() + ": write failed";
+    }
+    const fs::path timeline = dir / "timeline-misses.png";
+    if (!cv::imwrite(timeline.string(), plotTimeline(all))) return timeline.string() + ": write failed";
+    return {};
+}
+
+void usage(FILE* out) {
+    std::fputs("usage: canopy-report REPORT.json... [--output DIR]\n"
+               "  summarizes canopyd deadline reports (docs/deadline-report.md) on stdout;\n"
+               "  --output DIR also writes DIR/summary.txt, DIR/hist-<stage>.png and\n"
+               "  DIR/timeline-misses.png\n",
+               out);
+}
+
+bool parseArgs(int argc, char** argv, Options& o) {
+    for (int i = 1; i < argc; ++i) {
+        const std::string arg = argv[i];
+        if (arg == "--output" && i + 1 < argc) {
+            o.output = argv[++i];
+        } else if (arg.starts_with("-")) {
+            return false;
+        } else {
+            o.reports.emplace_back(arg);
+        }
+    }
+    return !o.reports.empty();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    Options options;
+    if (argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
+        usage(stdout);
+        return kExitOk;
+    }
+    if (!parseArgs(argc, argv, options)) {
+        usage(stderr);
+        return kExitUsage;
+    }
+    std::vector<Report> reports(options.reports.size());
+    for (size_t i = 0; i < reports.size(); ++i) {
+        if (std::string why = loadReport(options.reports[i], reports[i]); !why.empty()) {
+            std::fprintf(stderr, "canopy-report: %s\n", why.c_str());
+            return kExitData;
+        }
+    }
+    std::string summary;
+    for (const auto& r : reports) summary += summarize(r) + "\n";
+    const Report all = reports.size() == 1 ? reports.front() : combine(reports);
+    if (reports.size() > 1) summary += summarize(all);
+    std::fputs(summary.c_str(), stdout);
+    if (options.output.empty()) return kExitOk;
+    if (std::string why = writeOutputs(options.output, summary, all); !why.empty()) {
+        std::fprintf(stderr, "canopy-report: %s\n", why.c_str());
+        return kExitData;
+    }
+    return kExitOk;
+}
