@@ -131,6 +131,17 @@ void readStage(Reader& in, const std::string& name, const Json& node, StageStats
     }
 }
 
+// Pipeline order for the table and plots; stages canopyd adds later sort
+// just before end_to_end, in file order.
+int stageRank(const std::string& name) {
+    static const char* const kOrder[] = {"capture", "rectify", "disparity", "vdisparity", "ground",
+                                         "labels",  "map",     "publish",   kEndToEnd};
+    constexpr int kUnknownRank = 8;  // the index of end_to_end: unknown stages go before it
+    const auto* it = std::find(std::begin(kOrder), std::end(kOrder), name);
+    const int rank = static_cast<int>(it - std::begin(kOrder));
+    return name == kEndToEnd ? rank + 1 : it == std::end(kOrder) ? kUnknownRank : rank;
+}
+
 void readStages(Reader& in, const Json& root, Report& r) {
     const Json* stages = in.find(root, "stages", "stages");
     if (!stages) return;
@@ -141,6 +152,9 @@ void readStages(Reader& in, const Json& root, Report& r) {
         readStage(in, name, node, s);
         r.stages.push_back(std::move(s));
     }
+    std::stable_sort(r.stages.begin(), r.stages.end(), [](const StageStats& a, const StageStats& b) {
+        return stageRank(a.name) < stageRank(b.name);
+    });
 }
 
 void readMissEvents(Reader& in, const Json& root, Report& r) {
@@ -240,8 +254,10 @@ Report combine(const std::vector<Report>& reports) {
         for (const auto& s : r.stages) {
             auto it = std::find_if(all.stages.begin(), all.stages.end(),
                                    [&](const StageStats& a) { return a.name == s.name; });
-            if (it == all.stages.end()) it = all.stages.insert(all.stages.end(), StageStats{});
-            it->name = s.name;
+            if (it == all.stages.end()) {
+                it = all.stages.insert(all.stages.end(), StageStats{});
+                it->name = s.name;
+            }
             it->count += s.count;
             it->maxMs = std::max(it->maxMs, s.maxMs);
             for (const auto& [edge, count] : s.histogram) it->histogram[edge] += count;

@@ -260,12 +260,12 @@ Percentiles percentilesMs(std::vector<int64_t> ns) {
 }
 
 void printRow(const char* name, const Percentiles& p) {
-    std::printf("  %-22s %8.2f %8.2f %8.2f %8.2f %8.2f\n", name, p.mean, p.p50, p.p99, p.p999,
+    std::printf("  %-28s %8.2f %8.2f %8.2f %8.2f %8.2f\n", name, p.mean, p.p50, p.p99, p.p999,
                 p.max);
 }
 
 void printHeader() {
-    std::printf("  %-22s %8s %8s %8s %8s %8s   (ms)\n", "step", "mean", "p50", "p99", "p99.9",
+    std::printf("  %-28s %8s %8s %8s %8s %8s   (ms)\n", "step", "mean", "p50", "p99", "p99.9",
                 "max");
 }
 

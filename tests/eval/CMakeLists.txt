@@ -31,3 +31,16 @@ target_compile_definitions(test_eval_cli PRIVATE CANOPY_EVAL_BIN="$<TARGET_FILE:
                                                  CANOPY_MIDDLEBURY_ROOT="${CANOPY_MIDDLEBURY_ROOT}")
 add_dependencies(test_eval_cli canopy-eval)
 gtest_discover_tests(test_eval_cli PROPERTIES LABELS eval)
+
+# canopy-stereo: the project's disparity stage on Middlebury v2, scored by
+# canopy-eval (regression label; skipped without the shared data).
+add_executable(canopy-stereo tools/canopy_stereo.cpp)
+target_link_libraries(canopy-stereo PRIVATE canopy_algo canopy_sequence opencv_imgcodecs)
+if(EXISTS ${CANOPY_MIDDLEBURY_ROOT})
+  foreach(alg bm sgbm sgbm3way)
+    set(dir ${CMAKE_BINARY_DIR}/regression/middlebury-${alg})
+    add_test(NAME regression.middlebury.${alg}
+             COMMAND sh -c "$<TARGET_FILE:canopy-stereo> --middlebury ${CANOPY_MIDDLEBURY_ROOT} --output ${dir} --algorithm ${alg} && $<TARGET_FILE:canopy-eval> --middlebury ${CANOPY_MIDDLEBURY_ROOT} --result ${dir} --json ${dir}.json > ${dir}.txt && cat ${dir}.txt && grep mean/nonocc ${dir}.txt | awk '{print \"middlebury ${alg} nonocc mean: bad1_all=\" $3 \"% bad1_valid=\" $5 \"% density=\" $7 \"%\"}' > ${dir}.summary.txt")
+    set_tests_properties(regression.middlebury.${alg} PROPERTIES LABELS regression TIMEOUT 300)
+  endforeach()
+endif()

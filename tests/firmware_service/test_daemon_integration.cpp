@@ -123,6 +123,19 @@ TEST_F(DaemonTest, LifecycleReadyStatusWatchdogReloadAndDrain) {
     EXPECT_NE(daemon_->log().find("reload: applied"), std::string::npos) << daemon_->log();
     EXPECT_GE(collectMaps(*sub, kSecondNs).size(), 3u) << "maps stopped after a reload";
 
+    // SIGUSR1: a report now, while running.
+    const auto stateDir = dir_.path() / "state";
+    daemon_->signal(SIGUSR1);
+    const int64_t reportBy = steadyNowNs() + 10 * kSecondNs;
+    while (!std::filesystem::exists(stateDir / "deadline-report-latest.json") &&
+           steadyNowNs() < reportBy) {
+        notify_->pump(20);
+    }
+    ASSERT_TRUE(std::filesystem::exists(stateDir / "deadline-report-latest.json"));
+    EXPECT_NE(readFile(stateDir / "deadline-report-latest.json").find("\"reason\": \"sigusr1\""),
+              std::string::npos);
+    EXPECT_TRUE(daemon_->running());
+
     // SIGTERM: STOPPING=1, clean exit, report written.
     mark = notify_->messages().size();
     daemon_->signal(SIGTERM);

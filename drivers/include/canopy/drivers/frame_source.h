@@ -91,6 +91,10 @@ public:
     virtual SourceState state() const = 0;
     virtual const SourceCounters& counters() const = 0;
     virtual const char* kind() const = 0;
+
+    // Any thread: true once the source has given up (e.g. a camera recovery
+    // that took too long). The daemon then exits non-zero so systemd restarts it.
+    virtual bool fatal() const { return false; }
 };
 
 }  // namespace canopy::drivers
