@@ -22,9 +22,6 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/canopyd.service DESTINATION lib/systemd/system)
 install(FILES systemd/canopy.sysusers DESTINATION lib/sysusers.d RENAME canopy.conf)
 install(FILES systemd/canopy.tmpfiles DESTINATION lib/tmpfiles.d RENAME canopy.conf)
-if(EXISTS ${PROJECT_SOURCE_DIR}/docs/operations.md)
-  install(FILES ${PROJECT_SOURCE_DIR}/docs/operations.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
-endif()
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/udev/99-canopy-bumblebee.rules)
-  install(FILES udev/99-canopy-bumblebee.rules DESTINATION lib/udev/rules.d)
-endif()
+# OPTIONAL: checked at install time, so files added after configuring are installed.
+install(FILES ${PROJECT_SOURCE_DIR}/docs/operations.md DESTINATION ${CMAKE_INSTALL_DOCDIR} OPTIONAL)
+install(FILES udev/99-canopy-bumblebee.rules DESTINATION lib/udev/rules.d OPTIONAL)

@@ -52,28 +52,19 @@ echo "demo: offline replay and scoring of the same sequence"
 "$bin/canopy-eval" --truth "$seq" --result "$out/replay" --json "$out/eval/eval.json" \
   --plots "$out/eval" > "$out/eval.txt"
 
-report=$out/state/deadline-report-latest.json
-python3 - "$report" > "$out/deadline-summary.txt" <<'PY'
-import json, sys
-r = json.load(open(sys.argv[1]))
-f = r["frames"]
-print(f"canopyd deadline report ({r['schema']}), {r['duration_s']:.1f} s, period {r['frame_period_ms']:.1f} ms")
-print(f"frames captured {f['captured']}  processed {f['processed']}  published {f['published']}  fps {r['fps']:.1f}")
-print(f"deadline misses {r['deadline_misses']}  drops {r['drops']}")
-print(f"{'stage':<12}{'p50 ms':>9}{'p99 ms':>9}{'p99.9 ms':>10}{'max ms':>9}")
-for name, s in r["stages"].items():
-    print(f"{name:<12}{s['p50_ms']:9.2f}{s['p99_ms']:9.2f}{s['p999_ms']:10.2f}{s['max_ms']:9.2f}")
-PY
+echo "demo: deadline report summary and plots"
+"$bin/canopy-report" "$out/state/deadline-report-latest.json" --output "$out/report" > /dev/null
 cat > "$out/README.txt" <<TXT
 Canopy demo output
   sequence/            the rendered replay sequence (terrain-sequence/1, with ground truth)
   canopyd.toml         the config canopyd ran with; canopyd.log its log
   state/               canopyd's deadline-miss reports (JSON, docs/deadline-report.md)
-  deadline-summary.txt the report in one screen
+  report/              canopy-report: summary.txt (the report in one screen), hist-<stage>.png
+                       latency histograms, timeline-misses.png deadline misses over time
   view/                what canopy-view received over DDS: maps/ (cost map PNGs), received.csv, health.json
   replay/overlay/      label overlays from canopy-replay (green ground, brown trunk, blue water, red obstacle)
   replay/labels/, replay/disparity/, replay/timing.csv   canopy-replay's contract output
   eval.txt, eval/      canopy-eval scores against the ground truth, plots
 TXT
-cat "$out/deadline-summary.txt"
+cat "$out/report/summary.txt"
 echo "demo: results in $out (see README.txt)"

@@ -7,11 +7,18 @@ target_include_directories(canopy_sequence PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/in
 target_link_libraries(canopy_sequence PUBLIC opencv_core opencv_imgcodecs)
 
 # Frame sources behind the one FrameSource interface.
+# Bumblebee2: one wrapper over libdc1394 (dc1394_bus.cpp, the only file that
+# includes <dc1394/dc1394.h>), the simulated camera behind the same wrapper,
+# and the source that drives either.
 add_library(canopy_drivers
   src/replay_source.cpp
+  src/dc1394_bus.cpp
+  src/sim_bumblebee.cpp
+  src/bumblebee2_source.cpp
 )
 target_include_directories(canopy_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(canopy_drivers PUBLIC canopy_sequence Threads::Threads)
+target_link_libraries(canopy_drivers PUBLIC canopy_sequence canopy_bumblebee_raw Threads::Threads
+                                      PRIVATE PkgConfig::DC1394 opencv_imgproc)
 add_library(canopy_bumblebee_raw src/bumblebee_raw.cpp)
 target_include_directories(canopy_bumblebee_raw PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/algo/include)
 target_link_libraries(canopy_bumblebee_raw PUBLIC opencv_core opencv_imgproc)

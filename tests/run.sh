@@ -23,7 +23,8 @@ case "$mode" in
     kind=${2:?"--sanitize needs address or thread"}
     case "$kind" in
       address) dir=build-asan; labels='unit|sim|eval|algo|dds|fixture' ;;
-      thread)  dir=build-tsan; labels='tsan|fixture' ;;
+      thread)  dir=build-tsan; labels='tsan|fixture'
+               export CANOPY_BUILD_TARGETS="canopy-sim test_spsc_ring test_replay_source test_engine" ;;
       *) echo "tests/run.sh: --sanitize takes address or thread" >&2; exit 2 ;;
     esac
     "$root/deploy/build.sh" "$root/$dir" -DCANOPY_SANITIZE="$kind"
@@ -37,6 +38,13 @@ case "$mode" in
     mapfile -t files < <(cd "$root" && git ls-files '*.cpp' '*.h')
     (cd "$root" && clang-format --dry-run --Werror "${files[@]}")
     echo "clang-format: ${#files[@]} files clean"
+    # clang-tidy (.clang-tidy) over the daemon and driver sources, warnings as
+    # errors; needs build/compile_commands.json from the main build.
+    [ -f "$root/build/compile_commands.json" ] || "$root/deploy/build.sh" "$root/build"
+    mapfile -t tidy < <(cd "$root" && ls firmware_service/src/*.cpp firmware_service/tools/*.cpp \
+                          drivers/src/replay_source.cpp drivers/src/sequence.cpp)
+    (cd "$root" && clang-tidy -p build --quiet --warnings-as-errors='*' "${tidy[@]}" 2>/dev/null)
+    echo "clang-tidy: ${#tidy[@]} files clean"
     ;;
   *)
     echo "usage: tests/run.sh [--sanitize address|thread | --lint]" >&2

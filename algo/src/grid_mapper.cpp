@@ -33,11 +33,13 @@ Status GridMapper::validate(const GridParams& p) {
     const double cells = ((p.xMaxM - p.xMinM) / p.cellM) * ((p.yMaxM - p.yMinM) / p.cellM);
     if (cells > 4.0e6) return Error{"grid.cell_m: grid would exceed 4e6 cells"};
     if (p.minObstaclePixels <= 0) return Error{"grid.min_obstacle_pixels: must be > 0"};
+    if (!(p.fillGapM >= 0.0)) return Error{"grid.fill_gap_m: must be >= 0"};
     return Status::success();
 }
 
-Result<GridMapper> GridMapper::create(const GridParams& params) {
+Result<GridMapper> GridMapper::create(const GridParams& params, int imageWidthPx) {
     if (Status valid = validate(params); !valid) return valid.error();
+    if (imageWidthPx <= 0) return Error{"grid: image width must be > 0"};
     GridMapper mapper;
     mapper.params_ = params;
     mapper.widthCells_ = cellsAlong(params.yMinM, params.yMaxM, params.cellM);
@@ -46,6 +48,8 @@ Result<GridMapper> GridMapper::create(const GridParams& params) {
         static_cast<size_t>(mapper.widthCells_) * static_cast<size_t>(mapper.heightCells_);
     mapper.classCount_.assign(n, {});
     mapper.confidenceSum_.assign(n, {});
+    mapper.previousGroundCell_.assign(static_cast<size_t>(imageWidthPx), -1);
+    mapper.maxFillCells_ = static_cast<int>(std::floor(params.fillGapM / params.cellM));
     return mapper;
 }
 
@@ -83,6 +87,8 @@ void GridMapper::update(const cv::Mat& labels, const cv::Mat& confidence,
                         const cv::Mat& disparityPx, const GroundGeometry& geometry,
                         TerrainGrid& grid) {
     clear(grid);
+    std::fill(previousGroundCell_.begin(), previousGroundCell_.end(), -1);
+    const int fillColumns = std::min(labels.cols, static_cast<int>(previousGroundCell_.size()));
     const double inverseCell = 1.0 / params_.cellM;
     const double baselineM = geometry.camera().baselineM;
     for (int v = 0; v < labels.rows; ++v) {
@@ -92,6 +98,10 @@ void GridMapper::update(const cv::Mat& labels, const cv::Mat& confidence,
         const double heightFactor = baselineM * geometry.rowHeightFactor(v);
         const double forwardFactor = baselineM * geometry.rowForwardFactor(v);
         for (int u = 0; u < labels.cols; ++u) {
+            int* previous =
+                u < fillColumns ? &previousGroundCell_[static_cast<size_t>(u)] : nullptr;
+            const int fromCell = previous != nullptr ? *previous : -1;
+            if (previous != nullptr) *previous = -1;
             if (slotOf(label[u]) < 0 || !(d[u] > 0.0f)) continue;
             const auto dPx = static_cast<double>(d[u]);
             const double xM = forwardFactor / dPx;
@@ -102,16 +112,37 @@ void GridMapper::update(const cv::Mat& labels, const cv::Mat& confidence,
             const int cell = static_cast<int>(row) * widthCells_ + static_cast<int>(col);
             const auto heightM = static_cast<float>(geometry.heightM() - heightFactor / dPx);
             accumulate(cell, label[u], conf[u], heightM, grid);
+            if (label[u] != toByte(ClassId::kGround) || previous == nullptr) continue;
+            if (fromCell >= 0) fillGroundGap(fromCell, cell, conf[u]);
+            *previous = cell;
         }
     }
     finalize(grid);
+}
+
+// Ground votes for the cells strictly between two cells (a straight walk in
+// cell coordinates), when they are at most maxFillCells_ apart.
+void GridMapper::fillGroundGap(int fromCell, int toCell, uint8_t confidence) {
+    const int r0 = fromCell / widthCells_, c0 = fromCell % widthCells_;
+    const int r1 = toCell / widthCells_, c1 = toCell % widthCells_;
+    const int steps = std::max(std::abs(r1 - r0), std::abs(c1 - c0));
+    if (steps < 2 || steps > maxFillCells_) return;
+    for (int k = 1; k < steps; ++k) {
+        const int r = r0 + (r1 - r0) * k / steps, c = c0 + (c1 - c0) * k / steps;
+        const auto cell =
+            static_cast<size_t>(r) * static_cast<size_t>(widthCells_) + static_cast<size_t>(c);
+        auto& groundCount = classCount_[cell][0];
+        if (groundCount == std::numeric_limits<uint16_t>::max()) continue;
+        ++groundCount;
+        confidenceSum_[cell][0] += confidence;
+    }
 }
 
 void GridMapper::finalize(TerrainGrid& grid) const {
     const auto ground = static_cast<size_t>(0);
     for (size_t cell = 0; cell < classCount_.size(); ++cell) {
         const auto& count = classCount_[cell];
-        if (grid.observations[cell] == 0) continue;
+        if (grid.observations[cell] == 0 && count[0] == 0) continue;  // no pixel, no gap-fill vote
         // Non-ground slots win over ground once they reach minObstaclePixels;
         // among them, and otherwise, the majority wins (ties: lower slot).
         size_t best = ground;

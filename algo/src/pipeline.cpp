@@ -177,7 +177,7 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(const PipelineConfig& config)
     auto ground =
         GroundFitter::create(config.ground, config.camera, config.disparity.numDisparities);
     if (!ground) return ground.error();
-    auto mapper = GridMapper::create(config.grid);
+    auto mapper = GridMapper::create(config.grid, config.camera.widthPx);
     if (!mapper) return mapper.error();
     return std::unique_ptr<Pipeline>(new PipelineImpl(config, std::move(*rectifier),
                                                       std::move(*disparity), std::move(*ground),

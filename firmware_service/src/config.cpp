@@ -161,8 +161,70 @@ void readService(TableReader t, ServiceConfig& c) {
     t.number("run_duration_s", c.runDurationS, 0.0, kMaxRunS);
 }
 
+// <name>_mode, <valueKey> (dB or ms) and <name>_raw of one camera feature.
+void readFeature(TableReader& t, const std::string& name, const char* valueKey,
+                 drivers::FeatureSetting& f, float maxValue) {
+    t.choice<drivers::FeatureMode>((name + "_mode").c_str(), f.mode,
+                                   {{"manual", drivers::FeatureMode::kManual},
+                                    {"auto", drivers::FeatureMode::kAuto},
+                                    {"one-push", drivers::FeatureMode::kOnePush}});
+    t.number(valueKey, f.value, 0.0F, maxValue);
+    t.number<int64_t>((name + "_raw").c_str(), f.raw, -1, UINT32_MAX);
+}
+
+// [source.camera]: Bumblebee2 set-up, exposure and recovery (docs/config.md).
+void readSourceCamera(TableReader t, CameraSourceSettings& s) {
+    constexpr double kMaxFps = 60.0;
+    constexpr int kMaxDmaBuffers = 64;
+    constexpr float kMaxGainDb = 48.0F;
+    constexpr float kMaxShutterMs = 1000.0F;
+    constexpr int64_t kMaxMs = 600'000;
+    drivers::Bumblebee2Config& b = s.bumblebee;
+    std::string guid;
+    t.string("guid", guid);
+    if (!guid.empty()) {
+        try {
+            size_t used = 0;
+            b.guid = std::stoull(guid, &used, 0);
+            if (used != guid.size()) throw std::invalid_argument(guid);
+        } catch (const std::exception&) {
+            t.errors().add(t.node("guid")->source(), t.qualified("guid"),
+                           "must be a hex GUID like \"0x00b09d0100a1b2c3\" (or \"\" for the first Bumblebee2)");
+        }
+    }
+    t.number("fps", b.fps, 1.0, kMaxFps);
+    t.number("dma_buffers", b.dmaBuffers, 1, kMaxDmaBuffers);
+    bool zeroLeft = b.polarizer0degLeft;
+    t.choice<bool>("polarizer_0deg_side", zeroLeft, {{"left", true}, {"right", false}});
+    b.polarizer0degLeft = zeroLeft;
+    t.choice<drivers::StereoOrder>("image_order", b.imageOrder,
+                                   {{"left-first", drivers::StereoOrder::kLeftFirst},
+                                    {"right-first", drivers::StereoOrder::kRightFirst}});
+    t.choice<uint32_t>("byte_order", b.byteOrder,
+                       {{"native", 0x80000001U}, {"swapped", 0x80000000U}});
+    t.boolean("frame_info", b.frameInfo);
+    readFeature(t, "gain", "gain_db", b.exposure.gain, kMaxGainDb);
+    readFeature(t, "shutter", "shutter_ms", b.exposure.shutter, kMaxShutterMs);
+    t.number<int64_t>("lost_after_ms", b.lostAfterMs, 50, kMaxMs);
+    t.number("max_consecutive_faults", b.maxConsecutiveFaults, 1, 1000);
+    t.number("bandwidth_retries", b.bandwidthRetries, 0, 100);
+    t.number<int64_t>("backoff_initial_ms", b.backoffInitialMs, 1, kMaxMs);
+    t.number<int64_t>("backoff_max_ms", b.backoffMaxMs, 1, kMaxMs);
+    t.number<int64_t>("recovery_timeout_ms", b.recoveryTimeoutMs, 100, kMaxMs);
+    t.number("mount_height_m", b.geometry.mountHeightM, 0.0, 10.0);
+    t.number("mount_pitch_deg", b.geometry.mountPitchDeg, -90.0, 90.0);
+    std::string simPath;
+    t.string("sim_path", simPath);
+    if (!simPath.empty()) s.simPath = simPath;
+    t.number("sim_max_frames", s.simMaxFrames, 0, 10'000);
+}
+
 void readSource(TableReader t, ServiceConfig& c) {
-    t.choice<SourceKind>("kind", c.sourceKind, {{"replay", SourceKind::kReplay}});
+    t.choice<SourceKind>("kind", c.sourceKind,
+                         {{"replay", SourceKind::kReplay},
+                          {"sim", SourceKind::kSim},
+                          {"dc1394", SourceKind::kDc1394}});
+    readSourceCamera(t.sub("camera"), c.camera);
     TableReader r = t.sub("replay");
     std::string path;
     r.string("path", path);
@@ -293,6 +355,8 @@ Result<ServiceConfig> parseConfig(const std::string& text, const std::string& na
         readTest(top.sub("test"), c);
     }
     if (!errors.empty()) return Error{errors.joined()};
+    c.camera.bumblebee.widthPx = c.imageWidthPx;
+    c.camera.bumblebee.heightPx = c.imageHeightPx;
     c.replay.expectedWidthPx = c.imageWidthPx;
     c.replay.expectedHeightPx = c.imageHeightPx;
     c.pipeline.camera.widthPx = c.imageWidthPx;
@@ -312,12 +376,38 @@ Result<ServiceConfig> loadConfig(const std::filesystem::path& file) {
     if (config->replay.sequenceDir.is_relative()) {
         config->replay.sequenceDir = base / config->replay.sequenceDir;
     }
+    if (!config->camera.simPath.empty() && config->camera.simPath.is_relative()) {
+        config->camera.simPath = base / config->camera.simPath;
+    }
     if (!config->calibrationFile.empty() &&
         std::filesystem::path(config->calibrationFile).is_relative()) {
         config->calibrationFile = (base / config->calibrationFile).string();
     }
     return config;
 }
+
+namespace {
+bool sameFeature(const drivers::FeatureSetting& a, const drivers::FeatureSetting& b) {
+    return a.mode == b.mode && a.value == b.value && a.raw == b.raw;
+}
+
+// Camera settings are applied at open; a reload does not reach the driver yet.
+bool sameCamera(const CameraSourceSettings& x, const CameraSourceSettings& y) {
+    const auto& a = x.bumblebee;
+    const auto& b = y.bumblebee;
+    return x.simPath == y.simPath && x.simMaxFrames == y.simMaxFrames && a.guid == b.guid &&
+           a.fps == b.fps && a.dmaBuffers == b.dmaBuffers &&
+           a.polarizer0degLeft == b.polarizer0degLeft && a.imageOrder == b.imageOrder &&
+           a.byteOrder == b.byteOrder && a.frameInfo == b.frameInfo &&
+           sameFeature(a.exposure.gain, b.exposure.gain) &&
+           sameFeature(a.exposure.shutter, b.exposure.shutter) && a.lostAfterMs == b.lostAfterMs &&
+           a.maxConsecutiveFaults == b.maxConsecutiveFaults &&
+           a.bandwidthRetries == b.bandwidthRetries && a.backoffInitialMs == b.backoffInitialMs &&
+           a.backoffMaxMs == b.backoffMaxMs && a.recoveryTimeoutMs == b.recoveryTimeoutMs &&
+           a.geometry.mountHeightM == b.geometry.mountHeightM &&
+           a.geometry.mountPitchDeg == b.geometry.mountPitchDeg;
+}
+}  // namespace
 
 std::string keysNeedingRestart(const ServiceConfig& a, const ServiceConfig& b) {
     std::string keys;
@@ -336,6 +426,7 @@ std::string keysNeedingRestart(const ServiceConfig& a, const ServiceConfig& b) {
     check(a.replay.loop != b.replay.loop, "source.replay.loop");
     check(a.replay.maxFrames != b.replay.maxFrames, "source.replay.max_frames");
     check(a.replay.prefetchFrames != b.replay.prefetchFrames, "source.replay.prefetch_frames");
+    check(!sameCamera(a.camera, b.camera), "source.camera");
     check(a.calibrationFile != b.calibrationFile, "perception.calibration_file");
     check(a.pipeline.disparity.numDisparities != b.pipeline.disparity.numDisparities,
           "perception.disparity.num_disparities");

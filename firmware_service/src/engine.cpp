@@ -15,7 +15,7 @@ namespace {
 constexpr uint64_t kWarmupFrames = 10;
 constexpr size_t kHealthSlots = 3;
 // Stack each real-time thread touches at start so later use never faults.
-constexpr size_t kPrefaultStackBytes = 256 * 1024;
+constexpr size_t kPrefaultStackBytes = size_t{256} * 1024;
 
 void prefaultStack() {
     constexpr size_t kPageBytes = 4096;

@@ -2,7 +2,10 @@
 
 #include <opencv2/core/persistence.hpp>
 
+#include "canopy/drivers/bumblebee2_source.h"
 #include "canopy/drivers/replay_source.h"
+#include "canopy/drivers/sequence.h"
+#include "canopy/drivers/sim_bumblebee.h"
 
 namespace canopy::service {
 
@@ -77,6 +80,57 @@ Result<algo::PipelineConfig> makePipelineConfig(const ServiceConfig& config,
     return p;
 }
 
+namespace {
+// kind = "sim": the simulated Bumblebee2 serving a canopy-sim --raw folder;
+// geometry (rectified) from that folder's sequence.yaml.
+Result<std::unique_ptr<drivers::FrameSource>> makeSimCamera(const ServiceConfig& config) {
+    const auto& cam = config.camera;
+    if (cam.simPath.empty()) {
+        return Error{config.sourceFile.string() +
+                     ": key 'source.camera.sim_path': required when source.kind = \"sim\""};
+    }
+    auto info = drivers::readSequenceInfo(cam.simPath);
+    if (!info) return info.error();
+    if (info->referenceIsLeft() != cam.bumblebee.polarizer0degLeft) {
+        return Error{config.sourceFile.string() + ": source.camera.polarizer_0deg_side disagrees with " +
+                     (cam.simPath / "sequence.yaml").string()};
+    }
+    auto scene = drivers::loadSimScene(cam.simPath, cam.simMaxFrames);
+    if (!scene) return scene.error();
+    auto device = drivers::SimBumblebee::create({}, std::move(scene.value()));
+    if (!device) return device.error();
+    drivers::Bumblebee2Config b = cam.bumblebee;
+    b.geometry.focalPx = info->focalPx;
+    b.geometry.cxPx = info->cxPx;
+    b.geometry.cyPx = info->cyPx;
+    b.geometry.baselineM = info->baselineM;
+    b.geometry.mountHeightM = info->mountHeightM;
+    b.geometry.mountPitchDeg = info->mountPitchDeg;
+    b.geometry.rectified = true;
+    auto source = drivers::Bumblebee2Source::create(
+        std::make_unique<drivers::SimBus>(std::move(device.value())), b);
+    if (!source) return source.error();
+    source.value()->setKind("sim");
+    return std::unique_ptr<drivers::FrameSource>(std::move(source.value()));
+}
+
+// kind = "dc1394": the real camera; raw frames are unrectified, so the
+// calibration file is required.
+Result<std::unique_ptr<drivers::FrameSource>> makeDc1394Camera(const ServiceConfig& config) {
+    if (config.calibrationFile.empty()) {
+        return Error{config.sourceFile.string() +
+                     ": key 'perception.calibration_file': required when source.kind = \"dc1394\""};
+    }
+    auto bus = drivers::createDc1394Bus();
+    if (!bus) return bus.error();
+    drivers::Bumblebee2Config b = config.camera.bumblebee;
+    b.geometry.rectified = false;
+    auto source = drivers::Bumblebee2Source::create(std::move(bus.value()), b);
+    if (!source) return source.error();
+    return std::unique_ptr<drivers::FrameSource>(std::move(source.value()));
+}
+}  // namespace
+
 Result<std::unique_ptr<drivers::FrameSource>> makeSource(const ServiceConfig& config) {
     switch (config.sourceKind) {
         case SourceKind::kReplay: {
@@ -88,6 +142,8 @@ Result<std::unique_ptr<drivers::FrameSource>> makeSource(const ServiceConfig& co
             if (!replay) return replay.error();
             return std::unique_ptr<drivers::FrameSource>(std::move(replay.value()));
         }
+        case SourceKind::kSim: return makeSimCamera(config);
+        case SourceKind::kDc1394: return makeDc1394Camera(config);
     }
     return Error{"unknown source kind"};
 }

@@ -221,12 +221,13 @@ void Supervisor::checkProgress(int64_t nowNs) {
 
 std::string Supervisor::statusLine(const HealthSnapshot& s) const {
     char line[256];
+    const uint64_t drops = s.dropsNoFrameSlot + s.dropsNoMapSlot + s.dropsStale;
     const auto& e2e = s.stages[static_cast<size_t>(MetricStage::kEndToEnd)];
     std::snprintf(line, sizeof(line),
                   "fps=%.1f e2e_p99=%.1fms misses=%llu drops=%llu faults=%llu source=%s%s%s", s.fps,
                   static_cast<double>(e2e.p99Ns) / static_cast<double>(kNsPerMs),
                   static_cast<unsigned long long>(s.deadlineMisses),
-                  static_cast<unsigned long long>(s.dropsNoFrameSlot + s.dropsNoMapSlot + s.dropsStale),
+                  static_cast<unsigned long long>(drops),
                   static_cast<unsigned long long>(s.sourceFaults), s.sourceState.data(),
                   stalled_.empty() ? "" : " STALLED stage=", stalled_.c_str());
     return line;

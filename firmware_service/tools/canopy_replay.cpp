@@ -182,7 +182,7 @@ int run(const Options& opt) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int main(int argc, char** argv) try {
     Options opt;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
@@ -211,4 +211,7 @@ int main(int argc, char** argv) {
     }
     if (opt.input.empty() || opt.output.empty()) return usage("--input and --output are required");
     return run(opt);
+} catch (const std::exception& e) {
+    std::fprintf(stderr, "canopy-replay: %s\n", e.what());
+    return kExitData;
 }

@@ -9,7 +9,9 @@
 // and DIR/timeline-misses.png (end-to-end latency of each deadline miss over
 // time, deadline marked). Several reports: one section each, then a combined
 // section whose percentiles come from the merged histograms; the timeline
-// puts the reports one after the other (argument order).
+// puts the runs one after the other (argument order). Reports of one run
+// (same start, sensor and config: a SIGUSR1 snapshot and the exit report)
+// are not added up: the latest stands for the run.
 // Exit 0 ok, 1 a report is missing or malformed (the message names the file
 // and the key), 2 usage.
 #include <algorithm>
@@ -60,7 +62,8 @@ struct MissEvent {
 
 struct Report {
     fs::path file;
-    std::string reason, startedUtc;
+    std::string reason, startedUtc, configFile;
+    double sensorId = 0;
     double durationS = 0, periodMs = 0, fps = 0;
     double captured = 0, processed = 0, published = 0, badInput = 0, publishFailures = 0;
     double dropsNoFrameSlot = 0, dropsNoMapSlot = 0, dropsStale = 0, misses = 0;
@@ -68,6 +71,7 @@ struct Report {
     double sourceFaults = 0, sourceTimeouts = 0, sourceSkipped = 0;
     std::vector<StageStats> stages;
     std::vector<MissEvent> missEvents;
+    std::vector<double> runStartsS;  // combined: where each later run starts on the timeline
 };
 
 // Reads typed values by dotted key, remembering the first problem so one
@@ -178,6 +182,8 @@ void readMissEvents(Reader& in, const Json& root, Report& r) {
 void readCounters(Reader& in, Report& r) {
     r.reason = in.text("reason");
     r.startedUtc = in.text("started_utc");
+    r.sensorId = in.number("sensor_id");
+    r.configFile = in.text("config_file");
     r.durationS = in.number("duration_s");
     r.periodMs = in.number("frame_period_ms");
     r.fps = in.number("fps");
@@ -230,6 +236,30 @@ double percentileMs(const std::map<double, double>& bins, double q, double maxMs
     return maxMs;
 }
 
+bool sameRun(const Report& a, const Report& b) {
+    return a.startedUtc == b.startedUtc && a.sensorId == b.sensorId && a.configFile == b.configFile;
+}
+
+// Counters in a report are totals since its run started, so a SIGUSR1
+// snapshot and the exit report of one run overlap: keep each run's latest.
+std::vector<Report> latestPerRun(const std::vector<Report>& reports, std::string& notes) {
+    std::vector<Report> runs;
+    for (const auto& r : reports) {
+        auto it = std::find_if(runs.begin(), runs.end(), [&](const Report& x) { return sameRun(x, r); });
+        if (it == runs.end()) {
+            runs.push_back(r);
+            continue;
+        }
+        const Report& older = it->durationS <= r.durationS ? *it : r;
+        const Report& newer = it->durationS <= r.durationS ? r : *it;
+        notes += "note: " + older.file.string() + " and " + newer.file.string() +
+                 " are snapshots of one run (started " + r.startedUtc + "); using the later, " +
+                 newer.file.string() + "\n";
+        *it = Report(newer);
+    }
+    return runs;
+}
+
 // All reports as one run: counters summed, histograms merged, percentiles recomputed.
 Report combine(const std::vector<Report>& reports) {
     Report all;
@@ -262,6 +292,7 @@ Report combine(const std::vector<Report>& reports) {
             it->maxMs = std::max(it->maxMs, s.maxMs);
             for (const auto& [edge, count] : s.histogram) it->histogram[edge] += count;
         }
+        if (offsetS > 0) all.runStartsS.push_back(offsetS);
         for (auto m : r.missEvents) {
             m.tS += offsetS;
             all.missEvents.push_back(m);
@@ -443,11 +474,12 @@ cv::Mat plotTimeline(const Report& all) {
                            "time since start (s)", "end to end (ms)");
     cv::line(img, {ax.area.x, ax.py(all.periodMs)}, {ax.area.br().x, ax.py(all.periodMs)}, kRed, 2);
     text(img, "deadline", {ax.area.x + 4, ax.py(all.periodMs) - 4}, kRed);
+    for (double startS : all.runStartsS) markX(img, ax, startS, "next run", kGreen);
     for (const auto& m : all.missEvents) {
         cv::circle(img, {ax.px(m.tS), ax.py(m.endToEndMs)}, kDotRadiusPx, kBlue, cv::FILLED);
     }
     if (all.missEvents.empty()) {
-        text(img, "no deadline misses", {ax.area.x + ax.area.width / 3, ax.area.y + ax.area.height / 2});
+        text(img, all.misses > 0 ? "misses counted, no miss events kept" : "no deadline misses", {ax.area.x + ax.area.width / 3, ax.area.y + ax.area.height / 2});
     }
     return img;
 }
@@ -510,8 +542,9 @@ int main(int argc, char** argv) {
     }
     std::string summary;
     for (const auto& r : reports) summary += summarize(r) + "\n";
-    const Report all = reports.size() == 1 ? reports.front() : combine(reports);
-    if (reports.size() > 1) summary += summarize(all);
+    const std::vector<Report> runs = latestPerRun(reports, summary);
+    const Report all = runs.size() == 1 ? runs.front() : combine(runs);
+    if (runs.size() > 1) summary += summarize(all);
     std::fputs(summary.c_str(), stdout);
     if (options.output.empty()) return kExitOk;
     if (std::string why = writeOutputs(options.output, summary, all); !why.empty()) {

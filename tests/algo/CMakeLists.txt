@@ -17,8 +17,9 @@ gtest_discover_tests(test_algo_pipeline PROPERTIES LABELS algo)
 
 # Allocation test: counts malloc/realloc/calloc inside process() through the
 # osrf_testing_tools_cpp interposer, which must be LD_PRELOADed.
+# Not in sanitizer builds: ASan/TSan must be the first preloaded runtime.
 find_package(osrf_testing_tools_cpp QUIET PATHS /usr/lib/x86_64-linux-gnu/osrf_testing_tools_cpp/cmake)
-if(osrf_testing_tools_cpp_FOUND)
+if(osrf_testing_tools_cpp_FOUND AND CANOPY_SANITIZE STREQUAL "")
   add_executable(test_algo_alloc test_alloc.cpp)
   target_link_libraries(test_algo_alloc PRIVATE canopy_algo canopy_algo_testscene
                         osrf_testing_tools_cpp::memory_tools GTest::gtest_main)
@@ -26,6 +27,6 @@ if(osrf_testing_tools_cpp_FOUND)
                       LIBRARY_PRELOAD_ENVIRONMENT_VARIABLE)
   add_test(NAME algo_process_allocations COMMAND test_algo_alloc)
   set_tests_properties(algo_process_allocations PROPERTIES LABELS algo ENVIRONMENT "${canopy_memory_tools_env}")
-else()
+elseif(NOT osrf_testing_tools_cpp_FOUND)
   message(WARNING "osrf_testing_tools_cpp not found: the algo allocation test is not built")
 endif()

@@ -147,7 +147,7 @@ TEST_F(GroundScene, MapPutsObstacleInItsCellWithLethalCost) {
     cv::Mat labels(disparity_.size(), CV_8UC1), confidence(disparity_.size(), CV_8UC1);
     labelPixels(disparity_, geometry, GroundParams{}, labels, confidence);
     const GridParams gridParams;
-    auto sut = GridMapper::create(gridParams);
+    auto sut = GridMapper::create(gridParams, camera_.widthPx);
     ASSERT_TRUE(sut.ok());
     TerrainGrid grid;
     sut->prepare(grid);
@@ -215,13 +215,46 @@ TEST_F(GroundScene, TallUprightStructureBecomesTrunkShortOneStaysObstacle) {
     EXPECT_GT(agreement(labels, ClassId::kObstacle), kMinLabelAgreement);
 }
 
+// Far away consecutive image rows land several cells apart along x; the gap
+// fill closes those stripes on flat ground, without it they stay unknown.
+TEST(GridMapper, GapFillLeavesNoStripesOnFarGround) {
+    const test::SceneSpec scene = flatScene(false);
+    const cv::Mat disparity = test::analyticDisparity(scene);
+    const GroundGeometry geometry(scene.camera, kTrueHeightM, kTruePitchDeg * M_PI / 180.0);
+    cv::Mat labels(disparity.size(), CV_8UC1), confidence(disparity.size(), CV_8UC1);
+    labelPixels(disparity, geometry, GroundParams{}, labels, confidence);
+    auto unknownCellsAhead = [&](double fillGapM) {
+        GridParams params;
+        params.fillGapM = fillGapM;
+        auto sut = GridMapper::create(params, scene.camera.widthPx);
+        EXPECT_TRUE(sut.ok());
+        TerrainGrid grid;
+        sut->prepare(grid);
+        sut->update(labels, confidence, disparity, geometry, grid);
+        int unknown = 0;
+        const int col = static_cast<int>(std::floor((0.05 - params.yMinM) / params.cellM));
+        for (int row = 0; row < grid.heightCells; ++row) {
+            const double xM = params.xMinM + (row + 0.5) * params.cellM;
+            if (xM < 5.0) continue;  // nearer rows are dense anyway
+            const size_t cell = static_cast<size_t>(row) * static_cast<size_t>(grid.widthCells) +
+                                static_cast<size_t>(col);
+            unknown += grid.cost[cell] == kCostUnknown;
+            EXPECT_NE(grid.cost[cell], kCostLethal) << "x " << xM;
+        }
+        return unknown;
+    };
+
+    EXPECT_EQ(unknownCellsAhead(GridParams{}.fillGapM), 0);
+    EXPECT_GT(unknownCellsAhead(0.0), 10);
+}
+
 // A small obstacle (a rock: few pixels) must win its cell over the ground
 // pixels around it from minObstaclePixels on, and lose below that.
 TEST(GridMapper, ObstacleWinsCellFromMinObstaclePixels) {
     const CameraModel camera = test::scaledCamera(640, 480);
     const auto geometry = GroundGeometry::fromPrior(camera);
     const GridParams params;
-    auto sut = GridMapper::create(params);
+    auto sut = GridMapper::create(params, camera.widthPx);
     ASSERT_TRUE(sut.ok());
     TerrainGrid grid;
     sut->prepare(grid);

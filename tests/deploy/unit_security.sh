@@ -15,7 +15,7 @@ fi
 echo "exposure level: $level (max $max)"
 if ! awk -v l="$level" -v m="$max" 'BEGIN { exit !(l <= m) }'; then
     echo "FAIL: exposure $level is above $max; the items that cost most:"
-    grep '✗' <<< "$out" | sort -k2 -t'	' | tail -n 15
+    grep '✗' <<< "$out"
     exit 1
 fi
 

@@ -21,7 +21,6 @@ target_link_libraries(test_daemon_integration PRIVATE canopy_dds GTest::gtest_ma
 target_compile_definitions(test_daemon_integration PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
 add_dependencies(test_daemon_integration canopyd)
 gtest_discover_tests(test_daemon_integration
-  DISCOVERY_MODE PRE_TEST
   PROPERTIES LABELS "service;integration" FIXTURES_REQUIRED seq_small
              TIMEOUT 180 RESOURCE_LOCK cpu_heavy)
 
@@ -31,7 +30,6 @@ target_link_libraries(test_frame_path_allocations PRIVATE GTest::gtest_main nloh
 target_compile_definitions(test_frame_path_allocations PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
 add_dependencies(test_frame_path_allocations canopyd)
 gtest_discover_tests(test_frame_path_allocations
-  DISCOVERY_MODE PRE_TEST
   PROPERTIES LABELS "service;integration;alloc" FIXTURES_REQUIRED seq_small
              TIMEOUT 400 RESOURCE_LOCK cpu_heavy)
 
@@ -39,5 +37,4 @@ add_executable(test_engine test_engine.cpp)
 target_link_libraries(test_engine PRIVATE canopy_service GTest::gtest_main)
 target_compile_definitions(test_engine PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
 gtest_discover_tests(test_engine
-  DISCOVERY_MODE PRE_TEST
   PROPERTIES LABELS "service;unit;tsan" FIXTURES_REQUIRED seq_small TIMEOUT 300)

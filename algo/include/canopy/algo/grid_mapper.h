@@ -6,6 +6,10 @@
 // is the mean pixel confidence of the winning class; heightM the highest
 // point above ground; cost 0 ground, 100 obstacle/trunk/water, -1 unknown
 // (nav_msgs/OccupancyGrid).
+// Far away, consecutive image rows land several cells apart along x; the
+// cells between two vertically adjacent ground pixels of one image column
+// (at most fillGapM apart) get a ground vote so the map has no stripes.
+// Such cells have class ground and cost 0 but observations 0.
 //
 // Frame path: create() and prepare() allocate; update() only writes.
 #pragma once
@@ -29,7 +33,8 @@ inline constexpr int8_t kCostUnknown = -1;
 
 class GridMapper {
   public:
-    static Result<GridMapper> create(const GridParams& params);
+    // imageWidthPx sizes the per-column state of the gap fill.
+    static Result<GridMapper> create(const GridParams& params, int imageWidthPx);
     static Status validate(const GridParams& params);
 
     // Sizes a grid for these params (start-up).
@@ -46,6 +51,7 @@ class GridMapper {
     GridMapper() = default;
     void clear(TerrainGrid& grid);
     void accumulate(int cell, uint8_t label, uint8_t confidence, float heightM, TerrainGrid& grid);
+    void fillGroundGap(int fromCell, int toCell, uint8_t confidence);
     void finalize(TerrainGrid& grid) const;
 
     GridParams params_;
@@ -54,6 +60,10 @@ class GridMapper {
     // Per-cell scratch, indexed like the grid. Class slots: ground, trunk, water, obstacle.
     std::vector<std::array<uint16_t, 4>> classCount_;
     std::vector<std::array<uint32_t, 4>> confidenceSum_;
+    // Gap fill: per image column, the cell of the ground pixel one row up
+    // (-1: that pixel was not mapped ground).
+    std::vector<int> previousGroundCell_;
+    int maxFillCells_ = 0;
 };
 
 }  // namespace canopy::algo

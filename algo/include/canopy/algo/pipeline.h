@@ -79,6 +79,7 @@ struct GridParams {
     double yMaxM = 10.0;
     double cellM = 0.1;
     int minObstaclePixels = 3;  // obstacle wins a cell over ground from this many pixels
+    double fillGapM = 1.0;      // fill ground between vertically adjacent ground pixels up to this far apart, m; 0 = off
 };
 
 struct PipelineConfig {

@@ -13,12 +13,20 @@
 
 #include "canopy/algo/pipeline.h"
 #include "canopy/common/result.h"
+#include "canopy/drivers/bumblebee2_source.h"
 #include "canopy/drivers/replay_source.h"
 #include "canopy/service/thread_table.h"
 
 namespace canopy::service {
 
-enum class SourceKind { kReplay };
+enum class SourceKind { kReplay, kSim, kDc1394 };
+
+// [source.camera]: the Bumblebee2, real ("dc1394") or simulated ("sim").
+struct CameraSourceSettings {
+    drivers::Bumblebee2Config bumblebee;  // size from [camera], geometry from sim/calibration
+    std::filesystem::path simPath;        // sim: a canopy-sim --raw sequence folder
+    int simMaxFrames = 30;                // sim: raw frames loaded (and cycled)
+};
 
 struct DdsSettings {
     uint32_t domainId = 0;
@@ -52,6 +60,7 @@ struct ServiceConfig {
     // [source]
     SourceKind sourceKind = SourceKind::kReplay;
     drivers::ReplayConfig replay;  // [source.replay]
+    CameraSourceSettings camera;   // [source.camera]
     bool exitAtEnd = false;        // [source.replay] exit_at_end
 
     // [perception]

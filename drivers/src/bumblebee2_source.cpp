@@ -1,0 +1,515 @@
+// Bumblebee2 source over the Dc1394Bus wrapper: see bumblebee2_source.h.
+#include "canopy/drivers/bumblebee2_source.h"
+
+#include <poll.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <ctime>
+
+#include <opencv2/imgproc.hpp>
+
+#include "canopy/common/clock.h"
+#include "canopy/drivers/pgr_registers.h"
+
+namespace canopy::drivers {
+namespace {
+
+constexpr uint32_t kPacketUnitBytes = 4;
+constexpr int64_t kRecoveryIdleWaitNs = 100 * kNsPerMs;
+constexpr uint32_t kMaxPlausibleCounterGap = 10'000;  // larger: garbage header
+constexpr double kSpacingTolerancePeriods = 0.5;
+constexpr int64_t kReanchorPeriods = 2;
+constexpr float kMsPerS = 1000.0F;
+constexpr int kHeaderPixels = static_cast<int>(kFrameInfoBytes / 2);  // pixels per sensor
+constexpr int kBusResetEveryAttempts = 2;
+
+bool isBumblebee(const CameraInfo& info) {
+    return info.vendorId == kPointGreyVendorId && info.model.find("Bumblebee") != std::string::npos;
+}
+
+// The header overwrites the first pixels of row 0: copy the next pixels of
+// the same Bayer parity over them so the debayered corner stays plausible.
+void patchHeaderPixels(cv::Mat& bayer) {
+    auto* row = bayer.ptr<uint8_t>(0);
+    for (int c = 0; c < kHeaderPixels; ++c) row[c] = row[c + kHeaderPixels];
+}
+
+}  // namespace
+
+uint32_t format7PacketBytes(int widthPx, int heightPx, double fps) {
+    const double bytes =
+        static_cast<double>(rawStereoFrameBytes(widthPx, heightPx)) * fps / pgr::kIsoPacketsPerS;
+    const auto rounded = static_cast<uint32_t>(std::ceil(bytes / kPacketUnitBytes));
+    return rounded * kPacketUnitBytes;
+}
+
+Result<std::unique_ptr<Bumblebee2Source>> Bumblebee2Source::create(
+    std::unique_ptr<Dc1394Bus> bus, const Bumblebee2Config& config) {
+    if (!bus) return Error{"bumblebee2: no bus"};
+    if (config.dmaBuffers < 1) return Error{"bumblebee2: dma_buffers must be >= 1"};
+    if (!(config.fps > 0.0)) return Error{"bumblebee2: fps must be > 0"};
+    if (config.widthPx <= 0 || config.heightPx <= 0) return Error{"bumblebee2: bad image size"};
+    if (config.maxConsecutiveFaults < 1 || config.lostAfterMs < 1) {
+        return Error{"bumblebee2: max_consecutive_faults and lost_after_ms must be >= 1"};
+    }
+    return std::unique_ptr<Bumblebee2Source>(new Bumblebee2Source(std::move(bus), config));
+}
+
+Bumblebee2Source::Bumblebee2Source(std::unique_ptr<Dc1394Bus> bus, const Bumblebee2Config& config)
+    : bus_(std::move(bus)), config_(config), geometry_(config.geometry), exposure_(config.exposure) {
+    geometry_.widthPx = config_.widthPx;
+    geometry_.heightPx = config_.heightPx;
+    geometry_.fps = config_.fps;
+    geometry_.referenceIsLeft = config_.polarizer0degLeft;
+    periodNs_ = static_cast<int64_t>(static_cast<double>(kNsPerS) / config_.fps);
+    const uint32_t packet = format7PacketBytes(config_.widthPx, config_.heightPx, config_.fps);
+    transferNs_ = static_cast<int64_t>(
+        static_cast<double>(rawStereoFrameBytes(config_.widthPx, config_.heightPx)) /
+        (static_cast<double>(packet) * pgr::kIsoPacketsPerS) * static_cast<double>(kNsPerS));
+    leftBayer_.create(config_.heightPx, config_.widthPx, CV_8UC1);
+    rightBayer_.create(config_.heightPx, config_.widthPx, CV_8UC1);
+}
+
+Bumblebee2Source::~Bumblebee2Source() {
+    stop();
+    std::lock_guard lock(cameraMutex_);
+    teardown();
+}
+
+// ---- set-up (supervisor or recovery thread, cameraMutex_ held) --------------
+
+Status Bumblebee2Source::findCamera() {
+    uint64_t guid = config_.guid;
+    if (guid == 0) {
+        auto cameras = bus_->enumerate();
+        if (!cameras) return cameras.error();
+        std::string seen;
+        for (const auto& c : *cameras) {
+            if (isBumblebee(c)) {
+                guid = c.guid;
+                break;
+            }
+            seen += (seen.empty() ? "" : ", ") + c.vendor + " " + c.model;
+        }
+        if (guid == 0) {
+            return Error{"bumblebee2: no Point Grey Bumblebee on the bus (found: " +
+                         (seen.empty() ? std::string("nothing") : seen) + ")"};
+        }
+    }
+    auto camera = bus_->open(guid);
+    if (!camera) return camera.error();
+    camera_ = std::move(camera.value());
+    guid_.store(guid, std::memory_order_relaxed);
+    // Recovery reopens this very camera, never another one on the bus.
+    config_.guid = guid;
+    return {};
+}
+
+Status Bumblebee2Source::checkBoard() {
+    const std::string who = "bumblebee2 " + guidToString(camera_->info().guid);
+    auto board = camera_->readRegister(pgr::kSensorBoardInfo);
+    if (!board) return board.error();
+    const uint32_t kind = *board & pgr::kSensorBoardMask;
+    constexpr int kSmallW = 640, kSmallH = 480, kLargeW = 1024, kLargeH = 768;
+    int boardW = 0, boardH = 0;
+    if (kind == pgr::kBoardColour640 || kind == pgr::kBoardMono640) {
+        boardW = kSmallW;
+        boardH = kSmallH;
+    } else if (kind == pgr::kBoardColour1024 || kind == pgr::kBoardMono1024) {
+        boardW = kLargeW;
+        boardH = kLargeH;
+    } else {
+        return Error{who + ": SENSOR_BOARD_INFO (0x1F28) = " + std::to_string(*board) +
+                     ": not a known Bumblebee2 sensor board"};
+    }
+    // The configured size is the Format7 region of interest: at most the sensor.
+    if (config_.widthPx > boardW || config_.heightPx > boardH) {
+        return Error{who + ": sensor board is " + std::to_string(boardW) + "x" +
+                     std::to_string(boardH) + ", smaller than the configured " +
+                     std::to_string(config_.widthPx) + "x" + std::to_string(config_.heightPx)};
+    }
+    const bool boardMono = kind == pgr::kBoardMono640 || kind == pgr::kBoardMono1024;
+    auto serial = camera_->readRegister(pgr::kSerialNumber);
+    if (!serial) return serial.error();
+    serial_.store(*serial, std::memory_order_relaxed);
+    auto tile = camera_->readRegister(pgr::kBayerTileMapping);
+    if (!tile) return tile.error();
+    mono_ = *tile == pgr::kBayerTileMono;
+    if (mono_ != boardMono) {
+        return Error{who + ": BAYER_TILE_MAPPING (0x1040) and SENSOR_BOARD_INFO disagree on mono"};
+    }
+    if (!mono_) {
+        auto pattern = bayerPatternFromRegister(*tile);
+        if (!pattern) return Error{who + ": " + pattern.error().message};
+        pattern_ = *pattern;
+    }
+    return {};
+}
+
+Status Bumblebee2Source::programRegisters() {
+    const std::string who = "bumblebee2 " + guidToString(camera_->info().guid);
+    const uint32_t order = config_.imageOrder == StereoOrder::kLeftFirst
+                               ? pgr::kImageOrderLeftFirst
+                               : pgr::kImageOrderRightFirst;
+    if (Status s = camera_->writeRegister(pgr::kImageOrder, order); !s) return s;
+    auto orderBack = camera_->readRegister(pgr::kImageOrder);
+    if (!orderBack) return orderBack.error();
+    if ((*orderBack & pgr::kImageOrderValueMask) != order) {
+        return Error{who + ": image order register 0x884 reads back " +
+                     std::to_string(*orderBack) + " after writing " + std::to_string(order)};
+    }
+    if (Status s = camera_->writeRegister(pgr::kImageDataFormat, config_.byteOrder); !s) return s;
+    auto byteBack = camera_->readRegister(pgr::kImageDataFormat);
+    if (!byteBack) return byteBack.error();
+    if (*byteBack != config_.byteOrder) {
+        return Error{who + ": byte order register 0x1048 reads back " + std::to_string(*byteBack) +
+                     " after writing " + std::to_string(config_.byteOrder)};
+    }
+    // A swapped byte order exchanges the two sensors within each pixel.
+    const bool leftFirst = (config_.imageOrder == StereoOrder::kLeftFirst) !=
+                           (config_.byteOrder == pgr::kByteOrderSwapped);
+    effectiveOrder_ = leftFirst ? StereoOrder::kLeftFirst : StereoOrder::kRightFirst;
+    auto info = camera_->readRegister(pgr::kFrameInfo);
+    if (!info) return info.error();
+    frameInfoOn_ = false;
+    if (config_.frameInfo && (*info & pgr::kFrameInfoPresent) != 0) {
+        const uint32_t want = pgr::kFrameInfoTimestamp | pgr::kFrameInfoCounter;
+        if (Status s = camera_->writeRegister(pgr::kFrameInfo, (*info & pgr::kFrameInfoEnableMask) | want);
+            !s) {
+            return s;
+        }
+        auto back = camera_->readRegister(pgr::kFrameInfo);
+        if (!back) return back.error();
+        if ((*back & want) != want) {
+            return Error{who + ": FRAME_INFO (0x12F8) timestamp/counter bits do not stick"};
+        }
+        frameInfoOn_ = true;
+    }
+    return {};
+}
+
+Status Bumblebee2Source::applyExposureLocked(const ExposureSettings& settings) {
+    for (const CameraFeature feature : {CameraFeature::kGain, CameraFeature::kShutter}) {
+        const bool isGain = feature == CameraFeature::kGain;
+        const FeatureSetting& want = isGain ? settings.gain : settings.shutter;
+        auto range = camera_->featureRange(feature);
+        if (!range) return range.error();
+        if (!range->present) {
+            return Error{std::string("bumblebee2: camera has no ") + toString(feature) + " feature"};
+        }
+        if (Status s = camera_->setFeatureMode(feature, want.mode); !s) return s;
+        float nowValue = std::numeric_limits<float>::quiet_NaN();
+        if (want.mode == FeatureMode::kManual) {
+            if (range->absoluteCapable) {
+                const float absolute = isGain ? want.value : want.value / kMsPerS;
+                if (!(absolute >= range->minAbsolute && absolute <= range->maxAbsolute)) {
+                    return Error{std::string("bumblebee2: ") + toString(feature) + " " +
+                                 std::to_string(want.value) + (isGain ? " dB" : " ms") +
+                                 " outside the camera's range"};
+                }
+                if (Status s = camera_->setFeatureAbsolute(feature, absolute); !s) return s;
+                nowValue = want.value;
+            } else {
+                if (want.raw < 0) {
+                    return Error{std::string("bumblebee2: ") + toString(feature) +
+                                 ": camera has no absolute control; set a raw value"};
+                }
+                if (Status s = camera_->setFeatureRaw(feature, static_cast<uint32_t>(want.raw)); !s) {
+                    return s;
+                }
+            }
+        } else if (range->absoluteCapable) {
+            if (auto v = camera_->featureAbsolute(feature)) nowValue = isGain ? *v : *v * kMsPerS;
+        }
+        (isGain ? gainDbNow_ : shutterMsNow_).store(nowValue, std::memory_order_relaxed);
+    }
+    return {};
+}
+
+Status Bumblebee2Source::startCapture() {
+    Status setup = camera_->setupCapture(config_.dmaBuffers);
+    for (int attempt = 0; !setup && attempt < config_.bandwidthRetries; ++attempt) {
+        // Bandwidth or channels leaked by an earlier process or session:
+        // release everything this camera holds and try again.
+        stats_.bandwidthRetries.fetch_add(1, std::memory_order_relaxed);
+        (void)camera_->isoReleaseAll();
+        setup = camera_->setupCapture(config_.dmaBuffers);
+    }
+    if (!setup) {
+        return Error{setup.error().message + " (after " + std::to_string(config_.bandwidthRetries) +
+                     " iso releases; is another process using the bus?)"};
+    }
+    if (Status s = camera_->setTransmission(true); !s) return s;
+    fd_ = camera_->captureFd();
+    if (fd_ < 0) return Error{"bumblebee2: capture fd invalid after capture setup"};
+    return {};
+}
+
+Status Bumblebee2Source::openAndConfigure() {
+    if (Status s = findCamera(); !s) return s;
+    if (Status s = checkBoard(); !s) return s;
+    const ColorCoding coding = mono_ ? ColorCoding::kMono16 : ColorCoding::kRaw16;
+    const uint32_t packet = format7PacketBytes(config_.widthPx, config_.heightPx, config_.fps);
+    if (Status s = camera_->setFormat7Mode3(coding, config_.widthPx, config_.heightPx, packet); !s) {
+        return s;
+    }
+    if (Status s = camera_->setIsoSpeed(IsoSpeed::k400); !s) return s;
+    if (Status s = programRegisters(); !s) return s;
+    if (Status s = applyExposureLocked(exposure_); !s) return s;
+    if (Status s = startCapture(); !s) return s;
+    haveLast_ = false;
+    consecutiveFaults_ = 0;
+    lastFrameNs_ = monotonicNs();
+    return {};
+}
+
+void Bumblebee2Source::teardown() {
+    if (!camera_) return;
+    // Each step may fail on a vanished camera; go on with the next regardless.
+    (void)camera_->setTransmission(false);
+    (void)camera_->stopCapture();
+    (void)camera_->isoReleaseAll();
+    camera_.reset();
+    fd_ = -1;
+}
+
+Status Bumblebee2Source::start() {
+    if (recovery_.joinable()) return Error{"bumblebee2: already started"};
+    {
+        std::lock_guard lock(cameraMutex_);
+        if (Status s = openAndConfigure(); !s) {
+            teardown();
+            return s;
+        }
+    }
+    stopping_.store(false, std::memory_order_release);
+    state_.store(SourceState::kRunning, std::memory_order_release);
+    recovery_ = std::thread([this] { recoveryLoop(); });
+    return {};
+}
+
+void Bumblebee2Source::stop() {
+    stopping_.store(true, std::memory_order_release);
+    stopSignal_.notify();
+    lostSignal_.notify();
+    recoveredSignal_.notify();
+    if (recovery_.joinable()) recovery_.join();
+}
+
+Status Bumblebee2Source::setExposure(const ExposureSettings& settings) {
+    std::lock_guard lock(cameraMutex_);
+    exposure_ = settings;
+    // While recovering there is no camera: the reopen applies the settings.
+    if (!camera_) return {};
+    return applyExposureLocked(settings);
+}
+
+ExposureSettings Bumblebee2Source::exposure() const {
+    std::lock_guard lock(cameraMutex_);
+    return exposure_;
+}
+
+// ---- recovery thread --------------------------------------------------------
+
+bool Bumblebee2Source::waitBackoff(int64_t backoffNs) {
+    const int64_t until = monotonicNs() + backoffNs;
+    for (int64_t now = monotonicNs(); now < until; now = monotonicNs()) {
+        const uint32_t seen = stopSignal_.generation();
+        if (stopping_.load(std::memory_order_acquire)) return false;
+        stopSignal_.waitFor(seen, until - now);
+    }
+    return !stopping_.load(std::memory_order_acquire);
+}
+
+void Bumblebee2Source::recoveryLoop() {
+    while (!stopping_.load(std::memory_order_acquire)) {
+        const uint32_t seen = lostSignal_.generation();
+        if (state_.load(std::memory_order_acquire) != SourceState::kLost) {
+            lostSignal_.waitFor(seen, kRecoveryIdleWaitNs);
+            continue;
+        }
+        state_.store(SourceState::kRecovering, std::memory_order_release);
+        const int64_t lostAt = lostAtNs_.load(std::memory_order_relaxed);
+        int64_t backoffNs = config_.backoffInitialMs * kNsPerMs;
+        for (int attempt = 0;; ++attempt) {
+            Status reopened;
+            {
+                std::lock_guard lock(cameraMutex_);
+                if (camera_ && attempt % kBusResetEveryAttempts == 1) (void)camera_->resetBus();
+                teardown();
+                reopened = openAndConfigure();
+                if (!reopened) teardown();
+            }
+            const int64_t now = monotonicNs();
+            if (reopened) {
+                stats_.recoveries.fetch_add(1, std::memory_order_relaxed);
+                stats_.lastRecoveryNs.store(now - lostAt, std::memory_order_relaxed);
+                state_.store(SourceState::kRunning, std::memory_order_release);
+                recoveredSignal_.notify();
+                break;
+            }
+            if (now - lostAt + backoffNs > config_.recoveryTimeoutMs * kNsPerMs) {
+                fatal_.store(true, std::memory_order_release);
+                state_.store(SourceState::kLost, std::memory_order_release);
+                recoveredSignal_.notify();
+                return;
+            }
+            if (!waitBackoff(backoffNs)) return;
+            backoffNs = std::min(backoffNs * 2, config_.backoffMaxMs * kNsPerMs);
+        }
+    }
+}
+
+// ---- capture thread ---------------------------------------------------------
+
+void Bumblebee2Source::declareLost() {
+    counters_.faults.fetch_add(1, std::memory_order_relaxed);
+    lostAtNs_.store(monotonicNs(), std::memory_order_relaxed);
+    state_.store(SourceState::kLost, std::memory_order_release);
+    lostSignal_.notify();
+}
+
+bool Bumblebee2Source::checkFrameInfo(const uint8_t* data, size_t bytes, int64_t hostNs,
+                                      int64_t& captureNs) {
+    EmbeddedFrameInfo info;
+    (void)readFrameInfo(data, bytes, info);
+    const int64_t hostCaptureNs = hostNs - transferNs_;
+    if (!haveLast_) {
+        // First frame of a session: anchor the camera clock to the host.
+        if (lastHostNs_ != 0) {
+            const int64_t gap = std::max<int64_t>(1, (hostNs - lastHostNs_ + periodNs_ / 2) / periodNs_);
+            counters_.skipped.fetch_add(static_cast<uint64_t>(gap - 1), std::memory_order_relaxed);
+            sequence_ += static_cast<uint64_t>(gap);
+        }
+        haveLast_ = true;
+        lastCounter_ = info.frameCounter;
+        lastCycleTime_ = info.cycleTime;
+        anchorHostNs_ = hostCaptureNs;
+        anchorCycleNs_ = 0;
+        captureNs = hostCaptureNs;
+        return true;
+    }
+    const uint32_t delta = info.frameCounter - lastCounter_;
+    if (delta > kMaxPlausibleCounterGap) return false;  // garbage: keep the last good header
+    const double dtUs = cycleTimeDeltaUs(info.cycleTime, lastCycleTime_);
+    const double periodUs = static_cast<double>(periodNs_) / static_cast<double>(kNsPerUs);
+    const bool spacingOk =
+        std::abs(dtUs - static_cast<double>(delta) * periodUs) <= kSpacingTolerancePeriods * periodUs;
+    // Stuck counter or spacing mismatch: resync on this header, drop the frame.
+    lastCounter_ = info.frameCounter;
+    lastCycleTime_ = info.cycleTime;
+    if (delta == 0 || !spacingOk) return false;
+    counters_.skipped.fetch_add(delta - 1, std::memory_order_relaxed);
+    sequence_ += delta;
+    anchorCycleNs_ += static_cast<int64_t>(dtUs * static_cast<double>(kNsPerUs));
+    captureNs = anchorHostNs_ + anchorCycleNs_;
+    if (captureNs > hostNs || hostCaptureNs - captureNs > kReanchorPeriods * periodNs_) {
+        anchorHostNs_ = hostCaptureNs;
+        anchorCycleNs_ = 0;
+        captureNs = hostCaptureNs;
+    }
+    return true;
+}
+
+FrameStatus Bumblebee2Source::convertFrame(const DequeuedFrame& frame, StereoFrame& out) {
+    const int w = config_.widthPx;
+    const int h = config_.heightPx;
+    if (frame.data == nullptr || frame.bytes < rawStereoFrameBytes(w, h) || frame.widthPx != w ||
+        frame.heightPx != h) {
+        stats_.shortFrames.fetch_add(1, std::memory_order_relaxed);
+        return FrameStatus::kSourceFault;
+    }
+    const int64_t hostNs = monotonicNs();
+    int64_t captureNs = hostNs - transferNs_;
+    if (frameInfoOn_) {
+        if (!checkFrameInfo(frame.data, frame.bytes, hostNs, captureNs)) {
+            stats_.corrupt.fetch_add(1, std::memory_order_relaxed);
+            return FrameStatus::kSourceFault;
+        }
+    } else {
+        const int64_t gap =
+            lastHostNs_ == 0 ? 1 : std::max<int64_t>(1, (hostNs - lastHostNs_ + periodNs_ / 2) / periodNs_);
+        counters_.skipped.fetch_add(static_cast<uint64_t>(gap - 1), std::memory_order_relaxed);
+        sequence_ += static_cast<uint64_t>(gap);
+    }
+    lastHostNs_ = hostNs;
+    (void)deinterlaceStereo(frame.data, w, h, effectiveOrder_, leftBayer_, rightBayer_);
+    if (frameInfoOn_) {
+        patchHeaderPixels(leftBayer_);
+        patchHeaderPixels(rightBayer_);
+    }
+    if (mono_) {
+        cv::cvtColor(leftBayer_, out.left, cv::COLOR_GRAY2BGR);
+        cv::cvtColor(rightBayer_, out.right, cv::COLOR_GRAY2BGR);
+    } else {
+        (void)debayer(leftBayer_, pattern_, out.left);
+        (void)debayer(rightBayer_, pattern_, out.right);
+    }
+    out.referenceIsLeft = config_.polarizer0degLeft;
+    out.sequence = sequence_;
+    out.sourceIndex = -1;
+    out.captureMonoNs = captureNs;
+    out.captureRealtimeNs = realtimeNs() - (hostNs - captureNs);
+    out.gainDb = gainDbNow_.load(std::memory_order_relaxed);
+    out.shutterMs = shutterMsNow_.load(std::memory_order_relaxed);
+    return FrameStatus::kOk;
+}
+
+FrameStatus Bumblebee2Source::read(StereoFrame& out, int64_t timeoutNs) {
+    const int64_t deadline = monotonicNs() + timeoutNs;
+    if (fatal_.load(std::memory_order_acquire)) return FrameStatus::kSourceFault;
+    if (state_.load(std::memory_order_acquire) != SourceState::kRunning) {
+        const uint32_t seen = recoveredSignal_.generation();
+        if (state_.load(std::memory_order_acquire) != SourceState::kRunning) {
+            recoveredSignal_.waitFor(seen, timeoutNs);
+        }
+        if (state_.load(std::memory_order_acquire) != SourceState::kRunning) {
+            counters_.timeouts.fetch_add(1, std::memory_order_relaxed);
+            return fatal_.load(std::memory_order_acquire) ? FrameStatus::kSourceFault
+                                                          : FrameStatus::kTimeout;
+        }
+    }
+    for (;;) {
+        const int64_t now = monotonicNs();
+        if (now >= deadline || stopping_.load(std::memory_order_acquire)) {
+            counters_.timeouts.fetch_add(1, std::memory_order_relaxed);
+            if (now - lastFrameNs_ > config_.lostAfterMs * kNsPerMs) declareLost();
+            return FrameStatus::kTimeout;
+        }
+        const int64_t remaining = deadline - now;
+        const timespec wait{static_cast<time_t>(remaining / kNsPerS),
+                            static_cast<long>(remaining % kNsPerS)};
+        pollfd pfd{fd_, POLLIN, 0};
+        const int rc = ppoll(&pfd, 1, &wait, nullptr);
+        if (rc < 0 && errno == EINTR) continue;
+        if (rc == 0) continue;  // the deadline check above reports the timeout
+        if (rc < 0 || (pfd.revents & (POLLERR | POLLHUP | POLLNVAL)) != 0) {
+            declareLost();
+            return FrameStatus::kSourceFault;
+        }
+        DequeuedFrame frame;
+        const DeviceStatus dequeued = camera_->dequeue(frame);
+        if (dequeued == DeviceStatus::kNoFrame) continue;
+        if (dequeued != DeviceStatus::kOk) {
+            declareLost();
+            return FrameStatus::kSourceFault;
+        }
+        const FrameStatus converted = convertFrame(frame, out);
+        const DeviceStatus requeued = camera_->enqueue(frame);
+        if (converted == FrameStatus::kOk && requeued == DeviceStatus::kOk) {
+            consecutiveFaults_ = 0;
+            lastFrameNs_ = monotonicNs();
+            counters_.delivered.fetch_add(1, std::memory_order_relaxed);
+            return FrameStatus::kOk;
+        }
+        counters_.faults.fetch_add(1, std::memory_order_relaxed);
+        if (requeued != DeviceStatus::kOk || ++consecutiveFaults_ >= config_.maxConsecutiveFaults) {
+            declareLost();
+        }
+        return FrameStatus::kSourceFault;
+    }
+}
+
+}  // namespace canopy::drivers
