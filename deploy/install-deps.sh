@@ -10,7 +10,7 @@ packages=(
   libeigen3-dev
   libdc1394-dev
   cyclonedds-dev cyclonedds-tools libcycloneddsidl0
-  libsystemd-dev systemd
+  libsystemd-dev systemd strace
   libtomlplusplus-dev
   libgtest-dev libgmock-dev googletest
   libbenchmark-dev

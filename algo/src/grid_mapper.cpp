@@ -91,6 +91,7 @@ void GridMapper::update(const cv::Mat& labels, const cv::Mat& confidence,
     const int fillColumns = std::min(labels.cols, static_cast<int>(previousGroundCell_.size()));
     const double inverseCell = 1.0 / params_.cellM;
     const double baselineM = geometry.camera().baselineM;
+    const double cxPx = geometry.camera().cxPx;
     for (int v = 0; v < labels.rows; ++v) {
         const uint8_t* label = labels.ptr<uint8_t>(v);
         const uint8_t* conf = confidence.ptr<uint8_t>(v);
@@ -103,14 +104,15 @@ void GridMapper::update(const cv::Mat& labels, const cv::Mat& confidence,
             const int fromCell = previous != nullptr ? *previous : -1;
             if (previous != nullptr) *previous = -1;
             if (slotOf(label[u]) < 0 || !(d[u] > 0.0f)) continue;
-            const auto dPx = static_cast<double>(d[u]);
-            const double xM = forwardFactor / dPx;
-            const double yM = geometry.lateralM(u, dPx);
-            const double row = std::floor((xM - params_.xMinM) * inverseCell);
-            const double col = std::floor((yM - params_.yMinM) * inverseCell);
-            if (row < 0.0 || row >= heightCells_ || col < 0.0 || col >= widthCells_) continue;
-            const int cell = static_cast<int>(row) * widthCells_ + static_cast<int>(col);
-            const auto heightM = static_cast<float>(geometry.heightM() - heightFactor / dPx);
+            const double inverseD = 1.0 / static_cast<double>(d[u]);  // one division per pixel
+            const double xM = forwardFactor * inverseD;
+            const double yM = (cxPx - u) * baselineM * inverseD;  // = geometry.lateralM(u, d)
+            const double row = (xM - params_.xMinM) * inverseCell;
+            const double col = (yM - params_.yMinM) * inverseCell;
+            if (!(row >= 0.0 && row < heightCells_ && col >= 0.0 && col < widthCells_)) continue;
+            const int cell = static_cast<int>(row) * widthCells_ +
+                             static_cast<int>(col);  // >= 0: truncation = floor
+            const auto heightM = static_cast<float>(geometry.heightM() - heightFactor * inverseD);
             accumulate(cell, label[u], conf[u], heightM, grid);
             if (label[u] != toByte(ClassId::kGround) || previous == nullptr) continue;
             if (fromCell >= 0) fillGroundGap(fromCell, cell, conf[u]);

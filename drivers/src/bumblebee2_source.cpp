@@ -24,6 +24,9 @@ constexpr int64_t kReanchorPeriods = 2;
 constexpr float kMsPerS = 1000.0F;
 constexpr int kHeaderPixels = static_cast<int>(kFrameInfoBytes / 2);  // pixels per sensor
 constexpr int kBusResetEveryAttempts = 2;
+constexpr double kMaxLevel = 255.0;
+constexpr double kMaxAeStep = 4.0;  // largest exposure factor per AE step
+constexpr double kDbPerDecade = 20.0;
 
 bool isBumblebee(const CameraInfo& info) {
     return info.vendorId == kPointGreyVendorId && info.model.find("Bumblebee") != std::string::npos;
@@ -51,6 +54,17 @@ Result<std::unique_ptr<Bumblebee2Source>> Bumblebee2Source::create(
     if (config.dmaBuffers < 1) return Error{"bumblebee2: dma_buffers must be >= 1"};
     if (!(config.fps > 0.0)) return Error{"bumblebee2: fps must be > 0"};
     if (config.widthPx <= 0 || config.heightPx <= 0) return Error{"bumblebee2: bad image size"};
+    const AutoExposureConfig& ae = config.autoExposure;
+    if (!(ae.regionX0 >= 0.0 && ae.regionX0 < ae.regionX1 && ae.regionX1 <= 1.0 &&
+          ae.regionY0 >= 0.0 && ae.regionY0 < ae.regionY1 && ae.regionY1 <= 1.0)) {
+        return Error{"bumblebee2: auto-exposure region must satisfy 0 <= x0 < x1 <= 1, same for y"};
+    }
+    if (!(ae.minShutterMs > 0.0F && ae.minShutterMs < ae.maxShutterMs) || ae.maxGainDb < 0.0F ||
+        !(ae.targetLevel > 0.0 && ae.targetLevel < kMaxLevel) || ae.settleFrames < 0 ||
+        !(ae.damping > 0.0 && ae.damping <= 1.0)) {
+        return Error{"bumblebee2: auto-exposure limits invalid (shutter min < max, target 1-254, "
+                     "damping (0, 1])"};
+    }
     if (config.maxConsecutiveFaults < 1 || config.lostAfterMs < 1) {
         return Error{"bumblebee2: max_consecutive_faults and lost_after_ms must be >= 1"};
     }
@@ -70,6 +84,12 @@ Bumblebee2Source::Bumblebee2Source(std::unique_ptr<Dc1394Bus> bus, const Bumbleb
         (static_cast<double>(packet) * pgr::kIsoPacketsPerS) * static_cast<double>(kNsPerS));
     leftBayer_.create(config_.heightPx, config_.widthPx, CV_8UC1);
     rightBayer_.create(config_.heightPx, config_.widthPx, CV_8UC1);
+    const AutoExposureConfig& ae = config_.autoExposure;
+    const int x0 = static_cast<int>(ae.regionX0 * config_.widthPx);
+    const int y0 = static_cast<int>(ae.regionY0 * config_.heightPx);
+    const int x1 = std::max(x0 + 1, static_cast<int>(ae.regionX1 * config_.widthPx));
+    const int y1 = std::max(y0 + 1, static_cast<int>(ae.regionY1 * config_.heightPx));
+    meterRoi_ = cv::Rect(x0, y0, std::min(x1, config_.widthPx) - x0, std::min(y1, config_.heightPx) - y0);
 }
 
 Bumblebee2Source::~Bumblebee2Source() {
@@ -257,7 +277,20 @@ Status Bumblebee2Source::openAndConfigure() {
     }
     if (Status s = camera_->setIsoSpeed(IsoSpeed::k400); !s) return s;
     if (Status s = programRegisters(); !s) return s;
-    if (Status s = applyExposureLocked(exposure_); !s) return s;
+    const bool driverAe = config_.autoExposure.enabled;
+    ExposureSettings applied = exposure_;
+    if (driverAe) {
+        // The camera's own AE is off: the driver steers absolute values.
+        applied.gain.mode = FeatureMode::kManual;
+        applied.shutter.mode = FeatureMode::kManual;
+    }
+    if (Status s = applyExposureLocked(applied); !s) return s;
+    if (driverAe && (std::isnan(gainDbNow_.load()) || std::isnan(shutterMsNow_.load()))) {
+        return Error{"bumblebee2: driver auto-exposure needs absolute gain and shutter control"};
+    }
+    aeGainDb_ = applied.gain.value;
+    aeShutterMs_ = applied.shutter.value;
+    aeFramesSinceChange_ = 0;
     if (Status s = startCapture(); !s) return s;
     haveLast_ = false;
     consecutiveFaults_ = 0;
@@ -413,6 +446,42 @@ bool Bumblebee2Source::checkFrameInfo(const uint8_t* data, size_t bytes, int64_t
     return true;
 }
 
+// Capture thread: meters both sides on the Bayer planes (no allocation) and,
+// with driver AE on, steers shutter first, then gain, towards the target.
+void Bumblebee2Source::meterAndSteer(StereoFrame& out) {
+    const double left = cv::mean(leftBayer_(meterRoi_))[0];
+    const double right = cv::mean(rightBayer_(meterRoi_))[0];
+    out.brightnessRatio = right > 0.0 ? static_cast<float>(left / right)
+                                      : std::numeric_limits<float>::quiet_NaN();
+    const AutoExposureConfig& ae = config_.autoExposure;
+    if (!ae.enabled || ++aeFramesSinceChange_ <= ae.settleFrames) return;
+    const bool meterLeft = ae.meterReference == config_.polarizer0degLeft;
+    const double level = std::max(meterLeft ? left : right, 1.0);
+    const double correction = ae.targetLevel / level;
+    if (std::abs(correction - 1.0) <= ae.toleranceFraction) return;
+    const auto maxShutterMs = static_cast<double>(ae.maxShutterMs);
+    const double totalMs = static_cast<double>(aeShutterMs_) *
+                           std::pow(10.0, static_cast<double>(aeGainDb_) / kDbPerDecade) *
+                           std::pow(std::clamp(correction, 1.0 / kMaxAeStep, kMaxAeStep), ae.damping);
+    const auto shutterMs = static_cast<float>(
+        std::clamp(totalMs, static_cast<double>(ae.minShutterMs), maxShutterMs));
+    const float gainDb =
+        totalMs > maxShutterMs
+            ? std::min(ae.maxGainDb,
+                       static_cast<float>(kDbPerDecade * std::log10(totalMs / maxShutterMs)))
+            : 0.0F;
+    if (shutterMs == aeShutterMs_ && gainDb == aeGainDb_) return;  // at a limit
+    const bool ok = camera_->setFeatureAbsolute(CameraFeature::kShutter, shutterMs / kMsPerS).ok() &&
+                    camera_->setFeatureAbsolute(CameraFeature::kGain, gainDb).ok();
+    (ok ? stats_.exposureChanges : stats_.exposureErrors).fetch_add(1, std::memory_order_relaxed);
+    if (!ok) return;
+    aeShutterMs_ = shutterMs;
+    aeGainDb_ = gainDb;
+    aeFramesSinceChange_ = 0;
+    shutterMsNow_.store(shutterMs, std::memory_order_relaxed);
+    gainDbNow_.store(gainDb, std::memory_order_relaxed);
+}
+
 FrameStatus Bumblebee2Source::convertFrame(const DequeuedFrame& frame, StereoFrame& out) {
     const int w = config_.widthPx;
     const int h = config_.heightPx;
@@ -447,6 +516,7 @@ FrameStatus Bumblebee2Source::convertFrame(const DequeuedFrame& frame, StereoFra
         (void)debayer(leftBayer_, pattern_, out.left);
         (void)debayer(rightBayer_, pattern_, out.right);
     }
+    meterAndSteer(out);
     out.referenceIsLeft = config_.polarizer0degLeft;
     out.sequence = sequence_;
     out.sourceIndex = -1;

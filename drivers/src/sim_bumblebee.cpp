@@ -184,9 +184,9 @@ void SimBumblebee::notifyFdLocked(uint64_t count) {
 }
 
 void SimBumblebee::updateLutLocked() {
-    float factor = 1.0F;
+    float factor = illumination_;
     if (shutter_.mode == FeatureMode::kManual && gain_.mode == FeatureMode::kManual) {
-        factor = shutter_.value * kMsPerS / scene_.referenceShutterMs *
+        factor *= shutter_.value * kMsPerS / scene_.referenceShutterMs *
                  std::pow(10.0F, (gain_.value - scene_.referenceGainDb) / kDbPerDecade);
     }
     auto* lut = lut_.ptr<uint8_t>();
@@ -263,6 +263,11 @@ void SimBumblebee::shortFrames(int count) {
 void SimBumblebee::stickCounter(int count) {
     std::lock_guard lock(mutex_);
     stuckFrames_ = count;
+}
+void SimBumblebee::setIllumination(float factor) {
+    std::lock_guard lock(mutex_);
+    illumination_ = factor;
+    updateLutLocked();
 }
 void SimBumblebee::emitFrames(int count) {
     std::lock_guard lock(mutex_);

@@ -205,6 +205,17 @@ void readSourceCamera(TableReader t, CameraSourceSettings& s) {
     t.boolean("frame_info", b.frameInfo);
     readFeature(t, "gain", "gain_db", b.exposure.gain, kMaxGainDb);
     readFeature(t, "shutter", "shutter_ms", b.exposure.shutter, kMaxShutterMs);
+    drivers::AutoExposureConfig& ae = b.autoExposure;
+    t.boolean("auto_exposure", ae.enabled);
+    t.choice<bool>("ae_meter_side", ae.meterReference, {{"reference", true}, {"polarized", false}});
+    t.number("ae_target_level", ae.targetLevel, 1.0, 254.0);
+    t.number("ae_min_shutter_ms", ae.minShutterMs, 0.001F, kMaxShutterMs);
+    t.number("ae_max_shutter_ms", ae.maxShutterMs, 0.001F, kMaxShutterMs);
+    t.number("ae_max_gain_db", ae.maxGainDb, 0.0F, kMaxGainDb);
+    t.number("ae_region_x0", ae.regionX0, 0.0, 1.0);
+    t.number("ae_region_y0", ae.regionY0, 0.0, 1.0);
+    t.number("ae_region_x1", ae.regionX1, 0.0, 1.0);
+    t.number("ae_region_y1", ae.regionY1, 0.0, 1.0);
     t.number<int64_t>("lost_after_ms", b.lostAfterMs, 50, kMaxMs);
     t.number("max_consecutive_faults", b.maxConsecutiveFaults, 1, 1000);
     t.number("bandwidth_retries", b.bandwidthRetries, 0, 100);
@@ -404,6 +415,16 @@ bool sameCamera(const CameraSourceSettings& x, const CameraSourceSettings& y) {
            a.maxConsecutiveFaults == b.maxConsecutiveFaults &&
            a.bandwidthRetries == b.bandwidthRetries && a.backoffInitialMs == b.backoffInitialMs &&
            a.backoffMaxMs == b.backoffMaxMs && a.recoveryTimeoutMs == b.recoveryTimeoutMs &&
+           a.autoExposure.enabled == b.autoExposure.enabled &&
+           a.autoExposure.meterReference == b.autoExposure.meterReference &&
+           a.autoExposure.targetLevel == b.autoExposure.targetLevel &&
+           a.autoExposure.minShutterMs == b.autoExposure.minShutterMs &&
+           a.autoExposure.maxShutterMs == b.autoExposure.maxShutterMs &&
+           a.autoExposure.maxGainDb == b.autoExposure.maxGainDb &&
+           a.autoExposure.regionX0 == b.autoExposure.regionX0 &&
+           a.autoExposure.regionY0 == b.autoExposure.regionY0 &&
+           a.autoExposure.regionX1 == b.autoExposure.regionX1 &&
+           a.autoExposure.regionY1 == b.autoExposure.regionY1 &&
            a.geometry.mountHeightM == b.geometry.mountHeightM &&
            a.geometry.mountPitchDeg == b.geometry.mountPitchDeg;
 }

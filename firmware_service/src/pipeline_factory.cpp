@@ -2,6 +2,7 @@
 
 #include <opencv2/core/persistence.hpp>
 
+#include "canopy/algo/rectifier.h"
 #include "canopy/drivers/bumblebee2_source.h"
 #include "canopy/drivers/replay_source.h"
 #include "canopy/drivers/sequence.h"
@@ -121,10 +122,21 @@ Result<std::unique_ptr<drivers::FrameSource>> makeDc1394Camera(const ServiceConf
         return Error{config.sourceFile.string() +
                      ": key 'perception.calibration_file': required when source.kind = \"dc1394\""};
     }
+    drivers::Bumblebee2Config b = config.camera.bumblebee;
+    // The rectified camera model (focal, principal point, baseline) follows
+    // from the calibration exactly as the pipeline's Rectifier will build it.
+    auto cal = loadStereoCalibration(config.calibrationFile, b.widthPx, b.heightPx);
+    if (!cal) return cal.error();
+    auto rectifier = algo::Rectifier::create(cal.value(), cv::Size(b.widthPx, b.heightPx));
+    if (!rectifier) return rectifier.error();
+    const cv::Mat& p1 = rectifier->leftProjection();
+    b.geometry.focalPx = p1.at<double>(0, 0);
+    b.geometry.cxPx = p1.at<double>(0, 2);
+    b.geometry.cyPx = p1.at<double>(1, 2);
+    b.geometry.baselineM = cv::norm(cal->T);  // calibration T is in metres
+    b.geometry.rectified = false;
     auto bus = drivers::createDc1394Bus();
     if (!bus) return bus.error();
-    drivers::Bumblebee2Config b = config.camera.bumblebee;
-    b.geometry.rectified = false;
     auto source = drivers::Bumblebee2Source::create(std::move(bus.value()), b);
     if (!source) return source.error();
     return std::unique_ptr<drivers::FrameSource>(std::move(source.value()));

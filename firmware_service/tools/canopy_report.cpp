@@ -77,7 +77,7 @@ struct Report {
 // Reads typed values by dotted key, remembering the first problem so one
 // message names the file and the key.
 class Reader {
-public:
+  public:
     Reader(const Json& root, std::string file) : root_(root), file_(std::move(file)) {}
 
     const Json* find(const Json& from, const std::string& dotted, const std::string& shown) {
@@ -110,7 +110,7 @@ public:
     const std::string& error() const { return error_; }
     bool ok() const { return error_.empty(); }
 
-private:
+  private:
     const Json& root_;
     std::string file_;
     std::string error_;
@@ -156,9 +156,10 @@ void readStages(Reader& in, const Json& root, Report& r) {
         readStage(in, name, node, s);
         r.stages.push_back(std::move(s));
     }
-    std::stable_sort(r.stages.begin(), r.stages.end(), [](const StageStats& a, const StageStats& b) {
-        return stageRank(a.name) < stageRank(b.name);
-    });
+    std::stable_sort(r.stages.begin(), r.stages.end(),
+                     [](const StageStats& a, const StageStats& b) {
+                         return stageRank(a.name) < stageRank(b.name);
+                     });
 }
 
 void readMissEvents(Reader& in, const Json& root, Report& r) {
@@ -245,7 +246,8 @@ bool sameRun(const Report& a, const Report& b) {
 std::vector<Report> latestPerRun(const std::vector<Report>& reports, std::string& notes) {
     std::vector<Report> runs;
     for (const auto& r : reports) {
-        auto it = std::find_if(runs.begin(), runs.end(), [&](const Report& x) { return sameRun(x, r); });
+        auto it =
+            std::find_if(runs.begin(), runs.end(), [&](const Report& x) { return sameRun(x, r); });
         if (it == runs.end()) {
             runs.push_back(r);
             continue;
@@ -321,12 +323,12 @@ Report combine(const std::vector<Report>& reports) {
 }
 
 void summarizeStages(const Report& r, std::string& out) {
-    out += format("  %-12s %9s %9s %9s %9s %9s\n", "stage", "count", "p50 ms", "p99 ms",
-                  "p99.9 ms", "max ms");
+    out += format("  %-12s %9s %9s %9s %9s %9s\n", "stage", "count", "p50 ms", "p99 ms", "p99.9 ms",
+                  "max ms");
     for (const auto& s : r.stages) {
-        out += format("  %-12s %9.0f %9.2f %9.2f %9.2f %9.2f%s\n", s.name.c_str(), s.count,
-                      s.p50Ms, s.p99Ms, s.p999Ms, s.maxMs,
-                      s.maxMs > r.periodMs ? "  (max over deadline)" : "");
+        out +=
+            format("  %-12s %9.0f %9.2f %9.2f %9.2f %9.2f%s\n", s.name.c_str(), s.count, s.p50Ms,
+                   s.p99Ms, s.p999Ms, s.maxMs, s.maxMs > r.periodMs ? "  (max over deadline)" : "");
     }
 }
 
@@ -347,17 +349,18 @@ std::string summarize(const Report& r) {
         out += format("  written on %s, started %s\n", r.reason.c_str(), r.startedUtc.c_str());
     }
     out += format("  %.1f s, deadline %.2f ms, fps %.2f\n", r.durationS, r.periodMs, r.fps);
-    out += format("  frames captured %.0f  processed %.0f  published %.0f  bad_input %.0f  "
-                  "publish_failures %.0f\n",
-                  r.captured, r.processed, r.published, r.badInput, r.publishFailures);
+    out += format(
+        "  frames captured %.0f  processed %.0f  published %.0f  bad_input %.0f  "
+        "publish_failures %.0f\n",
+        r.captured, r.processed, r.published, r.badInput, r.publishFailures);
     const double missPct = r.published > 0 ? kPercent * r.misses / r.published : 0;
     out += format("  deadline misses %.0f (%.2f %% of published)\n", r.misses, missPct);
     out += format("  drops %.0f: no_frame_slot %.0f  no_map_slot %.0f  stale %.0f\n",
                   r.dropsNoFrameSlot + r.dropsNoMapSlot + r.dropsStale, r.dropsNoFrameSlot,
                   r.dropsNoMapSlot, r.dropsStale);
-    out += format("  source %s (%s): faults %.0f  timeouts %.0f  skipped %.0f\n",
-                  r.sourceKind.c_str(), r.sourceState.c_str(), r.sourceFaults, r.sourceTimeouts,
-                  r.sourceSkipped);
+    out +=
+        format("  source %s (%s): faults %.0f  timeouts %.0f  skipped %.0f\n", r.sourceKind.c_str(),
+               r.sourceState.c_str(), r.sourceFaults, r.sourceTimeouts, r.sourceSkipped);
     summarizeStages(r, out);
     if (!r.missEvents.empty()) {
         out += format("  worst misses (of %zu kept):\n", r.missEvents.size());
@@ -479,7 +482,8 @@ cv::Mat plotTimeline(const Report& all) {
         cv::circle(img, {ax.px(m.tS), ax.py(m.endToEndMs)}, kDotRadiusPx, kBlue, cv::FILLED);
     }
     if (all.missEvents.empty()) {
-        text(img, all.misses > 0 ? "misses counted, no miss events kept" : "no deadline misses", {ax.area.x + ax.area.width / 3, ax.area.y + ax.area.height / 2});
+        text(img, all.misses > 0 ? "misses counted, no miss events kept" : "no deadline misses",
+             {ax.area.x + ax.area.width / 3, ax.area.y + ax.area.height / 2});
     }
     return img;
 }
@@ -492,19 +496,22 @@ std::string writeOutputs(const fs::path& dir, const std::string& summary, const 
     std::ofstream(dir / "summary.txt") << summary;
     for (const auto& s : all.stages) {
         const fs::path png = dir / ("hist-" + s.name + ".png");
-        if (!cv::imwrite(png.string(), plotHistogram(s, all.periodMs))) return png.string() + ": write failed";
+        if (!cv::imwrite(png.string(), plotHistogram(s, all.periodMs)))
+            return png.string() + ": write failed";
     }
     const fs::path timeline = dir / "timeline-misses.png";
-    if (!cv::imwrite(timeline.string(), plotTimeline(all))) return timeline.string() + ": write failed";
+    if (!cv::imwrite(timeline.string(), plotTimeline(all)))
+        return timeline.string() + ": write failed";
     return {};
 }
 
 void usage(FILE* out) {
-    std::fputs("usage: canopy-report REPORT.json... [--output DIR]\n"
-               "  summarizes canopyd deadline reports (docs/deadline-report.md) on stdout;\n"
-               "  --output DIR also writes DIR/summary.txt, DIR/hist-<stage>.png and\n"
-               "  DIR/timeline-misses.png\n",
-               out);
+    std::fputs(
+        "usage: canopy-report REPORT.json... [--output DIR]\n"
+        "  summarizes canopyd deadline reports (docs/deadline-report.md) on stdout;\n"
+        "  --output DIR also writes DIR/summary.txt, DIR/hist-<stage>.png and\n"
+        "  DIR/timeline-misses.png\n",
+        out);
 }
 
 bool parseArgs(int argc, char** argv, Options& o) {
@@ -523,7 +530,9 @@ bool parseArgs(int argc, char** argv, Options& o) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+// Exceptions (out of memory, an OpenCV error while drawing) end here as a
+// message and exit 1; report problems are returned, not thrown.
+int main(int argc, char** argv) try {
     Options options;
     if (argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
         usage(stdout);
@@ -552,4 +561,7 @@ int main(int argc, char** argv) {
         return kExitData;
     }
     return kExitOk;
+} catch (const std::exception& e) {
+    std::fprintf(stderr, "canopy-report: %s\n", e.what());
+    return kExitData;
 }

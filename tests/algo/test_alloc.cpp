@@ -32,6 +32,22 @@ struct AllocationCounter {
     }
 };
 
+struct StereoPair {
+    cv::Mat left, right;
+};
+
+test::SceneSpec scene() {
+    test::SceneSpec s;
+    s.camera = test::scaledCamera(320, 240);
+    return s;
+}
+
+StereoPair renderPair() {
+    StereoPair p;
+    test::renderStereoPair(scene(), kTextureSeed, p.left, p.right);
+    return p;
+}
+
 class Allocations : public ::testing::Test {
   protected:
     void SetUp() override {
@@ -41,10 +57,10 @@ class Allocations : public ::testing::Test {
         const bool working = mt::is_working();
         mt::disable_monitoring();
         ASSERT_TRUE(working) << "run with LD_PRELOAD=libosrf_memory_tools_interpose.so";
-        test::SceneSpec scene;
-        scene.camera = test::scaledCamera(320, 240);
-        test::renderStereoPair(scene, kTextureSeed, left_, right_);
-        config_.camera = scene.camera;
+        static const StereoPair pair = renderPair();  // once per binary: rendering dominates
+        left_ = pair.left;
+        right_ = pair.right;
+        config_.camera = scene().camera;
         config_.disparity.numDisparities = 32;
     }
     void TearDown() override { mt::uninitialize(); }

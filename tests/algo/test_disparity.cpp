@@ -19,10 +19,10 @@ const cv::Size kSize(320, 240);
 
 // Fraction of interior pixels (away from the left border where the right
 // image has no match, and from the block margins) within tolerance of the shift.
-double accurateFraction(const cv::Mat& disparityPx, int marginPx) {
+double accurateFraction(const cv::Mat& disparityPx, int marginPx, int numDisparities = 64) {
     int accurate = 0, total = 0;
     for (int v = marginPx; v < disparityPx.rows - marginPx; ++v)
-        for (int u = marginPx + 64; u < disparityPx.cols - marginPx; ++u, ++total)
+        for (int u = marginPx + numDisparities; u < disparityPx.cols - marginPx; ++u, ++total)
             if (std::abs(static_cast<double>(disparityPx.at<float>(v, u)) - kShiftPx) <=
                 kTolerancePx)
                 ++accurate;
@@ -52,6 +52,23 @@ INSTANTIATE_TEST_SUITE_P(AllMatchers, DisparityAccuracy,
                          ::testing::Values(DisparityAlgorithm::kBlockMatching,
                                            DisparityAlgorithm::kSgbm,
                                            DisparityAlgorithm::kSgbm3Way));
+
+// 80 disparities has no compile-time kernel: exercises the generic one.
+TEST(DisparityStage, BlockMatchingWithUncommonDisparityCount) {
+    constexpr int kUncommonDisparities = 80;
+    cv::Mat left, right;
+    test::randomDotPair(kSize, kShiftPx, kSeed, left, right);
+    DisparityParams params;
+    params.numDisparities = kUncommonDisparities;
+    auto sut = DisparityStage::create(params, kSize);
+    ASSERT_TRUE(sut.ok()) << sut.error().message;
+    cv::Mat disparity;
+
+    sut->compute(left, right, disparity);
+
+    EXPECT_GT(accurateFraction(disparity, params.blockSizePx, kUncommonDisparities),
+              kMinAccurateFraction);
+}
 
 TEST(DisparityStage, TexturelessImageIsInvalidNotZero) {
     const cv::Mat flat(kSize, CV_8UC1, cv::Scalar(128));

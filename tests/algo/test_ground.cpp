@@ -235,7 +235,9 @@ TEST(GridMapper, GapFillLeavesNoStripesOnFarGround) {
         const int col = static_cast<int>(std::floor((0.05 - params.yMinM) / params.cellM));
         for (int row = 0; row < grid.heightCells; ++row) {
             const double xM = params.xMinM + (row + 0.5) * params.cellM;
-            if (xM < 5.0) continue;  // nearer rows are dense anyway
+            // Nearer rows are dense anyway; the last half metre borders pixels
+            // beyond the grid, which do not take part in the fill.
+            if (xM < 5.0 || xM > params.xMaxM - 0.5) continue;
             const size_t cell = static_cast<size_t>(row) * static_cast<size_t>(grid.widthCells) +
                                 static_cast<size_t>(col);
             unknown += grid.cost[cell] == kCostUnknown;

@@ -16,7 +16,7 @@ else()
 endif()
 add_test(NAME deploy.install
          COMMAND ${here}/install_check.sh ${CMAKE_BINARY_DIR} ${CMAKE_INSTALL_PREFIX}
-                 ${canopy_confdir} ${CMAKE_INSTALL_FULL_BINDIR})
+                 ${canopy_confdir} ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_DOCDIR})
 
 add_test(NAME deploy.report COMMAND ${here}/report_check.sh $<TARGET_FILE:canopy-report>)
 

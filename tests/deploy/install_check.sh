@@ -2,13 +2,14 @@
 # `cmake --install` into a temporary DESTDIR puts every file where the unit
 # and the docs say, the installed unit is consistent with them and passes
 # verify, the default config validates, and sysusers/tmpfiles entries apply.
-#   install_check.sh BUILD_DIR PREFIX CONFDIR BINDIR
-# (PREFIX, CONFDIR, BINDIR: the absolute install paths from the build's cache.)
+#   install_check.sh BUILD_DIR PREFIX CONFDIR BINDIR DOCDIR
+# (PREFIX, CONFDIR, BINDIR, DOCDIR: the absolute install paths from the build's cache.)
 set -euo pipefail
 build=$1
 prefix=$2
 confdir=$3
 bindir=$4
+docdir=$5
 dest=$(mktemp -d)
 trap 'rm -rf "$dest"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
@@ -33,6 +34,12 @@ grep -qxF "ExecStart=$bindir/canopyd --config $confdir/canopyd.toml" "$unit" \
 grep -qxF "Environment=CYCLONEDDS_URI=file://$confdir/cyclonedds-loopback.xml" "$unit" \
     || fail "CYCLONEDDS_URI does not name the installed Cyclone config"
 "$(dirname "$0")/unit_verify.sh" "$unit" "$root$bindir/canopyd"
+# Apart from those paths the installed unit is the source unit, so the
+# exposure measured on deploy/systemd/canopyd.service holds for it.
+src_unit=$(cd "$(dirname "$0")/../.." && pwd)/deploy/systemd/canopyd.service
+sed -e "s#$bindir/canopyd#/usr/bin/canopyd#g" -e "s#$confdir/#/etc/canopy/#g" \
+    -e "s#$docdir/#/usr/share/doc/canopy/#g" "$unit" | cmp -s - "$src_unit" \
+    || fail "installed unit differs from $src_unit beyond the install paths"
 # Every CPU the default thread table pins to must be in the unit's
 # CPUAffinity=, or pthread_setaffinity_np fails and the thread runs unpinned.
 affinity=" $(sed -n 's/^CPUAffinity=//p' "$unit") "
@@ -61,6 +68,12 @@ echo "sysusers: user canopy in canopy-camera; tmpfiles: /var/lib/canopy, /var/lo
 # The udev rule, when the tree has one, is installed too.
 src=$(cd "$(dirname "$0")/../.." && pwd)
 if [[ -f $src/deploy/udev/99-canopy-bumblebee.rules ]]; then
-    [[ -s $root$prefix/lib/udev/rules.d/99-canopy-bumblebee.rules ]] || fail "udev rule not installed"
-    echo "udev rule installed"
+    rule=$root$prefix/lib/udev/rules.d/99-canopy-bumblebee.rules
+    [[ -s $rule ]] || fail "udev rule not installed"
+    # The group the rule gives the camera nodes must be one canopy is in.
+    for group in $(grep -oE 'GROUP *:?= *"[^"]+"' "$rule" | sed -E 's/.*"(.+)"/\1/' | sort -u); do
+        grep -qE "^$group:x:[0-9]+:(.*,)?canopy(,.*)?$" "$root/etc/group" ||
+            [[ $group == canopy ]] || fail "udev rule sets GROUP=\"$group\"; user canopy is not a member"
+    done
+    echo "udev rule installed; its groups are canopy's"
 fi

@@ -93,10 +93,11 @@ Bumblebee2Config sourceConfig(double fps) {
     return c;
 }
 
-Rig makeRig(bool paced, const Bumblebee2Config& config, SimBumblebeeConfig simConfig = {}) {
+Rig makeRig(bool paced, const Bumblebee2Config& config, SimBumblebeeConfig simConfig = {},
+            const SimScene* scene = nullptr) {
     Rig rig;
     simConfig.paced = paced;
-    auto camera = SimBumblebee::create(simConfig, renderedScene().scene);
+    auto camera = SimBumblebee::create(simConfig, scene ? *scene : renderedScene().scene);
     EXPECT_TRUE(camera.ok()) << (camera.ok() ? "" : camera.error().message);
     rig.camera = camera.value();
     auto source = Bumblebee2Source::create(std::make_unique<SimBus>(rig.camera), config);
@@ -368,6 +369,81 @@ TEST(Bumblebee2Exposure, OutOfRangeValueIsRejected) {
 
     ASSERT_FALSE(s.ok());
     EXPECT_NE(s.error().message.find("gain"), std::string::npos);
+}
+
+// ---- driver-side auto-exposure ----------------------------------------------------
+
+class Bumblebee2AutoExposure : public ::testing::Test {
+protected:
+    void SetUp() override {
+        // One still scene frame, so only the exposure changes the image.
+        scene_.leftBayer = {renderedScene().scene.leftBayer[0]};
+        scene_.rightBayer = {renderedScene().scene.rightBayer[0]};
+        config_ = sourceConfig(kSteppedFps);
+        config_.autoExposure.enabled = true;
+        roi_ = cv::Rect(kWidthPx / 4, kHeightPx / 2, kWidthPx / 2, kHeightPx / 2);  // default region
+        // Target: the metered (left = 0 deg) level at the scene's 10 ms.
+        config_.autoExposure.targetLevel = cv::mean(scene_.leftBayer[0](roi_))[0];
+        config_.exposure.shutter = {FeatureMode::kManual, kStartShutterMs};
+    }
+
+    // Steps frames until the delivered shutter is within 5 % of `wantMs`.
+    int framesToConverge(Rig& rig, float wantMs) {
+        for (int i = 1; i <= kMaxFrames; ++i) {
+            EXPECT_EQ(stepAndRead(rig), FrameStatus::kOk);
+            if (std::abs(rig.frame.shutterMs - wantMs) < 0.05F * wantMs) return i;
+        }
+        return -1;
+    }
+
+    static constexpr float kStartShutterMs = 2.5F;  // 4x too dark
+    static constexpr int kMaxFrames = 40;
+    SimScene scene_;
+    Bumblebee2Config config_;
+    cv::Rect roi_;
+};
+
+TEST_F(Bumblebee2AutoExposure, ConvergesThenFollowsABrightnessStep) {
+    Rig rig = makeRig(false, config_, {}, &scene_);
+    ASSERT_TRUE(rig.sut->start().ok());
+
+    const int initial = framesToConverge(rig, 10.0F);
+    rig.camera->setIllumination(0.5F);  // a cloud: half the light
+    const int afterStep = framesToConverge(rig, 20.0F);
+
+    std::printf("AE: 2.5 -> 10 ms in %d frames; light x0.5: 10 -> 20 ms in %d frames\n", initial,
+                afterStep);
+    ASSERT_GT(initial, 0);
+    ASSERT_GT(afterStep, 0);
+    EXPECT_FLOAT_EQ(rig.frame.gainDb, 0.0F);  // shutter first
+    EXPECT_EQ(rig.camera->featureMode(CameraFeature::kShutter), FeatureMode::kManual);
+    EXPECT_EQ(rig.camera->openCount(), 1);  // no restart
+}
+
+TEST_F(Bumblebee2AutoExposure, GainTakesOverAtTheShutterLimit) {
+    Rig rig = makeRig(false, config_, {}, &scene_);
+    ASSERT_TRUE(rig.sut->start().ok());
+    rig.camera->setIllumination(0.25F);  // needs 40 ms; the limit is 30 ms
+
+    const int frames = framesToConverge(rig, config_.autoExposure.maxShutterMs);
+    for (int i = 0; i < 10; ++i) ASSERT_EQ(stepAndRead(rig), FrameStatus::kOk);  // gain settles
+
+    ASSERT_GT(frames, 0);
+    const float wantGainDb = 20.0F * std::log10(40.0F / config_.autoExposure.maxShutterMs);
+    EXPECT_NEAR(rig.frame.gainDb, wantGainDb, 0.5F);
+    EXPECT_NEAR(rig.camera->featureAbsolute(CameraFeature::kGain), rig.frame.gainDb, 1e-4);
+}
+
+TEST_F(Bumblebee2AutoExposure, ReportsTheLeftRightBrightnessRatio) {
+    config_.autoExposure.enabled = false;
+    config_.exposure.shutter = {FeatureMode::kManual, 10.0F};
+    Rig rig = makeRig(false, config_, {}, &scene_);
+    ASSERT_TRUE(rig.sut->start().ok());
+
+    ASSERT_EQ(stepAndRead(rig), FrameStatus::kOk);
+
+    const double want = cv::mean(scene_.leftBayer[0](roi_))[0] / cv::mean(scene_.rightBayer[0](roi_))[0];
+    EXPECT_NEAR(rig.frame.brightnessRatio, want, 1e-3);
 }
 
 // ---- drops, corruption (stepped: exact counts) ------------------------------------

@@ -61,6 +61,26 @@ struct ExposureSettings {
     FeatureSetting shutter{FeatureMode::kManual, 10.0F};
 };
 
+// Driver-side auto-exposure: the camera's AE is off (it would meter both
+// sides, one of them behind the 90 deg polarizer). The driver meters one
+// side's region on the raw Bayer plane and steers shutter first, then gain.
+struct AutoExposureConfig {
+    bool enabled = false;
+    bool meterReference = true;  // meter the 0 deg side (else the 90 deg side)
+    // Metered region as fractions of the image (default: lower middle, the ground ahead).
+    double regionX0 = 0.25;
+    double regionY0 = 0.5;
+    double regionX1 = 0.75;
+    double regionY1 = 1.0;
+    double targetLevel = 100.0;       // mean grey level wanted (0-255)
+    double toleranceFraction = 0.05;  // no change within +-5 % of the target
+    double damping = 0.7;             // exponent on the correction (1 = one-step)
+    float minShutterMs = 0.1F;
+    float maxShutterMs = 30.0F;       // longer blurs at driving speed
+    float maxGainDb = 12.0F;
+    int settleFrames = 2;             // frames between changes (the camera applies them late)
+};
+
 struct Bumblebee2Config {
     uint64_t guid = 0;                 // 0: first Point Grey Bumblebee on the bus
     int widthPx = 640;
@@ -72,6 +92,7 @@ struct Bumblebee2Config {
     uint32_t byteOrder = 0x80000001;   // programmed into 0x1048
     bool frameInfo = true;             // enable FRAME_INFO when the camera has it
     ExposureSettings exposure;
+    AutoExposureConfig autoExposure;
     int64_t lostAfterMs = 1000;        // no frame this long: camera lost
     int maxConsecutiveFaults = 5;      // bad frames in a row: camera lost
     int bandwidthRetries = 3;          // capture set-up attempts after iso release
@@ -91,6 +112,8 @@ struct Bumblebee2Stats {
     std::atomic<uint64_t> recoveries{0};
     std::atomic<int64_t> lastRecoveryNs{0};  // lost -> running, last recovery
     std::atomic<uint64_t> bandwidthRetries{0};
+    std::atomic<uint64_t> exposureChanges{0};  // driver AE writes
+    std::atomic<uint64_t> exposureErrors{0};   // driver AE writes that failed
 };
 
 class Bumblebee2Source final : public FrameSource {
@@ -132,6 +155,7 @@ private:
     bool waitBackoff(int64_t backoffNs);
     void declareLost();
     FrameStatus convertFrame(const DequeuedFrame& frame, StereoFrame& out);
+    void meterAndSteer(StereoFrame& out);
     bool checkFrameInfo(const uint8_t* data, size_t bytes, int64_t hostNs, int64_t& captureNs);
 
     std::unique_ptr<Dc1394Bus> bus_;
@@ -169,6 +193,10 @@ private:
     uint64_t sequence_ = 0;
     int64_t lastFrameNs_ = 0;
     int consecutiveFaults_ = 0;
+    cv::Rect meterRoi_;
+    float aeShutterMs_ = 0.0F;
+    float aeGainDb_ = 0.0F;
+    int aeFramesSinceChange_ = 0;
 
     std::atomic<SourceState> state_{SourceState::kStarting};
     std::atomic<bool> fatal_{false};

@@ -33,6 +33,9 @@ struct StereoFrame {
     int64_t captureRealtimeNs = 0;
     float gainDb = std::numeric_limits<float>::quiet_NaN();
     float shutterMs = std::numeric_limits<float>::quiet_NaN();
+    // Mean left / mean right over the source's metering region (NaN if not
+    // measured); the water cue compares it with its per-pixel ratio.
+    float brightnessRatio = std::numeric_limits<float>::quiet_NaN();
 
     // Start-up: sizes both images. Later reads write in place.
     void allocate(int widthPx, int heightPx) {

@@ -78,6 +78,7 @@ public:
     void shortFrames(int count);               // truncated transfers
     void stickCounter(int count);              // FRAME_INFO counter repeats
     void emitFrames(int count);                // stepped mode: queue frames now
+    void setIllumination(float factor);        // scene light x factor (AE tests)
 
     // ---- inspection ----
     uint32_t registerValue(uint64_t offset) const;
@@ -151,6 +152,7 @@ private:
     int corruptFrames_ = 0;
     int shortFrames_ = 0;
     int stuckFrames_ = 0;
+    float illumination_ = 1.0F;
 
     // DMA buffers and conversion scratch, sized at setupCapture (mutex_).
     std::vector<std::vector<uint8_t>> dma_;
