@@ -7,6 +7,7 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   clang-format clang-tidy
   libopencv-dev
+  opencv-doc
   libeigen3-dev
   libdc1394-dev
   cyclonedds-dev cyclonedds-tools libcycloneddsidl0

@@ -22,3 +22,13 @@ target_link_libraries(canopy_drivers PUBLIC canopy_sequence canopy_bumblebee_raw
 add_library(canopy_bumblebee_raw src/bumblebee_raw.cpp)
 target_include_directories(canopy_bumblebee_raw PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/algo/include)
 target_link_libraries(canopy_bumblebee_raw PUBLIC opencv_core opencv_imgproc)
+
+# canopy-calibrate: chessboard stereo calibration (offline tool).
+add_library(canopy_stereo_calibration src/stereo_calibration.cpp)
+target_include_directories(canopy_stereo_calibration PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                                            ${PROJECT_SOURCE_DIR}/algo/include)
+target_link_libraries(canopy_stereo_calibration PUBLIC opencv_core
+                                                PRIVATE opencv_calib3d opencv_imgproc opencv_imgcodecs)
+add_executable(canopy-calibrate tools/canopy_calibrate.cpp)
+target_link_libraries(canopy-calibrate PRIVATE canopy_stereo_calibration)
+install(TARGETS canopy-calibrate RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

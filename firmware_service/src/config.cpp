@@ -251,7 +251,8 @@ void readSource(TableReader t, ServiceConfig& c) {
 
 void readPerception(TableReader t, ServiceConfig& c) {
     constexpr int kMaxDisparities = 256;
-    constexpr int kMaxBlockPx = 51;
+    constexpr int kMinBlockPx = 5;   // the SAD matcher's supported window range
+    constexpr int kMaxBlockPx = 31;
     constexpr int kMaxIterations = 100'000;
     algo::PipelineConfig& p = c.pipeline;
     t.string("calibration_file", c.calibrationFile);
@@ -261,7 +262,7 @@ void readPerception(TableReader t, ServiceConfig& c) {
                                         {"sgbm", algo::DisparityAlgorithm::kSgbm},
                                         {"sgbm3way", algo::DisparityAlgorithm::kSgbm3Way}});
     d.number("num_disparities", p.disparity.numDisparities, 16, kMaxDisparities);
-    d.number("block_size_px", p.disparity.blockSizePx, 3, kMaxBlockPx);
+    d.number("block_size_px", p.disparity.blockSizePx, kMinBlockPx, kMaxBlockPx);
     d.number("texture_threshold", p.disparity.textureThreshold, 0, 10'000);
     d.number("uniqueness_ratio_pct", p.disparity.uniquenessRatioPct, 0, 100);
     d.number("lr_max_diff_px", p.disparity.lrMaxDiffPx, -1, 64);
@@ -285,12 +286,20 @@ void readPerception(TableReader t, ServiceConfig& c) {
     g.number("ransac_inlier_px", p.ground.ransacInlierPx, 0.1, 50.0);
     g.number<uint32_t>("ransac_seed", p.ground.ransacSeed, 0, UINT32_MAX);
     g.number("min_ground_points", p.ground.minGroundPoints, 2, 10'000'000);
+    g.number("max_obstacle_height_m", p.ground.maxObstacleHeightM, 0.0, 50.0);
+    g.number("min_inlier_disparities", p.ground.minInlierDisparities, 2, 256);
+    g.number("smoothing_alpha", p.ground.smoothingAlpha, 0.0, 0.99);
+    TableReader tr = t.sub("trunk");
+    tr.boolean("enabled", p.trunk.enabled);
+    tr.number("min_height_m", p.trunk.minHeightM, 0.1, 50.0);
     TableReader m = t.sub("grid");
     m.number("x_min_m", p.grid.xMinM, -100.0, 100.0);
     m.number("x_max_m", p.grid.xMaxM, -100.0, 100.0);
     m.number("y_min_m", p.grid.yMinM, -100.0, 100.0);
     m.number("y_max_m", p.grid.yMaxM, -100.0, 100.0);
     m.number("cell_m", p.grid.cellM, 0.01, 10.0);
+    m.number("min_obstacle_pixels", p.grid.minObstaclePixels, 1, 100'000);
+    m.number("fill_gap_m", p.grid.fillGapM, 0.0, 20.0);
     if (p.grid.xMaxM <= p.grid.xMinM || p.grid.yMaxM <= p.grid.yMinM) {
         if (const auto* n = m.node("x_max_m") ? m.node("x_max_m") : m.node("y_max_m")) {
             m.errors().add(n->source(), m.qualified("x_max_m"),

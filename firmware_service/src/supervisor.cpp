@@ -14,6 +14,8 @@
 #include <cstdio>
 #include <cstring>
 
+#include <opencv2/core/utility.hpp>
+
 #include "canopy/common/clock.h"
 #include "canopy/common/log.h"
 #include "canopy/service/alloc_probe.h"
@@ -108,6 +110,9 @@ bool Supervisor::openSignals() {
 
 Status Supervisor::startUp() {
     lockMemory(config_.lockMemory);
+    // OpenCV runs sequentially inside the perception thread: its own thread
+    // pool would allocate and compete with our pinned threads.
+    cv::setNumThreads(0);
     if (options_.countAllocations) {
         report_.allocationCounting = startAllocationCounting();
         if (!report_.allocationCounting) {

@@ -12,3 +12,17 @@ add_executable(test_camera_source_config test_camera_source_config.cpp)
 target_link_libraries(test_camera_source_config PRIVATE canopy_service canopy_sim opencv_imgcodecs
                                                        GTest::gtest_main)
 gtest_discover_tests(test_camera_source_config PROPERTIES LABELS "drivers;unit" DISCOVERY_TIMEOUT 30)
+
+# canopy-calibrate on Debian's opencv-doc chessboard set (package opencv-doc).
+add_executable(test_stereo_calibration test_stereo_calibration.cpp)
+target_link_libraries(test_stereo_calibration PRIVATE canopy_stereo_calibration canopy_service
+                                                      GTest::gtest_main)
+gtest_discover_tests(test_stereo_calibration PROPERTIES LABELS "drivers;unit" DISCOVERY_TIMEOUT 30)
+add_test(NAME calibrate_cli_rejects_bad_argument COMMAND canopy-calibrate --square-m nope --output x)
+set_tests_properties(calibrate_cli_rejects_bad_argument PROPERTIES LABELS "drivers;unit"
+                     PASS_REGULAR_EXPRESSION "--square-m: expected a positive number")
+add_test(NAME calibrate_cli_opencv_chessboards
+         COMMAND canopy-calibrate --image-list /usr/share/doc/opencv-doc/examples/data/stereo_calib.xml
+                 --output ${CMAKE_CURRENT_BINARY_DIR}/opencv_chessboard_calibration.yaml)
+set_tests_properties(calibrate_cli_opencv_chessboards PROPERTIES LABELS "drivers;unit"
+                     PASS_REGULAR_EXPRESSION "RMS reprojection error 0\\.[0-9]+ px")
