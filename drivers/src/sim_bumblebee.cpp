@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 
 #include <opencv2/core/persistence.hpp>
@@ -142,6 +143,7 @@ void SimBumblebee::tickerLoop() {
     auto next = std::chrono::steady_clock::now();
     constexpr auto kIdle = std::chrono::milliseconds(5);
     while (!stopping_) {
+        runScheduleLocked();
         if (!transmitting_ || packetBytes_ == 0) {
             tickerWake_.wait_for(lock, kIdle);
             next = std::chrono::steady_clock::now();
@@ -230,28 +232,100 @@ void SimBumblebee::stall(int frames) {
     std::lock_guard lock(mutex_);
     stallFrames_ = frames;
 }
-void SimBumblebee::busReset() {
-    std::lock_guard lock(mutex_);
+void SimBumblebee::loseCaptureLocked(bool unplug) {
+    if (unplug) plugged_ = false;
     ++session_;
     transmitting_ = false;
     captureSetUp_ = false;
     queued_.clear();
     notifyFdLocked(1);  // wakes a poller, whose dequeue then reports the loss
 }
+void SimBumblebee::busReset() {
+    std::lock_guard lock(mutex_);
+    loseCaptureLocked(false);
+}
 void SimBumblebee::unplug() {
     std::lock_guard lock(mutex_);
-    plugged_ = false;
-    ++session_;
-    transmitting_ = false;
-    captureSetUp_ = false;
-    queued_.clear();
-    notifyFdLocked(1);
+    loseCaptureLocked(true);
 }
 void SimBumblebee::replug() {
     std::lock_guard lock(mutex_);
     plugged_ = true;
     counter_ = 0;  // power-cycled camera
 }
+// Ticker thread: faults of the schedule whose time has come.
+void SimBumblebee::runScheduleLocked() {
+    if (nextFault_ >= config_.faultSchedule.size()) return;
+    if (!scheduleStarted_) {
+        if (!transmitting_) return;
+        scheduleStarted_ = true;
+        scheduleStart_ = std::chrono::steady_clock::now();
+    }
+    const double elapsedS =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - scheduleStart_).count();
+    while (nextFault_ < config_.faultSchedule.size() &&
+           config_.faultSchedule[nextFault_].atS <= elapsedS) {
+        applyFaultLocked(config_.faultSchedule[nextFault_++]);
+    }
+}
+
+void SimBumblebee::applyFaultLocked(const SimFaultEvent& fault) {
+    using Kind = SimFaultEvent::Kind;
+    switch (fault.kind) {
+        case Kind::kBusReset: loseCaptureLocked(false); break;
+        case Kind::kUnplug: loseCaptureLocked(true); break;
+        case Kind::kReplug:
+            plugged_ = true;
+            counter_ = 0;
+            break;
+        case Kind::kStall: stallFrames_ = fault.count; break;
+        case Kind::kCorrupt: corruptFrames_ = fault.count; break;
+        case Kind::kShort: shortFrames_ = fault.count; break;
+        case Kind::kStuck: stuckFrames_ = fault.count; break;
+        case Kind::kBandwidth: failBandwidth_ = fault.count; break;
+    }
+}
+
+Result<std::vector<SimFaultEvent>> parseSimFaults(const std::string& text) {
+    using Kind = SimFaultEvent::Kind;
+    static const std::pair<const char*, Kind> kNames[] = {
+        {"bus-reset", Kind::kBusReset}, {"unplug", Kind::kUnplug}, {"replug", Kind::kReplug},
+        {"stall", Kind::kStall},        {"corrupt", Kind::kCorrupt}, {"short", Kind::kShort},
+        {"stuck", Kind::kStuck},        {"bandwidth", Kind::kBandwidth}};
+    std::vector<SimFaultEvent> events;
+    size_t start = 0;
+    while (start < text.size()) {
+        size_t end = text.find(',', start);
+        if (end == std::string::npos) end = text.size();
+        const std::string item = text.substr(start, end - start);
+        start = end + 1;
+        const size_t at = item.find('@');
+        const std::string head = item.substr(0, at);
+        const size_t colon = head.find(':');
+        SimFaultEvent e;
+        bool known = false;
+        for (const auto& [name, kind] : kNames) {
+            if (head.substr(0, colon) == name) {
+                e.kind = kind;
+                known = true;
+            }
+        }
+        char* tail = nullptr;
+        if (at != std::string::npos) e.atS = std::strtod(item.c_str() + at + 1, &tail);
+        const bool atOk = at != std::string::npos && tail != nullptr && *tail == '\0' && e.atS >= 0.0;
+        if (colon != std::string::npos) e.count = std::atoi(head.c_str() + colon + 1);
+        if (!known || !atOk || e.count < 1) {
+            return Error{"sim faults: '" + item +
+                         "': expected KIND[:COUNT]@SECONDS, KIND one of bus-reset, unplug, replug, "
+                         "stall, corrupt, short, stuck, bandwidth"};
+        }
+        events.push_back(e);
+    }
+    std::stable_sort(events.begin(), events.end(),
+                     [](const SimFaultEvent& a, const SimFaultEvent& b) { return a.atS < b.atS; });
+    return events;
+}
+
 void SimBumblebee::corruptFrames(int count) {
     std::lock_guard lock(mutex_);
     corruptFrames_ = count;
@@ -345,7 +419,7 @@ public:
         SimBumblebee& d = *device_;
         switch (offset) {
             case pgr::kImageOrder:
-                d.imageOrder_ = value & pgr::kImageOrderValueMask;
+                if (d.config_.imageOrderWritable) d.imageOrder_ = value & pgr::kImageOrderValueMask;
                 return {};
             case pgr::kImageDataFormat:
                 if (value != pgr::kByteOrderNative && value != pgr::kByteOrderSwapped) {

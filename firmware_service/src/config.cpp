@@ -228,6 +228,11 @@ void readSourceCamera(TableReader t, CameraSourceSettings& s) {
     t.string("sim_path", simPath);
     if (!simPath.empty()) s.simPath = simPath;
     t.number("sim_max_frames", s.simMaxFrames, 0, 10'000);
+    t.string("sim_faults", s.simFaults);
+    if (auto faults = drivers::parseSimFaults(s.simFaults); !faults) {
+        t.errors().add(t.node("sim_faults")->source(), t.qualified("sim_faults"),
+                       faults.error().message);
+    }
 }
 
 void readSource(TableReader t, ServiceConfig& c) {
@@ -415,7 +420,8 @@ bool sameFeature(const drivers::FeatureSetting& a, const drivers::FeatureSetting
 bool sameCamera(const CameraSourceSettings& x, const CameraSourceSettings& y) {
     const auto& a = x.bumblebee;
     const auto& b = y.bumblebee;
-    return x.simPath == y.simPath && x.simMaxFrames == y.simMaxFrames && a.guid == b.guid &&
+    return x.simPath == y.simPath && x.simMaxFrames == y.simMaxFrames &&
+           x.simFaults == y.simFaults && a.guid == b.guid &&
            a.fps == b.fps && a.dmaBuffers == b.dmaBuffers &&
            a.polarizer0degLeft == b.polarizer0degLeft && a.imageOrder == b.imageOrder &&
            a.byteOrder == b.byteOrder && a.frameInfo == b.frameInfo &&

@@ -98,7 +98,11 @@ Result<std::unique_ptr<drivers::FrameSource>> makeSimCamera(const ServiceConfig&
     }
     auto scene = drivers::loadSimScene(cam.simPath, cam.simMaxFrames);
     if (!scene) return scene.error();
-    auto device = drivers::SimBumblebee::create({}, std::move(scene.value()));
+    auto faults = drivers::parseSimFaults(cam.simFaults);
+    if (!faults) return faults.error();
+    drivers::SimBumblebeeConfig simConfig;
+    simConfig.faultSchedule = std::move(faults.value());
+    auto device = drivers::SimBumblebee::create(simConfig, std::move(scene.value()));
     if (!device) return device.error();
     drivers::Bumblebee2Config b = cam.bumblebee;
     b.geometry.focalPx = info->focalPx;

@@ -26,3 +26,20 @@ add_test(NAME calibrate_cli_opencv_chessboards
                  --output ${CMAKE_CURRENT_BINARY_DIR}/opencv_chessboard_calibration.yaml)
 set_tests_properties(calibrate_cli_opencv_chessboards PROPERTIES LABELS "drivers;unit"
                      PASS_REGULAR_EXPRESSION "RMS reprojection error 0\\.[0-9]+ px")
+
+# A real Bumblebee2 when attached; exit 77 = skipped otherwise.
+add_executable(test_bumblebee2_hardware test_bumblebee2_hardware.cpp)
+target_link_libraries(test_bumblebee2_hardware PRIVATE canopy_drivers)
+add_test(NAME bumblebee2_hardware COMMAND test_bumblebee2_hardware)
+set_tests_properties(bumblebee2_hardware PROPERTIES LABELS "drivers;hardware" SKIP_RETURN_CODE 77
+                     TIMEOUT 60)
+
+# canopyd on the simulated camera with a fault schedule (real child process, NOTIFY_SOCKET, DDS).
+add_executable(test_daemon_sim_camera test_daemon_sim_camera.cpp)
+target_link_libraries(test_daemon_sim_camera PRIVATE canopy_sim GTest::gtest_main)
+target_compile_definitions(test_daemon_sim_camera PRIVATE
+    CANOPY_DEFAULT_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+    CANOPY_DEFAULT_CYCLONEDDS_URI="${CANOPY_LOOPBACK_URI}")
+add_dependencies(test_daemon_sim_camera canopyd)
+gtest_discover_tests(test_daemon_sim_camera
+  PROPERTIES LABELS "drivers;integration" TIMEOUT 120 DISCOVERY_TIMEOUT 30)

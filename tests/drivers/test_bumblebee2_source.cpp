@@ -196,6 +196,34 @@ TEST(Bumblebee2Setup, NoCameraOnTheBusIsAClearError) {
     EXPECT_NE(started.error().message.find("no Point Grey Bumblebee"), std::string::npos);
 }
 
+TEST(Bumblebee2Setup, RegisterThatDoesNotReadBackIsAClearError) {
+    SimBumblebeeConfig simConfig;
+    simConfig.imageOrderWritable = false;  // stays 0 = right-first
+    Bumblebee2Config config = sourceConfig(kSteppedFps);
+    config.imageOrder = StereoOrder::kLeftFirst;
+    Rig rig = makeRig(false, config, simConfig);
+
+    const Status started = rig.sut->start();
+
+    ASSERT_FALSE(started.ok());
+    EXPECT_NE(started.error().message.find("0x884 reads back 0 after writing 1"), std::string::npos)
+        << started.error().message;
+    EXPECT_FALSE(rig.camera->transmitting());
+}
+
+TEST(Bumblebee2Setup, MonoModelUsesMono16AndGreyOutput) {
+    SimBumblebeeConfig simConfig;
+    simConfig.mono = true;
+    Rig rig = makeRig(false, sourceConfig(kSteppedFps), simConfig);
+    ASSERT_TRUE(rig.sut->start().ok());
+
+    ASSERT_EQ(stepAndRead(rig), FrameStatus::kOk);
+
+    std::vector<cv::Mat> channels;
+    cv::split(rig.frame.left, channels);
+    EXPECT_EQ(cv::norm(channels[0], channels[2], cv::NORM_INF), 0.0);  // grey: B == R
+}
+
 TEST(Bumblebee2Setup, CameraWithoutFrameInfoStillDeliversWithHostTimestamps) {
     SimBumblebeeConfig simConfig;
     simConfig.frameInfoPresent = false;

@@ -21,6 +21,8 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
+#include <string>
 #include <condition_variable>
 #include <deque>
 #include <filesystem>
@@ -49,6 +51,17 @@ struct SimScene {
 // maxFrames frames (0 = all). Errors name the file.
 Result<SimScene> loadSimScene(const std::filesystem::path& sequenceDir, int maxFrames);
 
+// A fault at a time after the camera first started transmitting (paced mode):
+// "bus-reset@1.5,unplug@3,replug@3.8,stall:20@5,corrupt:2@6,short:2@6.5,
+// stuck:8@7,bandwidth:2@8" (count after ':' where the fault takes one).
+struct SimFaultEvent {
+    enum class Kind { kBusReset, kUnplug, kReplug, kStall, kCorrupt, kShort, kStuck, kBandwidth };
+    Kind kind = Kind::kBusReset;
+    int count = 1;
+    double atS = 0.0;
+};
+Result<std::vector<SimFaultEvent>> parseSimFaults(const std::string& text);
+
 struct SimBumblebeeConfig {
     uint64_t guid = 0x00B09D0100C0FFEEULL;
     uint32_t serialNumber = 7340123;
@@ -57,6 +70,8 @@ struct SimBumblebeeConfig {
     bool paced = true;                 // false: frames only on emitFrames()
     std::string model = "Bumblebee2 BB2-08S2C";
     int64_t cycleEpochUs = 0;          // device clock at the first frame
+    bool imageOrderWritable = true;    // false: 0x884 ignores writes (a firmware fault)
+    std::vector<SimFaultEvent> faultSchedule;  // paced mode: run by the ticker thread
 };
 
 // The device. Shared by the bus, the open camera and the test that injects faults.
@@ -108,6 +123,9 @@ private:
     SimBumblebee(const SimBumblebeeConfig& config, SimScene scene);
     void tickerLoop();
     void tickLocked();
+    void runScheduleLocked();
+    void applyFaultLocked(const SimFaultEvent& fault);
+    void loseCaptureLocked(bool unplug);
     void notifyFdLocked(uint64_t count);
     void updateLutLocked();
     bool sessionValidLocked(uint64_t session) const;
@@ -153,6 +171,9 @@ private:
     int shortFrames_ = 0;
     int stuckFrames_ = 0;
     float illumination_ = 1.0F;
+    bool scheduleStarted_ = false;
+    std::chrono::steady_clock::time_point scheduleStart_;
+    size_t nextFault_ = 0;
 
     // DMA buffers and conversion scratch, sized at setupCapture (mutex_).
     std::vector<std::vector<uint8_t>> dma_;

@@ -15,6 +15,7 @@
 #include "canopy/common/result.h"
 #include "canopy/drivers/bumblebee2_source.h"
 #include "canopy/drivers/replay_source.h"
+#include "canopy/drivers/sim_bumblebee.h"
 #include "canopy/service/thread_table.h"
 
 namespace canopy::service {
@@ -26,6 +27,7 @@ struct CameraSourceSettings {
     drivers::Bumblebee2Config bumblebee;  // size from [camera], geometry from sim/calibration
     std::filesystem::path simPath;        // sim: a canopy-sim --raw sequence folder
     int simMaxFrames = 30;                // sim: raw frames loaded (and cycled)
+    std::string simFaults;                // sim: fault schedule (drivers::parseSimFaults)
 };
 
 struct DdsSettings {
