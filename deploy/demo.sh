@@ -41,7 +41,7 @@ TOML
 "$bin/canopyd" --check-config "$out/canopyd.toml"
 
 echo "demo: canopyd for ${run_s} s with canopy-view subscribed"
-"$bin/canopy-view" --duration-s $((run_s + 8)) --output "$out/view" > "$out/canopy-view.log" 2>&1 &
+"$bin/canopy-view" --duration-s $((run_s + 3)) --output "$out/view" > "$out/canopy-view.log" 2>&1 &
 view_pid=$!
 "$bin/canopyd" --config "$out/canopyd.toml" 2> "$out/canopyd.log"
 wait "$view_pid" || { echo "demo: canopy-view failed, see $out/canopy-view.log" >&2; exit 1; }
@@ -49,6 +49,7 @@ tail -n 1 "$out/canopy-view.log"
 
 echo "demo: offline replay and scoring of the same sequence"
 "$bin/canopy-replay" --input "$seq" --output "$out/replay" --overlays
+mkdir -p "$out/eval"
 "$bin/canopy-eval" --truth "$seq" --result "$out/replay" --json "$out/eval/eval.json" \
   --plots "$out/eval" > "$out/eval.txt"
 

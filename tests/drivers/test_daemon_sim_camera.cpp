@@ -65,6 +65,22 @@ policy = "other"
 )";
 }
 
+// Index of the first message after `from` containing any of `needles`.
+std::optional<size_t> waitForAny(NotifyListener& notify, const std::vector<std::string>& needles,
+                                 size_t from) {
+    const int64_t until = steadyNowNs() + kEventTimeoutNs;
+    while (steadyNowNs() < until) {
+        const auto& m = notify.messages();
+        for (size_t i = from; i < m.size(); ++i) {
+            for (const auto& n : needles) {
+                if (m[i].text.find(n) != std::string::npos) return i;
+            }
+        }
+        notify.pump(10);
+    }
+    return std::nullopt;
+}
+
 TEST(DaemonSimCamera, SurvivesCameraFaultsAndReportsThemInStatus) {
     useLoopbackDds();
     TempDir tmp;
@@ -78,21 +94,31 @@ TEST(DaemonSimCamera, SurvivesCameraFaultsAndReportsThemInStatus) {
     ASSERT_TRUE(daemon.spawned());
 
     ASSERT_TRUE(notify.waitFor("READY=1", kReadyTimeoutNs)) << daemon.log();
-    size_t from = 0;
-    for (int fault = 0; fault < 4; ++fault) {  // bus reset, unplug, stall, stuck counter
-        const auto lost = notify.waitFor("source=lost", kEventTimeoutNs, from);
-        const auto recovering = lost ? lost : notify.waitFor("source=recovering", kEventTimeoutNs, from);
-        ASSERT_TRUE(recovering) << "fault " << fault << " not reported\n" << daemon.log();
-        const auto running = notify.waitFor("source=running", kEventTimeoutNs, *recovering);
-        ASSERT_TRUE(running) << "no recovery from fault " << fault << "\n" << daemon.log();
-        const double ms = static_cast<double>(notify.messages()[*running].atNs -
-                                              notify.messages()[*recovering].atNs) / 1e6;
-        std::printf("daemon fault %d: STATUS lost/recovering -> running in %.0f ms (50 ms STATUS cadence)\n",
-                    fault, ms);
-        from = *running + 1;
-    }
+    // The unplug lasts 400 ms: STATUS (50 ms cadence) shows the camera
+    // recovering, then running again. Bus reset, stall and stuck counter
+    // recover faster than the STATUS cadence and show in the fault count.
+    const auto down = waitForAny(notify, {"source=lost", "source=recovering"}, 0);
+    ASSERT_TRUE(down) << "unplug not reported\n" << daemon.log();
+    const auto running = notify.waitFor("source=running", kEventTimeoutNs, *down);
+    ASSERT_TRUE(running) << "no recovery after replug\n" << daemon.log();
+    std::printf("daemon: STATUS camera down for %.0f ms around the 400 ms unplug\n",
+                static_cast<double>(notify.messages()[*running].atNs - notify.messages()[*down].atNs) /
+                    1e6);
+    // bus reset 1 + unplug 1 + stall 1 + stuck counter (5 bad frames + 1 loss).
+    constexpr int kMinFaults = 9;
+    const auto faulted = waitForAny(notify, {"faults=" + std::to_string(kMinFaults),
+                                             "faults=" + std::to_string(kMinFaults + 1),
+                                             "faults=" + std::to_string(kMinFaults + 2),
+                                             "faults=" + std::to_string(kMinFaults + 3)},
+                                    *running);
+    EXPECT_TRUE(faulted) << daemon.log();
+    const size_t from = faulted.value_or(*running);
+    EXPECT_TRUE(notify.waitFor("source=running", kEventTimeoutNs, from));
 
-    EXPECT_EQ(daemon.waitExit(kExitTimeoutNs), 0) << daemon.log();
+    // Keep reading the socket: an unread datagram queue would block the daemon's sd_notify.
+    const int64_t until = steadyNowNs() + kExitTimeoutNs;
+    while (daemon.running() && steadyNowNs() < until) notify.pump(20);
+    EXPECT_EQ(daemon.waitExit(kEventTimeoutNs), 0) << daemon.log();
     EXPECT_TRUE(notify.waitFor("STOPPING=1", kEventTimeoutNs, from));
 }
 

@@ -12,6 +12,10 @@ namespace {
 constexpr int32_t kHistoryDepth = 1;
 // The map deadline allows one late frame before the reader hears about it.
 constexpr double kDeadlineFramePeriods = 2.0;
+// Deadline misses come in bursts (a stalled stage makes every frame late).
+constexpr int32_t kDeadlineMissDepth = 32;
+// rmw_qos_profile_default's history depth.
+constexpr int32_t kRosDefaultDepth = 10;
 
 Result<dds_entity_t> checked(dds_entity_t entity, std::string_view what) {
     if (entity < 0) {
@@ -70,6 +74,32 @@ QosPtr healthQos(double maxBlockingS) {
     dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, kHistoryDepth);
     dds_qset_durability(qos.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
     return qos;
+}
+
+QosPtr deadlineMissQos(double maxBlockingS) {
+    QosPtr qos(dds_create_qos());
+    dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, toDuration(maxBlockingS));
+    dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, kDeadlineMissDepth);
+    dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
+    return qos;
+}
+
+QosPtr rosDefaultQos(double maxBlockingS) {
+    QosPtr qos(dds_create_qos());
+    dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, toDuration(maxBlockingS));
+    dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, kRosDefaultDepth);
+    dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
+    // ROS 2 (rmw_cyclonedds) reads XCDR1 only: never let Cyclone pick XCDR2.
+    const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
+    dds_qset_data_representation(qos.get(), 1, &xcdr1);
+    return qos;
+}
+
+std::string deadlineMissTopicName(const std::string& prefix) {
+    return prefix + "/deadline_miss";
+}
+std::string rosTopicName(const std::string& name) {
+    return "rt/" + name;
 }
 
 std::string mapTopicName(const std::string& prefix) {

@@ -9,7 +9,8 @@
 #include <string>
 #include <string_view>
 
-#include "canopy.h"  // idlc output of dds_idl/canopy.idl
+#include "canopy.h"         // idlc output of dds_idl/canopy.idl
+#include "ros2_nav_msgs.h"  // idlc output of dds_idl/ros2_nav_msgs.idl
 #include "canopy/common/result.h"
 
 namespace canopy::dds::cyclone {
@@ -54,7 +55,17 @@ QosPtr mapQos(double framePeriodS, double livelinessLeaseS, double maxBlockingS)
 // Health QoS: RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1 (late joiners get the last one).
 QosPtr healthQos(double maxBlockingS);
 
+// Deadline-miss events: RELIABLE, VOLATILE, KEEP_LAST 32 (a burst of late
+// frames is kept until the reader takes it).
+QosPtr deadlineMissQos(double maxBlockingS);
+// ROS 2 default QoS (rmw_qos_profile_default): RELIABLE, VOLATILE,
+// KEEP_LAST 10, no deadline or lease; data representation XCDR1 only.
+QosPtr rosDefaultQos(double maxBlockingS);
+
 std::string mapTopicName(const std::string& prefix);
+std::string deadlineMissTopicName(const std::string& prefix);
+// "rt/" + name: the DDS topic of the ROS 2 topic /name.
+std::string rosTopicName(const std::string& name);
 std::string healthTopicName(const std::string& prefix);
 
 Result<Participant> createParticipant(uint32_t domainId);

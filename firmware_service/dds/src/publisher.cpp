@@ -2,6 +2,7 @@
 #include "canopy/dds/publisher.h"
 
 #include <atomic>
+#include <vector>
 
 #include "canopy/common/clock.h"
 #include "cyclone.h"
@@ -48,19 +49,86 @@ struct Publisher::Impl {
     std::atomic<uint64_t> healthFailed{0};
     std::atomic<int64_t> lastMapWriteNs{0};
     std::atomic<int64_t> maxMapWriteNs{0};
+    WriterEvents rosGridEvents;
+    WriterEvents deadlineMissEvents;
+    std::atomic<uint64_t> rosGridsWritten{0};
+    std::atomic<uint64_t> rosGridsFailed{0};
+    std::atomic<uint64_t> deadlineMissesWritten{0};
+    std::atomic<uint64_t> deadlineMissesFailed{0};
 
     // Wire samples, allocated once (the map is ~280 KB, too big for a stack).
     std::unique_ptr<canopy_msg_TerrainMap> mapSample = std::make_unique<canopy_msg_TerrainMap>();
     std::unique_ptr<canopy_msg_Health> healthSample = std::make_unique<canopy_msg_Health>();
+    std::unique_ptr<canopy_msg_DeadlineMiss> missSample =
+        std::make_unique<canopy_msg_DeadlineMiss>();
+    // The ROS 2 grid's variable-size members point into storage owned here.
+    nav_msgs_msg_dds__OccupancyGrid_ rosGridSample{};
+    std::vector<int8_t> rosGridData = std::vector<int8_t>(kMaxMapCells);
+    std::vector<char> rosFrameId;
     uint64_t healthSequence = 0;
+    uint64_t missSequence = 0;
     int usedCells = 0;  // cells of mapSample written by the previous publishMap()
 
     cyclone::Participant participant;
     dds_entity_t mapWriter = 0;
     dds_entity_t healthWriter = 0;
+    dds_entity_t deadlineMissWriter = 0;
+    dds_entity_t rosGridWriter = 0;  // 0: ROS 2 grid disabled
 
     Status open(const DdsConfig& config);
+    Status openEventWriters(const DdsConfig& config);
+    Result<dds_entity_t> openWriter(const dds_topic_descriptor_t* descriptor,
+                                    const std::string& topicName, const dds_qos_t* qos,
+                                    WriterEvents& events);
+    void publishRosGrid(const MapHeaderInfo& info, const algo::TerrainGrid& grid);
 };
+
+Result<dds_entity_t> Publisher::Impl::openWriter(const dds_topic_descriptor_t* descriptor,
+                                                 const std::string& topicName,
+                                                 const dds_qos_t* qos, WriterEvents& events) {
+    auto topic = cyclone::createTopic(participant.get(), descriptor, topicName);
+    if (!topic) {
+        return topic.error();
+    }
+    return cyclone::createWriter(participant.get(), *topic, qos, makeListener(events).get());
+}
+
+// The deadline_miss writer and (unless disabled) the ROS 2 grid writer.
+Status Publisher::Impl::openEventWriters(const DdsConfig& config) {
+    wire::initHeader(missSample->header, config.sensorId, config.frameId);
+    const auto missQos = cyclone::deadlineMissQos(config.writeMaxBlockingS);
+    auto writer = openWriter(&canopy_msg_DeadlineMiss_desc,
+                             cyclone::deadlineMissTopicName(config.topicPrefix), missQos.get(),
+                             deadlineMissEvents);
+    if (!writer) {
+        return writer.error();
+    }
+    deadlineMissWriter = *writer;
+    if (config.rosGridTopic.empty()) {
+        return Status::success();
+    }
+    rosFrameId.assign(config.frameId.begin(), config.frameId.end());
+    rosFrameId.push_back('\0');
+    wire::initRosGrid(rosGridSample, rosFrameId.data(), rosGridData.data(),
+                      static_cast<uint32_t>(rosGridData.size()));
+    const auto rosQos = cyclone::rosDefaultQos(config.writeMaxBlockingS);
+    writer = openWriter(&nav_msgs_msg_dds__OccupancyGrid__desc,
+                        cyclone::rosTopicName(config.rosGridTopic), rosQos.get(), rosGridEvents);
+    if (!writer) {
+        return writer.error();
+    }
+    rosGridWriter = *writer;
+    return Status::success();
+}
+
+void Publisher::Impl::publishRosGrid(const MapHeaderInfo& info, const algo::TerrainGrid& grid) {
+    if (rosGridWriter == 0) {
+        return;
+    }
+    wire::copyRosGrid(grid, info.captureRealtimeNs, rosGridSample);
+    const dds_return_t rc = dds_write(rosGridWriter, &rosGridSample);
+    (rc < 0 ? rosGridsFailed : rosGridsWritten).fetch_add(1, std::memory_order_relaxed);
+}
 
 Status Publisher::Impl::open(const DdsConfig& config) {
     wire::initHeader(mapSample->header, config.sensorId, config.frameId);
@@ -97,7 +165,7 @@ Status Publisher::Impl::open(const DdsConfig& config) {
         return writer.error();
     }
     healthWriter = *writer;
-    return Status::success();
+    return openEventWriters(config);
 }
 
 Result<std::unique_ptr<Publisher>> Publisher::create(const DdsConfig& config) {
@@ -138,6 +206,19 @@ bool Publisher::publishMap(const MapHeaderInfo& info, const algo::TerrainGrid& g
         s.maxMapWriteNs.store(durationNs, std::memory_order_relaxed);  // single writer thread
     }
     (rc < 0 ? s.mapsFailed : s.mapsWritten).fetch_add(1, std::memory_order_relaxed);
+    s.publishRosGrid(info, grid);
+    return rc >= 0;
+}
+
+bool Publisher::publishDeadlineMiss(const DeadlineMissInfo& miss) {
+    Impl& s = *impl_;
+    const int64_t nowNs = realtimeNs();
+    wire::setStamp(s.missSample->header, miss.captureRealtimeNs, s.missSequence++,
+                   nowNs - miss.captureRealtimeNs);
+    wire::copyDeadlineMiss(miss, *s.missSample);
+    const dds_return_t rc = dds_write(s.deadlineMissWriter, s.missSample.get());
+    (rc < 0 ? s.deadlineMissesFailed : s.deadlineMissesWritten)
+        .fetch_add(1, std::memory_order_relaxed);
     return rc >= 0;
 }
 
@@ -164,6 +245,11 @@ PublisherStats Publisher::stats() const {
     out.offeredDeadlineMissed = s.mapEvents.deadlineMissed.load();
     out.mapSubscribers = s.mapEvents.matched.load();
     out.healthSubscribers = s.healthEvents.matched.load();
+    out.rosGridsWritten = s.rosGridsWritten.load(std::memory_order_relaxed);
+    out.rosGridsFailed = s.rosGridsFailed.load(std::memory_order_relaxed);
+    out.rosGridSubscribers = s.rosGridEvents.matched.load();
+    out.deadlineMissesWritten = s.deadlineMissesWritten.load(std::memory_order_relaxed);
+    out.deadlineMissesFailed = s.deadlineMissesFailed.load(std::memory_order_relaxed);
     return out;
 }
 

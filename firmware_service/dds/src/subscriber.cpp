@@ -17,7 +17,9 @@ namespace {
 constexpr double kReaderMaxBlockingS = 0.1;
 // Both wire types start with their Header, so one filter serves both topics.
 static_assert(offsetof(canopy_msg_TerrainMap, header) == 0 &&
-              offsetof(canopy_msg_Health, header) == 0);
+              offsetof(canopy_msg_Health, header) == 0 &&
+              offsetof(canopy_msg_DeadlineMiss, header) == 0);
+constexpr size_t kWaitForCount = 4;  // entries of WaitFor
 
 // Written by Cyclone's listener threads, read by events() on any thread.
 struct ReaderEvents {
@@ -77,18 +79,23 @@ struct Subscriber::Impl {
     // Declared before the participant: it is deleted first (see Publisher).
     ReaderEvents mapEvents;
     ReaderEvents healthEvents;
+    ReaderEvents missEvents;
     uint32_t sensorFilter = 0;
     std::optional<Error> lastError;
 
     std::unique_ptr<canopy_msg_TerrainMap> mapSample = std::make_unique<canopy_msg_TerrainMap>();
     std::unique_ptr<canopy_msg_Health> healthSample = std::make_unique<canopy_msg_Health>();
+    std::unique_ptr<canopy_msg_DeadlineMiss> missSample =
+        std::make_unique<canopy_msg_DeadlineMiss>();
 
     cyclone::Participant participant;
     dds_entity_t mapReader = 0;
     dds_entity_t healthReader = 0;
-    std::array<dds_entity_t, 3> waitsets{};  // indexed by WaitFor
+    dds_entity_t missReader = 0;
+    std::array<dds_entity_t, kWaitForCount> waitsets{};  // indexed by WaitFor
 
     Status open(const SubscriberConfig& config);
+    Status openDeadlineMissReader(const SubscriberConfig& config);
     Status openWaitsets();
     Result<dds_entity_t> openTopic(const dds_topic_descriptor_t* descriptor,
                                    const std::string& name, bool filter);
@@ -141,7 +148,27 @@ Status Subscriber::Impl::open(const SubscriberConfig& config) {
         return reader.error();
     }
     healthReader = *reader;
+    if (Status opened = openDeadlineMissReader(config); !opened) {
+        return opened;
+    }
     return openWaitsets();
+}
+
+Status Subscriber::Impl::openDeadlineMissReader(const SubscriberConfig& config) {
+    auto topic = openTopic(&canopy_msg_DeadlineMiss_desc,
+                           cyclone::deadlineMissTopicName(config.topicPrefix),
+                           config.sensorId.has_value());
+    if (!topic) {
+        return topic.error();
+    }
+    const auto qos = cyclone::deadlineMissQos(kReaderMaxBlockingS);
+    auto reader =
+        cyclone::createReader(participant.get(), *topic, qos.get(), makeListener(missEvents).get());
+    if (!reader) {
+        return reader.error();
+    }
+    missReader = *reader;
+    return Status::success();
 }
 
 Status Subscriber::Impl::openWaitsets() {
@@ -155,9 +182,11 @@ Status Subscriber::Impl::openWaitsets() {
     const auto any = static_cast<size_t>(WaitFor::kAny);
     const auto map = static_cast<size_t>(WaitFor::kMap);
     const auto health = static_cast<size_t>(WaitFor::kHealth);
+    const auto miss = static_cast<size_t>(WaitFor::kDeadlineMiss);
     for (const auto& [index, reader] :
-         {std::pair{any, mapReader}, std::pair{any, healthReader}, std::pair{map, mapReader},
-          std::pair{health, healthReader}}) {
+         {std::pair{any, mapReader}, std::pair{any, healthReader}, std::pair{any, missReader},
+          std::pair{map, mapReader}, std::pair{health, healthReader},
+          std::pair{miss, missReader}}) {
         if (Status attached = cyclone::attachReadCondition(waitsets[index], reader); !attached) {
             return attached;
         }
@@ -232,6 +261,17 @@ bool Subscriber::takeHealth(ReceivedHealth& out) {
     return true;
 }
 
+bool Subscriber::takeDeadlineMiss(ReceivedDeadlineMiss& out) {
+    dds_sample_info_t info{};
+    if (!impl_->takeOne(impl_->missReader, impl_->missSample.get(), info)) {
+        return false;
+    }
+    wire::readDeadlineMiss(*impl_->missSample, out);
+    out.sourceTimestampNs = info.source_timestamp;
+    out.receiveRealtimeNs = realtimeNs();
+    return true;
+}
+
 SubscriberEvents Subscriber::events() const {
     const Impl& s = *impl_;
     SubscriberEvents out;
@@ -241,8 +281,10 @@ SubscriberEvents Subscriber::events() const {
     out.aliveMapWriters = s.mapEvents.alive.load();
     out.matchedMapWriters = s.mapEvents.matched.load();
     out.matchedHealthWriters = s.healthEvents.matched.load();
+    out.matchedDeadlineMissWriters = s.missEvents.matched.load();
     out.incompatibleQos =
-        s.mapEvents.incompatibleQos.load() + s.healthEvents.incompatibleQos.load();
+        s.mapEvents.incompatibleQos.load() + s.healthEvents.incompatibleQos.load() +
+        s.missEvents.incompatibleQos.load();
     return out;
 }
 

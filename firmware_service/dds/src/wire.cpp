@@ -138,6 +138,55 @@ void copyHealth(const HealthInfo& health, canopy_msg_Health& sample) {
     sample.camera_temperature_c = health.cameraTemperatureC;
 }
 
+void copyDeadlineMiss(const DeadlineMissInfo& miss, canopy_msg_DeadlineMiss& sample) {
+    sample.frame_sequence = miss.frameSequence;
+    copyName(sample.stage, toString(miss.stage));
+    sample.lateness_us = toClampedUs(miss.latenessNs);
+    sample.end_to_end_us = toClampedUs(miss.endToEndNs);
+}
+
+void readDeadlineMiss(const canopy_msg_DeadlineMiss& sample, ReceivedDeadlineMiss& out) {
+    readHeader(sample.header, out.header);
+    out.frameSequence = sample.frame_sequence;
+    out.stage = readName(sample.stage);
+    out.latenessNs = static_cast<int64_t>(sample.lateness_us) * kNsPerUs;
+    out.endToEndNs = static_cast<int64_t>(sample.end_to_end_us) * kNsPerUs;
+}
+
+void initRosGrid(nav_msgs_msg_dds__OccupancyGrid_& sample, char* frameId, int8_t* data,
+                 uint32_t capacity) {
+    std::memset(&sample, 0, sizeof(sample));
+    sample.header.frame_id = frameId;
+    sample.info.origin.orientation.w = 1.0;  // identity: map axes are the vehicle's
+    sample.data._buffer = data;
+    sample.data._maximum = capacity;
+    sample.data._release = false;
+}
+
+void copyRosGrid(const algo::TerrainGrid& grid, int64_t stampRealtimeNs,
+                 nav_msgs_msg_dds__OccupancyGrid_& sample) {
+    const int64_t clampedNs = std::max<int64_t>(stampRealtimeNs, 0);
+    sample.header.stamp.sec = static_cast<int32_t>(clampedNs / kNsPerS);
+    sample.header.stamp.nanosec = static_cast<uint32_t>(clampedNs % kNsPerS);
+    sample.info.map_load_time = sample.header.stamp;  // the map is rebuilt every frame
+    sample.info.resolution = grid.cellM;
+    sample.info.width = static_cast<uint32_t>(grid.heightCells);
+    sample.info.height = static_cast<uint32_t>(grid.widthCells);
+    sample.info.origin.position.x = static_cast<double>(grid.originXM);
+    sample.info.origin.position.y = static_cast<double>(grid.originYM);
+    sample.info.origin.position.z = 0.0;
+    const auto rows = static_cast<size_t>(grid.heightCells);  // ours, along x
+    const auto cols = static_cast<size_t>(grid.widthCells);   // ours, along y
+    int8_t* out = sample.data._buffer;
+    for (size_t row = 0; row < rows; ++row) {
+        const int8_t* in = grid.cost.data() + row * cols;
+        for (size_t col = 0; col < cols; ++col) {
+            out[row + col * rows] = in[col];
+        }
+    }
+    sample.data._length = static_cast<uint32_t>(rows * cols);
+}
+
 void readHeader(const canopy_msg_Header& header, SampleHeader& out) {
     out.stampRealtimeNs = static_cast<int64_t>(header.stamp.sec) * kNsPerS + header.stamp.nanosec;
     out.frameId = readName(header.frame_id);

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "canopy.h"
+#include "ros2_nav_msgs.h"
 #include "canopy/algo/terrain_grid.h"
 #include "canopy/dds/types.h"
 
@@ -25,6 +26,20 @@ bool fits(const algo::TerrainGrid& grid);
 // previousCells) are cleared so the sample never carries stale data.
 void copyGrid(const algo::TerrainGrid& grid, canopy_msg_TerrainMap& sample, int previousCells);
 void copyHealth(const HealthInfo& health, canopy_msg_Health& sample);
+
+void copyDeadlineMiss(const DeadlineMissInfo& miss, canopy_msg_DeadlineMiss& sample);
+void readDeadlineMiss(const canopy_msg_DeadlineMiss& sample, ReceivedDeadlineMiss& out);
+
+// Points the ROS 2 grid sample at storage we own (frame id, a data buffer
+// of `capacity` cells) and sets the identity orientation. Cyclone never
+// frees them (_release false); they must outlive the sample.
+void initRosGrid(nav_msgs_msg_dds__OccupancyGrid_& sample, char* frameId, int8_t* data,
+                 uint32_t capacity);
+// Fills the ROS 2 grid from the cost layer, no allocation. ROS rows run
+// along the map frame's y, so the grid is transposed: ROS width = our
+// heightCells (cells along x), data[ix + iy * width] = cost[ix * widthCells + iy].
+void copyRosGrid(const algo::TerrainGrid& grid, int64_t stampRealtimeNs,
+                 nav_msgs_msg_dds__OccupancyGrid_& sample);
 
 void readHeader(const canopy_msg_Header& header, SampleHeader& out);
 // False if the sample's width x height is out of range.

@@ -1,5 +1,6 @@
-// The daemon's DDS writer side: one participant, the terrain_map and health
-// writers, and preallocated wire samples.
+// The daemon's DDS writer side: one participant, the terrain_map, health and
+// deadline_miss writers, the ROS 2 OccupancyGrid writer (cost layer), and
+// preallocated wire samples.
 //
 // Threads: create() and the destructor run on the start-up/shutdown thread;
 // publishMap() and publishHealth() on the publish thread only (never on the
@@ -27,6 +28,11 @@ struct PublisherStats {
     uint64_t offeredDeadlineMissed = 0;  // map writer failed its own DEADLINE
     int32_t mapSubscribers = 0;          // currently matched readers
     int32_t healthSubscribers = 0;
+    uint64_t rosGridsWritten = 0;  // nav_msgs/OccupancyGrid samples (0 when disabled)
+    uint64_t rosGridsFailed = 0;
+    int32_t rosGridSubscribers = 0;
+    uint64_t deadlineMissesWritten = 0;
+    uint64_t deadlineMissesFailed = 0;
 };
 
 class Publisher {
@@ -37,9 +43,14 @@ class Publisher {
     Publisher& operator=(const Publisher&) = delete;
 
     // Publish thread only. Copies the grid into the preallocated sample and
-    // writes it. Returns false (and counts) on failure; a slow reader makes
-    // it fail after DdsConfig::writeMaxBlockingS instead of stalling.
+    // writes it, then (unless DdsConfig::rosGridTopic is empty) writes the
+    // cost layer as nav_msgs/OccupancyGrid. Returns false (and counts) if
+    // the TerrainMap write failed; a slow reader makes it fail after
+    // DdsConfig::writeMaxBlockingS instead of stalling. A failed ROS grid
+    // write only counts (PublisherStats::rosGridsFailed).
     bool publishMap(const MapHeaderInfo& info, const algo::TerrainGrid& grid);
+    // Publish thread only. One sample on <prefix>/deadline_miss.
+    bool publishDeadlineMiss(const DeadlineMissInfo& miss);
     // Publish thread only. stampRealtimeNs 0 means "now".
     bool publishHealth(const HealthInfo& health, int64_t stampRealtimeNs = 0);
 

@@ -1,5 +1,5 @@
 // The planner side of the contract, used by canopy-view and the tests: one
-// participant, readers for terrain_map and health, QoS matching the
+// participant, readers for terrain_map, health and deadline_miss, QoS matching the
 // publisher's, and event counters fed by DDS listener threads.
 //
 // Threads: take*() and waitForData() from one thread (the owner's);
@@ -31,13 +31,14 @@ struct SubscriberEvents {
     int32_t aliveMapWriters = 0;
     int32_t matchedMapWriters = 0;
     int32_t matchedHealthWriters = 0;
+    int32_t matchedDeadlineMissWriters = 0;
     // Writers seen but not matched because their QoS is incompatible with
     // ours (typically a longer DEADLINE: set framePeriodS >= the daemon's).
     uint64_t incompatibleQos = 0;
 };
 
 // What waitForData() waits for.
-enum class WaitFor : uint8_t { kAny, kMap, kHealth };
+enum class WaitFor : uint8_t { kAny, kMap, kHealth, kDeadlineMiss };
 
 class Subscriber {
   public:
@@ -53,6 +54,8 @@ class Subscriber {
     // the size does not change). Returns false if none is available.
     bool takeMap(ReceivedMap& out);
     bool takeHealth(ReceivedHealth& out);
+    // Takes the oldest deadline-miss event (KEEP_LAST 32 per sensor).
+    bool takeDeadlineMiss(ReceivedDeadlineMiss& out);
 
     SubscriberEvents events() const;
     // Set when waitForData()/take*() hit a DDS error; empty otherwise.

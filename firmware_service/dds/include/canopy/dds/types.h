@@ -44,7 +44,11 @@ inline constexpr int kMaxMapCells = 40000;
 struct DdsConfig {
     uint32_t domainId = 0;
     uint32_t sensorId = 0;               // the instance key of every sample we write
-    std::string topicPrefix = "canopy";  // topics <prefix>/terrain_map, <prefix>/health
+    // Topics <prefix>/terrain_map, <prefix>/health, <prefix>/deadline_miss.
+    std::string topicPrefix = "canopy";
+    // The cost layer as ROS 2 nav_msgs/msg/OccupancyGrid on DDS topic
+    // "rt/" + rosGridTopic (ROS 2 name /canopy/costmap). Empty: not published.
+    std::string rosGridTopic = "canopy/costmap";
     std::string frameId = "base_link";   // at most 31 characters
     double framePeriodS = 1.0 / 15;      // map DEADLINE is 2 frame periods
     double livelinessLeaseS = 1.0;       // AUTOMATIC liveliness lease of the map writer
@@ -56,6 +60,15 @@ struct MapHeaderInfo {
     int64_t captureRealtimeNs = 0;   // CLOCK_REALTIME capture time of the left image
     uint64_t sequence = 0;           // map counter of this daemon
     int64_t captureToPublishNs = 0;  // capture to the publish call, ns (clamped to uint32 us)
+};
+
+// One frame that missed its deadline, as canopy::msg::DeadlineMiss.
+struct DeadlineMissInfo {
+    int64_t captureRealtimeNs = 0;  // CLOCK_REALTIME capture time of the late frame
+    uint64_t frameSequence = 0;     // MapHeaderInfo::sequence of that frame
+    Stage stage = Stage::kEndToEnd;  // stage that overran (kEndToEnd: none in particular)
+    int64_t latenessNs = 0;          // end-to-end time minus the frame period (clamped to uint32 us)
+    int64_t endToEndNs = 0;          // capture to the end of the pipeline
 };
 
 struct StageLatency {
@@ -99,6 +112,16 @@ struct ReceivedMap {
     int64_t sourceTimestampNs = 0;  // writer's CLOCK_REALTIME at dds_write (DDS sample info)
     int64_t receiveRealtimeNs = 0;  // our CLOCK_REALTIME when the sample was taken
     algo::TerrainGrid grid;         // observations layer is not on the wire (left empty)
+};
+
+struct ReceivedDeadlineMiss {
+    SampleHeader header;  // stamp = capture time of the late frame
+    int64_t sourceTimestampNs = 0;
+    int64_t receiveRealtimeNs = 0;
+    uint64_t frameSequence = 0;
+    std::string stage;  // a kStageNames entry (not parsed: a newer daemon may add stages)
+    int64_t latenessNs = 0;
+    int64_t endToEndNs = 0;
 };
 
 struct ReceivedHealth {
