@@ -27,6 +27,28 @@ const char* toString(SourceState state) {
     return "unknown";
 }
 
+SourceGeometry geometryFromSequence(const SequenceInfo& info) {
+    SourceGeometry g;
+    g.widthPx = info.imageWidthPx;
+    g.heightPx = info.imageHeightPx;
+    g.fps = info.fps;
+    g.focalPx = info.focalPx;
+    g.cxPx = info.cxPx;
+    g.cyPx = info.cyPx;
+    g.baselineM = info.baselineM;
+    g.mountHeightM = info.mountHeightM;
+    g.mountPitchDeg = info.mountPitchDeg;
+    g.referenceIsLeft = info.referenceIsLeft();
+    g.rectified = info.rectified;
+    g.K1 = info.K1;
+    g.D1 = info.D1;
+    g.K2 = info.K2;
+    g.D2 = info.D2;
+    g.R = info.R;
+    g.T = info.T;
+    return g;
+}
+
 Result<std::unique_ptr<ReplaySource>> ReplaySource::create(const ReplayConfig& config) {
     auto info = readSequenceInfo(config.sequenceDir);
     if (!info) return info.error();
@@ -54,23 +76,7 @@ ReplaySource::ReplaySource(ReplayConfig config, SequenceInfo info)
       decoded_(static_cast<size_t>(config_.prefetchFrames)),
       freeSlots_(static_cast<size_t>(config_.prefetchFrames)),
       readySlots_(static_cast<size_t>(config_.prefetchFrames)) {
-    geometry_.widthPx = info_.imageWidthPx;
-    geometry_.heightPx = info_.imageHeightPx;
-    geometry_.fps = info_.fps;
-    geometry_.focalPx = info_.focalPx;
-    geometry_.cxPx = info_.cxPx;
-    geometry_.cyPx = info_.cyPx;
-    geometry_.baselineM = info_.baselineM;
-    geometry_.mountHeightM = info_.mountHeightM;
-    geometry_.mountPitchDeg = info_.mountPitchDeg;
-    geometry_.referenceIsLeft = info_.referenceIsLeft();
-    geometry_.rectified = info_.rectified;
-    geometry_.K1 = info_.K1;
-    geometry_.D1 = info_.D1;
-    geometry_.K2 = info_.K2;
-    geometry_.D2 = info_.D2;
-    geometry_.R = info_.R;
-    geometry_.T = info_.T;
+    geometry_ = geometryFromSequence(info_);
     periodNs_ = static_cast<int64_t>(static_cast<double>(kNsPerS) / info_.fps);
     for (uint32_t i = 0; i < decoded_.size(); ++i) {
         decoded_[i].left.create(info_.imageHeightPx, info_.imageWidthPx, CV_8UC3);

@@ -16,6 +16,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "canopy/common/clock.h"
+#include "canopy/drivers/replay_source.h"
 #include "canopy/drivers/sequence.h"
 #include "canopy/service/config.h"
 #include "canopy/service/pipeline_factory.h"
@@ -65,28 +66,6 @@ int usage(const char* why) {
     return kExitUsage;
 }
 
-canopy::drivers::SourceGeometry geometryOf(const canopy::drivers::SequenceInfo& info) {
-    canopy::drivers::SourceGeometry g;
-    g.widthPx = info.imageWidthPx;
-    g.heightPx = info.imageHeightPx;
-    g.fps = info.fps;
-    g.focalPx = info.focalPx;
-    g.cxPx = info.cxPx;
-    g.cyPx = info.cyPx;
-    g.baselineM = info.baselineM;
-    g.mountHeightM = info.mountHeightM;
-    g.mountPitchDeg = info.mountPitchDeg;
-    g.referenceIsLeft = info.referenceIsLeft();
-    g.rectified = info.rectified;
-    g.K1 = info.K1;
-    g.D1 = info.D1;
-    g.K2 = info.K2;
-    g.D2 = info.D2;
-    g.R = info.R;
-    g.T = info.T;
-    return g;
-}
-
 int run(const Options& opt) {
     auto info = canopy::drivers::readSequenceInfo(opt.input);
     if (!info) {
@@ -102,7 +81,7 @@ int run(const Options& opt) {
         }
         config = std::move(loaded.value());
     }
-    auto pc = canopy::service::makePipelineConfig(config, geometryOf(info.value()));
+    auto pc = canopy::service::makePipelineConfig(config, canopy::drivers::geometryFromSequence(info.value()));
     if (!pc) {
         std::fprintf(stderr, "canopy-replay: %s\n", pc.error().message.c_str());
         return kExitData;

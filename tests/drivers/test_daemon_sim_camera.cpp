@@ -115,11 +115,10 @@ TEST(DaemonSimCamera, SurvivesCameraFaultsAndReportsThemInStatus) {
     const size_t from = faulted.value_or(*running);
     EXPECT_TRUE(notify.waitFor("source=running", kEventTimeoutNs, from));
 
-    // Keep reading the socket: an unread datagram queue would block the daemon's sd_notify.
-    const int64_t until = steadyNowNs() + kExitTimeoutNs;
-    while (daemon.running() && steadyNowNs() < until) notify.pump(20);
+    // Read the socket up to the end of the run: an unread datagram queue
+    // would block the daemon's sd_notify.
+    EXPECT_TRUE(notify.waitFor("STOPPING=1", kExitTimeoutNs, from));
     EXPECT_EQ(daemon.waitExit(kEventTimeoutNs), 0) << daemon.log();
-    EXPECT_TRUE(notify.waitFor("STOPPING=1", kEventTimeoutNs, from));
 }
 
 }  // namespace

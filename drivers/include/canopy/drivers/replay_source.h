@@ -37,6 +37,10 @@ struct ReplayConfig {
     int expectedHeightPx = 0;
 };
 
+// The geometry a sequence's sequence.yaml describes (also used offline by
+// canopy-replay, which reads frames without a source).
+SourceGeometry geometryFromSequence(const SequenceInfo& info);
+
 class ReplaySource final : public FrameSource {
 public:
     // Reads and validates sequence.yaml and timestamps.txt; errors name the file.
