@@ -48,8 +48,8 @@ uint32_t format7PacketBytes(int widthPx, int heightPx, double fps) {
     return rounded * kPacketUnitBytes;
 }
 
-Result<std::unique_ptr<Bumblebee2Source>> Bumblebee2Source::create(
-    std::unique_ptr<Dc1394Bus> bus, const Bumblebee2Config& config) {
+Result<std::unique_ptr<Bumblebee2Source>> Bumblebee2Source::create(std::unique_ptr<Dc1394Bus> bus,
+                                                                   const Bumblebee2Config& config) {
     if (!bus) return Error{"bumblebee2: no bus"};
     if (config.dmaBuffers < 1) return Error{"bumblebee2: dma_buffers must be >= 1"};
     if (!(config.fps > 0.0)) return Error{"bumblebee2: fps must be > 0"};
@@ -62,8 +62,9 @@ Result<std::unique_ptr<Bumblebee2Source>> Bumblebee2Source::create(
     if (!(ae.minShutterMs > 0.0F && ae.minShutterMs < ae.maxShutterMs) || ae.maxGainDb < 0.0F ||
         !(ae.targetLevel > 0.0 && ae.targetLevel < kMaxLevel) || ae.settleFrames < 0 ||
         !(ae.damping > 0.0 && ae.damping <= 1.0)) {
-        return Error{"bumblebee2: auto-exposure limits invalid (shutter min < max, target 1-254, "
-                     "damping (0, 1])"};
+        return Error{
+            "bumblebee2: auto-exposure limits invalid (shutter min < max, target 1-254, "
+            "damping (0, 1])"};
     }
     if (config.maxConsecutiveFaults < 1 || config.lostAfterMs < 1) {
         return Error{"bumblebee2: max_consecutive_faults and lost_after_ms must be >= 1"};
@@ -72,7 +73,10 @@ Result<std::unique_ptr<Bumblebee2Source>> Bumblebee2Source::create(
 }
 
 Bumblebee2Source::Bumblebee2Source(std::unique_ptr<Dc1394Bus> bus, const Bumblebee2Config& config)
-    : bus_(std::move(bus)), config_(config), geometry_(config.geometry), exposure_(config.exposure) {
+    : bus_(std::move(bus)),
+      config_(config),
+      geometry_(config.geometry),
+      exposure_(config.exposure) {
     geometry_.widthPx = config_.widthPx;
     geometry_.heightPx = config_.heightPx;
     geometry_.fps = config_.fps;
@@ -89,7 +93,8 @@ Bumblebee2Source::Bumblebee2Source(std::unique_ptr<Dc1394Bus> bus, const Bumbleb
     const int y0 = static_cast<int>(ae.regionY0 * config_.heightPx);
     const int x1 = std::max(x0 + 1, static_cast<int>(ae.regionX1 * config_.widthPx));
     const int y1 = std::max(y0 + 1, static_cast<int>(ae.regionY1 * config_.heightPx));
-    meterRoi_ = cv::Rect(x0, y0, std::min(x1, config_.widthPx) - x0, std::min(y1, config_.heightPx) - y0);
+    meterRoi_ =
+        cv::Rect(x0, y0, std::min(x1, config_.widthPx) - x0, std::min(y1, config_.heightPx) - y0);
 }
 
 Bumblebee2Source::~Bumblebee2Source() {
@@ -177,8 +182,8 @@ Status Bumblebee2Source::programRegisters() {
     auto orderBack = camera_->readRegister(pgr::kImageOrder);
     if (!orderBack) return orderBack.error();
     if ((*orderBack & pgr::kImageOrderValueMask) != order) {
-        return Error{who + ": image order register 0x884 reads back " +
-                     std::to_string(*orderBack) + " after writing " + std::to_string(order)};
+        return Error{who + ": image order register 0x884 reads back " + std::to_string(*orderBack) +
+                     " after writing " + std::to_string(order)};
     }
     if (Status s = camera_->writeRegister(pgr::kImageDataFormat, config_.byteOrder); !s) return s;
     auto byteBack = camera_->readRegister(pgr::kImageDataFormat);
@@ -196,7 +201,8 @@ Status Bumblebee2Source::programRegisters() {
     frameInfoOn_ = false;
     if (config_.frameInfo && (*info & pgr::kFrameInfoPresent) != 0) {
         const uint32_t want = pgr::kFrameInfoTimestamp | pgr::kFrameInfoCounter;
-        if (Status s = camera_->writeRegister(pgr::kFrameInfo, (*info & pgr::kFrameInfoEnableMask) | want);
+        if (Status s =
+                camera_->writeRegister(pgr::kFrameInfo, (*info & pgr::kFrameInfoEnableMask) | want);
             !s) {
             return s;
         }
@@ -217,7 +223,8 @@ Status Bumblebee2Source::applyExposureLocked(const ExposureSettings& settings) {
         auto range = camera_->featureRange(feature);
         if (!range) return range.error();
         if (!range->present) {
-            return Error{std::string("bumblebee2: camera has no ") + toString(feature) + " feature"};
+            return Error{std::string("bumblebee2: camera has no ") + toString(feature) +
+                         " feature"};
         }
         if (Status s = camera_->setFeatureMode(feature, want.mode); !s) return s;
         float nowValue = std::numeric_limits<float>::quiet_NaN();
@@ -236,7 +243,8 @@ Status Bumblebee2Source::applyExposureLocked(const ExposureSettings& settings) {
                     return Error{std::string("bumblebee2: ") + toString(feature) +
                                  ": camera has no absolute control; set a raw value"};
                 }
-                if (Status s = camera_->setFeatureRaw(feature, static_cast<uint32_t>(want.raw)); !s) {
+                if (Status s = camera_->setFeatureRaw(feature, static_cast<uint32_t>(want.raw));
+                    !s) {
                     return s;
                 }
             }
@@ -272,7 +280,8 @@ Status Bumblebee2Source::openAndConfigure() {
     if (Status s = checkBoard(); !s) return s;
     const ColorCoding coding = mono_ ? ColorCoding::kMono16 : ColorCoding::kRaw16;
     const uint32_t packet = format7PacketBytes(config_.widthPx, config_.heightPx, config_.fps);
-    if (Status s = camera_->setFormat7Mode3(coding, config_.widthPx, config_.heightPx, packet); !s) {
+    if (Status s = camera_->setFormat7Mode3(coding, config_.widthPx, config_.heightPx, packet);
+        !s) {
         return s;
     }
     if (Status s = camera_->setIsoSpeed(IsoSpeed::k400); !s) return s;
@@ -412,7 +421,8 @@ bool Bumblebee2Source::checkFrameInfo(const uint8_t* data, size_t bytes, int64_t
     if (!haveLast_) {
         // First frame of a session: anchor the camera clock to the host.
         if (lastHostNs_ != 0) {
-            const int64_t gap = std::max<int64_t>(1, (hostNs - lastHostNs_ + periodNs_ / 2) / periodNs_);
+            const int64_t gap =
+                std::max<int64_t>(1, (hostNs - lastHostNs_ + periodNs_ / 2) / periodNs_);
             counters_.skipped.fetch_add(static_cast<uint64_t>(gap - 1), std::memory_order_relaxed);
             sequence_ += static_cast<uint64_t>(gap);
         }
@@ -428,8 +438,8 @@ bool Bumblebee2Source::checkFrameInfo(const uint8_t* data, size_t bytes, int64_t
     if (delta > kMaxPlausibleCounterGap) return false;  // garbage: keep the last good header
     const double dtUs = cycleTimeDeltaUs(info.cycleTime, lastCycleTime_);
     const double periodUs = static_cast<double>(periodNs_) / static_cast<double>(kNsPerUs);
-    const bool spacingOk =
-        std::abs(dtUs - static_cast<double>(delta) * periodUs) <= kSpacingTolerancePeriods * periodUs;
+    const bool spacingOk = std::abs(dtUs - static_cast<double>(delta) * periodUs) <=
+                           kSpacingTolerancePeriods * periodUs;
     // Stuck counter or spacing mismatch: resync on this header, drop the frame.
     lastCounter_ = info.frameCounter;
     lastCycleTime_ = info.cycleTime;
@@ -451,8 +461,8 @@ bool Bumblebee2Source::checkFrameInfo(const uint8_t* data, size_t bytes, int64_t
 void Bumblebee2Source::meterAndSteer(StereoFrame& out) {
     const double left = cv::mean(leftBayer_(meterRoi_))[0];
     const double right = cv::mean(rightBayer_(meterRoi_))[0];
-    out.brightnessRatio = right > 0.0 ? static_cast<float>(left / right)
-                                      : std::numeric_limits<float>::quiet_NaN();
+    out.brightnessRatio =
+        right > 0.0 ? static_cast<float>(left / right) : std::numeric_limits<float>::quiet_NaN();
     const AutoExposureConfig& ae = config_.autoExposure;
     if (!ae.enabled || ++aeFramesSinceChange_ <= ae.settleFrames) return;
     const bool meterLeft = ae.meterReference == config_.polarizer0degLeft;
@@ -460,19 +470,21 @@ void Bumblebee2Source::meterAndSteer(StereoFrame& out) {
     const double correction = ae.targetLevel / level;
     if (std::abs(correction - 1.0) <= ae.toleranceFraction) return;
     const auto maxShutterMs = static_cast<double>(ae.maxShutterMs);
-    const double totalMs = static_cast<double>(aeShutterMs_) *
-                           std::pow(10.0, static_cast<double>(aeGainDb_) / kDbPerDecade) *
-                           std::pow(std::clamp(correction, 1.0 / kMaxAeStep, kMaxAeStep), ae.damping);
-    const auto shutterMs = static_cast<float>(
-        std::clamp(totalMs, static_cast<double>(ae.minShutterMs), maxShutterMs));
+    const double totalMs =
+        static_cast<double>(aeShutterMs_) *
+        std::pow(10.0, static_cast<double>(aeGainDb_) / kDbPerDecade) *
+        std::pow(std::clamp(correction, 1.0 / kMaxAeStep, kMaxAeStep), ae.damping);
+    const auto shutterMs =
+        static_cast<float>(std::clamp(totalMs, static_cast<double>(ae.minShutterMs), maxShutterMs));
     const float gainDb =
         totalMs > maxShutterMs
             ? std::min(ae.maxGainDb,
                        static_cast<float>(kDbPerDecade * std::log10(totalMs / maxShutterMs)))
             : 0.0F;
     if (shutterMs == aeShutterMs_ && gainDb == aeGainDb_) return;  // at a limit
-    const bool ok = camera_->setFeatureAbsolute(CameraFeature::kShutter, shutterMs / kMsPerS).ok() &&
-                    camera_->setFeatureAbsolute(CameraFeature::kGain, gainDb).ok();
+    const bool ok =
+        camera_->setFeatureAbsolute(CameraFeature::kShutter, shutterMs / kMsPerS).ok() &&
+        camera_->setFeatureAbsolute(CameraFeature::kGain, gainDb).ok();
     (ok ? stats_.exposureChanges : stats_.exposureErrors).fetch_add(1, std::memory_order_relaxed);
     if (!ok) return;
     aeShutterMs_ = shutterMs;
@@ -499,7 +511,9 @@ FrameStatus Bumblebee2Source::convertFrame(const DequeuedFrame& frame, StereoFra
         }
     } else {
         const int64_t gap =
-            lastHostNs_ == 0 ? 1 : std::max<int64_t>(1, (hostNs - lastHostNs_ + periodNs_ / 2) / periodNs_);
+            lastHostNs_ == 0
+                ? 1
+                : std::max<int64_t>(1, (hostNs - lastHostNs_ + periodNs_ / 2) / periodNs_);
         counters_.skipped.fetch_add(static_cast<uint64_t>(gap - 1), std::memory_order_relaxed);
         sequence_ += static_cast<uint64_t>(gap);
     }

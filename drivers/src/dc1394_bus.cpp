@@ -23,15 +23,18 @@ dc1394feature_t toDc(CameraFeature feature) {
 
 dc1394feature_mode_t toDc(FeatureMode mode) {
     switch (mode) {
-        case FeatureMode::kManual: return DC1394_FEATURE_MODE_MANUAL;
-        case FeatureMode::kAuto: return DC1394_FEATURE_MODE_AUTO;
-        case FeatureMode::kOnePush: return DC1394_FEATURE_MODE_ONE_PUSH_AUTO;
+        case FeatureMode::kManual:
+            return DC1394_FEATURE_MODE_MANUAL;
+        case FeatureMode::kAuto:
+            return DC1394_FEATURE_MODE_AUTO;
+        case FeatureMode::kOnePush:
+            return DC1394_FEATURE_MODE_ONE_PUSH_AUTO;
     }
     return DC1394_FEATURE_MODE_MANUAL;
 }
 
 class RealCamera final : public Dc1394Camera {
-public:
+  public:
     RealCamera(dc1394camera_t* camera, CameraInfo info) : camera_(camera), info_(std::move(info)) {}
     ~RealCamera() override { dc1394_camera_free(camera_); }
     RealCamera(const RealCamera&) = delete;
@@ -62,10 +65,10 @@ public:
             !s) {
             return s;
         }
-        return check(dc1394_format7_set_roi(camera_, DC1394_VIDEO_MODE_FORMAT7_3, dcCoding,
-                                            static_cast<int32_t>(packetBytes), 0, 0, widthPx,
-                                            heightPx),
-                     "dc1394_format7_set_roi", info_.guid);
+        return check(
+            dc1394_format7_set_roi(camera_, DC1394_VIDEO_MODE_FORMAT7_3, dcCoding,
+                                   static_cast<int32_t>(packetBytes), 0, 0, widthPx, heightPx),
+            "dc1394_format7_set_roi", info_.guid);
     }
     Status setIsoSpeed(IsoSpeed /*speed*/) override {
         return check(dc1394_video_set_iso_speed(camera_, DC1394_ISO_SPEED_400),
@@ -82,9 +85,9 @@ public:
         }
         range.present = flag == DC1394_TRUE;
         if (!range.present) return range;
-        if (Status s = check(dc1394_feature_get_boundaries(camera_, toDc(feature), &range.minRaw,
-                                                           &range.maxRaw),
-                             "dc1394_feature_get_boundaries", info_.guid);
+        if (Status s = check(
+                dc1394_feature_get_boundaries(camera_, toDc(feature), &range.minRaw, &range.maxRaw),
+                "dc1394_feature_get_boundaries", info_.guid);
             !s) {
             return s.error();
         }
@@ -152,7 +155,8 @@ public:
 
     DeviceStatus dequeue(DequeuedFrame& out) override {
         dc1394video_frame_t* frame = nullptr;
-        const dc1394error_t err = dc1394_capture_dequeue(camera_, DC1394_CAPTURE_POLICY_POLL, &frame);
+        const dc1394error_t err =
+            dc1394_capture_dequeue(camera_, DC1394_CAPTURE_POLICY_POLL, &frame);
         if (err != DC1394_SUCCESS) return DeviceStatus::kDeviceLost;
         if (frame == nullptr) return DeviceStatus::kNoFrame;
         out.data = frame->image;
@@ -177,13 +181,13 @@ public:
         return check(dc1394_reset_bus(camera_), "dc1394_reset_bus", info_.guid);
     }
 
-private:
+  private:
     dc1394camera_t* camera_;
     CameraInfo info_;
 };
 
 class RealBus final : public Dc1394Bus {
-public:
+  public:
     explicit RealBus(dc1394_t* context) : context_(context) {}
     ~RealBus() override { dc1394_free(context_); }
     RealBus(const RealBus&) = delete;
@@ -191,7 +195,8 @@ public:
 
     Result<std::vector<CameraInfo>> enumerate() override {
         dc1394camera_list_t* list = nullptr;
-        if (Status s = check(dc1394_camera_enumerate(context_, &list), "dc1394_camera_enumerate", 0);
+        if (Status s =
+                check(dc1394_camera_enumerate(context_, &list), "dc1394_camera_enumerate", 0);
             !s) {
             return s.error();
         }
@@ -219,7 +224,7 @@ public:
         return std::unique_ptr<Dc1394Camera>(new RealCamera(camera, std::move(info)));
     }
 
-private:
+  private:
     dc1394_t* context_;
 };
 
@@ -239,9 +244,12 @@ const char* toString(CameraFeature feature) {
 
 const char* toString(FeatureMode mode) {
     switch (mode) {
-        case FeatureMode::kManual: return "manual";
-        case FeatureMode::kAuto: return "auto";
-        case FeatureMode::kOnePush: return "one-push";
+        case FeatureMode::kManual:
+            return "manual";
+        case FeatureMode::kAuto:
+            return "auto";
+        case FeatureMode::kOnePush:
+            return "one-push";
     }
     return "manual";
 }

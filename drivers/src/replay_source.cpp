@@ -18,11 +18,16 @@ constexpr int64_t kDecoderWaitNs = 100 * kNsPerMs;
 
 const char* toString(SourceState state) {
     switch (state) {
-        case SourceState::kStarting: return "starting";
-        case SourceState::kRunning: return "running";
-        case SourceState::kLost: return "lost";
-        case SourceState::kRecovering: return "recovering";
-        case SourceState::kEnded: return "ended";
+        case SourceState::kStarting:
+            return "starting";
+        case SourceState::kRunning:
+            return "running";
+        case SourceState::kLost:
+            return "lost";
+        case SourceState::kRecovering:
+            return "recovering";
+        case SourceState::kEnded:
+            return "ended";
     }
     return "unknown";
 }
@@ -55,9 +60,8 @@ Result<std::unique_ptr<ReplaySource>> ReplaySource::create(const ReplayConfig& c
     if (info->frameCount <= 0) {
         return Error{(config.sequenceDir / "sequence.yaml").string() + ": frame_count is 0"};
     }
-    if (config.expectedWidthPx > 0 &&
-        (info->imageWidthPx != config.expectedWidthPx ||
-         info->imageHeightPx != config.expectedHeightPx)) {
+    if (config.expectedWidthPx > 0 && (info->imageWidthPx != config.expectedWidthPx ||
+                                       info->imageHeightPx != config.expectedHeightPx)) {
         return Error{(config.sequenceDir / "sequence.yaml").string() + ": image size " +
                      std::to_string(info->imageWidthPx) + "x" +
                      std::to_string(info->imageHeightPx) + " does not match the configured " +
@@ -85,7 +89,9 @@ ReplaySource::ReplaySource(ReplayConfig config, SequenceInfo info)
     }
 }
 
-ReplaySource::~ReplaySource() { stop(); }
+ReplaySource::~ReplaySource() {
+    stop();
+}
 
 Status ReplaySource::start() {
     if (decoder_.joinable()) return Error{"replay: already started"};
@@ -106,14 +112,14 @@ bool ReplaySource::decodeInto(int64_t frameIndex, Decoded& slot) {
     const int idx = static_cast<int>(frameIndex);
     const int w = info_.imageWidthPx;
     const int h = info_.imageHeightPx;
-    auto left = readFrameImage(framePath(config_.sequenceDir, SequenceStream::kLeft, idx), w, h,
-                               CV_8UC3);
+    auto left =
+        readFrameImage(framePath(config_.sequenceDir, SequenceStream::kLeft, idx), w, h, CV_8UC3);
     if (!left) {
         logMessage(LogLevel::kWarning, kLogCategory, "source fault: " + left.error().message);
         return false;
     }
-    auto right = readFrameImage(framePath(config_.sequenceDir, SequenceStream::kRight, idx), w,
-                                h, CV_8UC3);
+    auto right =
+        readFrameImage(framePath(config_.sequenceDir, SequenceStream::kRight, idx), w, h, CV_8UC3);
     if (!right) {
         logMessage(LogLevel::kWarning, kLogCategory, "source fault: " + right.error().message);
         return false;

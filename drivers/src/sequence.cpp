@@ -74,14 +74,20 @@ Status validate(const SequenceInfo& info, const fs::path& file) {
 
 }  // namespace
 
-bool SequenceInfo::referenceIsLeft() const { return std::fabs(polarizerLeftDeg) < 1e-6; }
+bool SequenceInfo::referenceIsLeft() const {
+    return std::fabs(polarizerLeftDeg) < 1e-6;
+}
 
 const char* streamFolder(SequenceStream stream) {
     switch (stream) {
-        case SequenceStream::kLeft: return "left";
-        case SequenceStream::kRight: return "right";
-        case SequenceStream::kLabels: return "labels";
-        case SequenceStream::kDisparity: return "disparity";
+        case SequenceStream::kLeft:
+            return "left";
+        case SequenceStream::kRight:
+            return "right";
+        case SequenceStream::kLabels:
+            return "labels";
+        case SequenceStream::kDisparity:
+            return "disparity";
     }
     return "left";
 }

@@ -167,10 +167,11 @@ void SimBumblebee::tickLocked() {
         --stallFrames_;
         return;
     }
-    const auto captureUs = static_cast<int64_t>(static_cast<double>(ticks_) *
-                                                static_cast<double>(rawStereoFrameBytes(widthPx_, heightPx_)) /
-                                                (static_cast<double>(packetBytes_) * pgr::kIsoPacketsPerS) * 1e6) +
-                           config_.cycleEpochUs;
+    const auto captureUs =
+        static_cast<int64_t>(static_cast<double>(ticks_) *
+                             static_cast<double>(rawStereoFrameBytes(widthPx_, heightPx_)) /
+                             (static_cast<double>(packetBytes_) * pgr::kIsoPacketsPerS) * 1e6) +
+        config_.cycleEpochUs;
     if (stuckFrames_ > 0) {
         --stuckFrames_;
     } else {
@@ -189,12 +190,12 @@ void SimBumblebee::updateLutLocked() {
     float factor = illumination_;
     if (shutter_.mode == FeatureMode::kManual && gain_.mode == FeatureMode::kManual) {
         factor *= shutter_.value * kMsPerS / scene_.referenceShutterMs *
-                 std::pow(10.0F, (gain_.value - scene_.referenceGainDb) / kDbPerDecade);
+                  std::pow(10.0F, (gain_.value - scene_.referenceGainDb) / kDbPerDecade);
     }
     auto* lut = lut_.ptr<uint8_t>();
     for (int v = 0; v < kLutSize; ++v) {
-        lut[v] = static_cast<uint8_t>(
-            std::clamp(static_cast<int>(std::lround(static_cast<float>(v) * factor)), 0, kMaxLevel));
+        lut[v] = static_cast<uint8_t>(std::clamp(
+            static_cast<int>(std::lround(static_cast<float>(v) * factor)), 0, kMaxLevel));
     }
 }
 
@@ -272,25 +273,39 @@ void SimBumblebee::runScheduleLocked() {
 void SimBumblebee::applyFaultLocked(const SimFaultEvent& fault) {
     using Kind = SimFaultEvent::Kind;
     switch (fault.kind) {
-        case Kind::kBusReset: loseCaptureLocked(false); break;
-        case Kind::kUnplug: loseCaptureLocked(true); break;
+        case Kind::kBusReset:
+            loseCaptureLocked(false);
+            break;
+        case Kind::kUnplug:
+            loseCaptureLocked(true);
+            break;
         case Kind::kReplug:
             plugged_ = true;
             counter_ = 0;
             break;
-        case Kind::kStall: stallFrames_ = fault.count; break;
-        case Kind::kCorrupt: corruptFrames_ = fault.count; break;
-        case Kind::kShort: shortFrames_ = fault.count; break;
-        case Kind::kStuck: stuckFrames_ = fault.count; break;
-        case Kind::kBandwidth: failBandwidth_ = fault.count; break;
+        case Kind::kStall:
+            stallFrames_ = fault.count;
+            break;
+        case Kind::kCorrupt:
+            corruptFrames_ = fault.count;
+            break;
+        case Kind::kShort:
+            shortFrames_ = fault.count;
+            break;
+        case Kind::kStuck:
+            stuckFrames_ = fault.count;
+            break;
+        case Kind::kBandwidth:
+            failBandwidth_ = fault.count;
+            break;
     }
 }
 
 Result<std::vector<SimFaultEvent>> parseSimFaults(const std::string& text) {
     using Kind = SimFaultEvent::Kind;
     static const std::pair<const char*, Kind> kNames[] = {
-        {"bus-reset", Kind::kBusReset}, {"unplug", Kind::kUnplug}, {"replug", Kind::kReplug},
-        {"stall", Kind::kStall},        {"corrupt", Kind::kCorrupt}, {"short", Kind::kShort},
+        {"bus-reset", Kind::kBusReset}, {"unplug", Kind::kUnplug},      {"replug", Kind::kReplug},
+        {"stall", Kind::kStall},        {"corrupt", Kind::kCorrupt},    {"short", Kind::kShort},
         {"stuck", Kind::kStuck},        {"bandwidth", Kind::kBandwidth}};
     std::vector<SimFaultEvent> events;
     size_t start = 0;
@@ -312,7 +327,8 @@ Result<std::vector<SimFaultEvent>> parseSimFaults(const std::string& text) {
         }
         char* tail = nullptr;
         if (at != std::string::npos) e.atS = std::strtod(item.c_str() + at + 1, &tail);
-        const bool atOk = at != std::string::npos && tail != nullptr && *tail == '\0' && e.atS >= 0.0;
+        const bool atOk =
+            at != std::string::npos && tail != nullptr && *tail == '\0' && e.atS >= 0.0;
         if (colon != std::string::npos) e.count = std::atoi(head.c_str() + colon + 1);
         if (!known || !atOk || e.count < 1) {
             return Error{"sim faults: '" + item +
@@ -351,10 +367,14 @@ void SimBumblebee::emitFrames(int count) {
 uint32_t SimBumblebee::registerValue(uint64_t offset) const {
     std::lock_guard lock(mutex_);
     switch (offset) {
-        case pgr::kImageOrder: return imageOrder_;
-        case pgr::kImageDataFormat: return byteOrder_;
-        case pgr::kFrameInfo: return frameInfo_ | (config_.frameInfoPresent ? pgr::kFrameInfoPresent : 0);
-        default: return 0;
+        case pgr::kImageOrder:
+            return imageOrder_;
+        case pgr::kImageDataFormat:
+            return byteOrder_;
+        case pgr::kFrameInfo:
+            return frameInfo_ | (config_.frameInfoPresent ? pgr::kFrameInfoPresent : 0);
+        default:
+            return 0;
     }
 }
 FeatureMode SimBumblebee::featureMode(CameraFeature feature) const {
@@ -385,7 +405,7 @@ int SimBumblebee::isoReleaseCount() const {
 // ---- SimCamera: one open handle; stale after a bus reset or unplug ----------
 
 class SimCamera final : public Dc1394Camera {
-public:
+  public:
     SimCamera(std::shared_ptr<SimBumblebee> device, CameraInfo info, uint64_t session)
         : device_(std::move(device)), info_(std::move(info)), session_(session) {}
     ~SimCamera() override {
@@ -402,15 +422,20 @@ public:
         if (!device_->sessionValidLocked(session_)) return gone("read register");
         SimBumblebee& d = *device_;
         switch (offset) {
-            case pgr::kImageOrder: return d.imageOrder_;
-            case pgr::kImageDataFormat: return d.byteOrder_;
+            case pgr::kImageOrder:
+                return d.imageOrder_;
+            case pgr::kImageDataFormat:
+                return d.byteOrder_;
             case pgr::kBayerTileMapping:
                 return d.config_.mono ? pgr::kBayerTileMono : bayerRegister(d.scene_.pattern);
             case pgr::kFrameInfo:
                 return d.frameInfo_ | (d.config_.frameInfoPresent ? pgr::kFrameInfoPresent : 0);
-            case pgr::kSerialNumber: return d.config_.serialNumber;
-            case pgr::kSensorBoardInfo: return boardInfo(d.widthPx_, d.config_.mono);
-            default: return Error{"sim camera: no register at offset " + std::to_string(offset)};
+            case pgr::kSerialNumber:
+                return d.config_.serialNumber;
+            case pgr::kSensorBoardInfo:
+                return boardInfo(d.widthPx_, d.config_.mono);
+            default:
+                return Error{"sim camera: no register at offset " + std::to_string(offset)};
         }
     }
     Status writeRegister(uint64_t offset, uint32_t value) override {
@@ -450,7 +475,8 @@ public:
         // IIDC: packet sizes are multiples of 4 bytes, at most 4096 B at S400.
         constexpr uint32_t kMaxPacketBytes = 4096;
         constexpr uint32_t kPacketUnitBytes = 4;
-        if (packetBytes == 0 || packetBytes > kMaxPacketBytes || packetBytes % kPacketUnitBytes != 0) {
+        if (packetBytes == 0 || packetBytes > kMaxPacketBytes ||
+            packetBytes % kPacketUnitBytes != 0) {
             return Error{"sim camera: packet size " + std::to_string(packetBytes) + " B invalid"};
         }
         d.packetBytes_ = packetBytes;
@@ -500,7 +526,8 @@ public:
         if (!device_->sessionValidLocked(session_)) return gone("set feature");
         const FeatureRange r = device_->rangeOf(feature);
         if (value < r.minRaw || value > r.maxRaw) {
-            return Error{std::string("sim camera: ") + toString(feature) + " raw value out of range"};
+            return Error{std::string("sim camera: ") + toString(feature) +
+                         " raw value out of range"};
         }
         auto& f = device_->featureLocked(feature);
         f.absolute = false;
@@ -580,7 +607,8 @@ public:
     DeviceStatus enqueue(DequeuedFrame& frame) override {
         frame = DequeuedFrame{};
         std::lock_guard lock(device_->mutex_);
-        return device_->sessionValidLocked(session_) ? DeviceStatus::kOk : DeviceStatus::kDeviceLost;
+        return device_->sessionValidLocked(session_) ? DeviceStatus::kOk
+                                                     : DeviceStatus::kDeviceLost;
     }
 
     Status isoReleaseAll() override {
@@ -597,7 +625,7 @@ public:
         return {};
     }
 
-private:
+  private:
     Error gone(const char* what) const {
         return Error{std::string("sim camera ") + guidToString(info_.guid) + ": " + what +
                      ": device lost (bus reset or unplugged)"};
@@ -627,7 +655,8 @@ private:
         }
         if (d.corruptFrames_ > 0) {
             --d.corruptFrames_;
-            std::fill(buffer.begin(), buffer.begin() + static_cast<std::ptrdiff_t>(buffer.size() / 4),
+            std::fill(buffer.begin(),
+                      buffer.begin() + static_cast<std::ptrdiff_t>(buffer.size() / 4),
                       kCorruptByte);
         }
     }
@@ -658,7 +687,8 @@ Result<std::unique_ptr<Dc1394Camera>> SimBus::open(uint64_t guid) {
     ++device_->openCount_;
     CameraInfo info{device_->config_.guid, kPointGreyVendorId, 0x0, "Point Grey Research",
                     device_->config_.model};
-    return std::unique_ptr<Dc1394Camera>(new SimCamera(device_, std::move(info), device_->session_));
+    return std::unique_ptr<Dc1394Camera>(
+        new SimCamera(device_, std::move(info), device_->session_));
 }
 
 }  // namespace canopy::drivers

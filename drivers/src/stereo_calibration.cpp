@@ -52,8 +52,7 @@ std::vector<cv::Point3f> boardPoints(const ChessboardSpec& board) {
     return points;
 }
 
-double rectifiedEpipolarError(const StereoCalibrationResult& r,
-                              const std::vector<Corners>& left,
+double rectifiedEpipolarError(const StereoCalibrationResult& r, const std::vector<Corners>& left,
                               const std::vector<Corners>& right) {
     double sum = 0.0;
     size_t count = 0;
@@ -62,7 +61,8 @@ double rectifiedEpipolarError(const StereoCalibrationResult& r,
         Corners rr;
         cv::undistortPoints(left[i], l, r.K1, r.D1, r.R1, r.P1);
         cv::undistortPoints(right[i], rr, r.K2, r.D2, r.R2, r.P2);
-        for (size_t k = 0; k < l.size(); ++k) sum += std::abs(static_cast<double>(l[k].y - rr[k].y));
+        for (size_t k = 0; k < l.size(); ++k)
+            sum += std::abs(static_cast<double>(l[k].y - rr[k].y));
         count += l.size();
     }
     return count > 0 ? sum / static_cast<double>(count) : 0.0;
@@ -82,7 +82,8 @@ Result<std::vector<ImagePair>> readImageList(const std::filesystem::path& listFi
     const cv::FileNode list = fs.getFirstTopLevelNode();
     if (list.type() != cv::FileNode::SEQ) return Error{listFile.string() + ": no image sequence"};
     std::vector<std::filesystem::path> files;
-    for (const auto& node : list) files.push_back(listFile.parent_path() / static_cast<std::string>(node));
+    for (const auto& node : list)
+        files.push_back(listFile.parent_path() / static_cast<std::string>(node));
     if (files.size() % 2 != 0) {
         return Error{listFile.string() + ": odd number of images (expected left, right pairs)"};
     }
@@ -103,7 +104,8 @@ Result<StereoCalibrationResult> calibrateStereo(const std::vector<ImagePair>& pa
         Corners cl;
         Corners cr;
         std::string why;
-        if (findBoard(l, board, r.imageSize, cl, why) && findBoard(rt, board, r.imageSize, cr, why)) {
+        if (findBoard(l, board, r.imageSize, cl, why) &&
+            findBoard(rt, board, r.imageSize, cr, why)) {
             left.push_back(std::move(cl));
             right.push_back(std::move(cr));
         } else {
@@ -121,11 +123,11 @@ Result<StereoCalibrationResult> calibrateStereo(const std::vector<ImagePair>& pa
         std::vector<cv::Mat> tv;
         cv::calibrateCamera(object, left, r.imageSize, r.K1, r.D1, rv, tv);
         cv::calibrateCamera(object, right, r.imageSize, r.K2, r.D2, rv, tv);
-        r.rmsPx = cv::stereoCalibrate(
-            object, left, right, r.K1, r.D1, r.K2, r.D2, r.imageSize, r.R, r.T, r.E, r.F,
-            cv::CALIB_USE_INTRINSIC_GUESS,
-            cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, kStereoIterations,
-                             kStereoEpsilon));
+        r.rmsPx =
+            cv::stereoCalibrate(object, left, right, r.K1, r.D1, r.K2, r.D2, r.imageSize, r.R, r.T,
+                                r.E, r.F, cv::CALIB_USE_INTRINSIC_GUESS,
+                                cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS,
+                                                 kStereoIterations, kStereoEpsilon));
         cv::stereoRectify(r.K1, r.D1, r.K2, r.D2, r.imageSize, r.R, r.T, r.R1, r.R2, r.P1, r.P2,
                           r.Q, cv::CALIB_ZERO_DISPARITY, 0);
     } catch (const cv::Exception& e) {

@@ -52,7 +52,8 @@ int main(int argc, char** argv) {
             i += 2;
         } else if ((arg == "--board-cols" || arg == "--board-rows" || arg == "--square-m") &&
                    next(1)) {
-            if (!parseNumber(argv[++i], v) || !(v > 0.0)) return usage(arg + ": expected a positive number");
+            if (!parseNumber(argv[++i], v) || !(v > 0.0))
+                return usage(arg + ": expected a positive number");
             if (arg == "--board-cols") board.innerCornersX = static_cast<int>(v);
             if (arg == "--board-rows") board.innerCornersY = static_cast<int>(v);
             if (arg == "--square-m") board.squareM = v;
@@ -75,14 +76,16 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "canopy-calibrate: %s\n", result.error().message.c_str());
         return kExitFailed;
     }
-    for (const auto& why : result->rejected) std::fprintf(stderr, "canopy-calibrate: skipped %s\n", why.c_str());
+    for (const auto& why : result->rejected)
+        std::fprintf(stderr, "canopy-calibrate: skipped %s\n", why.c_str());
     if (auto s = writeStereoCalibration(*result, output); !s) {
         std::fprintf(stderr, "canopy-calibrate: %s\n", s.error().message.c_str());
         return kExitFailed;
     }
-    std::printf("pairs used %d of %zu, image %dx%d\nRMS reprojection error %.4f px\n"
-                "rectified epipolar error %.4f px (mean |dy|)\nbaseline %.4f m\nwritten %s\n",
-                result->pairsUsed, pairs.size(), result->imageSize.width, result->imageSize.height,
-                result->rmsPx, result->epipolarErrorPx, cv::norm(result->T), output.c_str());
+    std::printf(
+        "pairs used %d of %zu, image %dx%d\nRMS reprojection error %.4f px\n"
+        "rectified epipolar error %.4f px (mean |dy|)\nbaseline %.4f m\nwritten %s\n",
+        result->pairsUsed, pairs.size(), result->imageSize.width, result->imageSize.height,
+        result->rmsPx, result->epipolarErrorPx, cv::norm(result->T), output.c_str());
     return 0;
 }

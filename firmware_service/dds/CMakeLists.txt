@@ -29,3 +29,7 @@ target_link_libraries(canopy_map_image PUBLIC opencv_core opencv_imgproc)
 add_executable(canopy-view tools/canopy_view.cpp)
 target_link_libraries(canopy-view PRIVATE canopy_dds canopy_map_image opencv_imgcodecs)
 install(TARGETS canopy-view RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# canopy-dds-bench: two-process publish-to-receive latency of every topic.
+add_executable(canopy-dds-bench tools/canopy_dds_bench.cpp)
+target_link_libraries(canopy-dds-bench PRIVATE canopy_dds)

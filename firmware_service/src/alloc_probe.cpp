@@ -37,8 +37,12 @@ void stopAllocationCounting() {
     mt::uninitialize();
 }
 
-bool allocationCountingActive() { return active.load(std::memory_order_relaxed); }
+bool allocationCountingActive() {
+    return active.load(std::memory_order_relaxed);
+}
 
-uint64_t threadAllocations() { return tlsAllocations; }
+uint64_t threadAllocations() {
+    return tlsAllocations;
+}
 
 }  // namespace canopy::service

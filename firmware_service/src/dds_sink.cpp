@@ -22,7 +22,7 @@ dds::SourceState toWire(const char* state) {
 }
 
 class DdsSink final : public MapSink {
-public:
+  public:
     explicit DdsSink(std::unique_ptr<dds::Publisher> publisher)
         : publisher_(std::move(publisher)) {}
 
@@ -57,7 +57,7 @@ public:
         return publisher_->publishHealth(w, h.stampRealtimeNs);
     }
 
-private:
+  private:
     std::unique_ptr<dds::Publisher> publisher_;
 };
 

@@ -15,16 +15,22 @@ namespace {
 
 using nlohmann::json;
 
-double toMs(int64_t ns) { return static_cast<double>(ns) / static_cast<double>(kNsPerMs); }
+double toMs(int64_t ns) {
+    return static_cast<double>(ns) / static_cast<double>(kNsPerMs);
+}
 
 json stageJson(const LatencyHistogram& h, int64_t periodNs) {
     const LatencySummary s = h.summary();
     json bins = json::array();
     for (const auto& [edgeNs, count] : h.nonEmptyBins()) bins.push_back({toMs(edgeNs), count});
-    return {{"count", s.count},       {"mean_ms", s.meanNs / static_cast<double>(kNsPerMs)},
-            {"p50_ms", toMs(s.p50Ns)}, {"p90_ms", toMs(s.p90Ns)},
-            {"p99_ms", toMs(s.p99Ns)}, {"p999_ms", toMs(s.p999Ns)},
-            {"max_ms", toMs(s.maxNs)}, {"over_period", s.count ? h.percentileNs(1.0) > periodNs : false},
+    return {{"count", s.count},
+            {"mean_ms", s.meanNs / static_cast<double>(kNsPerMs)},
+            {"p50_ms", toMs(s.p50Ns)},
+            {"p90_ms", toMs(s.p90Ns)},
+            {"p99_ms", toMs(s.p99Ns)},
+            {"p999_ms", toMs(s.p999Ns)},
+            {"max_ms", toMs(s.maxNs)},
+            {"over_period", s.count ? h.percentileNs(1.0) > periodNs : false},
             {"histogram_bin_ms", toMs(LatencyHistogram::kBinWidthNs)},
             {"histogram", bins}};
 }
@@ -88,19 +94,27 @@ std::string buildDeadlineReport(const Engine& engine, const ReportContext& ctx) 
         {"reason", ctx.reason},
         {"sensor_id", ctx.sensorId},
         {"config_file", ctx.configFile},
-        {"source", {{"kind", ctx.sourceKind}, {"state", snap.sourceState.data()},
-                    {"faults", snap.sourceFaults}, {"timeouts", snap.sourceTimeouts},
-                    {"skipped", snap.sourceSkipped}}},
+        {"source",
+         {{"kind", ctx.sourceKind},
+          {"state", snap.sourceState.data()},
+          {"faults", snap.sourceFaults},
+          {"timeouts", snap.sourceTimeouts},
+          {"skipped", snap.sourceSkipped}}},
         {"started_utc", utcStamp(ctx.startRealtimeNs, StampStyle::kIso)},
         {"written_utc", utcStamp(nowReal, StampStyle::kIso)},
         {"duration_s", durationS},
         {"frame_period_ms", toMs(ctx.framePeriodNs)},
-        {"frames", {{"captured", snap.framesCaptured}, {"processed", snap.framesProcessed},
-                    {"published", snap.framesPublished}, {"bad_input", engine.counters().badFrames.load()},
-                    {"publish_failures", snap.publishFailures}}},
+        {"frames",
+         {{"captured", snap.framesCaptured},
+          {"processed", snap.framesProcessed},
+          {"published", snap.framesPublished},
+          {"bad_input", engine.counters().badFrames.load()},
+          {"publish_failures", snap.publishFailures}}},
         {"fps", durationS > 0 ? static_cast<double>(published) / durationS : 0.0},
-        {"drops", {{"no_frame_slot", snap.dropsNoFrameSlot}, {"no_map_slot", snap.dropsNoMapSlot},
-                   {"stale", snap.dropsStale}}},
+        {"drops",
+         {{"no_frame_slot", snap.dropsNoFrameSlot},
+          {"no_map_slot", snap.dropsNoMapSlot},
+          {"stale", snap.dropsStale}}},
         {"deadline_misses", snap.deadlineMisses},
         {"miss_events_kept", misses.size()},
         {"miss_events", misses},
@@ -113,8 +127,7 @@ std::string buildDeadlineReport(const Engine& engine, const ReportContext& ctx) 
 }
 
 Result<std::filesystem::path> writeDeadlineReport(const std::filesystem::path& stateDir,
-                                                  const Engine& engine,
-                                                  const ReportContext& ctx) {
+                                                  const Engine& engine, const ReportContext& ctx) {
     std::error_code ec;
     std::filesystem::create_directories(stateDir, ec);
     if (ec) return Error{stateDir.string() + ": cannot create state directory: " + ec.message()};

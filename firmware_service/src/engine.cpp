@@ -31,7 +31,7 @@ MetricStage metricFor(algo::Stage stage) {
 
 // Tracks one thread's allocations after its warm-up.
 class WarmupTracker {
-public:
+  public:
     void onFrame(std::atomic<uint64_t>& out) {
         ++frames_;
         if (frames_ == kWarmupFrames) baseline_ = threadAllocations();
@@ -40,7 +40,7 @@ public:
         }
     }
 
-private:
+  private:
     uint64_t frames_ = 0;
     uint64_t baseline_ = 0;
 };
@@ -48,16 +48,26 @@ private:
 
 const char* metricStageName(MetricStage stage) {
     switch (stage) {
-        case MetricStage::kCapture: return "capture";
-        case MetricStage::kRectify: return "rectify";
-        case MetricStage::kDisparity: return "disparity";
-        case MetricStage::kVDisparity: return "vdisparity";
-        case MetricStage::kGround: return "ground";
-        case MetricStage::kLabels: return "labels";
-        case MetricStage::kMap: return "map";
-        case MetricStage::kPublish: return "publish";
-        case MetricStage::kEndToEnd: return "end_to_end";
-        case MetricStage::kCount: break;
+        case MetricStage::kCapture:
+            return "capture";
+        case MetricStage::kRectify:
+            return "rectify";
+        case MetricStage::kDisparity:
+            return "disparity";
+        case MetricStage::kVDisparity:
+            return "vdisparity";
+        case MetricStage::kGround:
+            return "ground";
+        case MetricStage::kLabels:
+            return "labels";
+        case MetricStage::kMap:
+            return "map";
+        case MetricStage::kPublish:
+            return "publish";
+        case MetricStage::kEndToEnd:
+            return "end_to_end";
+        case MetricStage::kCount:
+            break;
     }
     return "unknown";
 }
@@ -369,7 +379,9 @@ void Engine::replacePipeline(std::unique_ptr<algo::Pipeline> next) {
     delete pendingPipeline_.exchange(next.release(), std::memory_order_acq_rel);
 }
 
-void Engine::collectRetired() { delete retiredPipeline_.exchange(nullptr); }
+void Engine::collectRetired() {
+    delete retiredPipeline_.exchange(nullptr);
+}
 
 void Engine::setTestStall(int64_t frame, int64_t stallNs) {
     testStallNs_.store(stallNs, std::memory_order_relaxed);

@@ -5,7 +5,9 @@
 
 namespace canopy::service {
 
-LatencyHistogram::LatencyHistogram() : bins_(new std::atomic<uint32_t>[kBinCount]) { reset(); }
+LatencyHistogram::LatencyHistogram() : bins_(new std::atomic<uint32_t>[kBinCount]) {
+    reset();
+}
 
 void LatencyHistogram::reset() {
     for (size_t i = 0; i < kBinCount; ++i) bins_[i].store(0, std::memory_order_relaxed);
@@ -29,8 +31,8 @@ int64_t LatencyHistogram::percentileNs(double q) const {
     const uint64_t total = count();
     if (total == 0) return 0;
     if (q >= 1.0) return maxNs();
-    const auto rank = static_cast<uint64_t>(std::ceil(std::clamp(q, 0.0, 1.0) *
-                                                      static_cast<double>(total)));
+    const auto rank =
+        static_cast<uint64_t>(std::ceil(std::clamp(q, 0.0, 1.0) * static_cast<double>(total)));
     uint64_t seen = 0;
     for (size_t i = 0; i < kBinCount; ++i) {
         seen += bins_[i].load(std::memory_order_relaxed);

@@ -30,9 +30,15 @@ namespace {
 
 constexpr const char* kLog = "canopyd";
 
-void logError(const std::string& m) { logMessage(LogLevel::kError, kLog, m); }
-void logWarning(const std::string& m) { logMessage(LogLevel::kWarning, kLog, m); }
-void logInfo(const std::string& m) { logMessage(LogLevel::kInfo, kLog, m); }
+void logError(const std::string& m) {
+    logMessage(LogLevel::kError, kLog, m);
+}
+void logWarning(const std::string& m) {
+    logMessage(LogLevel::kWarning, kLog, m);
+}
+void logInfo(const std::string& m) {
+    logMessage(LogLevel::kInfo, kLog, m);
+}
 
 // mlockall + keep glibc from returning memory (which would re-fault later).
 void lockMemory(bool wanted) {
@@ -61,14 +67,15 @@ EngineConfig engineConfigFrom(const ServiceConfig& c) {
 }
 
 class Supervisor {
-public:
+  public:
     Supervisor(const DaemonOptions& options, ServiceConfig config)
-        : options_(options), config_(std::move(config)),
+        : options_(options),
+          config_(std::move(config)),
           notifier_(SystemdNotifier::fromEnvironment()) {}
 
     int run();
 
-private:
+  private:
     Status startUp();
     bool openSignals();
     void handleSignal(int signo);
@@ -91,7 +98,7 @@ private:
     int64_t nextStatusNs_ = 0;
     int64_t deadlineNs_ = 0;  // run_duration_s end, 0 = none
     std::array<uint64_t, kThreadCount> lastBeats_{};
-    std::string stalled_;     // thread names without progress in the last interval
+    std::string stalled_;  // thread names without progress in the last interval
     uint64_t healthSequence_ = 0;
     uint64_t lastPublished_ = 0;
     int64_t lastStatusNs_ = 0;
@@ -116,8 +123,9 @@ Status Supervisor::startUp() {
     if (options_.countAllocations) {
         report_.allocationCounting = startAllocationCounting();
         if (!report_.allocationCounting) {
-            logWarning("--count-allocations: osrf memory_tools interposer not preloaded "
-                       "(LD_PRELOAD=libosrf_memory_tools_interpose.so); not counting");
+            logWarning(
+                "--count-allocations: osrf memory_tools interposer not preloaded "
+                "(LD_PRELOAD=libosrf_memory_tools_interpose.so); not counting");
         }
     }
     auto source = makeSource(config_);
@@ -135,8 +143,8 @@ Status Supervisor::startUp() {
     engine_ = std::move(engine.value());
     if (Status s = engine_->start(); !s) return s;
     for (const auto& w : engine_->startWarnings()) logWarning(w);
-    if (std::string w = applyToCurrentThread(
-            config_.threads[static_cast<size_t>(ThreadRole::kSupervisor)]);
+    if (std::string w =
+            applyToCurrentThread(config_.threads[static_cast<size_t>(ThreadRole::kSupervisor)]);
         !w.empty()) {
         logWarning(w);
     }
@@ -186,10 +194,17 @@ void Supervisor::reload() {
 void Supervisor::handleSignal(int signo) {
     switch (signo) {
         case SIGTERM:
-        case SIGINT: stopRequested_ = true; break;
-        case SIGHUP: reload(); break;
-        case SIGUSR1: writeReport("sigusr1"); break;
-        default: break;
+        case SIGINT:
+            stopRequested_ = true;
+            break;
+        case SIGHUP:
+            reload();
+            break;
+        case SIGUSR1:
+            writeReport("sigusr1");
+            break;
+        default:
+            break;
     }
 }
 
@@ -259,7 +274,8 @@ int Supervisor::run() {
     report_.configFile = options_.configFile.string();
     report_.startRealtimeNs = realtimeNs();
     report_.startMonoNs = monotonicNs();
-    report_.framePeriodNs = static_cast<int64_t>(static_cast<double>(kNsPerS) / config_.frameRateHz);
+    report_.framePeriodNs =
+        static_cast<int64_t>(static_cast<double>(kNsPerS) / config_.frameRateHz);
     if (!openSignals()) {
         logError(std::string("signalfd: ") + std::strerror(errno));
         return 1;
@@ -270,8 +286,8 @@ int Supervisor::run() {
         return 1;
     }
     const int64_t statusNs = static_cast<int64_t>(config_.statusIntervalMs) * kNsPerMs;
-    checkIntervalNs_ = notifier_.watchdogPingIntervalNs() > 0 ? notifier_.watchdogPingIntervalNs()
-                                                               : statusNs;
+    checkIntervalNs_ =
+        notifier_.watchdogPingIntervalNs() > 0 ? notifier_.watchdogPingIntervalNs() : statusNs;
     const int64_t startNs = monotonicNs();
     lastStatusNs_ = startNs;
     nextCheckNs_ = startNs + checkIntervalNs_;
@@ -281,9 +297,9 @@ int Supervisor::run() {
     }
     lastBeats_ = engine_->heartbeats();
     notifier_.ready();
-    logInfo("ready: source=" + report_.sourceKind + " sensor_id=" +
-            std::to_string(config_.sensorId) + " watchdog_ping_ms=" +
-            std::to_string(notifier_.watchdogPingIntervalNs() / kNsPerMs));
+    logInfo("ready: source=" + report_.sourceKind +
+            " sensor_id=" + std::to_string(config_.sensorId) +
+            " watchdog_ping_ms=" + std::to_string(notifier_.watchdogPingIntervalNs() / kNsPerMs));
     while (!stopRequested_) {
         const int64_t now = monotonicNs();
         if (now >= nextCheckNs_) checkProgress(now);

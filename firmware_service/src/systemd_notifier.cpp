@@ -31,15 +31,25 @@ void SystemdNotifier::send(const std::string& message) const {
     }
 }
 
-void SystemdNotifier::ready() const { send("READY=1"); }
+void SystemdNotifier::ready() const {
+    send("READY=1");
+}
 void SystemdNotifier::reloading() const {
     // systemd >= 253 also wants MONOTONIC_USEC; 252 ignores it, harmless.
     send("RELOADING=1\nMONOTONIC_USEC=" + std::to_string(monotonicNs() / kNsPerUs));
 }
-void SystemdNotifier::stopping() const { send("STOPPING=1"); }
-void SystemdNotifier::status(const std::string& line) const { send("STATUS=" + line); }
-void SystemdNotifier::watchdogPing() const { send("WATCHDOG=1"); }
-void SystemdNotifier::watchdogTrigger() const { send("WATCHDOG=trigger"); }
+void SystemdNotifier::stopping() const {
+    send("STOPPING=1");
+}
+void SystemdNotifier::status(const std::string& line) const {
+    send("STATUS=" + line);
+}
+void SystemdNotifier::watchdogPing() const {
+    send("WATCHDOG=1");
+}
+void SystemdNotifier::watchdogTrigger() const {
+    send("WATCHDOG=trigger");
+}
 void SystemdNotifier::extendTimeout(int64_t extraNs) const {
     send("EXTEND_TIMEOUT_USEC=" + std::to_string(extraNs / kNsPerUs));
 }

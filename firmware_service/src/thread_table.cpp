@@ -21,9 +21,12 @@ ThreadTable defaultThreadTable() {
 
 const char* toString(SchedPolicy policy) {
     switch (policy) {
-        case SchedPolicy::kOther: return "other";
-        case SchedPolicy::kFifo: return "fifo";
-        case SchedPolicy::kRoundRobin: return "rr";
+        case SchedPolicy::kOther:
+            return "other";
+        case SchedPolicy::kFifo:
+            return "fifo";
+        case SchedPolicy::kRoundRobin:
+            return "rr";
     }
     return "other";
 }
@@ -50,8 +53,8 @@ std::string applyToCurrentThread(const ThreadSpec& spec) {
         const int rc = pthread_setschedparam(self, policy, &param);
         if (rc != 0) {
             warning += std::string("thread ") + spec.name + ": cannot set " +
-                       toString(spec.policy) + " priority " + std::to_string(spec.priority) +
-                       " (" + std::strerror(rc) +
+                       toString(spec.policy) + " priority " + std::to_string(spec.priority) + " (" +
+                       std::strerror(rc) +
                        "; grant LimitRTPRIO= or CAP_SYS_NICE), using normal scheduling.";
         }
     }

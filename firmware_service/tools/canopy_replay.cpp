@@ -41,8 +41,8 @@ struct Options {
 // Class colours (BGR) for overlays: ground green, trunk brown, water blue,
 // obstacle red; unknown keeps the image.
 void drawOverlay(const cv::Mat& leftBgr, const cv::Mat& labels, cv::Mat& out) {
-    static const cv::Vec3b kColours[] = {{0, 0, 0},       {60, 200, 60}, {30, 80, 160},
-                                         {230, 120, 20}, {40, 40, 230}};
+    static const cv::Vec3b kColours[] = {
+        {0, 0, 0}, {60, 200, 60}, {30, 80, 160}, {230, 120, 20}, {40, 40, 230}};
     constexpr int kClassCount = 5;
     constexpr float kTint = 0.45f;
     leftBgr.copyTo(out);
@@ -61,8 +61,9 @@ void drawOverlay(const cv::Mat& leftBgr, const cv::Mat& labels, cv::Mat& out) {
 
 int usage(const char* why) {
     if (why) std::fprintf(stderr, "canopy-replay: %s\n", why);
-    std::fputs("usage: canopy-replay --input SEQ --output OUT [--config FILE] [--frames N] [--overlays]\n",
-               stderr);
+    std::fputs(
+        "usage: canopy-replay --input SEQ --output OUT [--config FILE] [--frames N] [--overlays]\n",
+        stderr);
     return kExitUsage;
 }
 
@@ -81,7 +82,8 @@ int run(const Options& opt) {
         }
         config = std::move(loaded.value());
     }
-    auto pc = canopy::service::makePipelineConfig(config, canopy::drivers::geometryFromSequence(info.value()));
+    auto pc = canopy::service::makePipelineConfig(
+        config, canopy::drivers::geometryFromSequence(info.value()));
     if (!pc) {
         std::fprintf(stderr, "canopy-replay: %s\n", pc.error().message.c_str());
         return kExitData;
@@ -135,9 +137,9 @@ int run(const Options& opt) {
             ++faults;
             continue;
         }
-        cv::imwrite((opt.output / canopy::drivers::framePath("", SequenceStream::kLabels, f))
-                        .string(),
-                    result.labels);
+        cv::imwrite(
+            (opt.output / canopy::drivers::framePath("", SequenceStream::kLabels, f)).string(),
+            result.labels);
         if (opt.overlays) {
             drawOverlay(*left, result.labels, overlay);
             char name[32];
@@ -145,9 +147,9 @@ int run(const Options& opt) {
             cv::imwrite((opt.output / name).string(), overlay);
         }
         canopy::drivers::encodeDisparityPng(result.disparityPx, disparity16);
-        cv::imwrite((opt.output / canopy::drivers::framePath("", SequenceStream::kDisparity, f))
-                        .string(),
-                    disparity16);
+        cv::imwrite(
+            (opt.output / canopy::drivers::framePath("", SequenceStream::kDisparity, f)).string(),
+            disparity16);
         timing << f;
         for (int64_t ns : result.stageNs) timing << ',' << static_cast<double>(ns) * 1e-6;
         timing << ',' << static_cast<double>(totalNs) * 1e-6 << ',' << (result.ground.valid ? 1 : 0)

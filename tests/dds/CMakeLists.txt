@@ -1,6 +1,7 @@
 # DDS tests: real Cyclone DDS on loopback (deploy/cyclonedds-loopback.xml).
 # Each executable owns a range of domain ids so parallel ctest runs never
-# talk to each other: test_dds_pubsub 150-169, test_dds_view 170-179.
+# talk to each other: test_dds_pubsub 150-169, test_dds_view 170-179,
+# test_dds_ros2 180-184, canopy-dds-bench smoke 185-189.
 set(CANOPY_DDS_TEST_ENV "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml")
 
 add_executable(test_dds_pubsub test_dds_pubsub.cpp)
@@ -20,3 +21,26 @@ gtest_discover_tests(test_dds_view
 add_executable(test_map_image test_map_image.cpp)
 target_link_libraries(test_map_image PRIVATE canopy_dds canopy_map_image GTest::gtest_main)
 gtest_discover_tests(test_map_image DISCOVERY_TIMEOUT 30 PROPERTIES LABELS dds)
+
+# ROS 2 compatibility: ros2-grid-probe is a ROS 2-shaped subscriber built
+# from ros2/ros2_reference.idl only (not canopy_dds); test_dds_ros2 runs
+# the Publisher and spawns it. Domain ids 180-184.
+add_subdirectory(ros2)
+add_executable(ros2-grid-probe ros2_grid_probe.cpp)
+target_link_libraries(ros2-grid-probe PRIVATE canopy_ros2_reference_idl CycloneDDS::ddsc)
+set_target_properties(ros2-grid-probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+add_executable(test_dds_ros2 test_dds_ros2.cpp)
+target_link_libraries(test_dds_ros2 PRIVATE canopy_dds GTest::gtest_main)
+target_compile_definitions(test_dds_ros2 PRIVATE CANOPY_ROS2_PROBE_PATH="$<TARGET_FILE:ros2-grid-probe>")
+add_dependencies(test_dds_ros2 ros2-grid-probe)
+gtest_discover_tests(test_dds_ros2
+  DISCOVERY_TIMEOUT 30
+  PROPERTIES LABELS "dds;ros2" ENVIRONMENT "${CANOPY_DDS_TEST_ENV}" TIMEOUT 60)
+
+# A 5-sample smoke run of the benchmark (not a measurement): it must find
+# the child subscriber and deliver every sample on every topic.
+add_test(NAME canopy_dds_bench_smoke
+  COMMAND $<TARGET_FILE:canopy-dds-bench> --samples 5 --domain 185)
+set_tests_properties(canopy_dds_bench_smoke PROPERTIES
+  LABELS "bench;dds" ENVIRONMENT "${CANOPY_DDS_TEST_ENV}" TIMEOUT 60)

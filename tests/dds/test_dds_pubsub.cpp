@@ -30,6 +30,8 @@ constexpr uint32_t kDomainSilent = 155;
 constexpr uint32_t kDomainLatency = 157;
 constexpr uint32_t kDomainReject = 158;
 constexpr uint32_t kDomainIncompatible = 159;
+constexpr uint32_t kDomainDeadlineMiss = 165;
+constexpr uint32_t kDomainDeadlineMissBurst = 166;
 
 constexpr double kFramePeriodS = 1.0 / 15;
 constexpr int64_t kFramePeriodNs = kNsPerS / 15;
@@ -388,6 +390,90 @@ TEST(DdsPubSub, InvalidDomainFailsCreateWithDdsReason) {
     // Assert
     ASSERT_FALSE(sut.ok());
     EXPECT_NE(sut.error().message.find("dds_create_participant"), std::string::npos);
+}
+
+bool deadlineMissMatched(const Publisher& pub, const Subscriber& sub) {
+    return pub.stats().deadlineMissSubscribers >= 1 && sub.events().matchedDeadlineMissWriters >= 1;
+}
+
+bool receiveDeadlineMiss(Subscriber& sub, ReceivedDeadlineMiss& out) {
+    const int64_t deadlineNs = monotonicNs() + test::kDiscoveryTimeoutNs;
+    while (!sub.takeDeadlineMiss(out)) {
+        const int64_t leftNs = deadlineNs - monotonicNs();
+        if (leftNs <= 0) {
+            return false;
+        }
+        sub.waitForData(leftNs, WaitFor::kDeadlineMiss);
+    }
+    return true;
+}
+
+TEST(DdsPubSub, DeadlineMissRoundTripCarriesEveryField) {
+    // Arrange
+    const auto config = publisherConfig(kDomainDeadlineMiss);
+    auto sut = makePublisher(config);
+    auto sub = makeSubscriber(subscriberConfig(kDomainDeadlineMiss));
+    ASSERT_TRUE(sut && sub);
+    ASSERT_TRUE(waitUntil([&] { return deadlineMissMatched(*sut, *sub); }));
+    DeadlineMissInfo miss;
+    miss.captureRealtimeNs = realtimeNs() - 3 * kFramePeriodNs;
+    miss.frameSequence = 1234;
+    miss.stage = Stage::kDisparity;
+    miss.latenessNs = 21 * kNsPerMs + 345 * kNsPerUs;
+    miss.endToEndNs = 88 * kNsPerMs + 12 * kNsPerUs;  // whole microseconds: the wire unit
+
+    // Act
+    const int64_t beforeNs = realtimeNs();
+    ASSERT_TRUE(sut->publishDeadlineMiss(miss));
+    ReceivedDeadlineMiss received;
+    ASSERT_TRUE(receiveDeadlineMiss(*sub, received));
+
+    // Assert
+    EXPECT_EQ(received.header.stampRealtimeNs, miss.captureRealtimeNs);
+    EXPECT_EQ(received.header.frameId, config.frameId);
+    EXPECT_EQ(received.header.sensorId, kSensorA);
+    EXPECT_EQ(received.header.sequence, 0u);
+    EXPECT_GE(received.header.captureToPublishNs,
+              (beforeNs - miss.captureRealtimeNs) / kNsPerUs * kNsPerUs);
+    EXPECT_EQ(received.frameSequence, miss.frameSequence);
+    EXPECT_EQ(received.stage, "disparity");
+    EXPECT_EQ(received.latenessNs, miss.latenessNs);
+    EXPECT_EQ(received.endToEndNs, miss.endToEndNs);
+    EXPECT_GE(received.sourceTimestampNs, beforeNs);
+    EXPECT_EQ(sut->stats().deadlineMissesWritten, 1u);
+    EXPECT_FALSE(sub->takeMap(*std::make_unique<ReceivedMap>()));  // nothing on the map topic
+}
+
+TEST(DdsPubSub, DeadlineMissHistoryKeepsTheLast32OfABurst) {
+    // Arrange
+    constexpr uint64_t kBurst = 40;
+    constexpr uint64_t kDepth = 32;
+    auto sut = makePublisher(publisherConfig(kDomainDeadlineMissBurst));
+    auto sub = makeSubscriber(subscriberConfig(kDomainDeadlineMissBurst));
+    ASSERT_TRUE(sut && sub);
+    ASSERT_TRUE(waitUntil([&] { return deadlineMissMatched(*sut, *sub); }));
+
+    // Act: a burst the reader does not take until it is over.
+    for (uint64_t i = 0; i < kBurst; ++i) {
+        DeadlineMissInfo miss;
+        miss.captureRealtimeNs = realtimeNs();
+        miss.frameSequence = i;
+        ASSERT_TRUE(sut->publishDeadlineMiss(miss));
+    }
+    ASSERT_TRUE(waitUntil([&] { return sub->waitForData(0, WaitFor::kDeadlineMiss); }));
+    // In-process delivery is synchronous, so the whole burst is in the reader.
+    std::vector<uint64_t> frames;
+    ReceivedDeadlineMiss received;
+    while (sub->takeDeadlineMiss(received)) {
+        frames.push_back(received.frameSequence);
+        EXPECT_EQ(received.stage, "end_to_end");
+    }
+
+    // Assert
+    ASSERT_EQ(frames.size(), kDepth);
+    for (uint64_t i = 0; i < kDepth; ++i) {
+        EXPECT_EQ(frames[i], kBurst - kDepth + i);
+    }
 }
 
 }  // namespace

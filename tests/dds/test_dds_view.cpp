@@ -32,10 +32,10 @@ extern char** environ;
 namespace canopy::dds {
 namespace {
 
-using test::makeGrid;
-using test::receiveMap;
 using test::Child;
+using test::makeGrid;
 using test::readFile;
+using test::receiveMap;
 using test::waitUntil;
 
 // Domain ids 170..179 belong to test_dds_view.
@@ -43,6 +43,7 @@ constexpr uint32_t kDomainRecord = 170;
 constexpr uint32_t kDomainSigterm = 171;
 constexpr uint32_t kDomainKilled = 172;
 constexpr uint32_t kDomainSlowReader = 173;
+constexpr uint32_t kDomainDeadlineMiss = 174;
 constexpr uint32_t kInvalidDomain = 300;
 
 constexpr uint32_t kSensorId = 7;
@@ -216,6 +217,43 @@ TEST(DdsView, CanopyViewEndsCleanlyOnSigterm) {
     EXPECT_EQ(exitCode, 0) << sut->err();
     EXPECT_NE(sut->out().find("canopy-view: maps=0 health=0 gaps=0"), std::string::npos)
         << sut->out();
+    std::filesystem::remove_all(dir);
+}
+
+TEST(DdsView, CanopyViewCountsAndPrintsDeadlineMissEvents) {
+    // Arrange
+    constexpr int kMisses = 3;
+    constexpr int kMapsToExit = 2;
+    const auto dir = freshDir("deadline_miss");
+    auto pub = Publisher::create(publisherConfig(kDomainDeadlineMiss, kSensorId));
+    ASSERT_TRUE(pub.ok());
+    auto sut = Child::spawn(viewArgs(kDomainDeadlineMiss, {"--duration-s", "20", "--max-maps",
+                                                           std::to_string(kMapsToExit)}),
+                            dir);
+    ASSERT_TRUE(sut);
+    ASSERT_TRUE(waitUntil([&] { return (*pub)->stats().deadlineMissSubscribers >= 1; }));
+
+    // Act: the misses go out before any map, so the view has them before it stops.
+    for (int i = 0; i < kMisses; ++i) {
+        DeadlineMissInfo miss;
+        miss.captureRealtimeNs = realtimeNs();
+        miss.frameSequence = static_cast<uint64_t>(i);
+        miss.stage = Stage::kGround;
+        miss.latenessNs = 5 * kNsPerMs;
+        miss.endToEndNs = kFramePeriodNs + miss.latenessNs;
+        ASSERT_TRUE((*pub)->publishDeadlineMiss(miss));
+    }
+    publishUntil(
+        **pub, [&] { return sut->poll().has_value(); }, kChildTimeoutNs);
+    const std::optional<int> exitCode = sut->waitExit(kExitTimeoutNs);
+
+    // Assert
+    ASSERT_EQ(exitCode, 0) << sut->err();
+    const std::string out = sut->out();
+    EXPECT_EQ(summaryValue(out, "deadline_miss_events"), kMisses) << out;
+    EXPECT_NE(out.find("deadline miss sensor=7 frame=2 stage=ground late=5.000 ms"),
+              std::string::npos)
+        << out;
     std::filesystem::remove_all(dir);
 }
 

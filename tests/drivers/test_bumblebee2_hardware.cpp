@@ -27,7 +27,8 @@ int main() {
     }
     auto source = Bumblebee2Source::create(std::move(bus.value()), Bumblebee2Config{});
     if (!source) return std::printf("FAIL: %s\n", source.error().message.c_str()), 1;
-    if (auto s = source.value()->start(); !s) return std::printf("FAIL: %s\n", s.error().message.c_str()), 1;
+    if (auto s = source.value()->start(); !s)
+        return std::printf("FAIL: %s\n", s.error().message.c_str()), 1;
     StereoFrame frame;
     frame.allocate(source.value()->geometry().widthPx, source.value()->geometry().heightPx);
     int delivered = 0;

@@ -33,9 +33,9 @@ constexpr double kDemosaicToleranceLevels = 12.0;  // bilinear debayer of a rend
 constexpr int kSeed = 5;
 
 struct RenderedScene {
-    std::vector<cv::Mat> left;   // BGR, as rendered
+    std::vector<cv::Mat> left;  // BGR, as rendered
     std::vector<cv::Mat> right;
-    SimScene scene;              // the same, through the colour filter
+    SimScene scene;  // the same, through the colour filter
 };
 
 const RenderedScene& renderedScene() {
@@ -304,6 +304,40 @@ INSTANTIATE_TEST_SUITE_P(
                       OrderCase{StereoOrder::kLeftFirst, pgr::kByteOrderSwapped},
                       OrderCase{StereoOrder::kRightFirst, pgr::kByteOrderSwapped}));
 
+TEST(Bumblebee2Cost, FullSizeReadTimePrinted) {
+    constexpr int kFullWidthPx = 640;
+    constexpr int kFullHeightPx = 480;
+    constexpr int kFramesTimed = 20;
+    SimScene scene;
+    cv::Mat noise(kFullHeightPx, kFullWidthPx, CV_8UC1);
+    cv::randu(noise, 0, 255);
+    scene.leftBayer = {noise};
+    scene.rightBayer = {noise.clone()};
+    SimBumblebeeConfig simConfig;
+    simConfig.paced = false;
+    auto camera = SimBumblebee::create(simConfig, scene);
+    ASSERT_TRUE(camera.ok());
+    Bumblebee2Config config = sourceConfig(kSteppedFps);
+    config.widthPx = kFullWidthPx;
+    config.heightPx = kFullHeightPx;
+    auto sut = Bumblebee2Source::create(std::make_unique<SimBus>(*camera), config);
+    ASSERT_TRUE(sut.ok() && (*sut)->start().ok());
+    StereoFrame frame;
+    frame.allocate(kFullWidthPx, kFullHeightPx);
+
+    const int64_t start = monotonicNs();
+    for (int i = 0; i < kFramesTimed; ++i) {
+        (*camera)->emitFrames(1);
+        ASSERT_EQ((*sut)->read(frame, kStepTimeoutNs), FrameStatus::kOk);
+    }
+    const double usPerFrame = static_cast<double>(monotonicNs() - start) / kFramesTimed / 1e3;
+
+    std::printf(
+        "640x480 read (sim frame build + deinterlace + 2x debayer + metering): %.0f us/frame\n",
+        usPerFrame);
+    EXPECT_LT(usPerFrame, 1e6 / kSteppedFps);  // far inside one 15 fps period
+}
+
 // ---- polarizer sides ------------------------------------------------------------
 
 class Bumblebee2Sides : public ::testing::TestWithParam<bool> {};
@@ -331,8 +365,8 @@ TEST(Bumblebee2Exposure, ManualAbsoluteValuesReachTheCameraAndTheImage) {
     ASSERT_TRUE(rig.sut->start().ok());
     ASSERT_EQ(stepAndRead(rig), FrameStatus::kOk);
     const double baseLevel = meanLevel(rig.frame.left);
-    constexpr float kGainDb = 6.0206F;   // x2
-    constexpr float kShutterMs = 2.5F;   // x0.25 of the scene's 10 ms: x0.5 in all
+    constexpr float kGainDb = 6.0206F;  // x2
+    constexpr float kShutterMs = 2.5F;  // x0.25 of the scene's 10 ms: x0.5 in all
     ExposureSettings settings;
     settings.gain = {FeatureMode::kManual, kGainDb};
     settings.shutter = {FeatureMode::kManual, kShutterMs};
@@ -402,14 +436,15 @@ TEST(Bumblebee2Exposure, OutOfRangeValueIsRejected) {
 // ---- driver-side auto-exposure ----------------------------------------------------
 
 class Bumblebee2AutoExposure : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
         // One still scene frame, so only the exposure changes the image.
         scene_.leftBayer = {renderedScene().scene.leftBayer[0]};
         scene_.rightBayer = {renderedScene().scene.rightBayer[0]};
         config_ = sourceConfig(kSteppedFps);
         config_.autoExposure.enabled = true;
-        roi_ = cv::Rect(kWidthPx / 4, kHeightPx / 2, kWidthPx / 2, kHeightPx / 2);  // default region
+        roi_ =
+            cv::Rect(kWidthPx / 4, kHeightPx / 2, kWidthPx / 2, kHeightPx / 2);  // default region
         // Target: the metered (left = 0 deg) level at the scene's 10 ms.
         config_.autoExposure.targetLevel = cv::mean(scene_.leftBayer[0](roi_))[0];
         config_.exposure.shutter = {FeatureMode::kManual, kStartShutterMs};
@@ -470,7 +505,8 @@ TEST_F(Bumblebee2AutoExposure, ReportsTheLeftRightBrightnessRatio) {
 
     ASSERT_EQ(stepAndRead(rig), FrameStatus::kOk);
 
-    const double want = cv::mean(scene_.leftBayer[0](roi_))[0] / cv::mean(scene_.rightBayer[0](roi_))[0];
+    const double want =
+        cv::mean(scene_.leftBayer[0](roi_))[0] / cv::mean(scene_.rightBayer[0](roi_))[0];
     EXPECT_NEAR(rig.frame.brightnessRatio, want, 1e-3);
 }
 
@@ -518,7 +554,7 @@ TEST(Bumblebee2Frames, CorruptShortAndStuckFramesAreCountedNotDelivered) {
 // ---- faults with recovery (paced) --------------------------------------------------
 
 class Bumblebee2Recovery : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override {
         rig_ = makeRig(true, sourceConfig(kPacedFps));
         ASSERT_TRUE(rig_.sut->start().ok());
@@ -580,9 +616,8 @@ TEST_F(Bumblebee2Recovery, DequeueTimeout) {
 TEST_F(Bumblebee2Recovery, UnplugAndReplug) {
     const int64_t start = monotonicNs();
     rig_.camera->unplug();
-    ASSERT_TRUE(readUntil(rig_, [this](FrameStatus) {
-        return rig_.sut->state() == SourceState::kRecovering;
-    }));
+    ASSERT_TRUE(readUntil(
+        rig_, [this](FrameStatus) { return rig_.sut->state() == SourceState::kRecovering; }));
     // Several failed reopen attempts while unplugged, then the camera returns.
     constexpr int64_t kUnpluggedNs = 200 * kNsPerMs;
     ASSERT_TRUE(readUntil(rig_, [this, start](FrameStatus st) {
@@ -592,7 +627,8 @@ TEST_F(Bumblebee2Recovery, UnplugAndReplug) {
     EXPECT_EQ(rig_.sut->state(), SourceState::kRecovering);
     const int64_t replugAt = monotonicNs();
     rig_.camera->replug();
-    ASSERT_TRUE(readUntil(rig_, [this](FrameStatus st) { return deliveredWhileRunning(rig_, st); }));
+    ASSERT_TRUE(
+        readUntil(rig_, [this](FrameStatus st) { return deliveredWhileRunning(rig_, st); }));
     const int64_t end = monotonicNs();
 
     printRecovery("replug (after unplug)", end - replugAt);
@@ -623,7 +659,8 @@ TEST_F(Bumblebee2Recovery, CorruptAndShortFramesDoNotReopen) {
     const int64_t start = monotonicNs();
     const uint64_t delivered = rig_.sut->counters().delivered.load();
     rig_.camera->corruptFrames(2);
-    ASSERT_TRUE(readUntil(rig_, [this](FrameStatus) { return rig_.sut->stats().corrupt.load() >= 2U; }));
+    ASSERT_TRUE(
+        readUntil(rig_, [this](FrameStatus) { return rig_.sut->stats().corrupt.load() >= 2U; }));
     rig_.camera->shortFrames(2);
     ASSERT_TRUE(readUntil(rig_, [this, delivered](FrameStatus) {
         return rig_.sut->stats().shortFrames.load() == 2U &&

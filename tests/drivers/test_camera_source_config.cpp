@@ -103,8 +103,9 @@ ae_region_y0 = 0.6
 }
 
 TEST(CameraSourceConfig, BadValuesNameTheKey) {
-    auto sut = parseConfig(simConfigText("/x", "polarizer_0deg_side = \"up\"\nguid = \"zz\"\nbogus = 1\n"),
-                           "cam.toml");
+    auto sut =
+        parseConfig(simConfigText("/x", "polarizer_0deg_side = \"up\"\nguid = \"zz\"\nbogus = 1\n"),
+                    "cam.toml");
 
     ASSERT_FALSE(sut.ok());
     EXPECT_NE(sut.error().message.find("source.camera.polarizer_0deg_side"), std::string::npos);
@@ -163,9 +164,10 @@ TEST(CameraSourceConfig, SimSourceDeliversTheRenderedFrames) {
     // on timing, so accept the best-matching frame of the folder.
     double best = 1e9;
     for (int f = 0; f < kFrames; ++f) {
-        const cv::Mat left = cv::imread(drivers::framePath(dir, drivers::SequenceStream::kLeft, f).string());
-        best = std::min(best, cv::norm(frame.left, left, cv::NORM_L1) /
-                                  static_cast<double>(left.total() * 3));
+        const cv::Mat left =
+            cv::imread(drivers::framePath(dir, drivers::SequenceStream::kLeft, f).string());
+        best = std::min(
+            best, cv::norm(frame.left, left, cv::NORM_L1) / static_cast<double>(left.total() * 3));
     }
     EXPECT_LT(best, kDemosaicToleranceLevels);
     std::filesystem::remove_all(dir);

@@ -39,9 +39,11 @@ lock_memory = false
 run_duration_s = 4.5
 status_interval_ms = 50
 capture_timeout_ms = 50
-state_dir = ")" + (dir / "state").string() + R"("
+state_dir = ")" +
+           (dir / "state").string() + R"("
 [camera]
-image_width = )" + std::to_string(kWidthPx) + "\nimage_height = " + std::to_string(kHeightPx) + R"(
+image_width = )" +
+           std::to_string(kWidthPx) + "\nimage_height = " + std::to_string(kHeightPx) + R"(
 [source]
 kind = "sim"
 [source.camera]
@@ -101,16 +103,17 @@ TEST(DaemonSimCamera, SurvivesCameraFaultsAndReportsThemInStatus) {
     ASSERT_TRUE(down) << "unplug not reported\n" << daemon.log();
     const auto running = notify.waitFor("source=running", kEventTimeoutNs, *down);
     ASSERT_TRUE(running) << "no recovery after replug\n" << daemon.log();
-    std::printf("daemon: STATUS camera down for %.0f ms around the 400 ms unplug\n",
-                static_cast<double>(notify.messages()[*running].atNs - notify.messages()[*down].atNs) /
-                    1e6);
+    std::printf(
+        "daemon: STATUS camera down for %.0f ms around the 400 ms unplug\n",
+        static_cast<double>(notify.messages()[*running].atNs - notify.messages()[*down].atNs) /
+            1e6);
     // bus reset 1 + unplug 1 + stall 1 + stuck counter (5 bad frames + 1 loss).
     constexpr int kMinFaults = 9;
-    const auto faulted = waitForAny(notify, {"faults=" + std::to_string(kMinFaults),
-                                             "faults=" + std::to_string(kMinFaults + 1),
-                                             "faults=" + std::to_string(kMinFaults + 2),
-                                             "faults=" + std::to_string(kMinFaults + 3)},
-                                    *running);
+    const auto faulted = waitForAny(
+        notify,
+        {"faults=" + std::to_string(kMinFaults), "faults=" + std::to_string(kMinFaults + 1),
+         "faults=" + std::to_string(kMinFaults + 2), "faults=" + std::to_string(kMinFaults + 3)},
+        *running);
     EXPECT_TRUE(faulted) << daemon.log();
     const size_t from = faulted.value_or(*running);
     EXPECT_TRUE(notify.waitFor("source=running", kEventTimeoutNs, from));

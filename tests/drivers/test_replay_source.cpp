@@ -5,10 +5,10 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "../firmware_service/process_harness.h"
 #include "canopy/common/clock.h"
 #include "canopy/drivers/replay_source.h"
 #include "canopy/drivers/sequence.h"
-#include "../firmware_service/process_harness.h"
 
 namespace canopy::drivers {
 namespace {
@@ -82,7 +82,7 @@ TEST(ReplaySource, BrokenFilesAreCountedSkippedAndReplayGoesOn) {
     std::filesystem::remove(framePath(dir.path(), SequenceStream::kLeft, 1));        // missing
     test::writeFile(framePath(dir.path(), SequenceStream::kRight, 2), "not a png");  // corrupt
     cv::imwrite(framePath(dir.path(), SequenceStream::kLeft, 3).string(),
-                cv::Mat(kHeightPx / 2, kWidthPx, CV_8UC3, cv::Scalar::all(1)));      // mis-sized
+                cv::Mat(kHeightPx / 2, kWidthPx, CV_8UC3, cv::Scalar::all(1)));  // mis-sized
     ReplayConfig cfg{dir.path(), ReplayPacing::kAsFastAsConsumed, false};
     auto sut = ReplaySource::create(cfg);
     ASSERT_TRUE(sut.ok()) << sut.error().message;

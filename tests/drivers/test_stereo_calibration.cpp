@@ -54,7 +54,8 @@ TEST(StereoCalibration, TooFewBoardsIsAClearError) {
 }
 
 TEST(StereoCalibration, MissingImageIsNamed) {
-    const std::vector<ImagePair> pairs(kMinCalibrationPairs, {"/nonexistent/l.png", "/nonexistent/r.png"});
+    const std::vector<ImagePair> pairs(kMinCalibrationPairs,
+                                       {"/nonexistent/l.png", "/nonexistent/r.png"});
 
     auto sut = calibrateStereo(pairs, ChessboardSpec{});
 

@@ -4,13 +4,13 @@
 // deadlines on conditions (never sleep-and-hope).
 #pragma once
 
+#include <fcntl.h>
+#include <poll.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <sys/wait.h>
-#include <fcntl.h>
-#include <poll.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -35,7 +35,7 @@ inline int64_t steadyNowNs() {
 }
 
 class TempDir {
-public:
+  public:
     TempDir() {
         std::string tmpl = (std::filesystem::temp_directory_path() / "canopy-test-XXXXXX").string();
         path_ = mkdtemp(tmpl.data());
@@ -46,7 +46,7 @@ public:
     }
     const std::filesystem::path& path() const { return path_; }
 
-private:
+  private:
     std::filesystem::path path_;
 };
 
@@ -68,7 +68,7 @@ struct NotifyMessage {
 
 // The systemd side of sd_notify: a datagram socket at a path.
 class NotifyListener {
-public:
+  public:
     explicit NotifyListener(const std::filesystem::path& socketPath) : path_(socketPath) {
         fd_ = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
         sockaddr_un addr{};
@@ -116,12 +116,13 @@ public:
     std::vector<int64_t> timesOf(const std::string& needle, size_t from = 0) const {
         std::vector<int64_t> out;
         for (size_t i = from; i < messages_.size(); ++i) {
-            if (messages_[i].text.find(needle) != std::string::npos) out.push_back(messages_[i].atNs);
+            if (messages_[i].text.find(needle) != std::string::npos)
+                out.push_back(messages_[i].atNs);
         }
         return out;
     }
 
-private:
+  private:
     std::filesystem::path path_;
     int fd_ = -1;
     bool bound_ = false;
@@ -130,8 +131,9 @@ private:
 
 // A child process with stdout+stderr captured to a file.
 class ChildProcess {
-public:
-    ChildProcess(const std::vector<std::string>& argv, const std::map<std::string, std::string>& env,
+  public:
+    ChildProcess(const std::vector<std::string>& argv,
+                 const std::map<std::string, std::string>& env,
                  const std::filesystem::path& logFile)
         : logFile_(logFile) {
         std::vector<std::string> envStrings;
@@ -192,7 +194,7 @@ public:
     }
     std::string log() const { return readFile(logFile_); }
 
-private:
+  private:
     std::filesystem::path logFile_;
     pid_t pid_ = -1;
     bool spawned_ = false;
@@ -221,7 +223,9 @@ inline std::string envOr(const char* name, const char* fallback) {
 inline std::string binPath(const char* tool) {
     return envOr("CANOPY_BIN_DIR", CANOPY_DEFAULT_BIN_DIR) + "/" + tool;
 }
-inline std::string testSequence() { return envOr("CANOPY_TEST_SEQ", CANOPY_DEFAULT_TEST_SEQ); }
+inline std::string testSequence() {
+    return envOr("CANOPY_TEST_SEQ", CANOPY_DEFAULT_TEST_SEQ);
+}
 inline std::string osrfInterposer() {
     return envOr("CANOPY_OSRF_INTERPOSE", CANOPY_DEFAULT_OSRF_INTERPOSE);
 }

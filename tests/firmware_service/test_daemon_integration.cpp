@@ -11,7 +11,7 @@ namespace canopy::test {
 namespace {
 
 constexpr int64_t kSecondNs = 1'000'000'000;
-constexpr int64_t kWatchdogUs = 1'000'000;               // WatchdogSec=1s -> ping every 0.5 s
+constexpr int64_t kWatchdogUs = 1'000'000;  // WatchdogSec=1s -> ping every 0.5 s
 constexpr int64_t kPingNs = kWatchdogUs * 1000 / 2;
 constexpr int64_t kReadyTimeoutNs = 30 * kSecondNs;
 constexpr int64_t kExitTimeoutNs = 30 * kSecondNs;
@@ -21,15 +21,17 @@ std::string baseConfig(const std::filesystem::path& stateDir, uint32_t domain,
     return "[service]\nstate_dir = \"" + stateDir.string() +
            "\"\nstatus_interval_ms = 250\nlock_memory = false\n"
            "[camera]\nimage_width = 320\nimage_height = 240\n"
-           "[source.replay]\npath = \"" + testSequence() +
+           "[source.replay]\npath = \"" +
+           testSequence() +
            "\"\nloop = true\npace = \"realtime\"\n"
-           "[dds]\ndomain_id = " + std::to_string(domain) +
+           "[dds]\ndomain_id = " +
+           std::to_string(domain) +
            "\n[threads.capture]\npolicy = \"other\"\n[threads.perception]\npolicy = \"other\"\n" +
            extra;
 }
 
 class DaemonTest : public ::testing::Test {
-protected:
+  protected:
     void SetUp() override { useLoopbackDds(); }
 
     void startDaemon(uint32_t domain, const std::string& extraConfig = "") {
@@ -169,7 +171,8 @@ TEST_F(DaemonTest, StalledPerceptionWithholdsWatchdogUntilItRecovers) {
     // before it came no later than one watchdog interval after the stall
     // began (gap >= stall - one interval).
     int64_t longestGap = 0;
-    for (size_t i = 1; i < pings.size(); ++i) longestGap = std::max(longestGap, pings[i] - pings[i - 1]);
+    for (size_t i = 1; i < pings.size(); ++i)
+        longestGap = std::max(longestGap, pings[i] - pings[i - 1]);
     const int64_t stallNs = kStallMs * 1'000'000;
     EXPECT_GE(longestGap, stallNs - kWatchdogUs * 1000) << "pings continued during the stall";
     EXPECT_LE(longestGap, stallNs + 2 * kWatchdogUs * 1000) << "pings resumed late";

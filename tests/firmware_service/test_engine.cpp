@@ -22,7 +22,7 @@ constexpr int64_t kWaitNs = 60 * kNsPerS;
 // Records published sequence numbers; can be told to block (a stalled
 // DDS writer) until released.
 class RecordingSink final : public MapSink {
-public:
+  public:
     bool publishMap(const MapHeader& header, const algo::FrameResult& /*result*/) override {
         std::unique_lock lock(mutex_);
         blockedCalls_ += blocked_ ? 1 : 0;
@@ -47,7 +47,8 @@ public:
     template <typename Pred>
     bool waitUntil(Pred pred) {
         std::unique_lock lock(mutex_);
-        return changed_.wait_for(lock, std::chrono::nanoseconds(kWaitNs), [&] { return pred(*this); });
+        return changed_.wait_for(lock, std::chrono::nanoseconds(kWaitNs),
+                                 [&] { return pred(*this); });
     }
     std::vector<uint64_t> sequences() {
         std::lock_guard lock(mutex_);
@@ -57,7 +58,7 @@ public:
     int blockedCalls() const { return blockedCalls_; }
     int health() const { return health_; }
 
-private:
+  private:
     std::mutex mutex_;
     std::condition_variable changed_;
     bool blocked_ = false;
@@ -66,7 +67,9 @@ private:
     std::vector<uint64_t> sequences_;
 };
 
-std::string sequenceDir() { return test::testSequence(); }
+std::string sequenceDir() {
+    return test::testSequence();
+}
 
 struct Rig {
     std::unique_ptr<Engine> engine;
@@ -92,8 +95,8 @@ Rig makeRig(drivers::ReplayPacing pacing, int64_t maxFrames, bool exitAtEnd) {
     ec.waitForSlots = pacing == drivers::ReplayPacing::kAsFastAsConsumed;
     ec.exitAtEnd = exitAtEnd;
     for (auto& t : ec.threads) t.policy = SchedPolicy::kOther, t.cpu = -1;
-    auto engine = Engine::create(ec, std::move(source.value()), std::move(pipeline.value()),
-                                 std::move(sink));
+    auto engine =
+        Engine::create(ec, std::move(source.value()), std::move(pipeline.value()), std::move(sink));
     EXPECT_TRUE(engine.ok());
     rig.engine = std::move(engine.value());
     return rig;
@@ -116,7 +119,8 @@ TEST(Engine, FastPacingPublishesEveryFrameInOrderAndFinishes) {
     EXPECT_EQ(sut.sink->sequences(), expected);
     const auto& c = sut.engine->counters();
     EXPECT_EQ(c.dropsNoFrameSlot.load() + c.dropsNoMapSlot.load() + c.dropsStale.load(), 0u);
-    EXPECT_EQ(sut.engine->histogram(MetricStage::kEndToEnd).count(), static_cast<uint64_t>(kFrames));
+    EXPECT_EQ(sut.engine->histogram(MetricStage::kEndToEnd).count(),
+              static_cast<uint64_t>(kFrames));
 }
 
 TEST(Engine, StalledPublisherMakesPerceptionDropNotWaitAndCaptureGoesOn) {

@@ -24,15 +24,15 @@ TEST(FramePathAllocations, ZeroAfterWarmupOver300Frames) {
     writeFile(config, "[service]\nstate_dir = \"" + state.string() +
                           "\"\nlock_memory = false\n"
                           "[camera]\nimage_width = 320\nimage_height = 240\n"
-                          "[source.replay]\npath = \"" + testSequence() +
+                          "[source.replay]\npath = \"" +
+                          testSequence() +
                           "\"\nloop = true\npace = \"fast\"\nexit_at_end = true\nmax_frames = " +
                           std::to_string(kFrames) +
                           "\n[dds]\ndomain_id = 65\n"
                           "[threads.capture]\npolicy = \"other\"\n"
                           "[threads.perception]\npolicy = \"other\"\n");
     ChildProcess daemon({binPath("canopyd"), "--config", config.string(), "--count-allocations"},
-                        {{"LD_PRELOAD", osrfInterposer()}},
-                        dir.path() / "canopyd.log");
+                        {{"LD_PRELOAD", osrfInterposer()}}, dir.path() / "canopyd.log");
     ASSERT_TRUE(daemon.spawned());
     ASSERT_EQ(daemon.waitExit(kRunTimeoutNs), 0) << daemon.log();
     const auto reportFile = state / "deadline-report-latest.json";

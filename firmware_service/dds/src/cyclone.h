@@ -9,9 +9,9 @@
 #include <string>
 #include <string_view>
 
-#include "canopy.h"         // idlc output of dds_idl/canopy.idl
-#include "ros2_nav_msgs.h"  // idlc output of dds_idl/ros2_nav_msgs.idl
+#include "canopy.h"  // idlc output of dds_idl/canopy.idl
 #include "canopy/common/result.h"
+#include "ros2_nav_msgs.h"  // idlc output of dds_idl/ros2_nav_msgs.idl
 
 namespace canopy::dds::cyclone {
 

@@ -84,8 +84,8 @@ struct Publisher::Impl {
 };
 
 Result<dds_entity_t> Publisher::Impl::openWriter(const dds_topic_descriptor_t* descriptor,
-                                                 const std::string& topicName,
-                                                 const dds_qos_t* qos, WriterEvents& events) {
+                                                 const std::string& topicName, const dds_qos_t* qos,
+                                                 WriterEvents& events) {
     auto topic = cyclone::createTopic(participant.get(), descriptor, topicName);
     if (!topic) {
         return topic.error();
@@ -250,6 +250,7 @@ PublisherStats Publisher::stats() const {
     out.rosGridSubscribers = s.rosGridEvents.matched.load();
     out.deadlineMissesWritten = s.deadlineMissesWritten.load(std::memory_order_relaxed);
     out.deadlineMissesFailed = s.deadlineMissesFailed.load(std::memory_order_relaxed);
+    out.deadlineMissSubscribers = s.deadlineMissEvents.matched.load();
     return out;
 }
 

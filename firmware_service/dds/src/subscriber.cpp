@@ -19,7 +19,7 @@ constexpr double kReaderMaxBlockingS = 0.1;
 static_assert(offsetof(canopy_msg_TerrainMap, header) == 0 &&
               offsetof(canopy_msg_Health, header) == 0 &&
               offsetof(canopy_msg_DeadlineMiss, header) == 0);
-constexpr size_t kWaitForCount = 4;  // entries of WaitFor
+constexpr size_t kWaitForCount = 5;  // entries of WaitFor
 
 // Written by Cyclone's listener threads, read by events() on any thread.
 struct ReaderEvents {
@@ -73,6 +73,18 @@ bool acceptSensor(const void* sample, void* arg) {
            *static_cast<const uint32_t*>(arg);
 }
 
+// The ROS 2 grid sample: Cyclone allocates its string and sequence on the
+// first take and reuses them; freed here.
+struct RosGridSample {
+    nav_msgs_msg_dds__OccupancyGrid_ sample{};
+    RosGridSample() = default;
+    RosGridSample(const RosGridSample&) = delete;
+    RosGridSample& operator=(const RosGridSample&) = delete;
+    ~RosGridSample() {
+        dds_sample_free(&sample, &nav_msgs_msg_dds__OccupancyGrid__desc, DDS_FREE_CONTENTS);
+    }
+};
+
 }  // namespace
 
 struct Subscriber::Impl {
@@ -80,6 +92,8 @@ struct Subscriber::Impl {
     ReaderEvents mapEvents;
     ReaderEvents healthEvents;
     ReaderEvents missEvents;
+    ReaderEvents rosGridEvents;
+    RosGridSample rosGrid;
     uint32_t sensorFilter = 0;
     std::optional<Error> lastError;
 
@@ -92,10 +106,12 @@ struct Subscriber::Impl {
     dds_entity_t mapReader = 0;
     dds_entity_t healthReader = 0;
     dds_entity_t missReader = 0;
+    dds_entity_t rosGridReader = 0;                      // 0: not subscribed
     std::array<dds_entity_t, kWaitForCount> waitsets{};  // indexed by WaitFor
 
     Status open(const SubscriberConfig& config);
     Status openDeadlineMissReader(const SubscriberConfig& config);
+    Status openRosGridReader(const std::string& rosTopic);
     Status openWaitsets();
     Result<dds_entity_t> openTopic(const dds_topic_descriptor_t* descriptor,
                                    const std::string& name, bool filter);
@@ -151,13 +167,34 @@ Status Subscriber::Impl::open(const SubscriberConfig& config) {
     if (Status opened = openDeadlineMissReader(config); !opened) {
         return opened;
     }
+    if (!config.rosGridTopic.empty()) {
+        if (Status opened = openRosGridReader(config.rosGridTopic); !opened) {
+            return opened;
+        }
+    }
     return openWaitsets();
 }
 
+Status Subscriber::Impl::openRosGridReader(const std::string& rosTopic) {
+    auto topic = cyclone::createTopic(participant.get(), &nav_msgs_msg_dds__OccupancyGrid__desc,
+                                      cyclone::rosTopicName(rosTopic));
+    if (!topic) {
+        return topic.error();
+    }
+    const auto qos = cyclone::rosDefaultQos(kReaderMaxBlockingS);
+    auto reader = cyclone::createReader(participant.get(), *topic, qos.get(),
+                                        makeListener(rosGridEvents).get());
+    if (!reader) {
+        return reader.error();
+    }
+    rosGridReader = *reader;
+    return Status::success();
+}
+
 Status Subscriber::Impl::openDeadlineMissReader(const SubscriberConfig& config) {
-    auto topic = openTopic(&canopy_msg_DeadlineMiss_desc,
-                           cyclone::deadlineMissTopicName(config.topicPrefix),
-                           config.sensorId.has_value());
+    auto topic =
+        openTopic(&canopy_msg_DeadlineMiss_desc, cyclone::deadlineMissTopicName(config.topicPrefix),
+                  config.sensorId.has_value());
     if (!topic) {
         return topic.error();
     }
@@ -188,6 +225,15 @@ Status Subscriber::Impl::openWaitsets() {
           std::pair{map, mapReader}, std::pair{health, healthReader},
           std::pair{miss, missReader}}) {
         if (Status attached = cyclone::attachReadCondition(waitsets[index], reader); !attached) {
+            return attached;
+        }
+    }
+    if (rosGridReader == 0) {
+        return Status::success();
+    }
+    for (const size_t index : {any, static_cast<size_t>(WaitFor::kRosGrid)}) {
+        if (Status attached = cyclone::attachReadCondition(waitsets[index], rosGridReader);
+            !attached) {
             return attached;
         }
     }
@@ -272,6 +318,18 @@ bool Subscriber::takeDeadlineMiss(ReceivedDeadlineMiss& out) {
     return true;
 }
 
+bool Subscriber::takeRosGrid(ReceivedRosGrid& out) {
+    dds_sample_info_t info{};
+    if (impl_->rosGridReader == 0 ||
+        !impl_->takeOne(impl_->rosGridReader, &impl_->rosGrid.sample, info)) {
+        return false;
+    }
+    wire::readRosGrid(impl_->rosGrid.sample, out);
+    out.sourceTimestampNs = info.source_timestamp;
+    out.receiveRealtimeNs = realtimeNs();
+    return true;
+}
+
 SubscriberEvents Subscriber::events() const {
     const Impl& s = *impl_;
     SubscriberEvents out;
@@ -282,9 +340,10 @@ SubscriberEvents Subscriber::events() const {
     out.matchedMapWriters = s.mapEvents.matched.load();
     out.matchedHealthWriters = s.healthEvents.matched.load();
     out.matchedDeadlineMissWriters = s.missEvents.matched.load();
-    out.incompatibleQos =
-        s.mapEvents.incompatibleQos.load() + s.healthEvents.incompatibleQos.load() +
-        s.missEvents.incompatibleQos.load();
+    out.matchedRosGridWriters = s.rosGridEvents.matched.load();
+    out.incompatibleQos = s.mapEvents.incompatibleQos.load() +
+                          s.healthEvents.incompatibleQos.load() +
+                          s.missEvents.incompatibleQos.load();
     return out;
 }
 

@@ -187,6 +187,18 @@ void copyRosGrid(const algo::TerrainGrid& grid, int64_t stampRealtimeNs,
     sample.data._length = static_cast<uint32_t>(rows * cols);
 }
 
+void readRosGrid(const nav_msgs_msg_dds__OccupancyGrid_& sample, ReceivedRosGrid& out) {
+    out.stampRealtimeNs =
+        static_cast<int64_t>(sample.header.stamp.sec) * kNsPerS + sample.header.stamp.nanosec;
+    out.frameId = sample.header.frame_id != nullptr ? sample.header.frame_id : "";
+    out.resolutionM = sample.info.resolution;
+    out.width = sample.info.width;
+    out.height = sample.info.height;
+    out.originXM = sample.info.origin.position.x;
+    out.originYM = sample.info.origin.position.y;
+    out.data.assign(sample.data._buffer, sample.data._buffer + sample.data._length);
+}
+
 void readHeader(const canopy_msg_Header& header, SampleHeader& out) {
     out.stampRealtimeNs = static_cast<int64_t>(header.stamp.sec) * kNsPerS + header.stamp.nanosec;
     out.frameId = readName(header.frame_id);

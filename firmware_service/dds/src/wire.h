@@ -6,9 +6,9 @@
 #include <string>
 
 #include "canopy.h"
-#include "ros2_nav_msgs.h"
 #include "canopy/algo/terrain_grid.h"
 #include "canopy/dds/types.h"
+#include "ros2_nav_msgs.h"
 
 namespace canopy::dds::wire {
 
@@ -40,6 +40,8 @@ void initRosGrid(nav_msgs_msg_dds__OccupancyGrid_& sample, char* frameId, int8_t
 // heightCells (cells along x), data[ix + iy * width] = cost[ix * widthCells + iy].
 void copyRosGrid(const algo::TerrainGrid& grid, int64_t stampRealtimeNs,
                  nav_msgs_msg_dds__OccupancyGrid_& sample);
+
+void readRosGrid(const nav_msgs_msg_dds__OccupancyGrid_& sample, ReceivedRosGrid& out);
 
 void readHeader(const canopy_msg_Header& header, SampleHeader& out);
 // False if the sample's width x height is out of range.

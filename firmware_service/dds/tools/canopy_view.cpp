@@ -1,5 +1,5 @@
 // canopy-view: the planner's view of a running canopyd. Subscribes to the
-// terrain_map and health topics, prints rates, latencies and sequence gaps
+// terrain_map, health and deadline_miss topics, prints rates, latencies and sequence gaps
 // once per second and a one-line summary at the end, and optionally saves
 // what it received (map PNGs, received.csv, health.json).
 //
@@ -255,6 +255,7 @@ class Viewer {
   private:
     bool drain();
     void onMap(const ReceivedMap& map);
+    void onDeadlineMiss(const ReceivedDeadlineMiss& miss);
     void report(int64_t nowNs);
     void printSummary() const;
     void warnOnIncompatibleQos();
@@ -267,6 +268,8 @@ class Viewer {
     bool outputFailed_ = false;
     ReceivedMap map_;
     ReceivedHealth health_;
+    ReceivedDeadlineMiss miss_;
+    uint64_t deadlineMissEvents_ = 0;            // samples on <prefix>/deadline_miss
     std::map<uint32_t, uint64_t> lastSequence_;  // per sensor
     uint64_t maps_ = 0;
     uint64_t healthCount_ = 0;
@@ -316,6 +319,19 @@ void Viewer::onMap(const ReceivedMap& map) {
     ++windowMaps_;
 }
 
+// The daemon's own report of a late frame (not a DDS deadline event).
+void Viewer::onDeadlineMiss(const ReceivedDeadlineMiss& miss) {
+    ++deadlineMissEvents_;
+    if (!options_.quiet) {
+        std::printf(
+            "canopy-view: deadline miss sensor=%u frame=%llu stage=%s late=%.3f ms "
+            "end_to_end=%.3f ms\n",
+            miss.header.sensorId, static_cast<unsigned long long>(miss.frameSequence),
+            miss.stage.c_str(), static_cast<double>(miss.latenessNs) / kNsPerMsD,
+            static_cast<double>(miss.endToEndNs) / kNsPerMsD);
+    }
+}
+
 // Takes everything available. False on a DDS error.
 bool Viewer::drain() {
     while ((options_.maxMaps == 0 || maps_ < options_.maxMaps) && sub_.takeMap(map_)) {
@@ -327,6 +343,9 @@ bool Viewer::drain() {
         if (recording_ && !recorder_.writeHealth(health_)) {
             outputFailed_ = true;
         }
+    }
+    while (sub_.takeDeadlineMiss(miss_)) {
+        onDeadlineMiss(miss_);
     }
     return !sub_.lastError().has_value();
 }
@@ -360,11 +379,12 @@ void Viewer::printSummary() const {
     const SubscriberEvents events = sub_.events();
     std::printf(
         "canopy-view: maps=%llu health=%llu gaps=%llu out_of_order=%llu deadline_missed=%llu "
-        "liveliness_lost=%llu\n",
+        "liveliness_lost=%llu deadline_miss_events=%llu\n",
         static_cast<unsigned long long>(maps_), static_cast<unsigned long long>(healthCount_),
         static_cast<unsigned long long>(gaps_), static_cast<unsigned long long>(outOfOrder_),
         static_cast<unsigned long long>(events.deadlineMissed),
-        static_cast<unsigned long long>(events.livelinessLost));
+        static_cast<unsigned long long>(events.livelinessLost),
+        static_cast<unsigned long long>(deadlineMissEvents_));
     std::fflush(stdout);
 }
 

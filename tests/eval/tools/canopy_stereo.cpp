@@ -21,8 +21,10 @@ namespace fs = std::filesystem;
 constexpr int kDisparityStep = 16;
 
 int usage(const char* why) {
-    std::fprintf(stderr, "canopy-stereo: %s\nusage: canopy-stereo --middlebury ROOT --output DIR "
-                         "[--algorithm bm|sgbm|sgbm3way]\n", why);
+    std::fprintf(stderr,
+                 "canopy-stereo: %s\nusage: canopy-stereo --middlebury ROOT --output DIR "
+                 "[--algorithm bm|sgbm|sgbm3way]\n",
+                 why);
     return 2;
 }
 

@@ -18,12 +18,15 @@ using canopy::drivers::SequenceStream;
 // obstacle red, ignore grey.
 cv::Mat colourLabels(const cv::Mat& labels) {
     cv::Mat out(labels.size(), CV_8UC3, cv::Scalar(0, 0, 0));
-    const cv::Vec3b colours[] = {{0, 0, 0}, {60, 180, 60}, {40, 80, 150}, {220, 120, 20}, {40, 40, 220}};
+    const cv::Vec3b colours[] = {
+        {0, 0, 0}, {60, 180, 60}, {40, 80, 150}, {220, 120, 20}, {40, 40, 220}};
     constexpr uint8_t kIgnore = 255;
     for (int r = 0; r < labels.rows; ++r) {
         for (int c = 0; c < labels.cols; ++c) {
             const uint8_t l = labels.at<uint8_t>(r, c);
-            out.at<cv::Vec3b>(r, c) = l < 5 ? colours[l] : (l == kIgnore ? cv::Vec3b(128, 128, 128) : cv::Vec3b(255, 0, 255));
+            out.at<cv::Vec3b>(r, c) =
+                l < 5 ? colours[l]
+                      : (l == kIgnore ? cv::Vec3b(128, 128, 128) : cv::Vec3b(255, 0, 255));
         }
     }
     return out;
@@ -70,10 +73,14 @@ int main(int argc, char** argv) {
         }
         const int w = info->imageWidthPx;
         const int h = info->imageHeightPx;
-        auto left = canopy::drivers::readFrameImage(canopy::drivers::framePath(seq, SequenceStream::kLeft, 0), w, h, CV_8UC3);
-        auto right = canopy::drivers::readFrameImage(canopy::drivers::framePath(seq, SequenceStream::kRight, 0), w, h, CV_8UC3);
-        auto labels = canopy::drivers::readFrameImage(canopy::drivers::framePath(seq, SequenceStream::kLabels, 0), w, h, CV_8UC1);
-        auto disp = canopy::drivers::readFrameImage(canopy::drivers::framePath(seq, SequenceStream::kDisparity, 0), w, h, CV_16UC1);
+        auto left = canopy::drivers::readFrameImage(
+            canopy::drivers::framePath(seq, SequenceStream::kLeft, 0), w, h, CV_8UC3);
+        auto right = canopy::drivers::readFrameImage(
+            canopy::drivers::framePath(seq, SequenceStream::kRight, 0), w, h, CV_8UC3);
+        auto labels = canopy::drivers::readFrameImage(
+            canopy::drivers::framePath(seq, SequenceStream::kLabels, 0), w, h, CV_8UC1);
+        auto disp = canopy::drivers::readFrameImage(
+            canopy::drivers::framePath(seq, SequenceStream::kDisparity, 0), w, h, CV_16UC1);
         if (!left || !right || !labels || !disp) {
             std::fprintf(stderr, "%s: frame 0 incomplete\n", seq.c_str());
             return 1;
@@ -83,7 +90,8 @@ int main(int argc, char** argv) {
         cv::Mat row;
         cv::hconcat(tiles, row);
         std::string name = std::filesystem::path(seq).filename().string();
-        cv::putText(row, name, {4, 14}, cv::FONT_HERSHEY_SIMPLEX, 0.4, {255, 255, 255}, 1, cv::LINE_AA);
+        cv::putText(row, name, {4, 14}, cv::FONT_HERSHEY_SIMPLEX, 0.4, {255, 255, 255}, 1,
+                    cv::LINE_AA);
         rows.push_back(row);
     }
     cv::Mat sheet;

@@ -29,8 +29,8 @@ struct CameraModel {
     double cxPx = 320.0;
     double cyPx = 240.0;
     double baselineM = 0.12;
-    double mountHeightM = 1.3;    // prior for the ground fit
-    double mountPitchDeg = -15.0; // prior; negative = looking down
+    double mountHeightM = 1.3;     // prior for the ground fit
+    double mountPitchDeg = -15.0;  // prior; negative = looking down
 };
 
 // Optional raw-to-rectified calibration (OpenCV stereoCalibrate conventions).
@@ -44,12 +44,12 @@ enum class DisparityAlgorithm { kBlockMatching, kSgbm, kSgbm3Way };
 
 struct DisparityParams {
     DisparityAlgorithm algorithm = DisparityAlgorithm::kBlockMatching;
-    int numDisparities = 64;     // px, multiple of 16
-    int blockSizePx = 11;        // odd
-    int textureThreshold = 10;   // BM: minimum summed texture in the block
-    int uniquenessRatioPct = 10; // best match must beat the 2nd by this %
-    int lrMaxDiffPx = 1;         // left-right consistency tolerance; <0 disables
-    int speckleWindowPx = 100;   // speckle filter region size; 0 disables
+    int numDisparities = 64;      // px, multiple of 16
+    int blockSizePx = 11;         // odd
+    int textureThreshold = 10;    // BM: minimum summed texture in the block
+    int uniquenessRatioPct = 10;  // best match must beat the 2nd by this %
+    int lrMaxDiffPx = 1;          // left-right consistency tolerance; <0 disables
+    int speckleWindowPx = 100;    // speckle filter region size; 0 disables
     int speckleRangePx = 2;
 };
 
@@ -58,11 +58,11 @@ struct GroundParams {
     double maxObstacleHeightM = 2.5;      // above this (canopy, sky) a pixel stays unknown, metres
     double maxSlopeDeviation = 0.35;      // allowed |m - m_prior| / m_prior of the V-disparity line
     int ransacIterations = 200;
-    double ransacInlierPx = 1.5;          // V-disparity inlier band: px of disparity from the line, per row
-    uint32_t ransacSeed = 12345;          // fixed seed: deterministic output
+    double ransacInlierPx = 1.5;  // V-disparity inlier band: px of disparity from the line, per row
+    uint32_t ransacSeed = 12345;  // fixed seed: deterministic output
     int minGroundPoints = 200;
-    int minInlierDisparities = 8;         // the ground line must be supported at this many disparity bins
-    double smoothingAlpha = 0.0;          // weight of the previous frame's line, [0, 1); 0 = per-frame fit
+    int minInlierDisparities = 8;  // the ground line must be supported at this many disparity bins
+    double smoothingAlpha = 0.0;   // weight of the previous frame's line, [0, 1); 0 = per-frame fit
 };
 
 // Trunks: obstacle pixels whose U-disparity column (of obstacle pixels)
@@ -73,13 +73,14 @@ struct TrunkParams {
 };
 
 struct GridParams {
-    double xMinM = 0.0;    // forward, vehicle frame
+    double xMinM = 0.0;  // forward, vehicle frame
     double xMaxM = 20.0;
     double yMinM = -10.0;  // left positive
     double yMaxM = 10.0;
     double cellM = 0.1;
     int minObstaclePixels = 3;  // obstacle wins a cell over ground from this many pixels
-    double fillGapM = 1.0;      // fill ground between vertically adjacent ground pixels up to this far apart, m; 0 = off
+    double fillGapM = 1.0;  // fill ground between vertically adjacent ground pixels up to this far
+                            // apart, m; 0 = off
 };
 
 struct PipelineConfig {
@@ -112,16 +113,16 @@ struct GroundEstimate {
 
 // Everything process() writes for one frame. Sized once by prepareResult().
 struct FrameResult {
-    cv::Mat labels;        // CV_8UC1, ClassId per pixel of the left image
-    cv::Mat confidence;    // CV_8UC1, 0-255 per pixel
-    cv::Mat disparityPx;   // CV_32FC1, left image, <= 0 = invalid
-    TerrainGrid grid;      // vehicle-frame map
+    cv::Mat labels;       // CV_8UC1, ClassId per pixel of the left image
+    cv::Mat confidence;   // CV_8UC1, 0-255 per pixel
+    cv::Mat disparityPx;  // CV_32FC1, left image, <= 0 = invalid
+    TerrainGrid grid;     // vehicle-frame map
     GroundEstimate ground;
     std::array<int64_t, kStageCount> stageNs{};  // wall time of each stage this frame
 };
 
 class Pipeline {
-public:
+  public:
     // Validates the config and allocates every workspace. Errors name the param.
     static Result<std::unique_ptr<Pipeline>> create(const PipelineConfig& config);
     virtual ~Pipeline() = default;

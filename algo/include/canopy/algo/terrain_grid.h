@@ -13,17 +13,17 @@
 namespace canopy::algo {
 
 struct TerrainGrid {
-    int widthCells = 0;    // along y
-    int heightCells = 0;   // along x
+    int widthCells = 0;   // along y
+    int heightCells = 0;  // along x
     float cellM = 0.1f;
-    float originXM = 0.0f;   // x of the cell edge at row 0
-    float originYM = -10.0f; // y of the cell edge at col 0
+    float originXM = 0.0f;    // x of the cell edge at row 0
+    float originYM = -10.0f;  // y of the cell edge at col 0
 
-    std::vector<uint8_t> classId;       // ClassId of the cell (majority of its pixels)
-    std::vector<uint8_t> confidence;    // 0-255
-    std::vector<float> heightM;         // max height above the fitted ground, metres
-    std::vector<uint16_t> observations; // pixels that fell in the cell this frame
-    std::vector<int8_t> cost;           // 0-100 traversal cost, -1 unknown
+    std::vector<uint8_t> classId;        // ClassId of the cell (majority of its pixels)
+    std::vector<uint8_t> confidence;     // 0-255
+    std::vector<float> heightM;          // max height above the fitted ground, metres
+    std::vector<uint16_t> observations;  // pixels that fell in the cell this frame
+    std::vector<int8_t> cost;            // 0-100 traversal cost, -1 unknown
 
     void allocate(int width, int height) {
         widthCells = width;

@@ -17,6 +17,8 @@ enum class ClassId : uint8_t {
 
 inline constexpr int kScoredClassCount = 4;  // ground, trunk, water, obstacle
 
-inline constexpr uint8_t toByte(ClassId id) { return static_cast<uint8_t>(id); }
+inline constexpr uint8_t toByte(ClassId id) {
+    return static_cast<uint8_t>(id);
+}
 
 }  // namespace canopy

@@ -26,7 +26,9 @@ inline LogSink& logSink() {
 }
 }  // namespace detail
 
-inline void setLogSink(LogSink sink) { detail::logSink() = sink ? sink : &detail::stderrSink; }
+inline void setLogSink(LogSink sink) {
+    detail::logSink() = sink ? sink : &detail::stderrSink;
+}
 
 inline void logMessage(LogLevel level, const char* category, const std::string& message) {
     detail::logSink()(level, category, message.c_str());

@@ -20,7 +20,7 @@ struct Error {
 // Value-or-error, in the spirit of std::expected (C++23, not in GCC 12).
 template <typename T>
 class [[nodiscard]] Result {
-public:
+  public:
     Result(T value) : storage_(std::move(value)) {}      // NOLINT(google-explicit-constructor)
     Result(Error error) : storage_(std::move(error)) {}  // NOLINT(google-explicit-constructor)
 
@@ -37,22 +37,23 @@ public:
 
     const Error& error() const { return std::get<Error>(storage_); }
 
-private:
+  private:
     std::variant<T, Error> storage_;
 };
 
 // Result of an operation with no value.
 class [[nodiscard]] Status {
-public:
+  public:
     Status() = default;
-    Status(Error error) : error_(std::move(error)), ok_(false) {}  // NOLINT(google-explicit-constructor)
+    Status(Error error)
+        : error_(std::move(error)), ok_(false) {}  // NOLINT(google-explicit-constructor)
     static Status success() { return {}; }
 
     bool ok() const { return ok_; }
     explicit operator bool() const { return ok_; }
     const Error& error() const { return error_; }
 
-private:
+  private:
     Error error_;
     bool ok_ = true;
 };
@@ -69,12 +70,18 @@ enum class FrameStatus {
 
 inline const char* toString(FrameStatus status) {
     switch (status) {
-        case FrameStatus::kOk: return "ok";
-        case FrameStatus::kEndOfStream: return "end-of-stream";
-        case FrameStatus::kTimeout: return "timeout";
-        case FrameStatus::kSourceFault: return "source-fault";
-        case FrameStatus::kBadInput: return "bad-input";
-        case FrameStatus::kNotConfigured: return "not-configured";
+        case FrameStatus::kOk:
+            return "ok";
+        case FrameStatus::kEndOfStream:
+            return "end-of-stream";
+        case FrameStatus::kTimeout:
+            return "timeout";
+        case FrameStatus::kSourceFault:
+            return "source-fault";
+        case FrameStatus::kBadInput:
+            return "bad-input";
+        case FrameStatus::kNotConfigured:
+            return "not-configured";
     }
     return "unknown";
 }

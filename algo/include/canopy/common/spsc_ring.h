@@ -23,7 +23,7 @@ template <typename T>
 class SpscRing {
     static_assert(std::is_trivially_copyable_v<T>, "ring carries small trivially copyable values");
 
-public:
+  public:
     // capacity: the most values the ring holds at once (>= 1).
     explicit SpscRing(size_t capacity)
         : capacity_(capacity), slotCount_(capacity + 1), slots_(new T[capacity + 1]()) {}
@@ -59,7 +59,7 @@ public:
     bool empty() const { return size() == 0; }
     size_t capacity() const { return capacity_; }
 
-private:
+  private:
     size_t advance(size_t index) const { return index + 1 == slotCount_ ? 0 : index + 1; }
 
     const size_t capacity_;

@@ -22,7 +22,7 @@
 namespace canopy {
 
 class WakeSignal {
-public:
+  public:
     // Current generation; read it BEFORE checking the condition.
     uint32_t generation() const { return generation_.load(std::memory_order_acquire); }
 
@@ -41,15 +41,14 @@ public:
         timespec rel{static_cast<time_t>(timeoutNs / kNsPerS),
                      static_cast<long>(timeoutNs % kNsPerS)};
         waiters_.fetch_add(1, std::memory_order_acq_rel);
-        const long rc =
-            syscall(SYS_futex, futexWord(), FUTEX_WAIT_PRIVATE, seen, &rel, nullptr, 0);
+        const long rc = syscall(SYS_futex, futexWord(), FUTEX_WAIT_PRIVATE, seen, &rel, nullptr, 0);
         const int err = errno;
         waiters_.fetch_sub(1, std::memory_order_acq_rel);
         if (rc == 0 || err == EAGAIN) return generation() != seen;
         return false;  // ETIMEDOUT or EINTR: caller re-checks its condition anyway
     }
 
-private:
+  private:
     uint32_t* futexWord() { return reinterpret_cast<uint32_t*>(&generation_); }
 
     static_assert(sizeof(std::atomic<uint32_t>) == sizeof(uint32_t));

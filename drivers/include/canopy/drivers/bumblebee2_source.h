@@ -76,30 +76,30 @@ struct AutoExposureConfig {
     double toleranceFraction = 0.05;  // no change within +-5 % of the target
     double damping = 0.7;             // exponent on the correction (1 = one-step)
     float minShutterMs = 0.1F;
-    float maxShutterMs = 30.0F;       // longer blurs at driving speed
+    float maxShutterMs = 30.0F;  // longer blurs at driving speed
     float maxGainDb = 12.0F;
-    int settleFrames = 2;             // frames between changes (the camera applies them late)
+    int settleFrames = 2;  // frames between changes (the camera applies them late)
 };
 
 struct Bumblebee2Config {
-    uint64_t guid = 0;                 // 0: first Point Grey Bumblebee on the bus
+    uint64_t guid = 0;  // 0: first Point Grey Bumblebee on the bus
     int widthPx = 640;
     int heightPx = 480;
     double fps = 15.0;
     int dmaBuffers = 4;
-    bool polarizer0degLeft = true;     // which physical lens carries the 0 deg polarizer
+    bool polarizer0degLeft = true;  // which physical lens carries the 0 deg polarizer
     StereoOrder imageOrder = StereoOrder::kLeftFirst;  // programmed into 0x884
-    uint32_t byteOrder = 0x80000001;   // programmed into 0x1048
-    bool frameInfo = true;             // enable FRAME_INFO when the camera has it
+    uint32_t byteOrder = 0x80000001;                   // programmed into 0x1048
+    bool frameInfo = true;                             // enable FRAME_INFO when the camera has it
     ExposureSettings exposure;
     AutoExposureConfig autoExposure;
-    int64_t lostAfterMs = 1000;        // no frame this long: camera lost
-    int maxConsecutiveFaults = 5;      // bad frames in a row: camera lost
-    int bandwidthRetries = 3;          // capture set-up attempts after iso release
+    int64_t lostAfterMs = 1000;    // no frame this long: camera lost
+    int maxConsecutiveFaults = 5;  // bad frames in a row: camera lost
+    int bandwidthRetries = 3;      // capture set-up attempts after iso release
     int64_t backoffInitialMs = 20;
     int64_t backoffMaxMs = 1000;
     int64_t recoveryTimeoutMs = 10'000;  // longer: fatal
-    SourceGeometry geometry;           // calibration-side facts (mount, focal...)
+    SourceGeometry geometry;             // calibration-side facts (mount, focal...)
 };
 
 // Bytes per iso packet for `fps` (8000 packets/s), rounded up to 4 bytes.
@@ -107,7 +107,7 @@ uint32_t format7PacketBytes(int widthPx, int heightPx, double fps);
 
 // Diagnostics beyond SourceCounters. Written by the capture/recovery threads.
 struct Bumblebee2Stats {
-    std::atomic<uint64_t> corrupt{0};      // bad FRAME_INFO (stuck counter, bad spacing, garbage)
+    std::atomic<uint64_t> corrupt{0};  // bad FRAME_INFO (stuck counter, bad spacing, garbage)
     std::atomic<uint64_t> shortFrames{0};
     std::atomic<uint64_t> recoveries{0};
     std::atomic<int64_t> lastRecoveryNs{0};  // lost -> running, last recovery
@@ -117,7 +117,7 @@ struct Bumblebee2Stats {
 };
 
 class Bumblebee2Source final : public FrameSource {
-public:
+  public:
     static Result<std::unique_ptr<Bumblebee2Source>> create(std::unique_ptr<Dc1394Bus> bus,
                                                             const Bumblebee2Config& config);
     ~Bumblebee2Source() override;
@@ -142,7 +142,7 @@ public:
     BayerPattern bayerPattern() const { return pattern_; }
     void setKind(const char* kind) { kind_ = kind; }  // "dc1394" or "sim"
 
-private:
+  private:
     Bumblebee2Source(std::unique_ptr<Dc1394Bus> bus, const Bumblebee2Config& config);
     Status openAndConfigure();
     Status findCamera();

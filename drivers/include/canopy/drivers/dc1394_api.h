@@ -54,10 +54,10 @@ struct FeatureRange {
 // One frame owned by the capture ring between dequeue() and enqueue().
 struct DequeuedFrame {
     const uint8_t* data = nullptr;
-    size_t bytes = 0;          // image bytes actually received
-    int widthPx = 0;           // per the video mode (RAW16: 2 bytes per pixel)
+    size_t bytes = 0;  // image bytes actually received
+    int widthPx = 0;   // per the video mode (RAW16: 2 bytes per pixel)
     int heightPx = 0;
-    void* handle = nullptr;    // back-end's frame, returned by enqueue()
+    void* handle = nullptr;  // back-end's frame, returned by enqueue()
 };
 
 // Frame-path outcome of dequeue()/enqueue().
@@ -69,7 +69,7 @@ enum class DeviceStatus {
 };
 
 class Dc1394Camera {
-public:
+  public:
     // Frees the camera (dc1394_camera_free); stops nothing by itself.
     virtual ~Dc1394Camera() = default;
 
@@ -111,7 +111,7 @@ public:
 };
 
 class Dc1394Bus {
-public:
+  public:
     virtual ~Dc1394Bus() = default;
     virtual Result<std::vector<CameraInfo>> enumerate() = 0;
     virtual Result<std::unique_ptr<Dc1394Camera>> open(uint64_t guid) = 0;

@@ -27,9 +27,9 @@ struct StereoFrame {
     cv::Mat left;   // CV_8UC3 BGR
     cv::Mat right;  // CV_8UC3 BGR
     bool referenceIsLeft = true;
-    uint64_t sequence = 0;        // source's running frame number (gaps = drops)
-    int64_t sourceIndex = -1;     // frame index in the replayed sequence, -1 for live
-    int64_t captureMonoNs = 0;    // CLOCK_MONOTONIC at exposure end
+    uint64_t sequence = 0;      // source's running frame number (gaps = drops)
+    int64_t sourceIndex = -1;   // frame index in the replayed sequence, -1 for live
+    int64_t captureMonoNs = 0;  // CLOCK_MONOTONIC at exposure end
     int64_t captureRealtimeNs = 0;
     float gainDb = std::numeric_limits<float>::quiet_NaN();
     float shutterMs = std::numeric_limits<float>::quiet_NaN();
@@ -75,7 +75,7 @@ struct SourceCounters {
 };
 
 class FrameSource {
-public:
+  public:
     virtual ~FrameSource() = default;
 
     virtual const SourceGeometry& geometry() const = 0;

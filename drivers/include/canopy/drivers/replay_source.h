@@ -23,17 +23,17 @@
 namespace canopy::drivers {
 
 enum class ReplayPacing {
-    kRealTime,  // deliver at the sequence fps; a late pipeline loses frames
+    kRealTime,          // deliver at the sequence fps; a late pipeline loses frames
     kAsFastAsConsumed,  // deliver as soon as the consumer asks: every frame is processed
 };
 
 struct ReplayConfig {
     std::filesystem::path sequenceDir;
     ReplayPacing pacing = ReplayPacing::kRealTime;
-    bool loop = true;        // restart at frame 0 after the last frame
-    int64_t maxFrames = 0;   // > 0: end of stream after this many frames (bounded runs)
-    int prefetchFrames = 4;  // decoded slots ahead of the capture thread
-    int expectedWidthPx = 0;   // 0: take the sequence's size
+    bool loop = true;         // restart at frame 0 after the last frame
+    int64_t maxFrames = 0;    // > 0: end of stream after this many frames (bounded runs)
+    int prefetchFrames = 4;   // decoded slots ahead of the capture thread
+    int expectedWidthPx = 0;  // 0: take the sequence's size
     int expectedHeightPx = 0;
 };
 
@@ -42,7 +42,7 @@ struct ReplayConfig {
 SourceGeometry geometryFromSequence(const SequenceInfo& info);
 
 class ReplaySource final : public FrameSource {
-public:
+  public:
     // Reads and validates sequence.yaml and timestamps.txt; errors name the file.
     static Result<std::unique_ptr<ReplaySource>> create(const ReplayConfig& config);
     ~ReplaySource() override;
@@ -57,7 +57,7 @@ public:
 
     const SequenceInfo& sequenceInfo() const { return info_; }
 
-private:
+  private:
     struct Decoded {
         cv::Mat left;
         cv::Mat right;

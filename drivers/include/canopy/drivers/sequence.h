@@ -26,12 +26,12 @@ struct SequenceInfo {
     int imageHeightPx = 0;
     double fps = 0.0;
     bool rectified = true;
-    double focalPx = 0.0;   // rectified focal length
-    double cxPx = 0.0;      // rectified principal point, left image
+    double focalPx = 0.0;  // rectified focal length
+    double cxPx = 0.0;     // rectified principal point, left image
     double cyPx = 0.0;
     double baselineM = 0.0;
-    double mountHeightM = 0.0;    // prior, not ground truth
-    double mountPitchDeg = 0.0;   // prior; negative = looking down
+    double mountHeightM = 0.0;   // prior, not ground truth
+    double mountPitchDeg = 0.0;  // prior; negative = looking down
     double polarizerLeftDeg = 0.0;
     double polarizerRightDeg = 90.0;
     int frameCount = 0;

@@ -22,12 +22,12 @@
 
 #include <atomic>
 #include <chrono>
-#include <string>
 #include <condition_variable>
 #include <deque>
 #include <filesystem>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -43,7 +43,7 @@ struct SimScene {
     std::vector<cv::Mat> leftBayer;
     std::vector<cv::Mat> rightBayer;
     BayerPattern pattern = BayerPattern::kRggb;
-    float referenceGainDb = 0.0F;     // exposure at which the images were rendered
+    float referenceGainDb = 0.0F;  // exposure at which the images were rendered
     float referenceShutterMs = 10.0F;
 };
 
@@ -65,18 +65,18 @@ Result<std::vector<SimFaultEvent>> parseSimFaults(const std::string& text);
 struct SimBumblebeeConfig {
     uint64_t guid = 0x00B09D0100C0FFEEULL;
     uint32_t serialNumber = 7340123;
-    bool mono = false;                 // BB2 mono model: MONO16, tile "YYYY"
+    bool mono = false;  // BB2 mono model: MONO16, tile "YYYY"
     bool frameInfoPresent = true;
-    bool paced = true;                 // false: frames only on emitFrames()
+    bool paced = true;  // false: frames only on emitFrames()
     std::string model = "Bumblebee2 BB2-08S2C";
-    int64_t cycleEpochUs = 0;          // device clock at the first frame
-    bool imageOrderWritable = true;    // false: 0x884 ignores writes (a firmware fault)
+    int64_t cycleEpochUs = 0;                  // device clock at the first frame
+    bool imageOrderWritable = true;            // false: 0x884 ignores writes (a firmware fault)
     std::vector<SimFaultEvent> faultSchedule;  // paced mode: run by the ticker thread
 };
 
 // The device. Shared by the bus, the open camera and the test that injects faults.
 class SimBumblebee {
-public:
+  public:
     static Result<std::shared_ptr<SimBumblebee>> create(const SimBumblebeeConfig& config,
                                                         SimScene scene);
     ~SimBumblebee();
@@ -89,11 +89,11 @@ public:
     void busReset();                           // open cameras lose capture; device stays
     void unplug();                             // device gone: capture lost, open() fails
     void replug();
-    void corruptFrames(int count);             // garbage header + image bytes
-    void shortFrames(int count);               // truncated transfers
-    void stickCounter(int count);              // FRAME_INFO counter repeats
-    void emitFrames(int count);                // stepped mode: queue frames now
-    void setIllumination(float factor);        // scene light x factor (AE tests)
+    void corruptFrames(int count);       // garbage header + image bytes
+    void shortFrames(int count);         // truncated transfers
+    void stickCounter(int count);        // FRAME_INFO counter repeats
+    void emitFrames(int count);          // stepped mode: queue frames now
+    void setIllumination(float factor);  // scene light x factor (AE tests)
 
     // ---- inspection ----
     uint32_t registerValue(uint64_t offset) const;
@@ -106,7 +106,7 @@ public:
     double framePeriodS() const;
     const SimBumblebeeConfig& config() const { return config_; }
 
-private:
+  private:
     friend class SimCamera;
     friend class SimBus;
     struct Queued {
@@ -146,10 +146,10 @@ private:
 
     // Device state (mutex_).
     bool plugged_ = true;
-    uint64_t session_ = 0;        // bumps on bus reset / unplug: old handles go stale
-    uint32_t imageOrder_ = 0;     // 0x884
+    uint64_t session_ = 0;     // bumps on bus reset / unplug: old handles go stale
+    uint32_t imageOrder_ = 0;  // 0x884
     uint32_t byteOrder_ = 0x80000001;
-    uint32_t frameInfo_ = 0;      // 0x12F8 (enable bits)
+    uint32_t frameInfo_ = 0;  // 0x12F8 (enable bits)
     Feature gain_;
     Feature shutter_;
     uint32_t packetBytes_ = 0;
@@ -185,12 +185,12 @@ private:
 
 // The bus with one simulated camera on it (plugged or not).
 class SimBus final : public Dc1394Bus {
-public:
+  public:
     explicit SimBus(std::shared_ptr<SimBumblebee> device) : device_(std::move(device)) {}
     Result<std::vector<CameraInfo>> enumerate() override;
     Result<std::unique_ptr<Dc1394Camera>> open(uint64_t guid) override;
 
-private:
+  private:
     std::shared_ptr<SimBumblebee> device_;
 };
 

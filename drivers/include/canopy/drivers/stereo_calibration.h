@@ -22,9 +22,9 @@
 namespace canopy::drivers {
 
 struct ChessboardSpec {
-    int innerCornersX = 9;  // corners per row
-    int innerCornersY = 6;  // corners per column
-    double squareM = 0.025; // edge of one square
+    int innerCornersX = 9;   // corners per row
+    int innerCornersY = 6;   // corners per column
+    double squareM = 0.025;  // edge of one square
 };
 
 using ImagePair = std::pair<std::filesystem::path, std::filesystem::path>;  // left, right
@@ -33,8 +33,8 @@ struct StereoCalibrationResult {
     cv::Mat K1, D1, K2, D2, R, T, E, F;
     cv::Mat R1, R2, P1, P2, Q;
     cv::Size imageSize;
-    double rmsPx = 0.0;              // stereoCalibrate RMS reprojection error
-    double epipolarErrorPx = 0.0;    // mean |dy| of rectified corner pairs
+    double rmsPx = 0.0;            // stereoCalibrate RMS reprojection error
+    double epipolarErrorPx = 0.0;  // mean |dy| of rectified corner pairs
     int pairsUsed = 0;
     std::vector<std::string> rejected;  // pairs without a full board on both sides
 };

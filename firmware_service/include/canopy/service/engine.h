@@ -45,7 +45,7 @@ namespace canopy::service {
 // Where finished frames go. The DDS adapter implements it for canopyd; the
 // publish thread is its only caller.
 class MapSink {
-public:
+  public:
     virtual ~MapSink() = default;
     virtual bool publishMap(const MapHeader& header, const algo::FrameResult& result) = 0;
     virtual bool publishHealth(const HealthSnapshot& health) = 0;
@@ -66,7 +66,7 @@ struct EngineConfig {
 };
 
 class Engine {
-public:
+  public:
     static Result<std::unique_ptr<Engine>> create(const EngineConfig& config,
                                                   std::unique_ptr<drivers::FrameSource> source,
                                                   std::unique_ptr<algo::Pipeline> pipeline,
@@ -108,7 +108,7 @@ public:
     // alloc_probe.h). Index by ThreadRole.
     std::array<uint64_t, kThreadCount> allocationsAfterWarmup() const;
 
-private:
+  private:
     struct MapSlot {
         algo::FrameResult result;
         MapHeader header;

@@ -13,25 +13,25 @@ namespace canopy::service {
 
 // Latency metrics kept per frame. Names match the health topic's stage list.
 enum class MetricStage : uint8_t {
-    kCapture,     // exposure end -> frame queued for perception
+    kCapture,  // exposure end -> frame queued for perception
     kRectify,
     kDisparity,
     kVDisparity,
     kGround,
     kLabels,
     kMap,
-    kPublish,     // dds_write duration
-    kEndToEnd,    // exposure end -> dds_write returned
+    kPublish,   // dds_write duration
+    kEndToEnd,  // exposure end -> dds_write returned
     kCount
 };
 inline constexpr int kMetricStageCount = static_cast<int>(MetricStage::kCount);
 const char* metricStageName(MetricStage stage);
 
 struct MapHeader {
-    uint64_t sequence = 0;          // source frame number
+    uint64_t sequence = 0;  // source frame number
     int64_t captureMonoNs = 0;
     int64_t captureRealtimeNs = 0;
-    int64_t publishStartMonoNs = 0; // filled by the publish thread before the write
+    int64_t publishStartMonoNs = 0;  // filled by the publish thread before the write
 };
 
 // Monotonic counters of the frame path. Writers: the named thread only.
@@ -39,14 +39,14 @@ struct EngineCounters {
     std::atomic<uint64_t> captured{0};          // capture: frames read from the source
     std::atomic<uint64_t> dropsNoFrameSlot{0};  // capture: pool full, frame dropped
     std::atomic<uint64_t> dropsNoMapSlot{0};    // perception: publisher behind, frame dropped
-    std::atomic<uint64_t> dropsStale{0};        // perception: older queued frame skipped for a newer
-    std::atomic<uint64_t> processed{0};         // perception
-    std::atomic<uint64_t> badFrames{0};         // perception: pipeline rejected the input
-    std::atomic<uint64_t> published{0};         // publish: maps written
-    std::atomic<uint64_t> publishFailures{0};   // publish: dds_write failed
-    std::atomic<uint64_t> deadlineMisses{0};    // publish: end-to-end > frame period
-    std::atomic<uint64_t> healthPublished{0};   // publish
-    std::atomic<uint64_t> endOfStream{0};       // capture
+    std::atomic<uint64_t> dropsStale{0};       // perception: older queued frame skipped for a newer
+    std::atomic<uint64_t> processed{0};        // perception
+    std::atomic<uint64_t> badFrames{0};        // perception: pipeline rejected the input
+    std::atomic<uint64_t> published{0};        // publish: maps written
+    std::atomic<uint64_t> publishFailures{0};  // publish: dds_write failed
+    std::atomic<uint64_t> deadlineMisses{0};   // publish: end-to-end > frame period
+    std::atomic<uint64_t> healthPublished{0};  // publish
+    std::atomic<uint64_t> endOfStream{0};      // capture
 };
 
 struct StageLatency {
@@ -63,7 +63,7 @@ inline constexpr int kStateTextBytes = 32;
 struct HealthSnapshot {
     uint64_t sequence = 0;
     int64_t stampRealtimeNs = 0;
-    double fps = 0.0;              // published maps per second over the last interval
+    double fps = 0.0;  // published maps per second over the last interval
     uint64_t framesCaptured = 0;
     uint64_t framesProcessed = 0;
     uint64_t framesPublished = 0;
@@ -88,7 +88,7 @@ struct MissEvent {
     uint64_t frameSequence = 0;
     int64_t captureMonoNs = 0;
     int64_t endToEndNs = 0;
-    int64_t latenessNs = 0;   // endToEnd - period
+    int64_t latenessNs = 0;                           // endToEnd - period
     MetricStage worstStage = MetricStage::kEndToEnd;  // the stage that took longest
     int64_t worstStageNs = 0;
 };

@@ -25,9 +25,9 @@ struct LatencySummary {
 };
 
 class LatencyHistogram {
-public:
-    static constexpr int64_t kBinWidthNs = 10'000;        // 10 us
-    static constexpr int64_t kRangeNs = 500'000'000;      // 500 ms
+  public:
+    static constexpr int64_t kBinWidthNs = 10'000;                   // 10 us
+    static constexpr int64_t kRangeNs = 500'000'000;                 // 500 ms
     static constexpr size_t kBinCount = kRangeNs / kBinWidthNs + 1;  // + overflow bin
 
     LatencyHistogram();
@@ -47,7 +47,7 @@ public:
 
     void reset();
 
-private:
+  private:
     std::unique_ptr<std::atomic<uint32_t>[]> bins_;
     std::atomic<uint64_t> count_{0};
     std::atomic<int64_t> max_{0};

@@ -11,7 +11,7 @@
 namespace canopy::service {
 
 class SystemdNotifier {
-public:
+  public:
     // Reads NOTIFY_SOCKET and WATCHDOG_USEC/WATCHDOG_PID from the environment.
     static SystemdNotifier fromEnvironment();
 
@@ -28,7 +28,7 @@ public:
     void watchdogTrigger() const;
     void extendTimeout(int64_t extraNs) const;
 
-private:
+  private:
     void send(const std::string& message) const;
 
     bool connected_ = false;

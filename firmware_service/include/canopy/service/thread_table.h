@@ -24,11 +24,11 @@ inline constexpr int kThreadCount = static_cast<int>(ThreadRole::kCount);
 enum class SchedPolicy : uint8_t { kOther, kFifo, kRoundRobin };
 
 struct ThreadSpec {
-    const char* name;         // also the kernel thread name (<= 15 chars)
+    const char* name;  // also the kernel thread name (<= 15 chars)
     const char* job;
     SchedPolicy policy;
-    int priority;             // 1-99 for FIFO/RR, 0 for OTHER
-    int cpu;                  // -1: no affinity
+    int priority;  // 1-99 for FIFO/RR, 0 for OTHER
+    int cpu;       // -1: no affinity
 };
 
 using ThreadTable = std::array<ThreadSpec, kThreadCount>;

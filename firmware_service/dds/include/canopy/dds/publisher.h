@@ -33,6 +33,7 @@ struct PublisherStats {
     int32_t rosGridSubscribers = 0;
     uint64_t deadlineMissesWritten = 0;
     uint64_t deadlineMissesFailed = 0;
+    int32_t deadlineMissSubscribers = 0;
 };
 
 class Publisher {

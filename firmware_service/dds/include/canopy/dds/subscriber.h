@@ -22,6 +22,10 @@ struct SubscriberConfig {
     std::optional<uint32_t> sensorId;  // empty: every sensor on the domain
     double framePeriodS = 1.0 / 15;    // requested map DEADLINE is 2 frame periods
     double livelinessLeaseS = 1.0;     // requested lease; must be >= the publisher's
+    // Also read the ROS 2 grid on "rt/" + rosGridTopic (ROS 2 default QoS,
+    // XCDR1). Empty (default): not subscribed. Not filtered by sensorId
+    // (the ROS message has no sensor id).
+    std::string rosGridTopic;
 };
 
 struct SubscriberEvents {
@@ -32,13 +36,14 @@ struct SubscriberEvents {
     int32_t matchedMapWriters = 0;
     int32_t matchedHealthWriters = 0;
     int32_t matchedDeadlineMissWriters = 0;
+    int32_t matchedRosGridWriters = 0;  // 0 unless SubscriberConfig::rosGridTopic is set
     // Writers seen but not matched because their QoS is incompatible with
     // ours (typically a longer DEADLINE: set framePeriodS >= the daemon's).
     uint64_t incompatibleQos = 0;
 };
 
 // What waitForData() waits for.
-enum class WaitFor : uint8_t { kAny, kMap, kHealth, kDeadlineMiss };
+enum class WaitFor : uint8_t { kAny, kMap, kHealth, kDeadlineMiss, kRosGrid };
 
 class Subscriber {
   public:
@@ -56,6 +61,8 @@ class Subscriber {
     bool takeHealth(ReceivedHealth& out);
     // Takes the oldest deadline-miss event (KEEP_LAST 32 per sensor).
     bool takeDeadlineMiss(ReceivedDeadlineMiss& out);
+    // Takes the oldest ROS 2 grid; false if none or not subscribed.
+    bool takeRosGrid(ReceivedRosGrid& out);
 
     SubscriberEvents events() const;
     // Set when waitForData()/take*() hit a DDS error; empty otherwise.

@@ -8,6 +8,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "canopy/algo/terrain_grid.h"
 
@@ -43,16 +44,16 @@ inline constexpr int kMaxMapCells = 40000;
 
 struct DdsConfig {
     uint32_t domainId = 0;
-    uint32_t sensorId = 0;               // the instance key of every sample we write
+    uint32_t sensorId = 0;  // the instance key of every sample we write
     // Topics <prefix>/terrain_map, <prefix>/health, <prefix>/deadline_miss.
     std::string topicPrefix = "canopy";
     // The cost layer as ROS 2 nav_msgs/msg/OccupancyGrid on DDS topic
     // "rt/" + rosGridTopic (ROS 2 name /canopy/costmap). Empty: not published.
     std::string rosGridTopic = "canopy/costmap";
-    std::string frameId = "base_link";   // at most 31 characters
-    double framePeriodS = 1.0 / 15;      // map DEADLINE is 2 frame periods
-    double livelinessLeaseS = 1.0;       // AUTOMATIC liveliness lease of the map writer
-    double writeMaxBlockingS = 0.005;    // RELIABLE max_blocking_time: bound on a dds_write stall
+    std::string frameId = "base_link";  // at most 31 characters
+    double framePeriodS = 1.0 / 15;     // map DEADLINE is 2 frame periods
+    double livelinessLeaseS = 1.0;      // AUTOMATIC liveliness lease of the map writer
+    double writeMaxBlockingS = 0.005;   // RELIABLE max_blocking_time: bound on a dds_write stall
 };
 
 // What the publish thread knows about the frame a map came from.
@@ -64,11 +65,11 @@ struct MapHeaderInfo {
 
 // One frame that missed its deadline, as canopy::msg::DeadlineMiss.
 struct DeadlineMissInfo {
-    int64_t captureRealtimeNs = 0;  // CLOCK_REALTIME capture time of the late frame
-    uint64_t frameSequence = 0;     // MapHeaderInfo::sequence of that frame
+    int64_t captureRealtimeNs = 0;   // CLOCK_REALTIME capture time of the late frame
+    uint64_t frameSequence = 0;      // MapHeaderInfo::sequence of that frame
     Stage stage = Stage::kEndToEnd;  // stage that overran (kEndToEnd: none in particular)
-    int64_t latenessNs = 0;          // end-to-end time minus the frame period (clamped to uint32 us)
-    int64_t endToEndNs = 0;          // capture to the end of the pipeline
+    int64_t latenessNs = 0;  // end-to-end time minus the frame period (clamped to uint32 us)
+    int64_t endToEndNs = 0;  // capture to the end of the pipeline
 };
 
 struct StageLatency {
@@ -122,6 +123,21 @@ struct ReceivedDeadlineMiss {
     std::string stage;  // a kStageNames entry (not parsed: a newer daemon may add stages)
     int64_t latenessNs = 0;
     int64_t endToEndNs = 0;
+};
+
+// A received ROS 2 nav_msgs/OccupancyGrid, in ROS terms: map x = vehicle
+// forward, width cells along x, data[ix + iy * width].
+struct ReceivedRosGrid {
+    int64_t stampRealtimeNs = 0;
+    std::string frameId;
+    int64_t sourceTimestampNs = 0;
+    int64_t receiveRealtimeNs = 0;
+    float resolutionM = 0.0f;
+    uint32_t width = 0;
+    uint32_t height = 0;
+    double originXM = 0.0;
+    double originYM = 0.0;
+    std::vector<int8_t> data;  // capacity reused across takes
 };
 
 struct ReceivedHealth {

@@ -1,0 +1,124 @@
+// ros2-grid-probe: stands in for a ROS 2 node (rmw_cyclonedds) subscribing
+// to nav_msgs/msg/OccupancyGrid. It knows nothing of Canopy: types from
+// ros2/ros2_reference.idl, ROS 2 default QoS (RELIABLE, VOLATILE,
+// KEEP_LAST 10) and XCDR1 only, as rmw_cyclonedds asks for. Takes one
+// sample as serialised data, reports its encapsulation, decodes it and
+// prints every field on stdout (parsed by test_dds_ros2).
+//
+// Usage: ros2-grid-probe DOMAIN TOPIC TIMEOUT_S
+// Exit: 0 a sample was printed; 1 DDS error; 2 usage; 3 no sample in time.
+#include <dds/dds.h>
+#include <dds/ddsi/ddsi_serdata.h>
+
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "ros2_reference.h"
+
+namespace {
+
+constexpr int kExitDdsError = 1;
+constexpr int kExitUsage = 2;
+constexpr int kExitTimeout = 3;
+constexpr int32_t kRosDefaultDepth = 10;
+constexpr size_t kEncapsulationBytes = 4;  // RTPS encapsulation id + options
+constexpr double kNsPerS = 1e9;
+
+using Grid = nav_msgs_msg_dds__OccupancyGrid_;
+
+dds_qos_t* rosDefaultQos() {
+    dds_qos_t* qos = dds_create_qos();
+    dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+    dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, kRosDefaultDepth);
+    dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
+    const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
+    dds_qset_data_representation(qos, 1, &xcdr1);
+    return qos;
+}
+
+void printGrid(const Grid& grid, unsigned encapsulation, uint32_t serialisedBytes) {
+    std::printf("encapsulation %04x\n", encapsulation);
+    std::printf("serialised_bytes %u\n", serialisedBytes);
+    std::printf("frame_id %s\n", grid.header.frame_id != nullptr ? grid.header.frame_id : "");
+    std::printf("stamp %d %u\n", grid.header.stamp.sec, grid.header.stamp.nanosec);
+    std::printf("map_load_time %d %u\n", grid.info.map_load_time.sec,
+                grid.info.map_load_time.nanosec);
+    std::printf("resolution %.9g\n", static_cast<double>(grid.info.resolution));
+    std::printf("size %u %u\n", grid.info.width, grid.info.height);
+    const auto& pose = grid.info.origin;
+    std::printf("origin %.9g %.9g %.9g %.9g %.9g %.9g %.9g\n", pose.position.x, pose.position.y,
+                pose.position.z, pose.orientation.x, pose.orientation.y, pose.orientation.z,
+                pose.orientation.w);
+    std::printf("data %u", grid.data._length);
+    for (uint32_t i = 0; i < grid.data._length; ++i) {
+        std::printf(" %d", grid.data._buffer[i]);
+    }
+    std::printf("\n");
+}
+
+// Takes one sample as serdata: the first bytes are its encapsulation
+// (0x0001 CDR_LE = XCDR1, 0x0007/0x0009 = XCDR2). Returns false if none.
+bool takeOne(dds_entity_t reader) {
+    ddsi_serdata* serdata = nullptr;
+    dds_sample_info_t info{};
+    if (dds_takecdr(reader, &serdata, 1, &info, DDS_ANY_STATE) != 1) {
+        return false;
+    }
+    bool printed = false;
+    if (info.valid_data) {
+        unsigned char header[kEncapsulationBytes] = {};
+        ddsi_serdata_to_ser(serdata, 0, kEncapsulationBytes, header);
+        auto* grid = static_cast<Grid*>(dds_alloc(sizeof(Grid)));
+        if (ddsi_serdata_to_sample(serdata, grid, nullptr, nullptr)) {
+            printGrid(*grid, (static_cast<unsigned>(header[0]) << 8) | header[1],
+                      ddsi_serdata_size(serdata));
+            printed = true;
+        }
+        dds_sample_free(grid, &nav_msgs_msg_dds__OccupancyGrid__desc, DDS_FREE_ALL);
+    }
+    ddsi_serdata_unref(serdata);
+    return printed;
+}
+
+int run(uint32_t domainId, const char* topicName, double timeoutS) {
+    const dds_entity_t participant = dds_create_participant(domainId, nullptr, nullptr);
+    if (participant < 0) {
+        return kExitDdsError;
+    }
+    const dds_entity_t topic = dds_create_topic(participant, &nav_msgs_msg_dds__OccupancyGrid__desc,
+                                                topicName, nullptr, nullptr);
+    dds_qos_t* qos = rosDefaultQos();
+    const dds_entity_t reader = dds_create_reader(participant, topic, qos, nullptr);
+    dds_delete_qos(qos);
+    const dds_entity_t waitset = dds_create_waitset(participant);
+    const dds_entity_t condition = dds_create_readcondition(reader, DDS_ANY_STATE);
+    if (topic < 0 || reader < 0 || waitset < 0 || condition < 0 ||
+        dds_waitset_attach(waitset, condition, reader) < 0) {
+        dds_delete(participant);
+        return kExitDdsError;
+    }
+    const dds_time_t deadline = dds_time() + static_cast<dds_duration_t>(timeoutS * kNsPerS);
+    int result = kExitTimeout;
+    while (result == kExitTimeout && dds_time() < deadline) {
+        dds_waitset_wait_until(waitset, nullptr, 0, deadline);
+        if (takeOne(reader)) {
+            result = 0;
+        }
+    }
+    std::fflush(stdout);
+    dds_delete(participant);
+    return result;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    if (argc != 4) {
+        std::fprintf(stderr, "usage: ros2-grid-probe DOMAIN TOPIC TIMEOUT_S\n");
+        return kExitUsage;
+    }
+    return run(static_cast<uint32_t>(std::strtoul(argv[1], nullptr, 10)), argv[2],
+               std::strtod(argv[3], nullptr));
+}
