@@ -24,14 +24,18 @@ gtest_discover_tests(test_daemon_integration
   PROPERTIES LABELS "service;integration" FIXTURES_REQUIRED seq_small
              TIMEOUT 180 RESOURCE_LOCK cpu_heavy)
 
-find_package(nlohmann_json 3 REQUIRED)
-add_executable(test_frame_path_allocations test_frame_path_allocations.cpp)
-target_link_libraries(test_frame_path_allocations PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json)
-target_compile_definitions(test_frame_path_allocations PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
-add_dependencies(test_frame_path_allocations canopyd)
-gtest_discover_tests(test_frame_path_allocations
-  PROPERTIES LABELS "service;integration;alloc" FIXTURES_REQUIRED seq_small
-             TIMEOUT 400 RESOURCE_LOCK cpu_heavy)
+# Allocation counting needs the osrf interposer preloaded, which sanitizer
+# runtimes do not allow: normal builds only.
+if(CANOPY_SANITIZE STREQUAL "")
+  find_package(nlohmann_json 3 REQUIRED)
+  add_executable(test_frame_path_allocations test_frame_path_allocations.cpp)
+  target_link_libraries(test_frame_path_allocations PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json)
+  target_compile_definitions(test_frame_path_allocations PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
+  add_dependencies(test_frame_path_allocations canopyd)
+  gtest_discover_tests(test_frame_path_allocations
+    PROPERTIES LABELS "service;integration;alloc" FIXTURES_REQUIRED seq_small
+               TIMEOUT 400 RESOURCE_LOCK cpu_heavy)
+endif()
 
 add_executable(test_engine test_engine.cpp)
 target_link_libraries(test_engine PRIVATE canopy_service GTest::gtest_main)
