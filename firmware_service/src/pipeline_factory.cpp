@@ -105,13 +105,7 @@ Result<std::unique_ptr<drivers::FrameSource>> makeSimCamera(const ServiceConfig&
     auto device = drivers::SimBumblebee::create(simConfig, std::move(scene.value()));
     if (!device) return device.error();
     drivers::Bumblebee2Config b = cam.bumblebee;
-    b.geometry.focalPx = info->focalPx;
-    b.geometry.cxPx = info->cxPx;
-    b.geometry.cyPx = info->cyPx;
-    b.geometry.baselineM = info->baselineM;
-    b.geometry.mountHeightM = info->mountHeightM;
-    b.geometry.mountPitchDeg = info->mountPitchDeg;
-    b.geometry.rectified = true;
+    b.geometry = drivers::geometryFromSequence(*info);  // size, fps, side: from the config
     auto source = drivers::Bumblebee2Source::create(
         std::make_unique<drivers::SimBus>(std::move(device.value())), b);
     if (!source) return source.error();

@@ -26,6 +26,7 @@ using test::waitUntil;
 constexpr uint32_t kDomainRosGrid = 180;
 constexpr uint32_t kDomainRosDisabled = 181;
 constexpr uint32_t kDomainRosSubscriber = 182;
+constexpr uint32_t kDomainRosAbsoluteName = 183;
 
 constexpr int64_t kFramePeriodNs = kNsPerS / 15;
 constexpr int64_t kProbeTimeoutNs = 10 * kNsPerS * test::kTimingScale;
@@ -217,6 +218,24 @@ TEST(DdsRos2, SubscriberReadsTheRosGridWhenAskedTo) {
     EXPECT_EQ(received.data[static_cast<size_t>(row + col * kHeightCells)],
               grid.cost[static_cast<size_t>(row * kWidthCells + col)]);
     EXPECT_GE(received.receiveRealtimeNs, received.sourceTimestampNs);
+}
+
+TEST(DdsRos2, AbsoluteRosTopicNameMapsToTheSameDdsTopic) {
+    // Arrange
+    DdsConfig config = publisherConfig(kDomainRosAbsoluteName);
+    config.rosGridTopic = "/canopy/costmap";
+    auto sut = Publisher::create(config);
+    ASSERT_TRUE(sut.ok()) << sut.error().message;
+    SubscriberConfig subConfig;
+    subConfig.domainId = kDomainRosAbsoluteName;
+    subConfig.rosGridTopic = "canopy/costmap";
+
+    // Act
+    auto sub = Subscriber::create(subConfig);
+
+    // Assert
+    ASSERT_TRUE(sub.ok()) << sub.error().message;
+    EXPECT_TRUE(waitUntil([&] { return (*sut)->stats().rosGridSubscribers >= 1; }));
 }
 
 }  // namespace

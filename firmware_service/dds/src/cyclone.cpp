@@ -99,7 +99,10 @@ std::string deadlineMissTopicName(const std::string& prefix) {
     return prefix + "/deadline_miss";
 }
 std::string rosTopicName(const std::string& name) {
-    return "rt/" + name;
+    // ROS 2 names are absolute ("/canopy/costmap") or relative to "/"; the
+    // DDS name drops the leading slash either way.
+    const bool absolute = !name.empty() && name.front() == '/';
+    return "rt/" + (absolute ? name.substr(1) : name);
 }
 
 std::string mapTopicName(const std::string& prefix) {

@@ -64,7 +64,7 @@ QosPtr rosDefaultQos(double maxBlockingS);
 
 std::string mapTopicName(const std::string& prefix);
 std::string deadlineMissTopicName(const std::string& prefix);
-// "rt/" + name: the DDS topic of the ROS 2 topic /name.
+// "rt/" + name: the DDS topic of the ROS 2 topic /name ("/name" works too).
 std::string rosTopicName(const std::string& name);
 std::string healthTopicName(const std::string& prefix);
 

@@ -140,27 +140,17 @@ Status Publisher::Impl::open(const DdsConfig& config) {
         return created.error();
     }
     participant = std::move(created.value());
-    auto mapTopic = cyclone::createTopic(participant.get(), &canopy_msg_TerrainMap_desc,
-                                         cyclone::mapTopicName(config.topicPrefix));
-    if (!mapTopic) {
-        return mapTopic.error();
-    }
-    auto healthTopic = cyclone::createTopic(participant.get(), &canopy_msg_Health_desc,
-                                            cyclone::healthTopicName(config.topicPrefix));
-    if (!healthTopic) {
-        return healthTopic.error();
-    }
     const auto mapQos =
         cyclone::mapQos(config.framePeriodS, config.livelinessLeaseS, config.writeMaxBlockingS);
-    auto writer = cyclone::createWriter(participant.get(), *mapTopic, mapQos.get(),
-                                        makeListener(mapEvents).get());
+    auto writer = openWriter(&canopy_msg_TerrainMap_desc, cyclone::mapTopicName(config.topicPrefix),
+                             mapQos.get(), mapEvents);
     if (!writer) {
         return writer.error();
     }
     mapWriter = *writer;
     const auto healthQos = cyclone::healthQos(config.writeMaxBlockingS);
-    writer = cyclone::createWriter(participant.get(), *healthTopic, healthQos.get(),
-                                   makeListener(healthEvents).get());
+    writer = openWriter(&canopy_msg_Health_desc, cyclone::healthTopicName(config.topicPrefix),
+                        healthQos.get(), healthEvents);
     if (!writer) {
         return writer.error();
     }

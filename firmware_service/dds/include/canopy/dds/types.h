@@ -48,7 +48,8 @@ struct DdsConfig {
     // Topics <prefix>/terrain_map, <prefix>/health, <prefix>/deadline_miss.
     std::string topicPrefix = "canopy";
     // The cost layer as ROS 2 nav_msgs/msg/OccupancyGrid on DDS topic
-    // "rt/" + rosGridTopic (ROS 2 name /canopy/costmap). Empty: not published.
+    // "rt/" + rosGridTopic (ROS 2 name /canopy/costmap; a leading '/' is
+    // accepted). Empty: not published.
     std::string rosGridTopic = "canopy/costmap";
     std::string frameId = "base_link";  // at most 31 characters
     double framePeriodS = 1.0 / 15;     // map DEADLINE is 2 frame periods
