@@ -51,12 +51,19 @@ void lockMemory(bool wanted) {
     }
 }
 
-EngineConfig engineConfigFrom(const ServiceConfig& c) {
+// checkIntervalNs: how often the supervisor checks progress. Every frame-path
+// wait is bounded well below it, so an idle but healthy thread still beats
+// in every interval and only a stuck one withholds the watchdog.
+EngineConfig engineConfigFrom(const ServiceConfig& c, int64_t checkIntervalNs) {
+    constexpr int64_t kWaitsPerCheck = 4;
+    constexpr int64_t kMaxIdleWaitNs = 100 * kNsPerMs;
     EngineConfig e;
     e.poolFrames = c.poolFrames;
     e.poolResults = c.poolResults;
     e.framePeriodNs = static_cast<int64_t>(static_cast<double>(kNsPerS) / c.frameRateHz);
-    e.readTimeoutNs = static_cast<int64_t>(c.captureTimeoutMs) * kNsPerMs;
+    e.readTimeoutNs = std::min(static_cast<int64_t>(c.captureTimeoutMs) * kNsPerMs,
+                               checkIntervalNs / kWaitsPerCheck);
+    e.idleWaitNs = std::min(kMaxIdleWaitNs, checkIntervalNs / kWaitsPerCheck);
     e.waitForSlots = c.replay.pacing == drivers::ReplayPacing::kAsFastAsConsumed;
     e.exitAtEnd = c.exitAtEnd;
     e.maxMissEvents = c.maxMissEvents;
@@ -137,7 +144,8 @@ Status Supervisor::startUp() {
     auto sink = makeDdsSink(config_);
     if (!sink) return Error{"dds: " + sink.error().message};
     report_.sourceKind = source.value()->kind();
-    auto engine = Engine::create(engineConfigFrom(config_), std::move(source.value()),
+    auto engine = Engine::create(engineConfigFrom(config_, checkIntervalNs_),
+                                 std::move(source.value()),
                                  std::move(pipeline.value()), std::move(sink.value()));
     if (!engine) return engine.error();
     engine_ = std::move(engine.value());
@@ -280,14 +288,14 @@ int Supervisor::run() {
         logError(std::string("signalfd: ") + std::strerror(errno));
         return 1;
     }
+    const int64_t statusNs = static_cast<int64_t>(config_.statusIntervalMs) * kNsPerMs;
+    checkIntervalNs_ =
+        notifier_.watchdogPingIntervalNs() > 0 ? notifier_.watchdogPingIntervalNs() : statusNs;
     if (Status s = startUp(); !s) {
         logError("start-up failed: " + s.error().message);
         notifier_.status("start-up failed: " + s.error().message.substr(0, 200));
         return 1;
     }
-    const int64_t statusNs = static_cast<int64_t>(config_.statusIntervalMs) * kNsPerMs;
-    checkIntervalNs_ =
-        notifier_.watchdogPingIntervalNs() > 0 ? notifier_.watchdogPingIntervalNs() : statusNs;
     const int64_t startNs = monotonicNs();
     lastStatusNs_ = startNs;
     nextCheckNs_ = startNs + checkIntervalNs_;
@@ -300,11 +308,21 @@ int Supervisor::run() {
     logInfo("ready: source=" + report_.sourceKind +
             " sensor_id=" + std::to_string(config_.sensorId) +
             " watchdog_ping_ms=" + std::to_string(notifier_.watchdogPingIntervalNs() / kNsPerMs));
+    int exitCode = 0;
     while (!stopRequested_) {
         const int64_t now = monotonicNs();
         if (now >= nextCheckNs_) checkProgress(now);
         if (now >= nextStatusNs_) publishStatus(now);
         if (engine_->finished()) break;
+        if (engine_->source().fatal()) {
+            // The source gave up recovering (camera gone too long): exit
+            // non-zero so systemd's Restart=on-failure starts us afresh.
+            logError(std::string("source ") + engine_->source().kind() +
+                     ": recovery failed for too long; exiting so systemd restarts the service");
+            notifier_.status("FATAL: camera lost, recovery timed out");
+            exitCode = 1;
+            break;
+        }
         if (deadlineNs_ > 0 && now >= deadlineNs_) break;
         int64_t wakeNs = std::min(nextCheckNs_, nextStatusNs_);
         if (deadlineNs_ > 0) wakeNs = std::min(wakeNs, deadlineNs_);
@@ -327,7 +345,7 @@ int Supervisor::run() {
     writeReport("exit");
     stopAllocationCounting();
     close(signalFd_);
-    return 0;
+    return exitCode;
 }
 
 }  // namespace

@@ -162,6 +162,7 @@ TEST(DdsView, CanopyViewReceivesMapsAndSavesOutputs) {
     EXPECT_GE(summaryValue(out, "health"), 1) << out;  // the TRANSIENT_LOCAL health got through
     EXPECT_EQ(summaryValue(out, "out_of_order"), 0) << out;
     EXPECT_EQ(summaryValue(out, "liveliness_lost"), 0) << out;
+    EXPECT_GE(summaryValue(out, "ros_grids"), 1) << out;  // the ROS 2 cost layer too
     const int expectedPx = test::kGridCells * kMapImagePxPerCell;
     for (int i = 0; i < kMaxMaps; ++i) {
         char name[16];
@@ -347,7 +348,8 @@ std::vector<int64_t> publishBackToBack(Publisher& pub, int count) {
 }
 
 TEST(DdsView, PublishIntoReaderThatNeverTakesOrIsStoppedStaysBounded) {
-    // Arrange: a reader in another process that never takes.
+    // Arrange: a reader in another process that never takes (maps and the
+    // ROS 2 grid, whose KEEP_LAST 10 keeps more unacknowledged data).
     constexpr int kMaps = 45;  // 3 s worth of maps at 15 Hz, back to back
     constexpr int64_t kMaxCallNs = kFramePeriodNs * test::kTimingScale;
     const auto dir = freshDir("slow");
@@ -357,7 +359,9 @@ TEST(DdsView, PublishIntoReaderThatNeverTakesOrIsStoppedStaysBounded) {
     auto reader = Child::spawn(
         {"/proc/self/exe", "--child-subscriber", std::to_string(kDomainSlowReader)}, dir);
     ASSERT_TRUE(reader);
-    ASSERT_TRUE(waitUntil([&] { return (*sut)->stats().mapSubscribers == 1; })) << reader->err();
+    ASSERT_TRUE(waitUntil([&] {
+        return (*sut)->stats().mapSubscribers == 1 && (*sut)->stats().rosGridSubscribers == 1;
+    })) << reader->err();
 
     // Act 1: the reader's DDS threads still acknowledge (KEEP_LAST 1 replaces).
     const std::vector<int64_t> idleNs = publishBackToBack(**sut, kMaps);
@@ -373,6 +377,10 @@ TEST(DdsView, PublishIntoReaderThatNeverTakesOrIsStoppedStaysBounded) {
     EXPECT_LT(idleNs.back(), kMaxCallNs);
     EXPECT_LT(stoppedNs.back(), kMaxCallNs);
     EXPECT_EQ(stopped.mapsWritten + stopped.mapsFailed, static_cast<uint64_t>(2 * kMaps));
+    EXPECT_EQ(stopped.rosGridsWritten + stopped.rosGridsFailed, static_cast<uint64_t>(2 * kMaps));
+    std::printf("ROS 2 grid writes into the frozen reader: %llu of %d timed out\n",
+                static_cast<unsigned long long>(stopped.rosGridsFailed - idle.rosGridsFailed),
+                kMaps);
     std::printf(
         "reader never takes: publishMap p50 %.3f ms max %.3f ms; reader SIGSTOPped: p50 %.3f ms "
         "max %.3f ms, %lu of %d writes timed out\n",
@@ -388,6 +396,7 @@ TEST(DdsView, PublishIntoReaderThatNeverTakesOrIsStoppedStaysBounded) {
 int runChildSubscriber(uint32_t domainId) {
     SubscriberConfig config;
     config.domainId = domainId;
+    config.rosGridTopic = DdsConfig{}.rosGridTopic;
     auto sub = Subscriber::create(config);
     if (!sub) {
         std::fprintf(stderr, "%s\n", sub.error().message.c_str());

@@ -33,7 +33,10 @@ void writeRawSequence(const std::filesystem::path& dir) {
     ASSERT_TRUE(sim::writeSimSequence(*renderer, 2, dir, raw).ok());
 }
 
-std::string daemonConfig(const std::filesystem::path& dir) {
+std::string daemonConfig(const std::filesystem::path& dir,
+                         const std::string& faults =
+                             "bus-reset@0.8,unplug@1.6,replug@2.0,stall:12@2.8,stuck:8@3.6",
+                         const std::string& extraCamera = "") {
     return R"([service]
 lock_memory = false
 run_duration_s = 4.5
@@ -52,7 +55,7 @@ fps = 30.0
 lost_after_ms = 200
 backoff_initial_ms = 10
 backoff_max_ms = 100
-sim_faults = "bus-reset@0.8,unplug@1.6,replug@2.0,stall:12@2.8,stuck:8@3.6"
+sim_faults = ")" + faults + "\"\n" + extraCamera + R"(
 [perception.disparity]
 num_disparities = 16
 block_size_px = 5
@@ -122,6 +125,26 @@ TEST(DaemonSimCamera, SurvivesCameraFaultsAndReportsThemInStatus) {
     // would block the daemon's sd_notify.
     EXPECT_TRUE(notify.waitFor("STOPPING=1", kExitTimeoutNs, from));
     EXPECT_EQ(daemon.waitExit(kEventTimeoutNs), 0) << daemon.log();
+}
+
+// A camera that never comes back: the driver's recovery gives up after
+// recovery_timeout_ms and canopyd exits 1, so systemd restarts it.
+TEST(DaemonSimCamera, ExitsNonZeroWhenRecoveryTimesOut) {
+    useLoopbackDds();
+    TempDir tmp;
+    writeRawSequence(tmp.path() / "seq");
+    const auto configFile = tmp.path() / "canopyd.toml";
+    writeFile(configFile, daemonConfig(tmp.path(), "unplug@0.5", "recovery_timeout_ms = 600\n"));
+    NotifyListener notify(tmp.path() / "notify.sock");
+    ASSERT_TRUE(notify.bound());
+    ChildProcess daemon({binPath("canopyd"), "--config", configFile.string()},
+                        {{"NOTIFY_SOCKET", notify.path().string()}}, tmp.path() / "canopyd.log");
+    ASSERT_TRUE(daemon.spawned());
+    ASSERT_TRUE(notify.waitFor("READY=1", kReadyTimeoutNs)) << daemon.log();
+    ASSERT_TRUE(notify.waitFor("FATAL: camera lost", kEventTimeoutNs)) << daemon.log();
+    EXPECT_TRUE(notify.waitFor("STOPPING=1", kEventTimeoutNs));
+    EXPECT_EQ(daemon.waitExit(kEventTimeoutNs), 1) << daemon.log();
+    EXPECT_NE(daemon.log().find("recovery failed for too long"), std::string::npos) << daemon.log();
 }
 
 }  // namespace

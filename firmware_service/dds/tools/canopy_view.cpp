@@ -1,10 +1,11 @@
 // canopy-view: the planner's view of a running canopyd. Subscribes to the
-// terrain_map, health and deadline_miss topics, prints rates, latencies and sequence gaps
-// once per second and a one-line summary at the end, and optionally saves
-// what it received (map PNGs, received.csv, health.json).
+// terrain_map, health and deadline_miss topics (and the ROS 2 grid), prints rates, latencies and
+// sequence gaps once per second and a one-line summary at the end, and optionally saves what it
+// received (map PNGs, received.csv, health.json).
 //
 // Usage: canopy-view [--domain N] [--prefix canopy] [--sensor-id N|any] [--fps F]
 //                    [--duration-s S] [--max-maps N] [--output DIR] [--quiet]
+//                    [--ros-grid canopy/costmap|none]
 // Exit: 0 at the end of the duration, at --max-maps or on SIGINT/SIGTERM;
 //       1 on a DDS or output error; 2 on bad arguments.
 #include <algorithm>
@@ -54,6 +55,7 @@ struct ViewOptions {
     double durationS = std::numeric_limits<double>::infinity();
     uint64_t maxMaps = 0;  // 0: no limit
     std::string outputDir;
+    std::string rosGridTopic = DdsConfig{}.rosGridTopic;  // "" (--ros-grid none): not read
     bool quiet = false;
 };
 
@@ -62,6 +64,8 @@ void printUsage() {
         stderr,
         "usage: canopy-view [--domain N] [--prefix canopy] [--sensor-id N|any] [--fps F]\n"
         "                   [--duration-s S] [--max-maps N] [--output DIR] [--quiet]\n"
+        "                   [--ros-grid canopy/costmap|none]\n"
+        "--ros-grid: also read the ROS 2 OccupancyGrid on rt/<name> and count it.\n"
         "--fps: the daemon's frame rate (default 15); the map DEADLINE we request is 2 periods,\n"
         "       which must not be shorter than the daemon's.\n"
         "Set CYCLONEDDS_URI (e.g. file://.../deploy/cyclonedds-loopback.xml) to pick the "
@@ -106,6 +110,8 @@ bool applyOption(const std::string& flag, const char* value, ViewOptions& option
         options.maxMaps = number;
     } else if (flag == "--output" && value[0] != '\0') {
         options.outputDir = value;
+    } else if (flag == "--ros-grid" && value[0] != '\0') {
+        options.rosGridTopic = std::string(value) == "none" ? "" : value;
     } else {
         return false;
     }
@@ -269,6 +275,8 @@ class Viewer {
     ReceivedMap map_;
     ReceivedHealth health_;
     ReceivedDeadlineMiss miss_;
+    ReceivedRosGrid rosGrid_;
+    uint64_t rosGrids_ = 0;                      // samples on rt/<--ros-grid>
     uint64_t deadlineMissEvents_ = 0;            // samples on <prefix>/deadline_miss
     std::map<uint32_t, uint64_t> lastSequence_;  // per sensor
     uint64_t maps_ = 0;
@@ -347,6 +355,9 @@ bool Viewer::drain() {
     while (sub_.takeDeadlineMiss(miss_)) {
         onDeadlineMiss(miss_);
     }
+    while (sub_.takeRosGrid(rosGrid_)) {
+        ++rosGrids_;
+    }
     return !sub_.lastError().has_value();
 }
 
@@ -379,12 +390,13 @@ void Viewer::printSummary() const {
     const SubscriberEvents events = sub_.events();
     std::printf(
         "canopy-view: maps=%llu health=%llu gaps=%llu out_of_order=%llu deadline_missed=%llu "
-        "liveliness_lost=%llu deadline_miss_events=%llu\n",
+        "liveliness_lost=%llu deadline_miss_events=%llu ros_grids=%llu\n",
         static_cast<unsigned long long>(maps_), static_cast<unsigned long long>(healthCount_),
         static_cast<unsigned long long>(gaps_), static_cast<unsigned long long>(outOfOrder_),
         static_cast<unsigned long long>(events.deadlineMissed),
         static_cast<unsigned long long>(events.livelinessLost),
-        static_cast<unsigned long long>(deadlineMissEvents_));
+        static_cast<unsigned long long>(deadlineMissEvents_),
+        static_cast<unsigned long long>(rosGrids_));
     std::fflush(stdout);
 }
 
@@ -449,6 +461,7 @@ int main(int argc, char** argv) {
     config.topicPrefix = options->prefix;
     config.sensorId = options->sensorId;
     config.framePeriodS = 1.0 / options->fps;
+    config.rosGridTopic = options->rosGridTopic;
     auto sub = Subscriber::create(config);
     if (!sub) {
         std::fprintf(stderr, "canopy-view: %s\n", sub.error().message.c_str());
