@@ -29,5 +29,8 @@ target_link_libraries(canopyd PRIVATE canopy_service)
 add_executable(canopy-replay tools/canopy_replay.cpp)
 target_link_libraries(canopy-replay PRIVATE canopy_service opencv_imgcodecs)
 
-install(TARGETS canopyd canopy-replay RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+add_executable(canopy-record tools/canopy_record.cpp)
+target_link_libraries(canopy-record PRIVATE canopy_service opencv_imgcodecs)
+
+install(TARGETS canopyd canopy-replay canopy-record RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 add_subdirectory(tools)

@@ -42,3 +42,10 @@ target_link_libraries(test_engine PRIVATE canopy_service GTest::gtest_main)
 target_compile_definitions(test_engine PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
 gtest_discover_tests(test_engine
   PROPERTIES LABELS "service;unit;tsan" FIXTURES_REQUIRED seq_small TIMEOUT 300)
+
+add_executable(test_canopy_record test_canopy_record.cpp)
+target_link_libraries(test_canopy_record PRIVATE canopy_sequence GTest::gtest_main)
+target_compile_definitions(test_canopy_record PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
+add_dependencies(test_canopy_record canopy-record)
+gtest_discover_tests(test_canopy_record
+  PROPERTIES LABELS "service;integration" FIXTURES_REQUIRED seq_small TIMEOUT 120)
