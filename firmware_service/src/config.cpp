@@ -320,6 +320,7 @@ void readDds(TableReader t, ServiceConfig& c) {
     t.number<uint32_t>("domain_id", c.dds.domainId, 0, kMaxDomain);
     t.string("topic_prefix", c.dds.topicPrefix);
     t.string("frame_id", c.dds.frameId);
+    t.string("ros_grid_topic", c.dds.rosGridTopic);
     if (c.dds.topicPrefix.empty()) {
         if (const auto* n = t.node("topic_prefix")) {
             t.errors().add(n->source(), t.qualified("topic_prefix"), "must not be empty");
@@ -477,6 +478,7 @@ std::string keysNeedingRestart(const ServiceConfig& a, const ServiceConfig& b) {
     check(a.dds.domainId != b.dds.domainId, "dds.domain_id");
     check(a.dds.topicPrefix != b.dds.topicPrefix, "dds.topic_prefix");
     check(a.dds.frameId != b.dds.frameId, "dds.frame_id");
+    check(a.dds.rosGridTopic != b.dds.rosGridTopic, "dds.ros_grid_topic");
     for (int i = 0; i < kThreadCount; ++i) {
         const auto& x = a.threads[static_cast<size_t>(i)];
         const auto& y = b.threads[static_cast<size_t>(i)];

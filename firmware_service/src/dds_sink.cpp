@@ -57,7 +57,20 @@ class DdsSink final : public MapSink {
         return publisher_->publishHealth(w, h.stampRealtimeNs);
     }
 
-  private:
+      bool publishDeadlineMiss(const MissEvent& miss, const MapHeader& header) override {
+        static_assert(static_cast<int>(MetricStage::kEndToEnd) ==
+                          static_cast<int>(dds::Stage::kEndToEnd),
+                      "metric and wire stage orders must match");
+        dds::DeadlineMissInfo info;
+        info.captureRealtimeNs = header.captureRealtimeNs;
+        info.frameSequence = miss.frameSequence;
+        info.stage = static_cast<dds::Stage>(miss.worstStage);
+        info.latenessNs = miss.latenessNs;
+        info.endToEndNs = miss.endToEndNs;
+        return publisher_->publishDeadlineMiss(info);
+    }
+
+private:
     std::unique_ptr<dds::Publisher> publisher_;
 };
 
@@ -70,6 +83,7 @@ Result<std::unique_ptr<MapSink>> makeDdsSink(const ServiceConfig& config) {
     d.topicPrefix = config.dds.topicPrefix;
     d.frameId = config.dds.frameId;
     d.framePeriodS = 1.0 / config.frameRateHz;
+    d.rosGridTopic = config.dds.rosGridTopic;
     auto publisher = dds::Publisher::create(d);
     if (!publisher) return publisher.error();
     return std::unique_ptr<MapSink>(new DdsSink(std::move(publisher.value())));

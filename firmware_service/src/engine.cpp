@@ -306,15 +306,21 @@ void Engine::perceptionLoop() {
 
 // ---- publish thread --------------------------------------------------------
 
-void Engine::recordMiss(const MapSlot& slot, int64_t endToEndNs) {
+MissEvent Engine::recordMiss(const MapSlot& slot, int64_t endToEndNs) {
     counters_.deadlineMisses.fetch_add(1, std::memory_order_relaxed);
-    MetricStage worst = MetricStage::kCapture;
-    int64_t worstNs = slot.perceptionDoneMonoNs - slot.header.captureMonoNs;
+    // Blame the perception stage that took more than half of the end-to-end
+    // time; otherwise no single stage is at fault (queueing, a stall, DDS).
+    MetricStage worst = MetricStage::kEndToEnd;
+    int64_t worstNs = endToEndNs;
+    int64_t longestNs = 0;
     for (int s = 0; s < algo::kStageCount; ++s) {
         const int64_t ns = slot.result.stageNs[static_cast<size_t>(s)];
-        if (ns > worstNs / 2 && ns > 0) {  // a stage holding most of the time is the culprit
-            worst = metricFor(static_cast<algo::Stage>(s));
-            worstNs = ns;
+        if (ns > longestNs) {
+            longestNs = ns;
+            if (ns > endToEndNs / 2) {
+                worst = metricFor(static_cast<algo::Stage>(s));
+                worstNs = ns;
+            }
         }
     }
     const uint64_t n = missEventCount_.fetch_add(1, std::memory_order_relaxed);
@@ -325,6 +331,14 @@ void Engine::recordMiss(const MapSlot& slot, int64_t endToEndNs) {
     e.latenessNs.store(endToEndNs - config_.framePeriodNs, std::memory_order_relaxed);
     e.worstStage.store(static_cast<uint8_t>(worst), std::memory_order_relaxed);
     e.worstStageNs.store(worstNs, std::memory_order_relaxed);
+    MissEvent m;
+    m.frameSequence = slot.header.sequence;
+    m.captureMonoNs = slot.header.captureMonoNs;
+    m.endToEndNs = endToEndNs;
+    m.latenessNs = endToEndNs - config_.framePeriodNs;
+    m.worstStage = worst;
+    m.worstStageNs = worstNs;
+    return m;
 }
 
 void Engine::publishSlot(uint32_t mapSlot) {
@@ -341,7 +355,9 @@ void Engine::publishSlot(uint32_t mapSlot) {
     } else {
         counters_.publishFailures.fetch_add(1, std::memory_order_relaxed);
     }
-    if (endToEndNs > config_.framePeriodNs) recordMiss(slot, endToEndNs);
+    if (endToEndNs > config_.framePeriodNs) {
+        (void)sink_->publishDeadlineMiss(recordMiss(slot, endToEndNs), slot.header);
+    }
 }
 
 void Engine::publishLoop() {

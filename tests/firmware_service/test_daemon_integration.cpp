@@ -156,6 +156,8 @@ TEST_F(DaemonTest, StalledPerceptionWithholdsWatchdogUntilItRecovers) {
     constexpr uint32_t kDomain = 62;
     constexpr int kStallFrame = 20;
     constexpr int64_t kStallMs = 2500;
+    auto sub = subscribe(kDomain);
+    ASSERT_TRUE(sub);
     startDaemon(kDomain, "[test]\nstall_frame = " + std::to_string(kStallFrame) +
                              "\nstall_ms = " + std::to_string(kStallMs) + "\n");
     const auto ready = notify_->waitFor("READY=1", kReadyTimeoutNs);
@@ -179,6 +181,20 @@ TEST_F(DaemonTest, StalledPerceptionWithholdsWatchdogUntilItRecovers) {
     // Before the stall, pings were regular (none withheld for no reason).
     ASSERT_GE(pings.size(), 3u);
     EXPECT_LT(pings[1] - pings[0], 2 * kPingNs);
+    // The stalled frame is reported on the deadline-miss topic with its lateness.
+    dds::ReceivedDeadlineMiss miss;
+    bool sawStall = false;
+    const int64_t missBy = steadyNowNs() + 10 * kSecondNs;
+    while (!sawStall && steadyNowNs() < missBy) {
+        if (!sub->waitForData(missBy - steadyNowNs(), dds::WaitFor::kDeadlineMiss)) continue;
+        while (sub->takeDeadlineMiss(miss)) {
+            if (miss.frameSequence == static_cast<uint64_t>(kStallFrame)) sawStall = true;
+            if (sawStall) break;
+        }
+    }
+    ASSERT_TRUE(sawStall) << daemon_->log();
+    EXPECT_GE(miss.latenessNs, stallNs - kSecondNs);
+    EXPECT_GE(miss.endToEndNs, stallNs);
     daemon_->signal(SIGTERM);
     EXPECT_EQ(daemon_->waitExit(kExitTimeoutNs), 0) << daemon_->log();
 }

@@ -38,6 +38,11 @@ class RecordingSink final : public MapSink {
         changed_.notify_all();
         return true;
     }
+    bool publishDeadlineMiss(const MissEvent& /*miss*/, const MapHeader& /*header*/) override {
+        std::lock_guard lock(mutex_);
+        ++misses_;
+        return true;
+    }
     void setBlocked(bool blocked) {
         std::lock_guard lock(mutex_);
         blocked_ = blocked;
@@ -64,6 +69,7 @@ class RecordingSink final : public MapSink {
     bool blocked_ = false;
     int blockedCalls_ = 0;
     int health_ = 0;
+    int misses_ = 0;
     std::vector<uint64_t> sequences_;
 };
 

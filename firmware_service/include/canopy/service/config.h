@@ -34,6 +34,7 @@ struct DdsSettings {
     uint32_t domainId = 0;
     std::string topicPrefix = "canopy";
     std::string frameId = "base_link";
+    std::string rosGridTopic = "canopy/costmap";  // "" = no ROS 2 OccupancyGrid
 };
 
 // Test-only switches (integration tests of the supervision).

@@ -49,6 +49,8 @@ class MapSink {
     virtual ~MapSink() = default;
     virtual bool publishMap(const MapHeader& header, const algo::FrameResult& result) = 0;
     virtual bool publishHealth(const HealthSnapshot& health) = 0;
+    // A frame that missed its deadline (after its map was written).
+    virtual bool publishDeadlineMiss(const MissEvent& miss, const MapHeader& header) = 0;
 };
 
 struct EngineConfig {
@@ -124,7 +126,7 @@ class Engine {
     void enterThread(ThreadRole role);
     void processFrame(uint32_t frameSlot);
     void publishSlot(uint32_t mapSlot);
-    void recordMiss(const MapSlot& slot, int64_t endToEndNs);
+    MissEvent recordMiss(const MapSlot& slot, int64_t endToEndNs);
     void adoptPendingPipeline();
     void beat(ThreadRole role) {
         heartbeats_[static_cast<size_t>(role)].fetch_add(1, std::memory_order_relaxed);
