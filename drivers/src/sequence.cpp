@@ -225,7 +225,7 @@ void encodeDisparityPng(const cv::Mat& disparityPx32f, cv::Mat& encoded16u) {
         const float* src = disparityPx32f.ptr<float>(r);
         auto* dst = encoded16u.ptr<uint16_t>(r);
         for (int c = 0; c < disparityPx32f.cols; ++c) {
-            const double d = src[c];
+            const double d = static_cast<double>(src[c]);
             if (!std::isfinite(d) || d <= 0.0) {
                 dst[c] = 0;
                 continue;

@@ -13,7 +13,7 @@ namespace canopy::service {
 namespace {
 
 class ErrorList {
-public:
+  public:
     explicit ErrorList(std::string file) : file_(std::move(file)) {}
     void add(const toml::source_region& where, const std::string& key, const std::string& what) {
         std::ostringstream os;
@@ -30,13 +30,13 @@ public:
     }
     const std::string& file() const { return file_; }
 
-private:
+  private:
     std::string file_;
     std::vector<std::string> lines_;
 };
 
 class TableReader {
-public:
+  public:
     TableReader(const toml::table* table, std::string path, ErrorList& errors)
         : table_(table), path_(std::move(path)), errors_(errors) {}
 
@@ -118,7 +118,7 @@ public:
         return path_.empty() ? key : path_ + "." + key;
     }
 
-private:
+  private:
     const toml::node* find(const char* key) {
         used_.insert(key);
         return table_ ? table_->get(key) : nullptr;
@@ -189,7 +189,8 @@ void readSourceCamera(TableReader t, CameraSourceSettings& s) {
             if (used != guid.size()) throw std::invalid_argument(guid);
         } catch (const std::exception&) {
             t.errors().add(t.node("guid")->source(), t.qualified("guid"),
-                           "must be a hex GUID like \"0x00b09d0100a1b2c3\" (or \"\" for the first Bumblebee2)");
+                           "must be a hex GUID like \"0x00b09d0100a1b2c3\" (or \"\" for the first "
+                           "Bumblebee2)");
         }
     }
     t.number("fps", b.fps, 1.0, kMaxFps);
@@ -256,7 +257,7 @@ void readSource(TableReader t, ServiceConfig& c) {
 
 void readPerception(TableReader t, ServiceConfig& c) {
     constexpr int kMaxDisparities = 256;
-    constexpr int kMinBlockPx = 5;   // the SAD matcher's supported window range
+    constexpr int kMinBlockPx = 5;  // the SAD matcher's supported window range
     constexpr int kMaxBlockPx = 31;
     constexpr int kMaxIterations = 100'000;
     algo::PipelineConfig& p = c.pipeline;
@@ -275,8 +276,7 @@ void readPerception(TableReader t, ServiceConfig& c) {
     d.number("speckle_range_px", p.disparity.speckleRangePx, 0, 64);
     if (p.disparity.numDisparities % 16 != 0) {
         if (const auto* n = d.node("num_disparities")) {
-            d.errors().add(n->source(), d.qualified("num_disparities"),
-                           "must be a multiple of 16");
+            d.errors().add(n->source(), d.qualified("num_disparities"), "must be a multiple of 16");
         }
     }
     if (p.disparity.blockSizePx % 2 == 0) {
@@ -422,11 +422,10 @@ bool sameCamera(const CameraSourceSettings& x, const CameraSourceSettings& y) {
     const auto& a = x.bumblebee;
     const auto& b = y.bumblebee;
     return x.simPath == y.simPath && x.simMaxFrames == y.simMaxFrames &&
-           x.simFaults == y.simFaults && a.guid == b.guid &&
-           a.fps == b.fps && a.dmaBuffers == b.dmaBuffers &&
-           a.polarizer0degLeft == b.polarizer0degLeft && a.imageOrder == b.imageOrder &&
-           a.byteOrder == b.byteOrder && a.frameInfo == b.frameInfo &&
-           sameFeature(a.exposure.gain, b.exposure.gain) &&
+           x.simFaults == y.simFaults && a.guid == b.guid && a.fps == b.fps &&
+           a.dmaBuffers == b.dmaBuffers && a.polarizer0degLeft == b.polarizer0degLeft &&
+           a.imageOrder == b.imageOrder && a.byteOrder == b.byteOrder &&
+           a.frameInfo == b.frameInfo && sameFeature(a.exposure.gain, b.exposure.gain) &&
            sameFeature(a.exposure.shutter, b.exposure.shutter) && a.lostAfterMs == b.lostAfterMs &&
            a.maxConsecutiveFaults == b.maxConsecutiveFaults &&
            a.bandwidthRetries == b.bandwidthRetries && a.backoffInitialMs == b.backoffInitialMs &&
@@ -482,8 +481,7 @@ std::string keysNeedingRestart(const ServiceConfig& a, const ServiceConfig& b) {
     for (int i = 0; i < kThreadCount; ++i) {
         const auto& x = a.threads[static_cast<size_t>(i)];
         const auto& y = b.threads[static_cast<size_t>(i)];
-        check(x.policy != y.policy || x.priority != y.priority || x.cpu != y.cpu,
-              x.name);
+        check(x.policy != y.policy || x.priority != y.priority || x.cpu != y.cpu, x.name);
     }
     return keys;
 }

@@ -57,10 +57,10 @@ class DdsSink final : public MapSink {
         return publisher_->publishHealth(w, h.stampRealtimeNs);
     }
 
-      bool publishDeadlineMiss(const MissEvent& miss, const MapHeader& header) override {
-        static_assert(static_cast<int>(MetricStage::kEndToEnd) ==
-                          static_cast<int>(dds::Stage::kEndToEnd),
-                      "metric and wire stage orders must match");
+    bool publishDeadlineMiss(const MissEvent& miss, const MapHeader& header) override {
+        static_assert(
+            static_cast<int>(MetricStage::kEndToEnd) == static_cast<int>(dds::Stage::kEndToEnd),
+            "metric and wire stage orders must match");
         dds::DeadlineMissInfo info;
         info.captureRealtimeNs = header.captureRealtimeNs;
         info.frameSequence = miss.frameSequence;
@@ -70,7 +70,7 @@ class DdsSink final : public MapSink {
         return publisher_->publishDeadlineMiss(info);
     }
 
-private:
+  private:
     std::unique_ptr<dds::Publisher> publisher_;
 };
 

@@ -37,8 +37,12 @@ Result<algo::StereoCalibration> loadStereoCalibration(const std::filesystem::pat
         return Error{file.string() + ": not an OpenCV YAML/XML file: " + e.what()};
     }
     algo::StereoCalibration cal;
-    for (auto [key, mat] : {std::pair<const char*, cv::Mat*>{"K1", &cal.K1}, {"D1", &cal.D1},
-                            {"K2", &cal.K2}, {"D2", &cal.D2}, {"R", &cal.R}, {"T", &cal.T}}) {
+    for (auto [key, mat] : {std::pair<const char*, cv::Mat*>{"K1", &cal.K1},
+                            {"D1", &cal.D1},
+                            {"K2", &cal.K2},
+                            {"D2", &cal.D2},
+                            {"R", &cal.R},
+                            {"T", &cal.T}}) {
         if (Status s = readMat(fs, file, key, *mat); !s) return s.error();
     }
     if (cal.K1.size() != cv::Size(3, 3) || cal.K2.size() != cv::Size(3, 3)) {
@@ -93,7 +97,8 @@ Result<std::unique_ptr<drivers::FrameSource>> makeSimCamera(const ServiceConfig&
     auto info = drivers::readSequenceInfo(cam.simPath);
     if (!info) return info.error();
     if (info->referenceIsLeft() != cam.bumblebee.polarizer0degLeft) {
-        return Error{config.sourceFile.string() + ": source.camera.polarizer_0deg_side disagrees with " +
+        return Error{config.sourceFile.string() +
+                     ": source.camera.polarizer_0deg_side disagrees with " +
                      (cam.simPath / "sequence.yaml").string()};
     }
     auto scene = drivers::loadSimScene(cam.simPath, cam.simMaxFrames);
@@ -152,8 +157,10 @@ Result<std::unique_ptr<drivers::FrameSource>> makeSource(const ServiceConfig& co
             if (!replay) return replay.error();
             return std::unique_ptr<drivers::FrameSource>(std::move(replay.value()));
         }
-        case SourceKind::kSim: return makeSimCamera(config);
-        case SourceKind::kDc1394: return makeDc1394Camera(config);
+        case SourceKind::kSim:
+            return makeSimCamera(config);
+        case SourceKind::kDc1394:
+            return makeDc1394Camera(config);
     }
     return Error{"unknown source kind"};
 }

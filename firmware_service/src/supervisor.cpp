@@ -144,9 +144,9 @@ Status Supervisor::startUp() {
     auto sink = makeDdsSink(config_);
     if (!sink) return Error{"dds: " + sink.error().message};
     report_.sourceKind = source.value()->kind();
-    auto engine = Engine::create(engineConfigFrom(config_, checkIntervalNs_),
-                                 std::move(source.value()),
-                                 std::move(pipeline.value()), std::move(sink.value()));
+    auto engine =
+        Engine::create(engineConfigFrom(config_, checkIntervalNs_), std::move(source.value()),
+                       std::move(pipeline.value()), std::move(sink.value()));
     if (!engine) return engine.error();
     engine_ = std::move(engine.value());
     if (Status s = engine_->start(); !s) return s;

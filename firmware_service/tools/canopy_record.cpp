@@ -39,8 +39,8 @@ struct Options {
 
 int usage(const std::string& why) {
     if (!why.empty()) std::fprintf(stderr, "canopy-record: %s\n", why.c_str());
-    std::fputs(
-        "usage: canopy-record --config FILE --output SEQ [--frames N] [--timeout-ms T]\n", stderr);
+    std::fputs("usage: canopy-record --config FILE --output SEQ [--frames N] [--timeout-ms T]\n",
+               stderr);
     return kExitUsage;
 }
 
@@ -112,14 +112,15 @@ int record(const Options& opt) {
         const int index = static_cast<int>(stamps.size());
         if (firstNs < 0) firstNs = frame.captureMonoNs;
         const bool ok =
-            cv::imwrite(canopy::drivers::framePath(opt.output, SequenceStream::kLeft, index).string(),
-                        frame.left) &&
+            cv::imwrite(
+                canopy::drivers::framePath(opt.output, SequenceStream::kLeft, index).string(),
+                frame.left) &&
             cv::imwrite(
                 canopy::drivers::framePath(opt.output, SequenceStream::kRight, index).string(),
                 frame.right);
         if (!ok) {
-            std::fprintf(stderr, "canopy-record: %s: cannot write frame %d\n",
-                         opt.output.c_str(), index);
+            std::fprintf(stderr, "canopy-record: %s: cannot write frame %d\n", opt.output.c_str(),
+                         index);
             src.stop();
             return kExitData;
         }
@@ -168,7 +169,8 @@ int main(int argc, char** argv) try {
             return usage("unknown or incomplete argument '" + a + "'");
         }
     }
-    if (opt.config.empty() || opt.output.empty()) return usage("--config and --output are required");
+    if (opt.config.empty() || opt.output.empty())
+        return usage("--config and --output are required");
     return record(opt);
 } catch (const std::exception& e) {
     std::fprintf(stderr, "canopy-record: %s\n", e.what());

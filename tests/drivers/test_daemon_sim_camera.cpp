@@ -33,10 +33,10 @@ void writeRawSequence(const std::filesystem::path& dir) {
     ASSERT_TRUE(sim::writeSimSequence(*renderer, 2, dir, raw).ok());
 }
 
-std::string daemonConfig(const std::filesystem::path& dir,
-                         const std::string& faults =
-                             "bus-reset@0.8,unplug@1.6,replug@2.0,stall:12@2.8,stuck:8@3.6",
-                         const std::string& extraCamera = "") {
+std::string daemonConfig(
+    const std::filesystem::path& dir,
+    const std::string& faults = "bus-reset@0.8,unplug@1.6,replug@2.0,stall:12@2.8,stuck:8@3.6",
+    const std::string& extraCamera = "") {
     return R"([service]
 lock_memory = false
 run_duration_s = 4.5
@@ -55,7 +55,8 @@ fps = 30.0
 lost_after_ms = 200
 backoff_initial_ms = 10
 backoff_max_ms = 100
-sim_faults = ")" + faults + "\"\n" + extraCamera + R"(
+sim_faults = ")" +
+           faults + "\"\n" + extraCamera + R"(
 [perception.disparity]
 num_disparities = 16
 block_size_px = 5

@@ -17,8 +17,9 @@ constexpr int kFrames = 5;
 TEST(CanopyRecord, RecordsAReplaySourceFrameForFrame) {
     TempDir dir;
     const auto config = dir.path() / "record.toml";
-    writeFile(config, "[camera]\nimage_width = 320\nimage_height = 240\n[source.replay]\npath = \"" +
-                          testSequence() + "\"\npace = \"fast\"\nloop = false\n");
+    writeFile(config,
+              "[camera]\nimage_width = 320\nimage_height = 240\n[source.replay]\npath = \"" +
+                  testSequence() + "\"\npace = \"fast\"\nloop = false\n");
     const auto out = dir.path() / "recorded";
     ChildProcess sut({binPath("canopy-record"), "--config", config.string(), "--output",
                       out.string(), "--frames", std::to_string(kFrames)},

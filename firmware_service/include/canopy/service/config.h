@@ -46,15 +46,15 @@ struct TestSwitches {
 struct ServiceConfig {
     // [service]
     uint32_t sensorId = 0;
-    std::string stateDir;          // "" = $STATE_DIRECTORY, else /var/lib/canopy
-    double frameRateHz = 15.0;     // deadline period = 1 / frameRateHz
-    int poolFrames = 4;            // stereo frame slots
-    int poolResults = 3;           // output map slots
-    bool lockMemory = true;        // mlockall + pre-fault when permitted
-    int statusIntervalMs = 1000;   // STATUS= and health cadence
-    int captureTimeoutMs = 500;    // source read timeout
-    int maxMissEvents = 1024;      // miss events kept for the report (ring)
-    double runDurationS = 0.0;     // > 0: drain and exit after this long (demo, tests)
+    std::string stateDir;         // "" = $STATE_DIRECTORY, else /var/lib/canopy
+    double frameRateHz = 15.0;    // deadline period = 1 / frameRateHz
+    int poolFrames = 4;           // stereo frame slots
+    int poolResults = 3;          // output map slots
+    bool lockMemory = true;       // mlockall + pre-fault when permitted
+    int statusIntervalMs = 1000;  // STATUS= and health cadence
+    int captureTimeoutMs = 500;   // source read timeout
+    int maxMissEvents = 1024;     // miss events kept for the report (ring)
+    double runDurationS = 0.0;    // > 0: drain and exit after this long (demo, tests)
 
     // [camera]
     int imageWidthPx = 640;
@@ -67,8 +67,8 @@ struct ServiceConfig {
     bool exitAtEnd = false;        // [source.replay] exit_at_end
 
     // [perception]
-    std::string calibrationFile;   // OpenCV YAML; "" = input already rectified
-    algo::PipelineConfig pipeline; // camera model is filled from the source
+    std::string calibrationFile;    // OpenCV YAML; "" = input already rectified
+    algo::PipelineConfig pipeline;  // camera model is filled from the source
 
     // [dds]
     DdsSettings dds;
