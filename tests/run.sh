@@ -31,7 +31,7 @@ case "$mode" in
     export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1
     export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
     export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1
-    ctest --test-dir "$root/$dir" --output-on-failure -j2 --timeout 900 -L "$labels" -LE 'alloc'
+    ctest --test-dir "$root/$dir" --output-on-failure -j2 --timeout 900 -L "$labels" -LE 'alloc|bench'
     ;;
   --lint)
     "$root/deploy/install-deps.sh"

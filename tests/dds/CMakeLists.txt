@@ -47,4 +47,5 @@ gtest_discover_tests(test_dds_ros2
 add_test(NAME canopy_dds_bench_smoke
   COMMAND $<TARGET_FILE:canopy-dds-bench> --samples 5 --domain 185)
 set_tests_properties(canopy_dds_bench_smoke PROPERTIES
-  LABELS "bench;dds" ENVIRONMENT "${CANOPY_DDS_TEST_ENV}" TIMEOUT 60)
+  LABELS "bench;dds" ENVIRONMENT "${CANOPY_DDS_TEST_ENV}" TIMEOUT 60
+  RUN_SERIAL TRUE)  # a latency benchmark: nothing else may load the machine meanwhile
