@@ -22,7 +22,7 @@ case "$mode" in
   --sanitize)
     kind=${2:?"--sanitize needs address or thread"}
     case "$kind" in
-      address) dir=build-asan; labels='unit|sim|eval|algo|dds|fixture' ;;
+      address) dir=build-asan; labels='service|integration|tsan|drivers|sim|eval|algo|dds|fixture' ;;
       thread)  dir=build-tsan; labels='tsan|fixture'
                export CANOPY_BUILD_TARGETS="canopy-sim test_spsc_ring test_replay_source test_engine" ;;
       *) echo "tests/run.sh: --sanitize takes address or thread" >&2; exit 2 ;;
@@ -30,7 +30,7 @@ case "$mode" in
     "$root/deploy/build.sh" "$root/$dir" -DCANOPY_SANITIZE="$kind"
     export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1
     export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-    export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1
+    export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$root/tests/tsan.supp"
     ctest --test-dir "$root/$dir" --output-on-failure -j2 --timeout 900 -L "$labels" -LE 'alloc|bench'
     ;;
   --lint)

@@ -1,6 +1,6 @@
 add_executable(test_replay_source test_replay_source.cpp)
 target_link_libraries(test_replay_source PRIVATE canopy_drivers opencv_imgcodecs GTest::gtest_main)
-gtest_discover_tests(test_replay_source PROPERTIES LABELS "drivers;unit;tsan")
+gtest_discover_tests(test_replay_source PROPERTIES LABELS tsan)
 
 # Bumblebee2Source against the simulated camera; renders its scene with canopy_sim.
 add_executable(test_bumblebee2_source test_bumblebee2_source.cpp)

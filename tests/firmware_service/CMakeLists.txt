@@ -1,12 +1,14 @@
+# One label per test (gtest_discover_tests splits a quoted list): service,
+# integration, alloc (normal builds only), tsan (also run in the TSan pass).
 set(CANOPY_OSRF_INTERPOSE /usr/lib/x86_64-linux-gnu/libosrf_memory_tools_interpose.so)
 
 add_executable(test_spsc_ring test_spsc_ring.cpp)
 target_link_libraries(test_spsc_ring PRIVATE canopy_algo GTest::gtest_main Threads::Threads)
-gtest_discover_tests(test_spsc_ring PROPERTIES LABELS "service;unit;tsan")
+gtest_discover_tests(test_spsc_ring PROPERTIES LABELS tsan)
 
 add_executable(test_service_units test_latency_histogram.cpp test_config.cpp)
 target_link_libraries(test_service_units PRIVATE canopy_service GTest::gtest_main)
-gtest_discover_tests(test_service_units PROPERTIES LABELS "service;unit")
+gtest_discover_tests(test_service_units PROPERTIES LABELS service)
 
 # Multi-process tests against the real canopyd, real NOTIFY_SOCKET, real DDS.
 # Paths are compiled in (process_harness.h); the environment can override them.
@@ -21,7 +23,7 @@ target_link_libraries(test_daemon_integration PRIVATE canopy_dds GTest::gtest_ma
 target_compile_definitions(test_daemon_integration PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
 add_dependencies(test_daemon_integration canopyd)
 gtest_discover_tests(test_daemon_integration
-  PROPERTIES LABELS "service;integration" FIXTURES_REQUIRED seq_small
+  PROPERTIES LABELS integration FIXTURES_REQUIRED seq_small
              TIMEOUT 180 RESOURCE_LOCK cpu_heavy)
 
 # Allocation counting needs the osrf interposer preloaded, which sanitizer
@@ -33,7 +35,7 @@ if(CANOPY_SANITIZE STREQUAL "")
   target_compile_definitions(test_frame_path_allocations PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
   add_dependencies(test_frame_path_allocations canopyd)
   gtest_discover_tests(test_frame_path_allocations
-    PROPERTIES LABELS "service;integration;alloc" FIXTURES_REQUIRED seq_small
+    PROPERTIES LABELS alloc FIXTURES_REQUIRED seq_small
                TIMEOUT 400 RESOURCE_LOCK cpu_heavy)
 endif()
 
@@ -41,11 +43,11 @@ add_executable(test_engine test_engine.cpp)
 target_link_libraries(test_engine PRIVATE canopy_service GTest::gtest_main)
 target_compile_definitions(test_engine PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
 gtest_discover_tests(test_engine
-  PROPERTIES LABELS "service;unit;tsan" FIXTURES_REQUIRED seq_small TIMEOUT 300)
+  PROPERTIES LABELS tsan FIXTURES_REQUIRED seq_small TIMEOUT 300)
 
 add_executable(test_canopy_record test_canopy_record.cpp)
 target_link_libraries(test_canopy_record PRIVATE canopy_sequence GTest::gtest_main)
 target_compile_definitions(test_canopy_record PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
 add_dependencies(test_canopy_record canopy-record)
 gtest_discover_tests(test_canopy_record
-  PROPERTIES LABELS "service;integration" FIXTURES_REQUIRED seq_small TIMEOUT 120)
+  PROPERTIES LABELS integration FIXTURES_REQUIRED seq_small TIMEOUT 120)
