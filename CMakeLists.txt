@@ -30,6 +30,18 @@ endif()
 add_compile_options(-Wall -Wextra -Wpedantic -Werror -Wshadow -Wnon-virtual-dtor
                     -Wold-style-cast -Wcast-align -Woverloaded-virtual
                     -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
+
+# CANOPY_FUZZ: libFuzzer targets in tests/fuzz (clang only, build-fuzz/). All
+# code is coverage-instrumented with ASan+UBSan; tests/fuzz adds the
+# libFuzzer main at link time. Build only the fuzz_* targets in such a tree.
+# Clang warns where GCC does not: -Werror is the GCC build's job here, and
+# tests/fuzz turns it back on for its own sources.
+option(CANOPY_FUZZ "Build the libFuzzer targets (clang)" OFF)
+if(CANOPY_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined -Wno-error)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 # C (idlc output) gets the warnings that make sense for C.
 set(CMAKE_C_FLAGS "${CMAKE_C_FLAGS} -Wno-pedantic")
 

@@ -3,12 +3,17 @@ add_library(canopy_algo
   src/block_matcher.cpp
   src/disparity.cpp
   src/grid_mapper.cpp
+  src/ground_fill.cpp
   src/ground_fit.cpp
+  src/ground_kmeans.cpp
+  src/ground_profile.cpp
   src/ground_geometry.cpp
   src/labeler.cpp
   src/pipeline.cpp
   src/rectifier.cpp
+  src/trunk_detector.cpp
   src/vdisparity.cpp
+  src/water.cpp
 )
 target_include_directories(canopy_algo PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(canopy_algo PUBLIC opencv_core opencv_imgproc opencv_calib3d)

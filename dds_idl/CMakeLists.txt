@@ -2,6 +2,7 @@
 # descriptors; only firmware_service/dds (target canopy_dds) may include them.
 idlc_generate(TARGET canopy_idl_generated
   FILES ${CMAKE_CURRENT_SOURCE_DIR}/canopy.idl ${CMAKE_CURRENT_SOURCE_DIR}/ros2_nav_msgs.idl
+        ${CMAKE_CURRENT_SOURCE_DIR}/ros2_visualization_msgs.idl
   DEFAULT_EXTENSIBILITY final)
 
 # The top-level C++-only warning flags make cc1 warn on C files: drop them for

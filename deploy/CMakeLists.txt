@@ -25,3 +25,13 @@ install(FILES systemd/canopy.tmpfiles DESTINATION lib/tmpfiles.d RENAME canopy.c
 # OPTIONAL: checked at install time, so files added after configuring are installed.
 install(FILES ${PROJECT_SOURCE_DIR}/docs/operations.md DESTINATION ${CMAKE_INSTALL_DOCDIR} OPTIONAL)
 install(FILES udev/99-canopy-bumblebee.rules DESTINATION lib/udev/rules.d OPTIONAL)
+# DDS Security (docs/security.md): the credential script and a systemd drop-in
+# template; credentials themselves are made per installation, never shipped.
+install(PROGRAMS security/make-security.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/canopy/security)
+install(FILES security/canopyd-security.conf DESTINATION ${CMAKE_INSTALL_DATADIR}/canopy/security)
+install(FILES ${PROJECT_SOURCE_DIR}/docs/security.md DESTINATION ${CMAKE_INSTALL_DOCDIR} OPTIONAL)
+# Shared memory (docs/dds.md): Cyclone's iceoryx config for planner processes,
+# RouDi's memory pools and the script that starts RouDi with them.
+install(FILES cyclonedds-shm.xml roudi.toml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/canopy)
+install(PROGRAMS canopy-roudi.sh DESTINATION ${CMAKE_INSTALL_BINDIR} RENAME canopy-roudi)
+install(FILES ${PROJECT_SOURCE_DIR}/docs/dds.md DESTINATION ${CMAKE_INSTALL_DOCDIR} OPTIONAL)

@@ -6,11 +6,14 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config git
   clang-format clang-tidy
+  clang libclang-rt-14-dev  # tests/run.sh --fuzz (libFuzzer, ASan/UBSan runtimes)
   libopencv-dev
   opencv-doc
   libeigen3-dev
   libdc1394-dev
   cyclonedds-dev cyclonedds-tools libcycloneddsidl0
+  iceoryx
+  openssl  # deploy/security/make-security.sh (DDS Security credentials)
   libsystemd-dev systemd strace
   libtomlplusplus-dev
   libgtest-dev libgmock-dev googletest

@@ -4,6 +4,7 @@
 #   tests/run.sh --sanitize address   ASan+UBSan build in build-asan/, unit + integration subset
 #   tests/run.sh --sanitize thread    TSan build in build-tsan/, threaded subset
 #   tests/run.sh --lint               clang-format check and clang-tidy on the daemon sources
+#   tests/run.sh --fuzz [SECONDS]     libFuzzer build in build-fuzz/ (clang), each target SECONDS (20)
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 mode=${1:-}
@@ -46,8 +47,47 @@ case "$mode" in
     (cd "$root" && clang-tidy -p build --quiet --warnings-as-errors='*' "${tidy[@]}" 2>/dev/null)
     echo "clang-tidy: ${#tidy[@]} files clean"
     ;;
+  --fuzz)
+    # libFuzzer targets (tests/fuzz/): clang build in build-fuzz/ with
+    # ASan+UBSan, ctest -L fuzz replays seeds and regression inputs, then each
+    # target fuzzes for SECONDS (default 20) from a corpus kept in
+    # build-fuzz/fuzz-corpus/<target>; crashes land in build-fuzz/fuzz-artifacts/.
+    seconds=${2:-20}
+    if ! [[ "$seconds" =~ ^[0-9]+$ ]]; then
+      echo "tests/run.sh: --fuzz takes a number of seconds per target" >&2
+      exit 2
+    fi
+    dir=$root/build-fuzz
+    CC=clang CXX=clang++ CANOPY_BUILD_TARGETS=canopy_fuzz "$root/deploy/build.sh" "$dir" -DCANOPY_FUZZ=ON
+    export ASAN_OPTIONS=abort_on_error=1
+    export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+    ctest --test-dir "$dir" --output-on-failure -L fuzz --timeout 300
+    mkdir -p "$dir/fuzz-artifacts"
+    status=0
+    for target in config calibration sequence_yaml timestamps frame_png bumblebee_raw; do
+      corpus=$dir/fuzz-corpus/$target
+      log=$dir/fuzz-artifacts/$target.log
+      mkdir -p "$corpus"
+      inputs=("$corpus" "$dir/tests/fuzz/seeds/$target")
+      for extra in "$root/tests/fuzz/seeds/$target" "$root/tests/fuzz/regressions/$target"; do
+        [ -d "$extra" ] && inputs+=("$extra")
+      done
+      maxLen=()
+      [ "$target" = bumblebee_raw ] && maxLen=(-max_len=8192)  # frames up to ~64x64 px
+      if ! "$dir/bin/fuzz_$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+             -print_final_stats=1 "${maxLen[@]}" -artifact_prefix="$dir/fuzz-artifacts/$target-" \
+             "${inputs[@]}" > "$log" 2>&1; then
+        status=1
+        tail -n 60 "$log"
+        echo "fuzz_$target: FAILED (log $log, reproducer in $dir/fuzz-artifacts/)"
+      fi
+      execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
+      echo "fuzz_$target: ${execs:-0} executions in ${seconds} s, corpus $(find "$corpus" -type f | wc -l) inputs"
+    done
+    exit "$status"
+    ;;
   *)
-    echo "usage: tests/run.sh [--sanitize address|thread | --lint]" >&2
+    echo "usage: tests/run.sh [--sanitize address|thread | --lint | --fuzz [SECONDS]]" >&2
     exit 2
     ;;
 esac

@@ -44,6 +44,9 @@ Status GroundFitter::validate(const GroundParams& p, const CameraModel& camera) 
     if (!(p.smoothingAlpha >= 0.0 && p.smoothingAlpha < 1.0))
         return groundError("smoothing_alpha", "must be in [0, 1)");
     if (p.minInlierDisparities <= 1) return groundError("min_inlier_disparities", "must be > 1");
+    if (!(p.slopeTrackingAlpha >= 0.0 && p.slopeTrackingAlpha < 1.0))
+        return groundError("slope_tracking_alpha", "must be in [0, 1)");
+    if (p.trackHoldFrames < 0) return groundError("track_hold_frames", "must be >= 0");
     if (!(camera.focalPx > 0.0)) return Error{"camera.focal_px: must be > 0"};
     if (!(camera.baselineM > 0.0)) return Error{"camera.baseline_m: must be > 0"};
     if (!(camera.mountHeightM > 0.0)) return Error{"camera.mount_height_m: must be > 0"};
@@ -164,13 +167,47 @@ GroundEstimate GroundFitter::fit(const cv::Mat& vdisp) {
             best = {slope, intercept};
         }
     }
-    if (bestScore == 0 || !refine(vdisp, best) || !slopeAllowed(best.slope)) return estimate;
-    const int64_t inliers = bandScore(vdisp, best.slope, best.intercept);
-    if (inliers < params_.minGroundPoints ||
-        supportedBins(vdisp, best) < params_.minInlierDisparities)
-        return estimate;
+    if (bestScore == 0) return estimate;
+    return fromCandidate(vdisp, best);
+}
 
-    return estimateFromLine(camera_, best, static_cast<int>(inliers));
+GroundEstimate GroundFitter::fromCandidate(const cv::Mat& vdisp, VDisparityLine line) {
+    if (!refine(vdisp, line) || !slopeAllowed(line.slope)) return GroundEstimate{};
+    const int64_t inliers = bandScore(vdisp, line.slope, line.intercept);
+    if (inliers < params_.minGroundPoints ||
+        supportedBins(vdisp, line) < params_.minInlierDisparities)
+        return GroundEstimate{};
+    double sw = 0.0, sv = 0.0, sd = 0.0;
+    forEachBandCell(vdisp, line, params_.ransacInlierPx, [&](int v, int d, int count) {
+        sw += count;
+        sv += static_cast<double>(count) * v;
+        sd += static_cast<double>(count) * d;
+    });
+    pivotRow_ = sv / sw;  // sw >= inliers > 0
+    pivotDisparityPx_ = sd / sw;
+    return estimateFromLine(camera_, line, static_cast<int>(inliers));
+}
+
+GroundTracker::GroundTracker(const GroundParams& params, const CameraModel& camera)
+    : params_(params), camera_(camera) {}
+
+void GroundTracker::update(GroundEstimate& current, double pivotRow, double pivotDisparityPx) {
+    if (!current.valid) {
+        if (previous_.valid && heldFrames_ < params_.trackHoldFrames) {
+            ++heldFrames_;
+            current = previous_;
+            current.inlierCount = 0;  // held, not measured
+        }
+        return;
+    }
+    heldFrames_ = 0;
+    const double alpha = params_.slopeTrackingAlpha;
+    if (previous_.valid && alpha > 0.0) {
+        const double slope = alpha * previous_.vdispSlope + (1.0 - alpha) * current.vdispSlope;
+        const VDisparityLine line{slope, pivotRow - slope * pivotDisparityPx};
+        current = estimateFromLine(camera_, line, current.inlierCount);
+    }
+    previous_ = current;
 }
 
 GroundEstimate estimateFromLine(const CameraModel& camera, const VDisparityLine& line,

@@ -60,41 +60,54 @@ void labelPixels(const cv::Mat& disparityPx, const GroundGeometry& geometry,
 
 namespace {
 
-constexpr int kMinTrunkPixels = 20;  // floor of the column count, against noise at small d
-
-void countObstacleColumns(const cv::Mat& disparityPx, const cv::Mat& labels, cv::Mat& udisp) {
-    std::fill(udisp.ptr<int>(0), udisp.ptr<int>(0) + udisp.total(),
-              0);  // continuous: allocateHistograms
-    for (int v = 0; v < disparityPx.rows; ++v) {
-        const float* d = disparityPx.ptr<float>(v);
-        const uint8_t* label = labels.ptr<uint8_t>(v);
-        for (int u = 0; u < disparityPx.cols; ++u) {
-            if (label[u] != toByte(ClassId::kObstacle)) continue;
-            const int bin = disparityBin(d[u], udisp.rows);
-            if (bin > 0) ++udisp.ptr<int>(bin)[u];
-        }
-    }
-}
+constexpr int kMinFootRunPx = 3;  // obstacle rows in a column before the foot rule applies
 
 }  // namespace
 
-void labelTrunks(const cv::Mat& disparityPx, double baselineM, const TrunkParams& params,
-                 cv::Mat& obstacleUdisp, cv::Mat& labels) {
-    countObstacleColumns(disparityPx, labels, obstacleUdisp);
-    const int maxBin = obstacleUdisp.rows - 1;
-    const double rowsPerBin = params.minHeightM / baselineM;  // threshold rows per px of disparity
+Result<PixelLabeler> PixelLabeler::create(const GroundParams& params, cv::Size imageSizePx) {
+    if (!(params.footDisparityTolPx >= 0.0))
+        return Error{"ground.foot_disparity_tol_px: must be >= 0"};
+    PixelLabeler labeler;
+    labeler.params_ = params;
+    labeler.footAnchorPx_.assign(static_cast<size_t>(imageSizePx.width), 0.0f);
+    labeler.runRows_.assign(static_cast<size_t>(imageSizePx.width), 0);
+    return labeler;
+}
+
+void PixelLabeler::label(const cv::Mat& disparityPx, const GroundGeometry& geometry,
+                         const GroundProfile& profile, cv::Mat& labels, cv::Mat& confidence) {
+    const double baselineM = geometry.camera().baselineM;
+    const double tol = params_.maxHeightAboveGroundM;
+    const auto footTol = static_cast<float>(params_.footDisparityTolPx);
+    std::fill(runRows_.begin(), runRows_.end(), 0);
     for (int v = 0; v < disparityPx.rows; ++v) {
         const float* d = disparityPx.ptr<float>(v);
         uint8_t* label = labels.ptr<uint8_t>(v);
+        uint8_t* conf = confidence.ptr<uint8_t>(v);
+        const double rowFactor = baselineM * geometry.rowHeightFactor(v);
+        const double groundPx = profile.groundDisparityPx(v);
+        const bool belowHorizon = groundPx > 0.0;
+        // Y of the ground at this row (plane height where the profile has ended).
+        const double groundY = belowHorizon ? rowFactor / groundPx : geometry.heightM();
         for (int u = 0; u < disparityPx.cols; ++u) {
-            if (label[u] != toByte(ClassId::kObstacle)) continue;
-            const int bin = disparityBin(d[u], obstacleUdisp.rows);
-            if (bin == 0) continue;
-            int count = obstacleUdisp.ptr<int>(bin)[u];
-            if (bin > 1) count += obstacleUdisp.ptr<int>(bin - 1)[u];
-            if (bin < maxBin) count += obstacleUdisp.ptr<int>(bin + 1)[u];
-            if (count >= kMinTrunkPixels && count >= rowsPerBin * bin)
-                label[u] = toByte(ClassId::kTrunk);
+            label[u] = toByte(ClassId::kUnknown);
+            conf[u] = 0;
+            if (!(d[u] > 0.0f)) continue;
+            const auto col = static_cast<size_t>(u);
+            const double heightM = groundY - rowFactor / static_cast<double>(d[u]);
+            if (belowHorizon && std::abs(heightM) <= tol) {
+                const bool foot = runRows_[col] >= kMinFootRunPx &&
+                                  std::abs(d[u] - footAnchorPx_[col]) <= footTol;
+                label[u] = toByte(foot ? ClassId::kObstacle : ClassId::kGround);
+                conf[u] = foot ? static_cast<uint8_t>(kMinDecisionConfidence)
+                               : groundConfidence(heightM, tol);
+                if (!foot) runRows_[col] = 0;
+            } else if (heightM > tol && heightM <= params_.maxObstacleHeightM) {
+                label[u] = toByte(ClassId::kObstacle);
+                conf[u] = obstacleConfidence(heightM, tol);
+                footAnchorPx_[col] = d[u];
+                ++runRows_[col];
+            }
         }
     }
 }

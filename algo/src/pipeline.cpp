@@ -6,11 +6,16 @@
 
 #include "canopy/algo/disparity.h"
 #include "canopy/algo/grid_mapper.h"
+#include "canopy/algo/ground_fill.h"
 #include "canopy/algo/ground_fit.h"
 #include "canopy/algo/ground_geometry.h"
+#include "canopy/algo/ground_kmeans.h"
+#include "canopy/algo/ground_profile.h"
 #include "canopy/algo/labeler.h"
 #include "canopy/algo/rectifier.h"
+#include "canopy/algo/trunk_detector.h"
 #include "canopy/algo/vdisparity.h"
+#include "canopy/algo/water.h"
 #include "canopy/common/clock.h"
 
 namespace canopy::algo {
@@ -45,20 +50,55 @@ void busyWait(int64_t durationNs) {
     }
 }
 
+// The ground stage's parts, created and validated together.
+struct GroundStages {
+    GroundFitter fitter;
+    KmeansGroundFitter kmeans;
+    GroundProfile profile;
+    PixelLabeler labeler;
+    GroundFiller filler;
+};
+
+Result<GroundStages> createGroundStages(const PipelineConfig& config) {
+    const cv::Size size(config.camera.widthPx, config.camera.heightPx);
+    auto fitter =
+        GroundFitter::create(config.ground, config.camera, config.disparity.numDisparities);
+    if (!fitter) return fitter.error();
+    auto kmeans =
+        KmeansGroundFitter::create(config.ground, config.camera, config.disparity.numDisparities);
+    if (!kmeans) return kmeans.error();
+    auto profile = GroundProfile::create(config.ground, config.camera.heightPx);
+    if (!profile) return profile.error();
+    auto labeler = PixelLabeler::create(config.ground, size);
+    if (!labeler) return labeler.error();
+    auto filler = GroundFiller::create(config.ground, size);
+    if (!filler) return filler.error();
+    return GroundStages{std::move(*fitter), std::move(*kmeans), std::move(*profile),
+                        std::move(*labeler), std::move(*filler)};
+}
+
 class PipelineImpl final : public Pipeline {
   public:
     PipelineImpl(const PipelineConfig& config, Rectifier rectifier, DisparityStage disparity,
-                 GroundFitter ground, GridMapper mapper)
+                 GroundStages ground, WaterDetector water, GridMapper mapper)
         : config_(config),
           rectifier_(std::move(rectifier)),
           disparity_(std::move(disparity)),
-          ground_(std::move(ground)),
+          ground_(std::move(ground.fitter)),
+          kmeans_(std::move(ground.kmeans)),
+          tracker_(config.ground, config.camera),
+          profile_(std::move(ground.profile)),
+          labeler_(std::move(ground.labeler)),
+          filler_(std::move(ground.filler)),
+          water_(std::move(water)),
           mapper_(std::move(mapper)) {
         const cv::Size size(config.camera.widthPx, config.camera.heightPx);
         leftGray_.create(size, CV_8UC1);
         rightGray_.create(size, CV_8UC1);
+        leftColour_.create(size, CV_8UC3);
         allocateHistograms(size, config.disparity.numDisparities, vdisp_, udisp_);
-        obstacleUdisp_ = udisp_.clone();
+        trunks_ =
+            TrunkDetector::create(config.trunk, config.camera).value();  // validated in create()
     }
 
     void prepareResult(FrameResult& result) const override {
@@ -115,14 +155,50 @@ class PipelineImpl final : public Pipeline {
             result.stageNs[static_cast<size_t>(stage)] = now - t;
             t = now;
         };
-        rectifier_.toGray(left, right, leftGray_, rightGray_);
+        rectifier_.rectify(left, right, leftGray_, rightGray_, leftColour_);
+        // Rectified colour: the input itself when it needs no rectification.
+        const cv::Mat& leftColour =
+            rectifier_.passthrough() ? (left.type() == CV_8UC3 ? left : noColour_) : leftColour_;
         lap(Stage::kRectify);
         disparity_.compute(leftGray_, rightGray_, result.disparityPx);
         lap(Stage::kDisparity);
         computeUVDisparity(result.disparityPx, vdisp_, udisp_);
         lap(Stage::kVDisparity);
         if (config_.testStallNs > 0) busyWait(config_.testStallNs);
-        result.ground = ground_.fit(vdisp_);
+        const GroundGeometry geometry = estimateGround(leftColour, result);
+        lap(Stage::kGround);
+        labeler_.label(result.disparityPx, geometry, profile_, result.labels, result.confidence);
+        trunkOut_.count = 0;
+        if (config_.trunk.enabled)
+            trunks_.detect(leftGray_, result.disparityPx, geometry, result.labels,
+                           result.confidence, trunkOut_);
+        result.trunkCount = trunkOut_.count;
+        result.trunks = trunkOut_.trunks;
+        if (config_.water.enabled) {
+            // Colour is available when the input needs no rectification.
+            water_.detect(leftColour, leftGray_, rightGray_, result.disparityPx, geometry,
+                          result.labels, result.confidence, waterOut_);
+            result.waterBodyCount = waterOut_.bodyCount;
+            result.waterBodies = waterOut_.bodies;
+            result.polarizationGain = waterOut_.gainRatio;
+        }
+        // After water: the fill never overwrites water, trunk or obstacle.
+        if (config_.ground.fillEnabled)
+            filler_.fill(leftColour, result.disparityPx, result.ground.horizonRow, result.labels,
+                         result.confidence);
+        lap(Stage::kLabels);
+        mapper_.update(result.labels, result.confidence, result.disparityPx, geometry, result.grid);
+        lap(Stage::kMap);
+    }
+
+    // Ground line (RANSAC or the thesis K-means), tracked across frames,
+    // then the per-row profile; returns the plane geometry of the line.
+    GroundGeometry estimateGround(const cv::Mat& leftColour, FrameResult& result) {
+        if (config_.ground.method == GroundMethod::kKmeans)
+            result.ground = kmeans_.fit(leftColour, result.disparityPx, vdisp_, udisp_, ground_);
+        else
+            result.ground = ground_.fit(vdisp_);
+        tracker_.update(result.ground, ground_.pivotRow(), ground_.pivotDisparityPx());
         smoothEstimate(config_.camera, config_.ground.smoothingAlpha, previousGround_,
                        result.ground);
         previousGround_ = result.ground;
@@ -131,25 +207,31 @@ class PipelineImpl final : public Pipeline {
                 ? GroundGeometry::fromLine(config_.camera,
                                            {result.ground.vdispSlope, result.ground.vdispIntercept})
                 : GroundGeometry::fromPrior(config_.camera);
-        lap(Stage::kGround);
-        labelPixels(result.disparityPx, geometry, config_.ground, result.labels, result.confidence);
-        if (config_.trunk.enabled)
-            labelTrunks(result.disparityPx, config_.camera.baselineM, config_.trunk, obstacleUdisp_,
-                        result.labels);
-        lap(Stage::kLabels);
-        mapper_.update(result.labels, result.confidence, result.disparityPx, geometry, result.grid);
-        lap(Stage::kMap);
+        profile_.build(vdisp_, geometry.line(),
+                       config_.ground.profileEnabled && result.ground.valid);
+        result.ground.horizonRow = profile_.horizonRow();
+        return geometry;
     }
 
     PipelineConfig config_;
     Rectifier rectifier_;
     DisparityStage disparity_;
     GroundFitter ground_;
+    KmeansGroundFitter kmeans_;
+    GroundTracker tracker_;
+    GroundProfile profile_;
+    PixelLabeler labeler_;
+    GroundFiller filler_;
+    WaterDetector water_;
+    WaterOutput waterOut_;
+    cv::Mat noColour_;  // empty: no rectified colour image this frame
     GridMapper mapper_;
     cv::Mat leftGray_, rightGray_;   // CV_8UC1 matcher input
+    cv::Mat leftColour_;             // CV_8UC3 rectified left colour (with a calibration)
     cv::Mat vdisp_, udisp_;          // CV_32SC1 histograms
     GroundEstimate previousGround_;  // last frame's (smoothed) estimate, for smoothingAlpha
-    cv::Mat obstacleUdisp_;          // CV_32SC1 U-disparity of obstacle pixels (trunk test)
+    TrunkDetector trunks_;           // trunk objects and dense trunk labels
+    TrunkOutput trunkOut_;
 };
 
 Status validateCamera(const CameraModel& camera) {
@@ -167,21 +249,22 @@ Status validateCamera(const CameraModel& camera) {
 Result<std::unique_ptr<Pipeline>> Pipeline::create(const PipelineConfig& config) {
     if (Status valid = validateCamera(config.camera); !valid) return valid.error();
     if (config.testStallNs < 0) return Error{"test_stall_ns: must be >= 0"};
-    if (config.trunk.enabled && !(config.trunk.minHeightM > 0.0))
-        return Error{"trunk.min_height_m: must be > 0"};
+    if (Status trunk = TrunkDetector::validate(config.trunk, config.camera); !trunk)
+        return trunk.error();
     const cv::Size size(config.camera.widthPx, config.camera.heightPx);
     auto rectifier = Rectifier::create(config.calibration, size);
     if (!rectifier) return rectifier.error();
     auto disparity = DisparityStage::create(config.disparity, size);
     if (!disparity) return disparity.error();
-    auto ground =
-        GroundFitter::create(config.ground, config.camera, config.disparity.numDisparities);
+    auto ground = createGroundStages(config);
     if (!ground) return ground.error();
+    auto water = WaterDetector::create(config.water, config.camera, config.referenceIsLeft);
+    if (!water) return water.error();
     auto mapper = GridMapper::create(config.grid, config.camera.widthPx);
     if (!mapper) return mapper.error();
     return std::unique_ptr<Pipeline>(new PipelineImpl(config, std::move(*rectifier),
                                                       std::move(*disparity), std::move(*ground),
-                                                      std::move(*mapper)));
+                                                      std::move(*water), std::move(*mapper)));
 }
 
 }  // namespace canopy::algo

@@ -53,6 +53,7 @@ Result<Rectifier> Rectifier::create(const StereoCalibration& calibration, cv::Si
     }
     rectifier.leftRaw_.create(imageSizePx, CV_8UC1);
     rectifier.rightRaw_.create(imageSizePx, CV_8UC1);
+    rectifier.leftColourRaw_.create(imageSizePx, CV_8UC3);
     rectifier.passthrough_ = false;
     return rectifier;
 }
@@ -104,6 +105,45 @@ void Rectifier::remapGray(const cv::Mat& in, const RemapTable& table, cv::Mat& o
         const int value = w[0] * p[0] + w[1] * p[1] + w[2] * p[cols] + w[3] * p[cols + 1];
         dst[i] = static_cast<uint8_t>((value + kWeightOne / 2) >> kWeightBits);
     }
+}
+
+void Rectifier::remapColour(const cv::Mat& in, const RemapTable& table, cv::Mat& out) {
+    constexpr int kChannels = 3;
+    const bool grey = in.type() == CV_8UC1;
+    const int pixelStep = grey ? 1 : kChannels;
+    const uint8_t* src = in.ptr<uint8_t>(0);  // continuous: the caller's camera frame
+    uint8_t* dst = out.ptr<uint8_t>(0);       // continuous: preallocated
+    const int rowStep = in.cols * pixelStep;
+    for (size_t i = 0; i < table.sourceOffset.size(); ++i) {
+        uint8_t* o = dst + i * kChannels;
+        const int32_t offset = table.sourceOffset[i];
+        if (offset < 0) {
+            o[0] = o[1] = o[2] = 0;
+            continue;
+        }
+        const uint8_t* p = src + static_cast<ptrdiff_t>(offset) * pixelStep;
+        const auto& w = table.weights[i];
+        for (int c = 0; c < kChannels; ++c) {
+            const int k = grey ? 0 : c;
+            const int value = w[0] * p[k] + w[1] * p[pixelStep + k] + w[2] * p[rowStep + k] +
+                              w[3] * p[rowStep + pixelStep + k];
+            o[c] = static_cast<uint8_t>((value + kWeightOne / 2) >> kWeightBits);
+        }
+    }
+}
+
+void Rectifier::rectify(const cv::Mat& leftIn, const cv::Mat& rightIn, cv::Mat& leftGray,
+                        cv::Mat& rightGray, cv::Mat& leftColour) {
+    toGray(leftIn, rightIn, leftGray, rightGray);
+    if (passthrough_) return;
+    if (leftIn.isContinuous()) {
+        remapColour(leftIn, leftTable_, leftColour);
+        return;
+    }
+    // A view into a larger buffer: the table's offsets need a dense copy.
+    cv::Mat& dense = leftIn.type() == CV_8UC1 ? leftRaw_ : leftColourRaw_;
+    leftIn.copyTo(dense);
+    remapColour(dense, leftTable_, leftColour);
 }
 
 void Rectifier::convert(const cv::Mat& in, cv::Mat& gray) const {

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <ctime>
 
 #include <opencv2/imgproc.hpp>
@@ -22,7 +23,6 @@ constexpr uint32_t kMaxPlausibleCounterGap = 10'000;  // larger: garbage header
 constexpr double kSpacingTolerancePeriods = 0.5;
 constexpr int64_t kReanchorPeriods = 2;
 constexpr float kMsPerS = 1000.0F;
-constexpr int kHeaderPixels = static_cast<int>(kFrameInfoBytes / 2);  // pixels per sensor
 constexpr int kBusResetEveryAttempts = 2;
 constexpr double kMaxLevel = 255.0;
 constexpr double kMaxAeStep = 4.0;  // largest exposure factor per AE step
@@ -32,13 +32,29 @@ bool isBumblebee(const CameraInfo& info) {
     return info.vendorId == kPointGreyVendorId && info.model.find("Bumblebee") != std::string::npos;
 }
 
-// The header overwrites the first pixels of row 0: copy the next pixels of
-// the same Bayer parity over them so the debayered corner stays plausible.
-void patchHeaderPixels(cv::Mat& bayer) {
-    auto* row = bayer.ptr<uint8_t>(0);
-    for (int c = 0; c < kHeaderPixels; ++c) row[c] = row[c + kHeaderPixels];
+Status checkAutoExposureLimits(const AutoExposureConfig& ae) {
+    if (!(ae.regionX0 >= 0.0 && ae.regionX0 < ae.regionX1 && ae.regionX1 <= 1.0 &&
+          ae.regionY0 >= 0.0 && ae.regionY0 < ae.regionY1 && ae.regionY1 <= 1.0)) {
+        return Error{"bumblebee2: auto-exposure region must satisfy 0 <= x0 < x1 <= 1, same for y"};
+    }
+    if (!(ae.minShutterMs > 0.0F && ae.minShutterMs < ae.maxShutterMs) || ae.maxGainDb < 0.0F ||
+        !(ae.targetLevel > 0.0 && ae.targetLevel < kMaxLevel) || ae.settleFrames < 0 ||
+        !(ae.damping > 0.0 && ae.damping <= 1.0)) {
+        return Error{
+            "bumblebee2: auto-exposure limits invalid (shutter min < max, target 1-254, "
+            "damping (0, 1])"};
+    }
+    return {};
 }
 
+// The metered region in pixels (at least one pixel).
+cv::Rect meterRegion(const AutoExposureConfig& ae, int widthPx, int heightPx) {
+    const int x0 = static_cast<int>(ae.regionX0 * widthPx);
+    const int y0 = static_cast<int>(ae.regionY0 * heightPx);
+    const int x1 = std::max(x0 + 1, static_cast<int>(ae.regionX1 * widthPx));
+    const int y1 = std::max(y0 + 1, static_cast<int>(ae.regionY1 * heightPx));
+    return {x0, y0, std::min(x1, widthPx) - x0, std::min(y1, heightPx) - y0};
+}
 }  // namespace
 
 uint32_t format7PacketBytes(int widthPx, int heightPx, double fps) {
@@ -54,18 +70,7 @@ Result<std::unique_ptr<Bumblebee2Source>> Bumblebee2Source::create(std::unique_p
     if (config.dmaBuffers < 1) return Error{"bumblebee2: dma_buffers must be >= 1"};
     if (!(config.fps > 0.0)) return Error{"bumblebee2: fps must be > 0"};
     if (config.widthPx <= 0 || config.heightPx <= 0) return Error{"bumblebee2: bad image size"};
-    const AutoExposureConfig& ae = config.autoExposure;
-    if (!(ae.regionX0 >= 0.0 && ae.regionX0 < ae.regionX1 && ae.regionX1 <= 1.0 &&
-          ae.regionY0 >= 0.0 && ae.regionY0 < ae.regionY1 && ae.regionY1 <= 1.0)) {
-        return Error{"bumblebee2: auto-exposure region must satisfy 0 <= x0 < x1 <= 1, same for y"};
-    }
-    if (!(ae.minShutterMs > 0.0F && ae.minShutterMs < ae.maxShutterMs) || ae.maxGainDb < 0.0F ||
-        !(ae.targetLevel > 0.0 && ae.targetLevel < kMaxLevel) || ae.settleFrames < 0 ||
-        !(ae.damping > 0.0 && ae.damping <= 1.0)) {
-        return Error{
-            "bumblebee2: auto-exposure limits invalid (shutter min < max, target 1-254, "
-            "damping (0, 1])"};
-    }
+    if (Status s = checkAutoExposureLimits(config.autoExposure); !s) return s.error();
     if (config.maxConsecutiveFaults < 1 || config.lostAfterMs < 1) {
         return Error{"bumblebee2: max_consecutive_faults and lost_after_ms must be >= 1"};
     }
@@ -76,7 +81,8 @@ Bumblebee2Source::Bumblebee2Source(std::unique_ptr<Dc1394Bus> bus, const Bumbleb
     : bus_(std::move(bus)),
       config_(config),
       geometry_(config.geometry),
-      exposure_(config.exposure) {
+      desired_{config.exposure, config.autoExposure},
+      live_{config.exposure, config.autoExposure} {
     geometry_.widthPx = config_.widthPx;
     geometry_.heightPx = config_.heightPx;
     geometry_.fps = config_.fps;
@@ -88,13 +94,7 @@ Bumblebee2Source::Bumblebee2Source(std::unique_ptr<Dc1394Bus> bus, const Bumbleb
         (static_cast<double>(packet) * pgr::kIsoPacketsPerS) * static_cast<double>(kNsPerS));
     leftBayer_.create(config_.heightPx, config_.widthPx, CV_8UC1);
     rightBayer_.create(config_.heightPx, config_.widthPx, CV_8UC1);
-    const AutoExposureConfig& ae = config_.autoExposure;
-    const int x0 = static_cast<int>(ae.regionX0 * config_.widthPx);
-    const int y0 = static_cast<int>(ae.regionY0 * config_.heightPx);
-    const int x1 = std::max(x0 + 1, static_cast<int>(ae.regionX1 * config_.widthPx));
-    const int y1 = std::max(y0 + 1, static_cast<int>(ae.regionY1 * config_.heightPx));
-    meterRoi_ =
-        cv::Rect(x0, y0, std::min(x1, config_.widthPx) - x0, std::min(y1, config_.heightPx) - y0);
+    meterRoi_ = meterRegion(live_.autoExposure, config_.widthPx, config_.heightPx);
 }
 
 Bumblebee2Source::~Bumblebee2Source() {
@@ -216,44 +216,118 @@ Status Bumblebee2Source::programRegisters() {
     return {};
 }
 
-Status Bumblebee2Source::applyExposureLocked(const ExposureSettings& settings) {
+Status Bumblebee2Source::readFeatureRanges() {
     for (const CameraFeature feature : {CameraFeature::kGain, CameraFeature::kShutter}) {
-        const bool isGain = feature == CameraFeature::kGain;
-        const FeatureSetting& want = isGain ? settings.gain : settings.shutter;
         auto range = camera_->featureRange(feature);
         if (!range) return range.error();
         if (!range->present) {
             return Error{std::string("bumblebee2: camera has no ") + toString(feature) +
                          " feature"};
         }
-        if (Status s = camera_->setFeatureMode(feature, want.mode); !s) return s;
-        float nowValue = std::numeric_limits<float>::quiet_NaN();
-        if (want.mode == FeatureMode::kManual) {
-            if (range->absoluteCapable) {
-                const float absolute = isGain ? want.value : want.value / kMsPerS;
-                if (!(absolute >= range->minAbsolute && absolute <= range->maxAbsolute)) {
-                    return Error{std::string("bumblebee2: ") + toString(feature) + " " +
-                                 std::to_string(want.value) + (isGain ? " dB" : " ms") +
-                                 " outside the camera's range"};
-                }
-                if (Status s = camera_->setFeatureAbsolute(feature, absolute); !s) return s;
-                nowValue = want.value;
-            } else {
-                if (want.raw < 0) {
-                    return Error{std::string("bumblebee2: ") + toString(feature) +
-                                 ": camera has no absolute control; set a raw value"};
-                }
-                if (Status s = camera_->setFeatureRaw(feature, static_cast<uint32_t>(want.raw));
-                    !s) {
-                    return s;
-                }
-            }
-        } else if (range->absoluteCapable) {
-            if (auto v = camera_->featureAbsolute(feature)) nowValue = isGain ? *v : *v * kMsPerS;
-        }
-        (isGain ? gainDbNow_ : shutterMsNow_).store(nowValue, std::memory_order_relaxed);
+        (feature == CameraFeature::kGain ? gainRange_ : shutterRange_) = *range;
     }
     return {};
+}
+
+// Caller's thread (cameraMutex_ held): every value must be one the camera
+// accepts, so the capture thread's writes cannot fail on a bad setting.
+Status Bumblebee2Source::checkExposure(const CameraExposure& settings) const {
+    if (Status s = checkAutoExposureLimits(settings.autoExposure); !s) return s;
+    const AutoExposureConfig& ae = settings.autoExposure;
+    for (const CameraFeature feature : {CameraFeature::kGain, CameraFeature::kShutter}) {
+        const bool isGain = feature == CameraFeature::kGain;
+        const FeatureRange& range = isGain ? gainRange_ : shutterRange_;
+        const FeatureSetting& want = isGain ? settings.exposure.gain : settings.exposure.shutter;
+        const char* unit = isGain ? " dB" : " ms";
+        const float scale = isGain ? 1.0F : kMsPerS;  // camera absolute units: dB, s
+        const std::string name = std::string("bumblebee2: ") + toString(feature);
+        if (ae.enabled) {
+            if (!range.absoluteCapable) {
+                return Error{
+                    "bumblebee2: driver auto-exposure needs absolute gain and shutter "
+                    "control"};
+            }
+            const float lo = isGain ? 0.0F : ae.minShutterMs;
+            const float hi = isGain ? ae.maxGainDb : ae.maxShutterMs;
+            if (lo < range.minAbsolute * scale || hi > range.maxAbsolute * scale) {
+                return Error{name + ": auto-exposure limits " + std::to_string(lo) + "-" +
+                             std::to_string(hi) + unit + " outside the camera's range " +
+                             std::to_string(range.minAbsolute * scale) + "-" +
+                             std::to_string(range.maxAbsolute * scale) + unit};
+            }
+            continue;  // the driver steers the value itself
+        }
+        if (want.mode != FeatureMode::kManual) continue;
+        if (range.absoluteCapable) {
+            const float absolute = want.value / scale;
+            if (!(absolute >= range.minAbsolute && absolute <= range.maxAbsolute)) {
+                return Error{name + " " + std::to_string(want.value) + unit +
+                             " outside the camera's range " +
+                             std::to_string(range.minAbsolute * scale) + "-" +
+                             std::to_string(range.maxAbsolute * scale) + unit};
+            }
+        } else if (want.raw < static_cast<int64_t>(range.minRaw) ||
+                   want.raw > static_cast<int64_t>(range.maxRaw)) {
+            return Error{name + ": camera has no absolute control; set a raw value in " +
+                         std::to_string(range.minRaw) + "-" + std::to_string(range.maxRaw)};
+        }
+    }
+    return {};
+}
+
+Status Bumblebee2Source::writeAbsolute(CameraFeature feature, float value) {
+    const bool isGain = feature == CameraFeature::kGain;
+    if (Status s = camera_->setFeatureAbsolute(feature, isGain ? value : value / kMsPerS); !s) {
+        return s;
+    }
+    (isGain ? gainDbNow_ : shutterMsNow_).store(value, std::memory_order_relaxed);
+    return {};
+}
+
+// One feature per its setting; the value in effect is read back in absolute
+// units (dB / ms) where the camera has absolute control, NaN otherwise.
+Status Bumblebee2Source::writeFeature(CameraFeature feature, const FeatureSetting& want) {
+    const bool isGain = feature == CameraFeature::kGain;
+    const FeatureRange& range = isGain ? gainRange_ : shutterRange_;
+    if (Status s = camera_->setFeatureMode(feature, want.mode); !s) return s;
+    if (want.mode == FeatureMode::kManual) {
+        if (range.absoluteCapable) return writeAbsolute(feature, want.value);
+        if (Status s = camera_->setFeatureRaw(feature, static_cast<uint32_t>(want.raw)); !s) {
+            return s;
+        }
+    }
+    float nowValue = std::numeric_limits<float>::quiet_NaN();
+    if (range.absoluteCapable) {
+        if (auto v = camera_->featureAbsolute(feature)) nowValue = isGain ? *v : *v * kMsPerS;
+    }
+    (isGain ? gainDbNow_ : shutterMsNow_).store(nowValue, std::memory_order_relaxed);
+    return {};
+}
+
+// Open (recovery/supervisor thread) or between frames (capture thread). With
+// driver AE the camera's modes are manual and the driver steers absolute
+// values: a fresh AE starts from the configured values clamped to the
+// limits; `continueAe` (AE already running) keeps the current ones.
+Status Bumblebee2Source::applyExposure(const CameraExposure& settings, bool continueAe) {
+    live_ = settings;
+    meterRoi_ = meterRegion(settings.autoExposure, config_.widthPx, config_.heightPx);
+    const AutoExposureConfig& ae = settings.autoExposure;
+    if (!ae.enabled) {
+        if (Status s = writeFeature(CameraFeature::kGain, settings.exposure.gain); !s) return s;
+        return writeFeature(CameraFeature::kShutter, settings.exposure.shutter);
+    }
+    if (!continueAe) {
+        aeShutterMs_ = settings.exposure.shutter.value;
+        aeGainDb_ = settings.exposure.gain.value;
+    }
+    aeShutterMs_ = std::clamp(aeShutterMs_, ae.minShutterMs, ae.maxShutterMs);
+    aeGainDb_ = std::clamp(aeGainDb_, 0.0F, ae.maxGainDb);
+    aeFramesSinceChange_ = 0;
+    for (const CameraFeature feature : {CameraFeature::kShutter, CameraFeature::kGain}) {
+        if (Status s = camera_->setFeatureMode(feature, FeatureMode::kManual); !s) return s;
+    }
+    if (Status s = writeAbsolute(CameraFeature::kShutter, aeShutterMs_); !s) return s;
+    return writeAbsolute(CameraFeature::kGain, aeGainDb_);
 }
 
 Status Bumblebee2Source::startCapture() {
@@ -286,20 +360,9 @@ Status Bumblebee2Source::openAndConfigure() {
     }
     if (Status s = camera_->setIsoSpeed(IsoSpeed::k400); !s) return s;
     if (Status s = programRegisters(); !s) return s;
-    const bool driverAe = config_.autoExposure.enabled;
-    ExposureSettings applied = exposure_;
-    if (driverAe) {
-        // The camera's own AE is off: the driver steers absolute values.
-        applied.gain.mode = FeatureMode::kManual;
-        applied.shutter.mode = FeatureMode::kManual;
-    }
-    if (Status s = applyExposureLocked(applied); !s) return s;
-    if (driverAe && (std::isnan(gainDbNow_.load()) || std::isnan(shutterMsNow_.load()))) {
-        return Error{"bumblebee2: driver auto-exposure needs absolute gain and shutter control"};
-    }
-    aeGainDb_ = applied.gain.value;
-    aeShutterMs_ = applied.shutter.value;
-    aeFramesSinceChange_ = 0;
+    if (Status s = readFeatureRanges(); !s) return s;
+    if (Status s = checkExposure(desired_); !s) return s;
+    if (Status s = applyExposure(desired_, false); !s) return s;
     if (Status s = startCapture(); !s) return s;
     haveLast_ = false;
     consecutiveFaults_ = 0;
@@ -340,17 +403,36 @@ void Bumblebee2Source::stop() {
     if (recovery_.joinable()) recovery_.join();
 }
 
-Status Bumblebee2Source::setExposure(const ExposureSettings& settings) {
+Status Bumblebee2Source::requestExposure(const CameraExposure& settings) {
     std::lock_guard lock(cameraMutex_);
-    exposure_ = settings;
-    // While recovering there is no camera: the reopen applies the settings.
-    if (!camera_) return {};
-    return applyExposureLocked(settings);
+    // Ranges come from the last open; before start() there is nothing to check against.
+    if (gainRange_.present) {
+        if (Status s = checkExposure(settings); !s) return s;
+    } else if (Status s = checkAutoExposureLimits(settings.autoExposure); !s) {
+        return s;
+    }
+    desired_ = settings;              // a reopen applies these
+    exposureMailbox_.post(settings);  // the running capture thread applies these
+    return {};
 }
 
-ExposureSettings Bumblebee2Source::exposure() const {
+Status Bumblebee2Source::setExposure(const ExposureSettings& settings) {
+    CameraExposure next = exposure();
+    next.exposure = settings;
+    return requestExposure(next);
+}
+
+CameraExposure Bumblebee2Source::exposure() const {
     std::lock_guard lock(cameraMutex_);
-    return exposure_;
+    return desired_;
+}
+
+void Bumblebee2Source::keepRawFrames() {
+    rawCopy_.assign(rawStereoFrameBytes(config_.widthPx, config_.heightPx), 0);
+}
+
+RawFrameFormat Bumblebee2Source::rawFormat() const {
+    return {config_.widthPx, config_.heightPx, effectiveOrder_, pattern_, mono_, frameInfoOn_};
 }
 
 // ---- recovery thread --------------------------------------------------------
@@ -388,6 +470,8 @@ void Bumblebee2Source::recoveryLoop() {
             if (reopened) {
                 stats_.recoveries.fetch_add(1, std::memory_order_relaxed);
                 stats_.lastRecoveryNs.store(now - lostAt, std::memory_order_relaxed);
+                counters_.lastRecoveryNs.store(now - lostAt, std::memory_order_relaxed);
+                counters_.recoveries.fetch_add(1, std::memory_order_release);
                 state_.store(SourceState::kRunning, std::memory_order_release);
                 recoveredSignal_.notify();
                 break;
@@ -463,7 +547,7 @@ void Bumblebee2Source::meterAndSteer(StereoFrame& out) {
     const double right = cv::mean(rightBayer_(meterRoi_))[0];
     out.brightnessRatio =
         right > 0.0 ? static_cast<float>(left / right) : std::numeric_limits<float>::quiet_NaN();
-    const AutoExposureConfig& ae = config_.autoExposure;
+    const AutoExposureConfig& ae = live_.autoExposure;
     if (!ae.enabled || ++aeFramesSinceChange_ <= ae.settleFrames) return;
     const bool meterLeft = ae.meterReference == config_.polarizer0degLeft;
     const double level = std::max(meterLeft ? left : right, 1.0);
@@ -518,18 +602,9 @@ FrameStatus Bumblebee2Source::convertFrame(const DequeuedFrame& frame, StereoFra
         sequence_ += static_cast<uint64_t>(gap);
     }
     lastHostNs_ = hostNs;
-    (void)deinterlaceStereo(frame.data, w, h, effectiveOrder_, leftBayer_, rightBayer_);
-    if (frameInfoOn_) {
-        patchHeaderPixels(leftBayer_);
-        patchHeaderPixels(rightBayer_);
-    }
-    if (mono_) {
-        cv::cvtColor(leftBayer_, out.left, cv::COLOR_GRAY2BGR);
-        cv::cvtColor(rightBayer_, out.right, cv::COLOR_GRAY2BGR);
-    } else {
-        (void)debayer(leftBayer_, pattern_, out.left);
-        (void)debayer(rightBayer_, pattern_, out.right);
-    }
+    const RawFrameFormat format{w, h, effectiveOrder_, pattern_, mono_, frameInfoOn_};
+    (void)convertStereoFrame(frame.data, frame.bytes, format, leftBayer_, rightBayer_, out.left,
+                             out.right);
     meterAndSteer(out);
     out.referenceIsLeft = config_.polarizer0degLeft;
     out.sequence = sequence_;
@@ -539,6 +614,16 @@ FrameStatus Bumblebee2Source::convertFrame(const DequeuedFrame& frame, StereoFra
     out.gainDb = gainDbNow_.load(std::memory_order_relaxed);
     out.shutterMs = shutterMsNow_.load(std::memory_order_relaxed);
     return FrameStatus::kOk;
+}
+
+// Capture thread, between two frames: settings posted by requestExposure().
+// No lock, no allocation (the mailbox holds the copies).
+void Bumblebee2Source::applyPendingExposure() {
+    CameraExposure next;
+    if (!exposureMailbox_.take(next)) return;
+    const bool continueAe = live_.autoExposure.enabled && next.autoExposure.enabled;
+    const bool ok = applyExposure(next, continueAe).ok();
+    (ok ? stats_.exposureUpdates : stats_.exposureErrors).fetch_add(1, std::memory_order_relaxed);
 }
 
 FrameStatus Bumblebee2Source::read(StereoFrame& out, int64_t timeoutNs) {
@@ -555,6 +640,7 @@ FrameStatus Bumblebee2Source::read(StereoFrame& out, int64_t timeoutNs) {
                                                           : FrameStatus::kTimeout;
         }
     }
+    applyPendingExposure();
     for (;;) {
         const int64_t now = monotonicNs();
         if (now >= deadline || stopping_.load(std::memory_order_acquire)) {
@@ -581,6 +667,9 @@ FrameStatus Bumblebee2Source::read(StereoFrame& out, int64_t timeoutNs) {
             return FrameStatus::kSourceFault;
         }
         const FrameStatus converted = convertFrame(frame, out);
+        if (converted == FrameStatus::kOk && !rawCopy_.empty()) {
+            std::memcpy(rawCopy_.data(), frame.data, rawCopy_.size());  // sized at start-up
+        }
         const DeviceStatus requeued = camera_->enqueue(frame);
         if (converted == FrameStatus::kOk && requeued == DeviceStatus::kOk) {
             consecutiveFaults_ = 0;

@@ -2,7 +2,10 @@
 #include "canopy/drivers/bumblebee_raw.h"
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 
+#include <opencv2/core/persistence.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace canopy::drivers {
@@ -216,6 +219,143 @@ FrameStatus readFrameInfo(const uint8_t* raw, size_t rawBytes, EmbeddedFrameInfo
     info.cycleTime = readBigEndian32(raw);
     info.frameCounter = readBigEndian32(raw + 4);
     return FrameStatus::kOk;
+}
+
+// ---- whole-frame conversion -------------------------------------------------
+
+namespace {
+// The header overwrites the first pixels of row 0 of each sensor: copy the
+// next pixels of the same Bayer parity over them so the corner stays plausible.
+void patchHeaderPixels(cv::Mat& bayer) {
+    constexpr int kHeaderPixels = static_cast<int>(kFrameInfoBytes / 2);  // per sensor
+    auto* row = bayer.ptr<uint8_t>(0);
+    for (int c = 0; c < kHeaderPixels && c + kHeaderPixels < bayer.cols; ++c) {
+        row[c] = row[c + kHeaderPixels];
+    }
+}
+}  // namespace
+
+FrameStatus convertStereoFrame(const uint8_t* raw, size_t rawBytes, const RawFrameFormat& format,
+                               cv::Mat& leftBayer8u, cv::Mat& rightBayer8u, cv::Mat& leftBgr,
+                               cv::Mat& rightBgr) {
+    if (raw == nullptr || rawBytes < rawStereoFrameBytes(format.widthPx, format.heightPx)) {
+        return FrameStatus::kBadInput;
+    }
+    const FrameStatus split = deinterlaceStereo(raw, format.widthPx, format.heightPx, format.order,
+                                                leftBayer8u, rightBayer8u);
+    if (split != FrameStatus::kOk) return split;
+    if (format.frameInfo) {
+        patchHeaderPixels(leftBayer8u);
+        patchHeaderPixels(rightBayer8u);
+    }
+    if (format.mono) {
+        cv::cvtColor(leftBayer8u, leftBgr, cv::COLOR_GRAY2BGR);
+        cv::cvtColor(rightBayer8u, rightBgr, cv::COLOR_GRAY2BGR);
+        return FrameStatus::kOk;
+    }
+    const FrameStatus left = debayer(leftBayer8u, format.pattern, leftBgr);
+    return left != FrameStatus::kOk ? left : debayer(rightBayer8u, format.pattern, rightBgr);
+}
+
+// ---- raw-frame extension folder ----------------------------------------------
+
+namespace {
+constexpr const char* kRawFolder = "raw";
+constexpr const char* kRawInfoFile = "raw.yaml";
+constexpr const char* kRaw16 = "RAW16";
+constexpr const char* kMono16 = "MONO16";
+}  // namespace
+
+std::filesystem::path rawFramesInfoPath(const std::filesystem::path& sequenceDir) {
+    return sequenceDir / kRawFolder / kRawInfoFile;
+}
+
+std::filesystem::path rawFramePath(const std::filesystem::path& sequenceDir, int frameIndex) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06d.raw", frameIndex);
+    return sequenceDir / kRawFolder / name;
+}
+
+Status writeRawFramesInfo(const std::filesystem::path& sequenceDir, const RawFrameFormat& format) {
+    const std::filesystem::path file = rawFramesInfoPath(sequenceDir);
+    std::error_code ec;
+    std::filesystem::create_directories(file.parent_path(), ec);
+    if (ec) return Error{file.parent_path().string() + ": " + ec.message()};
+    try {
+        cv::FileStorage out(file.string(), cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
+        if (!out.isOpened()) return Error{file.string() + ": cannot open for writing"};
+        out << "format" << kRawFramesFormat;
+        out << "width" << format.widthPx << "height" << format.heightPx;
+        out << "bytes_per_frame"
+            << static_cast<int>(rawStereoFrameBytes(format.widthPx, format.heightPx));
+        out << "color_coding" << (format.mono ? kMono16 : kRaw16);
+        out << "bayer_pattern" << toString(format.pattern);
+        out << "image_order" << toString(format.order);
+        out << "frame_info" << (format.frameInfo ? 1 : 0);
+        out << "frame_info_layout"
+            << "bytes 0-3 cycle time (BE u32: 7b sec, 13b cycle, 12b offset); bytes 4-7 frame "
+               "counter (BE u32)";
+    } catch (const cv::Exception& e) {
+        return Error{file.string() + ": write failed: " + e.what()};
+    }
+    return {};
+}
+
+Result<RawFrameFormat> readRawFramesInfo(const std::filesystem::path& sequenceDir) {
+    const std::filesystem::path file = rawFramesInfoPath(sequenceDir);
+    cv::FileStorage in;
+    try {
+        if (!in.open(file.string(), cv::FileStorage::READ)) {
+            return Error{file.string() + ": cannot open (no raw frames kept?)"};
+        }
+    } catch (const cv::Exception& e) {
+        return Error{file.string() + ": not an OpenCV YAML file: " + e.what()};
+    }
+    if (static_cast<std::string>(in["format"]) != kRawFramesFormat) {
+        return Error{file.string() + ": key 'format' must be " + kRawFramesFormat};
+    }
+    RawFrameFormat f;
+    f.widthPx = static_cast<int>(in["width"]);
+    f.heightPx = static_cast<int>(in["height"]);
+    if (f.widthPx <= 0 || f.heightPx <= 0) return Error{file.string() + ": width/height missing"};
+    const std::string coding =
+        in["color_coding"].empty() ? kRaw16 : static_cast<std::string>(in["color_coding"]);
+    if (coding != kRaw16 && coding != kMono16) {
+        return Error{file.string() + ": key 'color_coding' must be RAW16 or MONO16"};
+    }
+    f.mono = coding == kMono16;
+    auto pattern = parseBayerPattern(static_cast<std::string>(in["bayer_pattern"]));
+    if (!pattern) return Error{file.string() + ": bayer_pattern: " + pattern.error().message};
+    f.pattern = *pattern;
+    auto order = parseStereoOrder(static_cast<std::string>(in["image_order"]));
+    if (!order) return Error{file.string() + ": image_order: " + order.error().message};
+    f.order = *order;
+    f.frameInfo = static_cast<int>(in["frame_info"]) != 0;
+    return f;
+}
+
+Status writeRawFrame(const std::filesystem::path& sequenceDir, int frameIndex, const uint8_t* raw,
+                     size_t rawBytes) {
+    const std::filesystem::path path = rawFramePath(sequenceDir, frameIndex);
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out.write(reinterpret_cast<const char*>(raw), static_cast<std::streamsize>(rawBytes));
+    if (!out) return Error{path.string() + ": cannot write raw frame"};
+    return {};
+}
+
+Status readRawFrame(const std::filesystem::path& sequenceDir, int frameIndex,
+                    const RawFrameFormat& format, std::vector<uint8_t>& raw) {
+    const std::filesystem::path path = rawFramePath(sequenceDir, frameIndex);
+    raw.resize(rawStereoFrameBytes(format.widthPx, format.heightPx));
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return Error{path.string() + ": cannot open raw frame"};
+    in.read(reinterpret_cast<char*>(raw.data()), static_cast<std::streamsize>(raw.size()));
+    if (static_cast<size_t>(in.gcount()) != raw.size() ||
+        in.peek() != std::char_traits<char>::eof()) {
+        return Error{path.string() + ": expected exactly " + std::to_string(raw.size()) +
+                     " bytes (width x height x 2)"};
+    }
+    return {};
 }
 
 }  // namespace canopy::drivers

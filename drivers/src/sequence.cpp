@@ -2,12 +2,18 @@
 #include "canopy/drivers/sequence.h"
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
+#include <iterator>
+#include <limits>
 #include <sstream>
 #include <system_error>
 
 #include <opencv2/imgcodecs.hpp>
+
+#include "canopy/drivers/opencv_text.h"
 
 namespace canopy::drivers {
 namespace fs = std::filesystem;
@@ -31,6 +37,11 @@ Status readNumber(const cv::FileStorage& fsIn, const fs::path& file, const char*
     if constexpr (std::is_integral_v<T>) {
         const double v = node.real();
         if (v != std::floor(v)) return keyError(file, key, "must be an integer");
+        // Casting an out-of-range double is undefined (found by tests/fuzz).
+        if (!(v >= static_cast<double>(std::numeric_limits<T>::min()) &&
+              v <= static_cast<double>(std::numeric_limits<T>::max()))) {
+            return keyError(file, key, "out of range");
+        }
         out = static_cast<T>(v);
     } else {
         out = static_cast<T>(node.real());
@@ -42,9 +53,10 @@ Status readMatrix(const cv::FileStorage& fsIn, const fs::path& file, const char*
                   int cols, cv::Mat& out) {
     const cv::FileNode node = fsIn[key];
     if (node.empty()) return keyError(file, key, "missing (required when rectified: 0)");
+    if (Status s = checkMatrixNode(node, file, key); !s) return s;
     try {
         node >> out;
-    } catch (const cv::Exception& e) {
+    } catch (const std::exception& e) {  // cv::Exception, or std:: from inside OpenCV
         return keyError(file, key, std::string("not an OpenCV matrix: ") + e.what());
     }
     if (out.empty() || (rows > 0 && out.rows != rows) || (cols > 0 && out.cols != cols)) {
@@ -68,6 +80,39 @@ Status validate(const SequenceInfo& info, const fs::path& file) {
     if (leftRef == rightRef) {
         return keyError(file, "polarizer_left_deg",
                         "exactly one of polarizer_left_deg / polarizer_right_deg must be 0");
+    }
+    return {};
+}
+
+uint32_t readBigEndian32(const uint8_t* in) {
+    return (static_cast<uint32_t>(in[0]) << 24) | (static_cast<uint32_t>(in[1]) << 16) |
+           (static_cast<uint32_t>(in[2]) << 8) | static_cast<uint32_t>(in[3]);
+}
+
+// Frames are PNG (sequence-format.md). The IHDR chunk, first in every PNG,
+// names the size: checking it before decoding keeps a corrupt or hostile
+// header from making OpenCV allocate and fill up to 2^30 pixels (a 400 KB
+// file claiming 20000x20000 took 1.4 GB and minutes under tests/fuzz).
+Status checkPngHeader(const std::vector<uint8_t>& encoded, const fs::path& path,
+                      int expectedWidthPx, int expectedHeightPx) {
+    constexpr uint8_t kSignature[] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+    constexpr size_t kIhdrTypeAt = 12;  // after the signature and the chunk length
+    constexpr size_t kWidthAt = 16;
+    constexpr size_t kHeightAt = 20;
+    constexpr size_t kHeaderBytes = 24;
+    if (encoded.empty()) return Error{path.string() + ": empty file"};
+    if (encoded.size() < kHeaderBytes ||
+        std::memcmp(encoded.data(), kSignature, sizeof(kSignature)) != 0 ||
+        std::memcmp(encoded.data() + kIhdrTypeAt, "IHDR", 4) != 0) {
+        return Error{path.string() + ": cannot decode (not a PNG file)"};
+    }
+    const uint32_t widthPx = readBigEndian32(encoded.data() + kWidthAt);
+    const uint32_t heightPx = readBigEndian32(encoded.data() + kHeightAt);
+    if (widthPx != static_cast<uint32_t>(expectedWidthPx) ||
+        heightPx != static_cast<uint32_t>(expectedHeightPx)) {
+        return Error{path.string() + ": size " + std::to_string(widthPx) + "x" +
+                     std::to_string(heightPx) + ", expected " + std::to_string(expectedWidthPx) +
+                     "x" + std::to_string(expectedHeightPx)};
     }
     return {};
 }
@@ -102,14 +147,17 @@ Result<SequenceInfo> readSequenceInfo(const fs::path& sequenceDir) {
     const fs::path file = sequenceDir / kInfoFile;
     std::error_code ec;
     if (!fs::is_regular_file(file, ec)) return Error{file.string() + ": no such file"};
-    cv::FileStorage in;
-    try {
-        if (!in.open(file.string(), cv::FileStorage::READ)) {
-            return Error{file.string() + ": cannot open as OpenCV YAML"};
-        }
-    } catch (const cv::Exception& e) {
-        return Error{file.string() + ": not valid OpenCV YAML: " + e.what()};
-    }
+    std::ifstream stream(file, std::ios::binary);
+    if (!stream) return Error{file.string() + ": cannot open"};
+    std::ostringstream text;
+    text << stream.rdbuf();
+    return parseSequenceInfo(text.str(), file);
+}
+
+namespace {
+
+// The keys of an opened sequence.yaml.
+Result<SequenceInfo> infoFromStorage(const cv::FileStorage& in, const fs::path& file) {
     const cv::FileNode formatNode = in["format"];
     if (formatNode.empty() || !formatNode.isString()) return keyError(file, "format", "missing");
     if (formatNode.string() != kSequenceFormat) {
@@ -149,6 +197,23 @@ Result<SequenceInfo> readSequenceInfo(const fs::path& sequenceDir) {
     return info;
 }
 
+}  // namespace
+
+Result<SequenceInfo> parseSequenceInfo(const std::string& yamlText, const fs::path& file) {
+    if (Status s = checkOpenCvText(yamlText, file); !s) return s.error();
+    cv::FileStorage in;
+    try {
+        if (!in.open(yamlText, cv::FileStorage::READ | cv::FileStorage::MEMORY)) {
+            return Error{file.string() + ": cannot open as OpenCV YAML"};
+        }
+        // A list or scalar at the top would make every key lookup throw.
+        if (!in.root().isMap()) return Error{file.string() + ": expected a map of keys at the top"};
+        return infoFromStorage(in, file);
+    } catch (const std::exception& e) {  // cv::Exception, or std:: from inside OpenCV
+        return Error{file.string() + ": not valid OpenCV YAML: " + e.what()};
+    }
+}
+
 Status writeSequenceInfo(const fs::path& sequenceDir, const SequenceInfo& info) {
     std::error_code ec;
     for (const auto stream : {SequenceStream::kLeft, SequenceStream::kRight,
@@ -184,8 +249,16 @@ Result<std::vector<FrameTimestamp>> readTimestamps(const fs::path& sequenceDir) 
     std::vector<FrameTimestamp> stamps;
     std::error_code ec;
     if (!fs::exists(file, ec)) return stamps;
-    std::ifstream in(file);
-    if (!in) return Error{file.string() + ": cannot open"};
+    std::ifstream stream(file, std::ios::binary);
+    if (!stream) return Error{file.string() + ": cannot open"};
+    std::ostringstream text;
+    text << stream.rdbuf();
+    return parseTimestamps(text.str(), file);
+}
+
+Result<std::vector<FrameTimestamp>> parseTimestamps(const std::string& text, const fs::path& file) {
+    std::vector<FrameTimestamp> stamps;
+    std::istringstream in(text);
     std::string line;
     int lineNo = 0;
     while (std::getline(in, line)) {
@@ -245,11 +318,23 @@ Result<cv::Mat> readFrameImage(const fs::path& path, int expectedWidthPx, int ex
                                int expectedType) {
     std::error_code ec;
     if (!fs::is_regular_file(path, ec)) return Error{path.string() + ": missing"};
+    std::ifstream stream(path, std::ios::binary);
+    if (!stream) return Error{path.string() + ": cannot open"};
+    const std::vector<uint8_t> encoded((std::istreambuf_iterator<char>(stream)),
+                                       std::istreambuf_iterator<char>());
+    return decodeFrameImage(encoded, path, expectedWidthPx, expectedHeightPx, expectedType);
+}
+
+Result<cv::Mat> decodeFrameImage(const std::vector<uint8_t>& encoded, const fs::path& path,
+                                 int expectedWidthPx, int expectedHeightPx, int expectedType) {
+    if (Status s = checkPngHeader(encoded, path, expectedWidthPx, expectedHeightPx); !s) {
+        return s.error();
+    }
     int flags = cv::IMREAD_UNCHANGED;
     if (expectedType == CV_8UC3) flags = cv::IMREAD_COLOR;
     cv::Mat img;
     try {
-        img = cv::imread(path.string(), flags);
+        img = cv::imdecode(encoded, flags);
     } catch (const cv::Exception& e) {
         return Error{path.string() + ": cannot decode: " + e.what()};
     }

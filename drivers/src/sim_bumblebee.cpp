@@ -499,11 +499,12 @@ class SimCamera final : public Dc1394Camera {
         SimBumblebee& d = *device_;
         auto& f = d.featureLocked(feature);
         f.mode = mode;
-        if (mode == FeatureMode::kOnePush) {
-            // One-push converges at once onto the scene's exposure, then holds it.
+        if (mode != FeatureMode::kManual) {
+            // The camera's AE (auto) and one-push converge at once onto the
+            // scene's exposure and report it; one-push then holds it in manual.
             f.value = feature == CameraFeature::kGain ? d.scene_.referenceGainDb
                                                       : d.scene_.referenceShutterMs / kMsPerS;
-            f.mode = FeatureMode::kManual;
+            if (mode == FeatureMode::kOnePush) f.mode = FeatureMode::kManual;
         }
         d.updateLutLocked();
         return {};

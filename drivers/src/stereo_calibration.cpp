@@ -1,9 +1,14 @@
 // Chessboard stereo calibration: see stereo_calibration.h.
 #include "canopy/drivers/stereo_calibration.h"
 
+#include <fstream>
+#include <sstream>
+
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "canopy/drivers/opencv_text.h"
 
 namespace canopy::drivers {
 namespace {
@@ -71,12 +76,22 @@ double rectifiedEpipolarError(const StereoCalibrationResult& r, const std::vecto
 }  // namespace
 
 Result<std::vector<ImagePair>> readImageList(const std::filesystem::path& listFile) {
+    std::ifstream stream(listFile, std::ios::binary);
+    if (!stream) return Error{listFile.string() + ": cannot open image list"};
+    std::ostringstream text;
+    text << stream.rdbuf();
+    return parseImageList(text.str(), listFile);
+}
+
+Result<std::vector<ImagePair>> parseImageList(const std::string& text,
+                                              const std::filesystem::path& listFile) {
+    if (Status s = checkOpenCvText(text, listFile); !s) return s.error();
     cv::FileStorage fs;
     try {
-        if (!fs.open(listFile.string(), cv::FileStorage::READ)) {
+        if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY)) {
             return Error{listFile.string() + ": cannot open image list"};
         }
-    } catch (const cv::Exception& e) {
+    } catch (const std::exception& e) {  // cv::Exception, or std:: from inside OpenCV
         return Error{listFile.string() + ": not an OpenCV image list: " + e.what()};
     }
     const cv::FileNode list = fs.getFirstTopLevelNode();

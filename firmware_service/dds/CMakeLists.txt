@@ -24,7 +24,7 @@ endif()
 add_library(canopy_map_image STATIC tools/map_image.cpp)
 target_include_directories(canopy_map_image PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools
                                                    ${PROJECT_SOURCE_DIR}/algo/include)
-target_link_libraries(canopy_map_image PUBLIC opencv_core opencv_imgproc)
+target_link_libraries(canopy_map_image PUBLIC canopy_dds opencv_core opencv_imgproc)
 
 add_executable(canopy-view tools/canopy_view.cpp)
 target_link_libraries(canopy-view PRIVATE canopy_dds canopy_map_image opencv_imgcodecs)

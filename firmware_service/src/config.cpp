@@ -294,9 +294,51 @@ void readPerception(TableReader t, ServiceConfig& c) {
     g.number("max_obstacle_height_m", p.ground.maxObstacleHeightM, 0.0, 50.0);
     g.number("min_inlier_disparities", p.ground.minInlierDisparities, 2, 256);
     g.number("smoothing_alpha", p.ground.smoothingAlpha, 0.0, 0.99);
+    g.choice<algo::GroundMethod>(
+        "method", p.ground.method,
+        {{"ransac", algo::GroundMethod::kRansac}, {"kmeans", algo::GroundMethod::kKmeans}});
+    g.number("slope_tracking_alpha", p.ground.slopeTrackingAlpha, 0.0, 0.99);
+    g.number("track_hold_frames", p.ground.trackHoldFrames, 0, 1000);
+    g.boolean("profile_enabled", p.ground.profileEnabled);
+    g.number("profile_search_px", p.ground.profileSearchPx, 0.1, 20.0);
+    g.number("profile_window_rows", p.ground.profileWindowRows, 1, 101);
+    g.number("profile_min_row_support", p.ground.profileMinRowSupport, 1, 100'000);
+    g.number("foot_disparity_tol_px", p.ground.footDisparityTolPx, 0.0, 5.0);
+    g.boolean("fill_enabled", p.ground.fillEnabled);
+    g.number("fill_min_sides", p.ground.fillMinSides, 1, 4);
+    g.number("fill_confidence", p.ground.fillConfidence, 0, 255);
+    g.number("fill_max_chroma_dist", p.ground.fillMaxChromaDist, 0.0, 255.0);
+    g.number("kmeans_clusters", p.ground.kmeansClusters, 2, 16);
+    g.number("kmeans_iterations", p.ground.kmeansIterations, 1, 100);
+    g.number("kmeans_epsilon", p.ground.kmeansEpsilon, 0.0, 255.0);
+    g.number<uint32_t>("kmeans_seed", p.ground.kmeansSeed, 0, UINT32_MAX);
+    g.number("kmeans_sample_step", p.ground.kmeansSampleStep, 1, 16);
+    g.number("udisp_obstacle_count", p.ground.uDispObstacleCount, 1, 100'000);
     TableReader tr = t.sub("trunk");
     tr.boolean("enabled", p.trunk.enabled);
     tr.number("min_height_m", p.trunk.minHeightM, 0.1, 50.0);
+    tr.number("max_range_m", p.trunk.maxRangeM, 0.5, 100.0);
+    tr.number("min_diameter_m", p.trunk.minDiameterM, 0.01, 5.0);
+    tr.number("max_diameter_m", p.trunk.maxDiameterM, 0.02, 10.0);
+    tr.number("max_tilt_deg", p.trunk.maxTiltDeg, 0.0, 60.0);
+    tr.number("join_step_fraction", p.trunk.joinStepFraction, 0.001, 1.0);
+    tr.number("fill_tolerance_fraction", p.trunk.fillToleranceFraction, 0.001, 1.0);
+    tr.boolean("refine_edges", p.trunk.refineEdges);
+    TableReader wa = t.sub("water");
+    wa.boolean("enabled", p.water.enabled);
+    wa.number("min_polarization_ratio", p.water.minPolarizationRatio, 1.001, 10.0);
+    wa.number("max_texture_std", p.water.maxTextureStdDev, 0.1, 255.0);
+    wa.number("persistence_alpha", p.water.persistenceAlpha, 0.0, 0.99);
+    wa.number("min_body_pixels", p.water.minBodyPixels, 1, 10'000'000);
+    wa.number("max_range_m", p.water.maxRangeM, 0.1, 100.0);
+    wa.number("fill_gap_m", p.water.fillGapM, 0.0, 20.0);
+    wa.number("min_reflection_depth_m", p.water.minReflectionDepthM, 0.01, 10.0);
+    wa.number("window_px", p.water.windowPx, 3, 15);
+    if (p.water.windowPx % 2 == 0) {
+        if (const auto* n = wa.node("window_px")) {
+            wa.errors().add(n->source(), wa.qualified("window_px"), "must be odd");
+        }
+    }
     TableReader m = t.sub("grid");
     m.number("x_min_m", p.grid.xMinM, -100.0, 100.0);
     m.number("x_max_m", p.grid.xMaxM, -100.0, 100.0);
@@ -321,6 +363,9 @@ void readDds(TableReader t, ServiceConfig& c) {
     t.string("topic_prefix", c.dds.topicPrefix);
     t.string("frame_id", c.dds.frameId);
     t.string("ros_grid_topic", c.dds.rosGridTopic);
+    t.string("ros_obstacle_topic", c.dds.rosObstacleTopic);
+    t.boolean("publish_label_image", c.dds.publishLabelImage);
+    t.boolean("shared_memory", c.dds.sharedMemory);
     if (c.dds.topicPrefix.empty()) {
         if (const auto* n = t.node("topic_prefix")) {
             t.errors().add(n->source(), t.qualified("topic_prefix"), "must not be empty");
@@ -417,7 +462,19 @@ bool sameFeature(const drivers::FeatureSetting& a, const drivers::FeatureSetting
     return a.mode == b.mode && a.value == b.value && a.raw == b.raw;
 }
 
-// Camera settings are applied at open; a reload does not reach the driver yet.
+// Gain, shutter and the driver AE (modes, values, limits, region, side) are
+// applied live on a reload (cameraExposureChanged); the rest needs a reopen.
+bool sameExposure(const drivers::Bumblebee2Config& a, const drivers::Bumblebee2Config& b) {
+    const auto& x = a.autoExposure;
+    const auto& y = b.autoExposure;
+    return sameFeature(a.exposure.gain, b.exposure.gain) &&
+           sameFeature(a.exposure.shutter, b.exposure.shutter) && x.enabled == y.enabled &&
+           x.meterReference == y.meterReference && x.targetLevel == y.targetLevel &&
+           x.minShutterMs == y.minShutterMs && x.maxShutterMs == y.maxShutterMs &&
+           x.maxGainDb == y.maxGainDb && x.regionX0 == y.regionX0 && x.regionY0 == y.regionY0 &&
+           x.regionX1 == y.regionX1 && x.regionY1 == y.regionY1;
+}
+
 bool sameCamera(const CameraSourceSettings& x, const CameraSourceSettings& y) {
     const auto& a = x.bumblebee;
     const auto& b = y.bumblebee;
@@ -425,21 +482,10 @@ bool sameCamera(const CameraSourceSettings& x, const CameraSourceSettings& y) {
            x.simFaults == y.simFaults && a.guid == b.guid && a.fps == b.fps &&
            a.dmaBuffers == b.dmaBuffers && a.polarizer0degLeft == b.polarizer0degLeft &&
            a.imageOrder == b.imageOrder && a.byteOrder == b.byteOrder &&
-           a.frameInfo == b.frameInfo && sameFeature(a.exposure.gain, b.exposure.gain) &&
-           sameFeature(a.exposure.shutter, b.exposure.shutter) && a.lostAfterMs == b.lostAfterMs &&
+           a.frameInfo == b.frameInfo && a.lostAfterMs == b.lostAfterMs &&
            a.maxConsecutiveFaults == b.maxConsecutiveFaults &&
            a.bandwidthRetries == b.bandwidthRetries && a.backoffInitialMs == b.backoffInitialMs &&
            a.backoffMaxMs == b.backoffMaxMs && a.recoveryTimeoutMs == b.recoveryTimeoutMs &&
-           a.autoExposure.enabled == b.autoExposure.enabled &&
-           a.autoExposure.meterReference == b.autoExposure.meterReference &&
-           a.autoExposure.targetLevel == b.autoExposure.targetLevel &&
-           a.autoExposure.minShutterMs == b.autoExposure.minShutterMs &&
-           a.autoExposure.maxShutterMs == b.autoExposure.maxShutterMs &&
-           a.autoExposure.maxGainDb == b.autoExposure.maxGainDb &&
-           a.autoExposure.regionX0 == b.autoExposure.regionX0 &&
-           a.autoExposure.regionY0 == b.autoExposure.regionY0 &&
-           a.autoExposure.regionX1 == b.autoExposure.regionX1 &&
-           a.autoExposure.regionY1 == b.autoExposure.regionY1 &&
            a.geometry.mountHeightM == b.geometry.mountHeightM &&
            a.geometry.mountPitchDeg == b.geometry.mountPitchDeg;
 }
@@ -462,7 +508,7 @@ std::string keysNeedingRestart(const ServiceConfig& a, const ServiceConfig& b) {
     check(a.replay.loop != b.replay.loop, "source.replay.loop");
     check(a.replay.maxFrames != b.replay.maxFrames, "source.replay.max_frames");
     check(a.replay.prefetchFrames != b.replay.prefetchFrames, "source.replay.prefetch_frames");
-    check(!sameCamera(a.camera, b.camera), "source.camera");
+    check(!sameCamera(a.camera, b.camera), "source.camera (other than gain/shutter/ae_*)");
     check(a.calibrationFile != b.calibrationFile, "perception.calibration_file");
     check(a.pipeline.disparity.numDisparities != b.pipeline.disparity.numDisparities,
           "perception.disparity.num_disparities");
@@ -478,12 +524,23 @@ std::string keysNeedingRestart(const ServiceConfig& a, const ServiceConfig& b) {
     check(a.dds.topicPrefix != b.dds.topicPrefix, "dds.topic_prefix");
     check(a.dds.frameId != b.dds.frameId, "dds.frame_id");
     check(a.dds.rosGridTopic != b.dds.rosGridTopic, "dds.ros_grid_topic");
+    check(a.dds.rosObstacleTopic != b.dds.rosObstacleTopic, "dds.ros_obstacle_topic");
+    check(a.dds.publishLabelImage != b.dds.publishLabelImage, "dds.publish_label_image");
+    check(a.dds.sharedMemory != b.dds.sharedMemory, "dds.shared_memory");
     for (int i = 0; i < kThreadCount; ++i) {
         const auto& x = a.threads[static_cast<size_t>(i)];
         const auto& y = b.threads[static_cast<size_t>(i)];
         check(x.policy != y.policy || x.priority != y.priority || x.cpu != y.cpu, x.name);
     }
     return keys;
+}
+
+bool cameraExposureChanged(const ServiceConfig& a, const ServiceConfig& b) {
+    return !sameExposure(a.camera.bumblebee, b.camera.bumblebee);
+}
+
+drivers::CameraExposure cameraExposure(const ServiceConfig& config) {
+    return {config.camera.bumblebee.exposure, config.camera.bumblebee.autoExposure};
 }
 
 std::filesystem::path resolveStateDir(const ServiceConfig& config) {

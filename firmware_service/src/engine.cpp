@@ -440,6 +440,8 @@ void Engine::fillSnapshot(HealthSnapshot& out) const {
     out.sourceFaults = sc.faults.load();
     out.sourceTimeouts = sc.timeouts.load();
     out.sourceSkipped = sc.skipped.load();
+    out.cameraGainDb = source_->gainDbNow();
+    out.cameraShutterMs = source_->shutterMsNow();
     for (int s = 0; s < kMetricStageCount; ++s) {
         const LatencySummary sum = histograms_[static_cast<size_t>(s)].summary();
         StageLatency& l = out.stages[static_cast<size_t>(s)];
@@ -449,7 +451,8 @@ void Engine::fillSnapshot(HealthSnapshot& out) const {
         l.maxNs = sum.maxNs;
         l.count = sum.count;
     }
-    std::strncpy(out.sourceState.data(), drivers::toString(source_->state()),
+    out.sourceStateCode = source_->state();
+    std::strncpy(out.sourceState.data(), drivers::toString(out.sourceStateCode),
                  out.sourceState.size() - 1);
 }
 

@@ -1,9 +1,13 @@
 #include "canopy/service/pipeline_factory.h"
 
+#include <fstream>
+#include <sstream>
+
 #include <opencv2/core/persistence.hpp>
 
 #include "canopy/algo/rectifier.h"
 #include "canopy/drivers/bumblebee2_source.h"
+#include "canopy/drivers/opencv_text.h"
 #include "canopy/drivers/replay_source.h"
 #include "canopy/drivers/sequence.h"
 #include "canopy/drivers/sim_bumblebee.h"
@@ -15,9 +19,10 @@ Status readMat(const cv::FileStorage& fs, const std::filesystem::path& file, con
                cv::Mat& out) {
     const cv::FileNode n = fs[key];
     if (n.empty()) return Error{file.string() + ": key '" + key + "' missing"};
+    if (Status s = drivers::checkMatrixNode(n, file, key); !s) return s;
     try {
         n >> out;
-    } catch (const cv::Exception& e) {
+    } catch (const std::exception& e) {  // cv::Exception, or std:: from inside OpenCV
         return Error{file.string() + ": key '" + key + "' is not a matrix: " + e.what()};
     }
     if (out.empty()) return Error{file.string() + ": key '" + key + "' is empty"};
@@ -28,12 +33,25 @@ Status readMat(const cv::FileStorage& fs, const std::filesystem::path& file, con
 
 Result<algo::StereoCalibration> loadStereoCalibration(const std::filesystem::path& file,
                                                       int expectedWidthPx, int expectedHeightPx) {
+    std::ifstream stream(file, std::ios::binary);
+    if (!stream) return Error{file.string() + ": cannot open calibration file"};
+    std::ostringstream text;
+    text << stream.rdbuf();
+    return parseStereoCalibration(text.str(), file, expectedWidthPx, expectedHeightPx);
+}
+
+Result<algo::StereoCalibration> parseStereoCalibration(const std::string& text,
+                                                       const std::filesystem::path& file,
+                                                       int expectedWidthPx, int expectedHeightPx) {
+    if (Status s = drivers::checkOpenCvText(text, file); !s) return s.error();
     cv::FileStorage fs;
     try {
-        if (!fs.open(file.string(), cv::FileStorage::READ)) {
+        if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY)) {
             return Error{file.string() + ": cannot open calibration file"};
         }
-    } catch (const cv::Exception& e) {
+        // A list or scalar at the top would make every key lookup throw.
+        if (!fs.root().isMap()) return Error{file.string() + ": expected a map of keys at the top"};
+    } catch (const std::exception& e) {  // cv::Exception, or std:: from inside OpenCV
         return Error{file.string() + ": not an OpenCV YAML/XML file: " + e.what()};
     }
     algo::StereoCalibration cal;

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 
@@ -87,8 +88,10 @@ class Supervisor {
     bool openSignals();
     void handleSignal(int signo);
     void reload();
+    Status applyCameraExposure(const ServiceConfig& next);
     void checkProgress(int64_t nowNs);
     void publishStatus(int64_t nowNs);
+    void noteSourceState();
     void writeReport(const char* reason);
     std::string statusLine(const HealthSnapshot& snap) const;
 
@@ -109,6 +112,8 @@ class Supervisor {
     uint64_t healthSequence_ = 0;
     uint64_t lastPublished_ = 0;
     int64_t lastStatusNs_ = 0;
+    drivers::SourceState sourceState_ = drivers::SourceState::kRunning;
+    uint64_t recoveriesSeen_ = 0;
 };
 
 bool Supervisor::openSignals() {
@@ -172,6 +177,26 @@ void Supervisor::writeReport(const char* reason) {
     }
 }
 
+// Gain/shutter/AE keys reach the running camera without a restart: the
+// source validates them and its capture thread applies them between frames.
+// A replay source has no camera: the keys are kept for the next start.
+Status Supervisor::applyCameraExposure(const ServiceConfig& next) {
+    if (!cameraExposureChanged(config_, next) || config_.sourceKind == SourceKind::kReplay) {
+        return {};
+    }
+    if (Status s = engine_->requestSourceExposure(cameraExposure(next)); !s) {
+        return Error{"source.camera exposure: " + s.error().message};
+    }
+    const auto& e = next.camera.bumblebee;
+    logInfo("reload: camera exposure handed to the capture thread (gain " +
+            std::string(drivers::toString(e.exposure.gain.mode)) + " " +
+            std::to_string(e.exposure.gain.value) + " dB, shutter " +
+            drivers::toString(e.exposure.shutter.mode) + " " +
+            std::to_string(e.exposure.shutter.value) + " ms, auto_exposure " +
+            (e.autoExposure.enabled ? "on" : "off") + ")");
+    return {};
+}
+
 void Supervisor::reload() {
     notifier_.reloading();
     auto next = loadConfig(options_.configFile);
@@ -184,6 +209,8 @@ void Supervisor::reload() {
         why = pc.error().message;
     } else if (auto p = algo::Pipeline::create(pc.value()); !p) {
         why = "perception: " + p.error().message;
+    } else if (Status e = applyCameraExposure(next.value()); !e) {
+        why = e.error().message;
     } else {
         engine_->replacePipeline(std::move(p.value()));
         engine_->setTestStall(next->test.stallFrame, next->test.stallMs * kNsPerMs);
@@ -251,12 +278,18 @@ std::string Supervisor::statusLine(const HealthSnapshot& s) const {
     char line[256];
     const uint64_t drops = s.dropsNoFrameSlot + s.dropsNoMapSlot + s.dropsStale;
     const auto& e2e = s.stages[static_cast<size_t>(MetricStage::kEndToEnd)];
+    // Camera sources add the gain and shutter in effect (not for replay).
+    char exposure[64] = "";
+    if (std::isfinite(s.cameraGainDb) && std::isfinite(s.cameraShutterMs)) {
+        std::snprintf(exposure, sizeof(exposure), " gain=%.2fdB shutter=%.3fms",
+                      static_cast<double>(s.cameraGainDb), static_cast<double>(s.cameraShutterMs));
+    }
     std::snprintf(line, sizeof(line),
-                  "fps=%.1f e2e_p99=%.1fms misses=%llu drops=%llu faults=%llu source=%s%s%s", s.fps,
-                  static_cast<double>(e2e.p99Ns) / static_cast<double>(kNsPerMs),
+                  "fps=%.1f e2e_p99=%.1fms misses=%llu drops=%llu faults=%llu source=%s%s%s%s",
+                  s.fps, static_cast<double>(e2e.p99Ns) / static_cast<double>(kNsPerMs),
                   static_cast<unsigned long long>(s.deadlineMisses),
                   static_cast<unsigned long long>(drops),
-                  static_cast<unsigned long long>(s.sourceFaults), s.sourceState.data(),
+                  static_cast<unsigned long long>(s.sourceFaults), s.sourceState.data(), exposure,
                   stalled_.empty() ? "" : " STALLED stage=", stalled_.c_str());
     return line;
 }
@@ -275,6 +308,27 @@ void Supervisor::publishStatus(int64_t nowNs) {
     if (stalled_.empty()) notifier_.status(statusLine(snap));
     engine_->collectRetired();
     nextStatusNs_ = nowNs + static_cast<int64_t>(config_.statusIntervalMs) * kNsPerMs;
+}
+
+// Logs camera loss (as sampled here, once per loop) and every completed
+// recovery with the driver's own lost -> running time, so recoveries faster
+// than this loop are logged too. The driver never logs from its threads.
+void Supervisor::noteSourceState() {
+    const drivers::FrameSource& source = engine_->source();
+    const drivers::SourceState state = source.state();
+    if (state != sourceState_ && sourceState_ == drivers::SourceState::kRunning &&
+        (state == drivers::SourceState::kLost || state == drivers::SourceState::kRecovering)) {
+        logWarning(std::string("source ") + source.kind() + ": camera " + drivers::toString(state) +
+                   ", reopening");
+    }
+    sourceState_ = state;
+    const uint64_t recoveries = source.counters().recoveries.load(std::memory_order_acquire);
+    if (recoveries == recoveriesSeen_) return;
+    recoveriesSeen_ = recoveries;
+    const int64_t tookNs = source.counters().lastRecoveryNs.load(std::memory_order_relaxed);
+    logInfo(std::string("source ") + source.kind() + ": camera recovered (recovery " +
+            std::to_string(recoveries) + "), lost -> running in " +
+            std::to_string(tookNs / kNsPerMs) + " ms");
 }
 
 int Supervisor::run() {
@@ -313,6 +367,7 @@ int Supervisor::run() {
         const int64_t now = monotonicNs();
         if (now >= nextCheckNs_) checkProgress(now);
         if (now >= nextStatusNs_) publishStatus(now);
+        noteSourceState();
         if (engine_->finished()) break;
         if (engine_->source().fatal()) {
             // The source gave up recovering (camera gone too long): exit

@@ -5,7 +5,10 @@
 //
 // Writes OUT/labels/NNNNNN.png (8-bit class ids), OUT/disparity/NNNNNN.png
 // (16-bit KITTI: d*256, left image, 0 = none) and OUT/timing.csv (per-stage
-// milliseconds per frame). Accuracy is measured through this contract.
+// milliseconds per frame) and OUT/trunks.csv (one row per detected trunk per
+// frame: frame,u_min,u_max,range_m,bearing_deg,diameter_m,confidence; range_m
+// is the camera depth f*B/d of the trunk, as canopy-eval defines a trunk's
+// range, tests/eval/README.md). Accuracy is measured through this contract.
 // --overlays also writes OUT/overlay/NNNNNN.png: the left image tinted by class.
 #include <cstdio>
 #include <filesystem>
@@ -59,6 +62,15 @@ void drawOverlay(const cv::Mat& leftBgr, const cv::Mat& labels, cv::Mat& out) {
     }
 }
 
+// One trunks.csv row per trunk object of frame `frame`.
+void writeTrunks(int frame, const canopy::algo::FrameResult& result, std::ofstream& out) {
+    for (int i = 0; i < result.trunkCount; ++i) {
+        const canopy::algo::TrunkObject& t = result.trunks[static_cast<size_t>(i)];
+        out << frame << ',' << t.uMinPx << ',' << t.uMaxPx << ',' << t.depthM << ',' << t.bearingDeg
+            << ',' << t.diameterM << ',' << t.confidence << '\n';
+    }
+}
+
 int usage(const char* why) {
     if (why) std::fprintf(stderr, "canopy-replay: %s\n", why);
     std::fputs(
@@ -108,6 +120,13 @@ int run(const Options& opt) {
         timing << ',' << canopy::algo::stageName(static_cast<canopy::algo::Stage>(s)) << "_ms";
     }
     timing << ",total_ms,ground_valid,camera_height_m,camera_pitch_deg,horizon_row\n";
+    std::ofstream trunks(opt.output / "trunks.csv");
+    trunks << "frame,u_min,u_max,range_m,bearing_deg,diameter_m,confidence\n";
+    if (!timing || !trunks) {
+        std::fprintf(stderr, "canopy-replay: %s: cannot write timing.csv/trunks.csv\n",
+                     opt.output.c_str());
+        return kExitData;
+    }
 
     canopy::algo::FrameResult result;
     (*pipeline)->prepareResult(result);
@@ -150,6 +169,7 @@ int run(const Options& opt) {
         cv::imwrite(
             (opt.output / canopy::drivers::framePath("", SequenceStream::kDisparity, f)).string(),
             disparity16);
+        writeTrunks(f, result, trunks);
         timing << f;
         for (int64_t ns : result.stageNs) timing << ',' << static_cast<double>(ns) * 1e-6;
         timing << ',' << static_cast<double>(totalNs) * 1e-6 << ',' << (result.ground.valid ? 1 : 0)

@@ -2,7 +2,14 @@
 // docs/deadline-report.md) into a summary a person reads in a minute and
 // PNG plots.
 //
-//   canopy-report REPORT.json... [--output DIR]
+//   canopy-report [SOAK-LOG.jsonl] REPORT.json... [--output DIR]
+//
+// A canopy-soak log (canopy-soak-log/1, tests/soak/) among the inputs adds a
+// soak section: maps, fps, planner-side latency percentiles, misses inside
+// and outside fault windows, each fault with its time to recover, RSS and
+// open fds at start and end, the soak's checks; and DIR/timeline-latency.png
+// (latency of every map over the soak, misses, fault windows and restarts
+// marked) and DIR/rss.png (canopyd's RSS over the soak).
 //
 // Prints the summary to stdout. With --output also writes DIR/summary.txt,
 // DIR/hist-<stage>.png (latency histogram per stage, from the report's bins)
@@ -488,29 +495,334 @@ cv::Mat plotTimeline(const Report& all) {
     return img;
 }
 
-// Returns an empty string on success, else what failed.
-std::string writeOutputs(const fs::path& dir, const std::string& summary, const Report& all) {
+// --- soak logs (canopy-soak-log/1) -------------------------------------------
+
+constexpr const char* kSoakSchema = "canopy-soak-log/1";
+
+struct SoakMap {
+    double tS = 0, latMs = 0;
+    int run = 0;
+    double seq = 0;
+};
+struct SoakMiss {
+    double tS = 0, lateMs = 0;
+};
+struct SoakFault {
+    std::string kind, result, detectedBy, note;
+    double atS = 0, startS = -1, endS = -1, recoveredS = -1, recoveryS = -1, boundS = 0;
+};
+struct SoakProc {
+    double tS = 0, rssKb = 0, fds = 0;
+};
+struct SoakLogData {
+    fs::path file;
+    std::string source, result = "unfinished (no end record)", utc;
+    double durationS = 0, fps = 0, deadlineMs = 0, endS = 0, starts = 0;
+    std::vector<SoakMap> maps;
+    std::vector<SoakMiss> misses;
+    std::vector<SoakFault> faults;
+    std::vector<SoakProc> procs;
+    std::vector<double> startsS;  // each daemon start
+    std::vector<std::string> checks;
+    std::map<int, std::pair<double, double>> lastStatus;  // run -> (misses, drops) in STATUS=
+};
+
+// True when the file's first line is a canopy-soak log start record.
+bool isSoakLog(const fs::path& file) {
+    std::ifstream in(file);
+    std::string first;
+    if (!std::getline(in, first)) return false;
+    const Json j = Json::parse(first, nullptr, false);
+    return j.is_object() && j.value("schema", "") == kSoakSchema;
+}
+
+double num(const Json& j, const char* key, double fallback = 0) {
+    const auto it = j.find(key);
+    return it != j.end() && it->is_number() ? it->get<double>() : fallback;
+}
+
+void readSoakRecord(const Json& j, SoakLogData& d) {
+    const std::string type = j.value("type", "");
+    if (type == "map") {
+        d.maps.push_back(
+            {num(j, "t"), num(j, "lat_ms"), static_cast<int>(num(j, "run")), num(j, "seq")});
+    } else if (type == "miss") {
+        d.misses.push_back({num(j, "t"), num(j, "late_ms")});
+    } else if (type == "proc") {
+        d.procs.push_back({num(j, "t"), num(j, "rss_kb"), num(j, "fds")});
+    } else if (type == "state" && j.value("state", "") == "starting") {
+        d.startsS.push_back(num(j, "t"));
+    } else if (type == "fault_result") {
+        SoakFault f{j.value("kind", ""),
+                    j.value("result", ""),
+                    j.value("detected_by", ""),
+                    j.value("note", ""),
+                    num(j, "at_s"),
+                    num(j, "start_s", -1),
+                    num(j, "end_s", -1),
+                    num(j, "recovered_s", -1),
+                    num(j, "recovery_s", -1),
+                    num(j, "bound_s")};
+        d.faults.push_back(f);
+    } else if (type == "notify") {
+        // STATUS=fps=... misses=N drops=N ...: counters since that process started.
+        const std::string t = j.value("text", "");
+        const size_t m = t.find(" misses="), dr = t.find(" drops=");
+        if (t.rfind("STATUS=fps=", 0) == 0 && m != std::string::npos && dr != std::string::npos) {
+            d.lastStatus[static_cast<int>(num(j, "run"))] = {std::atof(t.c_str() + m + 8),
+                                                             std::atof(t.c_str() + dr + 7)};
+        }
+    } else if (type == "check") {
+        d.checks.push_back(j.value("result", "") + " " + j.value("name", "") + ": " +
+                           j.value("detail", ""));
+    } else if (type == "end") {
+        d.result = j.value("result", "");
+        d.endS = num(j, "t");
+        d.starts = num(j, "starts");
+    }
+}
+
+// Returns an empty string on success, else the message naming the file and line.
+std::string loadSoakLog(const fs::path& file, SoakLogData& d) {
+    std::ifstream in(file);
+    if (!in) return file.string() + ": cannot open";
+    d.file = file;
+    int lineNo = 0;
+    for (std::string line; std::getline(in, line);) {
+        ++lineNo;
+        if (line.empty()) continue;
+        const Json j = Json::parse(line, nullptr, false);
+        if (!j.is_object()) {
+            // A soak killed mid-write leaves a partial last line: tolerated there only.
+            if (in.peek() == EOF) break;
+            return file.string() + ":" + std::to_string(lineNo) + ": not a JSON object";
+        }
+        if (lineNo == 1) {
+            d.source = j.value("source", "");
+            d.durationS = num(j, "duration_s");
+            d.fps = num(j, "fps");
+            d.deadlineMs = num(j, "deadline_ms", d.fps > 0 ? 1000.0 / d.fps : 0.0);
+            d.utc = j.value("utc", "");
+            continue;
+        }
+        readSoakRecord(j, d);
+    }
+    if (d.endS <= 0 && !d.maps.empty()) d.endS = d.maps.back().tS;
+    return {};
+}
+
+double sortedPercentile(std::vector<double> v, double q) {
+    if (v.empty()) return 0;
+    std::sort(v.begin(), v.end());
+    const auto rank = static_cast<size_t>(std::ceil(q * static_cast<double>(v.size())));
+    return v[std::min(v.size() - 1, rank > 0 ? rank - 1 : 0)];
+}
+
+bool inFaultWindow(const SoakLogData& d, double tS, double graceS) {
+    for (const auto& f : d.faults) {
+        if (f.startS < 0) continue;
+        const double end = f.recoveredS >= 0 ? f.recoveredS : std::max(f.endS, f.startS) + f.boundS;
+        if (tS >= f.startS && tS <= end + graceS) return true;
+    }
+    return false;
+}
+
+// One line per fault kind: how many, how many passed, recovery median and worst.
+void summarizeFaultKinds(const SoakLogData& d, std::string& out) {
+    std::vector<std::string> kinds;
+    for (const auto& f : d.faults) {
+        if (std::find(kinds.begin(), kinds.end(), f.kind) == kinds.end()) kinds.push_back(f.kind);
+    }
+    if (kinds.size() == d.faults.size()) return;  // each once: the per-fault table says it all
+    out += format("  %-18s %6s %6s %8s %13s %13s %9s\n", "fault kind", "count", "pass", "skipped",
+                  "recovery p50", "recovery max", "bound s");
+    for (const auto& k : kinds) {
+        std::vector<double> rec;
+        int count = 0, pass = 0, skipped = 0;
+        double bound = 0;
+        for (const auto& f : d.faults) {
+            if (f.kind != k) continue;
+            ++count;
+            pass += f.result == "PASS" ? 1 : 0;
+            skipped += f.result == "SKIPPED" ? 1 : 0;
+            bound = f.boundS;
+            if (f.recoveryS >= 0) rec.push_back(f.recoveryS);
+        }
+        const std::string p50 = rec.empty() ? "-" : format("%.2f s", sortedPercentile(rec, 0.5));
+        const std::string worst =
+            rec.empty() ? "-" : format("%.2f s", *std::max_element(rec.begin(), rec.end()));
+        out += format("  %-18s %6d %6d %8d %13s %13s %9.1f\n", k.c_str(), count, pass, skipped,
+                      p50.c_str(), worst.c_str(), bound);
+    }
+}
+
+std::string summarizeSoak(const SoakLogData& d) {
+    constexpr double kKbPerMb = 1024.0, kGraceS = 2.0;
+    std::string out = "soak " + d.file.string() + "\n";
+    out += format("  %s, started %s, %.1f s of %.0f planned, %zu daemon starts: %s\n",
+                  d.source.c_str(), d.utc.c_str(), d.endS, d.durationS, d.startsS.size(),
+                  d.result.c_str());
+    double missingFrames = 0;
+    for (size_t i = 1; i < d.maps.size(); ++i) {
+        if (d.maps[i].run == d.maps[i - 1].run && d.maps[i].seq > d.maps[i - 1].seq + 1)
+            missingFrames += d.maps[i].seq - d.maps[i - 1].seq - 1;
+    }
+    out += format(
+        "  maps received %zu (%.2f fps over the soak, nominal %.1f), %.0f frames missing "
+        "from the sequence; deadline %.1f ms\n",
+        d.maps.size(), d.endS > 0 ? static_cast<double>(d.maps.size()) / d.endS : 0.0, d.fps,
+        missingFrames, d.deadlineMs);
+    std::vector<double> lat;
+    for (const auto& m : d.maps) lat.push_back(m.latMs);
+    out += format(
+        "  capture -> publish, planner side (every map, all runs): p50 %.2f  p99 %.2f  "
+        "p99.9 %.2f  max %.2f ms\n",
+        sortedPercentile(lat, 0.5), sortedPercentile(lat, 0.99), sortedPercentile(lat, 0.999),
+        lat.empty() ? 0.0 : *std::max_element(lat.begin(), lat.end()));
+    size_t outside = 0;
+    for (const auto& m : d.misses) outside += inFaultWindow(d, m.tS, kGraceS) ? 0 : 1;
+    out += format(
+        "  deadline misses seen by the planner %zu: %zu inside fault windows (+%.0f s "
+        "grace), %zu outside\n",
+        d.misses.size(), d.misses.size() - outside, kGraceS, outside);
+    double statusMisses = 0, statusDrops = 0;
+    for (const auto& [run, counts] : d.lastStatus) {
+        statusMisses += counts.first;
+        statusDrops += counts.second;
+    }
+    out += format(
+        "  daemon counters (last STATUS= of each of %zu processes): misses %.0f, drops "
+        "%.0f\n",
+        d.lastStatus.size(), statusMisses, statusDrops);
+    if (!d.procs.empty()) {
+        double maxRss = 0;
+        for (const auto& p : d.procs) maxRss = std::max(maxRss, p.rssKb);
+        out += format(
+            "  canopyd RSS start %.1f MB, end %.1f MB (max %.1f); open fds start %.0f, end "
+            "%.0f\n",
+            d.procs.front().rssKb / kKbPerMb, d.procs.back().rssKb / kKbPerMb, maxRss / kKbPerMb,
+            d.procs.front().fds, d.procs.back().fds);
+    }
+    summarizeFaultKinds(d, out);
+    // Every fault when few; on long soaks only the ones that did not pass.
+    constexpr size_t kAllFaultsUpTo = 20;
+    const bool all = d.faults.size() <= kAllFaultsUpTo;
+    out += format("  %-18s %8s %8s %12s %9s  %s%s\n", "fault", "at s", "result", "recovery s",
+                  "bound s", "detected by", all ? "" : " (faults that did not pass only)");
+    for (const auto& f : d.faults) {
+        if (!all && f.result == "PASS") continue;
+        out += format("  %-18s %8.1f %8s %12s %9.1f  %s\n", f.kind.c_str(), f.atS, f.result.c_str(),
+                      f.recoveryS >= 0 ? format("%.2f", f.recoveryS).c_str() : "-", f.boundS,
+                      (f.note.empty() ? f.detectedBy : f.note).substr(0, 90).c_str());
+    }
+    for (const auto& c : d.checks) out += "  " + c + "\n";
+    return out;
+}
+
+cv::Mat plotSoakTimeline(const SoakLogData& d, double periodMs) {
+    constexpr int kLabelRows = 4, kLabelRowPx = 13, kDotPx = 1, kMissPx = 3;
+    const cv::Scalar kWindow{170, 220, 255};
+    Axes ax;
+    ax.x1 = std::max({d.endS, d.durationS, 1.0});
+    std::vector<double> lat;
+    for (const auto& m : d.maps) lat.push_back(m.latMs);
+    // Latency during a stall can be seconds: cap the axis, clip to the top.
+    ax.y1 = std::max(periodMs * 2, sortedPercentile(lat, 0.999)) * kHeadroom;
+    cv::Mat img =
+        drawAxes(ax,
+                 format("latency per map (blue), misses (red), faults (orange), starts (green); "
+                        "deadline %.1f ms",
+                        periodMs),
+                 "soak time (s)", "latency (ms)");
+    int row = 0;
+    for (const auto& f : d.faults) {
+        if (f.startS < 0) continue;
+        const double end = f.recoveredS >= 0 ? f.recoveredS : std::max(f.endS, f.startS) + f.boundS;
+        cv::Mat roi =
+            img(cv::Rect(cv::Point(ax.px(f.startS), ax.area.y),
+                         cv::Point(std::max(ax.px(end), ax.px(f.startS) + 2), ax.area.br().y)) &
+                ax.area);
+        roi = roi * 0.5 + kWindow * 0.5;
+        text(img, f.kind, {ax.px(f.startS) + 2, ax.area.y + kLabelRowPx * (1 + row++ % kLabelRows)},
+             kBlack);
+    }
+    for (double s : d.startsS) {
+        cv::line(img, {ax.px(s), ax.area.y}, {ax.px(s), ax.area.br().y}, kGreen, 1);
+    }
+    cv::line(img, {ax.area.x, ax.py(periodMs)}, {ax.area.br().x, ax.py(periodMs)}, kRed, 1);
+    for (const auto& m : d.maps) {
+        cv::circle(img, {ax.px(m.tS), ax.py(std::min(m.latMs, ax.y1))}, kDotPx, kBlue, cv::FILLED);
+    }
+    for (const auto& m : d.misses) {
+        cv::circle(img, {ax.px(m.tS), ax.py(std::min(periodMs + m.lateMs, ax.y1))}, kMissPx, kRed,
+                   cv::FILLED);
+    }
+    return img;
+}
+
+// canopyd's RSS over the soak (1 Hz /proc samples), fds in the title; each
+// start a green line (a new process starts from zero).
+cv::Mat plotSoakMemory(const SoakLogData& d) {
+    constexpr double kKbPerMb = 1024.0;
+    constexpr int kDotPx = 2;
+    Axes ax;
+    ax.x1 = std::max({d.endS, d.durationS, 1.0});
+    double maxMb = 1;
+    for (const auto& p : d.procs) maxMb = std::max(maxMb, p.rssKb / kKbPerMb);
+    ax.y1 = maxMb * kHeadroom;
+    const double fd0 = d.procs.empty() ? 0 : d.procs.front().fds;
+    const double fd1 = d.procs.empty() ? 0 : d.procs.back().fds;
+    cv::Mat img = drawAxes(ax,
+                           format("canopyd RSS (MB), 1 Hz from /proc; open fds %.0f at start, %.0f "
+                                  "at end; starts (green)",
+                                  fd0, fd1),
+                           "soak time (s)", "RSS (MB)");
+    for (double s : d.startsS) {
+        cv::line(img, {ax.px(s), ax.area.y}, {ax.px(s), ax.area.br().y}, kGreen, 1);
+    }
+    for (const auto& p : d.procs) {
+        cv::circle(img, {ax.px(p.tS), ax.py(p.rssKb / kKbPerMb)}, kDotPx, kBlue, cv::FILLED);
+    }
+    return img;
+}
+
+// Returns an empty string on success, else what failed. `all` is null
+// when only soak logs were given.
+std::string writeOutputs(const fs::path& dir, const std::string& summary, const Report* all,
+                         const std::vector<SoakLogData>& soaks) {
     std::error_code ec;
     fs::create_directories(dir, ec);
     if (ec) return dir.string() + ": " + ec.message();
     std::ofstream(dir / "summary.txt") << summary;
-    for (const auto& s : all.stages) {
-        const fs::path png = dir / ("hist-" + s.name + ".png");
-        if (!cv::imwrite(png.string(), plotHistogram(s, all.periodMs)))
-            return png.string() + ": write failed";
+    if (all != nullptr) {
+        for (const auto& s : all->stages) {
+            const fs::path png = dir / ("hist-" + s.name + ".png");
+            if (!cv::imwrite(png.string(), plotHistogram(s, all->periodMs)))
+                return png.string() + ": write failed";
+        }
+        const fs::path timeline = dir / "timeline-misses.png";
+        if (!cv::imwrite(timeline.string(), plotTimeline(*all)))
+            return timeline.string() + ": write failed";
     }
-    const fs::path timeline = dir / "timeline-misses.png";
-    if (!cv::imwrite(timeline.string(), plotTimeline(all)))
-        return timeline.string() + ": write failed";
+    for (size_t i = 0; i < soaks.size(); ++i) {
+        const std::string name =
+            soaks.size() == 1 ? "timeline-latency.png" : format("timeline-latency-%zu.png", i + 1);
+        if (!cv::imwrite((dir / name).string(), plotSoakTimeline(soaks[i], soaks[i].deadlineMs)))
+            return (dir / name).string() + ": write failed";
+        const std::string rss = soaks.size() == 1 ? "rss.png" : format("rss-%zu.png", i + 1);
+        if (!cv::imwrite((dir / rss).string(), plotSoakMemory(soaks[i])))
+            return (dir / rss).string() + ": write failed";
+    }
     return {};
 }
 
 void usage(FILE* out) {
     std::fputs(
-        "usage: canopy-report REPORT.json... [--output DIR]\n"
-        "  summarizes canopyd deadline reports (docs/deadline-report.md) on stdout;\n"
-        "  --output DIR also writes DIR/summary.txt, DIR/hist-<stage>.png and\n"
-        "  DIR/timeline-misses.png\n",
+        "usage: canopy-report [SOAK-LOG.jsonl] REPORT.json... [--output DIR]\n"
+        "  summarizes canopyd deadline reports (docs/deadline-report.md) and canopy-soak\n"
+        "  logs (canopy-soak-log/1) on stdout; --output DIR also writes DIR/summary.txt,\n"
+        "  DIR/hist-<stage>.png, DIR/timeline-misses.png and, for a soak log,\n"
+        "  DIR/timeline-latency.png and DIR/rss.png\n",
         out);
 }
 
@@ -542,21 +854,40 @@ int main(int argc, char** argv) try {
         usage(stderr);
         return kExitUsage;
     }
-    std::vector<Report> reports(options.reports.size());
+    std::vector<SoakLogData> soaks;
+    std::vector<fs::path> reportFiles;
+    for (const auto& file : options.reports) {
+        if (!isSoakLog(file)) {
+            reportFiles.push_back(file);
+            continue;
+        }
+        soaks.emplace_back();
+        if (std::string why = loadSoakLog(file, soaks.back()); !why.empty()) {
+            std::fprintf(stderr, "canopy-report: %s\n", why.c_str());
+            return kExitData;
+        }
+    }
+    std::vector<Report> reports(reportFiles.size());
     for (size_t i = 0; i < reports.size(); ++i) {
-        if (std::string why = loadReport(options.reports[i], reports[i]); !why.empty()) {
+        if (std::string why = loadReport(reportFiles[i], reports[i]); !why.empty()) {
             std::fprintf(stderr, "canopy-report: %s\n", why.c_str());
             return kExitData;
         }
     }
     std::string summary;
+    for (const auto& soak : soaks) summary += summarizeSoak(soak) + "\n";
     for (const auto& r : reports) summary += summarize(r) + "\n";
-    const std::vector<Report> runs = latestPerRun(reports, summary);
-    const Report all = runs.size() == 1 ? runs.front() : combine(runs);
-    if (runs.size() > 1) summary += summarize(all);
+    Report all;
+    if (!reports.empty()) {
+        const std::vector<Report> runs = latestPerRun(reports, summary);
+        all = runs.size() == 1 ? runs.front() : combine(runs);
+        if (runs.size() > 1) summary += summarize(all);
+    }
     std::fputs(summary.c_str(), stdout);
     if (options.output.empty()) return kExitOk;
-    if (std::string why = writeOutputs(options.output, summary, all); !why.empty()) {
+    if (std::string why =
+            writeOutputs(options.output, summary, reports.empty() ? nullptr : &all, soaks);
+        !why.empty()) {
         std::fprintf(stderr, "canopy-report: %s\n", why.c_str());
         return kExitData;
     }

@@ -11,9 +11,19 @@ add_executable(test_algo_ground test_ground.cpp)
 target_link_libraries(test_algo_ground PRIVATE canopy_algo canopy_algo_testscene GTest::gtest_main)
 gtest_discover_tests(test_algo_ground PROPERTIES LABELS algo)
 
+add_executable(test_algo_water test_water.cpp)
+target_link_libraries(test_algo_water PRIVATE canopy_algo canopy_algo_testscene GTest::gtest_main)
+gtest_discover_tests(test_algo_water PROPERTIES LABELS algo)
+
 add_executable(test_algo_pipeline test_pipeline.cpp)
 target_link_libraries(test_algo_pipeline PRIVATE canopy_algo canopy_algo_testscene GTest::gtest_main)
 gtest_discover_tests(test_algo_pipeline PROPERTIES LABELS algo)
+
+# Trunk detector: constructed ray-cast scenes plus one canopy-sim trunk.
+add_executable(test_trunks test_trunks.cpp)
+target_include_directories(test_trunks PRIVATE ${PROJECT_SOURCE_DIR}/tests/sim)
+target_link_libraries(test_trunks PRIVATE canopy_algo canopy_sim GTest::gtest_main)
+gtest_discover_tests(test_trunks PROPERTIES LABELS algo)
 
 # Allocation test: counts malloc/realloc/calloc inside process() through the
 # osrf_testing_tools_cpp interposer, which must be LD_PRELOADed.

@@ -127,6 +127,13 @@ TEST_F(Allocations, BlockMatchingWithRectificationAllocatesNothing) {
     EXPECT_EQ(processAllocations(), 0) << "allocations in " << kFrames << " frames";
 }
 
+TEST_F(Allocations, KmeansGroundMethodWithRectificationAllocatesNothing) {
+    config_.ground.method = GroundMethod::kKmeans;
+    addIdentityCalibration();
+
+    EXPECT_EQ(processAllocations(), 0) << "allocations in " << kFrames << " frames";
+}
+
 // OpenCV 4.6's StereoSGBM allocates its work area (cv::utils::BufferArea)
 // inside every compute(). The pipeline must add nothing on top: process()
 // allocates exactly as often as the bare matcher does.

@@ -7,7 +7,10 @@
 #include <cstring>
 #include <string>
 
+#include <opencv2/imgproc.hpp>
+
 #include "canopy/algo/pipeline.h"
+#include "canopy/algo/rectifier.h"
 #include "canopy/common/class_ids.h"
 #include "canopy/common/clock.h"
 #include "synthetic_scene.h"
@@ -219,14 +222,63 @@ TEST(Pipeline, IdentityCalibrationMatchesPassthrough) {
     EXPECT_GT(cv::countNonZero(bothValid), 0.95 * cv::countNonZero(expected.disparityPx > 0.0));
 }
 
+// With a calibration the water stage and the ground fill get the rectified
+// colour image: the identity calibration must give the input colours back.
+TEST(Pipeline, RectifierProducesRectifiedColour) {
+    const CameraModel cam = config().camera;
+    const cv::Mat k =
+        (cv::Mat_<double>(3, 3) << cam.focalPx, 0, cam.cxPx, 0, cam.focalPx, cam.cyPx, 0, 0, 1);
+    const StereoCalibration identity{k,
+                                     cv::Mat::zeros(1, 5, CV_64F),
+                                     k.clone(),
+                                     cv::Mat::zeros(1, 5, CV_64F),
+                                     cv::Mat::eye(3, 3, CV_64F),
+                                     (cv::Mat_<double>(3, 1) << -cam.baselineM, 0, 0)};
+    const cv::Size size(kWidthPx, kHeightPx);
+    auto sut = Rectifier::create(identity, size);
+    ASSERT_TRUE(sut.ok());
+    cv::Mat leftGray(size, CV_8UC1), rightGray(size, CV_8UC1), colour(size, CV_8UC3);
+    const cv::Mat& left = renderedPair().left;
+
+    sut->rectify(left, renderedPair().right, leftGray, rightGray, colour);
+
+    const cv::Rect inner(2, 2, kWidthPx - 4, kHeightPx - 4);
+    cv::Mat diff;
+    cv::absdiff(colour(inner), left(inner), diff);
+    constexpr int kMaxLevels = 2;  // fixed-point bilinear weights
+    EXPECT_LE(cv::norm(diff, cv::NORM_INF), kMaxLevels);
+    cv::Mat grayOfColour;
+    cv::cvtColor(colour, grayOfColour, cv::COLOR_BGR2GRAY);
+    cv::absdiff(grayOfColour(inner), leftGray(inner), diff);
+    EXPECT_LE(cv::norm(diff, cv::NORM_INF), kMaxLevels);
+}
+
+// The thesis method end to end: valid ground close to the scene's pose.
+TEST(Pipeline, KmeansGroundMethodRecoversGround) {
+    PipelineConfig c = config();
+    c.ground.method = GroundMethod::kKmeans;
+    auto sut = makePipeline(c);
+    ASSERT_TRUE(sut);
+    FrameResult result;
+    sut->prepareResult(result);
+
+    ASSERT_EQ(sut->process(renderedPair().left, renderedPair().right, result), FrameStatus::kOk);
+
+    ASSERT_TRUE(result.ground.valid);
+    EXPECT_NEAR(result.ground.cameraHeightM, kTrueHeightM, kHeightToleranceM);
+    EXPECT_NEAR(result.ground.cameraPitchDeg, kTruePitchDeg, kPitchToleranceDeg);
+}
+
 TEST(Pipeline, GroundSmoothingBlendsWithThePreviousFrame) {
     constexpr double kAlpha = 0.5;
     test::SceneSpec steeper = scene();
     steeper.truePitchDeg = kTruePitchDeg - 2.0;
     cv::Mat steeperLeft, steeperRight;
     test::renderStereoPair(steeper, kTextureSeed, steeperLeft, steeperRight);
-    auto perFrame = makePipeline(config());
-    PipelineConfig smoothed = config();
+    PipelineConfig untracked = config();
+    untracked.ground.slopeTrackingAlpha = 0.0;  // the smoothing alone
+    auto perFrame = makePipeline(untracked);
+    PipelineConfig smoothed = untracked;
     smoothed.ground.smoothingAlpha = kAlpha;
     auto sut = makePipeline(smoothed);
     ASSERT_TRUE(perFrame && sut);

@@ -25,7 +25,12 @@
 #include <opencv2/imgproc.hpp>
 
 #include "canopy/algo/disparity.h"
+#include "canopy/algo/ground_fill.h"
 #include "canopy/algo/ground_fit.h"
+#include "canopy/algo/ground_geometry.h"
+#include "canopy/algo/ground_kmeans.h"
+#include "canopy/algo/ground_profile.h"
+#include "canopy/algo/labeler.h"
 #include "canopy/algo/pipeline.h"
 #include "canopy/algo/vdisparity.h"
 #include "canopy/common/class_ids.h"
@@ -68,12 +73,14 @@ struct Options {
     int distinct = kDefaultDistinct;
     int numDisparities = 64;
     DisparityAlgorithm pipelineAlgorithm = DisparityAlgorithm::kBlockMatching;
+    GroundMethod groundMethod = GroundMethod::kRansac;
 };
 
 void usage() {
     std::printf(
         "usage: canopy-bench [--input SEQ | --sim PRESET] [--frames N] [--distinct M]\n"
         "                    [--num-disparities D] [--algorithm bm|sgbm|sgbm3way]\n"
+        "                    [--ground-method ransac|kmeans]\n"
         "  --input SEQ   terrain-sequence/1 folder (first M frames are loaded and cycled)\n"
         "  --sim PRESET  render M frames with canopy_sim (if built in)\n"
         "  default       built-in synthetic ground scene with a box obstacle\n");
@@ -98,7 +105,7 @@ bool parseOptions(int argc, char** argv, Options& o) {
         const char* v = nullptr;
         if (a == "--help" || a == "-h") return false;
         if ((a == "--input" || a == "--sim" || a == "--frames" || a == "--distinct" ||
-             a == "--num-disparities" || a == "--algorithm") &&
+             a == "--num-disparities" || a == "--algorithm" || a == "--ground-method") &&
             (v = next()) == nullptr)
             return false;
         if (a == "--input")
@@ -111,7 +118,11 @@ bool parseOptions(int argc, char** argv, Options& o) {
             o.distinct = std::atoi(v);
         else if (a == "--num-disparities")
             o.numDisparities = std::atoi(v);
-        else if (a == "--algorithm") {
+        else if (a == "--ground-method") {
+            if (std::strcmp(v, "ransac") != 0 && std::strcmp(v, "kmeans") != 0) return false;
+            o.groundMethod =
+                std::strcmp(v, "kmeans") == 0 ? GroundMethod::kKmeans : GroundMethod::kRansac;
+        } else if (a == "--algorithm") {
             if (!parseAlgorithm(v, o.pipelineAlgorithm)) return false;
         } else
             return false;
@@ -374,6 +385,7 @@ PipelineConfig pipelineConfig(const Input& in, const Options& o) {
     c.camera = in.camera;
     c.disparity.algorithm = o.pipelineAlgorithm;
     c.disparity.numDisparities = o.numDisparities;
+    c.ground.method = o.groundMethod;
     return c;
 }
 
@@ -446,8 +458,10 @@ void singleCore(const Input& in, const Options& o) {
         }
     });
     const double wallS = static_cast<double>(monotonicNs() - wall0) / kNsPerS;
-    std::printf("\nPipeline, single core (cv::setNumThreads(0)), matcher %s, %d frames\n",
-                algorithmName(o.pipelineAlgorithm), o.frames);
+    std::printf(
+        "\nPipeline, single core (cv::setNumThreads(0)), matcher %s, ground %s, %d frames\n",
+        algorithmName(o.pipelineAlgorithm),
+        o.groundMethod == GroundMethod::kKmeans ? "kmeans" : "ransac", o.frames);
     printHeader();
     for (int s = 0; s < kStageCount; ++s)
         printRow(stageName(static_cast<Stage>(s)), percentilesMs(stageNs[static_cast<size_t>(s)]));
@@ -530,6 +544,90 @@ void twoCore(const Input& in, const Options& o) {
         o.frames / wallS, std::thread::hardware_concurrency());
 }
 
+// Ground steps beside OpenCV-only equivalents: our K-means (k-means++,
+// fixed seed, preallocated) vs cv::kmeans on the same features, our
+// RANSAC line vs cv::fitLine (Huber) on the V-disparity cells, our
+// per-pixel labelling + fill vs the same threshold with cv:: matrix
+// expressions, the fill beside cv::morphologyEx closing; the profile has
+// no OpenCV equivalent.
+void groundReferences(const Input& in, const Options& o, const cv::Mat& disparity,
+                      const cv::Mat& vdisp, const cv::Mat& udisp, int runs) {
+    GroundParams gp;
+    auto fitter = GroundFitter::create(gp, in.camera, o.numDisparities);
+    auto kmeans = KmeansGroundFitter::create(gp, in.camera, o.numDisparities);
+    auto profile = GroundProfile::create(gp, in.camera.heightPx);
+    auto labeler = PixelLabeler::create(gp, disparity.size());
+    auto filler = GroundFiller::create(gp, disparity.size());
+    if (!fitter || !kmeans || !profile || !labeler || !filler) return;
+    const cv::Mat& colour = in.frames[0].left;
+    printRow("ground RANSAC fit (ours)",
+             percentilesMs(timeRuns(runs, [&](int) { (void)fitter->fit(vdisp); })));
+    std::vector<cv::Point2f> cells;
+    for (int v = 0; v < vdisp.rows; ++v)
+        for (int d = 1; d < vdisp.cols; ++d)
+            if (vdisp.at<int>(v, d) > 0)
+                cells.emplace_back(static_cast<float>(d), static_cast<float>(v));
+    cv::Vec4f fitted;
+    printRow("cv::fitLine HUBER (V cells)", percentilesMs(timeRuns(runs, [&](int) {
+                 cv::fitLine(cells, fitted, cv::DIST_HUBER, 0, 0.01, 0.01);
+             })));
+    printRow("ground K-means fit (ours, K=5)", percentilesMs(timeRuns(runs, [&](int) {
+                 (void)kmeans->fit(colour, disparity, vdisp, udisp, *fitter);
+             })));
+    // cv::kmeans on the same features (hue, saturation, scaled disparity of
+    // the sampled lower half), 10 iterations / eps 1, k-means++ seeding.
+    cv::Mat hsv;
+    cv::cvtColor(colour, hsv, cv::COLOR_BGR2HSV);
+    cv::Mat features(0, 3, CV_32F);
+    for (int v = disparity.rows / 2; v < disparity.rows; v += gp.kmeansSampleStep)
+        for (int u = 0; u < disparity.cols; u += gp.kmeansSampleStep) {
+            const float d = disparity.at<float>(v, u);
+            if (!(d > 0.0f)) continue;
+            const cv::Vec3b p = hsv.at<cv::Vec3b>(v, u);
+            const float row[3] = {static_cast<float>(p[0]), static_cast<float>(p[1]),
+                                  d * 255.0f / static_cast<float>(o.numDisparities)};
+            features.push_back(cv::Mat(1, 3, CV_32F, const_cast<float*>(row)));
+        }
+    cv::Mat clusterIds, centres;
+    if (features.rows >= gp.kmeansClusters)
+        printRow("cv::kmeans (same features)", percentilesMs(timeRuns(runs, [&](int) {
+                     cv::kmeans(features, gp.kmeansClusters, clusterIds,
+                                cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT,
+                                                 gp.kmeansIterations, gp.kmeansEpsilon),
+                                1, cv::KMEANS_PP_CENTERS, centres);
+                 })));
+    const GroundGeometry geometry = GroundGeometry::fromPrior(in.camera);
+    printRow(
+        "ground profile (ours)",
+        percentilesMs(timeRuns(runs, [&](int) { profile->build(vdisp, geometry.line(), true); })));
+    cv::Mat labels(disparity.size(), CV_8UC1), confidence(disparity.size(), CV_8UC1);
+    profile->build(vdisp, geometry.line(), true);
+    printRow("labelPixels + foot (ours)", percentilesMs(timeRuns(runs, [&](int) {
+                 labeler->label(disparity, geometry, *profile, labels, confidence);
+             })));
+    // OpenCV-only labelling: height = h - B*k(v)/d as matrix expressions.
+    cv::Mat rowFactor(disparity.rows, 1, CV_32F);
+    for (int v = 0; v < disparity.rows; ++v)
+        rowFactor.at<float>(v) =
+            static_cast<float>(in.camera.baselineM * geometry.rowHeightFactor(v));
+    cv::Mat rowFactors = cv::repeat(rowFactor, 1, disparity.cols), height, groundMask;
+    printRow("cv:: matrix-expression labels", percentilesMs(timeRuns(runs, [&](int) {
+                 cv::divide(rowFactors, disparity, height);
+                 height = geometry.heightM() - height;
+                 groundMask = (cv::abs(height) <= gp.maxHeightAboveGroundM) & (disparity > 0.0f);
+             })));
+    cv::Mat filledLabels = labels.clone();
+    printRow("ground fill (ours)", percentilesMs(timeRuns(runs, [&](int) {
+                 labels.copyTo(filledLabels);
+                 filler->fill(colour, disparity, profile->horizonRow(), filledLabels, confidence);
+             })));
+    cv::Mat closed;
+    const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(15, 15));
+    printRow("cv::morphologyEx close 15x15", percentilesMs(timeRuns(runs, [&](int) {
+                 cv::morphologyEx(labels == 1, closed, cv::MORPH_CLOSE, kernel);
+             })));
+}
+
 void references(const Input& in, const Options& o, const std::vector<cv::Mat>& leftGray,
                 const std::vector<cv::Mat>& rightGray) {
     const int runs = std::min(o.frames, 100);
@@ -595,6 +693,7 @@ void references(const Input& in, const Options& o, const std::vector<cv::Mat>& l
                      cv::calcHist(&row, 1, channels, cv::Mat(), hist, 1, bins, ranges);
                  }
              })));
+    groundReferences(in, o, disparity, vdisp, udisp, runs);
 }
 
 int run(int argc, char** argv) {

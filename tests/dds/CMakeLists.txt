@@ -1,7 +1,8 @@
 # DDS tests: real Cyclone DDS on loopback (deploy/cyclonedds-loopback.xml).
 # Each executable owns a range of domain ids so parallel ctest runs never
 # talk to each other: test_dds_pubsub 150-169, test_dds_view 170-179,
-# test_dds_ros2 180-184, canopy-dds-bench smoke 185-189.
+# test_dds_ros2 180-184 (+ markers 186-189), canopy-dds-bench smoke 185,
+# test_dds_objects 190-199, test_dds_shm 200-209.
 set(CANOPY_DDS_TEST_ENV "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml")
 
 add_executable(test_dds_pubsub test_dds_pubsub.cpp)
@@ -17,6 +18,36 @@ add_dependencies(test_dds_view canopy-view)
 gtest_discover_tests(test_dds_view
   DISCOVERY_TIMEOUT 30
   PROPERTIES LABELS dds ENVIRONMENT "${CANOPY_DDS_TEST_ENV}" TIMEOUT 60)
+
+find_package(nlohmann_json 3 REQUIRED)
+add_executable(test_dds_objects test_dds_objects.cpp)
+target_link_libraries(test_dds_objects PRIVATE canopy_dds nlohmann_json::nlohmann_json opencv_imgcodecs
+                                               GTest::gtest_main)
+target_compile_definitions(test_dds_objects PRIVATE CANOPY_VIEW_PATH="$<TARGET_FILE:canopy-view>")
+add_dependencies(test_dds_objects canopy-view)
+gtest_discover_tests(test_dds_objects
+  DISCOVERY_TIMEOUT 30
+  PROPERTIES LABELS dds ENVIRONMENT "${CANOPY_DDS_TEST_ENV}" TIMEOUT 60)
+
+# Shared memory (iceoryx): the tests start and stop iox-roudi themselves, so
+# they run one at a time; the daemon case needs canopyd and the test sequence.
+add_executable(test_dds_shm test_dds_shm.cpp)
+target_link_libraries(test_dds_shm PRIVATE canopy_dds GTest::gtest_main)
+target_compile_definitions(test_dds_shm PRIVATE
+  CANOPY_DDS_BENCH_PATH="$<TARGET_FILE:canopy-dds-bench>"
+  CANOPYD_PATH="$<TARGET_FILE:canopyd>"
+  CANOPY_TEST_SEQ="${CANOPY_TEST_SEQ}"
+  CANOPY_ROUDI_CONFIG="${PROJECT_SOURCE_DIR}/deploy/roudi.toml")
+add_dependencies(test_dds_shm canopy-dds-bench canopyd)
+gtest_discover_tests(test_dds_shm
+  DISCOVERY_TIMEOUT 30
+  PROPERTIES LABELS dds ENVIRONMENT "${CANOPY_DDS_TEST_ENV}" TIMEOUT 120
+             RESOURCE_LOCK iceoryx FIXTURES_REQUIRED seq_small)
+
+# The daemon's obstacle-cell grouping (dds_sink.cpp, publish thread).
+add_executable(test_obstacle_cells test_obstacle_cells.cpp)
+target_link_libraries(test_obstacle_cells PRIVATE canopy_service canopy_dds GTest::gtest_main)
+gtest_discover_tests(test_obstacle_cells DISCOVERY_TIMEOUT 30 PROPERTIES LABELS dds)
 
 add_executable(test_map_image test_map_image.cpp)
 target_link_libraries(test_map_image PRIVATE canopy_dds canopy_map_image GTest::gtest_main)
@@ -40,7 +71,7 @@ target_compile_definitions(test_dds_ros2 PRIVATE CANOPY_ROS2_PROBE_PATH="$<TARGE
 add_dependencies(test_dds_ros2 ros2-grid-probe)
 gtest_discover_tests(test_dds_ros2
   DISCOVERY_TIMEOUT 30
-  PROPERTIES LABELS "dds;ros2" ENVIRONMENT "${CANOPY_DDS_TEST_ENV}" TIMEOUT 60)
+  PROPERTIES LABELS dds ENVIRONMENT "${CANOPY_DDS_TEST_ENV}" TIMEOUT 60)
 
 # A 5-sample smoke run of the benchmark (not a measurement): it must find
 # the child subscriber and deliver every sample on every topic.

@@ -86,7 +86,12 @@ class Child {
         return poll();
     }
 
-    void signal(int number) const { kill(pid_, number); }
+    // Only while running: pid 0 (reaped or moved from) would signal our own group.
+    void signal(int number) const {
+        if (pid_ > 0) {
+            kill(pid_, number);
+        }
+    }
     std::string out() const { return readFile(stdout_); }
     std::string err() const { return readFile(stderr_); }
 

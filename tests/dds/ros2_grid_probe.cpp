@@ -1,11 +1,12 @@
 // ros2-grid-probe: stands in for a ROS 2 node (rmw_cyclonedds) subscribing
-// to nav_msgs/msg/OccupancyGrid. It knows nothing of Canopy: types from
+// to nav_msgs/msg/OccupancyGrid (or, with --markers, to
+// visualization_msgs/msg/MarkerArray). It knows nothing of Canopy: types from
 // ros2/ros2_reference.idl, ROS 2 default QoS (RELIABLE, VOLATILE,
 // KEEP_LAST 10) and XCDR1 only, as rmw_cyclonedds asks for. Takes one
 // sample as serialised data, reports its encapsulation, decodes it and
 // prints every field on stdout (parsed by test_dds_ros2).
 //
-// Usage: ros2-grid-probe DOMAIN TOPIC TIMEOUT_S
+// Usage: ros2-grid-probe DOMAIN TOPIC TIMEOUT_S [--markers]
 // Exit: 0 a sample was printed; 1 DDS error; 2 usage; 3 no sample in time.
 #include <dds/dds.h>
 #include <dds/ddsi/ddsi_serdata.h>
@@ -27,6 +28,7 @@ constexpr size_t kEncapsulationBytes = 4;  // RTPS encapsulation id + options
 constexpr double kNsPerS = 1e9;
 
 using Grid = nav_msgs_msg_dds__OccupancyGrid_;
+using Markers = visualization_msgs_msg_dds__MarkerArray_;
 
 dds_qos_t* rosDefaultQos() {
     dds_qos_t* qos = dds_create_qos();
@@ -58,9 +60,37 @@ void printGrid(const Grid& grid, unsigned encapsulation, uint32_t serialisedByte
     std::printf("\n");
 }
 
+const char* text(const char* s) {
+    return s != nullptr && s[0] != '\0' ? s : "-";
+}
+
+// One line per marker: the fields Canopy sets, then the sizes of the rest.
+void printMarkers(const Markers& array, unsigned encapsulation, uint32_t serialisedBytes) {
+    std::printf("encapsulation %04x\n", encapsulation);
+    std::printf("serialised_bytes %u\n", serialisedBytes);
+    std::printf("markers %u\n", array.markers._length);
+    for (uint32_t i = 0; i < array.markers._length; ++i) {
+        const auto& m = array.markers._buffer[i];
+        std::printf(
+            "marker %s %d %d %d %s %d %u pose %.9g %.9g %.9g %.9g %.9g %.9g %.9g scale %.9g %.9g "
+            "%.9g color %.9g %.9g %.9g %.9g lifetime %d %u rest %d %u %u %s %s %u %u %s %s %s %u "
+            "%d\n",
+            text(m.ns), m.id, m.type, m.action, text(m.header.frame_id), m.header.stamp.sec,
+            m.header.stamp.nanosec, m.pose.position.x, m.pose.position.y, m.pose.position.z,
+            m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w,
+            m.scale.x, m.scale.y, m.scale.z, static_cast<double>(m.color.r),
+            static_cast<double>(m.color.g), static_cast<double>(m.color.b),
+            static_cast<double>(m.color.a), m.lifetime.sec, m.lifetime.nanosec,
+            m.frame_locked ? 1 : 0, m.points._length, m.colors._length, text(m.texture_resource),
+            text(m.texture.format), m.texture.data._length, m.uv_coordinates._length, text(m.text),
+            text(m.mesh_resource), text(m.mesh_file.filename), m.mesh_file.data._length,
+            m.mesh_use_embedded_materials ? 1 : 0);
+    }
+}
+
 // Takes one sample as serdata: the first bytes are its encapsulation
 // (0x0001 CDR_LE = XCDR1, 0x0007/0x0009 = XCDR2). Returns false if none.
-bool takeOne(dds_entity_t reader) {
+bool takeOne(dds_entity_t reader, bool markers) {
     ddsi_serdata* serdata = nullptr;
     dds_sample_info_t info{};
     if (dds_takecdr(reader, &serdata, 1, &info, DDS_ANY_STATE) != 1) {
@@ -70,25 +100,36 @@ bool takeOne(dds_entity_t reader) {
     if (info.valid_data) {
         unsigned char header[kEncapsulationBytes] = {};
         ddsi_serdata_to_ser(serdata, 0, kEncapsulationBytes, header);
-        auto* grid = static_cast<Grid*>(dds_alloc(sizeof(Grid)));
-        if (ddsi_serdata_to_sample(serdata, grid, nullptr, nullptr)) {
-            printGrid(*grid, (static_cast<unsigned>(header[0]) << 8) | header[1],
-                      ddsi_serdata_size(serdata));
+        const unsigned encapsulation = (static_cast<unsigned>(header[0]) << 8) | header[1];
+        const dds_topic_descriptor_t* desc = markers
+                                                 ? &visualization_msgs_msg_dds__MarkerArray__desc
+                                                 : &nav_msgs_msg_dds__OccupancyGrid__desc;
+        void* sample = dds_alloc(desc->m_size);
+        if (ddsi_serdata_to_sample(serdata, sample, nullptr, nullptr)) {
+            if (markers) {
+                printMarkers(*static_cast<Markers*>(sample), encapsulation,
+                             ddsi_serdata_size(serdata));
+            } else {
+                printGrid(*static_cast<Grid*>(sample), encapsulation, ddsi_serdata_size(serdata));
+            }
             printed = true;
         }
-        dds_sample_free(grid, &nav_msgs_msg_dds__OccupancyGrid__desc, DDS_FREE_ALL);
+        dds_sample_free(sample, desc, DDS_FREE_ALL);
     }
     ddsi_serdata_unref(serdata);
     return printed;
 }
 
-int run(uint32_t domainId, const char* topicName, double timeoutS) {
+int run(uint32_t domainId, const char* topicName, double timeoutS, bool markers) {
     const dds_entity_t participant = dds_create_participant(domainId, nullptr, nullptr);
     if (participant < 0) {
         return kExitDdsError;
     }
-    const dds_entity_t topic = dds_create_topic(participant, &nav_msgs_msg_dds__OccupancyGrid__desc,
-                                                topicName, nullptr, nullptr);
+    const dds_entity_t topic =
+        dds_create_topic(participant,
+                         markers ? &visualization_msgs_msg_dds__MarkerArray__desc
+                                 : &nav_msgs_msg_dds__OccupancyGrid__desc,
+                         topicName, nullptr, nullptr);
     dds_qos_t* qos = rosDefaultQos();
     const dds_entity_t reader = dds_create_reader(participant, topic, qos, nullptr);
     dds_delete_qos(qos);
@@ -103,7 +144,7 @@ int run(uint32_t domainId, const char* topicName, double timeoutS) {
     int result = kExitTimeout;
     while (result == kExitTimeout && dds_time() < deadline) {
         dds_waitset_wait_until(waitset, nullptr, 0, deadline);
-        if (takeOne(reader)) {
+        if (takeOne(reader, markers)) {
             result = 0;
         }
     }
@@ -115,10 +156,11 @@ int run(uint32_t domainId, const char* topicName, double timeoutS) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    if (argc != 4) {
-        std::fprintf(stderr, "usage: ros2-grid-probe DOMAIN TOPIC TIMEOUT_S\n");
+    const bool markers = argc == 5 && std::string(argv[4]) == "--markers";
+    if (argc != 4 && !markers) {
+        std::fprintf(stderr, "usage: ros2-grid-probe DOMAIN TOPIC TIMEOUT_S [--markers]\n");
         return kExitUsage;
     }
     return run(static_cast<uint32_t>(std::strtoul(argv[1], nullptr, 10)), argv[2],
-               std::strtod(argv[3], nullptr));
+               std::strtod(argv[3], nullptr), markers);
 }

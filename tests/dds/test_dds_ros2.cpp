@@ -27,6 +27,9 @@ constexpr uint32_t kDomainRosGrid = 180;
 constexpr uint32_t kDomainRosDisabled = 181;
 constexpr uint32_t kDomainRosSubscriber = 182;
 constexpr uint32_t kDomainRosAbsoluteName = 183;
+constexpr uint32_t kDomainRosMarkers = 186;
+constexpr uint32_t kDomainRosMarkersSubscriber = 187;
+constexpr uint32_t kDomainRosMarkersDisabled = 188;
 
 constexpr int64_t kFramePeriodNs = kNsPerS / 15;
 constexpr int64_t kProbeTimeoutNs = 10 * kNsPerS * test::kTimingScale;
@@ -46,6 +49,70 @@ std::filesystem::path makeTempDir(const std::string& name) {
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     return dir;
+}
+
+// ROS 2 visualization_msgs/Marker constants (Marker.msg).
+constexpr int kCube = 1;
+constexpr int kCylinder = 3;
+constexpr int kDeleteAll = 3;
+constexpr double kTrunkMarkerHeightM = 2.0;  // nominal, documented in docs/dds.md
+
+ObstacleListInfo makeObstacleList() {
+    ObstacleListInfo list;
+    list.trunkCount = 1;
+    list.trunks[0] = {/*xM=*/4.0f,          /*yM=*/-1.5f,          /*diameterM=*/0.3f,
+                      /*rangeM=*/4.3f,
+                      /*rangeSigmaM=*/0.2f, /*bearingDeg=*/-20.0f, /*tiltDeg=*/2.0f,
+                      /*confidence=*/0.8f};
+    list.obstacleCount = 1;
+    list.obstacles[0] = {
+        /*xM=*/6.05f,   /*yM=*/2.0f,     /*minXM=*/5.5f,      /*maxXM=*/6.5f,
+        /*minYM=*/1.5f, /*maxYM=*/2.75f, /*maxHeightM=*/0.6f, /*cellCount=*/40};
+    return list;
+}
+
+// One "marker ..." line of ros2-grid-probe --markers.
+struct ProbedMarker {
+    std::string ns;
+    int id = 0;
+    int type = 0;
+    int action = 0;
+    std::string frameId;
+    int64_t stampSec = 0;
+    int64_t stampNanosec = 0;
+    double pose[7] = {};
+    double scale[3] = {};
+    double color[4] = {};
+    int64_t lifetimeSec = 0;
+    int64_t lifetimeNanosec = 0;
+    std::string rest;  // the unused fields, as printed
+};
+
+std::vector<ProbedMarker> parseMarkers(const std::string& text, unsigned& encapsulation) {
+    std::vector<ProbedMarker> out;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);) {
+        std::istringstream fields(line);
+        std::string key;
+        fields >> key;
+        if (key == "encapsulation") {
+            fields >> std::hex >> encapsulation;
+        } else if (key == "marker") {
+            ProbedMarker m;
+            std::string word;
+            fields >> m.ns >> m.id >> m.type >> m.action >> m.frameId >> m.stampSec >>
+                m.stampNanosec >> word;
+            for (double& v : m.pose) fields >> v;
+            fields >> word;
+            for (double& v : m.scale) fields >> v;
+            fields >> word;
+            for (double& v : m.color) fields >> v;
+            fields >> word >> m.lifetimeSec >> m.lifetimeNanosec >> word;
+            std::getline(fields, m.rest);
+            out.push_back(m);
+        }
+    }
+    return out;
 }
 
 // What ros2-grid-probe printed, one field per line.
@@ -236,6 +303,118 @@ TEST(DdsRos2, AbsoluteRosTopicNameMapsToTheSameDdsTopic) {
     // Assert
     ASSERT_TRUE(sub.ok()) << sub.error().message;
     EXPECT_TRUE(waitUntil([&] { return (*sut)->stats().rosGridSubscribers >= 1; }));
+}
+
+}  // namespace
+}  // namespace canopy::dds
+
+namespace canopy::dds {
+namespace {
+
+TEST(DdsRos2, Ros2ShapedSubscriberMatchesAndDecodesTheObstacleMarkers) {
+    // Arrange
+    const auto dir = makeTempDir("ros2_markers");
+    auto created = Publisher::create(publisherConfig(kDomainRosMarkers));
+    ASSERT_TRUE(created.ok()) << created.error().message;
+    Publisher& sut = **created;
+    const double timeoutS = static_cast<double>(kProbeTimeoutNs) / kNsPerS;
+    auto probe = Child::spawn({CANOPY_ROS2_PROBE_PATH, std::to_string(kDomainRosMarkers),
+                               "rt/canopy/obstacle_markers", std::to_string(timeoutS), "--markers"},
+                              dir);
+    ASSERT_TRUE(probe.has_value());
+    const ObstacleListInfo list = makeObstacleList();
+
+    // Act
+    const bool matched = waitUntil([&] { return sut.stats().rosMarkerSubscribers >= 1; });
+    const int64_t deadlineNs = monotonicNs() + kProbeTimeoutNs;
+    while (!probe->poll().has_value() && monotonicNs() < deadlineNs) {
+        sut.publishObstacles({kCaptureRealtimeNs, 0, 0}, list);
+        std::this_thread::sleep_for(std::chrono::nanoseconds(kFramePeriodNs));
+    }
+
+    // Assert
+    ASSERT_TRUE(matched) << "publication never matched the ROS 2-shaped reader";
+    ASSERT_EQ(probe->waitExit(kFramePeriodNs), 0) << probe->err();
+    unsigned encapsulation = 0;
+    const auto markers = parseMarkers(probe->out(), encapsulation);
+    EXPECT_EQ(encapsulation, kXcdr1LittleEndian);
+    ASSERT_EQ(markers.size(), 3u) << probe->out();
+    EXPECT_EQ(markers[0].action, kDeleteAll);  // the previous frame's markers go first
+    const ProbedMarker& trunk = markers[1];
+    EXPECT_EQ(trunk.ns, "trunks");
+    EXPECT_EQ(trunk.id, 0);
+    EXPECT_EQ(trunk.type, kCylinder);
+    EXPECT_EQ(trunk.action, 0);
+    EXPECT_EQ(trunk.frameId, kFrameId);
+    EXPECT_EQ(trunk.stampSec, kCaptureRealtimeNs / kNsPerS);
+    EXPECT_EQ(trunk.stampNanosec, kCaptureRealtimeNs % kNsPerS);
+    EXPECT_FLOAT_EQ(static_cast<float>(trunk.pose[0]), list.trunks[0].xM);
+    EXPECT_FLOAT_EQ(static_cast<float>(trunk.pose[1]), list.trunks[0].yM);
+    EXPECT_DOUBLE_EQ(trunk.pose[2], kTrunkMarkerHeightM / 2.0);
+    EXPECT_EQ(trunk.pose[6], 1.0);  // identity orientation
+    EXPECT_FLOAT_EQ(static_cast<float>(trunk.scale[0]), list.trunks[0].diameterM);
+    EXPECT_FLOAT_EQ(static_cast<float>(trunk.scale[1]), list.trunks[0].diameterM);
+    EXPECT_DOUBLE_EQ(trunk.scale[2], kTrunkMarkerHeightM);
+    EXPECT_GT(trunk.color[3], 0.0);  // visible
+    const int64_t lifetimeNs = trunk.lifetimeSec * kNsPerS + trunk.lifetimeNanosec;
+    EXPECT_NEAR(static_cast<double>(lifetimeNs), 2.0 * static_cast<double>(kFramePeriodNs), 1e3);
+    EXPECT_EQ(trunk.rest, " 0 0 0 - - 0 0 - - - 0 0");  // every other field empty
+    const ProbedMarker& box = markers[2];
+    const ObstacleInfo& o = list.obstacles[0];
+    EXPECT_EQ(box.ns, "obstacles");
+    EXPECT_EQ(box.type, kCube);
+    EXPECT_FLOAT_EQ(static_cast<float>(box.pose[0]), (o.minXM + o.maxXM) / 2.0f);
+    EXPECT_FLOAT_EQ(static_cast<float>(box.pose[1]), (o.minYM + o.maxYM) / 2.0f);
+    EXPECT_FLOAT_EQ(static_cast<float>(box.pose[2]), o.maxHeightM / 2.0f);
+    EXPECT_FLOAT_EQ(static_cast<float>(box.scale[0]), o.maxXM - o.minXM);
+    EXPECT_FLOAT_EQ(static_cast<float>(box.scale[1]), o.maxYM - o.minYM);
+    EXPECT_FLOAT_EQ(static_cast<float>(box.scale[2]), o.maxHeightM);
+    EXPECT_EQ(sut.stats().rosMarkersFailed, 0u);
+    std::filesystem::remove_all(dir);
+}
+
+TEST(DdsRos2, SubscriberReadsTheRosMarkersWhenAskedTo) {
+    // Arrange
+    auto created = Publisher::create(publisherConfig(kDomainRosMarkersSubscriber));
+    ASSERT_TRUE(created.ok()) << created.error().message;
+    Publisher& pub = **created;
+    SubscriberConfig config;
+    config.domainId = kDomainRosMarkersSubscriber;
+    config.rosObstacleTopic = DdsConfig{}.rosObstacleTopic;
+    auto sut = Subscriber::create(config);
+    ASSERT_TRUE(sut.ok()) << sut.error().message;
+    ASSERT_TRUE(waitUntil([&] { return (*sut)->events().matchedRosMarkerWriters >= 1; }));
+
+    // Act
+    ASSERT_TRUE(pub.publishObstacles({kCaptureRealtimeNs, 0, 0}, makeObstacleList()));
+    ReceivedRosMarkers received;
+    ASSERT_TRUE(waitUntil([&] { return (*sut)->takeRosMarkers(received); }));
+
+    // Assert
+    EXPECT_EQ(received.stampRealtimeNs, kCaptureRealtimeNs);
+    EXPECT_EQ(received.frameId, kFrameId);
+    ASSERT_EQ(received.markers.size(), 3u);
+    EXPECT_EQ(received.markers[1].ns, "trunks");
+    EXPECT_EQ(received.markers[1].type, kCylinder);
+    EXPECT_EQ(received.markers[2].ns, "obstacles");
+    EXPECT_EQ(received.markers[2].type, kCube);
+}
+
+TEST(DdsRos2, EmptyObstacleTopicNameDisablesTheMarkers) {
+    // Arrange
+    DdsConfig config = publisherConfig(kDomainRosMarkersDisabled);
+    config.rosObstacleTopic.clear();
+    auto created = Publisher::create(config);
+    ASSERT_TRUE(created.ok()) << created.error().message;
+
+    // Act
+    const bool written =
+        (*created)->publishObstacles({kCaptureRealtimeNs, 0, 0}, makeObstacleList());
+
+    // Assert
+    EXPECT_TRUE(written);
+    EXPECT_EQ((*created)->stats().obstaclesWritten, 1u);
+    EXPECT_EQ((*created)->stats().rosMarkersWritten, 0u);
 }
 
 }  // namespace

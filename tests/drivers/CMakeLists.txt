@@ -7,6 +7,11 @@ add_executable(test_bumblebee2_source test_bumblebee2_source.cpp)
 target_link_libraries(test_bumblebee2_source PRIVATE canopy_drivers canopy_sim GTest::gtest_main)
 gtest_discover_tests(test_bumblebee2_source PROPERTIES LABELS "drivers;unit;tsan" DISCOVERY_TIMEOUT 30)
 
+# The lock-free settings mailbox (supervisor -> capture thread).
+add_executable(test_latest_value_mailbox test_latest_value_mailbox.cpp)
+target_link_libraries(test_latest_value_mailbox PRIVATE canopy_drivers GTest::gtest_main)
+gtest_discover_tests(test_latest_value_mailbox PROPERTIES LABELS "drivers;unit;tsan")
+
 # [source.camera] keys and makeSource() for kind = "sim" / "dc1394".
 add_executable(test_camera_source_config test_camera_source_config.cpp)
 target_link_libraries(test_camera_source_config PRIVATE canopy_service canopy_sim opencv_imgcodecs

@@ -305,6 +305,9 @@ INSTANTIATE_TEST_SUITE_P(
                       OrderCase{StereoOrder::kRightFirst, pgr::kByteOrderSwapped}));
 
 TEST(Bumblebee2Cost, FullSizeReadTimePrinted) {
+#if defined(__SANITIZE_THREAD__) || defined(__SANITIZE_ADDRESS__)
+    GTEST_SKIP() << "a timing budget means nothing under a sanitizer";
+#endif
     constexpr int kFullWidthPx = 640;
     constexpr int kFullHeightPx = 480;
     constexpr int kFramesTimed = 20;
@@ -412,13 +415,109 @@ TEST(Bumblebee2Exposure, AutoAndOnePushModes) {
     settings.shutter = {FeatureMode::kOnePush, 0.0F};
 
     ASSERT_TRUE(rig.sut->setExposure(settings).ok());
+    ASSERT_EQ(stepAndRead(rig), FrameStatus::kOk);  // applied before this frame
 
     EXPECT_EQ(rig.camera->featureMode(CameraFeature::kGain), FeatureMode::kAuto);
     // One-push converges once, then the camera holds the value in manual.
     EXPECT_EQ(rig.camera->featureMode(CameraFeature::kShutter), FeatureMode::kManual);
-    ASSERT_EQ(stepAndRead(rig), FrameStatus::kOk);
     EXPECT_NEAR(rig.frame.shutterMs, 10.0F, 1e-3);
     EXPECT_NEAR(rig.frame.gainDb, 0.0F, 1e-3);  // auto: read back from the camera
+}
+
+// A running capture: manual -> auto -> one-push through requestExposure()
+// (the reload path), each applied between two frames; the frame counter
+// runs on and the camera is never reopened.
+TEST(Bumblebee2Exposure, LiveModeChangesTakeEffectWithoutRestart) {
+    constexpr float kManualGainDb = 6.0F;
+    constexpr float kManualShutterMs = 5.0F;
+    constexpr float kSceneShutterMs = 10.0F;  // what the sim's AE / one-push converge to
+    constexpr float kSceneGainDb = 0.0F;
+    Rig rig = makeRig(false, sourceConfig(kSteppedFps));
+    ASSERT_TRUE(rig.sut->start().ok());
+    ASSERT_EQ(stepAndRead(rig), FrameStatus::kOk);
+    uint64_t lastSequence = rig.frame.sequence;
+    auto stepExpectingNextFrame = [&] {
+        ASSERT_EQ(stepAndRead(rig), FrameStatus::kOk);
+        EXPECT_EQ(rig.frame.sequence, lastSequence + 1);  // no gap, no restart
+        lastSequence = rig.frame.sequence;
+    };
+    CameraExposure manual = rig.sut->exposure();
+    manual.exposure.gain = {FeatureMode::kManual, kManualGainDb};
+    manual.exposure.shutter = {FeatureMode::kManual, kManualShutterMs};
+    CameraExposure automatic = manual;
+    automatic.exposure.gain.mode = FeatureMode::kAuto;
+    automatic.exposure.shutter.mode = FeatureMode::kAuto;
+    CameraExposure onePush = manual;
+    onePush.exposure.gain.mode = FeatureMode::kOnePush;
+    onePush.exposure.shutter.mode = FeatureMode::kOnePush;
+
+    ASSERT_TRUE(rig.sut->requestExposure(manual).ok());
+    stepExpectingNextFrame();
+    EXPECT_EQ(rig.camera->featureMode(CameraFeature::kGain), FeatureMode::kManual);
+    EXPECT_NEAR(rig.camera->featureAbsolute(CameraFeature::kShutter), kManualShutterMs / 1000.0F,
+                1e-6);
+    EXPECT_FLOAT_EQ(rig.frame.gainDb, kManualGainDb);
+    EXPECT_FLOAT_EQ(rig.frame.shutterMs, kManualShutterMs);
+
+    ASSERT_TRUE(rig.sut->requestExposure(automatic).ok());
+    stepExpectingNextFrame();
+    EXPECT_EQ(rig.camera->featureMode(CameraFeature::kGain), FeatureMode::kAuto);
+    EXPECT_EQ(rig.camera->featureMode(CameraFeature::kShutter), FeatureMode::kAuto);
+    EXPECT_NEAR(rig.frame.shutterMs, kSceneShutterMs, 1e-3);  // read back in ms
+    EXPECT_NEAR(rig.frame.gainDb, kSceneGainDb, 1e-3);        // read back in dB
+
+    ASSERT_TRUE(rig.sut->requestExposure(manual).ok());
+    stepExpectingNextFrame();
+    ASSERT_TRUE(rig.sut->requestExposure(onePush).ok());
+    stepExpectingNextFrame();
+    EXPECT_EQ(rig.camera->featureMode(CameraFeature::kShutter), FeatureMode::kManual);  // held
+    EXPECT_NEAR(rig.frame.shutterMs, kSceneShutterMs, 1e-3);
+    EXPECT_NEAR(rig.sut->shutterMsNow(), kSceneShutterMs, 1e-3);
+    EXPECT_NEAR(rig.sut->gainDbNow(), kSceneGainDb, 1e-3);
+
+    EXPECT_EQ(rig.camera->openCount(), 1);
+    EXPECT_EQ(rig.sut->stats().exposureUpdates.load(), 4U);
+    EXPECT_EQ(rig.sut->stats().exposureErrors.load(), 0U);
+    EXPECT_EQ(rig.sut->counters().faults.load(), 0U);
+}
+
+// Only the newest of several requests posted between two frames is applied.
+TEST(Bumblebee2Exposure, NewestRequestWinsBetweenFrames) {
+    Rig rig = makeRig(false, sourceConfig(kSteppedFps));
+    ASSERT_TRUE(rig.sut->start().ok());
+    constexpr float kGainsDb[] = {1.0F, 2.0F, 3.0F};
+    for (const float g : kGainsDb) {
+        ExposureSettings settings;
+        settings.gain = {FeatureMode::kManual, g};
+        ASSERT_TRUE(rig.sut->setExposure(settings).ok());
+    }
+
+    ASSERT_EQ(stepAndRead(rig), FrameStatus::kOk);
+
+    EXPECT_FLOAT_EQ(rig.frame.gainDb, kGainsDb[2]);
+    EXPECT_EQ(rig.sut->stats().exposureUpdates.load(), 1U);
+}
+
+TEST(Bumblebee2Exposure, SettingsRequestedDuringRecoveryApplyAtReopen) {
+    constexpr float kGainDb = 4.0F;
+    Rig rig = makeRig(false, sourceConfig(kSteppedFps));
+    ASSERT_TRUE(rig.sut->start().ok());
+    ExposureSettings settings;
+    settings.gain = {FeatureMode::kManual, kGainDb};
+    ASSERT_TRUE(rig.sut->setExposure(settings).ok());
+
+    // The capture thread's write fails on the reset camera; the reopen applies the kept settings.
+    rig.camera->busReset();
+    ASSERT_EQ(stepAndRead(rig), FrameStatus::kSourceFault);
+    const int64_t deadline = monotonicNs() + kConditionDeadlineNs;
+    while (rig.sut->state() != SourceState::kRunning && monotonicNs() < deadline) {
+        (void)rig.sut->read(rig.frame, kReadTimeoutNs);
+    }
+
+    ASSERT_EQ(rig.sut->state(), SourceState::kRunning);
+    EXPECT_NEAR(rig.camera->featureAbsolute(CameraFeature::kGain), kGainDb, 1e-4);
+    ASSERT_EQ(stepAndRead(rig), FrameStatus::kOk);
+    EXPECT_FLOAT_EQ(rig.frame.gainDb, kGainDb);
 }
 
 TEST(Bumblebee2Exposure, OutOfRangeValueIsRejected) {
@@ -508,6 +607,46 @@ TEST_F(Bumblebee2AutoExposure, ReportsTheLeftRightBrightnessRatio) {
     const double want =
         cv::mean(scene_.leftBayer[0](roi_))[0] / cv::mean(scene_.rightBayer[0](roi_))[0];
     EXPECT_NEAR(rig.frame.brightnessRatio, want, 1e-3);
+}
+
+// Driver AE switched on by a reload (manual 2.5 ms before), then its
+// metered side and limits changed again, all without a reopen.
+TEST_F(Bumblebee2AutoExposure, TurnedOnAndRetunedLive) {
+    config_.autoExposure.enabled = false;
+    Rig rig = makeRig(false, config_, {}, &scene_);
+    ASSERT_TRUE(rig.sut->start().ok());
+    ASSERT_EQ(stepAndRead(rig), FrameStatus::kOk);
+    ASSERT_FLOAT_EQ(rig.frame.shutterMs, kStartShutterMs);
+    CameraExposure on = rig.sut->exposure();
+    on.autoExposure.enabled = true;
+    constexpr float kLowerMaxShutterMs = 5.0F;  // the scene needs 10 ms: gain must make up x2
+
+    ASSERT_TRUE(rig.sut->requestExposure(on).ok());
+    const int frames = framesToConverge(rig, 10.0F);
+    CameraExposure limited = on;
+    limited.autoExposure.maxShutterMs = kLowerMaxShutterMs;
+    ASSERT_TRUE(rig.sut->requestExposure(limited).ok());
+    for (int i = 0; i < kMaxFrames / 2; ++i) ASSERT_EQ(stepAndRead(rig), FrameStatus::kOk);
+
+    std::printf("AE switched on live: 2.5 -> 10 ms in %d frames\n", frames);
+    ASSERT_GT(frames, 0);
+    EXPECT_FLOAT_EQ(rig.frame.shutterMs, kLowerMaxShutterMs);
+    EXPECT_NEAR(rig.frame.gainDb, 20.0F * std::log10(10.0F / kLowerMaxShutterMs), 0.5F);
+    EXPECT_EQ(rig.camera->openCount(), 1);
+}
+
+TEST_F(Bumblebee2AutoExposure, LimitsOutsideTheCameraRangeAreRejected) {
+    Rig rig = makeRig(false, config_, {}, &scene_);
+    ASSERT_TRUE(rig.sut->start().ok());
+    CameraExposure bad = rig.sut->exposure();
+    bad.autoExposure.maxShutterMs = 500.0F;  // the sim's shutter ends at 66.7 ms
+
+    const Status s = rig.sut->requestExposure(bad);
+
+    ASSERT_FALSE(s.ok());
+    EXPECT_NE(s.error().message.find("outside the camera's range"), std::string::npos)
+        << s.error().message;
+    EXPECT_EQ(rig.sut->exposure().autoExposure.maxShutterMs, config_.autoExposure.maxShutterMs);
 }
 
 // ---- drops, corruption (stepped: exact counts) ------------------------------------
@@ -656,20 +795,29 @@ TEST_F(Bumblebee2Recovery, StuckCounterBeyondLimitReopens) {
 }
 
 TEST_F(Bumblebee2Recovery, CorruptAndShortFramesDoNotReopen) {
-    const int64_t start = monotonicNs();
-    const uint64_t delivered = rig_.sut->counters().delivered.load();
-    rig_.camera->corruptFrames(2);
-    ASSERT_TRUE(
-        readUntil(rig_, [this](FrameStatus) { return rig_.sut->stats().corrupt.load() >= 2U; }));
-    rig_.camera->shortFrames(2);
-    ASSERT_TRUE(readUntil(rig_, [this, delivered](FrameStatus) {
-        return rig_.sut->stats().shortFrames.load() == 2U &&
-               rig_.sut->counters().delivered.load() > delivered + 1;
-    }));
+    constexpr uint64_t kBadFrames = 2;  // < max_consecutive_faults: dropped, no reopen
+    auto measure = [this](const char* fault, const std::function<void()>& inject,
+                          const std::atomic<uint64_t>& counter) {
+        const uint64_t before = counter.load();
+        const int64_t start = monotonicNs();
+        inject();
+        bool allSeen = false;
+        ASSERT_TRUE(readUntil(rig_, [&](FrameStatus st) {
+            allSeen = allSeen || counter.load() >= before + kBadFrames;
+            return allSeen && st == FrameStatus::kOk;
+        }));
+        printRecovery(fault, monotonicNs() - start);
+    };
 
-    printRecovery("corrupt+short frames", monotonicNs() - start);
-    EXPECT_GE(rig_.sut->stats().corrupt.load(), 2U);
+    measure(
+        "corrupt frames (2)", [this] { rig_.camera->corruptFrames(kBadFrames); },
+        rig_.sut->stats().corrupt);
+    measure(
+        "short frames (2)", [this] { rig_.camera->shortFrames(kBadFrames); },
+        rig_.sut->stats().shortFrames);
+
     EXPECT_EQ(rig_.sut->stats().recoveries.load(), 0U);
+    EXPECT_EQ(rig_.camera->openCount(), 1);
 }
 
 TEST_F(Bumblebee2Recovery, TooLongRecoveryIsFatal) {

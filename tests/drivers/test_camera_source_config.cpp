@@ -113,12 +113,22 @@ TEST(CameraSourceConfig, BadValuesNameTheKey) {
     EXPECT_NE(sut.error().message.find("source.camera.bogus': unknown key"), std::string::npos);
 }
 
-TEST(CameraSourceConfig, CameraChangeNeedsRestart) {
+TEST(CameraSourceConfig, ExposureChangeIsLiveOtherCameraKeysNeedRestart) {
     auto a = parseConfig(simConfigText("/x", ""), "a.toml");
-    auto b = parseConfig(simConfigText("/x", "shutter_ms = 3.0\n"), "b.toml");
-    ASSERT_TRUE(a.ok() && b.ok());
+    auto exposure =
+        parseConfig(simConfigText("/x",
+                                  "shutter_ms = 3.0\ngain_mode = \"auto\"\nauto_exposure = true\n"
+                                  "ae_max_gain_db = 6.0\nae_region_x0 = 0.1\nae_meter_side = "
+                                  "\"polarized\"\n"),
+                    "b.toml");
+    auto other = parseConfig(simConfigText("/x", "max_consecutive_faults = 7\n"), "c.toml");
+    ASSERT_TRUE(a.ok() && exposure.ok() && other.ok());
 
-    EXPECT_NE(keysNeedingRestart(*a, *b).find("source.camera"), std::string::npos);
+    EXPECT_EQ(keysNeedingRestart(*a, *exposure), "");
+    EXPECT_TRUE(cameraExposureChanged(*a, *exposure));
+    EXPECT_FLOAT_EQ(cameraExposure(*exposure).exposure.shutter.value, 3.0F);
+    EXPECT_NE(keysNeedingRestart(*a, *other).find("source.camera"), std::string::npos);
+    EXPECT_FALSE(cameraExposureChanged(*a, *other));
 }
 
 TEST(CameraSourceConfig, SimWithoutPathIsAnError) {

@@ -207,5 +207,56 @@ TEST(Sequence, TimestampsRejectBadLines) {
     EXPECT_NE(ts.error().message.find("timestamps.txt:3"), std::string::npos);
 }
 
+// A frame whose PNG header claims a huge size is refused before decoding
+// (OpenCV would allocate and fill up to 2^30 pixels), and non-PNG is refused.
+TEST(Sequence, FrameHeaderIsCheckedBeforeDecoding) {
+    std::vector<uint8_t> png;
+    ASSERT_TRUE(
+        cv::imencode(".png", cv::Mat(kHeightPx, kWidthPx, CV_8UC3, cv::Scalar::all(9)), png));
+    ASSERT_TRUE(decodeFrameImage(png, "f.png", kWidthPx, kHeightPx, CV_8UC3).ok());
+    png[18] = 0x4E;  // IHDR width 0x00004E20 = 20000 px
+    png[19] = 0x20;
+    png[22] = 0x4E;  // IHDR height 20000 px
+    png[23] = 0x20;
+    std::vector<uint8_t> jpeg;
+    ASSERT_TRUE(cv::imencode(".jpg", cv::Mat(kHeightPx, kWidthPx, CV_8UC3), jpeg));
+
+    auto huge = decodeFrameImage(png, "f.png", kWidthPx, kHeightPx, CV_8UC3);
+    auto notPng = decodeFrameImage(jpeg, "f.png", kWidthPx, kHeightPx, CV_8UC3);
+
+    ASSERT_FALSE(huge.ok());
+    EXPECT_NE(huge.error().message.find("f.png: size 20000x20000, expected 64x48"),
+              std::string::npos)
+        << huge.error().message;
+    ASSERT_FALSE(notPng.ok());
+    EXPECT_NE(notPng.error().message.find("not a PNG"), std::string::npos);
+}
+
+// Inputs tests/fuzz found that crashed the reader (OpenCV 4.6 asserts, null
+// dereferences, huge allocations): each must be a named error instead.
+TEST(Sequence, FuzzFoundYamlIsAnErrorNotACrash) {
+    const std::string kMatrixTooBig =
+        "%YAML:1.0\nformat: terrain-sequence/1\nimage_width: 32\nimage_height: 24\nfps: 15\n"
+        "rectified: 0\nfocal_px: 400\ncx: 16\ncy: 12\nbaseline_m: 0.1\nmount_height_m: 1\n"
+        "mount_pitch_deg: 0\npolarizer_left_deg: 0\npolarizer_right_deg: 90\nframe_count: 1\n"
+        "K1: !!opencv-matrix\n  rows: 100000\n  cols: 100000\n  dt: d\n  data: [ 1 ]\n";
+    const std::pair<std::string, const char*> cases[] = {
+        {"%YAML:1.0\n- format: terrain-sequence/1\n", "expected a map of keys"},
+        {std::string("%YAML:1.0\nformat: terrain-\0sequence/1\n", 38), "NUL byte at offset 26"},
+        {"<?xml version=", "truncated or malformed XML"},
+        {"<?xml version=\"1.0\"?><?xml vn=", "truncated or malformed XML"},
+        {kMatrixTooBig, "key 'K1': matrix 100000x100000 is not a calibration matrix"},
+        {"%YAML:1.0\nformat: terrain-sequence/1\nimage_width: 1.0e30\n",
+         "key 'image_width': out of range"},
+    };
+    for (const auto& [text, expected] : cases) {
+        auto sut = parseSequenceInfo(text, "fuzz/sequence.yaml");
+
+        ASSERT_FALSE(sut.ok()) << text;
+        EXPECT_NE(sut.error().message.find("fuzz/sequence.yaml: "), std::string::npos);
+        EXPECT_NE(sut.error().message.find(expected), std::string::npos) << sut.error().message;
+    }
+}
+
 }  // namespace
 }  // namespace canopy::drivers

@@ -62,5 +62,50 @@ TEST(StereoCalibration, MissingImageIsNamed) {
     ASSERT_FALSE(sut.ok());
 }
 
+// The matrix and XML checks added for the fuzz findings still take what
+// writeStereoCalibration writes, in YAML and in XML.
+TEST(StereoCalibration, WrittenXmlAndYamlLoad) {
+    StereoCalibrationResult r;
+    r.imageSize = cv::Size(kImageWidthPx, kImageHeightPx);
+    r.K1 = r.K2 = r.R = cv::Mat::eye(3, 3, CV_64F);
+    r.D1 = r.D2 = cv::Mat::zeros(1, 5, CV_64F);
+    r.T = (cv::Mat_<double>(3, 1) << -0.12, 0, 0);
+    for (const char* ext : {".yaml", ".xml"}) {
+        const auto file = std::filesystem::temp_directory_path() /
+                          ("canopy_calib_rt_" + std::to_string(getpid()) + ext);
+        ASSERT_TRUE(writeStereoCalibration(r, file).ok());
+
+        auto sut = service::loadStereoCalibration(file, kImageWidthPx, kImageHeightPx);
+
+        std::filesystem::remove(file);
+        ASSERT_TRUE(sut.ok()) << ext << ": " << sut.error().message;
+        EXPECT_EQ(sut->T.at<double>(0), -0.12);
+    }
+}
+
+// Inputs tests/fuzz found that crashed OpenCV 4.6 (null dereference in the
+// XML reader, asserts, huge allocations): named errors instead.
+TEST(StereoCalibration, FuzzFoundInputsAreErrorsNotCrashes) {
+    const std::string kTooBig =
+        "%YAML:1.0\nK1: !!opencv-matrix\n  rows: 100000\n  cols: 100000\n"
+        "  dt: d\n  data: [ 1 ]\n";
+    const std::pair<std::string, const char*> cases[] = {
+        {"<?xml version=", "truncated or malformed XML"},
+        {"<?xml version=\"1.0\"?><?xml vn=", "truncated or malformed XML"},
+        {std::string("<?xml version=\0\0\n</imagelist>\n", 30), "NUL byte at offset 14"},
+        {"%YAML:1.0\n- K1: 1\n", "expected a map of keys"},
+        {kTooBig, "not a calibration matrix"},
+    };
+    for (const auto& [text, expected] : cases) {
+        auto sut =
+            service::parseStereoCalibration(text, "fuzz.yaml", kImageWidthPx, kImageHeightPx);
+        auto list = parseImageList(text, "fuzz.xml");
+
+        ASSERT_FALSE(sut.ok()) << text;
+        EXPECT_NE(sut.error().message.find(expected), std::string::npos) << sut.error().message;
+        EXPECT_FALSE(list.ok()) << text;
+    }
+}
+
 }  // namespace
 }  // namespace canopy::drivers

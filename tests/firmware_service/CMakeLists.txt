@@ -48,6 +48,6 @@ gtest_discover_tests(test_engine
 add_executable(test_canopy_record test_canopy_record.cpp)
 target_link_libraries(test_canopy_record PRIVATE canopy_sequence GTest::gtest_main)
 target_compile_definitions(test_canopy_record PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
-add_dependencies(test_canopy_record canopy-record)
+add_dependencies(test_canopy_record canopy-record canopy-sim)  # canopy-sim: raw frames for --keep-raw
 gtest_discover_tests(test_canopy_record
   PROPERTIES LABELS integration FIXTURES_REQUIRED seq_small TIMEOUT 120)

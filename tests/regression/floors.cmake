@@ -1,27 +1,34 @@
-# Regression floors, set from the numbers measured on 2026-12-13 (commit of
-# the first perception stack, BM matcher) minus a margin of 0.05 on rates to
-# beat and plus 0.03 on rates to stay under. Rates are fractions.
+# Regression floors, raised on 2026-12-13 to the numbers of the second
+# perception stack (ground fill and profile, trunk detector, water stage; BM
+# matcher) minus a margin of 0.05 on rates to beat and plus 0.02 on rates to
+# stay under. Rates are fractions.
 # Each entry: class:within_index:key:min|max:threshold, within index
 # 0 = 7 m, 1 = 8 m, 2 = 10 m. Raise the floors as the stack improves.
 set(CANOPY_REGRESSION_SEEDS 1 2)
 set(CANOPY_REGRESSION_FRAMES 3)
 set(CANOPY_WITHIN_M 7 8 10)
 
-# measured: ground@10 tpr 0.724 fpr 0.058, trunk@7 tpr 0.235
+# measured: ground@10 tpr 0.992 fpr 0.000, trunk@7 tpr 0.947 fpr 0.003
 set(CANOPY_FLOORS_simple
-    "ground:2:tpr:min:0.67" "ground:2:fpr:max:0.09" "trunk:0:tpr:min:0.18" "trunk:0:fpr:max:0.03")
-# measured: ground@10 tpr 0.637 fpr 0.063, trunk@7 tpr 0.299
+    "ground:2:tpr:min:0.94" "ground:2:fpr:max:0.02" "trunk:0:tpr:min:0.89" "trunk:0:fpr:max:0.02"
+    "water:0:fpr:max:0.01")
+# measured: ground@10 tpr 0.963 fpr 0.022, trunk@7 tpr 0.891 fpr 0.010
 set(CANOPY_FLOORS_moderate
-    "ground:2:tpr:min:0.58" "ground:2:fpr:max:0.10" "trunk:0:tpr:min:0.24" "trunk:0:fpr:max:0.03")
-# measured: ground@10 tpr 0.640 fpr 0.079, trunk@7 tpr 0.135
+    "ground:2:tpr:min:0.91" "ground:2:fpr:max:0.04" "trunk:0:tpr:min:0.84" "trunk:0:fpr:max:0.03"
+    "water:0:fpr:max:0.01")
+# measured: ground@10 tpr 0.977 fpr 0.016, trunk@7 tpr 0.930 fpr 0.002
 set(CANOPY_FLOORS_complex
-    "ground:2:tpr:min:0.59" "ground:2:fpr:max:0.11" "trunk:0:tpr:min:0.08" "trunk:0:fpr:max:0.03")
-# measured: ground@10 tpr 0.577 fpr 0.040, trunk@7 tpr 0.707, water@7 tpr 0 (no water cues yet)
+    "ground:2:tpr:min:0.92" "ground:2:fpr:max:0.04" "trunk:0:tpr:min:0.88" "trunk:0:fpr:max:0.02"
+    "water:0:fpr:max:0.01")
+# measured: ground@10 tpr 0.977 fpr 0.025, trunk@7 tpr 0.978, water@7 tpr 0.953 fpr 0.002
 set(CANOPY_FLOORS_standing-water
-    "ground:2:tpr:min:0.52" "ground:2:fpr:max:0.07" "trunk:0:tpr:min:0.65" "water:0:fpr:max:0.03")
-# measured: ground@10 tpr 0.631 fpr 0.109, trunk@7 tpr 0.252
+    "ground:2:tpr:min:0.92" "ground:2:fpr:max:0.05" "trunk:0:tpr:min:0.92" "water:0:tpr:min:0.90"
+    "water:0:fpr:max:0.02")
+# measured: ground@10 tpr 0.976 fpr 0.022, trunk@7 tpr 0.883, water@7 tpr 0.933 fpr 0.002
 set(CANOPY_FLOORS_running-water
-    "ground:2:tpr:min:0.58" "ground:2:fpr:max:0.14" "trunk:0:tpr:min:0.20" "water:0:fpr:max:0.03")
-# measured: ground@10 tpr 0.661 fpr 0.056, trunk@7 tpr 0.210
+    "ground:2:tpr:min:0.92" "ground:2:fpr:max:0.04" "trunk:0:tpr:min:0.83" "water:0:tpr:min:0.90"
+    "water:0:fpr:max:0.02")
+# measured: ground@10 tpr 0.985 fpr 0.014, trunk@7 tpr 0.947 fpr 0.011
 set(CANOPY_FLOORS_backlit
-    "ground:2:tpr:min:0.61" "ground:2:fpr:max:0.09" "trunk:0:tpr:min:0.16" "trunk:0:fpr:max:0.03")
+    "ground:2:tpr:min:0.93" "ground:2:fpr:max:0.04" "trunk:0:tpr:min:0.89" "trunk:0:fpr:max:0.03"
+    "water:0:fpr:max:0.01")

@@ -1,7 +1,13 @@
 // Cyclone DDS wrappers: entity creation, QoS and error mapping.
 #include "cyclone.h"
 
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 
 namespace canopy::dds::cyclone {
 
@@ -16,6 +22,13 @@ constexpr double kDeadlineFramePeriods = 2.0;
 constexpr int32_t kDeadlineMissDepth = 32;
 // rmw_qos_profile_default's history depth.
 constexpr int32_t kRosDefaultDepth = 10;
+// iceoryx 2.0's RouDi IPC channel (platform default on Linux).
+constexpr const char* kRoudiSocketPath = "/tmp/roudi";
+// Appended to CYCLONEDDS_URI (later sources override earlier ones).
+// Cyclone 0.10 sizes the iceoryx queues from the KEEP_LAST depth (1 here).
+constexpr const char* kShmOn =
+    "<SharedMemory><Enable>true</Enable><LogLevel>warn</LogLevel></SharedMemory>";
+constexpr const char* kShmOff = "<SharedMemory><Enable>false</Enable></SharedMemory>";
 
 Result<dds_entity_t> checked(dds_entity_t entity, std::string_view what) {
     if (entity < 0) {
@@ -58,12 +71,13 @@ dds_duration_t toDuration(double seconds) {
     return static_cast<dds_duration_t>(std::llround(seconds * 1e9));
 }
 
-QosPtr mapQos(double framePeriodS, double livelinessLeaseS, double maxBlockingS) {
+QosPtr mapQos(double framePeriodS, double livelinessLeaseS, double maxBlockingS, bool deadline) {
     QosPtr qos(dds_create_qos());
     dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, toDuration(maxBlockingS));
     dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, kHistoryDepth);
     dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
-    dds_qset_deadline(qos.get(), toDuration(kDeadlineFramePeriods * framePeriodS));
+    dds_qset_deadline(qos.get(),
+                      deadline ? toDuration(kDeadlineFramePeriods * framePeriodS) : DDS_INFINITY);
     dds_qset_liveliness(qos.get(), DDS_LIVELINESS_AUTOMATIC, toDuration(livelinessLeaseS));
     return qos;
 }
@@ -112,7 +126,62 @@ std::string healthTopicName(const std::string& prefix) {
     return prefix + "/health";
 }
 
-Result<Participant> createParticipant(uint32_t domainId) {
+std::string obstaclesTopicName(const std::string& prefix) {
+    return prefix + "/obstacles";
+}
+std::string waterTopicName(const std::string& prefix) {
+    return prefix + "/water_bodies";
+}
+std::string labelImageTopicName(const std::string& prefix) {
+    return prefix + "/label_image";
+}
+
+bool roudiRunning() {
+    const int fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    if (fd < 0) {
+        return false;
+    }
+    sockaddr_un address{};
+    address.sun_family = AF_UNIX;
+    std::strncpy(address.sun_path, kRoudiSocketPath, sizeof(address.sun_path) - 1);
+    const bool connected =
+        connect(fd, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) == 0;
+    close(fd);
+    return connected;
+}
+
+namespace {
+
+// Creates the domain with shared memory on or off; an existing domain of
+// this process (PRECONDITION_NOT_MET) is kept as it is.
+Status createShmDomain(uint32_t domainId, bool enable) {
+    const char* uri = std::getenv("CYCLONEDDS_URI");
+    std::string config = uri != nullptr && uri[0] != '\0' ? std::string(uri) + "," : "";
+    config += enable ? kShmOn : kShmOff;
+    const dds_entity_t domain = dds_create_domain(domainId, config.c_str());
+    if (domain < 0 && domain != DDS_RETCODE_PRECONDITION_NOT_MET) {
+        return makeError("dds_create_domain(" + std::to_string(domainId) + ", shared memory)",
+                         domain);
+    }
+    return Status::success();
+}
+
+}  // namespace
+
+Result<Participant> createParticipant(uint32_t domainId, bool sharedMemory, Transport* transport) {
+    if (sharedMemory) {
+        const bool roudi = roudiRunning();
+        if (Status created = createShmDomain(domainId, roudi); !created) {
+            return created.error();
+        }
+        if (transport != nullptr) {
+            transport->sharedMemory = roudi;
+            transport->note = roudi ? ""
+                                    : std::string("shared memory requested but iox-roudi is ") +
+                                          "not running (" + kRoudiSocketPath +
+                                          "): using the network (loopback) instead";
+        }
+    }
     const dds_entity_t handle = dds_create_participant(domainId, nullptr, nullptr);
     if (handle < 0) {
         return makeError("dds_create_participant(domain " + std::to_string(domainId) + ")", handle);

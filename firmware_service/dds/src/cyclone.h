@@ -11,7 +11,8 @@
 
 #include "canopy.h"  // idlc output of dds_idl/canopy.idl
 #include "canopy/common/result.h"
-#include "ros2_nav_msgs.h"  // idlc output of dds_idl/ros2_nav_msgs.idl
+#include "ros2_nav_msgs.h"            // idlc output of dds_idl/ros2_nav_msgs.idl
+#include "ros2_visualization_msgs.h"  // idlc output of dds_idl/ros2_visualization_msgs.idl
 
 namespace canopy::dds::cyclone {
 
@@ -48,10 +49,13 @@ using ListenerPtr = std::unique_ptr<dds_listener_t, ListenerDeleter>;
 
 dds_duration_t toDuration(double seconds);
 
-// Map QoS, shared by writer and reader so they always match:
-// RELIABLE (max_blocking_time as given), KEEP_LAST 1, VOLATILE,
-// DEADLINE 2 frame periods, LIVELINESS AUTOMATIC with the given lease.
-QosPtr mapQos(double framePeriodS, double livelinessLeaseS, double maxBlockingS);
+// Map QoS (TerrainMap, ObstacleList, WaterBodies, LabelImage), shared by
+// writer and reader so they always match: RELIABLE (max_blocking_time as
+// given), KEEP_LAST 1, VOLATILE, DEADLINE 2 frame periods (infinite when
+// `deadline` is false: Cyclone's shared-memory path requires it),
+// LIVELINESS AUTOMATIC with the given lease.
+QosPtr mapQos(double framePeriodS, double livelinessLeaseS, double maxBlockingS,
+              bool deadline = true);
 // Health QoS: RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1 (late joiners get the last one).
 QosPtr healthQos(double maxBlockingS);
 
@@ -67,8 +71,29 @@ std::string deadlineMissTopicName(const std::string& prefix);
 // "rt/" + name: the DDS topic of the ROS 2 topic /name ("/name" works too).
 std::string rosTopicName(const std::string& name);
 std::string healthTopicName(const std::string& prefix);
+std::string obstaclesTopicName(const std::string& prefix);
+std::string waterTopicName(const std::string& prefix);
+std::string labelImageTopicName(const std::string& prefix);
 
-Result<Participant> createParticipant(uint32_t domainId);
+// True if an iox-roudi daemon is running on this machine: its unix datagram
+// socket (/tmp/roudi) accepts a connection. A stale socket file left by a
+// killed RouDi refuses it.
+bool roudiRunning();
+
+// How a participant was opened: whether shared memory was asked for and is
+// in use, and a warning when it was asked for but is not.
+struct Transport {
+    bool sharedMemory = false;
+    std::string note;  // "" unless shared memory was requested and is off
+};
+
+// sharedMemory false: the domain as CYCLONEDDS_URI configures it.
+// sharedMemory true: the domain is created with CYCLONEDDS_URI plus
+// <SharedMemory><Enable>true</Enable> if RouDi runs, or plus Enable false
+// (never blocking on a missing RouDi) if it does not; `transport` says which.
+// A domain already created in this process is reused as it is.
+Result<Participant> createParticipant(uint32_t domainId, bool sharedMemory = false,
+                                      Transport* transport = nullptr);
 Result<dds_entity_t> createTopic(dds_entity_t participant, const dds_topic_descriptor_t* descriptor,
                                  const std::string& name);
 Result<dds_entity_t> createWriter(dds_entity_t participant, dds_entity_t topic,

@@ -1,7 +1,10 @@
 // Publisher: participant, writers, preallocated samples, counters.
 #include "canopy/dds/publisher.h"
 
+#include <dds/ddsc/dds_loan_api.h>
+
 #include <atomic>
+#include <cstring>
 #include <vector>
 
 #include "canopy/common/clock.h"
@@ -11,6 +14,9 @@
 namespace canopy::dds {
 
 namespace {
+
+// ROS markers outlive one late frame, then vanish if no update comes.
+constexpr double kMarkerLifetimeFramePeriods = 2.0;
 
 // Written by Cyclone's listener thread, read by stats() on any thread.
 struct WriterEvents {
@@ -65,6 +71,33 @@ struct Publisher::Impl {
     nav_msgs_msg_dds__OccupancyGrid_ rosGridSample{};
     std::vector<int8_t> rosGridData = std::vector<int8_t>(kMaxMapCells);
     std::vector<char> rosFrameId;
+    // Counters of the object topics, as the map's (written by the publish thread).
+    WriterEvents obstacleEvents;
+    WriterEvents waterEvents;
+    WriterEvents labelEvents;
+    WriterEvents rosMarkerEvents;
+    std::atomic<uint64_t> obstaclesWritten{0};
+    std::atomic<uint64_t> obstaclesFailed{0};
+    std::atomic<uint64_t> waterWritten{0};
+    std::atomic<uint64_t> waterFailed{0};
+    std::atomic<uint64_t> labelsWritten{0};
+    std::atomic<uint64_t> labelsFailed{0};
+    std::atomic<uint64_t> labelsRejected{0};
+    std::atomic<uint64_t> rosMarkersWritten{0};
+    std::atomic<uint64_t> rosMarkersFailed{0};
+    std::unique_ptr<canopy_msg_ObstacleList> obstacleSample =
+        std::make_unique<canopy_msg_ObstacleList>();
+    std::unique_ptr<canopy_msg_WaterBodies> waterSample =
+        std::make_unique<canopy_msg_WaterBodies>();
+    std::unique_ptr<canopy_msg_LabelImage> labelSample;  // only when enabled (~300 KB)
+    uint32_t labelPixels = 0;  // pixels of labelSample written by the previous call
+    // The MarkerArray's markers and strings, owned here (see wire::initMarkerArray).
+    visualization_msgs_msg_dds__MarkerArray_ rosMarkerSample{};
+    std::vector<visualization_msgs_msg_dds__Marker_> rosMarkers =
+        std::vector<visualization_msgs_msg_dds__Marker_>(wire::kMaxMarkers);
+    wire::MarkerStrings markerStrings;
+    int64_t markerLifetimeNs = 0;
+    cyclone::Transport transport;
     uint64_t healthSequence = 0;
     uint64_t missSequence = 0;
     int usedCells = 0;  // cells of mapSample written by the previous publishMap()
@@ -74,8 +107,14 @@ struct Publisher::Impl {
     dds_entity_t healthWriter = 0;
     dds_entity_t deadlineMissWriter = 0;
     dds_entity_t rosGridWriter = 0;  // 0: ROS 2 grid disabled
+    dds_entity_t obstacleWriter = 0;
+    dds_entity_t waterWriter = 0;
+    dds_entity_t labelWriter = 0;      // 0: label image disabled
+    dds_entity_t rosMarkerWriter = 0;  // 0: ROS 2 markers disabled
 
     Status open(const DdsConfig& config);
+    Status openObjectWriters(const DdsConfig& config, const dds_qos_t* mapQos);
+    Status openRosMarkerWriter(const DdsConfig& config);
     Status openEventWriters(const DdsConfig& config);
     Result<dds_entity_t> openWriter(const dds_topic_descriptor_t* descriptor,
                                     const std::string& topicName, const dds_qos_t* qos,
@@ -121,6 +160,60 @@ Status Publisher::Impl::openEventWriters(const DdsConfig& config) {
     return Status::success();
 }
 
+// obstacles, water_bodies and (if enabled) label_image: the map's QoS.
+Status Publisher::Impl::openObjectWriters(const DdsConfig& config, const dds_qos_t* mapQos) {
+    wire::initHeader(obstacleSample->header, config.sensorId, config.frameId);
+    wire::initHeader(waterSample->header, config.sensorId, config.frameId);
+    auto writer =
+        openWriter(&canopy_msg_ObstacleList_desc, cyclone::obstaclesTopicName(config.topicPrefix),
+                   mapQos, obstacleEvents);
+    if (!writer) {
+        return writer.error();
+    }
+    obstacleWriter = *writer;
+    writer = openWriter(&canopy_msg_WaterBodies_desc, cyclone::waterTopicName(config.topicPrefix),
+                        mapQos, waterEvents);
+    if (!writer) {
+        return writer.error();
+    }
+    waterWriter = *writer;
+    if (config.publishLabelImage) {
+        labelSample = std::make_unique<canopy_msg_LabelImage>();
+        std::memset(labelSample.get(), 0, sizeof(canopy_msg_LabelImage));
+        wire::initHeader(labelSample->header, config.sensorId, config.frameId);
+        writer = openWriter(&canopy_msg_LabelImage_desc,
+                            cyclone::labelImageTopicName(config.topicPrefix), mapQos, labelEvents);
+        if (!writer) {
+            return writer.error();
+        }
+        labelWriter = *writer;
+    }
+    return openRosMarkerWriter(config);
+}
+
+Status Publisher::Impl::openRosMarkerWriter(const DdsConfig& config) {
+    if (config.rosObstacleTopic.empty()) {
+        return Status::success();
+    }
+    if (rosFrameId.empty()) {
+        rosFrameId.assign(config.frameId.begin(), config.frameId.end());
+        rosFrameId.push_back('\0');
+    }
+    markerLifetimeNs =
+        static_cast<int64_t>(kMarkerLifetimeFramePeriods * config.framePeriodS * 1e9);
+    wire::initMarkerArray(rosMarkerSample, rosMarkers.data(), wire::kMaxMarkers, rosFrameId.data(),
+                          markerStrings);
+    const auto rosQos = cyclone::rosDefaultQos(config.writeMaxBlockingS);
+    auto writer =
+        openWriter(&visualization_msgs_msg_dds__MarkerArray__desc,
+                   cyclone::rosTopicName(config.rosObstacleTopic), rosQos.get(), rosMarkerEvents);
+    if (!writer) {
+        return writer.error();
+    }
+    rosMarkerWriter = *writer;
+    return Status::success();
+}
+
 void Publisher::Impl::publishRosGrid(const MapHeaderInfo& info, const algo::TerrainGrid& grid) {
     if (rosGridWriter == 0) {
         return;
@@ -135,13 +228,14 @@ Status Publisher::Impl::open(const DdsConfig& config) {
     wire::initHeader(healthSample->header, config.sensorId, config.frameId);
     wire::initHealth(*healthSample);
 
-    auto created = cyclone::createParticipant(config.domainId);
+    auto created = cyclone::createParticipant(config.domainId, config.sharedMemory, &transport);
     if (!created) {
         return created.error();
     }
     participant = std::move(created.value());
-    const auto mapQos =
-        cyclone::mapQos(config.framePeriodS, config.livelinessLeaseS, config.writeMaxBlockingS);
+    // Cyclone's shared-memory path needs an infinite DEADLINE (docs/dds.md).
+    const auto mapQos = cyclone::mapQos(config.framePeriodS, config.livelinessLeaseS,
+                                        config.writeMaxBlockingS, !transport.sharedMemory);
     auto writer = openWriter(&canopy_msg_TerrainMap_desc, cyclone::mapTopicName(config.topicPrefix),
                              mapQos.get(), mapEvents);
     if (!writer) {
@@ -155,6 +249,9 @@ Status Publisher::Impl::open(const DdsConfig& config) {
         return writer.error();
     }
     healthWriter = *writer;
+    if (Status opened = openObjectWriters(config, mapQos.get()); !opened) {
+        return opened;
+    }
     return openEventWriters(config);
 }
 
@@ -171,6 +268,10 @@ Result<std::unique_ptr<Publisher>> Publisher::create(const DdsConfig& config) {
         return opened.error();
     }
     return std::unique_ptr<Publisher>(new Publisher(std::move(impl)));
+}
+
+bool sharedMemoryDaemonRunning() {
+    return cyclone::roudiRunning();
 }
 
 Publisher::Publisher(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -222,6 +323,62 @@ bool Publisher::publishHealth(const HealthInfo& health, int64_t stampRealtimeNs)
     return rc >= 0;
 }
 
+bool Publisher::publishObstacles(const MapHeaderInfo& info, const ObstacleListInfo& list) {
+    Impl& s = *impl_;
+    wire::setStamp(s.obstacleSample->header, info.captureRealtimeNs, info.sequence,
+                   info.captureToPublishNs);
+    wire::copyObstacles(list, *s.obstacleSample);
+    const dds_return_t rc = dds_write(s.obstacleWriter, s.obstacleSample.get());
+    (rc < 0 ? s.obstaclesFailed : s.obstaclesWritten).fetch_add(1, std::memory_order_relaxed);
+    if (s.rosMarkerWriter != 0) {
+        wire::copyMarkers(list, info.captureRealtimeNs, s.markerLifetimeNs, s.markerStrings,
+                          s.rosMarkerSample);
+        const dds_return_t rosRc = dds_write(s.rosMarkerWriter, &s.rosMarkerSample);
+        (rosRc < 0 ? s.rosMarkersFailed : s.rosMarkersWritten)
+            .fetch_add(1, std::memory_order_relaxed);
+    }
+    return rc >= 0;
+}
+
+bool Publisher::publishWaterBodies(const MapHeaderInfo& info, const WaterBodiesInfo& water) {
+    Impl& s = *impl_;
+    wire::setStamp(s.waterSample->header, info.captureRealtimeNs, info.sequence,
+                   info.captureToPublishNs);
+    wire::copyWaterBodies(water, *s.waterSample);
+    const dds_return_t rc = dds_write(s.waterWriter, s.waterSample.get());
+    (rc < 0 ? s.waterFailed : s.waterWritten).fetch_add(1, std::memory_order_relaxed);
+    return rc >= 0;
+}
+
+bool Publisher::publishLabelImage(const MapHeaderInfo& info, const LabelImageView& labels) {
+    Impl& s = *impl_;
+    if (s.labelWriter == 0) {
+        return false;
+    }
+    if (!wire::copyLabelImage(labels, *s.labelSample, s.labelPixels)) {
+        s.labelsRejected.fetch_add(1, std::memory_order_relaxed);
+        return false;
+    }
+    s.labelPixels = s.labelSample->width * s.labelSample->height;
+    wire::setStamp(s.labelSample->header, info.captureRealtimeNs, info.sequence,
+                   info.captureToPublishNs);
+    const dds_return_t rc = dds_write(s.labelWriter, s.labelSample.get());
+    (rc < 0 ? s.labelsFailed : s.labelsWritten).fetch_add(1, std::memory_order_relaxed);
+    return rc >= 0;
+}
+
+bool Publisher::labelImageEnabled() const {
+    return impl_->labelWriter != 0;
+}
+
+bool Publisher::sharedMemoryActive() const {
+    return dds_is_shared_memory_available(impl_->mapWriter);
+}
+
+const std::string& Publisher::transportNote() const {
+    return impl_->transport.note;
+}
+
 PublisherStats Publisher::stats() const {
     const Impl& s = *impl_;
     PublisherStats out;
@@ -241,6 +398,19 @@ PublisherStats Publisher::stats() const {
     out.deadlineMissesWritten = s.deadlineMissesWritten.load(std::memory_order_relaxed);
     out.deadlineMissesFailed = s.deadlineMissesFailed.load(std::memory_order_relaxed);
     out.deadlineMissSubscribers = s.deadlineMissEvents.matched.load();
+    out.obstaclesWritten = s.obstaclesWritten.load(std::memory_order_relaxed);
+    out.obstaclesFailed = s.obstaclesFailed.load(std::memory_order_relaxed);
+    out.obstacleSubscribers = s.obstacleEvents.matched.load();
+    out.waterWritten = s.waterWritten.load(std::memory_order_relaxed);
+    out.waterFailed = s.waterFailed.load(std::memory_order_relaxed);
+    out.waterSubscribers = s.waterEvents.matched.load();
+    out.labelImagesWritten = s.labelsWritten.load(std::memory_order_relaxed);
+    out.labelImagesFailed = s.labelsFailed.load(std::memory_order_relaxed);
+    out.labelImagesRejected = s.labelsRejected.load(std::memory_order_relaxed);
+    out.labelImageSubscribers = s.labelEvents.matched.load();
+    out.rosMarkersWritten = s.rosMarkersWritten.load(std::memory_order_relaxed);
+    out.rosMarkersFailed = s.rosMarkersFailed.load(std::memory_order_relaxed);
+    out.rosMarkerSubscribers = s.rosMarkerEvents.matched.load();
     return out;
 }
 

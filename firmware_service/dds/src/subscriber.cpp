@@ -2,6 +2,8 @@
 // counters fed by Cyclone's listener threads.
 #include "canopy/dds/subscriber.h"
 
+#include <dds/ddsc/dds_loan_api.h>
+
 #include <array>
 #include <atomic>
 
@@ -15,11 +17,13 @@ namespace {
 
 // Readers ask for nothing shorter than this from a writer, whatever it offers.
 constexpr double kReaderMaxBlockingS = 0.1;
-// Both wire types start with their Header, so one filter serves both topics.
+// Every Canopy wire type starts with its Header, so one filter serves all topics.
 static_assert(offsetof(canopy_msg_TerrainMap, header) == 0 &&
               offsetof(canopy_msg_Health, header) == 0 &&
-              offsetof(canopy_msg_DeadlineMiss, header) == 0);
-constexpr size_t kWaitForCount = 5;  // entries of WaitFor
+              offsetof(canopy_msg_DeadlineMiss, header) == 0 &&
+              offsetof(canopy_msg_ObstacleList, header) == 0 &&
+              offsetof(canopy_msg_WaterBodies, header) == 0 &&
+              offsetof(canopy_msg_LabelImage, header) == 0);
 
 // Written by Cyclone's listener threads, read by events() on any thread.
 struct ReaderEvents {
@@ -73,141 +77,165 @@ bool acceptSensor(const void* sample, void* arg) {
            *static_cast<const uint32_t*>(arg);
 }
 
-// The ROS 2 grid sample: Cyclone allocates its string and sequence on the
-// first take and reuses them; freed here.
-struct RosGridSample {
-    nav_msgs_msg_dds__OccupancyGrid_ sample{};
-    RosGridSample() = default;
-    RosGridSample(const RosGridSample&) = delete;
-    RosGridSample& operator=(const RosGridSample&) = delete;
-    ~RosGridSample() {
-        dds_sample_free(&sample, &nav_msgs_msg_dds__OccupancyGrid__desc, DDS_FREE_CONTENTS);
-    }
+// A sample with variable-size members (the ROS 2 types): Cyclone allocates
+// them on the first take and reuses them; freed here.
+template <typename T>
+struct OwnedSample {
+    T sample{};
+    const dds_topic_descriptor_t* descriptor;
+    explicit OwnedSample(const dds_topic_descriptor_t* desc) : descriptor(desc) {}
+    OwnedSample(const OwnedSample&) = delete;
+    OwnedSample& operator=(const OwnedSample&) = delete;
+    ~OwnedSample() { dds_sample_free(&sample, descriptor, DDS_FREE_CONTENTS); }
 };
+
+// Every reader, also the index of its waitset (WaitFor minus kAny).
+enum class Topic : uint8_t {
+    kMap,
+    kHealth,
+    kDeadlineMiss,
+    kRosGrid,
+    kObstacles,
+    kWaterBodies,
+    kLabelImage,
+    kRosMarkers,
+    kCount
+};
+constexpr size_t kTopicCount = static_cast<size_t>(Topic::kCount);
+static_assert(static_cast<size_t>(WaitFor::kRosMarkers) == kTopicCount,
+              "WaitFor is kAny followed by one entry per Topic");
+
+constexpr size_t index(Topic topic) {
+    return static_cast<size_t>(topic);
+}
 
 }  // namespace
 
 struct Subscriber::Impl {
     // Declared before the participant: it is deleted first (see Publisher).
-    ReaderEvents mapEvents;
-    ReaderEvents healthEvents;
-    ReaderEvents missEvents;
-    ReaderEvents rosGridEvents;
-    RosGridSample rosGrid;
+    std::array<ReaderEvents, kTopicCount> events;
+    OwnedSample<nav_msgs_msg_dds__OccupancyGrid_> rosGrid{&nav_msgs_msg_dds__OccupancyGrid__desc};
+    OwnedSample<visualization_msgs_msg_dds__MarkerArray_> rosMarkers{
+        &visualization_msgs_msg_dds__MarkerArray__desc};
     uint32_t sensorFilter = 0;
     std::optional<Error> lastError;
+    cyclone::Transport transport;
 
     std::unique_ptr<canopy_msg_TerrainMap> mapSample = std::make_unique<canopy_msg_TerrainMap>();
     std::unique_ptr<canopy_msg_Health> healthSample = std::make_unique<canopy_msg_Health>();
     std::unique_ptr<canopy_msg_DeadlineMiss> missSample =
         std::make_unique<canopy_msg_DeadlineMiss>();
+    std::unique_ptr<canopy_msg_ObstacleList> obstacleSample =
+        std::make_unique<canopy_msg_ObstacleList>();
+    std::unique_ptr<canopy_msg_WaterBodies> waterSample =
+        std::make_unique<canopy_msg_WaterBodies>();
+    std::unique_ptr<canopy_msg_LabelImage> labelSample = std::make_unique<canopy_msg_LabelImage>();
 
     cyclone::Participant participant;
-    dds_entity_t mapReader = 0;
-    dds_entity_t healthReader = 0;
-    dds_entity_t missReader = 0;
-    dds_entity_t rosGridReader = 0;                      // 0: not subscribed
-    std::array<dds_entity_t, kWaitForCount> waitsets{};  // indexed by WaitFor
+    std::array<dds_entity_t, kTopicCount> readers{};       // 0: not subscribed
+    std::array<dds_entity_t, kTopicCount + 1> waitsets{};  // indexed by WaitFor
 
     Status open(const SubscriberConfig& config);
-    Status openDeadlineMissReader(const SubscriberConfig& config);
-    Status openRosGridReader(const std::string& rosTopic);
+    Status openCanopyReaders(const SubscriberConfig& config);
+    Status openReader(Topic topic, const dds_topic_descriptor_t* descriptor,
+                      const std::string& name, const dds_qos_t* qos, bool filter);
     Status openWaitsets();
-    Result<dds_entity_t> openTopic(const dds_topic_descriptor_t* descriptor,
-                                   const std::string& name, bool filter);
     // Takes one valid sample into `sample`; skips instance-state-only notifications.
     bool takeOne(dds_entity_t reader, void* sample, dds_sample_info_t& info);
+    template <typename Out>
+    void stampReceived(Out& out, const dds_sample_info_t& info) const {
+        out.sourceTimestampNs = info.source_timestamp;
+        out.receiveRealtimeNs = realtimeNs();
+    }
 };
 
-Result<dds_entity_t> Subscriber::Impl::openTopic(const dds_topic_descriptor_t* descriptor,
-                                                 const std::string& name, bool filter) {
-    auto topic = cyclone::createTopic(participant.get(), descriptor, name);
-    if (topic && filter) {
-        const dds_return_t rc = dds_set_topic_filter_and_arg(*topic, acceptSensor, &sensorFilter);
+Status Subscriber::Impl::openReader(Topic topic, const dds_topic_descriptor_t* descriptor,
+                                    const std::string& name, const dds_qos_t* qos, bool filter) {
+    auto created = cyclone::createTopic(participant.get(), descriptor, name);
+    if (!created) {
+        return created.error();
+    }
+    if (filter) {
+        const dds_return_t rc = dds_set_topic_filter_and_arg(*created, acceptSensor, &sensorFilter);
         if (rc < 0) {
             return cyclone::makeError("dds_set_topic_filter_and_arg(" + name + ")", rc);
         }
     }
-    return topic;
+    auto reader = cyclone::createReader(participant.get(), *created, qos,
+                                        makeListener(events[index(topic)]).get());
+    if (!reader) {
+        return reader.error();
+    }
+    readers[index(topic)] = *reader;
+    return Status::success();
+}
+
+Status Subscriber::Impl::openCanopyReaders(const SubscriberConfig& config) {
+    const bool filter = config.sensorId.has_value();
+    const std::string& prefix = config.topicPrefix;
+    const bool deadline = config.deadline && !transport.sharedMemory;
+    const auto mapQos = cyclone::mapQos(config.framePeriodS, config.livelinessLeaseS,
+                                        kReaderMaxBlockingS, deadline && !config.sharedMemory);
+    const auto healthQos = cyclone::healthQos(kReaderMaxBlockingS);
+    const auto missQos = cyclone::deadlineMissQos(kReaderMaxBlockingS);
+    struct Entry {
+        Topic topic;
+        const dds_topic_descriptor_t* descriptor;
+        std::string name;
+        const dds_qos_t* qos;
+    };
+    const Entry entries[] = {
+        {Topic::kMap, &canopy_msg_TerrainMap_desc, cyclone::mapTopicName(prefix), mapQos.get()},
+        {Topic::kHealth, &canopy_msg_Health_desc, cyclone::healthTopicName(prefix),
+         healthQos.get()},
+        {Topic::kDeadlineMiss, &canopy_msg_DeadlineMiss_desc,
+         cyclone::deadlineMissTopicName(prefix), missQos.get()},
+        {Topic::kObstacles, &canopy_msg_ObstacleList_desc, cyclone::obstaclesTopicName(prefix),
+         mapQos.get()},
+        {Topic::kWaterBodies, &canopy_msg_WaterBodies_desc, cyclone::waterTopicName(prefix),
+         mapQos.get()},
+        {Topic::kLabelImage, &canopy_msg_LabelImage_desc, cyclone::labelImageTopicName(prefix),
+         mapQos.get()},
+    };
+    for (const Entry& e : entries) {
+        if (Status opened = openReader(e.topic, e.descriptor, e.name, e.qos, filter); !opened) {
+            return opened;
+        }
+    }
+    return Status::success();
 }
 
 Status Subscriber::Impl::open(const SubscriberConfig& config) {
     sensorFilter = config.sensorId.value_or(0);
-    auto created = cyclone::createParticipant(config.domainId);
+    auto created = cyclone::createParticipant(config.domainId, config.sharedMemory, &transport);
     if (!created) {
         return created.error();
     }
     participant = std::move(created.value());
-    const bool filter = config.sensorId.has_value();
-    auto mapTopic =
-        openTopic(&canopy_msg_TerrainMap_desc, cyclone::mapTopicName(config.topicPrefix), filter);
-    if (!mapTopic) {
-        return mapTopic.error();
-    }
-    auto healthTopic =
-        openTopic(&canopy_msg_Health_desc, cyclone::healthTopicName(config.topicPrefix), filter);
-    if (!healthTopic) {
-        return healthTopic.error();
-    }
-    const auto mapQos =
-        cyclone::mapQos(config.framePeriodS, config.livelinessLeaseS, kReaderMaxBlockingS);
-    auto reader = cyclone::createReader(participant.get(), *mapTopic, mapQos.get(),
-                                        makeListener(mapEvents).get());
-    if (!reader) {
-        return reader.error();
-    }
-    mapReader = *reader;
-    const auto healthQos = cyclone::healthQos(kReaderMaxBlockingS);
-    reader = cyclone::createReader(participant.get(), *healthTopic, healthQos.get(),
-                                   makeListener(healthEvents).get());
-    if (!reader) {
-        return reader.error();
-    }
-    healthReader = *reader;
-    if (Status opened = openDeadlineMissReader(config); !opened) {
+    if (Status opened = openCanopyReaders(config); !opened) {
         return opened;
     }
+    const auto rosQos = cyclone::rosDefaultQos(kReaderMaxBlockingS);
     if (!config.rosGridTopic.empty()) {
-        if (Status opened = openRosGridReader(config.rosGridTopic); !opened) {
+        if (Status opened =
+                openReader(Topic::kRosGrid, &nav_msgs_msg_dds__OccupancyGrid__desc,
+                           cyclone::rosTopicName(config.rosGridTopic), rosQos.get(), false);
+            !opened) {
+            return opened;
+        }
+    }
+    if (!config.rosObstacleTopic.empty()) {
+        if (Status opened =
+                openReader(Topic::kRosMarkers, &visualization_msgs_msg_dds__MarkerArray__desc,
+                           cyclone::rosTopicName(config.rosObstacleTopic), rosQos.get(), false);
+            !opened) {
             return opened;
         }
     }
     return openWaitsets();
 }
 
-Status Subscriber::Impl::openRosGridReader(const std::string& rosTopic) {
-    auto topic = cyclone::createTopic(participant.get(), &nav_msgs_msg_dds__OccupancyGrid__desc,
-                                      cyclone::rosTopicName(rosTopic));
-    if (!topic) {
-        return topic.error();
-    }
-    const auto qos = cyclone::rosDefaultQos(kReaderMaxBlockingS);
-    auto reader = cyclone::createReader(participant.get(), *topic, qos.get(),
-                                        makeListener(rosGridEvents).get());
-    if (!reader) {
-        return reader.error();
-    }
-    rosGridReader = *reader;
-    return Status::success();
-}
-
-Status Subscriber::Impl::openDeadlineMissReader(const SubscriberConfig& config) {
-    auto topic =
-        openTopic(&canopy_msg_DeadlineMiss_desc, cyclone::deadlineMissTopicName(config.topicPrefix),
-                  config.sensorId.has_value());
-    if (!topic) {
-        return topic.error();
-    }
-    const auto qos = cyclone::deadlineMissQos(kReaderMaxBlockingS);
-    auto reader =
-        cyclone::createReader(participant.get(), *topic, qos.get(), makeListener(missEvents).get());
-    if (!reader) {
-        return reader.error();
-    }
-    missReader = *reader;
-    return Status::success();
-}
-
+// waitsets[0] (kAny) waits on every reader, waitsets[1 + topic] on one.
 Status Subscriber::Impl::openWaitsets() {
     for (dds_entity_t& waitset : waitsets) {
         auto created = cyclone::createWaitset(participant.get());
@@ -216,31 +244,24 @@ Status Subscriber::Impl::openWaitsets() {
         }
         waitset = *created;
     }
-    const auto any = static_cast<size_t>(WaitFor::kAny);
-    const auto map = static_cast<size_t>(WaitFor::kMap);
-    const auto health = static_cast<size_t>(WaitFor::kHealth);
-    const auto miss = static_cast<size_t>(WaitFor::kDeadlineMiss);
-    for (const auto& [index, reader] :
-         {std::pair{any, mapReader}, std::pair{any, healthReader}, std::pair{any, missReader},
-          std::pair{map, mapReader}, std::pair{health, healthReader},
-          std::pair{miss, missReader}}) {
-        if (Status attached = cyclone::attachReadCondition(waitsets[index], reader); !attached) {
-            return attached;
+    for (size_t topic = 0; topic < kTopicCount; ++topic) {
+        if (readers[topic] == 0) {
+            continue;
         }
-    }
-    if (rosGridReader == 0) {
-        return Status::success();
-    }
-    for (const size_t index : {any, static_cast<size_t>(WaitFor::kRosGrid)}) {
-        if (Status attached = cyclone::attachReadCondition(waitsets[index], rosGridReader);
-            !attached) {
-            return attached;
+        for (const size_t waitset : {size_t{0}, topic + 1}) {
+            if (Status attached = cyclone::attachReadCondition(waitsets[waitset], readers[topic]);
+                !attached) {
+                return attached;
+            }
         }
     }
     return Status::success();
 }
 
 bool Subscriber::Impl::takeOne(dds_entity_t reader, void* sample, dds_sample_info_t& info) {
+    if (reader == 0) {
+        return false;
+    }
     void* samples[1] = {sample};
     for (;;) {
         const dds_return_t n = dds_take(reader, samples, &info, 1, 1);
@@ -284,11 +305,10 @@ bool Subscriber::waitForData(int64_t timeoutNs, WaitFor what) {
 
 bool Subscriber::takeMap(ReceivedMap& out) {
     dds_sample_info_t info{};
-    while (impl_->takeOne(impl_->mapReader, impl_->mapSample.get(), info)) {
+    while (impl_->takeOne(impl_->readers[index(Topic::kMap)], impl_->mapSample.get(), info)) {
         if (wire::readMap(*impl_->mapSample, out.grid)) {
             wire::readHeader(impl_->mapSample->header, out.header);
-            out.sourceTimestampNs = info.source_timestamp;
-            out.receiveRealtimeNs = realtimeNs();
+            impl_->stampReceived(out, info);
             return true;
         }
     }
@@ -297,53 +317,112 @@ bool Subscriber::takeMap(ReceivedMap& out) {
 
 bool Subscriber::takeHealth(ReceivedHealth& out) {
     dds_sample_info_t info{};
-    if (!impl_->takeOne(impl_->healthReader, impl_->healthSample.get(), info)) {
+    if (!impl_->takeOne(impl_->readers[index(Topic::kHealth)], impl_->healthSample.get(), info)) {
         return false;
     }
     wire::readHeader(impl_->healthSample->header, out.header);
     wire::readHealth(*impl_->healthSample, out.health);
-    out.sourceTimestampNs = info.source_timestamp;
-    out.receiveRealtimeNs = realtimeNs();
+    impl_->stampReceived(out, info);
     return true;
 }
 
 bool Subscriber::takeDeadlineMiss(ReceivedDeadlineMiss& out) {
     dds_sample_info_t info{};
-    if (!impl_->takeOne(impl_->missReader, impl_->missSample.get(), info)) {
+    if (!impl_->takeOne(impl_->readers[index(Topic::kDeadlineMiss)], impl_->missSample.get(),
+                        info)) {
         return false;
     }
     wire::readDeadlineMiss(*impl_->missSample, out);
-    out.sourceTimestampNs = info.source_timestamp;
-    out.receiveRealtimeNs = realtimeNs();
+    impl_->stampReceived(out, info);
     return true;
 }
 
 bool Subscriber::takeRosGrid(ReceivedRosGrid& out) {
     dds_sample_info_t info{};
-    if (impl_->rosGridReader == 0 ||
-        !impl_->takeOne(impl_->rosGridReader, &impl_->rosGrid.sample, info)) {
+    if (!impl_->takeOne(impl_->readers[index(Topic::kRosGrid)], &impl_->rosGrid.sample, info)) {
         return false;
     }
     wire::readRosGrid(impl_->rosGrid.sample, out);
-    out.sourceTimestampNs = info.source_timestamp;
-    out.receiveRealtimeNs = realtimeNs();
+    impl_->stampReceived(out, info);
     return true;
 }
 
+bool Subscriber::takeObstacles(ReceivedObstacles& out) {
+    dds_sample_info_t info{};
+    if (!impl_->takeOne(impl_->readers[index(Topic::kObstacles)], impl_->obstacleSample.get(),
+                        info)) {
+        return false;
+    }
+    wire::readHeader(impl_->obstacleSample->header, out.header);
+    wire::readObstacles(*impl_->obstacleSample, out.list);
+    impl_->stampReceived(out, info);
+    return true;
+}
+
+bool Subscriber::takeWaterBodies(ReceivedWaterBodies& out) {
+    dds_sample_info_t info{};
+    if (!impl_->takeOne(impl_->readers[index(Topic::kWaterBodies)], impl_->waterSample.get(),
+                        info)) {
+        return false;
+    }
+    wire::readHeader(impl_->waterSample->header, out.header);
+    wire::readWaterBodies(*impl_->waterSample, out.water);
+    impl_->stampReceived(out, info);
+    return true;
+}
+
+bool Subscriber::takeLabelImage(ReceivedLabelImage& out) {
+    dds_sample_info_t info{};
+    while (
+        impl_->takeOne(impl_->readers[index(Topic::kLabelImage)], impl_->labelSample.get(), info)) {
+        if (wire::readLabelImage(*impl_->labelSample, out)) {
+            wire::readHeader(impl_->labelSample->header, out.header);
+            impl_->stampReceived(out, info);
+            return true;
+        }
+    }
+    return false;
+}
+
+bool Subscriber::takeRosMarkers(ReceivedRosMarkers& out) {
+    dds_sample_info_t info{};
+    if (!impl_->takeOne(impl_->readers[index(Topic::kRosMarkers)], &impl_->rosMarkers.sample,
+                        info)) {
+        return false;
+    }
+    wire::readMarkers(impl_->rosMarkers.sample, out);
+    impl_->stampReceived(out, info);
+    return true;
+}
+
+bool Subscriber::sharedMemoryActive() const {
+    return dds_is_shared_memory_available(impl_->readers[index(Topic::kMap)]);
+}
+
+const std::string& Subscriber::transportNote() const {
+    return impl_->transport.note;
+}
+
 SubscriberEvents Subscriber::events() const {
-    const Impl& s = *impl_;
+    const auto& e = impl_->events;
+    const ReaderEvents& map = e[index(Topic::kMap)];
     SubscriberEvents out;
-    out.deadlineMissed = s.mapEvents.deadlineMissed.load();
-    out.livelinessLost = s.mapEvents.livelinessLost.load();
-    out.livelinessGained = s.mapEvents.livelinessGained.load();
-    out.aliveMapWriters = s.mapEvents.alive.load();
-    out.matchedMapWriters = s.mapEvents.matched.load();
-    out.matchedHealthWriters = s.healthEvents.matched.load();
-    out.matchedDeadlineMissWriters = s.missEvents.matched.load();
-    out.matchedRosGridWriters = s.rosGridEvents.matched.load();
-    out.incompatibleQos = s.mapEvents.incompatibleQos.load() +
-                          s.healthEvents.incompatibleQos.load() +
-                          s.missEvents.incompatibleQos.load();
+    out.deadlineMissed = map.deadlineMissed.load();
+    out.livelinessLost = map.livelinessLost.load();
+    out.livelinessGained = map.livelinessGained.load();
+    out.aliveMapWriters = map.alive.load();
+    out.matchedMapWriters = map.matched.load();
+    out.matchedHealthWriters = e[index(Topic::kHealth)].matched.load();
+    out.matchedDeadlineMissWriters = e[index(Topic::kDeadlineMiss)].matched.load();
+    out.matchedRosGridWriters = e[index(Topic::kRosGrid)].matched.load();
+    out.matchedObstacleWriters = e[index(Topic::kObstacles)].matched.load();
+    out.matchedWaterWriters = e[index(Topic::kWaterBodies)].matched.load();
+    out.matchedLabelImageWriters = e[index(Topic::kLabelImage)].matched.load();
+    out.matchedRosMarkerWriters = e[index(Topic::kRosMarkers)].matched.load();
+    out.obstacleDeadlineMissed = e[index(Topic::kObstacles)].deadlineMissed.load();
+    for (const ReaderEvents& topic : e) {
+        out.incompatibleQos += topic.incompatibleQos.load();
+    }
     return out;
 }
 

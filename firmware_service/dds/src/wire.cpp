@@ -13,6 +13,28 @@ namespace {
 
 static_assert(kMaxMapCells == canopy_msg_MAX_MAP_CELLS, "types.h and canopy.idl disagree");
 static_assert(kStageCount == canopy_msg_STAGE_COUNT, "types.h and canopy.idl disagree");
+static_assert(kMaxTrunks == canopy_msg_MAX_TRUNKS && kMaxObstacles == canopy_msg_MAX_OBSTACLES &&
+                  kMaxWaterBodies == canopy_msg_MAX_WATER_BODIES &&
+                  kMaxWaterOutline == canopy_msg_MAX_WATER_OUTLINE &&
+                  kMaxLabelPixels == canopy_msg_MAX_LABEL_PIXELS,
+              "types.h and canopy.idl disagree");
+
+// Marker display: trunk height is not measured, so cylinders get a nominal
+// height; flat obstacles still get a visible box.
+constexpr double kTrunkMarkerHeightM = 2.0;
+constexpr double kMinObstacleMarkerHeightM = 0.05;
+constexpr float kTrunkColour[4] = {0.55f, 0.35f, 0.15f, 0.9f};  // brown
+constexpr float kObstacleColour[4] = {0.9f, 0.1f, 0.1f, 0.8f};  // red
+
+void setRosStamp(builtin_interfaces_msg_dds__Time_& stamp, int64_t realtimeNs) {
+    const int64_t clampedNs = std::max<int64_t>(realtimeNs, 0);
+    stamp.sec = static_cast<int32_t>(clampedNs / kNsPerS);
+    stamp.nanosec = static_cast<uint32_t>(clampedNs % kNsPerS);
+}
+
+int clampCount(int count, int capacity) {
+    return std::clamp(count, 0, capacity);
+}
 
 template <size_t N>
 void copyName(char (&dst)[N], const char* src) {
@@ -197,6 +219,239 @@ void readRosGrid(const nav_msgs_msg_dds__OccupancyGrid_& sample, ReceivedRosGrid
     out.originXM = sample.info.origin.position.x;
     out.originYM = sample.info.origin.position.y;
     out.data.assign(sample.data._buffer, sample.data._buffer + sample.data._length);
+}
+
+void copyObstacles(const ObstacleListInfo& list, canopy_msg_ObstacleList& sample) {
+    const int trunks = clampCount(list.trunkCount, kMaxTrunks);
+    sample.trunk_count = static_cast<uint32_t>(trunks);
+    for (int i = 0; i < kMaxTrunks; ++i) {
+        const TrunkInfo t = i < trunks ? list.trunks[static_cast<size_t>(i)] : TrunkInfo{};
+        sample.trunks[i] = {t.xM,          t.yM,         t.diameterM, t.rangeM,
+                            t.rangeSigmaM, t.bearingDeg, t.tiltDeg,   t.confidence};
+    }
+    const int obstacles = clampCount(list.obstacleCount, kMaxObstacles);
+    sample.obstacle_count = static_cast<uint32_t>(obstacles);
+    sample.obstacles_dropped = list.obstaclesDropped;
+    for (int i = 0; i < kMaxObstacles; ++i) {
+        const ObstacleInfo o =
+            i < obstacles ? list.obstacles[static_cast<size_t>(i)] : ObstacleInfo{};
+        sample.obstacles[i] = {o.xM,    o.yM,    o.minXM,      o.maxXM,
+                               o.minYM, o.maxYM, o.maxHeightM, o.cellCount};
+    }
+}
+
+void readObstacles(const canopy_msg_ObstacleList& sample, ObstacleListInfo& out) {
+    out.trunkCount = static_cast<int>(std::min<uint32_t>(sample.trunk_count, kMaxTrunks));
+    for (int i = 0; i < out.trunkCount; ++i) {
+        const canopy_msg_Trunk& t = sample.trunks[i];
+        out.trunks[static_cast<size_t>(i)] = {t.x_m,      t.y_m,           t.diameter_m,
+                                              t.range_m,  t.range_sigma_m, t.bearing_deg,
+                                              t.tilt_deg, t.confidence};
+    }
+    out.obstacleCount = static_cast<int>(std::min<uint32_t>(sample.obstacle_count, kMaxObstacles));
+    out.obstaclesDropped = sample.obstacles_dropped;
+    for (int i = 0; i < out.obstacleCount; ++i) {
+        const canopy_msg_Obstacle& o = sample.obstacles[i];
+        out.obstacles[static_cast<size_t>(i)] = {
+            o.x_m, o.y_m, o.min_x_m, o.max_x_m, o.min_y_m, o.max_y_m, o.max_height_m, o.cell_count};
+    }
+}
+
+void copyWaterBodies(const WaterBodiesInfo& water, canopy_msg_WaterBodies& sample) {
+    const int bodies = clampCount(water.bodyCount, kMaxWaterBodies);
+    sample.body_count = static_cast<uint32_t>(bodies);
+    for (int i = 0; i < kMaxWaterBodies; ++i) {
+        const WaterBodyInfo b = i < bodies ? water.bodies[static_cast<size_t>(i)] : WaterBodyInfo{};
+        canopy_msg_WaterBody& out = sample.bodies[i];
+        out.nearest_range_m = b.nearestRangeM;
+        out.area_m2 = b.areaM2;
+        out.confidence = b.confidence;
+        const int vertices = clampCount(b.outlineCount, kMaxWaterOutline);
+        out.outline_count = static_cast<uint32_t>(vertices);
+        for (int v = 0; v < kMaxWaterOutline; ++v) {
+            const bool used = v < vertices;
+            out.outline_x_m[v] = used ? b.outlineXM[static_cast<size_t>(v)] : 0.0f;
+            out.outline_y_m[v] = used ? b.outlineYM[static_cast<size_t>(v)] : 0.0f;
+        }
+    }
+}
+
+void readWaterBodies(const canopy_msg_WaterBodies& sample, WaterBodiesInfo& out) {
+    out.bodyCount = static_cast<int>(std::min<uint32_t>(sample.body_count, kMaxWaterBodies));
+    for (int i = 0; i < out.bodyCount; ++i) {
+        const canopy_msg_WaterBody& b = sample.bodies[i];
+        WaterBodyInfo& body = out.bodies[static_cast<size_t>(i)];
+        body.nearestRangeM = b.nearest_range_m;
+        body.areaM2 = b.area_m2;
+        body.confidence = b.confidence;
+        body.outlineCount = static_cast<int>(std::min<uint32_t>(b.outline_count, kMaxWaterOutline));
+        for (int v = 0; v < body.outlineCount; ++v) {
+            body.outlineXM[static_cast<size_t>(v)] = b.outline_x_m[v];
+            body.outlineYM[static_cast<size_t>(v)] = b.outline_y_m[v];
+        }
+    }
+}
+
+uint32_t labelDecimation(int widthPx, int heightPx) {
+    if (widthPx <= 0 || heightPx <= 0) {
+        return 0;
+    }
+    for (int64_t d = 1;; ++d) {
+        const int64_t w = (widthPx + d - 1) / d;
+        const int64_t h = (heightPx + d - 1) / d;
+        if (w * h <= kMaxLabelPixels) {
+            return static_cast<uint32_t>(d);
+        }
+    }
+}
+
+bool copyLabelImage(const LabelImageView& view, canopy_msg_LabelImage& sample,
+                    uint32_t previousPixels) {
+    const uint32_t d = labelDecimation(view.widthPx, view.heightPx);
+    if (d == 0 || view.classId == nullptr || view.rowStrideBytes < view.widthPx) {
+        return false;
+    }
+    const auto w = static_cast<uint32_t>(view.widthPx + static_cast<int>(d) - 1) / d;
+    const auto h = static_cast<uint32_t>(view.heightPx + static_cast<int>(d) - 1) / d;
+    sample.width = w;
+    sample.height = h;
+    sample.decimation = d;
+    for (uint32_t v = 0; v < h; ++v) {
+        const uint8_t* row =
+            view.classId + static_cast<size_t>(v * d) * static_cast<size_t>(view.rowStrideBytes);
+        uint8_t* out = sample.class_id + static_cast<size_t>(v) * w;
+        if (d == 1) {
+            std::memcpy(out, row, w);
+            continue;
+        }
+        for (uint32_t u = 0; u < w; ++u) {
+            out[u] = row[static_cast<size_t>(u) * d];
+        }
+    }
+    const size_t used = static_cast<size_t>(w) * h;
+    if (previousPixels > used) {
+        std::memset(sample.class_id + used, 0, previousPixels - used);
+    }
+    return true;
+}
+
+bool readLabelImage(const canopy_msg_LabelImage& sample, ReceivedLabelImage& out) {
+    const uint64_t pixels = static_cast<uint64_t>(sample.width) * sample.height;
+    if (pixels == 0 || pixels > static_cast<uint64_t>(kMaxLabelPixels)) {
+        return false;
+    }
+    out.widthPx = sample.width;
+    out.heightPx = sample.height;
+    out.decimation = sample.decimation;
+    out.classId.assign(sample.class_id, sample.class_id + pixels);
+    return true;
+}
+
+void initMarkerArray(visualization_msgs_msg_dds__MarkerArray_& sample,
+                     visualization_msgs_msg_dds__Marker_* markers, uint32_t capacity, char* frameId,
+                     MarkerStrings& strings) {
+    for (uint32_t i = 0; i < capacity; ++i) {
+        visualization_msgs_msg_dds__Marker_& m = markers[i];
+        std::memset(&m, 0, sizeof(m));
+        m.header.frame_id = frameId;
+        m.ns = strings.empty;
+        m.pose.orientation.w = 1.0;
+        m.texture_resource = strings.empty;
+        m.texture.header.frame_id = strings.empty;
+        m.texture.format = strings.empty;
+        m.text = strings.empty;
+        m.mesh_resource = strings.empty;
+        m.mesh_file.filename = strings.empty;
+    }
+    std::memset(&sample, 0, sizeof(sample));
+    sample.markers._buffer = markers;
+    sample.markers._maximum = capacity;
+    sample.markers._release = false;
+}
+
+namespace {
+
+void setMarker(visualization_msgs_msg_dds__Marker_& m,
+               const builtin_interfaces_msg_dds__Time_& stamp, int64_t lifetimeNs, char* ns,
+               int32_t id, int32_t type) {
+    m.header.stamp = stamp;
+    m.ns = ns;
+    m.id = id;
+    m.type = type;
+    m.action = kMarkerAdd;
+    m.lifetime.sec = static_cast<int32_t>(lifetimeNs / kNsPerS);
+    m.lifetime.nanosec = static_cast<uint32_t>(lifetimeNs % kNsPerS);
+}
+
+void setColour(std_msgs_msg_dds__ColorRGBA_& colour, const float (&rgba)[4]) {
+    colour = {rgba[0], rgba[1], rgba[2], rgba[3]};
+}
+
+}  // namespace
+
+void copyMarkers(const ObstacleListInfo& list, int64_t stampRealtimeNs, int64_t lifetimeNs,
+                 MarkerStrings& strings, visualization_msgs_msg_dds__MarkerArray_& sample) {
+    visualization_msgs_msg_dds__Marker_* markers = sample.markers._buffer;
+    builtin_interfaces_msg_dds__Time_ stamp{};
+    setRosStamp(stamp, stampRealtimeNs);
+    setMarker(markers[0], stamp, 0, strings.empty, 0, 0);
+    markers[0].action = kMarkerDeleteAll;  // markers of the previous frame go
+    uint32_t n = 1;
+    for (int i = 0; i < clampCount(list.trunkCount, kMaxTrunks); ++i, ++n) {
+        const TrunkInfo& t = list.trunks[static_cast<size_t>(i)];
+        visualization_msgs_msg_dds__Marker_& m = markers[n];
+        setMarker(m, stamp, lifetimeNs, strings.trunks, i, kMarkerCylinder);
+        const auto diameterM = static_cast<double>(t.diameterM);
+        m.pose.position = {static_cast<double>(t.xM), static_cast<double>(t.yM),
+                           kTrunkMarkerHeightM / 2.0};
+        m.scale = {diameterM, diameterM, kTrunkMarkerHeightM};
+        setColour(m.color, kTrunkColour);
+    }
+    for (int i = 0; i < clampCount(list.obstacleCount, kMaxObstacles); ++i, ++n) {
+        const ObstacleInfo& o = list.obstacles[static_cast<size_t>(i)];
+        visualization_msgs_msg_dds__Marker_& m = markers[n];
+        setMarker(m, stamp, lifetimeNs, strings.obstacles, i, kMarkerCube);
+        const double heightM =
+            std::max(static_cast<double>(o.maxHeightM), kMinObstacleMarkerHeightM);
+        m.pose.position = {static_cast<double>(o.minXM + o.maxXM) / 2.0,
+                           static_cast<double>(o.minYM + o.maxYM) / 2.0, heightM / 2.0};
+        m.scale = {static_cast<double>(o.maxXM - o.minXM), static_cast<double>(o.maxYM - o.minYM),
+                   heightM};
+        setColour(m.color, kObstacleColour);
+    }
+    sample.markers._length = n;
+}
+
+void readMarkers(const visualization_msgs_msg_dds__MarkerArray_& sample, ReceivedRosMarkers& out) {
+    out.markers.resize(sample.markers._length);
+    for (uint32_t i = 0; i < sample.markers._length; ++i) {
+        const visualization_msgs_msg_dds__Marker_& m = sample.markers._buffer[i];
+        RosMarker& r = out.markers[i];
+        r.ns = m.ns != nullptr ? m.ns : "";
+        r.id = m.id;
+        r.type = m.type;
+        r.action = m.action;
+        r.position[0] = m.pose.position.x;
+        r.position[1] = m.pose.position.y;
+        r.position[2] = m.pose.position.z;
+        r.orientationW = m.pose.orientation.w;
+        r.scale[0] = m.scale.x;
+        r.scale[1] = m.scale.y;
+        r.scale[2] = m.scale.z;
+        r.color[0] = m.color.r;
+        r.color[1] = m.color.g;
+        r.color[2] = m.color.b;
+        r.color[3] = m.color.a;
+        r.lifetimeNs = static_cast<int64_t>(m.lifetime.sec) * kNsPerS + m.lifetime.nanosec;
+    }
+    out.stampRealtimeNs = 0;
+    out.frameId.clear();
+    if (sample.markers._length > 0) {
+        const auto& header = sample.markers._buffer[0].header;
+        out.stampRealtimeNs =
+            static_cast<int64_t>(header.stamp.sec) * kNsPerS + header.stamp.nanosec;
+        out.frameId = header.frame_id != nullptr ? header.frame_id : "";
+    }
 }
 
 void readHeader(const canopy_msg_Header& header, SampleHeader& out) {

@@ -9,6 +9,7 @@
 #include "canopy/algo/terrain_grid.h"
 #include "canopy/dds/types.h"
 #include "ros2_nav_msgs.h"
+#include "ros2_visualization_msgs.h"
 
 namespace canopy::dds::wire {
 
@@ -42,6 +43,45 @@ void copyRosGrid(const algo::TerrainGrid& grid, int64_t stampRealtimeNs,
                  nav_msgs_msg_dds__OccupancyGrid_& sample);
 
 void readRosGrid(const nav_msgs_msg_dds__OccupancyGrid_& sample, ReceivedRosGrid& out);
+
+void copyObstacles(const ObstacleListInfo& list, canopy_msg_ObstacleList& sample);
+void readObstacles(const canopy_msg_ObstacleList& sample, ObstacleListInfo& out);
+void copyWaterBodies(const WaterBodiesInfo& water, canopy_msg_WaterBodies& sample);
+void readWaterBodies(const canopy_msg_WaterBodies& sample, WaterBodiesInfo& out);
+
+// Decimation that makes a width x height image fit MAX_LABEL_PIXELS; 0 if
+// the size is not positive.
+uint32_t labelDecimation(int widthPx, int heightPx);
+// Copies (decimated) class ids; entries up to previousPixels beyond the
+// used area are cleared. False (sample untouched) if the view is empty.
+bool copyLabelImage(const LabelImageView& view, canopy_msg_LabelImage& sample,
+                    uint32_t previousPixels);
+// False if width x height is out of range.
+bool readLabelImage(const canopy_msg_LabelImage& sample, ReceivedLabelImage& out);
+
+// ROS 2 visualization_msgs/Marker constants (Marker.msg).
+inline constexpr int32_t kMarkerCube = 1;
+inline constexpr int32_t kMarkerCylinder = 3;
+inline constexpr int32_t kMarkerAdd = 0;
+inline constexpr int32_t kMarkerDeleteAll = 3;
+// One DELETEALL, then every trunk and obstacle.
+inline constexpr uint32_t kMaxMarkers = 1 + kMaxTrunks + kMaxObstacles;
+
+// The strings the MarkerArray sample points at (Cyclone never frees them).
+struct MarkerStrings {
+    char empty[1] = {'\0'};
+    char trunks[7] = {'t', 'r', 'u', 'n', 'k', 's', '\0'};
+    char obstacles[10] = {'o', 'b', 's', 't', 'a', 'c', 'l', 'e', 's', '\0'};
+};
+// Points every string of `markers[0, capacity)` at `strings`/`frameId`,
+// every sequence at nothing, and the array at `markers`.
+void initMarkerArray(visualization_msgs_msg_dds__MarkerArray_& sample,
+                     visualization_msgs_msg_dds__Marker_* markers, uint32_t capacity, char* frameId,
+                     MarkerStrings& strings);
+// DELETEALL + one CYLINDER per trunk + one CUBE per obstacle, no allocation.
+void copyMarkers(const ObstacleListInfo& list, int64_t stampRealtimeNs, int64_t lifetimeNs,
+                 MarkerStrings& strings, visualization_msgs_msg_dds__MarkerArray_& sample);
+void readMarkers(const visualization_msgs_msg_dds__MarkerArray_& sample, ReceivedRosMarkers& out);
 
 void readHeader(const canopy_msg_Header& header, SampleHeader& out);
 // False if the sample's width x height is out of range.

@@ -1,15 +1,19 @@
 // canopy-dds-bench: publish-to-receive latency of every Canopy topic over
 // real Cyclone DDS between two processes on this machine (loopback with
-// deploy/cyclonedds-loopback.xml). The process forks (before any DDS
-// entity exists) into a subscriber child and the publisher parent; the
-// parent publishes --samples maps (each also as the ROS 2 OccupancyGrid)
-// and health samples at --rate-hz, the child takes them and prints
-// p50/p99/max of (take time - DDS source timestamp), both CLOCK_REALTIME of
-// this host. The parent then prints the dds_write times and wire sizes.
+// deploy/cyclonedds-loopback.xml; with --shm over iceoryx shared memory
+// where the topic qualifies, if iox-roudi runs). The process forks (before
+// any DDS entity exists) into a subscriber child and the publisher parent;
+// the parent publishes --samples frames at --rate-hz (per frame: the map,
+// also as the ROS 2 OccupancyGrid, obstacles + ROS 2 MarkerArray, water
+// bodies, the label image, and a health sample), the child takes them,
+// checks the map's content and prints p50/p99/max of (take time - DDS
+// source timestamp), both CLOCK_REALTIME of this host, with each message's
+// serialised size. The parent then prints the dds_write times.
 // Bounded: discovery <= 10 s, then samples / rate plus a 5 s margin.
 //
-// Usage: canopy-dds-bench [--samples N] [--domain D] [--rate-hz F]
-// Exit: 0 every topic received every sample; 1 DDS error or samples lost; 2 bad arguments.
+// Usage: canopy-dds-bench [--samples N] [--domain D] [--rate-hz F] [--shm]
+// Exit: 0 every topic received every sample intact; 1 DDS error, samples lost
+//       or corrupt; 2 bad arguments.
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -36,21 +40,33 @@ constexpr int kExitUsage = 2;
 constexpr int64_t kDiscoveryTimeoutNs = 10 * kNsPerS;
 constexpr int64_t kMarginNs = 5 * kNsPerS;
 constexpr int64_t kWaitSliceNs = 100 * kNsPerMs;
+constexpr int64_t kQuietNs = 2 * kNsPerS;  // no new map for this long: the publisher is done
 constexpr double kNsPerMsD = 1e6;
 constexpr int kGridCells = 200;  // the default 200 x 200 map at 0.1 m
 constexpr float kCellM = 0.1f;
 constexpr int kCostLevels = 102;  // -1..100
 
+constexpr int kLabelWidthPx = 640;  // a VGA label image, as the Bumblebee2 A/B gives
+constexpr int kLabelHeightPx = 480;
+constexpr int kClassCount = 5;
+
 struct BenchOptions {
     int samples = 150;
     uint32_t domainId = 42;
     double rateHz = 15.0;
+    bool sharedMemory = false;
 };
 
 bool parseArgs(int argc, char** argv, BenchOptions& options) {
-    for (int i = 1; i + 1 < argc; i += 2) {
-        const std::string flag = argv[i];
-        const char* value = argv[i + 1];
+    std::vector<std::string> args(argv + 1, argv + argc);
+    const auto shm = std::find(args.begin(), args.end(), "--shm");
+    if (shm != args.end()) {
+        options.sharedMemory = true;
+        args.erase(shm);
+    }
+    for (size_t i = 0; i + 1 < args.size(); i += 2) {
+        const std::string& flag = args[i];
+        const char* value = args[i + 1].c_str();
         if (flag == "--samples") {
             options.samples = std::atoi(value);
         } else if (flag == "--domain") {
@@ -61,7 +77,7 @@ bool parseArgs(int argc, char** argv, BenchOptions& options) {
             return false;
         }
     }
-    return argc % 2 == 1 && options.samples > 0 && options.rateHz > 0.0;
+    return args.size() % 2 == 0 && options.samples > 0 && options.rateHz > 0.0;
 }
 
 int64_t runBoundNs(const BenchOptions& options) {
@@ -80,22 +96,73 @@ constexpr size_t kHeaderEnd = 60;
 size_t terrainMapBytes() {
     constexpr size_t kGridInfo = 20;
     constexpr size_t kCellBytes = 1 + 1 + 4 + 1;  // class, confidence, height, cost
-    return kEncapsulationBytes + kHeaderEnd + kGridInfo + kCellBytes * kMaxMapCells;
+    return kEncapsulationBytes + kHeaderEnd + kGridInfo +
+           kCellBytes * static_cast<size_t>(kMaxMapCells);
 }
 size_t healthBytes() {
     size_t at = kHeaderEnd + 4;                   // fps
-    at = align(at, 8) + 6 * 8;                    // six counters
+    at = align(at, 8) + 6 * size_t{8};            // six counters
     at += static_cast<size_t>(kStageCount) * 28;  // name[16] + 3 x uint32
-    at += 4 + 32 + 3 * 4;                         // state, stalled_stage, camera floats
+    at += 4 + 32 + 3 * size_t{4};                 // state, stalled_stage, camera floats
     return kEncapsulationBytes + at;
 }
 size_t rosGridBytes(size_t frameIdLength, size_t cells) {
     size_t at = 8 + 4 + frameIdLength + 1;  // stamp, string length + chars + NUL
     at = align(at, 4) + 8 + 4 + 4 + 4;      // map_load_time, resolution, width, height
-    at = align(at, 8) + 7 * 8;              // pose: 3 + 4 doubles
+    at = align(at, 8) + 7 * size_t{8};      // pose: 3 + 4 doubles
     at += 4 + cells;                        // sequence length + int8 data
     return kEncapsulationBytes + at;
 }
+
+// Trunk 8 floats, Obstacle 7 floats + uint32, WaterBody 3 floats + uint32 + 2 x 16 floats.
+size_t obstaclesBytes() {
+    return kEncapsulationBytes + kHeaderEnd + 4 + static_cast<size_t>(kMaxTrunks) * 32 + 4 + 4 +
+           static_cast<size_t>(kMaxObstacles) * 32;
+}
+size_t waterBytes() {
+    return kEncapsulationBytes + kHeaderEnd + 4 +
+           static_cast<size_t>(kMaxWaterBodies) * (16 + 8 * static_cast<size_t>(kMaxWaterOutline));
+}
+size_t labelImageBytes() {
+    return kEncapsulationBytes + kHeaderEnd + size_t{12} + kMaxLabelPixels;
+}
+size_t cdrString(size_t at, size_t length) {
+    return align(at, 4) + 4 + length + 1;
+}
+// One visualization_msgs/Marker as Canopy fills it (empty strings and sequences).
+size_t markerBytes(size_t at, size_t frameIdLength, size_t nsLength) {
+    at = align(at, 4) + 8;                    // header.stamp
+    at = cdrString(at, frameIdLength);        // header.frame_id
+    at = cdrString(at, nsLength);             // ns
+    at = align(at, 4) + size_t{12};           // id, type, action
+    at = align(at, 8) + size_t{(7 + 3) * 8};  // pose, scale
+    at += size_t{16} + 8 + 1;                 // color, lifetime, frame_locked
+    at = align(at, 4) + size_t{8};            // points, colors (empty)
+    at = cdrString(at, 0);                    // texture_resource
+    at = align(at, 4) + 8;                    // texture.header.stamp
+    at = cdrString(at, 0);                    // texture.header.frame_id
+    at = cdrString(at, 0);                    // texture.format
+    at = align(at, 4) + size_t{8};            // texture.data, uv_coordinates
+    at = cdrString(cdrString(at, 0), 0);      // text, mesh_resource
+    at = cdrString(at, 0);                    // mesh_file.filename
+    return align(at, 4) + 4 + 1;              // mesh_file.data, mesh_use_embedded_materials
+}
+// DELETEALL + kTrunks cylinders + kObstacles cubes.
+size_t markerArrayBytes(size_t frameIdLength, int trunks, int obstacles) {
+    size_t at = markerBytes(4, frameIdLength, 0);
+    for (int i = 0; i < trunks; ++i) {
+        at = markerBytes(at, frameIdLength, std::string("trunks").size());
+    }
+    for (int i = 0; i < obstacles; ++i) {
+        at = markerBytes(at, frameIdLength, std::string("obstacles").size());
+    }
+    return kEncapsulationBytes + at;
+}
+
+// The objects published with every map: a typical forest frame.
+constexpr int kBenchTrunks = 8;
+constexpr int kBenchObstacles = 16;
+constexpr int kBenchWaterBodies = 2;
 
 // ---- statistics
 struct Summary {
@@ -125,23 +192,78 @@ void printLatency(const char* topic, size_t bytes, const std::vector<int64_t>& n
 }
 
 // ---- the subscriber child
+algo::TerrainGrid makeGrid();
+
 struct Received {
     std::vector<int64_t> map;
     std::vector<int64_t> health;
     std::vector<int64_t> rosGrid;
+    std::vector<int64_t> obstacles;
+    std::vector<int64_t> water;
+    std::vector<int64_t> labels;
+    std::vector<int64_t> rosMarkers;
+    uint64_t corrupt = 0;  // maps or object lists whose content differs from what was sent
+
+    bool complete(size_t want) const {
+        for (const auto* topic :
+             {&map, &health, &rosGrid, &obstacles, &water, &labels, &rosMarkers}) {
+            if (topic->size() < want) {
+                return false;
+            }
+        }
+        return true;
+    }
 };
 
-void drain(Subscriber& sub, Received& got, ReceivedMap& map, ReceivedHealth& health,
-           ReceivedRosGrid& grid) {
-    while (sub.takeMap(map)) {
-        got.map.push_back(map.receiveRealtimeNs - map.sourceTimestampNs);
+// The sample buffers of the subscriber child, reused across takes.
+struct Samples {
+    ReceivedMap map;
+    ReceivedHealth health;
+    ReceivedRosGrid grid;
+    ReceivedObstacles obstacles;
+    ReceivedWaterBodies water;
+    ReceivedLabelImage labels;
+    ReceivedRosMarkers markers;
+    algo::TerrainGrid expected = makeGrid();
+};
+
+template <typename T>
+int64_t latencyNs(const T& sample) {
+    return sample.receiveRealtimeNs - sample.sourceTimestampNs;
+}
+
+void drain(Subscriber& sub, Received& got, Samples& s) {
+    while (sub.takeMap(s.map)) {
+        got.map.push_back(latencyNs(s.map));
+        got.corrupt +=
+            s.map.grid.cost != s.expected.cost || s.map.grid.heightM != s.expected.heightM;
     }
-    while (sub.takeHealth(health)) {
-        got.health.push_back(health.receiveRealtimeNs - health.sourceTimestampNs);
+    while (sub.takeHealth(s.health)) {
+        got.health.push_back(latencyNs(s.health));
     }
-    while (sub.takeRosGrid(grid)) {
-        got.rosGrid.push_back(grid.receiveRealtimeNs - grid.sourceTimestampNs);
+    while (sub.takeRosGrid(s.grid)) {
+        got.rosGrid.push_back(latencyNs(s.grid));
     }
+    while (sub.takeObstacles(s.obstacles)) {
+        got.obstacles.push_back(latencyNs(s.obstacles));
+        got.corrupt += s.obstacles.list.trunkCount != kBenchTrunks ||
+                       s.obstacles.list.obstacleCount != kBenchObstacles;
+    }
+    while (sub.takeWaterBodies(s.water)) {
+        got.water.push_back(latencyNs(s.water));
+    }
+    while (sub.takeLabelImage(s.labels)) {
+        got.labels.push_back(latencyNs(s.labels));
+    }
+    while (sub.takeRosMarkers(s.markers)) {
+        got.rosMarkers.push_back(latencyNs(s.markers));
+    }
+}
+
+void printTransport(const char* side, bool active, const std::string& note) {
+    std::printf("canopy-dds-bench: %s transport: %s%s%s\n", side,
+                active ? "shared memory (iceoryx)" : "network (loopback)",
+                note.empty() ? "" : " - ", note.c_str());
 }
 
 int runSubscriber(const BenchOptions& options) {
@@ -149,31 +271,45 @@ int runSubscriber(const BenchOptions& options) {
     config.domainId = options.domainId;
     config.framePeriodS = 1.0 / options.rateHz;
     config.rosGridTopic = DdsConfig{}.rosGridTopic;
+    config.rosObstacleTopic = DdsConfig{}.rosObstacleTopic;
+    config.sharedMemory = options.sharedMemory;
     auto sub = Subscriber::create(config);
     if (!sub) {
         std::fprintf(stderr, "canopy-dds-bench (subscriber): %s\n", sub.error().message.c_str());
         return kExitFailed;
     }
     Received got;
-    ReceivedMap map;
-    ReceivedHealth health;
-    ReceivedRosGrid grid;
+    auto samples = std::make_unique<Samples>();
     const auto want = static_cast<size_t>(options.samples);
     const int64_t endNs = monotonicNs() + runBoundNs(options);
-    while (monotonicNs() < endNs &&
-           (got.map.size() < want || got.health.size() < want || got.rosGrid.size() < want)) {
+    // Ends when everything came, at the bound, or once the publisher has
+    // gone quiet (samples lost under KEEP_LAST 1 never come).
+    int64_t lastSampleNs = monotonicNs();
+    while (monotonicNs() < endNs && !got.complete(want) &&
+           (got.map.empty() || monotonicNs() - lastSampleNs < kQuietNs)) {
+        const size_t before = got.map.size() + got.labels.size();
         (*sub)->waitForData(kWaitSliceNs);
-        drain(**sub, got, map, health, grid);
+        drain(**sub, got, *samples);
+        if (got.map.size() + got.labels.size() != before) {
+            lastSampleNs = monotonicNs();
+        }
     }
+    printTransport("subscriber", (*sub)->sharedMemoryActive(), (*sub)->transportNote());
+    const size_t frameId = DdsConfig{}.frameId.size();
     printLatency("canopy/terrain_map", terrainMapBytes(), got.map, options.samples);
+    printLatency("canopy/obstacles", obstaclesBytes(), got.obstacles, options.samples);
+    printLatency("canopy/water_bodies", waterBytes(), got.water, options.samples);
+    printLatency("canopy/label_image", labelImageBytes(), got.labels, options.samples);
     printLatency("canopy/health", healthBytes(), got.health, options.samples);
-    printLatency("rt/canopy/costmap (ROS 2)",
-                 rosGridBytes(DdsConfig{}.frameId.size(), kMaxMapCells), got.rosGrid,
+    printLatency("rt/canopy/costmap (ROS 2)", rosGridBytes(frameId, kMaxMapCells), got.rosGrid,
                  options.samples);
+    printLatency("rt/canopy/obstacle_markers",
+                 markerArrayBytes(frameId, kBenchTrunks, kBenchObstacles), got.rosMarkers,
+                 options.samples);
+    std::printf("canopy-dds-bench: samples with unexpected content: %llu\n",
+                static_cast<unsigned long long>(got.corrupt));
     std::fflush(stdout);
-    const bool complete =
-        got.map.size() >= want && got.health.size() >= want && got.rosGrid.size() >= want;
-    return complete ? EXIT_SUCCESS : kExitFailed;
+    return got.complete(want) && got.corrupt == 0 ? EXIT_SUCCESS : kExitFailed;
 }
 
 // ---- the publisher parent
@@ -183,35 +319,79 @@ algo::TerrainGrid makeGrid() {
     grid.cellM = kCellM;
     for (size_t i = 0; i < grid.cellCount(); ++i) {
         grid.cost[i] = static_cast<int8_t>(static_cast<int>(i % kCostLevels) - 1);
+        grid.heightM[i] = static_cast<float>(i % kCostLevels) * kCellM;
     }
     return grid;
 }
 
+ObstacleListInfo makeObstacles() {
+    ObstacleListInfo list;
+    list.trunkCount = kBenchTrunks;
+    for (int i = 0; i < kBenchTrunks; ++i) {
+        const auto f = static_cast<float>(i);
+        list.trunks[static_cast<size_t>(i)] = {2.0f + f, f - 4.0f, 0.3f, 2.0f + f,
+                                               0.1f,     5.0f * f, 1.0f, 0.9f};
+    }
+    list.obstacleCount = kBenchObstacles;
+    for (int i = 0; i < kBenchObstacles; ++i) {
+        const auto f = static_cast<float>(i);
+        list.obstacles[static_cast<size_t>(i)] = {f,    1.0f, f - 0.2f, f + 0.2f,
+                                                  0.8f, 1.2f, 0.5f,     16};
+    }
+    return list;
+}
+
+WaterBodiesInfo makeWater() {
+    WaterBodiesInfo water;
+    water.bodyCount = kBenchWaterBodies;
+    for (int i = 0; i < kBenchWaterBodies; ++i) {
+        WaterBodyInfo& body = water.bodies[static_cast<size_t>(i)];
+        body.nearestRangeM = 5.0f + static_cast<float>(i);
+        body.outlineCount = kMaxWaterOutline;
+    }
+    return water;
+}
+
 bool allMatched(const Publisher& pub) {
-    const PublisherStats stats = pub.stats();
-    return stats.mapSubscribers >= 1 && stats.healthSubscribers >= 1 &&
-           stats.rosGridSubscribers >= 1;
+    const PublisherStats s = pub.stats();
+    return s.mapSubscribers >= 1 && s.healthSubscribers >= 1 && s.rosGridSubscribers >= 1 &&
+           s.obstacleSubscribers >= 1 && s.waterSubscribers >= 1 && s.labelImageSubscribers >= 1 &&
+           s.rosMarkerSubscribers >= 1;
 }
 
 struct WriteTimes {
-    std::vector<int64_t> map;  // publishMap: TerrainMap + ROS grid
+    std::vector<int64_t> map;      // publishMap: TerrainMap + ROS grid
+    std::vector<int64_t> objects;  // obstacles + MarkerArray + water + label image
     std::vector<int64_t> health;
 };
 
 void publishAll(Publisher& pub, const BenchOptions& options, WriteTimes& times) {
     const algo::TerrainGrid grid = makeGrid();
+    const ObstacleListInfo obstacles = makeObstacles();
+    const WaterBodiesInfo water = makeWater();
+    std::vector<uint8_t> labels(static_cast<size_t>(kLabelWidthPx) * kLabelHeightPx);
+    for (size_t i = 0; i < labels.size(); ++i) {
+        labels[i] = static_cast<uint8_t>(i % kClassCount);
+    }
+    const LabelImageView labelView{labels.data(), kLabelWidthPx, kLabelHeightPx, kLabelWidthPx};
     const auto period = std::chrono::nanoseconds(static_cast<int64_t>(1e9 / options.rateHz));
     auto next = std::chrono::steady_clock::now();
     HealthInfo health;
     health.sourceState = SourceState::kRunning;
     for (int i = 0; i < options.samples; ++i) {
         const int64_t startNs = monotonicNs();
-        pub.publishMap({realtimeNs(), static_cast<uint64_t>(i), 0}, grid);
+        const MapHeaderInfo info{realtimeNs(), static_cast<uint64_t>(i), 0};
+        pub.publishMap(info, grid);
         const int64_t mapDoneNs = monotonicNs();
+        pub.publishObstacles(info, obstacles);
+        pub.publishWaterBodies(info, water);
+        pub.publishLabelImage(info, labelView);
+        const int64_t objectsDoneNs = monotonicNs();
         health.framesPublished = static_cast<uint64_t>(i);
         pub.publishHealth(health);
         times.map.push_back(mapDoneNs - startNs);
-        times.health.push_back(monotonicNs() - mapDoneNs);
+        times.objects.push_back(objectsDoneNs - mapDoneNs);
+        times.health.push_back(monotonicNs() - objectsDoneNs);
         std::this_thread::sleep_until(next += period);
     }
 }
@@ -235,6 +415,8 @@ int runPublisher(const BenchOptions& options, pid_t child) {
     DdsConfig config;
     config.domainId = options.domainId;
     config.framePeriodS = 1.0 / options.rateHz;
+    config.publishLabelImage = true;
+    config.sharedMemory = options.sharedMemory;
     auto pub = Publisher::create(config);
     if (!pub) {
         std::fprintf(stderr, "canopy-dds-bench: %s\n", pub.error().message.c_str());
@@ -242,6 +424,7 @@ int runPublisher(const BenchOptions& options, pid_t child) {
         waitpid(child, nullptr, 0);
         return kExitFailed;
     }
+    printTransport("publisher", (*pub)->sharedMemoryActive(), (*pub)->transportNote());
     const int64_t discoveryEndNs = monotonicNs() + kDiscoveryTimeoutNs;
     while (!allMatched(**pub) && monotonicNs() < discoveryEndNs) {
         std::this_thread::sleep_for(std::chrono::milliseconds(2));
@@ -254,18 +437,19 @@ int runPublisher(const BenchOptions& options, pid_t child) {
     }
     const int childStatus = reap(child, kMarginNs + kDiscoveryTimeoutNs);
     const Summary map = summarise(times.map);
+    const Summary objects = summarise(times.objects);
     const Summary health = summarise(times.health);
-    const PublisherStats stats = (*pub)->stats();
+    const PublisherStats s = (*pub)->stats();
     std::printf(
-        "canopy-dds-bench: publishMap (TerrainMap + ROS grid) p50 %.3f p99 %.3f max %.3f ms; "
-        "publishHealth p50 %.3f p99 %.3f max %.3f ms; failed writes: map %llu ros %llu health "
-        "%llu\n",
-        map.p50Ms, map.p99Ms, map.maxMs, health.p50Ms, health.p99Ms, health.maxMs,
-        static_cast<unsigned long long>(stats.mapsFailed),
-        static_cast<unsigned long long>(stats.rosGridsFailed),
-        static_cast<unsigned long long>(stats.healthFailed));
-    const bool ok = childStatus == EXIT_SUCCESS && stats.mapsFailed == 0 &&
-                    stats.rosGridsFailed == 0 && stats.healthFailed == 0;
+        "canopy-dds-bench: write time publishMap (TerrainMap + ROS grid) p50 %.3f p99 %.3f max "
+        "%.3f ms; objects (obstacles + markers + water + labels) p50 %.3f p99 %.3f max %.3f ms; "
+        "publishHealth p50 %.3f p99 %.3f max %.3f ms\n",
+        map.p50Ms, map.p99Ms, map.maxMs, objects.p50Ms, objects.p99Ms, objects.maxMs, health.p50Ms,
+        health.p99Ms, health.maxMs);
+    const uint64_t failed = s.mapsFailed + s.rosGridsFailed + s.healthFailed + s.obstaclesFailed +
+                            s.waterFailed + s.labelImagesFailed + s.rosMarkersFailed;
+    std::printf("canopy-dds-bench: failed writes %llu\n", static_cast<unsigned long long>(failed));
+    const bool ok = childStatus == EXIT_SUCCESS && failed == 0;
     return ok ? EXIT_SUCCESS : kExitFailed;
 }
 
@@ -274,11 +458,13 @@ int runPublisher(const BenchOptions& options, pid_t child) {
 int main(int argc, char** argv) {
     BenchOptions options;
     if (!parseArgs(argc, argv, options)) {
-        std::fprintf(stderr, "usage: canopy-dds-bench [--samples N] [--domain D] [--rate-hz F]\n");
+        std::fprintf(stderr,
+                     "usage: canopy-dds-bench [--samples N] [--domain D] [--rate-hz F] [--shm]\n");
         return kExitUsage;
     }
-    std::printf("canopy-dds-bench: %d samples per topic at %.1f Hz, domain %u, two processes\n",
-                options.samples, options.rateHz, options.domainId);
+    std::printf("canopy-dds-bench: %d samples per topic at %.1f Hz, domain %u, two processes, %s\n",
+                options.samples, options.rateHz, options.domainId,
+                options.sharedMemory ? "shared memory requested" : "network");
     std::fflush(stdout);
     const pid_t child = fork();  // before any DDS entity: Cyclone's threads do not survive fork
     if (child < 0) {

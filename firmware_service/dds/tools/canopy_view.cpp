@@ -1,11 +1,15 @@
-// canopy-view: the planner's view of a running canopyd. Subscribes to the
-// terrain_map, health and deadline_miss topics (and the ROS 2 grid), prints rates, latencies and
-// sequence gaps once per second and a one-line summary at the end, and optionally saves what it
-// received (map PNGs, received.csv, health.json).
+// canopy-view: the planner's view of a running canopyd. Subscribes to every
+// topic (terrain_map, health, deadline_miss, obstacles, water_bodies,
+// label_image, the ROS 2 grid and markers), prints rates, latencies and
+// sequence gaps once per second and a one-line summary at the end, and
+// optionally saves what it received (map PNGs with the obstacles and water
+// outlines drawn in, label image PNGs, received.csv, obstacles.jsonl,
+// water_bodies.jsonl, health.json).
 //
 // Usage: canopy-view [--domain N] [--prefix canopy] [--sensor-id N|any] [--fps F]
 //                    [--duration-s S] [--max-maps N] [--output DIR] [--quiet]
-//                    [--ros-grid canopy/costmap|none]
+//                    [--ros-grid canopy/costmap|none] [--ros-markers NAME|none]
+//                    [--shm] [--no-deadline]
 // Exit: 0 at the end of the duration, at --max-maps or on SIGINT/SIGTERM;
 //       1 on a DDS or output error; 2 on bad arguments.
 #include <algorithm>
@@ -55,8 +59,11 @@ struct ViewOptions {
     double durationS = std::numeric_limits<double>::infinity();
     uint64_t maxMaps = 0;  // 0: no limit
     std::string outputDir;
-    std::string rosGridTopic = DdsConfig{}.rosGridTopic;  // "" (--ros-grid none): not read
+    std::string rosGridTopic = DdsConfig{}.rosGridTopic;          // "" (--ros-grid none): not read
+    std::string rosObstacleTopic = DdsConfig{}.rosObstacleTopic;  // "" (--ros-markers none)
     bool quiet = false;
+    bool sharedMemory = false;  // --shm: iceoryx if iox-roudi runs
+    bool deadline = true;       // --no-deadline: match a daemon on shared memory
 };
 
 void printUsage() {
@@ -64,8 +71,12 @@ void printUsage() {
         stderr,
         "usage: canopy-view [--domain N] [--prefix canopy] [--sensor-id N|any] [--fps F]\n"
         "                   [--duration-s S] [--max-maps N] [--output DIR] [--quiet]\n"
-        "                   [--ros-grid canopy/costmap|none]\n"
+        "                   [--ros-grid canopy/costmap|none] [--ros-markers NAME|none]\n"
+        "                   [--shm] [--no-deadline]\n"
         "--ros-grid: also read the ROS 2 OccupancyGrid on rt/<name> and count it.\n"
+        "--ros-markers: also read the ROS 2 MarkerArray (default canopy/obstacle_markers).\n"
+        "--shm: receive over iceoryx shared memory if iox-roudi runs (no DEADLINE requested).\n"
+        "--no-deadline: request no map DEADLINE (needed for a daemon with dds.shared_memory).\n"
         "--fps: the daemon's frame rate (default 15); the map DEADLINE we request is 2 periods,\n"
         "       which must not be shorter than the daemon's.\n"
         "Set CYCLONEDDS_URI (e.g. file://.../deploy/cyclonedds-loopback.xml) to pick the "
@@ -112,6 +123,8 @@ bool applyOption(const std::string& flag, const char* value, ViewOptions& option
         options.outputDir = value;
     } else if (flag == "--ros-grid" && value[0] != '\0') {
         options.rosGridTopic = std::string(value) == "none" ? "" : value;
+    } else if (flag == "--ros-markers" && value[0] != '\0') {
+        options.rosObstacleTopic = std::string(value) == "none" ? "" : value;
     } else {
         return false;
     }
@@ -122,8 +135,10 @@ std::optional<ViewOptions> parseArgs(int argc, char** argv) {
     ViewOptions options;
     for (int i = 1; i < argc; ++i) {
         const std::string flag = argv[i];
-        if (flag == "--quiet") {
-            options.quiet = true;
+        if (flag == "--quiet" || flag == "--shm" || flag == "--no-deadline") {
+            options.quiet = options.quiet || flag == "--quiet";
+            options.sharedMemory = options.sharedMemory || flag == "--shm";
+            options.deadline = options.deadline && flag != "--no-deadline";
             continue;
         }
         if (flag == "--help" || flag == "-h") {
@@ -173,16 +188,74 @@ void writeHealthJson(std::ostream& out, const ReceivedHealth& received) {
         << ",\n  \"camera_temperature_c\": " << jsonNumber(h.cameraTemperatureC) << "\n}\n";
 }
 
-// Saves what arrives under --output: maps/NNNNNN.png (receive order),
-// received.csv (one line per map) and health.json (the newest health).
+void writeObstaclesJson(std::ostream& out, const ReceivedObstacles& received) {
+    const ObstacleListInfo& list = received.list;
+    out << "{\"sensor_id\": " << received.header.sensorId
+        << ", \"sequence\": " << received.header.sequence
+        << ", \"stamp_ns\": " << received.header.stampRealtimeNs << ", \"frame_id\": \""
+        << received.header.frameId
+        << "\", \"capture_to_publish_us\": " << received.header.captureToPublishNs / kNsPerUs
+        << ", \"receive_ns\": " << received.receiveRealtimeNs << ", \"trunks\": [";
+    for (int i = 0; i < list.trunkCount; ++i) {
+        const TrunkInfo& t = list.trunks[static_cast<size_t>(i)];
+        out << (i == 0 ? "" : ", ") << "{\"x_m\": " << jsonNumber(t.xM)
+            << ", \"y_m\": " << jsonNumber(t.yM) << ", \"diameter_m\": " << jsonNumber(t.diameterM)
+            << ", \"range_m\": " << jsonNumber(t.rangeM)
+            << ", \"range_sigma_m\": " << jsonNumber(t.rangeSigmaM)
+            << ", \"bearing_deg\": " << jsonNumber(t.bearingDeg)
+            << ", \"tilt_deg\": " << jsonNumber(t.tiltDeg)
+            << ", \"confidence\": " << jsonNumber(t.confidence) << "}";
+    }
+    out << "], \"obstacles_dropped\": " << list.obstaclesDropped << ", \"obstacles\": [";
+    for (int i = 0; i < list.obstacleCount; ++i) {
+        const ObstacleInfo& o = list.obstacles[static_cast<size_t>(i)];
+        out << (i == 0 ? "" : ", ") << "{\"x_m\": " << jsonNumber(o.xM)
+            << ", \"y_m\": " << jsonNumber(o.yM) << ", \"min_x_m\": " << jsonNumber(o.minXM)
+            << ", \"max_x_m\": " << jsonNumber(o.maxXM) << ", \"min_y_m\": " << jsonNumber(o.minYM)
+            << ", \"max_y_m\": " << jsonNumber(o.maxYM)
+            << ", \"max_height_m\": " << jsonNumber(o.maxHeightM)
+            << ", \"cell_count\": " << o.cellCount << "}";
+    }
+    out << "]}\n";
+}
+
+void writeWaterJson(std::ostream& out, const ReceivedWaterBodies& received) {
+    const WaterBodiesInfo& water = received.water;
+    out << "{\"sensor_id\": " << received.header.sensorId
+        << ", \"sequence\": " << received.header.sequence
+        << ", \"stamp_ns\": " << received.header.stampRealtimeNs << ", \"frame_id\": \""
+        << received.header.frameId
+        << "\", \"capture_to_publish_us\": " << received.header.captureToPublishNs / kNsPerUs
+        << ", \"bodies\": [";
+    for (int i = 0; i < water.bodyCount; ++i) {
+        const WaterBodyInfo& b = water.bodies[static_cast<size_t>(i)];
+        out << (i == 0 ? "" : ", ") << "{\"nearest_range_m\": " << jsonNumber(b.nearestRangeM)
+            << ", \"area_m2\": " << jsonNumber(b.areaM2)
+            << ", \"confidence\": " << jsonNumber(b.confidence) << ", \"outline\": [";
+        for (int v = 0; v < b.outlineCount; ++v) {
+            out << (v == 0 ? "[" : ", [") << jsonNumber(b.outlineXM[static_cast<size_t>(v)]) << ", "
+                << jsonNumber(b.outlineYM[static_cast<size_t>(v)]) << "]";
+        }
+        out << "]}";
+    }
+    out << "]}\n";
+}
+
+// Saves what arrives under --output: maps/NNNNNN.png (receive order, with
+// the frame's obstacles and water outlines drawn in), labels/NNNNNN.png,
+// received.csv (one line per map), obstacles.jsonl and water_bodies.jsonl
+// (one line per sample) and health.json (the newest health).
 class Recorder {
   public:
     bool open(const std::string& dir) {
         dir_ = dir;
         std::error_code error;
         std::filesystem::create_directories(dir_ / "maps", error);
+        std::filesystem::create_directories(dir_ / "labels", error);
         csv_.open(dir_ / "received.csv");
-        if (error || !csv_) {
+        obstacles_.open(dir_ / "obstacles.jsonl");
+        water_.open(dir_ / "water_bodies.jsonl");
+        if (error || !csv_ || !obstacles_ || !water_) {
             std::fprintf(stderr, "canopy-view: cannot write to %s\n", dir.c_str());
             return false;
         }
@@ -192,10 +265,11 @@ class Recorder {
         return true;
     }
 
-    bool writeMap(uint64_t index, const ReceivedMap& map) {
-        char name[32];
-        std::snprintf(name, sizeof(name), "%06llu.png", static_cast<unsigned long long>(index));
-        const bool saved = cv::imwrite((dir_ / "maps" / name).string(), renderMap(map.grid),
+    bool writeMap(uint64_t index, const ReceivedMap& map, const ObstacleListInfo* obstacles,
+                  const WaterBodiesInfo* water) {
+        cv::Mat image = renderMap(map.grid);
+        drawObjects(map.grid, obstacles, water, image);
+        const bool saved = cv::imwrite((dir_ / "maps" / pngName(index)).string(), image,
                                        {cv::IMWRITE_PNG_COMPRESSION, kPngCompression});
         csv_ << index << ',' << map.header.sensorId << ',' << map.header.sequence << ','
              << map.header.stampRealtimeNs << ',' << map.receiveRealtimeNs << ','
@@ -205,6 +279,23 @@ class Recorder {
              << map.grid.widthCells << ',' << map.grid.heightCells << '\n';
         csv_.flush();
         return saved && csv_.good();
+    }
+
+    bool writeLabels(uint64_t index, const ReceivedLabelImage& labels) {
+        return cv::imwrite((dir_ / "labels" / pngName(index)).string(), renderLabels(labels),
+                           {cv::IMWRITE_PNG_COMPRESSION, kPngCompression});
+    }
+
+    bool writeObstacles(const ReceivedObstacles& received) {
+        writeObstaclesJson(obstacles_, received);
+        obstacles_.flush();
+        return obstacles_.good();
+    }
+
+    bool writeWater(const ReceivedWaterBodies& received) {
+        writeWaterJson(water_, received);
+        water_.flush();
+        return water_.good();
     }
 
     bool writeHealth(const ReceivedHealth& health) {
@@ -222,8 +313,39 @@ class Recorder {
     }
 
   private:
+    static std::string pngName(uint64_t index) {
+        char name[32];
+        std::snprintf(name, sizeof(name), "%06llu.png", static_cast<unsigned long long>(index));
+        return name;
+    }
+
     std::filesystem::path dir_;
     std::ofstream csv_;
+    std::ofstream obstacles_;
+    std::ofstream water_;
+};
+
+// Count, sequence gaps and publish->receive latency of one object topic.
+struct TopicCounter {
+    uint64_t total = 0;
+    uint64_t window = 0;
+    uint64_t gaps = 0;
+    uint64_t outOfOrder = 0;
+    std::map<uint32_t, uint64_t> lastSequence;  // per sensor
+    std::vector<double> publishToReceiveMs;     // this report period
+
+    void add(const SampleHeader& header, int64_t sourceNs, int64_t receiveNs) {
+        const auto [it, first] = lastSequence.try_emplace(header.sensorId, header.sequence);
+        if (!first && header.sequence <= it->second) {
+            ++outOfOrder;
+        } else if (!first) {
+            gaps += header.sequence - it->second - 1;
+            it->second = header.sequence;
+        }
+        publishToReceiveMs.push_back(static_cast<double>(receiveNs - sourceNs) / kNsPerMsD);
+        ++total;
+        ++window;
+    }
 };
 
 // Latencies of one report period, milliseconds.
@@ -260,7 +382,10 @@ class Viewer {
 
   private:
     bool drain();
+    void drainObjects();
     void onMap(const ReceivedMap& map);
+    void flushPendingMap();
+    void printObjectReport(double periodS);
     void onDeadlineMiss(const ReceivedDeadlineMiss& miss);
     void report(int64_t nowNs);
     void printSummary() const;
@@ -289,6 +414,20 @@ class Viewer {
     int64_t startNs_ = 0;
     int64_t lastReportNs_ = 0;
     uint64_t incompatibleQosSeen_ = 0;
+    // Objects: the map PNG of a frame waits for its obstacles and water.
+    ReceivedObstacles obstacles_;
+    ReceivedWaterBodies water_;
+    ReceivedLabelImage labels_;
+    ReceivedRosMarkers rosMarkers_;
+    TopicCounter obstacleCount_;
+    TopicCounter waterCount_;
+    TopicCounter labelCount_;
+    uint64_t rosMarkerArrays_ = 0;
+    ReceivedMap pendingMap_;
+    bool havePendingMap_ = false;
+    uint64_t pendingIndex_ = 0;
+    bool pendingHasObstacles_ = false;
+    bool pendingHasWater_ = false;
 };
 
 // A writer whose QoS does not match ours is silently ignored by DDS: say so.
@@ -301,6 +440,10 @@ void Viewer::warnOnIncompatibleQos() {
                      options_.fps);
         incompatibleQosSeen_ = count;
     }
+}
+
+bool sameFrame(const SampleHeader& a, const SampleHeader& b) {
+    return a.sensorId == b.sensorId && a.sequence == b.sequence && a.stampRealtimeNs != 0;
 }
 
 void Viewer::onMap(const ReceivedMap& map) {
@@ -320,11 +463,59 @@ void Viewer::onMap(const ReceivedMap& map) {
                                        kNsPerMsD);
     window_.publishToReceive.push_back(
         static_cast<double>(map.receiveRealtimeNs - map.sourceTimestampNs) / kNsPerMsD);
-    if (recording_ && !recorder_.writeMap(maps_, map)) {
-        outputFailed_ = true;
+    if (recording_) {
+        flushPendingMap();
+        pendingMap_ = map;
+        pendingIndex_ = maps_;
+        havePendingMap_ = true;
+        pendingHasObstacles_ = sameFrame(obstacles_.header, map.header);
+        pendingHasWater_ = sameFrame(water_.header, map.header);
     }
     ++maps_;
     ++windowMaps_;
+}
+
+// Writes the held-back map, with the objects of the same frame if they came.
+void Viewer::flushPendingMap() {
+    if (!havePendingMap_) {
+        return;
+    }
+    havePendingMap_ = false;
+    if (!recorder_.writeMap(pendingIndex_, pendingMap_,
+                            pendingHasObstacles_ ? &obstacles_.list : nullptr,
+                            pendingHasWater_ ? &water_.water : nullptr)) {
+        outputFailed_ = true;
+    }
+}
+
+void Viewer::drainObjects() {
+    while (sub_.takeObstacles(obstacles_)) {
+        obstacleCount_.add(obstacles_.header, obstacles_.sourceTimestampNs,
+                           obstacles_.receiveRealtimeNs);
+        pendingHasObstacles_ = havePendingMap_ && sameFrame(obstacles_.header, pendingMap_.header);
+        if (recording_ && !recorder_.writeObstacles(obstacles_)) {
+            outputFailed_ = true;
+        }
+    }
+    while (sub_.takeWaterBodies(water_)) {
+        waterCount_.add(water_.header, water_.sourceTimestampNs, water_.receiveRealtimeNs);
+        pendingHasWater_ = havePendingMap_ && sameFrame(water_.header, pendingMap_.header);
+        if (recording_ && !recorder_.writeWater(water_)) {
+            outputFailed_ = true;
+        }
+    }
+    if (pendingHasObstacles_ && pendingHasWater_) {
+        flushPendingMap();
+    }
+    while (sub_.takeLabelImage(labels_)) {
+        if (recording_ && !recorder_.writeLabels(labelCount_.total, labels_)) {
+            outputFailed_ = true;
+        }
+        labelCount_.add(labels_.header, labels_.sourceTimestampNs, labels_.receiveRealtimeNs);
+    }
+    while (sub_.takeRosMarkers(rosMarkers_)) {
+        ++rosMarkerArrays_;
+    }
 }
 
 // The daemon's own report of a late frame (not a DDS deadline event).
@@ -358,6 +549,7 @@ bool Viewer::drain() {
     while (sub_.takeRosGrid(rosGrid_)) {
         ++rosGrids_;
     }
+    drainObjects();
     return !sub_.lastError().has_value();
 }
 
@@ -378,6 +570,7 @@ void Viewer::report(int64_t nowNs) {
             median(window_.publishToReceive), maxOf(window_.publishToReceive),
             static_cast<unsigned long long>(gaps_), static_cast<unsigned long long>(outOfOrder_),
             static_cast<unsigned long long>(events.deadlineMissed), events.aliveMapWriters);
+        printObjectReport(periodS);
         std::fflush(stdout);
     }
     window_.clear();
@@ -386,17 +579,40 @@ void Viewer::report(int64_t nowNs) {
     lastReportNs_ = nowNs;
 }
 
+// One line for the object topics: rate, publish->receive median and gaps.
+void Viewer::printObjectReport(double periodS) {
+    const auto line = [&](const char* name, TopicCounter& c) {
+        std::printf(" %s=%llu (%.1f/s p50 %.3f ms gaps=%llu)", name,
+                    static_cast<unsigned long long>(c.total),
+                    static_cast<double>(c.window) / periodS, median(c.publishToReceiveMs),
+                    static_cast<unsigned long long>(c.gaps));
+        c.window = 0;
+        c.publishToReceiveMs.clear();
+    };
+    std::printf("canopy-view:  ");
+    line("obstacles", obstacleCount_);
+    line("water", waterCount_);
+    line("labels", labelCount_);
+    std::printf(" ros_markers=%llu\n", static_cast<unsigned long long>(rosMarkerArrays_));
+}
+
 void Viewer::printSummary() const {
     const SubscriberEvents events = sub_.events();
     std::printf(
         "canopy-view: maps=%llu health=%llu gaps=%llu out_of_order=%llu deadline_missed=%llu "
-        "liveliness_lost=%llu deadline_miss_events=%llu ros_grids=%llu\n",
+        "liveliness_lost=%llu deadline_miss_events=%llu ros_grids=%llu obstacles=%llu water=%llu "
+        "labels=%llu object_gaps=%llu ros_markers=%llu shm=%d\n",
         static_cast<unsigned long long>(maps_), static_cast<unsigned long long>(healthCount_),
         static_cast<unsigned long long>(gaps_), static_cast<unsigned long long>(outOfOrder_),
         static_cast<unsigned long long>(events.deadlineMissed),
         static_cast<unsigned long long>(events.livelinessLost),
         static_cast<unsigned long long>(deadlineMissEvents_),
-        static_cast<unsigned long long>(rosGrids_));
+        static_cast<unsigned long long>(rosGrids_),
+        static_cast<unsigned long long>(obstacleCount_.total),
+        static_cast<unsigned long long>(waterCount_.total),
+        static_cast<unsigned long long>(labelCount_.total),
+        static_cast<unsigned long long>(obstacleCount_.gaps + waterCount_.gaps + labelCount_.gaps),
+        static_cast<unsigned long long>(rosMarkerArrays_), sub_.sharedMemoryActive() ? 1 : 0);
     std::fflush(stdout);
 }
 
@@ -430,6 +646,10 @@ int Viewer::run() {
             report(monotonicNs());
         }
     }
+    drainObjects();  // the objects of the last map may still be in flight
+    if (recording_) {
+        flushPendingMap();
+    }
     printSummary();
     if (outputFailed_) {
         std::fprintf(stderr, "canopy-view: some outputs could not be written to %s\n",
@@ -462,10 +682,16 @@ int main(int argc, char** argv) {
     config.sensorId = options->sensorId;
     config.framePeriodS = 1.0 / options->fps;
     config.rosGridTopic = options->rosGridTopic;
+    config.rosObstacleTopic = options->rosObstacleTopic;
+    config.sharedMemory = options->sharedMemory;
+    config.deadline = options->deadline;
     auto sub = Subscriber::create(config);
     if (!sub) {
         std::fprintf(stderr, "canopy-view: %s\n", sub.error().message.c_str());
         return kExitDdsError;
+    }
+    if (!(*sub)->transportNote().empty()) {
+        std::fprintf(stderr, "canopy-view: warning: %s\n", (*sub)->transportNote().c_str());
     }
     Viewer viewer(*options, **sub);
     return viewer.run();

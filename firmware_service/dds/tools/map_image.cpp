@@ -22,6 +22,13 @@ constexpr double kMaxCost = 100.0;
 constexpr double kGridLineSpacingM = 1.0;
 constexpr int kVehicleHalfWidthPx = 8;
 constexpr int kVehicleLengthPx = 16;
+const cv::Scalar kTrunkMarkBgr{0, 200, 255};     // yellow-orange: stands out on brown cells
+const cv::Scalar kObstacleMarkBgr{255, 0, 255};  // magenta
+const cv::Scalar kWaterMarkBgr{255, 255, 0};     // cyan
+constexpr int kMinTrunkRadiusPx = 3;
+constexpr int kOutlineThicknessPx = 2;
+const cv::Vec3b kGroundBgr{0, 200, 0};
+const cv::Vec3b kObstacleBgr{0, 0, 255};
 
 // Image pixel of a vehicle-frame point: rows grow towards -x, columns towards -y.
 cv::Point toPixel(const algo::TerrainGrid& grid, double xM, double yM) {
@@ -89,6 +96,62 @@ cv::Vec3b cellColour(uint8_t classId, int8_t cost) {
     const double t = std::min(static_cast<double>(cost), kMaxCost) / kMaxCost;
     return {0, cv::saturate_cast<uchar>(kFreeGreen * (1.0 - t)),
             cv::saturate_cast<uchar>(kLethalRed * t)};
+}
+
+void drawObjects(const algo::TerrainGrid& grid, const ObstacleListInfo* obstacles,
+                 const WaterBodiesInfo* water, cv::Mat& image) {
+    const double pxPerM = kMapImagePxPerCell / static_cast<double>(grid.cellM);
+    if (obstacles != nullptr) {
+        for (int i = 0; i < obstacles->obstacleCount; ++i) {
+            const ObstacleInfo& o = obstacles->obstacles[static_cast<size_t>(i)];
+            cv::rectangle(image, toPixel(grid, o.minXM, o.minYM), toPixel(grid, o.maxXM, o.maxYM),
+                          kObstacleMarkBgr, kOutlineThicknessPx);
+        }
+        for (int i = 0; i < obstacles->trunkCount; ++i) {
+            const TrunkInfo& t = obstacles->trunks[static_cast<size_t>(i)];
+            const int radiusPx = std::max(
+                kMinTrunkRadiusPx,
+                static_cast<int>(std::lround(static_cast<double>(t.diameterM) / 2.0 * pxPerM)));
+            cv::circle(image, toPixel(grid, t.xM, t.yM), radiusPx, kTrunkMarkBgr, cv::FILLED);
+        }
+    }
+    if (water != nullptr) {
+        for (int i = 0; i < water->bodyCount; ++i) {
+            const WaterBodyInfo& body = water->bodies[static_cast<size_t>(i)];
+            std::vector<cv::Point> outline;
+            for (int v = 0; v < body.outlineCount; ++v) {
+                outline.push_back(toPixel(grid, body.outlineXM[static_cast<size_t>(v)],
+                                          body.outlineYM[static_cast<size_t>(v)]));
+            }
+            if (!outline.empty()) {
+                cv::polylines(image, outline, /*isClosed=*/true, kWaterMarkBgr,
+                              kOutlineThicknessPx);
+            }
+        }
+    }
+}
+
+cv::Mat renderLabels(const ReceivedLabelImage& labels) {
+    const auto w = static_cast<int>(labels.widthPx);
+    const auto h = static_cast<int>(labels.heightPx);
+    cv::Mat image(h, w, CV_8UC3, cv::Scalar(kUnknownBgr[0], kUnknownBgr[1], kUnknownBgr[2]));
+    for (int v = 0; v < h; ++v) {
+        auto* out = image.ptr<cv::Vec3b>(v);
+        for (int u = 0; u < w; ++u) {
+            const uint8_t id =
+                labels.classId[static_cast<size_t>(v) * labels.widthPx + static_cast<size_t>(u)];
+            out[u] = id == toByte(ClassId::kGround)     ? kGroundBgr
+                     : id == toByte(ClassId::kObstacle) ? kObstacleBgr
+                     : id == toByte(ClassId::kWater)    ? kWaterBgr
+                     : id == toByte(ClassId::kTrunk)    ? kTrunkBgr
+                                                        : kUnknownBgr;
+        }
+    }
+    if (labels.decimation > 1) {
+        const auto scale = static_cast<double>(labels.decimation);
+        cv::resize(image, image, {}, scale, scale, cv::INTER_NEAREST);
+    }
+    return image;
 }
 
 cv::Mat renderMap(const algo::TerrainGrid& grid) {

@@ -19,30 +19,65 @@ namespace canopy::eval {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr int kConnectivity = 8;
 
-// Pixels of one component, gathered in a single pass over the image.
+// Two 8-neighbours of one class belong to the same object unless their
+// disparities jump: trunks that overlap in the image at different depths are
+// distinct objects. A pixel without disparity joins any neighbour.
+constexpr double kJoinDisparityFraction = 0.05;  // of the larger disparity
+constexpr double kJoinDisparityPx = 0.5;         // plus this, for quantisation
+
+bool sameSurface(float a, float b) {
+    if (!(a > 0.0F) || !(b > 0.0F)) return true;
+    const auto larger = static_cast<double>(std::max(a, b));
+    return std::abs(static_cast<double>(a) - static_cast<double>(b)) <=
+           kJoinDisparityFraction * larger + kJoinDisparityPx;
+}
+
+// One object: bounding columns, area, valid disparities and pixels per row.
 struct ComponentPixels {
+    int uMin = std::numeric_limits<int>::max();
+    int uMax = -1;
+    int area = 0;
     std::vector<double> disparitiesPx;  // valid (> 0) disparities only
-    std::vector<double> rowCounts;      // pixels per row, from the bounding-box top
+    std::map<int, double> rowCounts;    // pixels per image row
 };
 
-std::vector<ComponentPixels> gatherComponents(const cv::Mat& componentIds, const cv::Mat& stats,
-                                              const cv::Mat& disparityPx, int count) {
-    std::vector<ComponentPixels> parts(static_cast<size_t>(count));
-    for (int k = 1; k < count; ++k) {
-        parts[static_cast<size_t>(k)].rowCounts.assign(
-            static_cast<size_t>(stats.at<int>(k, cv::CC_STAT_HEIGHT)), 0.0);
-    }
-    for (int r = 0; r < componentIds.rows; ++r) {
-        const auto* ids = componentIds.ptr<int>(r);
-        const float* disparity = disparityPx.empty() ? nullptr : disparityPx.ptr<float>(r);
-        for (int c = 0; c < componentIds.cols; ++c) {
-            if (ids[c] == 0) continue;
-            auto& part = parts[static_cast<size_t>(ids[c])];
-            part.rowCounts[static_cast<size_t>(r - stats.at<int>(ids[c], cv::CC_STAT_TOP))] += 1.0;
-            if (disparity != nullptr && disparity[c] > 0.0F)
-                part.disparitiesPx.push_back(disparity[c]);
+// Depth-aware 8-connected components of `mask` (breadth-first flood fill).
+std::vector<ComponentPixels> depthComponents(const cv::Mat& mask, const cv::Mat& disparityPx) {
+    cv::Mat visited = cv::Mat::zeros(mask.size(), CV_8UC1);
+    std::vector<ComponentPixels> parts;
+    std::vector<cv::Point> queue;
+    auto disparityAt = [&disparityPx](cv::Point p) {
+        return disparityPx.empty() ? 0.0F : disparityPx.at<float>(p);
+    };
+    for (int r = 0; r < mask.rows; ++r) {
+        for (int c = 0; c < mask.cols; ++c) {
+            if (mask.at<uint8_t>(r, c) == 0 || visited.at<uint8_t>(r, c) != 0) continue;
+            ComponentPixels part;
+            queue.assign(1, cv::Point(c, r));
+            visited.at<uint8_t>(r, c) = 1;
+            for (size_t head = 0; head < queue.size(); ++head) {
+                const cv::Point p = queue[head];
+                const float d = disparityAt(p);
+                part.uMin = std::min(part.uMin, p.x);
+                part.uMax = std::max(part.uMax, p.x);
+                ++part.area;
+                part.rowCounts[p.y] += 1.0;
+                if (d > 0.0F) part.disparitiesPx.push_back(d);
+                for (int dr = -1; dr <= 1; ++dr) {
+                    for (int dc = -1; dc <= 1; ++dc) {
+                        const cv::Point q(p.x + dc, p.y + dr);
+                        if ((dr == 0 && dc == 0) || q.x < 0 || q.y < 0 || q.x >= mask.cols ||
+                            q.y >= mask.rows)
+                            continue;
+                        if (mask.at<uint8_t>(q) == 0 || visited.at<uint8_t>(q) != 0) continue;
+                        if (!sameSurface(d, disparityAt(q))) continue;
+                        visited.at<uint8_t>(q) = 1;
+                        queue.push_back(q);
+                    }
+                }
+            }
+            parts.push_back(std::move(part));
         }
     }
     return parts;
@@ -82,22 +117,19 @@ std::vector<TrunkObject> extractObjects(const cv::Mat& labels, const cv::Mat& di
     CV_Assert(disparityPx.empty() ||
               (disparityPx.type() == CV_32FC1 && disparityPx.size() == labels.size()));
     const cv::Mat mask = labels == toByte(classId);
-    cv::Mat componentIds, stats, centroids;
-    const int count = cv::connectedComponentsWithStats(mask, componentIds, stats, centroids,
-                                                       kConnectivity, CV_32S);
-    const auto parts = gatherComponents(componentIds, stats, disparityPx, count);
     std::vector<TrunkObject> objects;
-    for (int k = 1; k < count; ++k) {
-        const int area = stats.at<int>(k, cv::CC_STAT_AREA);
-        if (area < minPixels) continue;
-        const auto& part = parts[static_cast<size_t>(k)];
+    for (const auto& part : depthComponents(mask, disparityPx)) {
+        if (part.area < minPixels) continue;
         TrunkObject object;
-        object.uMinPx = stats.at<int>(k, cv::CC_STAT_LEFT);
-        object.uMaxPx = object.uMinPx + stats.at<int>(k, cv::CC_STAT_WIDTH) - 1;
-        object.pixelCount = area;
+        object.uMinPx = part.uMin;
+        object.uMaxPx = part.uMax;
+        object.pixelCount = part.area;
         object.rangeM =
             part.disparitiesPx.empty() ? kNaN : geometry.rangeM(median(part.disparitiesPx));
-        object.diameterM = median(part.rowCounts) * object.rangeM / geometry.focalPx;
+        std::vector<double> rowCounts;
+        rowCounts.reserve(part.rowCounts.size());
+        for (const auto& [row, count] : part.rowCounts) rowCounts.push_back(count);
+        object.diameterM = median(rowCounts) * object.rangeM / geometry.focalPx;
         objects.push_back(object);
     }
     return objects;

@@ -53,8 +53,15 @@ struct DisparityParams {
     int speckleRangePx = 2;
 };
 
+// Ground estimation method: "ransac" (robust line with a slope prior in
+// V-disparity) or "kmeans" (the thesis: K-means on hue, saturation and
+// disparity of the lower half, a line per cluster, the ground line chosen
+// among them).
+enum class GroundMethod { kRansac, kKmeans };
+
 struct GroundParams {
-    double maxHeightAboveGroundM = 0.15;  // ground tolerance, metres above the fitted plane
+    GroundMethod method = GroundMethod::kRansac;
+    double maxHeightAboveGroundM = 0.12;  // ground tolerance, metres above the ground profile
     double maxObstacleHeightM = 2.5;      // above this (canopy, sky) a pixel stays unknown, metres
     double maxSlopeDeviation = 0.35;      // allowed |m - m_prior| / m_prior of the V-disparity line
     int ransacIterations = 200;
@@ -63,13 +70,73 @@ struct GroundParams {
     int minGroundPoints = 200;
     int minInlierDisparities = 8;  // the ground line must be supported at this many disparity bins
     double smoothingAlpha = 0.0;   // weight of the previous frame's line, [0, 1); 0 = per-frame fit
+    // Tracking through pitch vibration: pitch moves the V-disparity line
+    // parallel to itself, so the slope (camera height) is filtered with
+    // this weight of the previous frame while the intercept follows each
+    // frame; a failed fit reuses the last estimate for up to trackHoldFrames.
+    double slopeTrackingAlpha = 0.7;  // [0, 1); 0 = off
+    int trackHoldFrames = 5;
+    // Piecewise profile: per row, the ground disparity is re-estimated from
+    // the V-disparity cells near the fitted line (slopes, downhill).
+    bool profileEnabled = true;
+    double profileSearchPx = 2.0;   // half-width of the per-row search band around the line, px
+    int profileWindowRows = 9;      // smoothing window of the per-row profile, rows (odd)
+    int profileMinRowSupport = 20;  // a row needs this many band pixels to trust its own estimate
+    // Foot of upright objects: ground-height pixels directly below an
+    // obstacle run whose disparity stays within this of the run's bottom
+    // disparity belong to the same vertical surface (trunk bases), px.
+    double footDisparityTolPx = 0.35;
+    // Densification of invalid-disparity ground (ground_fill.h).
+    bool fillEnabled = true;
+    int fillMinSides = 3;             // of left/right/up/down that must meet ground
+    int fillConfidence = 100;         // 0-255 confidence of filled pixels
+    double fillMaxChromaDist = 12.0;  // colour gate: chromaticity distance, 0-255 scale; 0 = off
+    // Thesis K-means variant (method = kKmeans).
+    int kmeansClusters = 5;
+    int kmeansIterations = 10;
+    double kmeansEpsilon = 1.0;  // stop when no centre moves more than this (feature units)
+    uint32_t kmeansSeed = 4242;  // k-means++ seeding: fixed seed, deterministic
+    int kmeansSampleStep = 2;    // features from every n-th row and column of the lower half
+    // U-disparity cell count above which pixels are upright (thesis: 20).
+    int uDispObstacleCount = 20;
 };
 
-// Trunks: obstacle pixels whose U-disparity column (of obstacle pixels)
-// holds an upright structure at least minHeightM tall become trunk (2).
+// Trunks: regions of depth-continuous pixels outside the ground that stand
+// upright, tall and narrow become trunk objects and are labelled trunk (2)
+// between their two edges (algo/trunk_detector.h).
 struct TrunkParams {
     bool enabled = true;
-    double minHeightM = 1.5;  // visible upright extent that makes a trunk, metres
+    double minHeightM = 1.5;              // visible upright extent that makes a trunk, metres
+    double maxRangeM = 15.0;              // trunks are searched up to this camera depth, metres
+    double minDiameterM = 0.08;           // narrower regions are not trunks, metres
+    double maxDiameterM = 1.6;            // wider regions are not trunks, metres
+    double maxTiltDeg = 25.0;             // lean of the axis from vertical, degrees
+    double joinStepFraction = 0.08;       // neighbours join a region within this |delta d| / d
+    double fillToleranceFraction = 0.05;  // labelling: |delta d| / d beyond the trunk's relief
+    bool refineEdges = true;              // move the edges to the strongest intensity step nearby
+};
+
+// Water: the thesis's four cues (polarization brightness difference at
+// corresponding pixels, invalid disparity on ground, low texture, sky
+// reflection colour) below the horizon, fused into a per-pixel evidence
+// score with a confidence, persistence across frames and grouped into
+// bodies (algo/water.h).
+struct WaterParams {
+    bool enabled = true;
+    // Reference/(G * polarized) brightness ratio that on its own marks water
+    // (G: the per-frame gain ratio estimated on dry ground). Fresnel: water
+    // seen at 55-80 deg incidence gives Rs/Rp of 3-80 on the reflected part.
+    double minPolarizationRatio = 1.08;
+    double maxTextureStdDev = 4.0;  // grey levels: local std of the polarized image below which a
+                                    // patch counts as smooth (thesis: 3x3 variance cue)
+    double persistenceAlpha = 0.5;  // weight of the previous frame's evidence, [0, 1)
+    int minBodyPixels = 150;        // a water component smaller than this is dropped, px
+    double maxRangeM = 12.0;        // water is searched up to this forward distance, metres
+    double fillGapM = 0.5;          // column fill: bridge non-water gaps up to this long on the
+                                    // ground between two water pixels of a column, metres
+    double minReflectionDepthM = 0.2;  // a disparity this far below the ground plane is a mirror
+                                       // image (reflection cue), metres
+    int windowPx = 5;                  // odd box for brightness means and texture, px
 };
 
 struct GridParams {
@@ -90,6 +157,7 @@ struct PipelineConfig {
     DisparityParams disparity;
     GroundParams ground;
     TrunkParams trunk;
+    WaterParams water;
     GridParams grid;
     // Test-only: busy-waits this long inside the ground stage of every frame
     // to simulate a stalled stage (integration tests of the watchdog).
@@ -111,6 +179,43 @@ struct GroundEstimate {
     int inlierCount = 0;
 };
 
+// A tree trunk found in one frame (image and vehicle frame, see
+// ground_geometry.h for the frames). Bearing: angle from the x axis towards
+// +y (left), degrees.
+struct TrunkObject {
+    int uMinPx = 0;  // image column span, inclusive
+    int uMaxPx = 0;
+    int vTopPx = 0;  // image row span, inclusive
+    int vBottomPx = 0;
+    double rangeM = 0.0;       // horizontal distance from the camera to the trunk axis
+    double depthM = 0.0;       // camera depth f*B/d of the visible surface (canopy-eval's range)
+    double rangeSigmaM = 0.0;  // 1-sigma of rangeM from the disparity spread
+    double bearingDeg = 0.0;
+    double xM = 0.0;  // vehicle frame position of the axis at ground level
+    double yM = 0.0;
+    double diameterM = 0.0;
+    double tiltDeg = 0.0;     // lean of the axis in the image from vertical; > 0: top leans left
+    double confidence = 0.0;  // [0, 1]
+};
+inline constexpr int kMaxTrunks = 32;
+
+// A water body: one connected water region of the label image.
+inline constexpr int kMaxWaterOutline = 16;  // outline vertices, vehicle frame
+struct WaterBody {
+    int uMinPx = 0;  // image bounding box, inclusive
+    int uMaxPx = 0;
+    int vMinPx = 0;
+    int vMaxPx = 0;
+    int pixelCount = 0;
+    double nearestRangeM = 0.0;  // forward distance of the nearest edge, metres
+    double areaM2 = 0.0;         // ground-plane area of the outline
+    double confidence = 0.0;     // [0, 1], mean pixel confidence
+    int outlineCount = 0;        // vertices used in outlineXM/YM (convex hull on the ground)
+    std::array<float, kMaxWaterOutline> outlineXM{};
+    std::array<float, kMaxWaterOutline> outlineYM{};
+};
+inline constexpr int kMaxWaterBodies = 8;
+
 // Everything process() writes for one frame. Sized once by prepareResult().
 struct FrameResult {
     cv::Mat labels;       // CV_8UC1, ClassId per pixel of the left image
@@ -118,6 +223,12 @@ struct FrameResult {
     cv::Mat disparityPx;  // CV_32FC1, left image, <= 0 = invalid
     TerrainGrid grid;     // vehicle-frame map
     GroundEstimate ground;
+    std::array<TrunkObject, kMaxTrunks> trunks{};  // first trunkCount used, nearest first
+    int trunkCount = 0;
+    std::array<WaterBody, kMaxWaterBodies>
+        waterBodies{};  // first waterBodyCount used, nearest first
+    int waterBodyCount = 0;
+    double polarizationGain = 1.0;  // estimated reference/polarized gain ratio G this frame
     std::array<int64_t, kStageCount> stageNs{};  // wall time of each stage this frame
 };
 

@@ -30,6 +30,13 @@ class Rectifier {
     void toGray(const cv::Mat& leftIn, const cv::Mat& rightIn, cv::Mat& leftGray,
                 cv::Mat& rightGray);
 
+    // As toGray, and with a calibration also the rectified left colour
+    // image (leftColour: CV_8UC3 preallocated at imageSizePx; a CV_8UC1
+    // input gives grey in all three channels). Passthrough leaves leftColour
+    // untouched: the input itself is the rectified colour image.
+    void rectify(const cv::Mat& leftIn, const cv::Mat& rightIn, cv::Mat& leftGray,
+                 cv::Mat& rightGray, cv::Mat& leftColour);
+
     // Rectified projection of the left camera (3x4, CV_64F); empty when passthrough.
     const cv::Mat& leftProjection() const { return leftProjection_; }
 
@@ -43,11 +50,13 @@ class Rectifier {
     };
     static RemapTable buildTable(const cv::Mat& mapX, const cv::Mat& mapY);
     static void remapGray(const cv::Mat& in, const RemapTable& table, cv::Mat& out);
+    static void remapColour(const cv::Mat& in, const RemapTable& table, cv::Mat& out);
     void convert(const cv::Mat& in, cv::Mat& gray) const;
 
     bool passthrough_ = true;
     RemapTable leftTable_, rightTable_;
     cv::Mat leftRaw_, rightRaw_;  // CV_8UC1 grey before rectification
+    cv::Mat leftColourRaw_;       // CV_8UC3 dense copy of a non-continuous colour input
     cv::Mat leftProjection_;
 };
 

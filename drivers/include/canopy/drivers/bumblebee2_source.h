@@ -14,6 +14,13 @@
 // Bayer planes, debayer each half straight into the daemon's slot, enqueue.
 // No allocation, no logging, no blocking beyond the timeout.
 //
+// Exposure at run time (requestExposure(), supervisor thread -> capture
+// thread): new gain/shutter modes and values and AE limits/region/side are
+// validated on the caller's thread, then posted through a lock-free
+// mailbox; read() takes them between two frames and writes the features
+// through the wrapper. No reopen, no capture restart, no lock or allocation
+// on the capture thread.
+//
 // Time: captureMonoNs is host CLOCK_MONOTONIC. With FRAME_INFO, the first
 // frame after each (re)open anchors the camera's 1394 cycle timer (24.576
 // MHz, wraps at 128 s) to the host time at dequeue minus one frame transfer
@@ -42,44 +49,16 @@
 #include <memory>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 #include "canopy/common/wake_signal.h"
 #include "canopy/drivers/bumblebee_raw.h"
+#include "canopy/drivers/camera_exposure.h"
 #include "canopy/drivers/dc1394_api.h"
 #include "canopy/drivers/frame_source.h"
+#include "canopy/drivers/latest_value_mailbox.h"
 
 namespace canopy::drivers {
-
-struct FeatureSetting {
-    FeatureMode mode = FeatureMode::kManual;
-    float value = 0.0F;  // gain: dB; shutter: ms (manual mode, absolute control)
-    int64_t raw = -1;    // raw register value, used when the camera lacks absolute control
-};
-
-struct ExposureSettings {
-    FeatureSetting gain{FeatureMode::kManual, 0.0F};
-    FeatureSetting shutter{FeatureMode::kManual, 10.0F};
-};
-
-// Driver-side auto-exposure: the camera's AE is off (it would meter both
-// sides, one of them behind the 90 deg polarizer). The driver meters one
-// side's region on the raw Bayer plane and steers shutter first, then gain.
-struct AutoExposureConfig {
-    bool enabled = false;
-    bool meterReference = true;  // meter the 0 deg side (else the 90 deg side)
-    // Metered region as fractions of the image (default: lower middle, the ground ahead).
-    double regionX0 = 0.25;
-    double regionY0 = 0.5;
-    double regionX1 = 0.75;
-    double regionY1 = 1.0;
-    double targetLevel = 100.0;       // mean grey level wanted (0-255)
-    double toleranceFraction = 0.05;  // no change within +-5 % of the target
-    double damping = 0.7;             // exponent on the correction (1 = one-step)
-    float minShutterMs = 0.1F;
-    float maxShutterMs = 30.0F;  // longer blurs at driving speed
-    float maxGainDb = 12.0F;
-    int settleFrames = 2;  // frames between changes (the camera applies them late)
-};
 
 struct Bumblebee2Config {
     uint64_t guid = 0;  // 0: first Point Grey Bumblebee on the bus
@@ -113,7 +92,8 @@ struct Bumblebee2Stats {
     std::atomic<int64_t> lastRecoveryNs{0};  // lost -> running, last recovery
     std::atomic<uint64_t> bandwidthRetries{0};
     std::atomic<uint64_t> exposureChanges{0};  // driver AE writes
-    std::atomic<uint64_t> exposureErrors{0};   // driver AE writes that failed
+    std::atomic<uint64_t> exposureErrors{0};   // AE or live-update writes that failed
+    std::atomic<uint64_t> exposureUpdates{0};  // requestExposure() settings applied live
 };
 
 class Bumblebee2Source final : public FrameSource {
@@ -131,10 +111,25 @@ class Bumblebee2Source final : public FrameSource {
     const char* kind() const override { return kind_; }
     bool fatal() const override { return fatal_.load(std::memory_order_acquire); }
 
-    // Any thread: applies at once to the open camera (no capture restart) and
-    // again after every reopen.
+    // Supervisor (any one) thread: validates `settings` against the camera's
+    // feature ranges and the AE limits, keeps them for every later reopen and
+    // posts them to the capture thread through a lock-free mailbox; read()
+    // writes them to the camera before its next frame. Capture is not
+    // restarted: the frame counter runs on.
+    Status requestExposure(const CameraExposure& settings) override;
+    // Same, keeping the current auto-exposure configuration.
     Status setExposure(const ExposureSettings& settings);
-    ExposureSettings exposure() const;
+    CameraExposure exposure() const;  // the settings last requested (or configured)
+    float gainDbNow() const override { return gainDbNow_.load(std::memory_order_relaxed); }
+    float shutterMsNow() const override { return shutterMsNow_.load(std::memory_order_relaxed); }
+
+    // Start-up, before start(): keep a copy of each delivered raw frame
+    // (canopy-record --keep-raw). The copy lives in a buffer allocated here.
+    void keepRawFrames();
+    // Capture thread (the read() caller), after a kOk read: the raw frame
+    // exactly as the camera delivered it (FRAME_INFO included) and its format.
+    const std::vector<uint8_t>& lastRawFrame() const { return rawCopy_; }
+    RawFrameFormat rawFormat() const;
 
     const Bumblebee2Stats& stats() const { return stats_; }
     uint32_t serialNumber() const { return serial_.load(std::memory_order_relaxed); }
@@ -148,7 +143,12 @@ class Bumblebee2Source final : public FrameSource {
     Status findCamera();
     Status checkBoard();
     Status programRegisters();
-    Status applyExposureLocked(const ExposureSettings& settings);
+    Status readFeatureRanges();
+    Status checkExposure(const CameraExposure& settings) const;
+    Status writeFeature(CameraFeature feature, const FeatureSetting& setting);
+    Status writeAbsolute(CameraFeature feature, float value);
+    Status applyExposure(const CameraExposure& settings, bool continueAe);
+    void applyPendingExposure();
     Status startCapture();
     void teardown();
     void recoveryLoop();
@@ -165,10 +165,13 @@ class Bumblebee2Source final : public FrameSource {
 
     // Camera handle: owned by the capture thread while kRunning, by the
     // recovery thread otherwise; cameraMutex_ serialises set-up and
-    // setExposure() (never taken by read()).
+    // requestExposure() (never taken by read()).
     mutable std::mutex cameraMutex_;
     std::unique_ptr<Dc1394Camera> camera_;
-    ExposureSettings exposure_;  // cameraMutex_
+    CameraExposure desired_;  // cameraMutex_: applied at every (re)open
+    FeatureRange gainRange_;  // written at open (cameraMutex_), read by capture while running
+    FeatureRange shutterRange_;
+    LatestValueMailbox<CameraExposure> exposureMailbox_;  // requestExposure() -> read()
     int fd_ = -1;
     bool frameInfoOn_ = false;
     StereoOrder effectiveOrder_ = StereoOrder::kLeftFirst;
@@ -193,7 +196,9 @@ class Bumblebee2Source final : public FrameSource {
     uint64_t sequence_ = 0;
     int64_t lastFrameNs_ = 0;
     int consecutiveFaults_ = 0;
+    CameraExposure live_;  // settings in effect (AE config, metered region)
     cv::Rect meterRoi_;
+    std::vector<uint8_t> rawCopy_;  // keepRawFrames(): sized once, filled per frame
     float aeShutterMs_ = 0.0F;
     float aeGainDb_ = 0.0F;
     int aeFramesSinceChange_ = 0;

@@ -23,7 +23,9 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <string_view>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -95,5 +97,43 @@ double cycleTimeDeltaUs(uint32_t later, uint32_t earlier);
 // Writes / reads the header in the first kFrameInfoBytes of a RAW16 frame.
 FrameStatus embedFrameInfo(const EmbeddedFrameInfo& info, uint8_t* raw, size_t rawBytes);
 FrameStatus readFrameInfo(const uint8_t* raw, size_t rawBytes, EmbeddedFrameInfo& info);
+
+// How to decode one raw stereo frame as the camera delivered it.
+struct RawFrameFormat {
+    int widthPx = 0;
+    int heightPx = 0;
+    StereoOrder order = StereoOrder::kLeftFirst;  // effective: 0x884 and 0x1048 combined
+    BayerPattern pattern = BayerPattern::kRggb;
+    bool mono = false;       // MONO16: grey samples, no colour filter
+    bool frameInfo = false;  // the first kFrameInfoBytes carry FRAME_INFO
+};
+
+// Driver side, the whole conversion the Bumblebee2 source does per frame:
+// deinterlace into the two Bayer planes, overwrite the FRAME_INFO header
+// pixels with their same-parity neighbours, debayer each half separately
+// (mono: grey to BGR). Outputs are reused when already sized. canopy-record
+// --from-raw runs this same function, so a kept raw frame reconverts to the
+// recorded pair bit for bit.
+FrameStatus convertStereoFrame(const uint8_t* raw, size_t rawBytes, const RawFrameFormat& format,
+                               cv::Mat& leftBayer8u, cv::Mat& rightBayer8u, cv::Mat& leftBgr,
+                               cv::Mat& rightBgr);
+
+// The raw-frame extension folder of a sequence (drivers/README.md):
+// SEQ/raw/raw.yaml (format "bumblebee2-format7-mode3-raw16", width, height,
+// bytes_per_frame, color_coding, bayer_pattern, image_order, frame_info) and
+// SEQ/raw/NNNNNN.raw (the frame bytes exactly as delivered, FRAME_INFO
+// included). terrain-sequence/1 readers ignore the folder; canopy-sim --raw
+// writes the same layout and the sim camera serves it. Offline code: these
+// allocate; errors name the file.
+inline constexpr const char* kRawFramesFormat = "bumblebee2-format7-mode3-raw16";
+std::filesystem::path rawFramesInfoPath(const std::filesystem::path& sequenceDir);
+std::filesystem::path rawFramePath(const std::filesystem::path& sequenceDir, int frameIndex);
+Status writeRawFramesInfo(const std::filesystem::path& sequenceDir, const RawFrameFormat& format);
+Result<RawFrameFormat> readRawFramesInfo(const std::filesystem::path& sequenceDir);
+Status writeRawFrame(const std::filesystem::path& sequenceDir, int frameIndex, const uint8_t* raw,
+                     size_t rawBytes);
+// Reads frame `frameIndex` into `raw` (resized to the frame size of `format`).
+Status readRawFrame(const std::filesystem::path& sequenceDir, int frameIndex,
+                    const RawFrameFormat& format, std::vector<uint8_t>& raw);
 
 }  // namespace canopy::drivers

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "canopy/common/result.h"
+#include "canopy/drivers/camera_exposure.h"
 
 namespace canopy::drivers {
 
@@ -38,7 +39,6 @@ struct CameraInfo {
 enum class ColorCoding { kRaw16, kMono16 };
 enum class IsoSpeed { k400 };  // the Bumblebee2 is 1394a
 enum class CameraFeature { kGain, kShutter };
-enum class FeatureMode { kManual, kAuto, kOnePush };
 
 // What a feature supports. Absolute units: gain in dB, shutter in seconds
 // (IIDC absolute control units).

@@ -17,6 +17,7 @@
 #include <opencv2/core.hpp>
 
 #include "canopy/common/result.h"
+#include "canopy/drivers/camera_exposure.h"
 
 namespace canopy::drivers {
 
@@ -72,6 +73,10 @@ struct SourceCounters {
     std::atomic<uint64_t> faults{0};     // missing/corrupt/mis-sized frames, device errors
     std::atomic<uint64_t> timeouts{0};   // read() calls that timed out
     std::atomic<uint64_t> skipped{0};    // frames the source itself dropped
+    // Camera sources: completed recoveries (lost -> running) and how long the
+    // last one took, written before `recoveries` is bumped (read it first).
+    std::atomic<uint64_t> recoveries{0};
+    std::atomic<int64_t> lastRecoveryNs{0};
 };
 
 class FrameSource {
@@ -98,6 +103,17 @@ class FrameSource {
     // Any thread: true once the source has given up (e.g. a camera recovery
     // that took too long). The daemon then exits non-zero so systemd restarts it.
     virtual bool fatal() const { return false; }
+
+    // Supervisor thread: hands new gain/shutter/auto-exposure settings to a
+    // running camera without restarting capture. Validates them (clear error
+    // naming the value) and returns; the capture thread applies them before
+    // its next frame. Sources without exposure control return an error.
+    virtual Status requestExposure(const CameraExposure& /*settings*/) {
+        return Error{std::string("source ") + kind() + ": no gain/shutter control"};
+    }
+    // Any thread: the gain (dB) and shutter (ms) in effect, NaN when unknown.
+    virtual float gainDbNow() const { return std::numeric_limits<float>::quiet_NaN(); }
+    virtual float shutterMsNow() const { return std::numeric_limits<float>::quiet_NaN(); }
 };
 
 }  // namespace canopy::drivers

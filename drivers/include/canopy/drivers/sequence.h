@@ -83,4 +83,15 @@ void decodeDisparityPng(const cv::Mat& encoded16u, cv::Mat& disparityPx32f);
 Result<cv::Mat> readFrameImage(const std::filesystem::path& path, int expectedWidthPx,
                                int expectedHeightPx, int expectedType);
 
+// In-memory forms of the readers above (the file readers call them; fuzz
+// targets and tests use them directly). `file` / `path` only names the
+// source in messages.
+Result<SequenceInfo> parseSequenceInfo(const std::string& yamlText,
+                                       const std::filesystem::path& file);
+Result<std::vector<FrameTimestamp>> parseTimestamps(const std::string& text,
+                                                    const std::filesystem::path& file);
+Result<cv::Mat> decodeFrameImage(const std::vector<uint8_t>& encoded,
+                                 const std::filesystem::path& path, int expectedWidthPx,
+                                 int expectedHeightPx, int expectedType);
+
 }  // namespace canopy::drivers

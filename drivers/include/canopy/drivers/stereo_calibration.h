@@ -42,6 +42,9 @@ struct StereoCalibrationResult {
 // Image pairs of an OpenCV image list (<imagelist> alternating left, right;
 // paths relative to the list's folder), as used by OpenCV's stereo_calib.
 Result<std::vector<ImagePair>> readImageList(const std::filesystem::path& listFile);
+// The same from the list's text; `listFile` names it and anchors relative paths.
+Result<std::vector<ImagePair>> parseImageList(const std::string& text,
+                                              const std::filesystem::path& listFile);
 
 // Needs at least kMinCalibrationPairs usable pairs. Errors name the file.
 inline constexpr int kMinCalibrationPairs = 5;

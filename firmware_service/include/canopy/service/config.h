@@ -34,7 +34,10 @@ struct DdsSettings {
     uint32_t domainId = 0;
     std::string topicPrefix = "canopy";
     std::string frameId = "base_link";
-    std::string rosGridTopic = "canopy/costmap";  // "" = no ROS 2 OccupancyGrid
+    std::string rosGridTopic = "canopy/costmap";               // "" = no ROS 2 OccupancyGrid
+    std::string rosObstacleTopic = "canopy/obstacle_markers";  // "" = no ROS 2 MarkerArray
+    bool publishLabelImage = false;  // <prefix>/label_image (~300 KB a frame)
+    bool sharedMemory = false;       // iceoryx if iox-roudi runs, else loopback + warning
 };
 
 // Test-only switches (integration tests of the supervision).
@@ -90,6 +93,11 @@ Result<ServiceConfig> parseConfig(const std::string& text, const std::string& na
 // Empty when `next` may replace `current` at run time (SIGHUP); otherwise
 // the names of the keys that need a restart.
 std::string keysNeedingRestart(const ServiceConfig& current, const ServiceConfig& next);
+
+// True when a reload changes [source.camera] gain/shutter keys or the driver
+// AE keys: these are applied to the running camera (no restart).
+bool cameraExposureChanged(const ServiceConfig& current, const ServiceConfig& next);
+drivers::CameraExposure cameraExposure(const ServiceConfig& config);
 
 // State directory after defaults: config, then $STATE_DIRECTORY, then /var/lib/canopy.
 std::filesystem::path resolveStateDir(const ServiceConfig& config);

@@ -90,6 +90,12 @@ class Engine {
     void replacePipeline(std::unique_ptr<algo::Pipeline> next);
     void collectRetired();
     void setTestStall(int64_t frame, int64_t stallNs);
+    // Supervisor thread: new camera gain/shutter/AE settings for a running
+    // source (validated here; the capture thread applies them between frames
+    // through the source's lock-free mailbox). Error if the source has none.
+    Status requestSourceExposure(const drivers::CameraExposure& settings) {
+        return source_->requestExposure(settings);
+    }
 
     // Supervisor thread: queue a health sample for the publish thread.
     bool submitHealth(const HealthSnapshot& health);

@@ -9,6 +9,8 @@
 #include <cstdint>
 #include <limits>
 
+#include "canopy/drivers/frame_source.h"
+
 namespace canopy::service {
 
 // Latency metrics kept per frame. Names match the health topic's stage list.
@@ -76,7 +78,9 @@ struct HealthSnapshot {
     uint64_t deadlineMisses = 0;
     uint64_t publishFailures = 0;
     std::array<StageLatency, kMetricStageCount> stages{};
-    std::array<char, kStateTextBytes> sourceState{};   // "running", "lost", ...
+    std::array<char, kStateTextBytes> sourceState{};  // "running", "lost", ...
+    // The same state as the enum: the DDS sink maps it to the wire enum (no text round trip).
+    drivers::SourceState sourceStateCode = drivers::SourceState::kStarting;
     std::array<char, kStateTextBytes> stalledStage{};  // "" or a thread name
     float cameraGainDb = std::numeric_limits<float>::quiet_NaN();
     float cameraShutterMs = std::numeric_limits<float>::quiet_NaN();

@@ -16,6 +16,10 @@ namespace canopy::service {
 // conventions) and image_width/image_height. Errors name the file and key.
 Result<algo::StereoCalibration> loadStereoCalibration(const std::filesystem::path& file,
                                                       int expectedWidthPx, int expectedHeightPx);
+// The same from the file's text (fuzzing, tests); `file` names it in messages.
+Result<algo::StereoCalibration> parseStereoCalibration(const std::string& text,
+                                                       const std::filesystem::path& file,
+                                                       int expectedWidthPx, int expectedHeightPx);
 
 Result<algo::PipelineConfig> makePipelineConfig(const ServiceConfig& config,
                                                 const drivers::SourceGeometry& geometry);

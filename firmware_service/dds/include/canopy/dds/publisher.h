@@ -1,6 +1,7 @@
-// The daemon's DDS writer side: one participant, the terrain_map, health and
-// deadline_miss writers, the ROS 2 OccupancyGrid writer (cost layer), and
-// preallocated wire samples.
+// The daemon's DDS writer side: one participant, the terrain_map, health,
+// deadline_miss, obstacles, water_bodies and (optional) label_image writers,
+// the ROS 2 OccupancyGrid (cost layer) and MarkerArray (obstacles) writers,
+// and preallocated wire samples.
 //
 // Threads: create() and the destructor run on the start-up/shutdown thread;
 // publishMap() and publishHealth() on the publish thread only (never on the
@@ -10,6 +11,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <string>
 
 #include "canopy/algo/terrain_grid.h"
 #include "canopy/common/result.h"
@@ -34,7 +36,24 @@ struct PublisherStats {
     uint64_t deadlineMissesWritten = 0;
     uint64_t deadlineMissesFailed = 0;
     int32_t deadlineMissSubscribers = 0;
+    uint64_t obstaclesWritten = 0;
+    uint64_t obstaclesFailed = 0;
+    int32_t obstacleSubscribers = 0;
+    uint64_t waterWritten = 0;
+    uint64_t waterFailed = 0;
+    int32_t waterSubscribers = 0;
+    uint64_t labelImagesWritten = 0;  // 0 unless DdsConfig::publishLabelImage
+    uint64_t labelImagesFailed = 0;
+    uint64_t labelImagesRejected = 0;  // empty or unusable image
+    int32_t labelImageSubscribers = 0;
+    uint64_t rosMarkersWritten = 0;  // MarkerArray samples (0 when disabled)
+    uint64_t rosMarkersFailed = 0;
+    int32_t rosMarkerSubscribers = 0;
 };
+
+// True if iceoryx's RouDi daemon (iox-roudi) is running on this machine,
+// i.e. DdsConfig::sharedMemory would take effect. Any thread.
+bool sharedMemoryDaemonRunning();
 
 class Publisher {
   public:
@@ -55,7 +74,23 @@ class Publisher {
     // Publish thread only. stampRealtimeNs 0 means "now".
     bool publishHealth(const HealthInfo& health, int64_t stampRealtimeNs = 0);
 
+    // Publish thread only. One ObstacleList sample, stamped like the map of
+    // the same frame (info.sequence = the map's), then (unless
+    // DdsConfig::rosObstacleTopic is empty) the ROS 2 MarkerArray.
+    bool publishObstacles(const MapHeaderInfo& info, const ObstacleListInfo& list);
+    // Publish thread only. One WaterBodies sample, stamped like the map.
+    bool publishWaterBodies(const MapHeaderInfo& info, const WaterBodiesInfo& water);
+    // Publish thread only. One LabelImage sample (decimated if larger than
+    // 640 x 480); false without writing when DdsConfig::publishLabelImage is off.
+    bool publishLabelImage(const MapHeaderInfo& info, const LabelImageView& labels);
+    bool labelImageEnabled() const;
+
     PublisherStats stats() const;
+    // True if the terrain_map writer delivers over iceoryx shared memory.
+    bool sharedMemoryActive() const;
+    // Why shared memory is off although DdsConfig::sharedMemory asked for it
+    // ("" otherwise). The caller logs it (start-up thread).
+    const std::string& transportNote() const;
 
     struct Impl;
 

@@ -1,6 +1,7 @@
 // The planner side of the contract, used by canopy-view and the tests: one
-// participant, readers for terrain_map, health and deadline_miss, QoS matching the
-// publisher's, and event counters fed by DDS listener threads.
+// participant, readers for terrain_map, health, deadline_miss, obstacles,
+// water_bodies, label_image (and the ROS 2 grid and markers), QoS matching
+// the publisher's, and event counters fed by DDS listener threads.
 //
 // Threads: take*() and waitForData() from one thread (the owner's);
 // events() from any thread (atomics written by Cyclone's listener threads).
@@ -26,6 +27,14 @@ struct SubscriberConfig {
     // XCDR1). Empty (default): not subscribed. Not filtered by sensorId
     // (the ROS message has no sensor id).
     std::string rosGridTopic;
+    // Also read the ROS 2 MarkerArray on "rt/" + rosObstacleTopic. Empty: not read.
+    std::string rosObstacleTopic;
+    // Request the map DEADLINE (2 frame periods). Must be false to match a
+    // daemon that uses shared memory (it offers no deadline).
+    bool deadline = true;
+    // Use iceoryx shared memory if iox-roudi runs (implies deadline = false);
+    // without RouDi the network is used and transportNote() says why.
+    bool sharedMemory = false;
 };
 
 struct SubscriberEvents {
@@ -37,13 +46,28 @@ struct SubscriberEvents {
     int32_t matchedHealthWriters = 0;
     int32_t matchedDeadlineMissWriters = 0;
     int32_t matchedRosGridWriters = 0;  // 0 unless SubscriberConfig::rosGridTopic is set
+    int32_t matchedObstacleWriters = 0;
+    int32_t matchedWaterWriters = 0;
+    int32_t matchedLabelImageWriters = 0;
+    int32_t matchedRosMarkerWriters = 0;  // 0 unless SubscriberConfig::rosObstacleTopic is set
+    uint64_t obstacleDeadlineMissed = 0;  // requested-deadline-missed on obstacles
     // Writers seen but not matched because their QoS is incompatible with
     // ours (typically a longer DEADLINE: set framePeriodS >= the daemon's).
     uint64_t incompatibleQos = 0;
 };
 
 // What waitForData() waits for.
-enum class WaitFor : uint8_t { kAny, kMap, kHealth, kDeadlineMiss, kRosGrid };
+enum class WaitFor : uint8_t {
+    kAny,
+    kMap,
+    kHealth,
+    kDeadlineMiss,
+    kRosGrid,
+    kObstacles,
+    kWaterBodies,
+    kLabelImage,
+    kRosMarkers,
+};
 
 class Subscriber {
   public:
@@ -63,6 +87,15 @@ class Subscriber {
     bool takeDeadlineMiss(ReceivedDeadlineMiss& out);
     // Takes the oldest ROS 2 grid; false if none or not subscribed.
     bool takeRosGrid(ReceivedRosGrid& out);
+    bool takeObstacles(ReceivedObstacles& out);
+    bool takeWaterBodies(ReceivedWaterBodies& out);
+    bool takeLabelImage(ReceivedLabelImage& out);
+    // Takes the oldest ROS 2 MarkerArray; false if none or not subscribed.
+    bool takeRosMarkers(ReceivedRosMarkers& out);
+
+    // True if the terrain_map reader receives over iceoryx shared memory.
+    bool sharedMemoryActive() const;
+    const std::string& transportNote() const;
 
     SubscriberEvents events() const;
     // Set when waitForData()/take*() hit a DDS error; empty otherwise.

@@ -41,6 +41,12 @@ const char* toString(SourceState state);
 
 // Largest grid a TerrainMap sample carries (IDL MAX_MAP_CELLS): 200 x 200.
 inline constexpr int kMaxMapCells = 40000;
+// Capacities of the object lists and the label image (IDL MAX_*).
+inline constexpr int kMaxTrunks = 32;
+inline constexpr int kMaxObstacles = 64;
+inline constexpr int kMaxWaterBodies = 8;
+inline constexpr int kMaxWaterOutline = 16;
+inline constexpr int kMaxLabelPixels = 640 * 480;
 
 struct DdsConfig {
     uint32_t domainId = 0;
@@ -55,6 +61,72 @@ struct DdsConfig {
     double framePeriodS = 1.0 / 15;     // map DEADLINE is 2 frame periods
     double livelinessLeaseS = 1.0;      // AUTOMATIC liveliness lease of the map writer
     double writeMaxBlockingS = 0.005;   // RELIABLE max_blocking_time: bound on a dds_write stall
+    // The obstacle list as ROS 2 visualization_msgs/msg/MarkerArray on
+    // "rt/" + rosObstacleTopic. Empty: not published.
+    std::string rosObstacleTopic = "canopy/obstacle_markers";
+    // Also write <prefix>/label_image (about 300 KB a frame). Off by default.
+    bool publishLabelImage = false;
+    // Use Cyclone's iceoryx shared-memory transport for the topics that
+    // qualify (docs/dds.md): requires iox-roudi; without it create() falls
+    // back to the network and says so in Publisher::transportNote().
+    // DEADLINE is off on the map topics when shared memory is in use.
+    bool sharedMemory = false;
+};
+
+// One tree trunk, as canopy::msg::Trunk (vehicle frame, metres).
+struct TrunkInfo {
+    float xM = 0.0f;
+    float yM = 0.0f;
+    float diameterM = 0.0f;
+    float rangeM = 0.0f;
+    float rangeSigmaM = 0.0f;
+    float bearingDeg = 0.0f;
+    float tiltDeg = 0.0f;
+    float confidence = 0.0f;  // 0..1
+};
+
+// One group of obstacle cells, as canopy::msg::Obstacle.
+struct ObstacleInfo {
+    float xM = 0.0f;  // centroid
+    float yM = 0.0f;
+    float minXM = 0.0f;  // outer cell edges
+    float maxXM = 0.0f;
+    float minYM = 0.0f;
+    float maxYM = 0.0f;
+    float maxHeightM = 0.0f;
+    uint32_t cellCount = 0;
+};
+
+// The objects of one frame (fixed size: filled on the publish thread
+// without allocation).
+struct ObstacleListInfo {
+    std::array<TrunkInfo, kMaxTrunks> trunks{};
+    int trunkCount = 0;
+    std::array<ObstacleInfo, kMaxObstacles> obstacles{};
+    int obstacleCount = 0;
+    uint32_t obstaclesDropped = 0;  // groups beyond kMaxObstacles
+};
+
+struct WaterBodyInfo {
+    float nearestRangeM = 0.0f;
+    float areaM2 = 0.0f;
+    float confidence = 0.0f;
+    int outlineCount = 0;
+    std::array<float, kMaxWaterOutline> outlineXM{};
+    std::array<float, kMaxWaterOutline> outlineYM{};
+};
+
+struct WaterBodiesInfo {
+    std::array<WaterBodyInfo, kMaxWaterBodies> bodies{};
+    int bodyCount = 0;
+};
+
+// A label image to publish: row-major class ids, `rowStrideBytes` apart.
+struct LabelImageView {
+    const uint8_t* classId = nullptr;
+    int widthPx = 0;
+    int heightPx = 0;
+    int rowStrideBytes = 0;
 };
 
 // What the publish thread knows about the frame a map came from.
@@ -139,6 +211,51 @@ struct ReceivedRosGrid {
     double originXM = 0.0;
     double originYM = 0.0;
     std::vector<int8_t> data;  // capacity reused across takes
+};
+
+struct ReceivedObstacles {
+    SampleHeader header;
+    int64_t sourceTimestampNs = 0;
+    int64_t receiveRealtimeNs = 0;
+    ObstacleListInfo list;
+};
+
+struct ReceivedWaterBodies {
+    SampleHeader header;
+    int64_t sourceTimestampNs = 0;
+    int64_t receiveRealtimeNs = 0;
+    WaterBodiesInfo water;
+};
+
+struct ReceivedLabelImage {
+    SampleHeader header;
+    int64_t sourceTimestampNs = 0;
+    int64_t receiveRealtimeNs = 0;
+    uint32_t widthPx = 0;
+    uint32_t heightPx = 0;
+    uint32_t decimation = 1;
+    std::vector<uint8_t> classId;  // widthPx * heightPx, capacity reused
+};
+
+// One received ROS 2 visualization_msgs/Marker (the fields Canopy sets).
+struct RosMarker {
+    std::string ns;
+    int32_t id = 0;
+    int32_t type = 0;    // 1 CUBE, 3 CYLINDER
+    int32_t action = 0;  // 0 ADD, 3 DELETEALL
+    double position[3] = {};
+    double orientationW = 0.0;
+    double scale[3] = {};
+    float color[4] = {};  // r, g, b, a
+    int64_t lifetimeNs = 0;
+};
+
+struct ReceivedRosMarkers {
+    int64_t stampRealtimeNs = 0;  // header of the first marker
+    std::string frameId;
+    int64_t sourceTimestampNs = 0;
+    int64_t receiveRealtimeNs = 0;
+    std::vector<RosMarker> markers;
 };
 
 struct ReceivedHealth {

@@ -39,8 +39,10 @@ struct TrunkMatchConfig {
     double maxRangeM = 10.0;
 };
 
-// Connected components (8-connectivity) of `labels == classId` with at least
-// `minPixels` pixels. Range: median disparity of the component's pixels with
+// Depth-aware connected components of `labels == classId` with at least
+// `minPixels` pixels: 8-neighbours join unless both have disparity and it
+// jumps by more than 5 % + 0.5 px (trunks overlapping in the image at
+// different depths are separate objects). Range: median disparity of the component's pixels with
 // disparity > 0 -> Z = f*B/d; diameter: median pixel count per row of the
 // component * Z / f. Both NaN without any valid disparity. `disparityPx` may be
 // empty (range and diameter then NaN).

@@ -1,0 +1,127 @@
+// Tree-trunk detection (thesis chapter 5, extended): upright structures
+// outside the ground become trunk objects with range, bearing, diameter
+// (Huertas et al. 2005: the distance between the trunk's two edges at its
+// range) and tilt, and their image region is labelled trunk (2) densely.
+//
+// Method, per frame:
+//  1. Candidates: pixels not labelled ground, with a valid disparity of at
+//     least f*B/maxRangeM, standing above the fitted ground plane.
+//  2. Region growing over the candidates: 4-neighbours join when their
+//     disparities differ by at most max(kMinJoinStepPx, joinStepFraction*d),
+//     i.e. surfaces that are continuous in depth (the U-disparity cue of the
+//     thesis, without its column binning, so slanted trunks stay whole).
+//  3. A region is a trunk when it is tall (visible extent along its axis >=
+//     minHeightM, or it leaves the image at the top), elongated, of a
+//     plausible width in metres and leans at most maxTiltDeg from vertical
+//     (principal axis of the region's second moments).
+//  4. Its two edges are straight lines with the axis's slant, placed at the
+//     region's per-row median left/right extent, then moved to the strongest
+//     intensity step nearby (Sobel-like horizontal difference summed along
+//     the line: stereo block matching fattens the region by half a block).
+//  5. Labelling: every pixel between the edges, from the region's top (grown
+//     upwards through invalid disparity) down to where the trunk meets the
+//     ground plane, whose disparity is invalid or agrees with the trunk's
+//     (linear in the row) becomes trunk.
+//
+// Threading: one thread at a time per instance (the perception thread).
+// Frame path: create() sizes every buffer; detect() does not allocate.
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "canopy/algo/ground_geometry.h"
+#include "canopy/algo/pipeline.h"
+#include "canopy/common/result.h"
+
+namespace canopy::algo {
+
+struct TrunkOutput {
+    int count = 0;
+    std::array<TrunkObject, kMaxTrunks> trunks{};  // first `count` used, nearest first
+};
+
+class TrunkDetector {
+  public:
+    // Validates params (errors name the trunk.* key) and sizes the buffers
+    // for the camera's image.
+    static Result<TrunkDetector> create(const TrunkParams& params, const CameraModel& camera);
+    // The checks of create(), without allocating.
+    static Status validate(const TrunkParams& params, const CameraModel& camera);
+
+    // An empty detector (finds nothing); assign a create()d one.
+    TrunkDetector() = default;
+
+    // leftGray: CV_8UC1 rectified left image (edge positions). disparityPx:
+    // CV_32FC1 (<= 0 invalid). labels/confidence: CV_8UC1 from labelPixels,
+    // trunk pixels relabelled in place. All of the camera's size.
+    void detect(const cv::Mat& leftGray, const cv::Mat& disparityPx, const GroundGeometry& geometry,
+                cv::Mat& labels, cv::Mat& confidence, TrunkOutput& out);
+
+    // A trunk found in one frame, before it becomes a TrunkObject: its edge
+    // lines u = edge + slope * (v - vRef) (first and last trunk column) and
+    // its disparity d = dRef + dSlope * (v - vRef).
+    struct Candidate {
+        double vRef = 0.0;
+        double slope = 0.0;  // columns per row (tan of the image tilt)
+        double leftEdge = 0.0;
+        double rightEdge = 0.0;
+        double dRef = 0.0;
+        double dSlope = 0.0;
+        double dSigmaPx = 0.0;  // residual of the disparity fit
+        double meanDisparityPx = 0.0;
+        int vTop = 0;
+        int vBottom = 0;
+        int pixelCount = 0;
+        double edgeStrength = 0.0;  // mean |intensity step| along both edges, grey levels
+        double visibleHeightM = 0.0;
+    };
+
+  private:
+    struct RegionStats;
+    void markCandidates(const cv::Mat& disparityPx, const cv::Mat& labels,
+                        const GroundGeometry& geometry);
+    void growRegions(const cv::Mat& disparityPx, const cv::Mat& leftGray);
+    void growOne(const cv::Mat& disparityPx, int seedIndex, RegionStats& stats);
+    bool isTrunkShaped(const RegionStats& stats, Candidate& candidate) const;
+    void fitEdges(const RegionStats& stats, const cv::Mat& leftGray, Candidate& candidate);
+    void collectRowExtents(const RegionStats& stats);
+    template <typename RowFilter>
+    void fitAxis(const RegionStats& stats, RowFilter selected, Candidate& candidate) const;
+    double refineEdge(const cv::Mat& leftGray, const Candidate& candidate, double edge, bool left,
+                      double& meanStep) const;
+    int foreignPixels(const cv::Mat& disparityPx, const cv::Mat& labels, const Candidate& candidate,
+                      int v, int& stripWidth) const;
+    void extendUp(const cv::Mat& disparityPx, const cv::Mat& labels, Candidate& candidate) const;
+    void extendDown(const cv::Mat& disparityPx, const cv::Mat& labels,
+                    const GroundGeometry& geometry, Candidate& candidate) const;
+    double tolerancePx(const Candidate& candidate, double dExpected) const;
+    void fill(const Candidate& candidate, double confidence, const cv::Mat& disparityPx,
+              cv::Mat& labels, cv::Mat& confidenceImage) const;
+    TrunkObject toObject(const Candidate& candidate, const GroundGeometry& geometry) const;
+
+    TrunkParams params_;
+    CameraModel camera_;
+    double minDisparityPx_ = 0.0;
+    cv::Mat open_;                       // CV_8UC1: 0 = not a candidate, 1 = open, 2 = in a region
+    std::vector<int> queue_;             // pixel indices of the region being grown (w*h)
+    std::vector<int> rowLeft_;           // per row: leftmost column of the region, or -1
+    std::vector<int> rowRight_;          // per row: rightmost column
+    std::vector<double> scratch_;        // per row values for medians
+    std::vector<Candidate> candidates_;  // fixed capacity, first candidateCount_ used
+    int candidateCount_ = 0;
+    std::vector<std::pair<double, int>> order_;  // (range, candidate index), sorted per frame
+};
+
+// The thesis's column test, kept as the baseline TrunkDetector is measured
+// against (the pipeline does not call it): relabels obstacle pixels as trunk
+// where the column's obstacle pixels at bins d-1..d+1 number at least
+// minHeightM * d / B (a vertical surface at disparity d spans heightM * d / B
+// rows). obstacleUdisp: numDisparities x cols CV_32SC1 scratch
+// (allocateHistograms' udisp shape), refilled here.
+void labelTrunks(const cv::Mat& disparityPx, double baselineM, const TrunkParams& params,
+                 cv::Mat& obstacleUdisp, cv::Mat& labels);
+
+}  // namespace canopy::algo

@@ -1,0 +1,548 @@
+// TrunkDetector (see trunk_detector.h for the method).
+#include "canopy/algo/trunk_detector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "canopy/algo/vdisparity.h"
+#include "canopy/common/class_ids.h"
+
+namespace canopy::algo {
+
+namespace {
+
+constexpr int kMaxCandidates = 128;   // trunk regions kept per frame (then nearest kMaxTrunks)
+constexpr int kMinRegionPixels = 60;  // smaller regions are noise
+constexpr uint8_t kNotCandidate = 0;  // open_ states
+constexpr uint8_t kOpen = 1;
+constexpr uint8_t kConsumed = 2;
+constexpr double kBridgeGapM = 0.1;  // region growing bridges gaps this wide at the pixel's depth
+constexpr int kMaxBridgePx = 24;
+constexpr double kMinJoinStepPx = 1.0;       // region growing: at least this |delta d|, px
+constexpr double kMinFillTolerancePx = 1.5;  // labelling: at least this |delta d|, px
+constexpr double kMinAboveGroundM = 0.0;     // candidates stand above the plane (not reflections)
+constexpr int kTopMarginRows = 2;            // a region this close to row 0 leaves the image
+constexpr double kMinElongation = 2.0;       // axis length / width of a trunk region
+constexpr double kUniformStripVariance = 12.0;  // a uniform strip of width w has variance w^2/12
+constexpr double kWidthBandFraction = 0.25;     // rows of the typical width: within this fraction
+constexpr double kWidthBandPx = 2.0;            // ... plus this many px
+constexpr double kMinFitRows = 10.0;            // the axis fit needs this many rows
+constexpr double kMaxCentreResidualPx = 3.0;  // second pass of the axis fit drops rows beyond this
+constexpr int kEdgeSearchInwardPx = 7;  // block matching fattens by about half a block (11 px)
+constexpr int kEdgeSearchOutwardPx = 3;
+constexpr double kMinEdgeStep = 4.0;         // mean grey-level step that makes an edge
+constexpr double kStrongEdgeStep = 24.0;     // mean step of a clear silhouette, grey levels
+constexpr double kMaxForeignFraction = 0.3;  // upward growth stops at rows with more foreign depth
+constexpr double kMaxBaseExtensionM = 0.25;  // root growth to the ground contact, at most (m)
+constexpr double kMinMeanDisparitySigmaPx = 0.1;
+constexpr int kBaseIterations = 3;
+constexpr double kMaxConfidence = 255.0;
+constexpr double kHeightWeight = 0.4;  // confidence = weighted height, edge and density scores
+constexpr double kEdgeWeight = 0.3;
+constexpr double kDensityWeight = 0.3;
+
+double degrees(double rad) {
+    return rad * 180.0 / std::numbers::pi;
+}
+
+double median(std::vector<double>& values, int count) {
+    const auto mid = values.begin() + count / 2;
+    std::nth_element(values.begin(), mid, values.begin() + count);
+    return *mid;
+}
+
+}  // namespace
+
+// Running sums of one region (u, v in px, d in px of disparity).
+struct TrunkDetector::RegionStats {
+    int count = 0;
+    int minU = 0, maxU = 0, minV = 0, maxV = 0;
+    double su = 0, sv = 0, suu = 0, svv = 0, suv = 0, sd = 0, sdv = 0, sdd = 0;
+
+    void reset(int u, int v) {
+        *this = RegionStats{};
+        minU = maxU = u;
+        minV = maxV = v;
+    }
+    void add(int u, int v, double d) {
+        ++count;
+        minU = std::min(minU, u);
+        maxU = std::max(maxU, u);
+        minV = std::min(minV, v);
+        maxV = std::max(maxV, v);
+        su += u;
+        sv += v;
+        suu += static_cast<double>(u) * u;
+        svv += static_cast<double>(v) * v;
+        suv += static_cast<double>(u) * v;
+        sd += d;
+        sdv += d * v;
+        sdd += d * d;
+    }
+};
+
+Status TrunkDetector::validate(const TrunkParams& params, const CameraModel& camera) {
+    if (!(params.minHeightM > 0.0)) return Error{"trunk.min_height_m: must be > 0"};
+    if (!(params.maxRangeM > 0.0)) return Error{"trunk.max_range_m: must be > 0"};
+    if (!(params.minDiameterM > 0.0 && params.maxDiameterM > params.minDiameterM))
+        return Error{"trunk.min_diameter_m/max_diameter_m: need 0 < min < max"};
+    if (!(params.maxTiltDeg >= 0.0 && params.maxTiltDeg < 90.0))
+        return Error{"trunk.max_tilt_deg: must be in [0, 90)"};
+    if (!(params.joinStepFraction > 0.0)) return Error{"trunk.join_step_fraction: must be > 0"};
+    if (!(params.fillToleranceFraction > 0.0))
+        return Error{"trunk.fill_tolerance_fraction: must be > 0"};
+    if (camera.widthPx <= 0 || camera.heightPx <= 0 || !(camera.focalPx > 0.0) ||
+        !(camera.baselineM > 0.0))
+        return Error{"trunk: camera size, focal length and baseline must be > 0"};
+    return Status::success();
+}
+
+Result<TrunkDetector> TrunkDetector::create(const TrunkParams& params, const CameraModel& camera) {
+    if (Status valid = validate(params, camera); !valid) return valid.error();
+    TrunkDetector sut;
+    sut.params_ = params;
+    sut.camera_ = camera;
+    sut.minDisparityPx_ = camera.focalPx * camera.baselineM / params.maxRangeM;
+    sut.open_.create(camera.heightPx, camera.widthPx, CV_8UC1);
+    const size_t rows = static_cast<size_t>(camera.heightPx);
+    sut.queue_.resize(static_cast<size_t>(camera.widthPx) * rows);
+    sut.rowLeft_.resize(rows);
+    sut.rowRight_.resize(rows);
+    sut.scratch_.resize(rows);
+    sut.candidates_.resize(kMaxCandidates);
+    sut.order_.resize(kMaxCandidates);
+    return sut;
+}
+
+void TrunkDetector::detect(const cv::Mat& leftGray, const cv::Mat& disparityPx,
+                           const GroundGeometry& geometry, cv::Mat& labels, cv::Mat& confidence,
+                           TrunkOutput& out) {
+    out.count = 0;
+    candidateCount_ = 0;
+    if (open_.empty()) return;  // default-constructed
+    markCandidates(disparityPx, labels, geometry);
+    growRegions(disparityPx, leftGray);
+    for (int i = 0; i < candidateCount_; ++i) {
+        Candidate& c = candidates_[static_cast<size_t>(i)];
+        extendUp(disparityPx, labels, c);
+        extendDown(disparityPx, labels, geometry, c);
+        const TrunkObject object = toObject(c, geometry);
+        fill(c, object.confidence, disparityPx, labels, confidence);
+        order_[static_cast<size_t>(i)] = {object.rangeM, i};
+    }
+    std::sort(order_.begin(), order_.begin() + candidateCount_);
+    out.count = std::min(candidateCount_, kMaxTrunks);
+    for (int k = 0; k < out.count; ++k) {
+        const Candidate& c =
+            candidates_[static_cast<size_t>(order_[static_cast<size_t>(k)].second)];
+        out.trunks[static_cast<size_t>(k)] = toObject(c, geometry);
+    }
+}
+
+// Candidates: not ground, valid disparity within maxRangeM, above the plane.
+void TrunkDetector::markCandidates(const cv::Mat& disparityPx, const cv::Mat& labels,
+                                   const GroundGeometry& geometry) {
+    const double baselineM = camera_.baselineM;
+    const auto minD = static_cast<float>(minDisparityPx_);
+    for (int v = 0; v < disparityPx.rows; ++v) {
+        const float* d = disparityPx.ptr<float>(v);
+        const uint8_t* label = labels.ptr<uint8_t>(v);
+        uint8_t* open = open_.ptr<uint8_t>(v);
+        // height above ground = h - B*k(v)/d > m  <=>  d*(h - m) > B*k(v)  (d > 0)
+        const double rowFactor = baselineM * geometry.rowHeightFactor(v);
+        const double margin = geometry.heightM() - kMinAboveGroundM;
+        for (int u = 0; u < disparityPx.cols; ++u) {
+            const bool candidate = d[u] >= minD && label[u] != toByte(ClassId::kGround) &&
+                                   static_cast<double>(d[u]) * margin > rowFactor;
+            open[u] = candidate ? kOpen : kNotCandidate;
+        }
+    }
+}
+
+void TrunkDetector::growRegions(const cv::Mat& disparityPx, const cv::Mat& leftGray) {
+    const int cols = disparityPx.cols;
+    for (int v = 0; v < disparityPx.rows; ++v) {
+        const uint8_t* open = open_.ptr<uint8_t>(v);
+        for (int u = 0; u < cols; ++u) {
+            if (open[u] != kOpen) continue;
+            RegionStats stats;
+            growOne(disparityPx, v * cols + u, stats);
+            if (candidateCount_ >= kMaxCandidates) continue;
+            Candidate& c = candidates_[static_cast<size_t>(candidateCount_)];
+            if (!isTrunkShaped(stats, c)) continue;
+            fitEdges(stats, leftGray, c);
+            const bool upright = std::abs(degrees(std::atan(c.slope))) <= params_.maxTiltDeg;
+            if (upright && c.rightEdge - c.leftEdge >= 1.0) ++candidateCount_;
+        }
+    }
+}
+
+// Breadth-first growth from one seed; the region's pixels stay in queue_.
+// A neighbour that is not a candidate (no disparity on low-texture bark,
+// or labelled ground) is bridged: the growth looks past it, up to
+// kBridgeGapM at the pixel's depth, for a candidate at the same depth.
+void TrunkDetector::growOne(const cv::Mat& disparityPx, int seedIndex, RegionStats& stats) {
+    const int cols = disparityPx.cols;
+    const int rows = disparityPx.rows;
+    const auto* dAll = disparityPx.ptr<float>(0);  // continuous: FrameResult / test images
+    uint8_t* open = open_.ptr<uint8_t>(0);
+    const auto stepFraction = static_cast<float>(params_.joinStepFraction);
+    const auto minStep = static_cast<float>(kMinJoinStepPx);
+    const double bridgePerPx = kBridgeGapM / camera_.baselineM;  // px of gap per px of disparity
+    size_t head = 0, tail = 0;
+    queue_[tail++] = seedIndex;
+    open[seedIndex] = kConsumed;
+    stats.reset(seedIndex % cols, seedIndex / cols);
+    while (head < tail) {
+        const int index = queue_[head++];
+        const int u = index % cols;
+        const int v = index / cols;
+        const float d = dAll[index];
+        stats.add(u, v, d);
+        const float step = std::max(minStep, stepFraction * d);
+        const int gap =
+            std::min(kMaxBridgePx, static_cast<int>(bridgePerPx * static_cast<double>(d)));
+        // Walks from the pixel in one direction (delta per step, `room` steps
+        // inside the image): joins the first candidate at the same depth.
+        auto visit = [&](int delta, int room) {
+            const int reach = std::min(room, std::max(1, gap));
+            for (int k = 1; k <= reach; ++k) {
+                const int n = index + k * delta;
+                if (open[n] == kNotCandidate) continue;
+                if (open[n] == kOpen && std::abs(dAll[n] - d) <= step) {
+                    open[n] = kConsumed;
+                    queue_[tail++] = n;
+                }
+                return;
+            }
+        };
+        visit(-1, u);
+        visit(1, cols - 1 - u);
+        visit(-cols, v);
+        visit(cols, rows - 1 - v);
+    }
+}
+
+// Tall, elongated, upright, of trunk width: from the region's second moments.
+bool TrunkDetector::isTrunkShaped(const RegionStats& s, Candidate& c) const {
+    if (s.count < kMinRegionPixels) return false;
+    const double n = s.count;
+    const double mu = s.su / n, mv = s.sv / n, md = s.sd / n;
+    const double cuu = s.suu / n - mu * mu, cvv = s.svv / n - mv * mv, cuv = s.suv / n - mu * mv;
+    const double tiltRad = 0.5 * std::atan2(2.0 * cuv, cvv - cuu);  // major axis from vertical
+    const double half = 0.5 * (cuu + cvv);
+    const double spread = std::sqrt(0.25 * (cvv - cuu) * (cvv - cuu) + cuv * cuv);
+    const double lengthPx = std::sqrt(kUniformStripVariance * (half + spread));
+    const double widthPx = std::sqrt(kUniformStripVariance * std::max(0.0, half - spread));
+    const double metresPerPx = camera_.baselineM / md;  // Z/f = B/d
+    const double heightM = (s.maxV - s.minV + 1) * metresPerPx;
+    const double widthM = widthPx * metresPerPx;
+    const bool leavesTop = s.minV <= kTopMarginRows;  // the top row's ray rises: >= mount height
+    if (heightM < params_.minHeightM && !leavesTop) return false;
+    if (std::abs(degrees(tiltRad)) > params_.maxTiltDeg) return false;
+    if (widthM < params_.minDiameterM || widthM > params_.maxDiameterM) return false;
+    if (!leavesTop && lengthPx < kMinElongation * widthPx) return false;
+    c = Candidate{};
+    c.vRef = mv;
+    c.slope = std::tan(tiltRad);
+    c.meanDisparityPx = md;
+    // Disparity linear in the row: least squares d = dRef + dSlope * (v - mv).
+    c.dSlope = cvv > 0.0 ? (s.sdv / n - md * mv) / cvv : 0.0;
+    c.dRef = md;
+    const double residual = s.sdd / n - md * md - c.dSlope * c.dSlope * cvv;
+    c.dSigmaPx = std::sqrt(std::max(0.0, residual));
+    c.vTop = s.minV;
+    c.vBottom = s.maxV;
+    c.pixelCount = s.count;
+    c.visibleHeightM = heightM;
+    return true;
+}
+
+// Edge lines at the median per-row extent of the region, with the slant of
+// a line fitted through the row centres. Only rows of the region's typical
+// width take part: rows where it merged with a bush or a root are wider.
+void TrunkDetector::fitEdges(const RegionStats& s, const cv::Mat& leftGray, Candidate& c) {
+    collectRowExtents(s);
+    int rowsUsed = 0;
+    for (int v = s.minV; v <= s.maxV; ++v) {
+        const auto r = static_cast<size_t>(v);
+        if (rowLeft_[r] >= 0)
+            scratch_[static_cast<size_t>(rowsUsed++)] = rowRight_[r] - rowLeft_[r] + 1;
+    }
+    const double typicalWidth = median(scratch_, rowsUsed);
+    const double widthBand = kWidthBandFraction * typicalWidth + kWidthBandPx;
+    auto typical = [&](int v) {
+        const auto r = static_cast<size_t>(v);
+        return rowLeft_[r] >= 0 &&
+               std::abs(rowRight_[r] - rowLeft_[r] + 1 - typicalWidth) <= widthBand;
+    };
+    fitAxis(s, typical, c);
+    for (const bool left : {true, false}) {
+        rowsUsed = 0;
+        for (int v = s.minV; v <= s.maxV; ++v) {
+            if (!typical(v)) continue;
+            const auto r = static_cast<size_t>(v);
+            scratch_[static_cast<size_t>(rowsUsed++)] =
+                (left ? rowLeft_[r] : rowRight_[r]) - c.slope * (v - c.vRef);
+        }
+        (left ? c.leftEdge : c.rightEdge) = rowsUsed > 0 ? median(scratch_, rowsUsed) : 0.0;
+    }
+    if (!params_.refineEdges || leftGray.empty()) return;
+    double leftStep = 0.0, rightStep = 0.0;
+    const double left = refineEdge(leftGray, c, c.leftEdge, true, leftStep);
+    const double right = refineEdge(leftGray, c, c.rightEdge, false, rightStep);
+    c.edgeStrength = 0.5 * (leftStep + rightStep);
+    if (right - left >= 1.0) {
+        c.leftEdge = left;
+        c.rightEdge = right;
+    }
+}
+
+// Per row of the region (queue_), its leftmost and rightmost column.
+void TrunkDetector::collectRowExtents(const RegionStats& s) {
+    const int cols = open_.cols;
+    std::fill(rowLeft_.begin() + s.minV, rowLeft_.begin() + s.maxV + 1, -1);
+    for (int i = 0; i < s.count; ++i) {
+        const int index = queue_[static_cast<size_t>(i)];
+        const int u = index % cols;
+        const auto v = static_cast<size_t>(index / cols);
+        if (rowLeft_[v] < 0) {
+            rowLeft_[v] = rowRight_[v] = u;
+        } else {
+            rowLeft_[v] = std::min(rowLeft_[v], u);
+            rowRight_[v] = std::max(rowRight_[v], u);
+        }
+    }
+}
+
+// Least-squares line u = centre + slope * (v - vRef) through the centres of
+// the selected rows, refitted once without rows far from the first fit.
+// Keeps the moments' slope when too few rows take part.
+template <typename RowFilter>
+void TrunkDetector::fitAxis(const RegionStats& s, RowFilter selected, Candidate& c) const {
+    double centre = 0.0, slope = c.slope, maxResidual = 1e9;
+    for (int pass = 0; pass < 2; ++pass) {
+        double n = 0, sv = 0, sc = 0, svv = 0, svc = 0;
+        for (int v = s.minV; v <= s.maxV; ++v) {
+            if (!selected(v)) continue;
+            const auto r = static_cast<size_t>(v);
+            const double mid = 0.5 * (rowLeft_[r] + rowRight_[r]);
+            const double dv = v - c.vRef;
+            if (pass > 0 && std::abs(mid - centre - slope * dv) > maxResidual) continue;
+            n += 1;
+            sv += dv;
+            sc += mid;
+            svv += dv * dv;
+            svc += dv * mid;
+        }
+        const double det = n * svv - sv * sv;
+        if (n < kMinFitRows || det <= 0.0) return;
+        slope = (n * svc - sv * sc) / det;
+        centre = (sc - slope * sv) / n;
+        maxResidual = kMaxCentreResidualPx;
+    }
+    c.slope = slope;
+}
+
+// Moves one edge line to the offset with the largest mean intensity step
+// across it (left edge: between columns c-1 and c; right: c and c+1).
+// meanStep: that step, grey levels.
+double TrunkDetector::refineEdge(const cv::Mat& gray, const Candidate& c, double edge, bool left,
+                                 double& meanStep) const {
+    const int inward = left ? 1 : -1;
+    const int maxIn =
+        std::min(kEdgeSearchInwardPx, static_cast<int>((c.rightEdge - c.leftEdge) / 2.0) - 1);
+    double bestScore = -1.0;
+    int bestOffset = 0;
+    for (int k = -kEdgeSearchOutwardPx; k <= maxIn; ++k) {
+        const double offset = edge + inward * k;
+        double sum = 0.0;
+        int used = 0;
+        for (int v = c.vTop; v <= c.vBottom; ++v) {
+            const int col = static_cast<int>(std::lround(offset + c.slope * (v - c.vRef)));
+            const int a = left ? col - 1 : col;
+            if (a < 0 || a + 1 >= gray.cols) continue;
+            const uint8_t* row = gray.ptr<uint8_t>(v);
+            sum += std::abs(static_cast<int>(row[a + 1]) - static_cast<int>(row[a]));
+            ++used;
+        }
+        const double score = used > 0 ? sum / used : 0.0;
+        if (score > bestScore) {
+            bestScore = score;
+            bestOffset = k;
+        }
+    }
+    meanStep = std::max(0.0, bestScore);
+    return bestScore >= kMinEdgeStep ? edge + inward * bestOffset : edge;
+}
+
+// Pixels of the strip between the edges at row v that belong to another
+// surface: a disparity away from the trunk's, or labelled ground.
+int TrunkDetector::foreignPixels(const cv::Mat& disparityPx, const cv::Mat& labels,
+                                 const Candidate& c, int v, int& stripWidth) const {
+    const int u0 = std::max(0, static_cast<int>(std::ceil(c.leftEdge + c.slope * (v - c.vRef))));
+    const int u1 = std::min(disparityPx.cols - 1,
+                            static_cast<int>(std::floor(c.rightEdge + c.slope * (v - c.vRef))));
+    stripWidth = std::max(0, u1 - u0 + 1);
+    const double dExpected = c.dRef + c.dSlope * (v - c.vRef);
+    const double tol = tolerancePx(c, dExpected);
+    const float* d = disparityPx.ptr<float>(v);
+    const uint8_t* label = labels.ptr<uint8_t>(v);
+    int foreign = 0;
+    for (int u = u0; u <= u1; ++u) {
+        const bool valid = d[u] > 0.0f;
+        foreign += valid && (std::abs(static_cast<double>(d[u]) - dExpected) > tol ||
+                             label[u] == toByte(ClassId::kGround));
+    }
+    return foreign;
+}
+
+// Grows the top upwards through rows whose strip holds no more than
+// kMaxForeignFraction of another surface (bands without disparity).
+void TrunkDetector::extendUp(const cv::Mat& disparityPx, const cv::Mat& labels,
+                             Candidate& c) const {
+    for (int v = c.vTop - 1; v >= 0; --v) {
+        int width = 0;
+        const int foreign = foreignPixels(disparityPx, labels, c, v, width);
+        if (width == 0 || foreign > kMaxForeignFraction * width) break;
+        c.vTop = v;
+    }
+}
+
+// Grows the bottom the same way down to the ground contact (the row where
+// the ground plane has the trunk's disparity), then over the root, which is
+// labelled ground by its height but is part of the trunk.
+void TrunkDetector::extendDown(const cv::Mat& disparityPx, const cv::Mat& labels,
+                               const GroundGeometry& geometry, Candidate& c) const {
+    const VDisparityLine line = geometry.line();
+    auto groundRow = [&](int v) {
+        const double d = c.dRef + c.dSlope * (v - c.vRef);
+        return static_cast<int>(std::lround(line.slope * d + line.intercept));
+    };
+    for (int v = c.vBottom + 1; v < camera_.heightPx && v <= groundRow(v); ++v) {
+        int width = 0;
+        const int foreign = foreignPixels(disparityPx, labels, c, v, width);
+        if (width == 0 || foreign > kMaxForeignFraction * width) break;
+        c.vBottom = v;
+    }
+    const int maxRows =
+        static_cast<int>(kMaxBaseExtensionM * c.meanDisparityPx / camera_.baselineM);
+    const int limit = std::min(camera_.heightPx - 1, c.vBottom + maxRows);
+    int base = c.vBottom;
+    for (int i = 0; i < kBaseIterations; ++i) base = std::clamp(groundRow(base), c.vBottom, limit);
+    c.vBottom = base;
+}
+
+// Disparity agreement with the trunk: its own depth relief (front to
+// silhouette, a radius: d * w / 2f) plus fillToleranceFraction of d.
+double TrunkDetector::tolerancePx(const Candidate& c, double dExpected) const {
+    const double widthPx = c.rightEdge - c.leftEdge + 1.0;
+    const double relief = widthPx / (2.0 * camera_.focalPx);
+    return std::max(kMinFillTolerancePx, dExpected * (params_.fillToleranceFraction + relief));
+}
+
+void TrunkDetector::fill(const Candidate& c, double confidence, const cv::Mat& disparityPx,
+                         cv::Mat& labels, cv::Mat& confidenceImage) const {
+    const auto conf =
+        static_cast<uint8_t>(std::clamp(confidence * kMaxConfidence, 0.0, kMaxConfidence));
+    for (int v = c.vTop; v <= c.vBottom; ++v) {
+        const int u0 =
+            std::max(0, static_cast<int>(std::ceil(c.leftEdge + c.slope * (v - c.vRef) - 0.5)));
+        const int u1 =
+            std::min(disparityPx.cols - 1,
+                     static_cast<int>(std::floor(c.rightEdge + c.slope * (v - c.vRef) + 0.5)));
+        const double dExpected = c.dRef + c.dSlope * (v - c.vRef);
+        const double tol = tolerancePx(c, dExpected);
+        const float* d = disparityPx.ptr<float>(v);
+        uint8_t* label = labels.ptr<uint8_t>(v);
+        uint8_t* confRow = confidenceImage.ptr<uint8_t>(v);
+        for (int u = u0; u <= u1; ++u) {
+            if (d[u] > 0.0f && std::abs(static_cast<double>(d[u]) - dExpected) > tol) continue;
+            label[u] = toByte(ClassId::kTrunk);
+            confRow[u] = conf;
+        }
+    }
+}
+
+TrunkObject TrunkDetector::toObject(const Candidate& c, const GroundGeometry& geometry) const {
+    const double f = camera_.focalPx;
+    const double fb = f * camera_.baselineM;
+    TrunkObject t;
+    const double atTop = c.slope * (c.vTop - c.vRef);
+    const double atBottom = c.slope * (c.vBottom - c.vRef);
+    t.uMinPx = static_cast<int>(std::lround(c.leftEdge + std::min(atTop, atBottom)));
+    t.uMaxPx = static_cast<int>(std::lround(c.rightEdge + std::max(atTop, atBottom)));
+    t.vTopPx = c.vTop;
+    t.vBottomPx = c.vBottom;
+    t.tiltDeg = degrees(std::atan(c.slope));
+    t.depthM = fb / c.meanDisparityPx;
+    // Huertas et al.: diameter = edge-to-edge width at the axis's depth; the
+    // silhouette lies about one radius behind the visible front surface.
+    const double widthPx = (c.rightEdge - c.leftEdge + 1.0) * std::cos(std::atan(c.slope));
+    t.diameterM = widthPx * t.depthM / std::max(1.0, f - 0.5 * widthPx);
+    // Axis at ground level: the base row, the disparity fit extrapolated there.
+    const double dBase = std::max(minDisparityPx_, c.dRef + c.dSlope * (c.vBottom - c.vRef));
+    const double uBase = 0.5 * (c.leftEdge + c.rightEdge) + atBottom;
+    const double xFront = geometry.forwardM(c.vBottom, dBase);
+    const double yFront = geometry.lateralM(uBase, dBase);
+    const double frontRange = std::hypot(xFront, yFront);
+    t.rangeM = frontRange + 0.5 * t.diameterM;
+    const double scale = frontRange > 0.0 ? t.rangeM / frontRange : 1.0;
+    t.xM = xFront * scale;
+    t.yM = yFront * scale;
+    t.bearingDeg = degrees(std::atan2(t.yM, t.xM));
+    const int rows = std::max(1, c.vBottom - c.vTop + 1);
+    const double dSigma = std::max(kMinMeanDisparitySigmaPx, c.dSigmaPx / std::sqrt(rows));
+    t.rangeSigmaM = t.depthM * t.depthM / fb * dSigma;
+    const double heightScore = std::min(1.0, c.visibleHeightM / (2.0 * params_.minHeightM));
+    const double edgeScore = std::min(1.0, c.edgeStrength / kStrongEdgeStep);
+    const double area = std::max(1.0, widthPx * rows);
+    const double densityScore = std::min(1.0, c.pixelCount / area);
+    t.confidence =
+        kHeightWeight * heightScore + kEdgeWeight * edgeScore + kDensityWeight * densityScore;
+    return t;
+}
+
+namespace {
+
+constexpr int kMinTrunkPixels = 20;  // floor of the column count, against noise at small d
+
+void countObstacleColumns(const cv::Mat& disparityPx, const cv::Mat& labels, cv::Mat& udisp) {
+    std::fill(udisp.ptr<int>(0), udisp.ptr<int>(0) + udisp.total(),
+              0);  // continuous: allocateHistograms
+    for (int v = 0; v < disparityPx.rows; ++v) {
+        const float* d = disparityPx.ptr<float>(v);
+        const uint8_t* label = labels.ptr<uint8_t>(v);
+        for (int u = 0; u < disparityPx.cols; ++u) {
+            if (label[u] != toByte(ClassId::kObstacle)) continue;
+            const int bin = disparityBin(d[u], udisp.rows);
+            if (bin > 0) ++udisp.ptr<int>(bin)[u];
+        }
+    }
+}
+
+}  // namespace
+
+void labelTrunks(const cv::Mat& disparityPx, double baselineM, const TrunkParams& params,
+                 cv::Mat& obstacleUdisp, cv::Mat& labels) {
+    countObstacleColumns(disparityPx, labels, obstacleUdisp);
+    const int maxBin = obstacleUdisp.rows - 1;
+    const double rowsPerBin = params.minHeightM / baselineM;  // threshold rows per px of disparity
+    for (int v = 0; v < disparityPx.rows; ++v) {
+        const float* d = disparityPx.ptr<float>(v);
+        uint8_t* label = labels.ptr<uint8_t>(v);
+        for (int u = 0; u < disparityPx.cols; ++u) {
+            if (label[u] != toByte(ClassId::kObstacle)) continue;
+            const int bin = disparityBin(d[u], obstacleUdisp.rows);
+            if (bin == 0) continue;
+            int count = obstacleUdisp.ptr<int>(bin)[u];
+            if (bin > 1) count += obstacleUdisp.ptr<int>(bin - 1)[u];
+            if (bin < maxBin) count += obstacleUdisp.ptr<int>(bin + 1)[u];
+            if (count >= kMinTrunkPixels && count >= rowsPerBin * bin)
+                label[u] = toByte(ClassId::kTrunk);
+        }
+    }
+}
+
+}  // namespace canopy::algo

@@ -1,0 +1,417 @@
+// TrunkDetector on constructed inputs: a ray-cast scene of flat ground with
+// cylinders (trunks) and boxes (rocks), exact disparity, a textured grey
+// image, and labels as labelPixels would give them (ground / obstacle).
+// Plus the full pipeline on a canopy-sim trunk.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <optional>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "canopy/algo/ground_geometry.h"
+#include "canopy/algo/pipeline.h"
+#include "canopy/algo/trunk_detector.h"
+#include "canopy/common/class_ids.h"
+#include "canopy/sim/renderer.h"
+#include "sim_test_support.h"
+
+namespace canopy::algo {
+namespace {
+
+constexpr int kWidthPx = 320;
+constexpr int kHeightPx = 240;
+constexpr double kFocalPx = 250.0;
+constexpr double kBaselineM = 0.12;
+constexpr double kMountHeightM = 1.3;
+constexpr double kMountPitchDeg = -15.0;
+constexpr double kTrunkLengthM = 12.0;  // reaches above the image
+constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+constexpr uint8_t kGroundGrey = 150;
+constexpr uint8_t kTrunkGrey = 70;
+constexpr uint8_t kRockGrey = 110;
+constexpr int kTextureAmplitude = 20;  // grey levels of deterministic noise
+
+struct Vec {
+    double x = 0, y = 0, z = 0;
+};
+Vec operator+(Vec a, Vec b) {
+    return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+Vec operator-(Vec a, Vec b) {
+    return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+Vec operator*(Vec a, double s) {
+    return {a.x * s, a.y * s, a.z * s};
+}
+double dot(Vec a, Vec b) {
+    return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+
+// World: x forward, y left, z up; base on the ground z = 0.
+struct Cylinder {
+    Vec base;
+    double radiusM = 0.2;
+    double tiltDeg = 0.0;  // lean from vertical, towards +y (left)
+    Vec axis() const {
+        const double t = tiltDeg * kRadPerDeg;
+        return {0.0, std::sin(t), std::cos(t)};
+    }
+};
+struct Box {
+    Vec min, max;
+};
+
+struct Scene {
+    std::vector<Cylinder> trunks;
+    std::vector<Box> rocks;
+};
+
+struct Rendered {
+    cv::Mat gray, disparity, labels, confidence;
+    cv::Mat truthTrunk;  // CV_8UC1, 1 where a cylinder is hit
+};
+
+CameraModel camera() {
+    CameraModel c;
+    c.widthPx = kWidthPx;
+    c.heightPx = kHeightPx;
+    c.focalPx = kFocalPx;
+    c.cxPx = kWidthPx / 2.0;
+    c.cyPx = kHeightPx / 2.0;
+    c.baselineM = kBaselineM;
+    c.mountHeightM = kMountHeightM;
+    c.mountPitchDeg = kMountPitchDeg;
+    return c;
+}
+
+GroundGeometry geometry() {
+    return GroundGeometry(camera(), kMountHeightM, kMountPitchDeg * kRadPerDeg);
+}
+
+// Ray parameter s (= depth along the optical axis, the ray is scaled so)
+// where origin + s*dir meets the cylinder's side, if it does.
+std::optional<double> hitCylinder(const Cylinder& c, Vec origin, Vec dir) {
+    const Vec a = c.axis();
+    const Vec w = origin - c.base;
+    const Vec dp = dir - a * dot(dir, a);
+    const Vec wp = w - a * dot(w, a);
+    const double qa = dot(dp, dp), qb = 2.0 * dot(wp, dp), qc = dot(wp, wp) - c.radiusM * c.radiusM;
+    const double disc = qb * qb - 4.0 * qa * qc;
+    if (disc < 0.0 || qa <= 0.0) return std::nullopt;
+    const double s = (-qb - std::sqrt(disc)) / (2.0 * qa);
+    const double along = dot(w + dir * s, a);
+    if (s <= 0.0 || along < 0.0 || along > kTrunkLengthM) return std::nullopt;
+    return s;
+}
+
+std::optional<double> hitBox(const Box& b, Vec origin, Vec dir) {
+    double lo = 0.0, hi = 1e9;
+    const double o[3] = {origin.x, origin.y, origin.z}, d[3] = {dir.x, dir.y, dir.z};
+    const double mn[3] = {b.min.x, b.min.y, b.min.z}, mx[3] = {b.max.x, b.max.y, b.max.z};
+    for (int i = 0; i < 3; ++i) {
+        if (std::abs(d[i]) < 1e-12) {
+            if (o[i] < mn[i] || o[i] > mx[i]) return std::nullopt;
+            continue;
+        }
+        double t0 = (mn[i] - o[i]) / d[i], t1 = (mx[i] - o[i]) / d[i];
+        if (t0 > t1) std::swap(t0, t1);
+        lo = std::max(lo, t0);
+        hi = std::min(hi, t1);
+    }
+    if (lo > hi || lo <= 0.0) return std::nullopt;
+    return lo;
+}
+
+// Deterministic texture in [-amplitude, amplitude].
+int texture(int u, int v, int amplitude) {
+    const uint32_t h =
+        (static_cast<uint32_t>(u) * 73856093u) ^ (static_cast<uint32_t>(v) * 19349663u);
+    return static_cast<int>((h >> 8) % static_cast<uint32_t>(2 * amplitude + 1)) - amplitude;
+}
+
+Rendered render(const Scene& scene) {
+    const double tilt = -kMountPitchDeg * kRadPerDeg;
+    const Vec zc{std::cos(tilt), 0.0, -std::sin(tilt)};
+    const Vec xc{0.0, -1.0, 0.0};
+    const Vec yc{-std::sin(tilt), 0.0, -std::cos(tilt)};
+    const Vec origin{0.0, 0.0, kMountHeightM};
+    Rendered r;
+    r.gray.create(kHeightPx, kWidthPx, CV_8UC1);
+    r.disparity.create(kHeightPx, kWidthPx, CV_32FC1);
+    r.labels.create(kHeightPx, kWidthPx, CV_8UC1);
+    r.confidence = cv::Mat::zeros(kHeightPx, kWidthPx, CV_8UC1);
+    r.truthTrunk = cv::Mat::zeros(kHeightPx, kWidthPx, CV_8UC1);
+    for (int v = 0; v < kHeightPx; ++v) {
+        for (int u = 0; u < kWidthPx; ++u) {
+            const Vec dir = zc + xc * ((u - kWidthPx / 2.0) / kFocalPx) +
+                            yc * ((v - kHeightPx / 2.0) / kFocalPx);
+            double best = 1e9;
+            int kind = 0;  // 0 sky, 1 ground, 2 trunk, 4 rock
+            if (dir.z < 0.0) {
+                best = -kMountHeightM / dir.z;
+                kind = 1;
+            }
+            for (const Cylinder& c : scene.trunks) {
+                if (auto s = hitCylinder(c, origin, dir); s && *s < best) {
+                    best = *s;
+                    kind = 2;
+                }
+            }
+            for (const Box& b : scene.rocks) {
+                if (auto s = hitBox(b, origin, dir); s && *s < best) {
+                    best = *s;
+                    kind = 4;
+                }
+            }
+            const uint8_t grey = kind == 1 ? kGroundGrey : kind == 2 ? kTrunkGrey : kRockGrey;
+            r.gray.at<uint8_t>(v, u) =
+                static_cast<uint8_t>(std::clamp(grey + texture(u, v, kTextureAmplitude), 0, 255));
+            r.disparity.at<float>(v, u) =
+                kind == 0 ? -1.0f : static_cast<float>(kFocalPx * kBaselineM / best);
+            r.labels.at<uint8_t>(v, u) = toByte(kind == 0   ? ClassId::kUnknown
+                                                : kind == 1 ? ClassId::kGround
+                                                            : ClassId::kObstacle);
+            r.truthTrunk.at<uint8_t>(v, u) = kind == 2;
+        }
+    }
+    return r;
+}
+
+TrunkDetector makeDetector(const TrunkParams& params = TrunkParams{}) {
+    auto created = TrunkDetector::create(params, camera());
+    EXPECT_TRUE(created.ok());
+    return std::move(created.value());
+}
+
+// Fraction of truth-trunk pixels (within maxDepthM) labelled trunk.
+double trunkRecall(const Rendered& r, double maxDepthM = 7.0) {
+    const double minD = kFocalPx * kBaselineM / maxDepthM;
+    int hit = 0, all = 0;
+    for (int v = 0; v < kHeightPx; ++v)
+        for (int u = 0; u < kWidthPx; ++u) {
+            if (!r.truthTrunk.at<uint8_t>(v, u) ||
+                static_cast<double>(r.disparity.at<float>(v, u)) < minD)
+                continue;
+            ++all;
+            hit += r.labels.at<uint8_t>(v, u) == toByte(ClassId::kTrunk);
+        }
+    return all > 0 ? static_cast<double>(hit) / all : 0.0;
+}
+
+int falseTrunkPixels(const Rendered& r) {
+    int count = 0;
+    for (int v = 0; v < kHeightPx; ++v)
+        for (int u = 0; u < kWidthPx; ++u)
+            count += !r.truthTrunk.at<uint8_t>(v, u) &&
+                     r.labels.at<uint8_t>(v, u) == toByte(ClassId::kTrunk);
+    return count;
+}
+
+double degreesOf(double rad) {
+    return rad / kRadPerDeg;
+}
+
+constexpr double kRangeTolerance = 0.05;     // fraction
+constexpr double kDiameterTolerance = 0.15;  // fraction (the acceptance bound)
+constexpr double kBearingToleranceDeg = 1.5;
+constexpr double kPositionToleranceM = 0.3;
+constexpr double kMinPixelRecall = 0.95;
+constexpr double kMaxFalsePixelFraction = 0.15;  // of the trunk's own pixels, at its edges
+
+TEST(TrunkDetector, VerticalCylinderGivesOneTrunkWithRangeDiameterAndBearing) {
+    const Cylinder trunk{{5.0, 0.6, 0.0}, 0.2, 0.0};
+    Rendered scene = render({{trunk}, {}});
+    TrunkDetector sut = makeDetector();
+    TrunkOutput out;
+
+    sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+
+    ASSERT_EQ(out.count, 1);
+    const TrunkObject& t = out.trunks[0];
+    const double trueRange = std::hypot(trunk.base.x, trunk.base.y);
+    EXPECT_NEAR(t.rangeM, trueRange, kRangeTolerance * trueRange);
+    EXPECT_NEAR(t.diameterM, 2.0 * trunk.radiusM, kDiameterTolerance * 2.0 * trunk.radiusM);
+    EXPECT_NEAR(t.bearingDeg, degreesOf(std::atan2(trunk.base.y, trunk.base.x)),
+                kBearingToleranceDeg);
+    EXPECT_NEAR(t.xM, trunk.base.x, kPositionToleranceM);
+    EXPECT_NEAR(t.yM, trunk.base.y, kPositionToleranceM);
+    EXPECT_GT(t.confidence, 0.5);
+    EXPECT_LE(t.confidence, 1.0);
+    EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
+}
+
+TEST(TrunkDetector, SlantedCylinderIsFoundWithItsTilt) {
+    constexpr double kTiltDeg = 18.0;
+    const Cylinder trunk{{4.0, -0.5, 0.0}, 0.18, kTiltDeg};
+    Rendered scene = render({{trunk}, {}});
+    TrunkDetector sut = makeDetector();
+    TrunkOutput out;
+
+    sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+
+    ASSERT_EQ(out.count, 1);
+    const TrunkObject& t = out.trunks[0];
+    // Leaning left (+y): the top sits left of the base, a positive tilt.
+    constexpr double kTiltToleranceDeg = 5.0;
+    EXPECT_NEAR(t.tiltDeg, kTiltDeg, kTiltToleranceDeg);
+    EXPECT_NEAR(t.diameterM, 2.0 * trunk.radiusM, kDiameterTolerance * 2.0 * trunk.radiusM);
+    EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
+}
+
+TEST(TrunkDetector, TwoTrunksSideBySideAreTwoObjectsNearestFirst) {
+    const Cylinder nearTrunk{{4.0, 1.0, 0.0}, 0.2, 0.0};
+    const Cylinder farTrunk{{6.0, -1.2, 0.0}, 0.25, 0.0};
+    Rendered scene = render({{farTrunk, nearTrunk}, {}});
+    TrunkDetector sut = makeDetector();
+    TrunkOutput out;
+
+    sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+
+    ASSERT_EQ(out.count, 2);
+    EXPECT_LT(out.trunks[0].rangeM, out.trunks[1].rangeM);
+    EXPECT_GT(out.trunks[0].bearingDeg, 0.0);  // the near one stands left
+    EXPECT_LT(out.trunks[1].bearingDeg, 0.0);
+    EXPECT_NEAR(out.trunks[1].diameterM, 2.0 * farTrunk.radiusM,
+                kDiameterTolerance * 2.0 * farTrunk.radiusM);
+    EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
+}
+
+TEST(TrunkDetector, RockIsNotATrunk) {
+    const Box rock{{4.0, -0.4, 0.0}, {4.6, 0.4, 0.5}};
+    Rendered scene = render({{}, {rock}});
+    TrunkDetector sut = makeDetector();
+    TrunkOutput out;
+
+    sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+
+    EXPECT_EQ(out.count, 0);
+    EXPECT_EQ(falseTrunkPixels(scene), 0);
+}
+
+TEST(TrunkDetector, TrunkBehindARockKeepsTheRockAsObstacle) {
+    const Cylinder trunk{{6.0, 0.0, 0.0}, 0.25, 0.0};
+    const Box rock{{4.0, -0.6, 0.0}, {4.5, 0.6, 0.45}};
+    Rendered scene = render({{trunk}, {rock}});
+    TrunkDetector sut = makeDetector();
+    TrunkOutput out;
+
+    sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+
+    ASSERT_EQ(out.count, 1);
+    EXPECT_NEAR(out.trunks[0].diameterM, 2.0 * trunk.radiusM,
+                kDiameterTolerance * 2.0 * trunk.radiusM);
+    int rockAsTrunk = 0;
+    for (int v = 0; v < kHeightPx; ++v)
+        for (int u = 0; u < kWidthPx; ++u)
+            rockAsTrunk += !scene.truthTrunk.at<uint8_t>(v, u) &&
+                           scene.disparity.at<float>(v, u) > 0.0f &&
+                           scene.labels.at<uint8_t>(v, u) == toByte(ClassId::kTrunk) &&
+                           std::abs(scene.disparity.at<float>(v, u) -
+                                    static_cast<float>(kFocalPx * kBaselineM / 4.0)) < 1.0f;
+    EXPECT_EQ(rockAsTrunk, 0);
+}
+
+TEST(TrunkDetector, PixelsWithoutDisparityBetweenTheEdgesAreLabelled) {
+    const Cylinder trunk{{4.0, 0.0, 0.0}, 0.25, 0.0};
+    Rendered scene = render({{trunk}, {}});
+    // Low-texture bark: a band of rows and a stripe of columns without disparity.
+    const cv::Rect band(0, kHeightPx / 4, kWidthPx, 12);
+    const cv::Rect stripe(kWidthPx / 2 - 3, 0, 6, kHeightPx);
+    scene.disparity(band).setTo(-1.0f);
+    scene.disparity(stripe).setTo(-1.0f);
+    scene.labels(band).setTo(toByte(ClassId::kUnknown));
+    scene.labels(stripe).setTo(toByte(ClassId::kUnknown));
+    TrunkDetector sut = makeDetector();
+    TrunkOutput out;
+
+    sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+
+    ASSERT_EQ(out.count, 1);
+    EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
+    int trunkPixels = 0;
+    for (int v = 0; v < kHeightPx; ++v)
+        for (int u = 0; u < kWidthPx; ++u) trunkPixels += scene.truthTrunk.at<uint8_t>(v, u);
+    EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * trunkPixels);
+}
+
+TEST(TrunkDetector, SameInputGivesSameOutput) {
+    const Scene layout{{{{4.0, 1.0, 0.0}, 0.2, 0.0}, {{5.5, -1.0, 0.0}, 0.3, 12.0}}, {}};
+    Rendered first = render(layout);
+    Rendered second = render(layout);
+    TrunkDetector sut = makeDetector();
+    TrunkOutput a, b;
+
+    sut.detect(first.gray, first.disparity, geometry(), first.labels, first.confidence, a);
+    sut.detect(second.gray, second.disparity, geometry(), second.labels, second.confidence, b);
+
+    ASSERT_EQ(a.count, b.count);
+    ASSERT_GT(a.count, 0);
+    for (int i = 0; i < a.count; ++i) {
+        EXPECT_EQ(a.trunks[i].uMinPx, b.trunks[i].uMinPx);
+        EXPECT_EQ(a.trunks[i].rangeM, b.trunks[i].rangeM);
+        EXPECT_EQ(a.trunks[i].diameterM, b.trunks[i].diameterM);
+    }
+    EXPECT_EQ(cv::countNonZero(first.labels != second.labels), 0);
+}
+
+TEST(TrunkDetector, CreateRejectsBadParamsByName) {
+    TrunkParams bad;
+    bad.maxDiameterM = bad.minDiameterM;
+
+    auto sut = TrunkDetector::create(bad, camera());
+
+    ASSERT_FALSE(sut.ok());
+    EXPECT_NE(sut.error().message.find("trunk.min_diameter_m"), std::string::npos);
+}
+
+// The whole pipeline on a canopy-sim trunk (bark texture, block matching).
+TEST(TrunkPipeline, SimulatedTrunkIsOneObjectAtItsRangeAndDiameter) {
+    constexpr double kDistanceM = 4.0;
+    constexpr double kLateralM = 0.8;
+    constexpr double kRadiusM = 0.22;
+    sim::SimConfig config = sim::testing::cleanConfig("simple");
+    config.widthPx = kWidthPx;
+    config.heightPx = kHeightPx;
+    sim::ScenePreset scene = sim::testing::bareFlatScene();
+    scene.placedTrunks.push_back({kDistanceM, kLateralM, kRadiusM, 0.0, 0.0});
+    auto renderer = sim::Renderer::create(config, scene);
+    ASSERT_TRUE(renderer.ok()) << renderer.error().message;
+    sim::RenderedFrame frame;
+    renderer->render(0, frame);
+    const drivers::SequenceInfo info = renderer->sequenceInfo(1);
+    PipelineConfig pc;
+    pc.camera = camera();
+    pc.camera.focalPx = info.focalPx;
+    pc.camera.cxPx = info.cxPx;
+    pc.camera.cyPx = info.cyPx;
+    pc.camera.baselineM = info.baselineM;
+    auto sut = Pipeline::create(pc);
+    ASSERT_TRUE(sut.ok()) << sut.error().message;
+    FrameResult result;
+    (*sut)->prepareResult(result);
+
+    ASSERT_EQ((*sut)->process(frame.left, frame.right, result), FrameStatus::kOk);
+
+    ASSERT_EQ(result.trunkCount, 1);
+    const TrunkObject& t = result.trunks[0];
+    constexpr double kSimRangeTolerance = 0.1;  // fraction: block-matching disparity
+    const double trueRange = std::hypot(kDistanceM, kLateralM);
+    EXPECT_NEAR(t.rangeM, trueRange, kSimRangeTolerance * trueRange);
+    EXPECT_NEAR(t.diameterM, 2.0 * kRadiusM, kDiameterTolerance * 2.0 * kRadiusM);
+    int truth = 0, hit = 0;
+    for (int v = 0; v < kHeightPx; ++v)
+        for (int u = 0; u < kWidthPx; ++u) {
+            if (frame.labels.at<uint8_t>(v, u) != toByte(ClassId::kTrunk)) continue;
+            ++truth;
+            hit += result.labels.at<uint8_t>(v, u) == toByte(ClassId::kTrunk);
+        }
+    ASSERT_GT(truth, 0);
+    EXPECT_GE(static_cast<double>(hit) / truth, kMinPixelRecall);
+}
+
+}  // namespace
+}  // namespace canopy::algo

@@ -1,0 +1,37 @@
+// libFuzzer target: canopyd's TOML config reader (service::parseConfig).
+// Any input must give a config or an error naming the file; an accepted
+// config must be one the daemon can run with (checked invariants below).
+#include <cstddef>
+#include <cstdint>
+#include <cstdlib>
+#include <string>
+
+#include "canopy/service/config.h"
+
+namespace {
+
+// A failed check is a crash for the fuzzer: it reports the input.
+void check(bool condition) {
+    if (!condition) std::abort();
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+    const std::string text(reinterpret_cast<const char*>(data), size);
+    auto sut = canopy::service::parseConfig(text, "fuzz.toml");
+    if (!sut) {
+        check(sut.error().message.rfind("fuzz.toml", 0) == 0);
+        return 0;
+    }
+    const auto& c = *sut;
+    check(c.frameRateHz > 0.0);
+    check(c.poolFrames >= 2 && c.poolResults >= 2);
+    check(c.imageWidthPx > 0 && c.imageHeightPx > 0);
+    check(c.pipeline.grid.xMaxM > c.pipeline.grid.xMinM);
+    check(c.pipeline.grid.yMaxM > c.pipeline.grid.yMinM);
+    check(c.pipeline.disparity.numDisparities % 16 == 0);
+    check(c.pipeline.disparity.blockSizePx % 2 == 1);
+    check(canopy::service::keysNeedingRestart(c, c).empty());
+    return 0;
+}

@@ -1,0 +1,1 @@
+<?xml versmon="1.+"?><?xml vn=

@@ -1,0 +1,3 @@
+%YAML:1.0
+- format: "terrain-sequence/1"
+  image_width: 32

@@ -1,0 +1,43 @@
+# tests/soak: canopy-soak, the soak harness (docs/operations.md, "Soak runs").
+find_package(nlohmann_json 3 REQUIRED)
+
+# The fault schedule and the checks: no processes, unit-tested.
+add_library(canopy_soak_model STATIC soak_model.cpp)
+target_include_directories(canopy_soak_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                                                    ${PROJECT_SOURCE_DIR}/algo/include)
+
+add_executable(canopy-soak canopy_soak.cpp soak_process.cpp)
+target_link_libraries(canopy-soak PRIVATE canopy_soak_model canopy_dds nlohmann_json::nlohmann_json
+                                          Threads::Threads)
+target_compile_definitions(canopy-soak PRIVATE
+    CANOPY_SOAK_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+    CANOPY_SOAK_CYCLONEDDS_URI="${CANOPY_LOOPBACK_URI}")
+# It runs these from its own bin folder.
+add_dependencies(canopy-soak canopyd canopy-view canopy-sim canopy-report)
+
+add_executable(test_soak_checks test_soak_checks.cpp)
+target_link_libraries(test_soak_checks PRIVATE canopy_soak_model GTest::gtest_main)
+gtest_discover_tests(test_soak_checks PROPERTIES LABELS "soak;unit")
+
+# The short soak: every fault kind once, compressed, about 2.5 minutes of
+# wall time (canopyd, canopy-view, canopy-sim and canopy-report must be built).
+add_test(NAME soak.short
+         COMMAND canopy-soak --duration-s 150 --output ${CMAKE_CURRENT_BINARY_DIR}/soak-short
+                 --start-limit-burst 10 --tolerance-pct 5)
+set_tests_properties(soak.short PROPERTIES LABELS soak TIMEOUT 420
+                     ENVIRONMENT "CYCLONEDDS_URI=${CANOPY_LOOPBACK_URI}" RUN_SERIAL TRUE)
+
+# canopy-report on a soak log: the summary lists the fault with its recovery
+# time and the RSS/fd start and end; a malformed line is named.
+add_test(NAME soak.report_reads_soak_log
+         COMMAND canopy-report ${CMAKE_CURRENT_SOURCE_DIR}/testdata/mini-soak-log.jsonl
+                 --output ${CMAKE_CURRENT_BINARY_DIR}/mini-soak-report)
+set_tests_properties(soak.report_reads_soak_log PROPERTIES LABELS "soak;unit"
+  PASS_REGULAR_EXPRESSION "RSS start 58\\.6 MB, end 59\\.6 MB.*unplug +2\\.0 +PASS +0\\.60")
+add_test(NAME soak.report_names_malformed_line
+         COMMAND canopy-report ${CMAKE_CURRENT_SOURCE_DIR}/testdata/malformed-soak-log.jsonl)
+set_tests_properties(soak.report_names_malformed_line PROPERTIES LABELS "soak;unit"
+  PASS_REGULAR_EXPRESSION "malformed-soak-log\\.jsonl:2: not a JSON object")
+add_test(NAME soak.cli_rejects_unknown_fault COMMAND canopy-soak --faults explode@3)
+set_tests_properties(soak.cli_rejects_unknown_fault PROPERTIES LABELS "soak;unit"
+  PASS_REGULAR_EXPRESSION "--faults: fault 'explode@3': unknown kind 'explode'")

@@ -1,0 +1,357 @@
+// canopy-soak's fault schedule and checks (soak_model.h).
+#include "soak_model.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+
+namespace canopy::soak {
+namespace {
+
+struct KindInfo {
+    FaultKind kind;
+    const char* name;
+    double durationS;  // default injection length (0: instantaneous)
+    double boundS;     // recovery bound after the injection ends (watchdog added for stalls)
+};
+
+// Bounds: the camera recovers within lost_after_ms (1 s) + back-off; a
+// restart costs RestartSec (1 s) + start-up (1 s idle, up to 5 s on a
+// loaded 2-core box) + the first map; stalls add the watchdog period, the
+// corrupt config a failed start.
+constexpr std::array<KindInfo, kFaultKindCount> kKinds = {{
+    {FaultKind::kBusReset, "bus-reset", 0.0, 3.0},
+    {FaultKind::kUnplug, "unplug", 3.0, 3.0},
+    {FaultKind::kTimeout, "timeout", 2.0, 3.0},
+    {FaultKind::kCorrupt, "corrupt", 0.0, 3.0},
+    {FaultKind::kSighupBad, "sighup-bad", 0.0, 2.0},
+    {FaultKind::kSighupGood, "sighup-good", 0.0, 2.0},
+    {FaultKind::kCpuHog, "cpu-hog", 8.0, 3.0},
+    {FaultKind::kMemory, "memory", 8.0, 3.0},
+    {FaultKind::kSubscriberStall, "subscriber-stall", 8.0, 3.0},
+    {FaultKind::kSubscriberVanish, "subscriber-vanish", 0.0, 3.0},
+    {FaultKind::kPerceptionStall, "perception-stall", 0.0, 12.0},
+    {FaultKind::kSigterm, "sigterm", 0.0, 10.0},
+    {FaultKind::kCorruptConfig, "corrupt-config", 0.0, 15.0},
+}};
+
+const KindInfo& info(FaultKind kind) {
+    return kKinds[static_cast<size_t>(kind)];
+}
+
+// Default schedule layout (s): quiet warm-up first, quiet tail last.
+constexpr double kWarmUpS = 8.0;
+constexpr double kTailS = 12.0;
+constexpr double kMinSlotS = 9.0;  // the longest fault (8 s) + a little
+
+bool inside(double tS, double fromS, double toS) {
+    return tS >= fromS && tS <= toS;
+}
+
+bool inAnyWindow(const SoakRecords& r, double fromS, double toS, double graceS) {
+    for (const auto& f : r.faults) {
+        if (f.skipped || f.startS < 0) continue;
+        if (toS >= f.windowStartS() && fromS <= f.windowEndS() + graceS) return true;
+    }
+    return false;
+}
+
+[[gnu::format(printf, 1, 2)]] std::string fmt(const char* format, ...) {
+    char text[256];
+    va_list args;
+    va_start(args, format);
+    std::vsnprintf(text, sizeof(text), format, args);
+    va_end(args);
+    return text;
+}
+
+}  // namespace
+
+const char* toString(FaultKind kind) {
+    return info(kind).name;
+}
+
+std::optional<FaultKind> faultKindFromString(const std::string& name) {
+    for (const auto& k : kKinds) {
+        if (name == k.name) return k.kind;
+    }
+    return std::nullopt;
+}
+
+double defaultDurationS(FaultKind kind) {
+    return info(kind).durationS;
+}
+
+double recoveryBoundS(FaultKind kind, double watchdogS) {
+    return info(kind).boundS + (kind == FaultKind::kPerceptionStall ? watchdogS : 0.0);
+}
+
+bool isRideThrough(FaultKind kind) {
+    return kind == FaultKind::kCpuHog || kind == FaultKind::kMemory ||
+           kind == FaultKind::kSubscriberStall || kind == FaultKind::kSubscriberVanish;
+}
+
+bool expectsRestart(FaultKind kind) {
+    return kind == FaultKind::kPerceptionStall || kind == FaultKind::kSigterm ||
+           kind == FaultKind::kCorruptConfig;
+}
+
+bool isCameraFault(FaultKind kind) {
+    return kind == FaultKind::kBusReset || kind == FaultKind::kUnplug ||
+           kind == FaultKind::kTimeout || kind == FaultKind::kCorrupt;
+}
+
+Result<std::vector<FaultPlan>> parseSchedule(const std::string& text) {
+    std::vector<FaultPlan> out;
+    std::stringstream items(text);
+    for (std::string item; std::getline(items, item, ',');) {
+        if (item.empty()) continue;
+        const size_t at = item.find('@');
+        if (at == std::string::npos) return Error{"fault '" + item + "': expected KIND[:S]@T"};
+        std::string kindText = item.substr(0, at);
+        FaultPlan plan;
+        const size_t colon = kindText.find(':');
+        char* end = nullptr;
+        if (colon != std::string::npos) {
+            const std::string d = kindText.substr(colon + 1);
+            plan.durationS = std::strtod(d.c_str(), &end);
+            if (d.empty() || *end != '\0' || plan.durationS < 0)
+                return Error{"fault '" + item + "': duration '" + d + "' is not seconds >= 0"};
+            kindText.resize(colon);
+        }
+        const auto kind = faultKindFromString(kindText);
+        if (!kind) return Error{"fault '" + item + "': unknown kind '" + kindText + "'"};
+        plan.kind = *kind;
+        if (colon == std::string::npos) plan.durationS = defaultDurationS(*kind);
+        const std::string t = item.substr(at + 1);
+        plan.atS = std::strtod(t.c_str(), &end);
+        if (t.empty() || *end != '\0' || plan.atS < 0)
+            return Error{"fault '" + item + "': time '" + t + "' is not seconds >= 0"};
+        out.push_back(plan);
+    }
+    std::stable_sort(out.begin(), out.end(),
+                     [](const FaultPlan& a, const FaultPlan& b) { return a.atS < b.atS; });
+    return out;
+}
+
+std::vector<FaultPlan> defaultSchedule(double durationS, double cycleS) {
+    std::vector<FaultPlan> out;
+    const double usableS = durationS - kWarmUpS - kTailS;
+    const double oneCycleS = cycleS > 0 ? std::min(cycleS, usableS) : usableS;
+    const double slotS = std::max(kMinSlotS, oneCycleS / kFaultKindCount);
+    for (double cycleStartS = kWarmUpS; cycleStartS + slotS <= durationS - kTailS;
+         cycleStartS += std::max(oneCycleS, slotS * kFaultKindCount)) {
+        for (int k = 0; k < kFaultKindCount; ++k) {
+            const double atS = cycleStartS + slotS * k;
+            if (atS + slotS > durationS - kTailS + slotS / 2) break;
+            const auto kind = static_cast<FaultKind>(k);
+            out.push_back({kind, atS, defaultDurationS(kind)});
+        }
+        if (cycleS <= 0) break;
+    }
+    return out;
+}
+
+std::string toString(const std::vector<FaultPlan>& schedule) {
+    std::string out;
+    for (const auto& f : schedule) {
+        if (!out.empty()) out += ',';
+        out += std::string(toString(f.kind)) + fmt(":%g@%g", f.durationS, f.atS);
+    }
+    return out;
+}
+
+bool FaultOutcome::passed() const {
+    return skipped || (startS >= 0 && detectedS >= 0 && recoveredS >= 0 && disturbed.empty() &&
+                       recoveryS() <= boundS + 1e-9);
+}
+
+double FaultOutcome::windowEndS() const {
+    if (recoveredS >= 0) return recoveredS;
+    return (endS >= 0 ? endS : startS) + boundS;
+}
+
+// ---- checks -----------------------------------------------------------------
+
+CheckResult checkMapsInOrder(const SoakRecords& r, const CheckLimits& limits) {
+    CheckResult c{"maps_in_order_gaps_only_in_faults", true, ""};
+    int outOfOrder = 0, gapsOutside = 0, seqGapsOutside = 0, gapsInside = 0;
+    std::string first;
+    for (size_t i = 1; i < r.maps.size(); ++i) {
+        const auto& a = r.maps[i - 1];
+        const auto& b = r.maps[i];
+        const bool restarted = b.run != a.run;
+        if (!restarted && b.sequence <= a.sequence) {
+            ++outOfOrder;
+            if (first.empty()) first = fmt("sequence went back at %.2f s", b.tS);
+            continue;
+        }
+        const bool timeGap = b.tS - a.tS > limits.gapS;
+        const bool seqGap = !restarted && b.sequence > a.sequence + 1;
+        if (!timeGap && !seqGap && !restarted) continue;
+        if (inAnyWindow(r, a.tS, b.tS, 0.0)) {
+            ++gapsInside;
+            continue;
+        }
+        if (timeGap || restarted) ++gapsOutside;
+        if (seqGap) ++seqGapsOutside;
+        if (first.empty())
+            first = fmt("gap %.2f s .. %.2f s (%.0f frames missing) outside any fault", a.tS, b.tS,
+                        static_cast<double>(b.sequence - a.sequence - 1));
+    }
+    if (r.maps.empty()) first = "no maps received";
+    const double allowed = limits.tolerancePct / 100.0 * static_cast<double>(r.maps.size());
+    c.passed = !r.maps.empty() && outOfOrder == 0 && gapsOutside == 0 &&
+               static_cast<double>(seqGapsOutside) <= allowed;
+    c.detail = std::to_string(r.maps.size()) + " maps, " + std::to_string(outOfOrder) +
+               " out of order, " + std::to_string(gapsOutside) + " gaps > " +
+               fmt("%.2f s", limits.gapS) + " and " + std::to_string(seqGapsOutside) +
+               " sequence gaps outside fault windows, " + std::to_string(gapsInside) +
+               " gaps inside" + fmt(" (tolerated outside: %.0f)", allowed) +
+               (first.empty() ? "" : "; first: " + first);
+    return c;
+}
+
+CheckResult checkFaultsRecovered(const SoakRecords& r) {
+    CheckResult c{"faults_detected_and_recovered", true, ""};
+    int ok = 0, failed = 0, skipped = 0;
+    for (const auto& f : r.faults) {
+        if (f.skipped) {
+            ++skipped;
+        } else if (f.passed()) {
+            ++ok;
+        } else {
+            ++failed;
+            if (c.detail.empty() || failed <= 3)
+                c.detail += std::string(toString(f.plan.kind)) + fmt("@%.1f", f.plan.atS) + " (" +
+                            (f.startS < 0           ? "never injected"
+                             : f.detectedS < 0      ? "not detected"
+                             : !f.disturbed.empty() ? f.disturbed.c_str()
+                             : f.recoveredS < 0     ? "not recovered"
+                                                    : "recovered too late") +
+                            ") ";
+        }
+    }
+    c.passed = failed == 0 && ok > 0;
+    c.detail = std::to_string(ok) + " recovered within bound, " + std::to_string(failed) +
+               " failed, " + std::to_string(skipped) + " skipped" +
+               (c.detail.empty() ? "" : ": " + c.detail);
+    return c;
+}
+
+CheckResult checkWatchdog(const SoakRecords& r) {
+    CheckResult c{"watchdog_only_when_expected", true, ""};
+    int expected = 0, firedInStall = 0, unexpected = 0;
+    for (const auto& f : r.faults) {
+        if (f.plan.kind == FaultKind::kPerceptionStall && !f.skipped && f.startS >= 0) ++expected;
+    }
+    for (const auto& k : r.kills) {
+        if (!k.watchdog) continue;
+        bool inStall = false;
+        for (const auto& f : r.faults) {
+            if (f.plan.kind == FaultKind::kPerceptionStall && f.startS >= 0 &&
+                inside(k.tS, f.windowStartS(), f.windowEndS()))
+                inStall = true;
+        }
+        inStall ? ++firedInStall : ++unexpected;
+    }
+    c.passed = unexpected == 0 && firedInStall == expected;
+    c.detail = std::to_string(firedInStall) + " watchdog kills during " + std::to_string(expected) +
+               " perception stalls, " + std::to_string(unexpected) + " elsewhere";
+    return c;
+}
+
+CheckResult checkRssFdFlat(const SoakRecords& r, const CheckLimits& limits) {
+    CheckResult c{"rss_and_fds_flat", true, ""};
+    const ProcRecord* first = nullptr;
+    const ProcRecord* last = nullptr;
+    int compared = 0;
+    bool ok = true;
+    std::string worst;
+    // Per run (a restart starts from zero): first settled sample vs last.
+    for (size_t i = 0; i < r.procs.size(); ++i) {
+        const auto& p = r.procs[i];
+        if (p.runAgeS < limits.procWarmUpS || inAnyWindow(r, p.tS, p.tS, limits.graceS)) continue;
+        if (!first || first->run != p.run) {
+            if (first && last && last->run == first->run && last != first) {
+                ++compared;
+                const double allowKb =
+                    std::max(limits.rssGrowthKb, limits.rssGrowthFraction * first->rssKb);
+                if (last->rssKb - first->rssKb > allowKb ||
+                    last->fds - first->fds > limits.fdGrowth) {
+                    ok = false;
+                    worst =
+                        fmt("run at %.0f s: RSS %.0f -> %.0f kB", first->tS,
+                            static_cast<double>(first->rssKb), static_cast<double>(last->rssKb));
+                }
+            }
+            first = &p;
+        }
+        last = &p;
+    }
+    if (first && last && last != first) {
+        ++compared;
+        const double allowKb =
+            std::max(limits.rssGrowthKb, limits.rssGrowthFraction * first->rssKb);
+        if (last->rssKb - first->rssKb > allowKb || last->fds - first->fds > limits.fdGrowth) {
+            ok = false;
+            worst = fmt("last run: RSS %.0f -> %.0f kB", static_cast<double>(first->rssKb),
+                        static_cast<double>(last->rssKb)) +
+                    ", fds " + std::to_string(first->fds) + " -> " + std::to_string(last->fds);
+        }
+    }
+    c.passed = ok && compared > 0;
+    c.detail = std::to_string(compared) + " runs compared (samples " +
+               fmt("%.0f s after READY, outside fault windows; allowed RSS growth max(%.0f kB, ",
+                   limits.procWarmUpS, limits.rssGrowthKb) +
+               fmt("%.0f %%), fds +%.0f)", limits.rssGrowthFraction * 100,
+                   static_cast<double>(limits.fdGrowth)) +
+               (compared == 0 ? "; no settled samples to compare" : "") +
+               (worst.empty() ? "" : "; " + worst);
+    return c;
+}
+
+CheckResult checkMisses(const SoakRecords& r, const CheckLimits& limits) {
+    CheckResult c{"no_deadline_misses_outside_faults", true, ""};
+    int inside = 0, outside = 0;
+    std::string first;
+    for (const auto& m : r.misses) {
+        bool excused = inAnyWindow(r, m.tS, m.tS, limits.graceS);
+        for (double ready : r.readyS) {
+            if (m.tS >= ready - limits.startGraceS && m.tS <= ready + limits.startGraceS)
+                excused = true;
+        }
+        if (excused) {
+            ++inside;
+        } else {
+            ++outside;
+            if (first.empty()) first = fmt("first at %.2f s (+%.1f ms)", m.tS, m.lateMs);
+        }
+    }
+    const double allowed = limits.tolerancePct / 100.0 * static_cast<double>(r.maps.size());
+    c.passed = static_cast<double>(outside) <= allowed;
+    c.detail = std::to_string(outside) + " misses outside fault windows" +
+               fmt(" (tolerated: %.0f), ", allowed) + std::to_string(inside) + " inside (grace " +
+               fmt("%.1f s after a fault, ", limits.graceS) +
+               fmt("%.1f s around each start)", limits.startGraceS) +
+               (first.empty() ? "" : "; " + first);
+    return c;
+}
+
+CheckResult checkNoUnexpectedExit(const SoakRecords& r) {
+    CheckResult c{"no_unexpected_exit", r.unexpectedExits == 0, ""};
+    c.detail = std::to_string(r.unexpectedExits) + " exits or kills not caused by a fault" +
+               (r.unexpectedExitDetail.empty() ? "" : ": " + r.unexpectedExitDetail);
+    return c;
+}
+
+std::vector<CheckResult> runChecks(const SoakRecords& r, const CheckLimits& limits) {
+    return {checkMapsInOrder(r, limits), checkFaultsRecovered(r), checkWatchdog(r),
+            checkRssFdFlat(r, limits),   checkMisses(r, limits),  checkNoUnexpectedExit(r)};
+}
+
+}  // namespace canopy::soak
