@@ -17,5 +17,8 @@ add_library(canopy_algo
 )
 target_include_directories(canopy_algo PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(canopy_algo PUBLIC opencv_core opencv_imgproc opencv_calib3d)
-# The matcher's inner loops over disparity are written to be vectorised.
-set_source_files_properties(src/block_matcher.cpp PROPERTIES COMPILE_OPTIONS "-O3")
+# The per-pixel loops (the matcher's over disparity, box sums, morphology,
+# colour and mask passes) are written to be vectorised, which GCC does at
+# -O3 only (its -O2 cost model leaves loops with runtime alias checks
+# scalar). -O3 keeps IEEE semantics: results are bit-identical to -O2.
+target_compile_options(canopy_algo PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O3>)

@@ -52,8 +52,9 @@ Result<GroundFiller> GroundFiller::create(const GroundParams& params, cv::Size i
     return filler;
 }
 
-// Running mean of a side's ground colour; fresh: the first ground pixel of a run.
-void GroundFiller::blendChroma(Chroma& mean, const Chroma& own, bool fresh) {
+// Running mean of a side's ground colour; fresh: the first ground pixel of a
+// run. Called per ground pixel in both sweeps: inline, branch-free.
+inline void GroundFiller::blendChroma(Chroma& mean, const Chroma& own, bool fresh) {
     mean.r = fresh ? own.r : mean.r + kChromaMeanWeight * (own.r - mean.r);
     mean.g = fresh ? own.g : mean.g + kChromaMeanWeight * (own.g - mean.g);
 }
@@ -69,7 +70,7 @@ void GroundFiller::computeChroma(const cv::Mat& leftBgr, int firstRow) {
     }
 }
 
-int GroundFiller::chromaBin(const Chroma& c) {
+inline int GroundFiller::chromaBin(const Chroma& c) {
     const int r = std::clamp(static_cast<int>(c.r) / kChromaBinWidth, 0, kChromaBins - 1);
     const int g = std::clamp(static_cast<int>(c.g) / kChromaBinWidth, 0, kChromaBins - 1);
     return r * kChromaBins + g;
@@ -102,7 +103,7 @@ void GroundFiller::countColours(const cv::Mat& labels, const cv::Mat& disparityP
 
 // The colour's share among obstacle pixels is not kObstacleColourDominance
 // times its share among ground pixels (shares: normalised by class totals).
-bool GroundFiller::colourIsGround(const Chroma& own) const {
+inline bool GroundFiller::colourIsGround(const Chroma& own) const {
     if (!colour_ || obstacleTotal_ < kMinObstacleColours || groundTotal_ == 0) return true;
     const auto bin = static_cast<size_t>(chromaBin(own));
     return kObstacleColourDominance * groundHist_[bin] * obstacleTotal_ >=
@@ -111,7 +112,8 @@ bool GroundFiller::colourIsGround(const Chroma& own) const {
 
 // A side supports the fill when it met ground (or a border) whose colour
 // is close to the candidate's.
-bool GroundFiller::sideAgrees(uint8_t side, const Chroma& sideChroma, const Chroma& own) const {
+inline bool GroundFiller::sideAgrees(uint8_t side, const Chroma& sideChroma,
+                                     const Chroma& own) const {
     if (side == kBorder) return true;
     if (side != toByte(ClassId::kGround)) return false;
     if (!colour_) return true;

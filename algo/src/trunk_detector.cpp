@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "canopy/algo/vdisparity.h"
@@ -19,11 +20,25 @@ constexpr uint8_t kOpen = 1;
 constexpr uint8_t kConsumed = 2;
 constexpr double kBridgeGapM = 0.1;  // region growing bridges gaps this wide at the pixel's depth
 constexpr int kMaxBridgePx = 24;
+// ... and, closer than kInvalidBridgeRangeM, gaps of missing disparity up to
+// kInvalidBridgeGapM wide (close, low-texture bark has disparity only at its
+// silhouettes and in streaks; farther away such bridges join trunks that
+// stand one behind the other).
+constexpr double kInvalidBridgeGapM = 0.3;
+constexpr int kMaxInvalidBridgePx = 96;
+constexpr double kInvalidBridgeRangeM = 3.5;
 constexpr double kMinJoinStepPx = 1.0;       // region growing: at least this |delta d|, px
 constexpr double kMinFillTolerancePx = 1.5;  // labelling: at least this |delta d|, px
 constexpr double kMinAboveGroundM = 0.0;     // candidates stand above the plane (not reflections)
 constexpr int kTopMarginRows = 2;            // a region this close to row 0 leaves the image
-constexpr double kMinElongation = 2.0;       // axis length / width of a trunk region
+// A region whose top rows touch the image's left/right side (within this
+// many columns: block matching leaves half a block without disparity there;
+// top: within kSideTopFraction of its height) is a trunk cut off by the side
+// and needs kSideCutHeightFraction * minHeightM of visible height.
+constexpr int kSideMarginCols = 8;
+constexpr double kSideTopFraction = 0.1;
+constexpr double kSideCutHeightFraction = 0.4;
+constexpr double kMinElongation = 2.0;          // axis length / width of a trunk region
 constexpr double kUniformStripVariance = 12.0;  // a uniform strip of width w has variance w^2/12
 constexpr double kWidthBandFraction = 0.25;     // rows of the typical width: within this fraction
 constexpr double kWidthBandPx = 2.0;            // ... plus this many px
@@ -58,6 +73,7 @@ double median(std::vector<double>& values, int count) {
 struct TrunkDetector::RegionStats {
     int count = 0;
     int minU = 0, maxU = 0, minV = 0, maxV = 0;
+    int minVAtSide = std::numeric_limits<int>::max();  // top row of pixels at the image's sides
     double su = 0, sv = 0, suu = 0, svv = 0, suv = 0, sd = 0, sdv = 0, sdd = 0;
 
     void reset(int u, int v) {
@@ -190,6 +206,8 @@ void TrunkDetector::growOne(const cv::Mat& disparityPx, int seedIndex, RegionSta
     const auto stepFraction = static_cast<float>(params_.joinStepFraction);
     const auto minStep = static_cast<float>(kMinJoinStepPx);
     const double bridgePerPx = kBridgeGapM / camera_.baselineM;  // px of gap per px of disparity
+    const double invalidBridgePerPx = kInvalidBridgeGapM / camera_.baselineM;
+    const double invalidBridgeMinD = camera_.focalPx * camera_.baselineM / kInvalidBridgeRangeM;
     size_t head = 0, tail = 0;
     queue_[tail++] = seedIndex;
     open[seedIndex] = kConsumed;
@@ -200,16 +218,28 @@ void TrunkDetector::growOne(const cv::Mat& disparityPx, int seedIndex, RegionSta
         const int v = index / cols;
         const float d = dAll[index];
         stats.add(u, v, d);
+        if (u <= kSideMarginCols || u >= cols - 1 - kSideMarginCols)
+            stats.minVAtSide = std::min(stats.minVAtSide, v);
         const float step = std::max(minStep, stepFraction * d);
-        const int gap =
-            std::min(kMaxBridgePx, static_cast<int>(bridgePerPx * static_cast<double>(d)));
+        const int gap = std::max(
+            1, std::min(kMaxBridgePx, static_cast<int>(bridgePerPx * static_cast<double>(d))));
+        const int invalidGap =
+            static_cast<double>(d) < invalidBridgeMinD
+                ? gap
+                : std::max(gap,
+                           std::min(kMaxInvalidBridgePx,
+                                    static_cast<int>(invalidBridgePerPx * static_cast<double>(d))));
         // Walks from the pixel in one direction (delta per step, `room` steps
         // inside the image): joins the first candidate at the same depth.
+        // Beyond `gap` steps only pixels without disparity are bridged.
         auto visit = [&](int delta, int room) {
-            const int reach = std::min(room, std::max(1, gap));
+            const int reach = std::min(room, invalidGap);
             for (int k = 1; k <= reach; ++k) {
                 const int n = index + k * delta;
-                if (open[n] == kNotCandidate) continue;
+                if (open[n] == kNotCandidate) {
+                    if (k >= gap && dAll[n] > 0.0f) return;
+                    continue;
+                }
                 if (open[n] == kOpen && std::abs(dAll[n] - d) <= step) {
                     open[n] = kConsumed;
                     queue_[tail++] = n;
@@ -239,7 +269,12 @@ bool TrunkDetector::isTrunkShaped(const RegionStats& s, Candidate& c) const {
     const double heightM = (s.maxV - s.minV + 1) * metresPerPx;
     const double widthM = widthPx * metresPerPx;
     const bool leavesTop = s.minV <= kTopMarginRows;  // the top row's ray rises: >= mount height
-    if (heightM < params_.minHeightM && !leavesTop) return false;
+    // A close trunk that leans out of the image: its top is cut at the side.
+    const bool topAtSide =
+        s.minVAtSide <= s.minV + static_cast<int>(kSideTopFraction * (s.maxV - s.minV + 1));
+    const double minHeightM =
+        topAtSide ? kSideCutHeightFraction * params_.minHeightM : params_.minHeightM;
+    if (heightM < minHeightM && !leavesTop) return false;
     if (std::abs(degrees(tiltRad)) > params_.maxTiltDeg) return false;
     if (widthM < params_.minDiameterM || widthM > params_.maxDiameterM) return false;
     if (!leavesTop && lengthPx < kMinElongation * widthPx) return false;

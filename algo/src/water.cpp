@@ -98,8 +98,9 @@ void morph3(cv::Mat& mask, cv::Mat& tmp, int firstRow) {
     for (int v = firstRow; v < mask.rows; ++v) {
         const uint8_t* in = mask.ptr<uint8_t>(v);
         uint8_t* out = tmp.ptr<uint8_t>(v);
-        for (int u = 0; u < cols; ++u)
-            out[u] = pick(pick(in[std::max(u - 1, 0)], in[u]), in[std::min(u + 1, cols - 1)]);
+        out[0] = pick(in[0], in[std::min(1, cols - 1)]);
+        for (int u = 1; u < cols - 1; ++u) out[u] = pick(pick(in[u - 1], in[u]), in[u + 1]);
+        if (cols > 1) out[cols - 1] = pick(in[cols - 2], in[cols - 1]);
     }
     for (int v = firstRow; v < mask.rows; ++v) {
         const uint8_t* up = tmp.ptr<uint8_t>(std::max(v - 1, firstRow));
@@ -110,20 +111,43 @@ void morph3(cv::Mat& mask, cv::Mat& tmp, int firstRow) {
     }
 }
 
-template <typename T, typename S>
-void integrate(const cv::Mat& src, cv::Mat& integral, bool squares) {
-    std::fill(integral.ptr<T>(0), integral.ptr<T>(0) + integral.cols, T{0});
-    for (int v = 0; v < src.rows; ++v) {
+// Box sums over the n x n window centred at each pixel of rows
+// [firstRow, rows), the window shifted (not cut) to stay inside the image.
+// Column sums slide down the rows, then each row's sums slide along it:
+// O(1) per pixel, and the inner loops vectorize. squares: sums of x^2
+// (int32 holds 15 x 15 x 255^2).
+void boxSums(const cv::Mat& src, int n, int firstRow, bool squares, std::vector<int32_t>& columns,
+             cv::Mat& sums) {
+    const int w = src.cols, h = src.rows, half = n / 2;
+    auto addRow = [&](int v, int32_t sign) {
         const uint8_t* in = src.ptr<uint8_t>(v);
-        const T* above = integral.ptr<T>(v);
-        T* out = integral.ptr<T>(v + 1);
-        S run = 0;
-        out[0] = 0;
-        for (int u = 0; u < src.cols; ++u) {
-            const S x = in[u];
-            run += squares ? x * x : x;
-            out[u + 1] = above[u + 1] + static_cast<T>(run);
+        int32_t* col = columns.data();
+        for (int u = 0; u < w; ++u) {
+            const int32_t x = in[u];
+            col[u] += sign * (squares ? x * x : x);
         }
+    };
+    int top = -1;  // first source row in columns
+    for (int v = firstRow; v < h; ++v) {
+        const int v0 = std::clamp(v - half, 0, h - n);
+        if (top < 0) {
+            std::fill(columns.begin(), columns.end(), 0);
+            for (int r = v0; r < v0 + n; ++r) addRow(r, 1);
+        } else if (v0 != top) {  // moves by one row at a time
+            addRow(top, -1);
+            addRow(v0 + n - 1, 1);
+        }
+        top = v0;
+        const int32_t* col = columns.data();
+        int32_t* out = sums.ptr<int32_t>(v);
+        int32_t run = 0;
+        for (int u = 0; u < n; ++u) run += col[u];
+        for (int u = 0; u <= half; ++u) out[u] = run;
+        for (int u = half + 1; u < w - half; ++u) {
+            run += col[u + half] - col[u - half - 1];
+            out[u] = run;
+        }
+        for (int u = w - half; u < w; ++u) out[u] = run;
     }
 }
 
@@ -191,9 +215,10 @@ Result<WaterDetector> WaterDetector::create(const WaterParams& params, const Cam
     d.invArea_ = 1.0 / (params.windowPx * params.windowPx);
     const int w = camera.widthPx, h = camera.heightPx;
     d.rows_.resize(static_cast<size_t>(h));
-    d.integralRef_.create(h + 1, w + 1, CV_32SC1);
-    d.integralPol_.create(h + 1, w + 1, CV_32SC1);
-    d.integralPolSq_.create(h + 1, w + 1, CV_64FC1);
+    d.sumRef_.create(h, w, CV_32SC1);
+    d.sumPol_.create(h, w, CV_32SC1);
+    d.sumPolSq_.create(h, w, CV_32SC1);
+    d.columnSums_.assign(static_cast<size_t>(w), 0);
     d.eligible_ = cv::Mat::zeros(h, w, CV_8UC1);
     d.evidence_ = cv::Mat::zeros(h, w, CV_32FC1);
     d.mask_ = cv::Mat::zeros(h, w, CV_8UC1);
@@ -236,8 +261,8 @@ void WaterDetector::detect(const cv::Mat& leftBgr, const cv::Mat& leftGray,
         return;
     }
     prepareRows(geometry);
-    computeIntegrals(referenceIsLeft_ ? leftGray : rightGray,
-                     referenceIsLeft_ ? rightGray : leftGray);
+    computeBoxSums(referenceIsLeft_ ? leftGray : rightGray,
+                   referenceIsLeft_ ? rightGray : leftGray);
     gain_ = estimateGain(disparityPx, labels);  // mask_ still holds last frame's water
     out.gainRatio = gain_;
     scoreEvidence(leftBgr, disparityPx, labels);
@@ -268,21 +293,17 @@ void WaterDetector::prepareRows(const GroundGeometry& geometry) {
     }
 }
 
-void WaterDetector::computeIntegrals(const cv::Mat& refGray, const cv::Mat& polGray) {
-    integrate<int32_t, int32_t>(refGray, integralRef_, false);
-    integrate<int32_t, int32_t>(polGray, integralPol_, false);
-    integrate<double, int64_t>(polGray, integralPolSq_, true);
+void WaterDetector::computeBoxSums(const cv::Mat& refGray, const cv::Mat& polGray) {
+    const int n = 2 * halfWindowPx_ + 1;
+    boxSums(refGray, n, firstRow_, false, columnSums_, sumRef_);
+    boxSums(polGray, n, firstRow_, false, columnSums_, sumPol_);
+    boxSums(polGray, n, firstRow_, true, columnSums_, sumPolSq_);
 }
 
-// Inlined hot path: 4 loads, no type dispatch (T matches the integral's type).
-template <typename T>
-inline double WaterDetector::boxMean(const cv::Mat& integral, int u, int v) const {
-    const int n = 2 * halfWindowPx_ + 1;
-    const int u0 = std::clamp(u - halfWindowPx_, 0, camera_.widthPx - n);
-    const int v0 = std::clamp(v - halfWindowPx_, 0, camera_.heightPx - n);
-    const T* top = integral.ptr<T>(v0);
-    const T* bottom = integral.ptr<T>(v0 + n);
-    return static_cast<double>(bottom[u0 + n] - bottom[u0] - top[u0 + n] + top[u0]) * invArea_;
+// Hot path: one load. Columns past the right border read the last one
+// (whose window is the same); v is a searched row.
+inline double WaterDetector::boxMean(const cv::Mat& sums, int u, int v) const {
+    return static_cast<double>(sums.ptr<int32_t>(v)[std::min(u, camera_.widthPx - 1)]) * invArea_;
 }
 
 double WaterDetector::estimateGain(const cv::Mat& disparityPx, const cv::Mat& labels) {
@@ -297,8 +318,8 @@ double WaterDetector::estimateGain(const cv::Mat& disparityPx, const cv::Mat& la
             if (label[u] != toByte(ClassId::kGround) || !(d[u] > 0.0f) || water[u] != 0) continue;
             const int uRight = u - static_cast<int>(d[u] + 0.5f);
             if (uRight < halfWindowPx_) continue;
-            const double ref = boxMean<int32_t>(integralRef_, referenceIsLeft_ ? u : uRight, v);
-            const double pol = boxMean<int32_t>(integralPol_, referenceIsLeft_ ? uRight : u, v);
+            const double ref = boxMean(sumRef_, referenceIsLeft_ ? u : uRight, v);
+            const double pol = boxMean(sumPol_, referenceIsLeft_ ? uRight : u, v);
             if (ref < kMinGainLevel || pol < kMinGainLevel || ref > kSaturatedLevel ||
                 pol > kSaturatedLevel)
                 continue;
@@ -317,8 +338,8 @@ double WaterDetector::estimateGain(const cv::Mat& disparityPx, const cv::Mat& la
     return gain_;
 }
 
-float WaterDetector::pixelEvidence(const cv::Mat& leftBgr, float dispPx, int u, int v,
-                                   const RowGeometry& row) const {
+inline float WaterDetector::pixelEvidence(const cv::Mat& leftBgr, float dispPx, int u, int v,
+                                          const RowGeometry& row) const {
     float vote = 0.0f;
     if (!(dispPx > 0.0f)) {
         vote += kInvalidDisparityVote;
@@ -331,7 +352,7 @@ float WaterDetector::pixelEvidence(const cv::Mat& leftBgr, float dispPx, int u, 
     const int uRight = u - static_cast<int>(corrPx + 0.5f);
     if (uRight < halfWindowPx_) return vote;  // the other view does not see this pixel
     const int uPol = referenceIsLeft_ ? uRight : u;
-    const double pol = boxMean<int32_t>(integralPol_, uPol, v);
+    const double pol = boxMean(sumPol_, uPol, v);
     const double ratio =
         correspondingRatio(u, uRight, v, dispPx > 0.0f ? kCorrespondenceSlackPx : kPlaneSlackPx);
     if (ratio > 0.0) {
@@ -339,7 +360,7 @@ float WaterDetector::pixelEvidence(const cv::Mat& leftBgr, float dispPx, int u, 
         vote += static_cast<float>(
             std::clamp<double>(polVote, kMinPolarizationVote, kMaxPolarizationVote));
     }
-    const double variance = boxMean<double>(integralPolSq_, uPol, v) - pol * pol;
+    const double variance = boxMean(sumPolSq_, uPol, v) - pol * pol;
     const double limit = params_.maxTextureStdDev * params_.maxTextureStdDev;
     if (variance < limit) vote += kSmoothVote;  // one-sided: ripples texture running water
     // Colour only matters when it can tip the decision (HSV is the costly part).
@@ -355,11 +376,11 @@ float WaterDetector::pixelEvidence(const cv::Mat& leftBgr, float dispPx, int u, 
 // the shifts, and 1 (no evidence) if any shift is at or below 1. 0 when
 // either side is clipped. Centre first: most dry ground stops there (and
 // no logarithms: this runs for every candidate pixel).
-double WaterDetector::correspondingRatio(int uLeft, int uRight, int v, int slackPx) const {
+inline double WaterDetector::correspondingRatio(int uLeft, int uRight, int v, int slackPx) const {
     auto ratioAt = [&](int ur) {
         ur = std::max(ur, halfWindowPx_);
-        const double ref = boxMean<int32_t>(integralRef_, referenceIsLeft_ ? uLeft : ur, v);
-        const double pol = boxMean<int32_t>(integralPol_, referenceIsLeft_ ? ur : uLeft, v);
+        const double ref = boxMean(sumRef_, referenceIsLeft_ ? uLeft : ur, v);
+        const double pol = boxMean(sumPol_, referenceIsLeft_ ? ur : uLeft, v);
         if (ref >= kSaturatedLevel || pol >= kSaturatedLevel) return 0.0;
         return (ref + kRatioDarkOffset) / (gain_ * pol + kRatioDarkOffset);
     };
@@ -376,7 +397,7 @@ double WaterDetector::correspondingRatio(int uLeft, int uRight, int v, int slack
     return smallest;
 }
 
-bool WaterDetector::eligible(uint8_t label, float dispPx, const RowGeometry& row) const {
+inline bool WaterDetector::eligible(uint8_t label, float dispPx, const RowGeometry& row) const {
     if (label == toByte(ClassId::kGround)) return true;
     // Anything else with a disparity below the plane is a mirror image (no
     // solid object stands below the ground); unknown without a match may be

@@ -24,6 +24,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 
 #include <opencv2/imgcodecs.hpp>
@@ -34,15 +35,16 @@
 #include "canopy/drivers/sequence.h"
 #include "canopy/service/config.h"
 #include "canopy/service/pipeline_factory.h"
+#include "tool_args.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using canopy::drivers::SequenceStream;
 
-constexpr int kExitOk = 0;
-constexpr int kExitData = 1;
-constexpr int kExitUsage = 2;
+using canopy::tools::kExitData;
+using canopy::tools::kExitOk;
+
 constexpr int kMaxConsecutiveFailures = 50;
 
 struct Options {
@@ -55,13 +57,11 @@ struct Options {
 };
 
 int usage(const std::string& why) {
-    if (!why.empty()) std::fprintf(stderr, "canopy-record: %s\n", why.c_str());
-    std::fputs(
+    return canopy::tools::usageError(
+        "canopy-record", why,
         "usage: canopy-record --config FILE --output SEQ [--frames N] [--timeout-ms T] "
         "[--keep-raw]\n"
-        "       canopy-record --from-raw SEQ --output OUT\n",
-        stderr);
-    return kExitUsage;
+        "       canopy-record --from-raw SEQ --output OUT\n");
 }
 
 canopy::drivers::SequenceInfo infoFor(const canopy::drivers::SourceGeometry& g, int frames) {
@@ -266,35 +266,29 @@ int record(const Options& opt) {
     return recorded > 0 ? kExitOk : kExitData;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) try {
+int runCommandLine(int argc, char** argv) {
     Options opt;
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        const bool hasValue = i + 1 < argc;
-        if (a == "--config" && hasValue) {
-            opt.config = argv[++i];
-        } else if (a == "--output" && hasValue) {
-            opt.output = argv[++i];
-        } else if ((a == "--frames" || a == "--timeout-ms") && hasValue) {
-            int v = 0;
-            try {
-                v = std::stoi(argv[++i]);
-            } catch (...) {
-                return usage(a + " needs a whole number");
-            }
-            if (v <= 0) return usage(a + " must be > 0");
-            (a == "--frames" ? opt.frames : opt.timeoutMs) = v;
+    canopy::tools::ArgCursor args(argc, argv);
+    while (args.next()) {
+        const std::string a = args.current();
+        if (a == "--config" && args.hasValue()) {
+            opt.config = args.takeValue();
+        } else if (a == "--output" && args.hasValue()) {
+            opt.output = args.takeValue();
+        } else if ((a == "--frames" || a == "--timeout-ms") && args.hasValue()) {
+            const std::optional<int> v = canopy::tools::parseWholeNumber(args.takeValue());
+            if (!v) return usage(a + " needs a whole number");
+            if (*v <= 0) return usage(a + " must be > 0");
+            (a == "--frames" ? opt.frames : opt.timeoutMs) = *v;
         } else if (a == "--keep-raw") {
             opt.keepRaw = true;
-        } else if (a == "--from-raw" && hasValue) {
-            opt.fromRaw = argv[++i];
+        } else if (a == "--from-raw" && args.hasValue()) {
+            opt.fromRaw = args.takeValue();
         } else if (a == "--help") {
             usage("");
             return kExitOk;
         } else {
-            return usage("unknown or incomplete argument '" + a + "'");
+            return usage(canopy::tools::unknownArgument(a));
         }
     }
     if (!opt.fromRaw.empty()) {
@@ -306,7 +300,10 @@ int main(int argc, char** argv) try {
     if (opt.config.empty() || opt.output.empty())
         return usage("--config and --output are required");
     return record(opt);
-} catch (const std::exception& e) {
-    std::fprintf(stderr, "canopy-record: %s\n", e.what());
-    return kExitData;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    return canopy::tools::runMain("canopy-record", [&] { return runCommandLine(argc, argv); });
 }

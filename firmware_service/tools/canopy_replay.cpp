@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 
 #include <opencv2/core/utility.hpp>
@@ -23,15 +24,15 @@
 #include "canopy/drivers/sequence.h"
 #include "canopy/service/config.h"
 #include "canopy/service/pipeline_factory.h"
+#include "tool_args.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using canopy::drivers::SequenceStream;
 
-constexpr int kExitOk = 0;
-constexpr int kExitData = 1;
-constexpr int kExitUsage = 2;
+using canopy::tools::kExitData;
+using canopy::tools::kExitOk;
 
 struct Options {
     fs::path input;
@@ -71,12 +72,10 @@ void writeTrunks(int frame, const canopy::algo::FrameResult& result, std::ofstre
     }
 }
 
-int usage(const char* why) {
-    if (why) std::fprintf(stderr, "canopy-replay: %s\n", why);
-    std::fputs(
-        "usage: canopy-replay --input SEQ --output OUT [--config FILE] [--frames N] [--overlays]\n",
-        stderr);
-    return kExitUsage;
+int usage(const std::string& why) {
+    return canopy::tools::usageError("canopy-replay", why,
+                                     "usage: canopy-replay --input SEQ --output OUT [--config "
+                                     "FILE] [--frames N] [--overlays]\n");
 }
 
 int run(const Options& opt) {
@@ -181,38 +180,37 @@ int run(const Options& opt) {
     return faults == frames && frames > 0 ? kExitData : kExitOk;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) try {
+int runCommandLine(int argc, char** argv) {
     Options opt;
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        const bool hasValue = i + 1 < argc;
-        if (a == "--input" && hasValue) {
-            opt.input = argv[++i];
-        } else if (a == "--output" && hasValue) {
-            opt.output = argv[++i];
-        } else if (a == "--config" && hasValue) {
-            opt.config = argv[++i];
-        } else if (a == "--frames" && hasValue) {
-            try {
-                opt.frames = std::stoi(argv[++i]);
-            } catch (...) {
-                return usage("--frames needs a whole number");
-            }
-            if (opt.frames < 0) return usage("--frames must be >= 0");
+    canopy::tools::ArgCursor args(argc, argv);
+    while (args.next()) {
+        const std::string a = args.current();
+        if (a == "--input" && args.hasValue()) {
+            opt.input = args.takeValue();
+        } else if (a == "--output" && args.hasValue()) {
+            opt.output = args.takeValue();
+        } else if (a == "--config" && args.hasValue()) {
+            opt.config = args.takeValue();
+        } else if (a == "--frames" && args.hasValue()) {
+            const std::optional<int> frames = canopy::tools::parseWholeNumber(args.takeValue());
+            if (!frames) return usage("--frames needs a whole number");
+            if (*frames < 0) return usage("--frames must be >= 0");
+            opt.frames = *frames;
         } else if (a == "--overlays") {
             opt.overlays = true;
         } else if (a == "--help") {
-            usage(nullptr);
+            usage("");
             return kExitOk;
         } else {
-            return usage(("unknown or incomplete argument '" + a + "'").c_str());
+            return usage(canopy::tools::unknownArgument(a));
         }
     }
     if (opt.input.empty() || opt.output.empty()) return usage("--input and --output are required");
     return run(opt);
-} catch (const std::exception& e) {
-    std::fprintf(stderr, "canopy-replay: %s\n", e.what());
-    return kExitData;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    return canopy::tools::runMain("canopy-replay", [&] { return runCommandLine(argc, argv); });
 }

@@ -338,6 +338,89 @@ TEST(TrunkDetector, PixelsWithoutDisparityBetweenTheEdgesAreLabelled) {
     EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * trunkPixels);
 }
 
+TEST(TrunkDetector, NearTrunkWithDisparityOnlyAtItsSilhouettesAndAStreakIsFound) {
+    // Close, low-texture bark: block matching gives disparity only at the
+    // two silhouettes and in a vertical streak, and none on the narrower rows
+    // of the base. The gaps between them (16-23 px) are wider than the 0.1 m
+    // bridge at this depth (about 14 px): each strip alone is too narrow.
+    const Cylinder trunk{{1.8, 0.0, 0.0}, 0.2, 0.0};
+    Rendered scene = render({{trunk}, {}});
+    const cv::Mat fullDisparity = scene.disparity.clone();
+    constexpr int kKeptPx = 5;
+    constexpr int kMinStripedRowPx = 47;  // narrower rows lose all disparity
+    for (int v = 0; v < kHeightPx; ++v) {
+        int first = -1, last = -1;
+        for (int u = 0; u < kWidthPx; ++u) {
+            if (!scene.truthTrunk.at<uint8_t>(v, u)) continue;
+            if (first < 0) first = u;
+            last = u;
+        }
+        if (first < 0) continue;
+        const bool striped = last - first + 1 >= kMinStripedRowPx;
+        const int mid = (first + last) / 2;
+        for (int u = first; u <= last; ++u) {
+            const bool kept =
+                u < first + kKeptPx || u > last - kKeptPx || std::abs(u - mid) <= kKeptPx / 2;
+            if (striped && kept) continue;
+            scene.disparity.at<float>(v, u) = -1.0f;
+            scene.labels.at<uint8_t>(v, u) = toByte(ClassId::kUnknown);
+        }
+    }
+    TrunkDetector sut = makeDetector();
+    TrunkOutput out;
+
+    sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+
+    ASSERT_EQ(out.count, 1);
+    const TrunkObject& t = out.trunks[0];
+    const double trueRange = std::hypot(trunk.base.x, trunk.base.y);
+    EXPECT_NEAR(t.rangeM, trueRange, kRangeTolerance * trueRange);
+    EXPECT_NEAR(t.diameterM, 2.0 * trunk.radiusM, kDiameterTolerance * 2.0 * trunk.radiusM);
+    // Recall over the whole trunk. The edges are parallel lines, but this
+    // close the pitched camera sees the trunk 12 px wider at the top than at
+    // the base: a lower bound than kMinPixelRecall.
+    scene.disparity = fullDisparity;
+    constexpr double kMinNearPixelRecall = 0.9;
+    EXPECT_GE(trunkRecall(scene), kMinNearPixelRecall);
+    int trunkPixels = 0;
+    for (int v = 0; v < kHeightPx; ++v)
+        for (int u = 0; u < kWidthPx; ++u) trunkPixels += scene.truthTrunk.at<uint8_t>(v, u);
+    EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * trunkPixels);
+}
+
+TEST(TrunkDetector, CloseTrunkLeaningOutOfTheImageSideIsFound) {
+    // Leaning right, its top leaves the image at the right side: the visible
+    // extent (about 1 m) is below minHeightM, but the region is cut there.
+    const Cylinder trunk{{2.0, -0.9, 0.0}, 0.15, -20.0};
+    Rendered scene = render({{trunk}, {}});
+    TrunkDetector sut = makeDetector();
+    TrunkOutput out;
+
+    sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+
+    ASSERT_EQ(out.count, 1);
+    const TrunkObject& t = out.trunks[0];
+    const double trueRange = std::hypot(trunk.base.x, trunk.base.y);
+    EXPECT_NEAR(t.rangeM, trueRange, kRangeTolerance * trueRange);
+    EXPECT_NEAR(t.bearingDeg, degreesOf(std::atan2(trunk.base.y, trunk.base.x)),
+                kBearingToleranceDeg);
+    EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
+}
+
+TEST(TrunkDetector, ShortBoxAtTheImageSideIsNotATrunk) {
+    // Cut by the right side like the trunk above, but short and wide.
+    const Box rock{{2.5, -2.5, 0.0}, {3.0, -0.9, 0.5}};
+    Rendered scene = render({{}, {rock}});
+    ASSERT_GT(cv::countNonZero(scene.labels.col(kWidthPx - 1) == toByte(ClassId::kObstacle)), 0);
+    TrunkDetector sut = makeDetector();
+    TrunkOutput out;
+
+    sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+
+    EXPECT_EQ(out.count, 0);
+    EXPECT_EQ(falseTrunkPixels(scene), 0);
+}
+
 TEST(TrunkDetector, SameInputGivesSameOutput) {
     const Scene layout{{{{4.0, 1.0, 0.0}, 0.2, 0.0}, {{5.5, -1.0, 0.0}, 0.3, 12.0}}, {}};
     Rendered first = render(layout);

@@ -129,6 +129,37 @@ class NotifyListener {
     std::vector<NotifyMessage> messages_;
 };
 
+// The argv and envp arrays of a posix_spawn call: `argv`, and our
+// environment with `env` added to (or replacing in) it. The arrays point
+// into strings this object owns, so it must outlive the call.
+class SpawnArgs {
+  public:
+    SpawnArgs(const std::vector<std::string>& argv, const std::map<std::string, std::string>& env)
+        : argvStrings_(argv) {
+        for (char** e = environ; *e != nullptr; ++e) {
+            const std::string kv = *e;
+            if (env.count(kv.substr(0, kv.find('='))) == 0) envStrings_.push_back(kv);
+        }
+        for (const auto& [k, v] : env) envStrings_.push_back(k + "=" + v);
+        for (auto& a : argvStrings_) args_.push_back(a.data());
+        args_.push_back(nullptr);
+        for (auto& e : envStrings_) envp_.push_back(e.data());
+        envp_.push_back(nullptr);
+    }
+    SpawnArgs(const SpawnArgs&) = delete;
+    SpawnArgs& operator=(const SpawnArgs&) = delete;
+
+    const char* path() const { return args_[0]; }
+    char* const* argv() const { return args_.data(); }
+    char* const* envp() const { return envp_.data(); }
+
+  private:
+    std::vector<std::string> argvStrings_;
+    std::vector<std::string> envStrings_;
+    std::vector<char*> args_;
+    std::vector<char*> envp_;
+};
+
 // A child process with stdout+stderr captured to a file.
 class ChildProcess {
   public:
@@ -136,25 +167,14 @@ class ChildProcess {
                  const std::map<std::string, std::string>& env,
                  const std::filesystem::path& logFile)
         : logFile_(logFile) {
-        std::vector<std::string> envStrings;
-        for (char** e = environ; *e; ++e) {
-            const std::string kv = *e;
-            const std::string key = kv.substr(0, kv.find('='));
-            if (!env.count(key)) envStrings.push_back(kv);
-        }
-        for (const auto& [k, v] : env) envStrings.push_back(k + "=" + v);
-        std::vector<char*> args;
-        for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-        args.push_back(nullptr);
-        std::vector<char*> envp;
-        for (auto& e : envStrings) envp.push_back(e.data());
-        envp.push_back(nullptr);
+        const SpawnArgs spawn(argv, env);
         posix_spawn_file_actions_t actions;
         posix_spawn_file_actions_init(&actions);
         posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, logFile.c_str(),
                                          O_WRONLY | O_CREAT | O_TRUNC, 0644);
         posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-        spawned_ = posix_spawn(&pid_, args[0], &actions, nullptr, args.data(), envp.data()) == 0;
+        spawned_ =
+            posix_spawn(&pid_, spawn.path(), &actions, nullptr, spawn.argv(), spawn.envp()) == 0;
         posix_spawn_file_actions_destroy(&actions);
     }
     ~ChildProcess() {

@@ -8,28 +8,25 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <cstdlib>
 #include <cstring>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
 #include "canopy/drivers/bumblebee_raw.h"
+#include "fuzz_support.h"
 
 namespace {
 
 using namespace canopy::drivers;
 using canopy::FrameStatus;
+using canopy::fuzz::check;
 
 constexpr size_t kHeaderBytes = 11;
 constexpr int64_t kUsPerWrap = 128'000'000;    // the cycle timer wraps at 128 s
 constexpr double kMaxRoundTripErrorUs = 0.05;  // one 1/24.576 MHz tick, plus rounding
 constexpr BayerPattern kPatterns[] = {BayerPattern::kRggb, BayerPattern::kGbrg, BayerPattern::kGrbg,
                                       BayerPattern::kBggr};
-
-void check(bool condition) {
-    if (!condition) std::abort();
-}
 
 void checkCycleTime(int64_t captureUs) {
     const double back = cycleTimeToUs(cycleTimeFromUs(captureUs));

@@ -4,35 +4,32 @@
 // reader (drivers::parseImageList).
 #include <cstddef>
 #include <cstdint>
-#include <cstdlib>
 #include <string>
 
 #include "canopy/drivers/stereo_calibration.h"
 #include "canopy/service/pipeline_factory.h"
+#include "fuzz_support.h"
 
 namespace {
+
+using canopy::fuzz::check;
+using canopy::fuzz::rejectedNaming;
 
 constexpr int kWidthPx = 640;  // what the seeds are calibrated for
 constexpr int kHeightPx = 480;
 
-void check(bool condition) {
-    if (!condition) std::abort();
-}
-
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-    const std::string text(reinterpret_cast<const char*>(data), size);
+    const std::string text = canopy::fuzz::inputText(data, size);
     auto sut = canopy::service::parseStereoCalibration(text, "fuzz.yaml", kWidthPx, kHeightPx);
-    if (sut) {
+    if (!rejectedNaming(sut, "fuzz.yaml")) {
         check(sut->K1.size() == cv::Size(3, 3) && sut->K1.type() == CV_64F);
         check(sut->K2.size() == cv::Size(3, 3) && sut->K2.type() == CV_64F);
         check(sut->R.size() == cv::Size(3, 3) && sut->T.total() == 3);
         check(!sut->D1.empty() && !sut->D2.empty());
-    } else {
-        check(sut.error().message.rfind("fuzz.yaml", 0) == 0);
     }
     auto pairs = canopy::drivers::parseImageList(text, "/fuzz/list.xml");
-    if (!pairs) check(pairs.error().message.rfind("/fuzz/list.xml", 0) == 0);
+    rejectedNaming(pairs, "/fuzz/list.xml");
     return 0;
 }

@@ -3,27 +3,18 @@
 // config must be one the daemon can run with (checked invariants below).
 #include <cstddef>
 #include <cstdint>
-#include <cstdlib>
 #include <string>
 
 #include "canopy/service/config.h"
+#include "fuzz_support.h"
 
-namespace {
-
-// A failed check is a crash for the fuzzer: it reports the input.
-void check(bool condition) {
-    if (!condition) std::abort();
-}
-
-}  // namespace
+using canopy::fuzz::check;
+using canopy::fuzz::rejectedNaming;
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-    const std::string text(reinterpret_cast<const char*>(data), size);
+    const std::string text = canopy::fuzz::inputText(data, size);
     auto sut = canopy::service::parseConfig(text, "fuzz.toml");
-    if (!sut) {
-        check(sut.error().message.rfind("fuzz.toml", 0) == 0);
-        return 0;
-    }
+    if (rejectedNaming(sut, "fuzz.toml")) return 0;
     const auto& c = *sut;
     check(c.frameRateHz > 0.0);
     check(c.poolFrames >= 2 && c.poolResults >= 2);

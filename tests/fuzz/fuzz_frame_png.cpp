@@ -3,19 +3,18 @@
 // BGR, labels 8-bit grey, disparity 16-bit grey, all at the seeds' size.
 #include <cstddef>
 #include <cstdint>
-#include <cstdlib>
 #include <vector>
 
 #include "canopy/drivers/sequence.h"
+#include "fuzz_support.h"
 
 namespace {
 
+using canopy::fuzz::check;
+using canopy::fuzz::rejectedNaming;
+
 constexpr int kWidthPx = 32;  // fuzz_seed_gen writes frames of this size
 constexpr int kHeightPx = 24;
-
-void check(bool condition) {
-    if (!condition) std::abort();
-}
 
 }  // namespace
 
@@ -24,10 +23,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     for (const int type : {CV_8UC3, CV_8UC1, CV_16UC1}) {
         auto sut = canopy::drivers::decodeFrameImage(encoded, "fuzz/000000.png", kWidthPx,
                                                      kHeightPx, type);
-        if (!sut) {
-            check(sut.error().message.rfind("fuzz/000000.png: ", 0) == 0);
-            continue;
-        }
+        if (rejectedNaming(sut, "fuzz/000000.png: ")) continue;
         check(sut->type() == type && sut->cols == kWidthPx && sut->rows == kHeightPx);
     }
     return 0;

@@ -3,26 +3,18 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <cstdlib>
 #include <string>
 
 #include "canopy/drivers/sequence.h"
+#include "fuzz_support.h"
 
-namespace {
-
-void check(bool condition) {
-    if (!condition) std::abort();
-}
-
-}  // namespace
+using canopy::fuzz::check;
+using canopy::fuzz::rejectedNaming;
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-    const std::string text(reinterpret_cast<const char*>(data), size);
+    const std::string text = canopy::fuzz::inputText(data, size);
     auto sut = canopy::drivers::parseSequenceInfo(text, "fuzz/sequence.yaml");
-    if (!sut) {
-        check(sut.error().message.rfind("fuzz/sequence.yaml", 0) == 0);
-        return 0;
-    }
+    if (rejectedNaming(sut, "fuzz/sequence.yaml")) return 0;
     const auto& info = *sut;
     check(info.imageWidthPx > 0 && info.imageHeightPx > 0 && info.frameCount >= 0);
     check(info.fps > 0.0 && info.focalPx > 0.0 && info.baselineM > 0.0);

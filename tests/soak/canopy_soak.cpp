@@ -301,6 +301,13 @@ class Recorder {
 
   private:
     static constexpr int64_t kWaitNs = 50'000'000;
+    struct Discarded {
+        dds::ReceivedObstacles obstacles;
+        dds::ReceivedWaterBodies water;
+        dds::ReceivedLabelImage labels;
+        dds::ReceivedRosGrid rosGrid;
+        dds::ReceivedRosMarkers rosMarkers;
+    };
     double nowS() const {
         const auto ns = std::chrono::steady_clock::now().time_since_epoch();
         return std::chrono::duration<double>(ns).count() - mono0S_;
@@ -309,8 +316,22 @@ class Recorder {
         dds::ReceivedMap map;
         dds::ReceivedHealth health;
         dds::ReceivedDeadlineMiss miss;
+        // The object topics are recorded by canopy-view, not evaluated here,
+        // but must still be taken: an untaken sample keeps the waitset
+        // triggered, and the loop would spin a whole core beside canopyd.
+        auto objects = std::make_unique<Discarded>();
         while (!stop_) {
             sub_->waitForData(kWaitNs);
+            while (sub_->takeObstacles(objects->obstacles)) {
+            }
+            while (sub_->takeWaterBodies(objects->water)) {
+            }
+            while (sub_->takeLabelImage(objects->labels)) {
+            }
+            while (sub_->takeRosGrid(objects->rosGrid)) {
+            }
+            while (sub_->takeRosMarkers(objects->rosMarkers)) {
+            }
             Batch got;
             while (sub_->takeMap(map)) {
                 got.maps.push_back({nowS(), 0, map.header.sequence,

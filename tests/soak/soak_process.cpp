@@ -18,7 +18,8 @@
 #include <fstream>
 #include <sstream>
 
-extern char** environ;
+// SpawnArgs: the argv/envp plumbing shared with the daemon tests' ChildProcess.
+#include "../firmware_service/process_harness.h"
 
 namespace canopy::soak {
 namespace {
@@ -38,18 +39,7 @@ double monotonicS() {
 pid_t spawnLogged(const std::vector<std::string>& argv,
                   const std::map<std::string, std::string>& env,
                   const std::filesystem::path& logFile) {
-    std::vector<std::string> envStrings;
-    for (char** e = environ; *e != nullptr; ++e) {
-        const std::string kv = *e;
-        if (env.count(kv.substr(0, kv.find('='))) == 0) envStrings.push_back(kv);
-    }
-    for (const auto& [k, v] : env) envStrings.push_back(k + "=" + v);
-    std::vector<char*> args;
-    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-    args.push_back(nullptr);
-    std::vector<char*> envp;
-    for (auto& e : envStrings) envp.push_back(e.data());
-    envp.push_back(nullptr);
+    const test::SpawnArgs spawn(argv, env);
     posix_spawn_file_actions_t actions;
     posix_spawn_file_actions_init(&actions);
     posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, logFile.c_str(),
@@ -66,7 +56,7 @@ pid_t spawnLogged(const std::vector<std::string>& argv,
     posix_spawnattr_setsigdefault(&attr, &all);
     posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
     pid_t pid = -1;
-    const int rc = posix_spawn(&pid, args[0], &actions, &attr, args.data(), envp.data());
+    const int rc = posix_spawn(&pid, spawn.path(), &actions, &attr, spawn.argv(), spawn.envp());
     posix_spawn_file_actions_destroy(&actions);
     posix_spawnattr_destroy(&attr);
     if (rc != 0) {

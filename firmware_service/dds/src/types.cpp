@@ -1,22 +1,19 @@
 // Names of the plain C++ mirror types (canopy/dds/types.h).
 #include "canopy/dds/types.h"
 
+#include "canopy/common/source_state_names.h"
+
 namespace canopy::dds {
 
+// The enum lists the states in kSourceStateNames' order.
+static_assert(static_cast<int>(SourceState::kStarting) == 0 &&
+              static_cast<int>(SourceState::kRunning) == 1 &&
+              static_cast<int>(SourceState::kLost) == 2 &&
+              static_cast<int>(SourceState::kRecovering) == 3 &&
+              static_cast<size_t>(SourceState::kEnded) + 1 == kSourceStateNames.size());
+
 const char* toString(SourceState state) {
-    switch (state) {
-        case SourceState::kStarting:
-            return "starting";
-        case SourceState::kRunning:
-            return "running";
-        case SourceState::kLost:
-            return "lost";
-        case SourceState::kRecovering:
-            return "recovering";
-        case SourceState::kEnded:
-            return "ended";
-    }
-    return "unknown";
+    return sourceStateName(static_cast<int>(state));
 }
 
 }  // namespace canopy::dds

@@ -11,17 +11,25 @@
 // serialised size. The parent then prints the dds_write times.
 // Bounded: discovery <= 10 s, then samples / rate plus a 5 s margin.
 //
+// With --realtime PRIO both processes, and so every thread Cyclone creates
+// in them (threads inherit the creator's policy), run SCHED_FIFO at PRIO:
+// the setting of a planner and of canopyd's publish thread on the vehicle.
+//
 // Usage: canopy-dds-bench [--samples N] [--domain D] [--rate-hz F] [--shm]
+//                         [--realtime PRIO]
 // Exit: 0 every topic received every sample intact; 1 DDS error, samples lost
 //       or corrupt; 2 bad arguments.
+#include <sched.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <string>
 #include <thread>
 #include <vector>
@@ -55,6 +63,7 @@ struct BenchOptions {
     uint32_t domainId = 42;
     double rateHz = 15.0;
     bool sharedMemory = false;
+    int realtimePriority = 0;  // 0: normal scheduling
 };
 
 bool parseArgs(int argc, char** argv, BenchOptions& options) {
@@ -73,6 +82,11 @@ bool parseArgs(int argc, char** argv, BenchOptions& options) {
             options.domainId = static_cast<uint32_t>(std::strtoul(value, nullptr, 10));
         } else if (flag == "--rate-hz") {
             options.rateHz = std::strtod(value, nullptr);
+        } else if (flag == "--realtime") {
+            options.realtimePriority = std::atoi(value);
+            if (options.realtimePriority < sched_get_priority_min(SCHED_FIFO) ||
+                options.realtimePriority > sched_get_priority_max(SCHED_FIFO))
+                return false;
         } else {
             return false;
         }
@@ -459,12 +473,25 @@ int main(int argc, char** argv) {
     BenchOptions options;
     if (!parseArgs(argc, argv, options)) {
         std::fprintf(stderr,
-                     "usage: canopy-dds-bench [--samples N] [--domain D] [--rate-hz F] [--shm]\n");
+                     "usage: canopy-dds-bench [--samples N] [--domain D] [--rate-hz F] [--shm] "
+                     "[--realtime PRIO]\n");
         return kExitUsage;
     }
-    std::printf("canopy-dds-bench: %d samples per topic at %.1f Hz, domain %u, two processes, %s\n",
-                options.samples, options.rateHz, options.domainId,
-                options.sharedMemory ? "shared memory requested" : "network");
+    if (options.realtimePriority > 0) {
+        const sched_param param{options.realtimePriority};
+        if (sched_setscheduler(0, SCHED_FIFO, &param) != 0) {
+            std::fprintf(stderr, "canopy-dds-bench: --realtime %d: sched_setscheduler: %s\n",
+                         options.realtimePriority, std::strerror(errno));
+            return kExitFailed;
+        }
+    }
+    std::printf(
+        "canopy-dds-bench: %d samples per topic at %.1f Hz, domain %u, two processes, %s, %s\n",
+        options.samples, options.rateHz, options.domainId,
+        options.sharedMemory ? "shared memory requested" : "network",
+        options.realtimePriority > 0
+            ? ("SCHED_FIFO " + std::to_string(options.realtimePriority)).c_str()
+            : "normal scheduling");
     std::fflush(stdout);
     const pid_t child = fork();  // before any DDS entity: Cyclone's threads do not survive fork
     if (child < 0) {

@@ -10,10 +10,16 @@
 //     disparities differ by at most max(kMinJoinStepPx, joinStepFraction*d),
 //     i.e. surfaces that are continuous in depth (the U-disparity cue of the
 //     thesis, without its column binning, so slanted trunks stay whole).
+//     Growth bridges gaps of non-candidates up to 0.1 m wide at the pixel's
+//     depth and, closer than 3.5 m, gaps of missing disparity up to 0.3 m:
+//     close, low-texture bark has disparity only at its silhouettes and in
+//     streaks.
 //  3. A region is a trunk when it is tall (visible extent along its axis >=
-//     minHeightM, or it leaves the image at the top), elongated, of a
-//     plausible width in metres and leans at most maxTiltDeg from vertical
-//     (principal axis of the region's second moments).
+//     minHeightM, or it leaves the image at the top, or >= 0.4 * minHeightM
+//     when its top is cut off by the image's left/right side: a close trunk
+//     leaning out of the image), elongated, of a plausible width in metres
+//     and leans at most maxTiltDeg from vertical (principal axis of the
+//     region's second moments).
 //  4. Its two edges are straight lines with the axis's slant, placed at the
 //     region's per-row median left/right extent, then moved to the strongest
 //     intensity step nearby (Sobel-like horizontal difference summed along

@@ -6,8 +6,8 @@
 // ground pixels, and groups water pixels into bodies.
 //
 // Method, per frame:
-//  1. Box sums (integral images) of both grey images and of the polarized
-//     image's squares.
+//  1. Box sums of both grey images and of the polarized image's squares,
+//     over the searched rows.
 //  2. G = median over dry ground pixels (ground label, valid disparity, not
 //     water last frame) of the reference/polarized box-mean ratio at
 //     corresponding pixels (left u <-> right u - d).
@@ -84,7 +84,7 @@ class WaterDetector {
                   const cv::Mat& disparityPx, const cv::Mat& labels,
                   const cv::Mat& confidence) const;
     void prepareRows(const GroundGeometry& geometry);
-    void computeIntegrals(const cv::Mat& refGray, const cv::Mat& polGray);
+    void computeBoxSums(const cv::Mat& refGray, const cv::Mat& polGray);
     double estimateGain(const cv::Mat& disparityPx, const cv::Mat& labels);
     bool eligible(uint8_t label, float dispPx, const RowGeometry& row) const;
     float pixelEvidence(const cv::Mat& leftBgr, float dispPx, int u, int v,
@@ -100,9 +100,8 @@ class WaterDetector {
     void writeLabels(cv::Mat& labels, cv::Mat& confidence) const;
     static uint8_t pixelConfidence(float evidence);
 
-    // Box mean of an integral image over the window centred at (u, v).
-    template <typename T>
-    double boxMean(const cv::Mat& integral, int u, int v) const;
+    // Box mean over the window centred at (u, v) from a box-sum plane.
+    double boxMean(const cv::Mat& sums, int u, int v) const;
 
     WaterParams params_;
     CameraModel camera_;
@@ -115,11 +114,12 @@ class WaterDetector {
     bool havePrevious_ = false;
 
     std::vector<RowGeometry> rows_;  // heightPx
-    cv::Mat integralRef_;            // (h+1) x (w+1) CV_32SC1 box sums of the reference image
-    cv::Mat integralPol_;            // same, polarized image
-    cv::Mat integralPolSq_;          // CV_64FC1 sums of squares of the polarized image
-    cv::Mat eligible_;               // CV_8UC1 1 = candidate region pixel this frame
-    cv::Mat evidence_;               // CV_32FC1 filtered evidence, persists across frames
+    cv::Mat sumRef_;                 // CV_32SC1 window sums of the reference image (searched rows)
+    cv::Mat sumPol_;                 // same, polarized image
+    cv::Mat sumPolSq_;               // same, squares of the polarized image
+    std::vector<int32_t> columnSums_;  // box-sum scratch, w
+    cv::Mat eligible_;                 // CV_8UC1 1 = candidate region pixel this frame
+    cv::Mat evidence_;                 // CV_32FC1 filtered evidence, persists across frames
     cv::Mat mask_;     // CV_8UC1 water mask; after detect(): the final water (gain exclusion)
     cv::Mat maskTmp_;  // CV_8UC1 morphology scratch
     std::vector<int> gainHistogram_;      // log-ratio bins
