@@ -248,6 +248,9 @@ TEST(Sequence, FuzzFoundYamlIsAnErrorNotACrash) {
         {kMatrixTooBig, "key 'K1': matrix 100000x100000 is not a calibration matrix"},
         {"%YAML:1.0\nformat: terrain-sequence/1\nimage_width: 1.0e30\n",
          "key 'image_width': out of range"},
+        // OpenCV 4.6 never returns from open() on these (document start with text after it).
+        {"%YAML:1.\n---%:1\n-\n-", "line 2: text after the YAML document start '---'"},
+        {"%YAML:1.0\n--- /:/\ng: -\np", "line 2: text after the YAML document start '---'"},
     };
     for (const auto& [text, expected] : cases) {
         auto sut = parseSequenceInfo(text, "fuzz/sequence.yaml");

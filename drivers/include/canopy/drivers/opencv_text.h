@@ -2,13 +2,16 @@
 // reaches cv::FileStorage, for the inputs OpenCV 4.6 does not survive.
 //
 // Found by tests/fuzz: OpenCV 4.6's parsers read NUL bytes as the end of
-// the text; its XML reader dereferences null when the text ends inside a tag
+// the text; its YAML reader never returns when a document-start line "---"
+// carries anything after the marker (e.g. "--- x" or "---%YAML:1.0");
+// its XML reader dereferences null when the text ends inside a tag
 // (e.g. "<?xml version=" or an unquoted attribute value); its matrix reader
 // allocates rows x cols before it checks the data (a typo'd "rows: 100000"
 // asks for gigabytes). A corrupt calibration or sequence file would crash
 // canopyd instead of naming itself. Start-up code.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <filesystem>
 #include <string>
@@ -52,6 +55,20 @@ inline bool xmlTagsAreComplete(std::string_view text) {
     return true;
 }
 
+// The 1-based line of the first "---" document marker followed by more text
+// on its line, or 0 when there is none (OpenCV writes "---" alone).
+inline size_t yamlInlineDocumentStart(std::string_view text) {
+    size_t line = 1;
+    for (size_t start = 0; start < text.size(); ++line) {
+        const size_t end = std::min(text.find('\n', start), text.size());
+        const std::string_view row = text.substr(start, end - start);
+        if (row.rfind("---", 0) == 0 && row.find_first_not_of(" \t\r", 3) != std::string_view::npos)
+            return line;
+        start = end + 1;
+    }
+    return 0;
+}
+
 }  // namespace detail
 
 // Ok when `text` may be given to cv::FileStorage (MEMORY); else an error
@@ -64,10 +81,18 @@ inline Status checkOpenCvText(std::string_view text, const std::filesystem::path
     // OpenCV reads XML when the text starts with "<?xml" (after a UTF-8 BOM).
     std::string_view body = text;
     if (body.rfind("\xEF\xBB\xBF", 0) == 0) body.remove_prefix(3);
-    if (body.rfind("<?xml", 0) == 0 && !detail::xmlTagsAreComplete(body)) {
-        return Error{file.string() +
-                     ": truncated or malformed XML (a tag or comment is not "
-                     "closed, or an attribute value is not quoted)"};
+    if (body.rfind("<?xml", 0) == 0) {
+        if (!detail::xmlTagsAreComplete(body)) {
+            return Error{file.string() +
+                         ": truncated or malformed XML (a tag or comment is not "
+                         "closed, or an attribute value is not quoted)"};
+        }
+        return {};
+    }
+    if (const size_t line = detail::yamlInlineDocumentStart(body); line != 0) {
+        return Error{file.string() + ": line " + std::to_string(line) +
+                     ": text after the YAML document start '---' (put '---' on a line of "
+                     "its own)"};
     }
     return {};
 }
