@@ -162,7 +162,8 @@ TEST_F(DaemonTest, StalledPerceptionWithholdsWatchdogUntilItRecovers) {
                              "\nstall_ms = " + std::to_string(kStallMs) + "\n");
     const auto ready = notify_->waitFor("READY=1", kReadyTimeoutNs);
     ASSERT_TRUE(ready) << daemon_->log();
-    const auto stalled = notify_->waitFor("STALLED stage=perception", 20 * kSecondNs, *ready);
+    // Frame 20 comes late on a loaded machine under the sanitizers: allow a minute.
+    const auto stalled = notify_->waitFor("STALLED stage=perception", 60 * kSecondNs, *ready);
     ASSERT_TRUE(stalled) << daemon_->log();
     // After the stall the pings come back.
     const auto resumed = notify_->waitFor("WATCHDOG=1", 10 * kSecondNs, *stalled);
