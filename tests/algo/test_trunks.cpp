@@ -222,6 +222,18 @@ constexpr double kPositionToleranceM = 0.3;
 constexpr double kMinPixelRecall = 0.95;
 constexpr double kMaxFalsePixelFraction = 0.15;  // of the trunk's own pixels, at its edges
 
+// The trunk's range from the camera, within kRangeTolerance.
+void expectRange(const TrunkObject& t, const Cylinder& trunk) {
+    const double trueRange = std::hypot(trunk.base.x, trunk.base.y);
+    EXPECT_NEAR(t.rangeM, trueRange, kRangeTolerance * trueRange);
+}
+
+// Its bearing, within kBearingToleranceDeg.
+void expectBearing(const TrunkObject& t, const Cylinder& trunk) {
+    EXPECT_NEAR(t.bearingDeg, degreesOf(std::atan2(trunk.base.y, trunk.base.x)),
+                kBearingToleranceDeg);
+}
+
 TEST(TrunkDetector, VerticalCylinderGivesOneTrunkWithRangeDiameterAndBearing) {
     const Cylinder trunk{{5.0, 0.6, 0.0}, 0.2, 0.0};
     Rendered scene = render({{trunk}, {}});
@@ -232,11 +244,9 @@ TEST(TrunkDetector, VerticalCylinderGivesOneTrunkWithRangeDiameterAndBearing) {
 
     ASSERT_EQ(out.count, 1);
     const TrunkObject& t = out.trunks[0];
-    const double trueRange = std::hypot(trunk.base.x, trunk.base.y);
-    EXPECT_NEAR(t.rangeM, trueRange, kRangeTolerance * trueRange);
+    expectRange(t, trunk);
     EXPECT_NEAR(t.diameterM, 2.0 * trunk.radiusM, kDiameterTolerance * 2.0 * trunk.radiusM);
-    EXPECT_NEAR(t.bearingDeg, degreesOf(std::atan2(trunk.base.y, trunk.base.x)),
-                kBearingToleranceDeg);
+    expectBearing(t, trunk);
     EXPECT_NEAR(t.xM, trunk.base.x, kPositionToleranceM);
     EXPECT_NEAR(t.yM, trunk.base.y, kPositionToleranceM);
     EXPECT_GT(t.confidence, 0.5);
@@ -373,8 +383,7 @@ TEST(TrunkDetector, NearTrunkWithDisparityOnlyAtItsSilhouettesAndAStreakIsFound)
 
     ASSERT_EQ(out.count, 1);
     const TrunkObject& t = out.trunks[0];
-    const double trueRange = std::hypot(trunk.base.x, trunk.base.y);
-    EXPECT_NEAR(t.rangeM, trueRange, kRangeTolerance * trueRange);
+    expectRange(t, trunk);
     EXPECT_NEAR(t.diameterM, 2.0 * trunk.radiusM, kDiameterTolerance * 2.0 * trunk.radiusM);
     // Recall over the whole trunk. The edges are parallel lines, but this
     // close the pitched camera sees the trunk 12 px wider at the top than at
@@ -400,10 +409,8 @@ TEST(TrunkDetector, CloseTrunkLeaningOutOfTheImageSideIsFound) {
 
     ASSERT_EQ(out.count, 1);
     const TrunkObject& t = out.trunks[0];
-    const double trueRange = std::hypot(trunk.base.x, trunk.base.y);
-    EXPECT_NEAR(t.rangeM, trueRange, kRangeTolerance * trueRange);
-    EXPECT_NEAR(t.bearingDeg, degreesOf(std::atan2(trunk.base.y, trunk.base.x)),
-                kBearingToleranceDeg);
+    expectRange(t, trunk);
+    expectBearing(t, trunk);
     EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
 }
 
