@@ -245,9 +245,12 @@ void Engine::processFrame(uint32_t frameSlot) {
         return;
     }
     MapSlot& out = maps_[mapSlot];
-    const int64_t stallFrame = testStallFrame_.load(std::memory_order_relaxed);
-    if (stallFrame >= 0 && frame.sequence == static_cast<uint64_t>(stallFrame)) {
-        // Test-only: a stage that stops making progress (watchdog tests).
+    int64_t stallFrame = testStallFrame_.load(std::memory_order_relaxed);
+    // Test-only: a stage that stops making progress (watchdog tests). It fires
+    // once, on the first frame processed at or after `stall_frame`: on a
+    // loaded machine that exact frame may have been dropped before perception.
+    if (stallFrame >= 0 && frame.sequence >= static_cast<uint64_t>(stallFrame) &&
+        testStallFrame_.compare_exchange_strong(stallFrame, -1, std::memory_order_relaxed)) {
         const int64_t until = monotonicNs() + testStallNs_.load(std::memory_order_relaxed);
         while (monotonicNs() < until) {
         }

@@ -163,6 +163,7 @@ TEST_F(DaemonTest, StalledPerceptionWithholdsWatchdogUntilItRecovers) {
     const auto ready = notify_->waitFor("READY=1", kReadyTimeoutNs);
     ASSERT_TRUE(ready) << daemon_->log();
     // Frame 20 comes late on a loaded machine under the sanitizers: allow a minute.
+    // (The stall hits the first frame perception processes at or after it.)
     const auto stalled = notify_->waitFor("STALLED stage=perception", 60 * kSecondNs, *ready);
     ASSERT_TRUE(stalled) << daemon_->log();
     // After the stall the pings come back.
@@ -182,19 +183,22 @@ TEST_F(DaemonTest, StalledPerceptionWithholdsWatchdogUntilItRecovers) {
     // Before the stall, pings were regular (none withheld for no reason).
     ASSERT_GE(pings.size(), 3u);
     EXPECT_LT(pings[1] - pings[0], 2 * kPingNs);
-    // The stalled frame is reported on the deadline-miss topic with its lateness.
+    // The stalled frame (the first one processed at or after frame 20: a
+    // loaded machine may drop frame 20 itself) is reported on the
+    // deadline-miss topic, with the stall in its lateness.
     dds::ReceivedDeadlineMiss miss;
     bool sawStall = false;
     const int64_t missBy = steadyNowNs() + 10 * kSecondNs;
     while (!sawStall && steadyNowNs() < missBy) {
         if (!sub->waitForData(missBy - steadyNowNs(), dds::WaitFor::kDeadlineMiss)) continue;
-        while (sub->takeDeadlineMiss(miss)) {
-            if (miss.frameSequence == static_cast<uint64_t>(kStallFrame)) sawStall = true;
-            if (sawStall) break;
+        while (!sawStall && sub->takeDeadlineMiss(miss)) {
+            sawStall = miss.frameSequence >= static_cast<uint64_t>(kStallFrame) &&
+                       miss.latenessNs >= stallNs - kSecondNs;
         }
     }
     ASSERT_TRUE(sawStall) << daemon_->log();
-    EXPECT_GE(miss.latenessNs, stallNs - kSecondNs);
+    EXPECT_LE(miss.frameSequence, static_cast<uint64_t>(kStallFrame) + 15)
+        << "stalled far too late";
     EXPECT_GE(miss.endToEndNs, stallNs);
     daemon_->signal(SIGTERM);
     EXPECT_EQ(daemon_->waitExit(kExitTimeoutNs), 0) << daemon_->log();

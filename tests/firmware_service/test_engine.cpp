@@ -29,6 +29,7 @@ class RecordingSink final : public MapSink {
         changed_.notify_all();
         changed_.wait(lock, [this] { return !blocked_; });
         sequences_.push_back(header.sequence);
+        publishedAtNs_.push_back(monotonicNs());
         changed_.notify_all();
         return true;
     }
@@ -59,6 +60,10 @@ class RecordingSink final : public MapSink {
         std::lock_guard lock(mutex_);
         return sequences_;
     }
+    std::vector<int64_t> publishedAtNs() {
+        std::lock_guard lock(mutex_);
+        return publishedAtNs_;
+    }
     size_t published() const { return sequences_.size(); }  // call under waitUntil
     int blockedCalls() const { return blockedCalls_; }
     int health() const { return health_; }
@@ -71,6 +76,7 @@ class RecordingSink final : public MapSink {
     int health_ = 0;
     int misses_ = 0;
     std::vector<uint64_t> sequences_;
+    std::vector<int64_t> publishedAtNs_;
 };
 
 std::string sequenceDir() {
@@ -108,16 +114,20 @@ Rig makeRig(drivers::ReplayPacing pacing, int64_t maxFrames, bool exitAtEnd) {
     return rig;
 }
 
+void waitUntilFinished(Engine& engine) {
+    const int64_t until = monotonicNs() + kWaitNs;
+    while (!engine.finished() && monotonicNs() < until) {
+        WakeSignal idle;
+        idle.waitFor(idle.generation(), kNsPerMs);
+    }
+}
+
 TEST(Engine, FastPacingPublishesEveryFrameInOrderAndFinishes) {
     constexpr int kFrames = 30;
     Rig sut = makeRig(drivers::ReplayPacing::kAsFastAsConsumed, kFrames, true);
     ASSERT_TRUE(sut.engine->start().ok());
     ASSERT_TRUE(sut.sink->waitUntil([](RecordingSink& s) { return s.published() >= kFrames; }));
-    const int64_t until = monotonicNs() + kWaitNs;
-    while (!sut.engine->finished() && monotonicNs() < until) {
-        WakeSignal idle;
-        idle.waitFor(idle.generation(), kNsPerMs);
-    }
+    waitUntilFinished(*sut.engine);
     EXPECT_TRUE(sut.engine->finished());
     sut.engine->stopAndDrain();
     std::vector<uint64_t> expected(kFrames);
@@ -127,6 +137,26 @@ TEST(Engine, FastPacingPublishesEveryFrameInOrderAndFinishes) {
     EXPECT_EQ(c.dropsNoFrameSlot.load() + c.dropsNoMapSlot.load() + c.dropsStale.load(), 0u);
     EXPECT_EQ(sut.engine->histogram(MetricStage::kEndToEnd).count(),
               static_cast<uint64_t>(kFrames));
+}
+
+TEST(Engine, TestStallArmedForAPassedFrameFiresOnceOnTheNextOne) {
+    // The soak and the watchdog test arm a stall for a frame number; on a
+    // loaded machine that very frame can be dropped before perception, so the
+    // stall must hit the first frame processed at or after it, and only once.
+    constexpr int kFrames = 30;
+    constexpr int64_t kStallNs = 2 * kNsPerS;  // far above a frame's time, even under TSan
+    Rig sut = makeRig(drivers::ReplayPacing::kAsFastAsConsumed, kFrames, true);
+    ASSERT_TRUE(sut.engine->start().ok());
+    ASSERT_TRUE(sut.sink->waitUntil([](RecordingSink& s) { return s.published() >= 5; }));
+    sut.engine->setTestStall(0, kStallNs);  // frame 0 is long gone
+    waitUntilFinished(*sut.engine);
+    ASSERT_TRUE(sut.engine->finished());
+    sut.engine->stopAndDrain();
+    const auto times = sut.sink->publishedAtNs();
+    ASSERT_EQ(times.size(), static_cast<size_t>(kFrames));
+    int stalls = 0;
+    for (size_t i = 1; i < times.size(); ++i) stalls += times[i] - times[i - 1] >= kStallNs ? 1 : 0;
+    EXPECT_EQ(stalls, 1);
 }
 
 TEST(Engine, StalledPublisherMakesPerceptionDropNotWaitAndCaptureGoesOn) {
