@@ -30,7 +30,9 @@ constexpr double kInvalidBridgeRangeM = 3.5;
 constexpr double kMinJoinStepPx = 1.0;       // region growing: at least this |delta d|, px
 constexpr double kMinFillTolerancePx = 1.5;  // labelling: at least this |delta d|, px
 constexpr double kMinAboveGroundM = 0.0;     // candidates stand above the plane (not reflections)
-constexpr int kTopMarginRows = 2;            // a region this close to row 0 leaves the image
+// A region whose top is this close to the frame's first row with disparity
+// (block matching leaves half a block above it) leaves the image there.
+constexpr int kTopMarginRows = 2;
 // A region whose top rows touch the image's left/right side (within this
 // many columns: block matching leaves half a block without disparity there;
 // top: within kSideTopFraction of its height) is a trunk cut off by the side
@@ -139,6 +141,7 @@ void TrunkDetector::detect(const cv::Mat& leftGray, const cv::Mat& disparityPx,
     if (open_.empty()) return;  // default-constructed
     markCandidates(disparityPx, labels, geometry);
     growRegions(disparityPx, leftGray);
+    mergeSplitCandidates(disparityPx, labels);
     for (int i = 0; i < candidateCount_; ++i) {
         Candidate& c = candidates_[static_cast<size_t>(i)];
         extendUp(disparityPx, labels, c);
@@ -161,6 +164,12 @@ void TrunkDetector::markCandidates(const cv::Mat& disparityPx, const cv::Mat& la
                                    const GroundGeometry& geometry) {
     const double baselineM = camera_.baselineM;
     const auto minD = static_cast<float>(minDisparityPx_);
+    firstDisparityRow_ = disparityPx.rows;
+    for (int v = 0; v < disparityPx.rows && firstDisparityRow_ == disparityPx.rows; ++v) {
+        const float* d = disparityPx.ptr<float>(v);
+        if (std::any_of(d, d + disparityPx.cols, [](float x) { return x > 0.0f; }))
+            firstDisparityRow_ = v;
+    }
     for (int v = 0; v < disparityPx.rows; ++v) {
         const float* d = disparityPx.ptr<float>(v);
         const uint8_t* label = labels.ptr<uint8_t>(v);
@@ -186,12 +195,93 @@ void TrunkDetector::growRegions(const cv::Mat& disparityPx, const cv::Mat& leftG
             growOne(disparityPx, v * cols + u, stats);
             if (candidateCount_ >= kMaxCandidates) continue;
             Candidate& c = candidates_[static_cast<size_t>(candidateCount_)];
-            if (!isTrunkShaped(stats, c)) continue;
+            if (!isTrunkShaped(disparityPx, stats, c)) continue;
             fitEdges(stats, leftGray, c);
             const bool upright = std::abs(degrees(std::atan(c.slope))) <= params_.maxTiltDeg;
             if (upright && c.rightEdge - c.leftEdge >= 1.0) ++candidateCount_;
         }
     }
+}
+
+// A close, thick trunk whose bark has disparity only in patches can give
+// several candidates: side by side with a gap of no disparity between them,
+// or a streak inside a wider one. Pairs at the same depth whose gap shows no
+// other surface become one candidate (repeated until none merge).
+void TrunkDetector::mergeSplitCandidates(const cv::Mat& disparityPx, const cv::Mat& labels) {
+    bool merged = true;
+    while (merged) {
+        merged = false;
+        for (int i = 0; i < candidateCount_ && !merged; ++i) {
+            for (int j = i + 1; j < candidateCount_ && !merged; ++j) {
+                Candidate& a = candidates_[static_cast<size_t>(i)];
+                const Candidate& b = candidates_[static_cast<size_t>(j)];
+                Candidate joined;
+                if (!sameTrunk(disparityPx, labels, a, b, joined)) continue;
+                a = joined;
+                candidates_[static_cast<size_t>(j)] =
+                    candidates_[static_cast<size_t>(candidateCount_ - 1)];
+                --candidateCount_;
+                merged = true;
+            }
+        }
+    }
+}
+
+// a and b overlap in rows, agree in depth at their common middle row, and
+// are no more than kInvalidBridgeGapM apart there with at most
+// kMaxForeignFraction of the gap at another depth; together no wider than
+// maxDiameterM. merged: the pair as one candidate, with the larger one's
+// slant and disparity fit.
+bool TrunkDetector::sameTrunk(const cv::Mat& disparityPx, const cv::Mat& labels, const Candidate& a,
+                              const Candidate& b, Candidate& merged) const {
+    const int top = std::max(a.vTop, b.vTop);
+    const int bottom = std::min(a.vBottom, b.vBottom);
+    const int shorter = std::min(a.vBottom - a.vTop, b.vBottom - b.vTop) + 1;
+    if (bottom - top + 1 < shorter / 2) return false;
+    const int vm = (top + bottom) / 2;
+    const Candidate& big = a.pixelCount >= b.pixelCount ? a : b;
+    const Candidate& small = a.pixelCount >= b.pixelCount ? b : a;
+    auto at = [vm](const Candidate& c, double ref) { return ref + c.slope * (vm - c.vRef); };
+    const double dBigAt = big.dRef + big.dSlope * (vm - big.vRef);
+    const double dSmallAt = small.dRef + small.dSlope * (vm - small.vRef);
+    if (dBigAt <= 0.0 || std::abs(dBigAt - dSmallAt) > tolerancePx(big, dBigAt)) return false;
+    const double left = std::min(at(a, a.leftEdge), at(b, b.leftEdge));
+    const double right = std::max(at(a, a.rightEdge), at(b, b.rightEdge));
+    const double metresPerPx = camera_.baselineM / dBigAt;
+    if ((right - left + 1.0) * metresPerPx > params_.maxDiameterM) return false;
+    const double gapStart = std::min(at(a, a.rightEdge), at(b, b.rightEdge));
+    const double gapEnd = std::max(at(a, a.leftEdge), at(b, b.leftEdge));
+    if ((gapEnd - gapStart - 1.0) * metresPerPx > kInvalidBridgeGapM) return false;
+    merged = big;
+    merged.vRef = vm;
+    merged.leftEdge = left;
+    merged.rightEdge = right;
+    merged.dRef = dBigAt;
+    merged.vTop = std::min(a.vTop, b.vTop);
+    merged.vBottom = std::max(a.vBottom, b.vBottom);
+    merged.pixelCount = a.pixelCount + b.pixelCount;
+    merged.meanDisparityPx =
+        (a.meanDisparityPx * a.pixelCount + b.meanDisparityPx * b.pixelCount) / merged.pixelCount;
+    merged.edgeStrength = std::max(a.edgeStrength, b.edgeStrength);
+    merged.visibleHeightM = (merged.vBottom - merged.vTop + 1) * metresPerPx;
+    if (gapEnd <= gapStart + 1.0) return true;  // overlapping: nothing between them
+    // The gap over the common rows: another surface there means two trunks.
+    int foreign = 0, width = 0;
+    for (int v = top; v <= bottom; ++v) {
+        const double shift = merged.slope * (v - vm);
+        const int u0 = std::max(0, static_cast<int>(std::ceil(gapStart + shift)));
+        const int u1 = std::min(disparityPx.cols - 1, static_cast<int>(std::floor(gapEnd + shift)));
+        const double dExpected = merged.dRef + merged.dSlope * (v - vm);
+        const double tol = tolerancePx(merged, dExpected);
+        const float* d = disparityPx.ptr<float>(v);
+        const uint8_t* label = labels.ptr<uint8_t>(v);
+        for (int u = u0; u <= u1; ++u) {
+            foreign += d[u] > 0.0f && (std::abs(static_cast<double>(d[u]) - dExpected) > tol ||
+                                       label[u] == toByte(ClassId::kGround));
+        }
+        width += std::max(0, u1 - u0 + 1);
+    }
+    return foreign <= kMaxForeignFraction * width;
 }
 
 // Breadth-first growth from one seed; the region's pixels stay in queue_.
@@ -255,7 +345,8 @@ void TrunkDetector::growOne(const cv::Mat& disparityPx, int seedIndex, RegionSta
 }
 
 // Tall, elongated, upright, of trunk width: from the region's second moments.
-bool TrunkDetector::isTrunkShaped(const RegionStats& s, Candidate& c) const {
+bool TrunkDetector::isTrunkShaped(const cv::Mat& disparityPx, const RegionStats& s,
+                                  Candidate& c) const {
     if (s.count < kMinRegionPixels) return false;
     const double n = s.count;
     const double mu = s.su / n, mv = s.sv / n, md = s.sd / n;
@@ -268,7 +359,9 @@ bool TrunkDetector::isTrunkShaped(const RegionStats& s, Candidate& c) const {
     const double metresPerPx = camera_.baselineM / md;  // Z/f = B/d
     const double heightM = (s.maxV - s.minV + 1) * metresPerPx;
     const double widthM = widthPx * metresPerPx;
-    const bool leavesTop = s.minV <= kTopMarginRows;  // the top row's ray rises: >= mount height
+    // The top row's ray rises: a trunk that leaves the image there is at
+    // least as tall as the mount height.
+    const bool leavesTop = s.minV <= firstDisparityRow_ + kTopMarginRows;
     // A close trunk that leans out of the image: its top is cut at the side.
     const bool topAtSide =
         s.minVAtSide <= s.minV + static_cast<int>(kSideTopFraction * (s.maxV - s.minV + 1));
@@ -277,7 +370,14 @@ bool TrunkDetector::isTrunkShaped(const RegionStats& s, Candidate& c) const {
     if (heightM < minHeightM && !leavesTop) return false;
     if (std::abs(degrees(tiltRad)) > params_.maxTiltDeg) return false;
     if (widthM < params_.minDiameterM || widthM > params_.maxDiameterM) return false;
-    if (!leavesTop && lengthPx < kMinElongation * widthPx) return false;
+    // A thick, close trunk cannot look elongated: the pitched camera sees
+    // only about 2 m of it. Tall enough on its own, it passes when it goes on
+    // up to the image top through rows without disparity.
+    if (!leavesTop && lengthPx < kMinElongation * widthPx &&
+        (heightM < params_.minHeightM ||
+         !continuesToTheTop(disparityPx, s.minV, mu + std::tan(tiltRad) * (s.minV - mv), widthPx,
+                            md)))
+        return false;
     c = Candidate{};
     c.vRef = mv;
     c.slope = std::tan(tiltRad);
@@ -291,6 +391,28 @@ bool TrunkDetector::isTrunkShaped(const RegionStats& s, Candidate& c) const {
     c.vBottom = s.maxV;
     c.pixelCount = s.count;
     c.visibleHeightM = heightM;
+    return true;
+}
+
+// The rows above a region's top, up to the frame's first row with
+// disparity, over the region's width: none of them may hold more than
+// kMaxForeignFraction of pixels at another depth (the trunk continues up
+// through bark without disparity; a bush or rock shows what lies behind it).
+bool TrunkDetector::continuesToTheTop(const cv::Mat& disparityPx, int topRow, double centreU,
+                                      double widthPx, double dTrunk) const {
+    const int u0 = std::max(0, static_cast<int>(std::lround(centreU - 0.5 * widthPx)));
+    const int u1 =
+        std::min(disparityPx.cols - 1, static_cast<int>(std::lround(centreU + 0.5 * widthPx)));
+    if (u1 < u0 || topRow <= firstDisparityRow_) return false;
+    const double tol = std::max(kMinFillTolerancePx, dTrunk * (params_.fillToleranceFraction +
+                                                               widthPx / (2.0 * camera_.focalPx)));
+    for (int v = firstDisparityRow_; v < topRow; ++v) {
+        const float* d = disparityPx.ptr<float>(v);
+        int foreign = 0;
+        for (int u = u0; u <= u1; ++u)
+            foreign += d[u] > 0.0f && std::abs(static_cast<double>(d[u]) - dTrunk) > tol;
+        if (foreign > kMaxForeignFraction * (u1 - u0 + 1)) return false;
+    }
     return true;
 }
 

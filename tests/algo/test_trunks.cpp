@@ -234,6 +234,25 @@ void expectBearing(const TrunkObject& t, const Cylinder& trunk) {
                 kBearingToleranceDeg);
 }
 
+// A default detector's output on `scene` (its labels are relabelled).
+TrunkOutput detectIn(Rendered& scene) {
+    TrunkDetector sut = makeDetector();
+    TrunkOutput out;
+    sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+    return out;
+}
+
+// Detection in `scene` gives exactly `trunk`: its range, diameter and bearing.
+void expectOneTrunkAsRendered(Rendered& scene, const Cylinder& trunk) {
+    const TrunkOutput out = detectIn(scene);
+
+    ASSERT_EQ(out.count, 1);
+    const TrunkObject& t = out.trunks[0];
+    expectRange(t, trunk);
+    EXPECT_NEAR(t.diameterM, 2.0 * trunk.radiusM, kDiameterTolerance * 2.0 * trunk.radiusM);
+    expectBearing(t, trunk);
+}
+
 TEST(TrunkDetector, VerticalCylinderGivesOneTrunkWithRangeDiameterAndBearing) {
     const Cylinder trunk{{5.0, 0.6, 0.0}, 0.2, 0.0};
     Rendered scene = render({{trunk}, {}});
@@ -276,10 +295,8 @@ TEST(TrunkDetector, TwoTrunksSideBySideAreTwoObjectsNearestFirst) {
     const Cylinder nearTrunk{{4.0, 1.0, 0.0}, 0.2, 0.0};
     const Cylinder farTrunk{{6.0, -1.2, 0.0}, 0.25, 0.0};
     Rendered scene = render({{farTrunk, nearTrunk}, {}});
-    TrunkDetector sut = makeDetector();
-    TrunkOutput out;
 
-    sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+    const TrunkOutput out = detectIn(scene);
 
     ASSERT_EQ(out.count, 2);
     EXPECT_LT(out.trunks[0].rangeM, out.trunks[1].rangeM);
@@ -288,6 +305,39 @@ TEST(TrunkDetector, TwoTrunksSideBySideAreTwoObjectsNearestFirst) {
     EXPECT_NEAR(out.trunks[1].diameterM, 2.0 * farTrunk.radiusM,
                 kDiameterTolerance * 2.0 * farTrunk.radiusM);
     EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
+}
+
+TEST(TrunkDetector, ThickTrunkSplitByAStripWithoutDisparityIsOneObject) {
+    // Smooth bark down the middle of a 0.8 m trunk gives no disparity in a
+    // 0.2 m strip: region growing (0.1 m bridges this far out) leaves two
+    // halves, each of trunk shape. They are one trunk.
+    const Cylinder trunk{{4.5, 0.0, 0.0}, 0.4, 0.0};
+    Rendered scene = render({{trunk}, {}});
+    const double depthM = trunk.base.x - trunk.radiusM;
+    const int halfStripPx = static_cast<int>(0.1 * kFocalPx / depthM);
+    const int centre = kWidthPx / 2;
+    for (int v = 0; v < kHeightPx; ++v)
+        for (int u = centre - halfStripPx; u <= centre + halfStripPx; ++u) {
+            if (!scene.truthTrunk.at<uint8_t>(v, u)) continue;
+            scene.disparity.at<float>(v, u) = -1.0f;
+            scene.labels.at<uint8_t>(v, u) = toByte(ClassId::kUnknown);
+        }
+    expectOneTrunkAsRendered(scene, trunk);
+}
+
+TEST(TrunkDetector, TwoTrunksAtTheSameDepthWithGroundBetweenStayTwo) {
+    // 0.2 m apart, as close as a split trunk's halves, but the ground shows
+    // between them.
+    const Cylinder left{{4.5, 0.3, 0.0}, 0.2, 0.0};
+    const Cylinder right{{4.5, -0.3, 0.0}, 0.2, 0.0};
+    Rendered scene = render({{left, right}, {}});
+
+    const TrunkOutput out = detectIn(scene);
+
+    ASSERT_EQ(out.count, 2);
+    for (int i = 0; i < 2; ++i)
+        EXPECT_NEAR(out.trunks[i].diameterM, 2.0 * left.radiusM,
+                    kDiameterTolerance * 2.0 * left.radiusM);
 }
 
 TEST(TrunkDetector, RockIsNotATrunk) {
@@ -412,6 +462,21 @@ TEST(TrunkDetector, CloseTrunkLeaningOutOfTheImageSideIsFound) {
     expectRange(t, trunk);
     expectBearing(t, trunk);
     EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
+}
+
+TEST(TrunkDetector, ThickNearTrunkReachingTheTopIsFoundThoughItsTopRowsHaveNoDisparity) {
+    // A 1.1 m trunk at 3.3 m: the pitched camera sees only about 2 m of it
+    // (shorter than twice its width), up to the image's top. Block matching
+    // leaves the top half-block of rows without disparity, so the region
+    // starts a few rows below the top: it still leaves the image there.
+    const Cylinder trunk{{3.3, 0.0, 0.0}, 0.55, 0.0};
+    Rendered scene = render({{trunk}, {}});
+    constexpr int kHalfBlockRows = 5;  // an 11 px block
+    for (int v = 0; v < kHalfBlockRows; ++v) {
+        scene.disparity.row(v).setTo(-1.0f);
+        scene.labels.row(v).setTo(toByte(ClassId::kUnknown));
+    }
+    expectOneTrunkAsRendered(scene, trunk);
 }
 
 TEST(TrunkDetector, ShortBoxAtTheImageSideIsNotATrunk) {

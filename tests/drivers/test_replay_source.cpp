@@ -7,6 +7,7 @@
 
 #include "../firmware_service/process_harness.h"
 #include "canopy/common/clock.h"
+#include "canopy/drivers/opencv_text.h"
 #include "canopy/drivers/replay_source.h"
 #include "canopy/drivers/sequence.h"
 
@@ -251,6 +252,19 @@ TEST(Sequence, FuzzFoundYamlIsAnErrorNotACrash) {
         // OpenCV 4.6 never returns from open() on these (document start with text after it).
         {"%YAML:1.\n---%:1\n-\n-", "line 2: text after the YAML document start '---'"},
         {"%YAML:1.0\n--- /:/\ng: -\np", "line 2: text after the YAML document start '---'"},
+        // ... nor on this (a first key indented, then a dedent), so text is
+        // held to the block YAML that FileStorage writes:
+        {"%YAML:1.\n a:]\n2: -\nf", "line 2: the top-level keys must start in column 1"},
+        {"%YAML:1.0\nformat: x\nK1: !!opencv-matrix\n   rows: 1\n  cols: 1\n",
+         "line 5: indentation that matches no enclosing key"},
+        {"%YAML:1.0\nformat: &anchor x\n", "line 2: a value form FileStorage does not write"},
+        {"%YAML:1.0\nformat: *alias\n", "line 2: a value form FileStorage does not write"},
+        {"%YAML:1.0\nK1: [ 1, 2,\n   3\n", "line 4: a '[' or '{' list is not closed"},
+        {"%YAML:1.0\nformat: x\n\tfps: 15\n", "line 3: a tab in the indentation"},
+        {"%YAML:1.0\nformat: x\n%YAML:1.0\n", "line 3: a directive other than"},
+        {"%YAML:1.0\nformat: x\nlist:\n  - 1\n  key: 2\n", "line 5: a key among '- ' list items"},
+        {"%YAML:1.0\nformat: x\nfps\n", "line 3: expected 'key: value'"},
+        {"%YAML:1.0\nformat: a]b\n", "line 2: unbalanced brackets or quotes"},
     };
     for (const auto& [text, expected] : cases) {
         auto sut = parseSequenceInfo(text, "fuzz/sequence.yaml");
@@ -259,6 +273,22 @@ TEST(Sequence, FuzzFoundYamlIsAnErrorNotACrash) {
         EXPECT_NE(sut.error().message.find("fuzz/sequence.yaml: "), std::string::npos);
         EXPECT_NE(sut.error().message.find(expected), std::string::npos) << sut.error().message;
     }
+}
+
+// Everything FileStorage writes (and hand edits of it) passes the check.
+TEST(Sequence, YamlThatFileStorageWritesIsAccepted) {
+    const std::string text =
+        "%YAML:1.0\r\n---\r\n# a comment\n\nformat: terrain-sequence/1   # trailing\n"
+        "name: \"quoted ] [ # text\"\nother: 'single'\nfps: 15.\npitch: -1.5e+01\n"
+        "K1: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+        "   data: [ 5.0000000000000000e+02, 0., 3.1950000000000000e+02, 0.,\n"
+        "       5.0000000000000000e+02, 2.3950000000000000e+02, 0., 0., 1. ]\n"
+        "list:\n   - 1\n   - { x: 1, y: [ 2, 3 ] }\nnested:\n   inner:\n      deep: 1\n"
+        "   back: 2\nempty:\nlast: 1";
+    EXPECT_TRUE(checkOpenCvText(text, "ok/sequence.yaml").ok())
+        << checkOpenCvText(text, "ok/sequence.yaml").error().message;
+    const std::string json = "{\n  \"format\": \"terrain-sequence/1\"\n}\n";
+    EXPECT_TRUE(checkOpenCvText(json, "ok/sequence.json").ok());
 }
 
 }  // namespace

@@ -15,11 +15,16 @@
 //     close, low-texture bark has disparity only at its silhouettes and in
 //     streaks.
 //  3. A region is a trunk when it is tall (visible extent along its axis >=
-//     minHeightM, or it leaves the image at the top, or >= 0.4 * minHeightM
-//     when its top is cut off by the image's left/right side: a close trunk
-//     leaning out of the image), elongated, of a plausible width in metres
-//     and leans at most maxTiltDeg from vertical (principal axis of the
-//     region's second moments).
+//     minHeightM, or it leaves the image at the top, i.e. reaches the
+//     frame's first row with disparity, or >= 0.4 * minHeightM when its top
+//     is cut off by the image's left/right side: a close trunk leaning out
+//     of the image), elongated (or, tall but thick and close, it goes on up
+//     to the image top through rows without disparity), of a plausible
+//     width in metres and leans at most maxTiltDeg from vertical (principal
+//     axis of the region's second moments).
+//  3b. Candidates at the same depth that overlap, or whose gap (at most
+//     0.3 m) shows no other surface, merge: a thick trunk whose bark matched
+//     only in patches.
 //  4. Its two edges are straight lines with the axis's slant, placed at the
 //     region's per-row median left/right extent, then moved to the strongest
 //     intensity step nearby (Sobel-like horizontal difference summed along
@@ -91,7 +96,13 @@ class TrunkDetector {
                         const GroundGeometry& geometry);
     void growRegions(const cv::Mat& disparityPx, const cv::Mat& leftGray);
     void growOne(const cv::Mat& disparityPx, int seedIndex, RegionStats& stats);
-    bool isTrunkShaped(const RegionStats& stats, Candidate& candidate) const;
+    bool isTrunkShaped(const cv::Mat& disparityPx, const RegionStats& stats,
+                       Candidate& candidate) const;
+    void mergeSplitCandidates(const cv::Mat& disparityPx, const cv::Mat& labels);
+    bool sameTrunk(const cv::Mat& disparityPx, const cv::Mat& labels, const Candidate& a,
+                   const Candidate& b, Candidate& merged) const;
+    bool continuesToTheTop(const cv::Mat& disparityPx, int topRow, double centreU, double widthPx,
+                           double dTrunk) const;
     void fitEdges(const RegionStats& stats, const cv::Mat& leftGray, Candidate& candidate);
     void collectRowExtents(const RegionStats& stats);
     template <typename RowFilter>
@@ -118,6 +129,7 @@ class TrunkDetector {
     std::vector<double> scratch_;        // per row values for medians
     std::vector<Candidate> candidates_;  // fixed capacity, first candidateCount_ used
     int candidateCount_ = 0;
+    int firstDisparityRow_ = 0;  // this frame's first row with any disparity (BM: half a block)
     std::vector<std::pair<double, int>> order_;  // (range, candidate index), sorted per frame
 };
 

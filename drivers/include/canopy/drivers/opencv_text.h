@@ -69,6 +69,139 @@ inline size_t yamlInlineDocumentStart(std::string_view text) {
     return 0;
 }
 
+// Where and why YAML text leaves the block subset that cv::FileStorage
+// writes: a "%YAML" directive on line 1 only, "---" alone, then "key: value"
+// lines whose top level starts in column 1; deeper indentation only under a
+// "key:" or "key: !!tag" line, and back only to an indentation in use;
+// "- item" lines only as such a key's list; values plain, quoted or
+// flow ("[ ... ]" / "{ ... }", which may run over lines). Anchors, aliases,
+// block scalars and tabs are refused. OpenCV 4.6's YAML reader never returns
+// on some inputs outside this subset (found by tests/fuzz), so untrusted
+// text is held to it. line: 1-based, 0 when the text is in the subset.
+struct YamlStructureError {
+    size_t line = 0;
+    const char* what = "";
+};
+
+// Flow brackets and quotes of one value, from `value` on: updates the
+// bracket depth; false on a stray closing bracket or an unclosed quote.
+inline bool scanFlow(std::string_view value, int& depth) {
+    for (size_t i = 0; i < value.size(); ++i) {
+        const char c = value[i];
+        if (c == '"' || c == '\'') {
+            size_t j = i + 1;
+            while (j < value.size() && value[j] != c) j += (value[j] == '\\' && c == '"') ? 2 : 1;
+            if (j >= value.size()) return false;
+            i = j;
+        } else if (c == '[' || c == '{') {
+            ++depth;
+        } else if (c == ']' || c == '}') {
+            if (--depth < 0) return false;
+        } else if (c == '#' && (i == 0 || value[i - 1] == ' ') && depth == 0) {
+            return true;  // a comment
+        }
+    }
+    return true;
+}
+
+inline YamlStructureError yamlStructure(std::string_view text) {
+    constexpr size_t kMaxDepth = 16;
+    size_t indents[kMaxDepth];  // open blocks, outermost first
+    bool listBlock[kMaxDepth];
+    size_t depth = 0;
+    bool mayNest = true;  // the next content line may open a deeper block
+    bool content = false;
+    int flowDepth = 0;
+    size_t flowIndent = 0;
+    size_t line = 0;
+    for (size_t start = 0; start <= text.size(); ++line) {
+        size_t end = text.find('\n', start);
+        if (end == std::string_view::npos) end = text.size();
+        std::string_view row = text.substr(start, end - start);
+        start = end + 1;
+        if (!row.empty() && row.back() == '\r') row.remove_suffix(1);
+        const size_t n = line + 1;
+        const size_t indent = row.find_first_not_of(' ');
+        if (indent == std::string_view::npos) continue;  // blank
+        std::string_view body = row.substr(indent);
+        if (flowDepth > 0) {
+            if (indent <= flowIndent) return {n, "a '[' or '{' list is not closed"};
+            if (!scanFlow(body, flowDepth)) return {n, "unbalanced brackets or quotes"};
+            continue;
+        }
+        if (body[0] == '\t') return {n, "a tab in the indentation"};
+        if (body[0] == '#') continue;
+        if (body[0] == '%') {
+            if (n != 1 || indent != 0 ||
+                (body.rfind("%YAML:1.", 0) != 0 && body.rfind("%YAML 1.", 0) != 0))
+                return {n, "a directive other than '%YAML:1.x' on the first line"};
+            continue;
+        }
+        if (body.rfind("---", 0) == 0 || body.rfind("...", 0) == 0) {
+            if (indent != 0 || content ||
+                body.find_first_not_of(" \t", 3) != std::string_view::npos)
+                return {n, "a document marker that is not '---' alone before the first key"};
+            continue;
+        }
+        content = true;
+        const bool item = body[0] == '-' && (body.size() == 1 || body[1] == ' ');
+        if (mayNest && (depth == 0 || indent > indents[depth - 1])) {
+            if (depth == 0 && indent != 0) return {n, "the top-level keys must start in column 1"};
+            if (depth == kMaxDepth) return {n, "nested too deeply"};
+            indents[depth] = indent;
+            listBlock[depth] = item;
+            ++depth;
+        } else {
+            while (depth > 0 && indent < indents[depth - 1]) --depth;
+            if (depth == 0 || indent != indents[depth - 1])
+                return {n, "indentation that matches no enclosing key"};
+        }
+        if (item != listBlock[depth - 1])
+            return {n, item ? "a '- ' list item among keys" : "a key among '- ' list items"};
+        std::string_view value;
+        if (item) {
+            value = body.substr(1);
+        } else {
+            const size_t colon = body.find(':');
+            if (colon == std::string_view::npos || colon == 0 ||
+                (colon + 1 < body.size() && body[colon + 1] != ' '))
+                return {n, "expected 'key: value'"};
+            for (const char c : body.substr(0, colon)) {
+                const bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') ||
+                                (c >= '0' && c <= '9') || c == '_' || c == '-' || c == '.';
+                if (!ok)
+                    return {n, "a key with characters other than letters, digits, '_', '-', '.'"};
+            }
+            value = body.substr(colon + 1);
+        }
+        value.remove_prefix(std::min(value.size(), value.find_first_not_of(' ')));
+        mayNest = false;
+        if (value.rfind("!!", 0) == 0) {  // a type tag, e.g. !!opencv-matrix
+            const size_t tagEnd = value.find(' ');
+            value =
+                tagEnd == std::string_view::npos ? std::string_view{} : value.substr(tagEnd + 1);
+            value.remove_prefix(std::min(value.size(), value.find_first_not_of(' ')));
+        }
+        if (value.empty() || value[0] == '#') {
+            if (item) return {n, "an empty '- ' list item"};
+            mayNest = true;
+            continue;
+        }
+        const char first = value[0];
+        if (first == '&' || first == '*' || first == '|' || first == '>' || first == '!' ||
+            first == '%' || first == '@' || first == '`' || first == '?' ||
+            (first == '-' && (value.size() == 1 || value[1] == ' ')) ||
+            (first == ':' && (value.size() == 1 || value[1] == ' ')))
+            return {n, "a value form FileStorage does not write (anchor, alias, tag, block)"};
+        if (!scanFlow(value, flowDepth)) return {n, "unbalanced brackets or quotes"};
+        if (first != '[' && first != '{' && flowDepth != 0)
+            return {n, "a bracket inside a plain value"};
+        flowIndent = indent;
+    }
+    if (flowDepth > 0) return {line, "a '[' or '{' list is not closed at the end of the text"};
+    return {};
+}
+
 }  // namespace detail
 
 // Ok when `text` may be given to cv::FileStorage (MEMORY); else an error
@@ -93,6 +226,15 @@ inline Status checkOpenCvText(std::string_view text, const std::filesystem::path
         return Error{file.string() + ": line " + std::to_string(line) +
                      ": text after the YAML document start '---' (put '---' on a line of "
                      "its own)"};
+    }
+    // OpenCV reads JSON when the text starts with '{' (after white space).
+    const size_t first = body.find_first_not_of(" \t\r\n");
+    const bool json = first != std::string_view::npos && body[first] == '{';
+    if (const detail::YamlStructureError e =
+            json ? detail::YamlStructureError{} : detail::yamlStructure(body);
+        e.line != 0) {
+        return Error{file.string() + ": line " + std::to_string(e.line) + ": " + e.what +
+                     " (not the YAML that cv::FileStorage writes)"};
     }
     return {};
 }
