@@ -71,6 +71,7 @@ struct RowContext {
     int numDisparities;
     int radius;
     int uniquenessPct;
+    bool leftBand;
     uint16_t* blockSad;
     uint16_t* rightBestCost;
     uint8_t* rightBestD;
@@ -117,16 +118,25 @@ void BlockMatcher::accumulateRow(const cv::Mat& leftPre, int y, bool add) {
 }
 
 // Slides the block along row y and decides each pixel whose full search
-// range lies inside the image (x >= numDisparities - 1 + radius, like StereoBM).
-void BlockMatcher::evaluateRow(int uniquenessPct, int16_t invalidValue, int16_t* out) {
+// range lies inside the image (x >= numDisparities - 1 + radius, like
+// StereoBM) and, with leftBand, the pixels left of that over the part of the
+// range that fits.
+void BlockMatcher::evaluateRow(int uniquenessPct, bool leftBand, int16_t invalidValue,
+                               int16_t* out) {
     std::fill(out, out + width_, invalidValue);
     std::fill(rightBestCost_.begin(), rightBestCost_.end(), std::numeric_limits<uint16_t>::max());
     std::fill(leftBestD_.begin(), leftBestD_.end(), -1);
-    const RowContext context{columnSad_.data(),     width_,
-                             numDisparities_,       radius_,
-                             uniquenessPct,         blockSad_.data(),
-                             rightBestCost_.data(), rightBestD_.data(),
-                             leftBestD_.data(),     out};
+    const RowContext context{columnSad_.data(),
+                             width_,
+                             numDisparities_,
+                             radius_,
+                             uniquenessPct,
+                             leftBand,
+                             blockSad_.data(),
+                             rightBestCost_.data(),
+                             rightBestD_.data(),
+                             leftBestD_.data(),
+                             out};
 #ifdef CANOPY_HAVE_AVX2_KERNELS
     if (useAvx2()) {
         avx2::evaluateRowDispatch(context);
@@ -151,7 +161,7 @@ void BlockMatcher::checkRow(int lrMaxDiffPx, int16_t invalidValue, int16_t* out)
 }
 
 void BlockMatcher::match(const cv::Mat& leftPre, const cv::Mat& rightPre, int uniquenessPct,
-                         int lrMaxDiffPx, int16_t invalidValue, cv::Mat& disp16) {
+                         int lrMaxDiffPx, bool leftBand, int16_t invalidValue, cv::Mat& disp16) {
     reverseRight(rightPre);
     std::fill(columnSad_.begin(), columnSad_.end(), uint16_t{0});
     for (int y = 0; y < height_; ++y) {
@@ -168,7 +178,7 @@ void BlockMatcher::match(const cv::Mat& leftPre, const cv::Mat& rightPre, int un
             accumulateRow(leftPre, y + radius_, true);
             accumulateRow(leftPre, y - radius_ - 1, false);
         }
-        evaluateRow(uniquenessPct, invalidValue, out);
+        evaluateRow(uniquenessPct, leftBand, invalidValue, out);
         if (lrMaxDiffPx >= 0) checkRow(lrMaxDiffPx, invalidValue, out);
     }
 }

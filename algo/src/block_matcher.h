@@ -32,14 +32,15 @@ class BlockMatcher {
 
     // leftPre/rightPre: prefiltered CV_8UC1. disp16: preallocated CV_16SC1,
     // 1/16 px fixed point, invalidValue where no decision. lrMaxDiffPx < 0
-    // disables the left-right check.
+    // disables the left-right check. leftBand: also decide the left columns
+    // whose full range would leave the image, over the disparities that fit.
     void match(const cv::Mat& leftPre, const cv::Mat& rightPre, int uniquenessPct, int lrMaxDiffPx,
-               int16_t invalidValue, cv::Mat& disp16);
+               bool leftBand, int16_t invalidValue, cv::Mat& disp16);
 
   private:
     void reverseRight(const cv::Mat& rightPre);
     void accumulateRow(const cv::Mat& leftPre, int y, bool add);
-    void evaluateRow(int uniquenessPct, int16_t invalidValue, int16_t* out);
+    void evaluateRow(int uniquenessPct, bool leftBand, int16_t invalidValue, int16_t* out);
     void checkRow(int lrMaxDiffPx, int16_t invalidValue, int16_t* out) const;
 
     int width_ = 0;

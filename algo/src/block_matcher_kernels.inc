@@ -18,6 +18,49 @@ void accumulateRowKernel(const uint8_t* left, const uint8_t* reversed, int width
     }
 }
 
+// The decision at pixel x from its costs sad[0 .. n) and their minimum:
+// the first disparity with that cost wins if it beats every non-adjacent
+// disparity by the uniqueness ratio and lies strictly inside the range (so
+// the V fit has both neighbours; at a range end the minimum may lie beyond).
+// ND > 0: the range is the compile-time ND (the loop unrolls); 0: n.
+template <int ND>
+inline void decidePixel(const RowContext& c, const uint16_t* __restrict sad, int x, int rangeN, uint16_t best) {
+    const int n = ND > 0 ? ND : rangeN;
+    int bestD = 0;
+    while (sad[bestD] != best) ++bestD;
+    if (c.uniquenessPct > 0) {
+        const int threshold = best + best * c.uniquenessPct / kPercent;
+        int rivals = 0;
+        for (int d = 0; d < n; ++d) rivals += (sad[d] <= threshold) & ((d < bestD - 1) | (d > bestD + 1));
+        if (rivals > 0) return;
+    }
+    if (bestD == 0 || bestD == n - 1) return;
+    const int next = sad[bestD + 1], prev = sad[bestD - 1];
+    const int denom = 2 * (std::max(next, prev) - best);
+    const int offset16 = denom > 0 ? ((prev - next) * kSubpixelScale + (prev > next ? denom / 2 : -denom / 2)) / denom : 0;
+    c.out[x] = static_cast<int16_t>(bestD * kSubpixelScale + offset16);
+    c.leftBestD[x] = bestD;
+}
+
+// A pixel of the left band (x < nd - 1 + r), where only d <= x - r keeps
+// the right block inside the image: the search is cut there, with the same
+// rules (and the same right-reference winners for the left-right check).
+inline void evaluateBandPixel(const RowContext& c, const uint16_t* __restrict sad, int x) {
+    constexpr int kMinBandRange = 3;  // a winner needs both neighbours inside the range
+    const int n = x - c.radius + 1;
+    if (n < kMinBandRange) return;
+    const auto j = static_cast<size_t>(c.width - 1 - x);
+    uint16_t best = sad[0];
+    for (int d = 0; d < n; ++d) {
+        if (sad[d] < c.rightBestCost[j + static_cast<size_t>(d)]) {
+            c.rightBestCost[j + static_cast<size_t>(d)] = sad[d];
+            c.rightBestD[j + static_cast<size_t>(d)] = static_cast<uint8_t>(d);
+        }
+        best = sad[d] < best ? sad[d] : best;
+    }
+    decidePixel<0>(c, sad, x, n, best);
+}
+
 template <int ND>
 void evaluateRowKernel(const RowContext& c) {
     const int nd = ND > 0 ? ND : c.numDisparities;
@@ -36,7 +79,10 @@ void evaluateRowKernel(const RowContext& c) {
             const uint16_t* __restrict out = c.columnSad + static_cast<size_t>(x - r - 1) * static_cast<size_t>(nd);
             for (int d = 0; d < nd; ++d) sad[d] = static_cast<uint16_t>(sad[d] + in[d] - out[d]);
         }
-        if (x < firstX) continue;
+        if (x < firstX) {
+            if (c.leftBand) evaluateBandPixel(c, sad, x);
+            continue;
+        }
         // Right-reference winner: right pixel xr = x - d sees cost sad[d];
         // stored reversed (j = W-1-xr) the d loop is contiguous.
         const auto j = static_cast<size_t>(width - 1 - x);
@@ -49,20 +95,7 @@ void evaluateRowKernel(const RowContext& c) {
             rightD[d] = better ? static_cast<uint8_t>(d) : rightD[d];
             best = sad[d] < best ? sad[d] : best;
         }
-        int bestD = 0;
-        while (sad[bestD] != best) ++bestD;
-        if (c.uniquenessPct > 0) {
-            const int threshold = best + best * c.uniquenessPct / kPercent;
-            int rivals = 0;
-            for (int d = 0; d < nd; ++d) rivals += (sad[d] <= threshold) & ((d < bestD - 1) | (d > bestD + 1));
-            if (rivals > 0) continue;
-        }
-        if (bestD == 0 || bestD == nd - 1) continue;  // no interpolation at the range ends: no decision
-        const int next = sad[bestD + 1], prev = sad[bestD - 1];
-        const int denom = 2 * (std::max(next, prev) - best);
-        const int offset16 = denom > 0 ? ((prev - next) * kSubpixelScale + (prev > next ? denom / 2 : -denom / 2)) / denom : 0;
-        c.out[x] = static_cast<int16_t>(bestD * kSubpixelScale + offset16);
-        c.leftBestD[x] = bestD;
+        decidePixel<ND>(c, sad, x, nd, best);
     }
 }
 

@@ -164,7 +164,7 @@ void DisparityStage::compute(const cv::Mat& leftGray, const cv::Mat& rightGray,
         detail::prefilterXSobel(leftGray, kPreFilterCap, leftPre_);
         detail::prefilterXSobel(rightGray, kPreFilterCap, rightPre_);
         blockMatcher_->match(leftPre_, rightPre_, params_.uniquenessRatioPct, params_.lrMaxDiffPx,
-                             kInvalid16, disp16_);
+                             params_.matchLeftBand, kInvalid16, disp16_);
     } else {
         sgbm_->compute(leftGray, rightGray, disp16_);  // LR check inside (disp12MaxDiff)
     }

@@ -27,7 +27,12 @@ constexpr int kMaxBridgePx = 24;
 constexpr double kInvalidBridgeGapM = 0.3;
 constexpr int kMaxInvalidBridgePx = 96;
 constexpr double kInvalidBridgeRangeM = 3.5;
-constexpr double kMinJoinStepPx = 1.0;       // region growing: at least this |delta d|, px
+constexpr double kMinJoinStepPx = 1.0;  // region growing: at least this |delta d|, px
+// ... and within this fraction of the region's mean disparity so far: the
+// disparity ramp that block matching leaves at an occlusion edge would
+// otherwise chain a trunk to one standing behind it (a close upright trunk
+// spans about +-15 % of its mean disparity from base to image top).
+constexpr double kMaxRegionDisparitySpread = 0.25;
 constexpr double kMinFillTolerancePx = 1.5;  // labelling: at least this |delta d|, px
 constexpr double kMinAboveGroundM = 0.0;     // candidates stand above the plane (not reflections)
 // A region whose top is this close to the frame's first row with disparity
@@ -311,6 +316,8 @@ void TrunkDetector::growOne(const cv::Mat& disparityPx, int seedIndex, RegionSta
         if (u <= kSideMarginCols || u >= cols - 1 - kSideMarginCols)
             stats.minVAtSide = std::min(stats.minVAtSide, v);
         const float step = std::max(minStep, stepFraction * d);
+        const auto meanD = static_cast<float>(stats.sd / stats.count);
+        const auto spread = static_cast<float>(kMaxRegionDisparitySpread) * meanD;
         const int gap = std::max(
             1, std::min(kMaxBridgePx, static_cast<int>(bridgePerPx * static_cast<double>(d))));
         const int invalidGap =
@@ -330,7 +337,8 @@ void TrunkDetector::growOne(const cv::Mat& disparityPx, int seedIndex, RegionSta
                     if (k >= gap && dAll[n] > 0.0f) return;
                     continue;
                 }
-                if (open[n] == kOpen && std::abs(dAll[n] - d) <= step) {
+                if (open[n] == kOpen && std::abs(dAll[n] - d) <= step &&
+                    std::abs(dAll[n] - meanD) <= spread) {
                     open[n] = kConsumed;
                     queue_[tail++] = n;
                 }

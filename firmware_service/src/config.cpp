@@ -274,6 +274,7 @@ void readPerception(TableReader t, ServiceConfig& c) {
     d.number("lr_max_diff_px", p.disparity.lrMaxDiffPx, -1, 64);
     d.number("speckle_window_px", p.disparity.speckleWindowPx, 0, 10'000);
     d.number("speckle_range_px", p.disparity.speckleRangePx, 0, 64);
+    d.boolean("match_left_band", p.disparity.matchLeftBand);
     if (p.disparity.numDisparities % 16 != 0) {
         if (const auto* n = d.node("num_disparities")) {
             d.errors().add(n->source(), d.qualified("num_disparities"), "must be a multiple of 16");

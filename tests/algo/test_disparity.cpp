@@ -70,6 +70,57 @@ TEST(DisparityStage, BlockMatchingWithUncommonDisparityCount) {
               kMinAccurateFraction);
 }
 
+// Fractions of the pixels in columns [u0, u1) (block margins off) that are
+// within tolerance of the shift, and that are valid but wrong.
+struct ColumnScore {
+    double accurate = 0.0;
+    double wrong = 0.0;
+};
+ColumnScore scoreColumns(const cv::Mat& disparityPx, int marginPx, int u0, int u1) {
+    int accurate = 0, wrong = 0, total = 0;
+    for (int v = marginPx; v < disparityPx.rows - marginPx; ++v)
+        for (int u = u0; u < u1; ++u, ++total) {
+            const double d = disparityPx.at<float>(v, u);
+            const bool good = std::abs(d - kShiftPx) <= kTolerancePx;
+            accurate += good;
+            wrong += d > 0.0 && !good;
+        }
+    return {static_cast<double>(accurate) / total, static_cast<double>(wrong) / total};
+}
+
+TEST(DisparityStage, LeftBandIsMatchedOverTheDisparitiesThatFit) {
+    // Columns left of num_disparities: StereoBM gives nothing there. Where
+    // the true disparity fits (u - r > shift) the band is matched; further
+    // left the match lies outside the right image and must stay (almost
+    // all) invalid rather than wrong.
+    cv::Mat left, right;
+    test::randomDotPair(kSize, kShiftPx, kSeed, left, right);
+    DisparityParams params;
+    const int r = params.blockSizePx / 2;
+    cv::Mat withBand, withoutBand;
+    auto sut = DisparityStage::create(params, kSize);
+    ASSERT_TRUE(sut.ok()) << sut.error().message;
+    sut->compute(left, right, withBand);
+    params.matchLeftBand = false;
+    auto off = DisparityStage::create(params, kSize);
+    ASSERT_TRUE(off.ok());
+    off->compute(left, right, withoutBand);
+
+    const ColumnScore band =
+        scoreColumns(withBand, params.blockSizePx, kShiftPx + r + 2, params.numDisparities);
+    EXPECT_GT(band.accurate, kMinAccurateFraction);
+    constexpr double kMaxWrongFraction = 0.05;
+    EXPECT_LT(scoreColumns(withBand, params.blockSizePx, 0, kShiftPx + r).wrong, kMaxWrongFraction);
+    const ColumnScore none =
+        scoreColumns(withoutBand, params.blockSizePx, 0, params.numDisparities);
+    EXPECT_EQ(none.accurate + none.wrong, 0.0);
+    // Away from the band (where no right pixel the left-right check uses
+    // has band evidence) both agree exactly.
+    const int firstUnaffected = 2 * params.numDisparities + r;
+    const cv::Rect interior(firstUnaffected, 0, kSize.width - firstUnaffected, kSize.height);
+    EXPECT_EQ(cv::norm(withBand(interior), withoutBand(interior), cv::NORM_INF), 0.0);
+}
+
 TEST(DisparityStage, TexturelessImageIsInvalidNotZero) {
     const cv::Mat flat(kSize, CV_8UC1, cv::Scalar(128));
     for (auto algorithm : {DisparityAlgorithm::kBlockMatching, DisparityAlgorithm::kSgbm}) {

@@ -51,6 +51,10 @@ struct DisparityParams {
     int lrMaxDiffPx = 1;          // left-right consistency tolerance; <0 disables
     int speckleWindowPx = 100;    // speckle filter region size; 0 disables
     int speckleRangePx = 2;
+    // BM: also match the left numDisparities columns (no decision in
+    // StereoBM) over the disparities whose block stays inside the right
+    // image: near objects at the left edge get disparity.
+    bool matchLeftBand = true;
 };
 
 // Ground estimation method: "ransac" (robust line with a slope prior in

@@ -9,7 +9,9 @@
 //  2. Region growing over the candidates: 4-neighbours join when their
 //     disparities differ by at most max(kMinJoinStepPx, joinStepFraction*d),
 //     i.e. surfaces that are continuous in depth (the U-disparity cue of the
-//     thesis, without its column binning, so slanted trunks stay whole).
+//     thesis, without its column binning, so slanted trunks stay whole),
+//     and stay within 25 % of the region's mean disparity so far (no chain
+//     over an occlusion edge's disparity ramp to a trunk behind).
 //     Growth bridges gaps of non-candidates up to 0.1 m wide at the pixel's
 //     depth and, closer than 3.5 m, gaps of missing disparity up to 0.3 m:
 //     close, low-texture bark has disparity only at its silhouettes and in
