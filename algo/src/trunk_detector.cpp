@@ -45,11 +45,13 @@ constexpr int kTopMarginRows = 2;
 constexpr int kSideMarginCols = 8;
 constexpr double kSideTopFraction = 0.1;
 constexpr double kSideCutHeightFraction = 0.4;
+constexpr double kTallColumnFraction = 0.5;     // split runs: columns this tall x the tallest
 constexpr double kMinElongation = 2.0;          // axis length / width of a trunk region
 constexpr double kUniformStripVariance = 12.0;  // a uniform strip of width w has variance w^2/12
 constexpr double kWidthBandFraction = 0.25;     // rows of the typical width: within this fraction
 constexpr double kWidthBandPx = 2.0;            // ... plus this many px
 constexpr double kMinFitRows = 10.0;            // the axis fit needs this many rows
+constexpr double kOneSidedRowFraction = 0.5;    // narrower rows (x region width): one silhouette
 constexpr double kMaxCentreResidualPx = 3.0;  // second pass of the axis fit drops rows beyond this
 constexpr int kEdgeSearchInwardPx = 7;  // block matching fattens by about half a block (11 px)
 constexpr int kEdgeSearchOutwardPx = 3;
@@ -132,6 +134,7 @@ Result<TrunkDetector> TrunkDetector::create(const TrunkParams& params, const Cam
     sut.queue_.resize(static_cast<size_t>(camera.widthPx) * rows);
     sut.rowLeft_.resize(rows);
     sut.rowRight_.resize(rows);
+    sut.columnCount_.resize(static_cast<size_t>(camera.widthPx));
     sut.scratch_.resize(rows);
     sut.candidates_.resize(kMaxCandidates);
     sut.order_.resize(kMaxCandidates);
@@ -198,13 +201,65 @@ void TrunkDetector::growRegions(const cv::Mat& disparityPx, const cv::Mat& leftG
             if (open[u] != kOpen) continue;
             RegionStats stats;
             growOne(disparityPx, v * cols + u, stats);
-            if (candidateCount_ >= kMaxCandidates) continue;
-            Candidate& c = candidates_[static_cast<size_t>(candidateCount_)];
-            if (!isTrunkShaped(disparityPx, stats, c)) continue;
-            fitEdges(stats, leftGray, c);
-            const bool upright = std::abs(degrees(std::atan(c.slope))) <= params_.maxTiltDeg;
-            if (upright && c.rightEdge - c.leftEdge >= 1.0) ++candidateCount_;
+            if (!tryCandidate(disparityPx, leftGray, stats))
+                splitByColumns(disparityPx, leftGray, stats);
         }
+    }
+}
+
+// Adds the region (its pixels first in queue_) as a candidate if it is
+// trunk-shaped and its edges stand upright. False: not trunk-shaped.
+bool TrunkDetector::tryCandidate(const cv::Mat& disparityPx, const cv::Mat& leftGray,
+                                 const RegionStats& stats) {
+    if (candidateCount_ >= kMaxCandidates) return true;  // full: nothing more to try
+    Candidate& c = candidates_[static_cast<size_t>(candidateCount_)];
+    if (!isTrunkShaped(disparityPx, stats, c)) return false;
+    fitEdges(stats, leftGray, c);
+    const bool upright = std::abs(degrees(std::atan(c.slope))) <= params_.maxTiltDeg;
+    if (upright && c.rightEdge - c.leftEdge >= 1.0) ++candidateCount_;
+    return true;
+}
+
+// A region that is not trunk-shaped may be trunks at about the same depth
+// joined by something low (a bush, roots, a log, ground at their depth), or
+// a trunk joined to a bush at its base. Each run of columns where the region
+// is tall (at least kTallColumnFraction of its tallest column) is tried on
+// its own; a region tall over all its columns is not split.
+void TrunkDetector::splitByColumns(const cv::Mat& disparityPx, const cv::Mat& leftGray,
+                                   const RegionStats& region) {
+    if (region.count < kMinRegionPixels) return;
+    const int cols = open_.cols;
+    const auto count = columnCount_.begin();
+    std::fill(count + region.minU, count + region.maxU + 1, 0);
+    const auto pixels = queue_.begin();
+    const auto end = pixels + region.count;
+    for (auto it = pixels; it != end; ++it) ++count[*it % cols];
+    const int peak = *std::max_element(count + region.minU, count + region.maxU + 1);
+    const int tall = std::max(1, static_cast<int>(kTallColumnFraction * peak));
+    for (int u0 = region.minU; u0 <= region.maxU;) {
+        if (count[u0] < tall) {
+            ++u0;
+            continue;
+        }
+        int u1 = u0;
+        while (u1 < region.maxU && count[u1 + 1] >= tall) ++u1;
+        if (u0 == region.minU && u1 == region.maxU) return;
+        // The run's pixels first in queue_ (fitEdges reads them there).
+        const auto runEnd = std::partition(pixels, end, [&](int index) {
+            const int u = index % cols;
+            return u >= u0 && u <= u1;
+        });
+        RegionStats part;
+        part.reset(*pixels % cols, *pixels / cols);
+        const auto* d = disparityPx.ptr<float>(0);
+        for (auto it = pixels; it != runEnd; ++it) {
+            const int u = *it % cols, v = *it / cols;
+            part.add(u, v, d[*it]);
+            if (u <= kSideMarginCols || u >= cols - 1 - kSideMarginCols)
+                part.minVAtSide = std::min(part.minVAtSide, v);
+        }
+        tryCandidate(disparityPx, leftGray, part);
+        u0 = u1 + 1;
     }
 }
 
@@ -399,6 +454,7 @@ bool TrunkDetector::isTrunkShaped(const cv::Mat& disparityPx, const RegionStats&
     c.vBottom = s.maxV;
     c.pixelCount = s.count;
     c.visibleHeightM = heightM;
+    c.regionWidthPx = widthPx;
     return true;
 }
 
@@ -435,7 +491,20 @@ void TrunkDetector::fitEdges(const RegionStats& s, const cv::Mat& leftGray, Cand
         if (rowLeft_[r] >= 0)
             scratch_[static_cast<size_t>(rowsUsed++)] = rowRight_[r] - rowLeft_[r] + 1;
     }
-    const double typicalWidth = median(scratch_, rowsUsed);
+    double typicalWidth = median(scratch_, rowsUsed);
+    // Close bark with little texture: many rows hold disparity at one
+    // silhouette only (about a block wide) while the region spans the whole
+    // trunk. Those rows are narrower than the region; the width is then the
+    // median of the rows that span it.
+    const double spanningPx = kOneSidedRowFraction * c.regionWidthPx;
+    if (typicalWidth < spanningPx) {
+        int spanning = 0;
+        for (int i = 0; i < rowsUsed; ++i) {
+            const double w = scratch_[static_cast<size_t>(i)];
+            if (w >= spanningPx) scratch_[static_cast<size_t>(spanning++)] = w;
+        }
+        if (spanning >= kMinFitRows) typicalWidth = median(scratch_, spanning);
+    }
     const double widthBand = kWidthBandFraction * typicalWidth + kWidthBandPx;
     auto typical = [&](int v) {
         const auto r = static_cast<size_t>(v);

@@ -220,6 +220,9 @@ constexpr double kDiameterTolerance = 0.15;  // fraction (the acceptance bound)
 constexpr double kBearingToleranceDeg = 1.5;
 constexpr double kPositionToleranceM = 0.3;
 constexpr double kMinPixelRecall = 0.95;
+// Close, the pitched camera sees a trunk about 12 px wider at the top than at
+// the base, while the edges are parallel lines: a lower bound for those.
+constexpr double kMinNearPixelRecall = 0.9;
 constexpr double kMaxFalsePixelFraction = 0.15;  // of the trunk's own pixels, at its edges
 
 // The trunk's range from the camera, within kRangeTolerance.
@@ -251,6 +254,25 @@ void expectOneTrunkAsRendered(Rendered& scene, const Cylinder& trunk) {
     expectRange(t, trunk);
     EXPECT_NEAR(t.diameterM, 2.0 * trunk.radiusM, kDiameterTolerance * 2.0 * trunk.radiusM);
     expectBearing(t, trunk);
+}
+
+// Removes the trunk's disparity (and its obstacle label) except where
+// kept(v, u, first, last) holds; first/last: the trunk's columns in row v.
+template <typename Kept>
+void keepTrunkDisparityWhere(Rendered& scene, Kept kept) {
+    for (int v = 0; v < kHeightPx; ++v) {
+        int first = -1, last = -1;
+        for (int u = 0; u < kWidthPx; ++u) {
+            if (!scene.truthTrunk.at<uint8_t>(v, u)) continue;
+            if (first < 0) first = u;
+            last = u;
+        }
+        for (int u = first; first >= 0 && u <= last; ++u) {
+            if (kept(v, u, first, last)) continue;
+            scene.disparity.at<float>(v, u) = -1.0f;
+            scene.labels.at<uint8_t>(v, u) = toByte(ClassId::kUnknown);
+        }
+    }
 }
 
 TEST(TrunkDetector, VerticalCylinderGivesOneTrunkWithRangeDiameterAndBearing) {
@@ -340,6 +362,26 @@ TEST(TrunkDetector, TwoTrunksAtTheSameDepthWithGroundBetweenStayTwo) {
                     kDiameterTolerance * 2.0 * left.radiusM);
 }
 
+TEST(TrunkDetector, TwoTrunksJoinedByALogAtTheirDepthAreTwoObjects) {
+    // A log lies between two trunks, touching both at their depth: the
+    // region grown over all three is wider than any trunk, but only the
+    // trunks' columns are tall.
+    const Cylinder left{{4.5, 0.7, 0.0}, 0.15, 0.0};
+    const Cylinder right{{4.5, -0.7, 0.0}, 0.15, 0.0};
+    const Box log{{4.35, -0.7, 0.0}, {4.65, 0.7, 0.4}};
+    Rendered scene = render({{left, right}, {log}});
+
+    const TrunkOutput out = detectIn(scene);
+
+    ASSERT_EQ(out.count, 2);
+    for (int i = 0; i < 2; ++i) {
+        EXPECT_NEAR(out.trunks[i].diameterM, 2.0 * left.radiusM,
+                    kDiameterTolerance * 2.0 * left.radiusM);
+        expectRange(out.trunks[i], left);  // both at the same range
+    }
+    EXPECT_LT(out.trunks[0].bearingDeg * out.trunks[1].bearingDeg, 0.0) << "one on each side";
+}
+
 TEST(TrunkDetector, RockIsNotATrunk) {
     const Box rock{{4.0, -0.4, 0.0}, {4.6, 0.4, 0.5}};
     Rendered scene = render({{}, {rock}});
@@ -408,24 +450,11 @@ TEST(TrunkDetector, NearTrunkWithDisparityOnlyAtItsSilhouettesAndAStreakIsFound)
     const cv::Mat fullDisparity = scene.disparity.clone();
     constexpr int kKeptPx = 5;
     constexpr int kMinStripedRowPx = 47;  // narrower rows lose all disparity
-    for (int v = 0; v < kHeightPx; ++v) {
-        int first = -1, last = -1;
-        for (int u = 0; u < kWidthPx; ++u) {
-            if (!scene.truthTrunk.at<uint8_t>(v, u)) continue;
-            if (first < 0) first = u;
-            last = u;
-        }
-        if (first < 0) continue;
-        const bool striped = last - first + 1 >= kMinStripedRowPx;
+    keepTrunkDisparityWhere(scene, [](int, int u, int first, int last) {
         const int mid = (first + last) / 2;
-        for (int u = first; u <= last; ++u) {
-            const bool kept =
-                u < first + kKeptPx || u > last - kKeptPx || std::abs(u - mid) <= kKeptPx / 2;
-            if (striped && kept) continue;
-            scene.disparity.at<float>(v, u) = -1.0f;
-            scene.labels.at<uint8_t>(v, u) = toByte(ClassId::kUnknown);
-        }
-    }
+        return last - first + 1 >= kMinStripedRowPx &&
+               (u < first + kKeptPx || u > last - kKeptPx || std::abs(u - mid) <= kKeptPx / 2);
+    });
     TrunkDetector sut = makeDetector();
     TrunkOutput out;
 
@@ -435,16 +464,33 @@ TEST(TrunkDetector, NearTrunkWithDisparityOnlyAtItsSilhouettesAndAStreakIsFound)
     const TrunkObject& t = out.trunks[0];
     expectRange(t, trunk);
     EXPECT_NEAR(t.diameterM, 2.0 * trunk.radiusM, kDiameterTolerance * 2.0 * trunk.radiusM);
-    // Recall over the whole trunk. The edges are parallel lines, but this
-    // close the pitched camera sees the trunk 12 px wider at the top than at
-    // the base: a lower bound than kMinPixelRecall.
+    // Recall over the whole trunk (kMinNearPixelRecall: it is close).
     scene.disparity = fullDisparity;
-    constexpr double kMinNearPixelRecall = 0.9;
     EXPECT_GE(trunkRecall(scene), kMinNearPixelRecall);
     int trunkPixels = 0;
     for (int v = 0; v < kHeightPx; ++v)
         for (int u = 0; u < kWidthPx; ++u) trunkPixels += scene.truthTrunk.at<uint8_t>(v, u);
     EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * trunkPixels);
+}
+
+TEST(TrunkDetector, CloseTrunkWithDisparityMostlyAtOneSilhouetteKeepsItsWidth) {
+    // Close bark with little texture: in most rows block matching finds only
+    // the left silhouette (a block wide); one band of rows in four keeps
+    // both silhouettes. The typical row is then narrower than the trunk: the
+    // width comes from the rows that span it.
+    const Cylinder trunk{{1.9, 0.0, 0.0}, 0.2, 0.0};
+    Rendered scene = render({{trunk}, {}});
+    const cv::Mat fullDisparity = scene.disparity.clone();
+    constexpr int kSilhouettePx = 11;
+    constexpr int kBandRows = 16;
+    keepTrunkDisparityWhere(scene, [](int v, int u, int first, int last) {
+        const bool spanning = (v / kBandRows) % 4 == 0;
+        return u < first + kSilhouettePx || (spanning && u > last - kSilhouettePx);
+    });
+
+    expectOneTrunkAsRendered(scene, trunk);
+    scene.disparity = fullDisparity;
+    EXPECT_GE(trunkRecall(scene), kMinNearPixelRecall);
 }
 
 TEST(TrunkDetector, CloseTrunkLeaningOutOfTheImageSideIsFound) {

@@ -23,12 +23,18 @@
 //     of the image), elongated (or, tall but thick and close, it goes on up
 //     to the image top through rows without disparity), of a plausible
 //     width in metres and leans at most maxTiltDeg from vertical (principal
-//     axis of the region's second moments).
+//     axis of the region's second moments). A region that is not is split
+//     into its runs of columns where it is at least half as tall as its
+//     tallest column, each tried alone: trunks at one depth joined by a log,
+//     roots or a bush between them.
 //  3b. Candidates at the same depth that overlap, or whose gap (at most
 //     0.3 m) shows no other surface, merge: a thick trunk whose bark matched
 //     only in patches.
 //  4. Its two edges are straight lines with the axis's slant, placed at the
-//     region's per-row median left/right extent, then moved to the strongest
+//     region's per-row median left/right extent over the rows of typical
+//     width (when most rows are under half the region's width, they hold
+//     one silhouette only, and the rows spanning the region set the width),
+//     then moved to the strongest
 //     intensity step nearby (Sobel-like horizontal difference summed along
 //     the line: stereo block matching fattens the region by half a block).
 //  5. Labelling: every pixel between the edges, from the region's top (grown
@@ -90,6 +96,7 @@ class TrunkDetector {
         int pixelCount = 0;
         double edgeStrength = 0.0;  // mean |intensity step| along both edges, grey levels
         double visibleHeightM = 0.0;
+        double regionWidthPx = 0.0;  // the grown region's width from its second moments
     };
 
   private:
@@ -100,6 +107,10 @@ class TrunkDetector {
     void growOne(const cv::Mat& disparityPx, int seedIndex, RegionStats& stats);
     bool isTrunkShaped(const cv::Mat& disparityPx, const RegionStats& stats,
                        Candidate& candidate) const;
+    bool tryCandidate(const cv::Mat& disparityPx, const cv::Mat& leftGray,
+                      const RegionStats& stats);
+    void splitByColumns(const cv::Mat& disparityPx, const cv::Mat& leftGray,
+                        const RegionStats& region);
     void mergeSplitCandidates(const cv::Mat& disparityPx, const cv::Mat& labels);
     bool sameTrunk(const cv::Mat& disparityPx, const cv::Mat& labels, const Candidate& a,
                    const Candidate& b, Candidate& merged) const;
@@ -128,6 +139,7 @@ class TrunkDetector {
     std::vector<int> queue_;             // pixel indices of the region being grown (w*h)
     std::vector<int> rowLeft_;           // per row: leftmost column of the region, or -1
     std::vector<int> rowRight_;          // per row: rightmost column
+    std::vector<int> columnCount_;       // per column: pixels of the region being split
     std::vector<double> scratch_;        // per row values for medians
     std::vector<Candidate> candidates_;  // fixed capacity, first candidateCount_ used
     int candidateCount_ = 0;
