@@ -42,24 +42,26 @@ inline void decidePixel(const RowContext& c, const uint16_t* __restrict sad, int
     c.leftBestD[x] = bestD;
 }
 
-// A pixel of the left band (x < nd - 1 + r), where only d <= x - r keeps
-// the right block inside the image: the search is cut there, with the same
-// rules (and the same right-reference winners for the left-right check).
-inline void evaluateBandPixel(const RowContext& c, const uint16_t* __restrict sad, int x) {
-    constexpr int kMinBandRange = 3;  // a winner needs both neighbours inside the range
-    const int n = x - c.radius + 1;
-    if (n < kMinBandRange) return;
+// Pixel x over the disparities [0, n) (ND > 0: n is ND): updates the
+// right-reference winners (right pixel xr = x - d sees cost sad[d]; stored
+// reversed, j = W-1-xr, so the d loop is contiguous), then decides.
+template <int ND>
+inline void matchPixel(const RowContext& c, const uint16_t* __restrict sad, int x, int rangeN) {
+    const int n = ND > 0 ? ND : rangeN;
     const auto j = static_cast<size_t>(c.width - 1 - x);
+    uint16_t* __restrict rightCost = c.rightBestCost + j;
+    uint8_t* __restrict rightD = c.rightBestD + j;
     uint16_t best = sad[0];
     for (int d = 0; d < n; ++d) {
-        if (sad[d] < c.rightBestCost[j + static_cast<size_t>(d)]) {
-            c.rightBestCost[j + static_cast<size_t>(d)] = sad[d];
-            c.rightBestD[j + static_cast<size_t>(d)] = static_cast<uint8_t>(d);
-        }
+        const bool better = sad[d] < rightCost[d];
+        rightCost[d] = better ? sad[d] : rightCost[d];
+        rightD[d] = better ? static_cast<uint8_t>(d) : rightD[d];
         best = sad[d] < best ? sad[d] : best;
     }
-    decidePixel<0>(c, sad, x, n, best);
+    decidePixel<ND>(c, sad, x, n, best);
 }
+
+constexpr int kMinBandRange = 3;  // a band winner needs both neighbours inside its range
 
 template <int ND>
 void evaluateRowKernel(const RowContext& c) {
@@ -79,23 +81,13 @@ void evaluateRowKernel(const RowContext& c) {
             const uint16_t* __restrict out = c.columnSad + static_cast<size_t>(x - r - 1) * static_cast<size_t>(nd);
             for (int d = 0; d < nd; ++d) sad[d] = static_cast<uint16_t>(sad[d] + in[d] - out[d]);
         }
-        if (x < firstX) {
-            if (c.leftBand) evaluateBandPixel(c, sad, x);
-            continue;
+        if (x >= firstX) {
+            matchPixel<ND>(c, sad, x, nd);
+        } else if (c.leftBand && x - r + 1 >= kMinBandRange) {
+            // The left band: only d <= x - r keeps the right block inside the
+            // image, so the search is cut there, with the same rules.
+            matchPixel<0>(c, sad, x, x - r + 1);
         }
-        // Right-reference winner: right pixel xr = x - d sees cost sad[d];
-        // stored reversed (j = W-1-xr) the d loop is contiguous.
-        const auto j = static_cast<size_t>(width - 1 - x);
-        uint16_t* __restrict rightCost = c.rightBestCost + j;
-        uint8_t* __restrict rightD = c.rightBestD + j;
-        uint16_t best = sad[0];
-        for (int d = 0; d < nd; ++d) {
-            const bool better = sad[d] < rightCost[d];
-            rightCost[d] = better ? sad[d] : rightCost[d];
-            rightD[d] = better ? static_cast<uint8_t>(d) : rightD[d];
-            best = sad[d] < best ? sad[d] : best;
-        }
-        decidePixel<ND>(c, sad, x, nd, best);
     }
 }
 

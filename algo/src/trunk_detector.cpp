@@ -90,7 +90,10 @@ struct TrunkDetector::RegionStats {
         minU = maxU = u;
         minV = maxV = v;
     }
-    void add(int u, int v, double d) {
+    // cols: the image width (pixels near its sides give minVAtSide).
+    void add(int u, int v, double d, int cols) {
+        if (u <= kSideMarginCols || u >= cols - 1 - kSideMarginCols)
+            minVAtSide = std::min(minVAtSide, v);
         ++count;
         minU = std::min(minU, u);
         maxU = std::max(maxU, u);
@@ -252,12 +255,7 @@ void TrunkDetector::splitByColumns(const cv::Mat& disparityPx, const cv::Mat& le
         RegionStats part;
         part.reset(*pixels % cols, *pixels / cols);
         const auto* d = disparityPx.ptr<float>(0);
-        for (auto it = pixels; it != runEnd; ++it) {
-            const int u = *it % cols, v = *it / cols;
-            part.add(u, v, d[*it]);
-            if (u <= kSideMarginCols || u >= cols - 1 - kSideMarginCols)
-                part.minVAtSide = std::min(part.minVAtSide, v);
-        }
+        for (auto it = pixels; it != runEnd; ++it) part.add(*it % cols, *it / cols, d[*it], cols);
         tryCandidate(disparityPx, leftGray, part);
         u0 = u1 + 1;
     }
@@ -367,9 +365,7 @@ void TrunkDetector::growOne(const cv::Mat& disparityPx, int seedIndex, RegionSta
         const int u = index % cols;
         const int v = index / cols;
         const float d = dAll[index];
-        stats.add(u, v, d);
-        if (u <= kSideMarginCols || u >= cols - 1 - kSideMarginCols)
-            stats.minVAtSide = std::min(stats.minVAtSide, v);
+        stats.add(u, v, d, cols);
         const float step = std::max(minStep, stepFraction * d);
         const auto meanD = static_cast<float>(stats.sd / stats.count);
         const auto spread = static_cast<float>(kMaxRegionDisparitySpread) * meanD;
