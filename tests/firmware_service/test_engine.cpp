@@ -3,8 +3,10 @@
 // integration tests). Runs under TSan in CI.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <condition_variable>
 #include <mutex>
+#include <vector>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -144,7 +146,9 @@ TEST(Engine, TestStallArmedForAPassedFrameFiresOnceOnTheNextOne) {
     // loaded machine that very frame can be dropped before perception, so the
     // stall must hit the first frame processed at or after it, and only once.
     constexpr int kFrames = 30;
-    constexpr int64_t kStallNs = 2 * kNsPerS;  // far above a frame's time, even under TSan
+    // Under TSan on a slow machine a frame alone can take about 2 s: the
+    // stall is told from the frames by adding kStallNs to their usual gap.
+    constexpr int64_t kStallNs = 4 * kNsPerS;
     Rig sut = makeRig(drivers::ReplayPacing::kAsFastAsConsumed, kFrames, true);
     ASSERT_TRUE(sut.engine->start().ok());
     ASSERT_TRUE(sut.sink->waitUntil([](RecordingSink& s) { return s.published() >= 5; }));
@@ -154,8 +158,13 @@ TEST(Engine, TestStallArmedForAPassedFrameFiresOnceOnTheNextOne) {
     sut.engine->stopAndDrain();
     const auto times = sut.sink->publishedAtNs();
     ASSERT_EQ(times.size(), static_cast<size_t>(kFrames));
-    int stalls = 0;
-    for (size_t i = 1; i < times.size(); ++i) stalls += times[i] - times[i - 1] >= kStallNs ? 1 : 0;
+    std::vector<int64_t> gaps;
+    for (size_t i = 1; i < times.size(); ++i) gaps.push_back(times[i] - times[i - 1]);
+    std::vector<int64_t> sorted = gaps;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const int64_t stalledGap = sorted[sorted.size() / 2] + kStallNs / 2;
+    const auto stalls =
+        std::count_if(gaps.begin(), gaps.end(), [&](int64_t gap) { return gap >= stalledGap; });
     EXPECT_EQ(stalls, 1);
 }
 
