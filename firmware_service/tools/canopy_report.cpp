@@ -524,6 +524,7 @@ struct SoakLogData {
     std::vector<SoakProc> procs;
     std::vector<double> startsS;  // each daemon start
     std::vector<std::string> checks;
+    std::string platform;  // the platform probe's summary line (canopy-soak)
     std::map<int, std::pair<double, double>> lastStatus;  // run -> (misses, drops) in STATUS=
 };
 
@@ -572,6 +573,8 @@ void readSoakRecord(const Json& j, SoakLogData& d) {
             d.lastStatus[static_cast<int>(num(j, "run"))] = {std::atof(t.c_str() + m + 8),
                                                              std::atof(t.c_str() + dr + 7)};
         }
+    } else if (type == "platform_summary") {
+        d.platform = j.value("text", "");
     } else if (type == "check") {
         d.checks.push_back(j.value("result", "") + " " + j.value("name", "") + ": " +
                            j.value("detail", ""));
@@ -694,6 +697,7 @@ std::string summarizeSoak(const SoakLogData& d) {
         "  daemon counters (last STATUS= of each of %zu processes): misses %.0f, drops "
         "%.0f\n",
         d.lastStatus.size(), statusMisses, statusDrops);
+    if (!d.platform.empty()) out += "  " + d.platform + "\n";
     if (!d.procs.empty()) {
         double maxRss = 0;
         for (const auto& p : d.procs) maxRss = std::max(maxRss, p.rssKb);

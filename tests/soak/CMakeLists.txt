@@ -6,7 +6,7 @@ add_library(canopy_soak_model STATIC soak_model.cpp)
 target_include_directories(canopy_soak_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                                     ${PROJECT_SOURCE_DIR}/algo/include)
 
-add_executable(canopy-soak canopy_soak.cpp soak_process.cpp)
+add_executable(canopy-soak canopy_soak.cpp platform_probe.cpp soak_process.cpp)
 target_link_libraries(canopy-soak PRIVATE canopy_soak_model canopy_dds nlohmann_json::nlohmann_json
                                           Threads::Threads)
 target_compile_definitions(canopy-soak PRIVATE

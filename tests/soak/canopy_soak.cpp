@@ -41,6 +41,7 @@
 #include <nlohmann/json.hpp>
 
 #include "canopy/dds/subscriber.h"
+#include "platform_probe.h"
 #include "soak_model.h"
 #include "soak_process.h"
 
@@ -439,6 +440,7 @@ class Soak {
     void logRealtimeNeighbours(const std::string& when);
     // recording
     void drainRecorder();
+    void drainProbe();
     void sampleProcess();
     // faults
     void runFaults();
@@ -462,6 +464,13 @@ class Soak {
     SoakLog log_;
     std::unique_ptr<NotifySocket> notify_;
     std::unique_ptr<Recorder> recorder_;
+    std::unique_ptr<PlatformProbe> probe_;
+    struct ProbeSecond {  // per CPU: the probe's runs of the current second, for the log
+        int64_t second = -1;
+        int runs = 0;
+        double sum = 0, max = 0;
+    };
+    std::vector<std::pair<int, ProbeSecond>> probeSeconds_;
     std::vector<FaultState> faults_;
     SoakRecords rec_;
 
@@ -977,6 +986,34 @@ void Soak::drainRecorder() {
     }
 }
 
+// Keeps every probe run for the checks and logs one line per CPU and second
+// (runs, mean and worst slowdown) for the report.
+void Soak::drainProbe() {
+    if (!probe_) return;
+    for (const auto& p : probe_->drain()) {
+        rec_.platform.push_back(p);
+        auto it = std::find_if(probeSeconds_.begin(), probeSeconds_.end(),
+                               [&p](const auto& e) { return e.first == p.cpu; });
+        if (it == probeSeconds_.end())
+            it = probeSeconds_.insert(probeSeconds_.end(), {p.cpu, ProbeSecond{}});
+        ProbeSecond& b = it->second;
+        const auto second = static_cast<int64_t>(std::floor(p.tS));
+        if (b.second != second) {
+            if (b.runs > 0)
+                log_.write(Json{{"type", "platform"},
+                                {"t", b.second},
+                                {"cpu", p.cpu},
+                                {"runs", b.runs},
+                                {"mean_x", round3(b.sum / b.runs)},
+                                {"max_x", round3(b.max)}});
+            b = ProbeSecond{second, 0, 0.0, 0.0};
+        }
+        ++b.runs;
+        b.sum += p.slowdown;
+        b.max = std::max(b.max, p.slowdown);
+    }
+}
+
 void Soak::sampleProcess() {
     const double now = nowS();
     if (now < nextProcS_) return;
@@ -1272,6 +1309,7 @@ int Soak::run() {
     std::printf("canopy-soak: %.0f s on %s, output %s\nschedule: %s\n", o_.durationS,
                 o_.source.c_str(), o_.output.c_str(), toString(plan).c_str());
     logRealtimeNeighbours("at start");
+    probe_ = std::make_unique<PlatformProbe>(mono0S_);
     spawnView();
     startDaemon();
     while (!gStop && nowS() < o_.durationS && state_ != UnitState::kFailed) {
@@ -1280,6 +1318,7 @@ int Soak::run() {
         for (const auto& d : notify_->read()) onNotify(d);
         superviseUnit();
         drainRecorder();
+        drainProbe();
         sampleProcess();
         if (o_.interactive) handlePrompt();
         runFaults();
@@ -1342,8 +1381,23 @@ int Soak::finish() {
         if (!x.disturbed.empty()) j["disturbed"] = x.disturbed;
         log_.write(j);
     }
+    drainProbe();
+    if (probe_) {
+        rec_.platformRealtime = probe_->realtime();
+        std::string base;
+        for (double ms : probe_->baseMs()) base += (base.empty() ? "" : ", ") + std::to_string(ms);
+        probe_.reset();
+        const std::string summary = platformSummary(rec_);
+        log_.write(Json{{"type", "platform_summary"},
+                        {"realtime", rec_.platformRealtime},
+                        {"base_ms", base},
+                        {"text", summary}});
+        std::printf("  %s (fastest run per CPU: %s ms)\n", summary.c_str(), base.c_str());
+    }
     CheckLimits limits;
     limits.tolerancePct = o_.tolerancePct;
+    limits.deadlineMs = o_.deadlineMs;
+    limits.framePeriodMs = 1e3 / o_.fps;
     const auto checks = runChecks(rec_, limits);
     bool all = !interrupted && state_ != UnitState::kFailed;
     std::printf("\ncanopy-soak: %.1f s, %d daemon starts, %zu maps, unit %s\n", rec_.endS, run_,

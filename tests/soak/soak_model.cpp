@@ -69,6 +69,12 @@ bool inAnyWindow(const SoakRecords& r, double fromS, double toS, double graceS) 
     return text;
 }
 
+// A dropped frame means the pipeline was held about a period beyond its
+// usual time; perception takes under half a period, so the platform must
+// have taken at least this share of a period for a drop to be its doing.
+constexpr double kDropLostPeriodFraction = 0.5;
+constexpr double kSlowRun = 2.0;  // the summary counts probe runs this slow or slower
+
 }  // namespace
 
 const char* toString(FaultKind kind) {
@@ -177,9 +183,57 @@ double FaultOutcome::windowEndS() const {
 
 // ---- checks -----------------------------------------------------------------
 
+double platformLostMs(const SoakRecords& r, double fromS, double toS) {
+    if (!r.platformRealtime || toS <= fromS) return 0.0;
+    struct PerCpu {
+        int cpu;
+        double sum;
+        int runs;
+    };
+    std::vector<PerCpu> cpus;
+    for (const auto& s : r.platform) {
+        if (s.tS < fromS - kProbePeriodS || s.tS > toS + kProbePeriodS) continue;
+        auto it = std::find_if(cpus.begin(), cpus.end(),
+                               [&s](const PerCpu& c) { return c.cpu == s.cpu; });
+        if (it == cpus.end()) it = cpus.insert(cpus.end(), PerCpu{s.cpu, 0.0, 0});
+        it->sum += s.slowdown;
+        ++it->runs;
+    }
+    if (cpus.empty()) return 0.0;
+    constexpr double kMsPerS = 1e3;
+    double lost = 0.0;
+    for (const auto& c : cpus) {
+        const double mean = std::max(1.0, c.sum / c.runs);
+        lost += (toS - fromS) * kMsPerS * (1.0 - 1.0 / mean);
+    }
+    return lost / static_cast<double>(cpus.size());
+}
+
+std::string platformSummary(const SoakRecords& r) {
+    if (r.platform.empty()) return "platform probe: no runs";
+    std::vector<double> x;
+    x.reserve(r.platform.size());
+    int slow = 0;
+    for (const auto& s : r.platform) {
+        x.push_back(s.slowdown);
+        slow += s.slowdown >= kSlowRun ? 1 : 0;
+    }
+    std::sort(x.begin(), x.end());
+    auto at = [&x](double q) {
+        return x[std::min(x.size() - 1, static_cast<size_t>(q * static_cast<double>(x.size())))];
+    };
+    return fmt(
+        "platform probe (%s, one run per CPU every %.0f ms): %zu runs, slowdown p50 %.2fx, p99 "
+        "%.2fx, "
+        "max %.1fx; %.1f %% of runs at %.0fx or slower",
+        r.platformRealtime ? "SCHED_FIFO 99" : "normal priority: excuses nothing",
+        kProbePeriodS * 1e3, x.size(), at(0.5), at(0.99), x.back(),
+        100.0 * slow / static_cast<double>(x.size()), kSlowRun);
+}
+
 CheckResult checkMapsInOrder(const SoakRecords& r, const CheckLimits& limits) {
     CheckResult c{"maps_in_order_gaps_only_in_faults", true, ""};
-    int outOfOrder = 0, gapsOutside = 0, seqGapsOutside = 0, gapsInside = 0;
+    int outOfOrder = 0, gapsOutside = 0, seqGapsOutside = 0, gapsInside = 0, gapsPlatform = 0;
     std::string first;
     for (size_t i = 1; i < r.maps.size(); ++i) {
         const auto& a = r.maps[i - 1];
@@ -197,6 +251,17 @@ CheckResult checkMapsInOrder(const SoakRecords& r, const CheckLimits& limits) {
             ++gapsInside;
             continue;
         }
+        // A frame or two dropped (not a time gap, not a restart) while the
+        // platform held the CPUs: the missing frames' lives were
+        // [a - deadline, b]; the platform must have taken half a period per
+        // missing frame.
+        const double missing = static_cast<double>(b.sequence - a.sequence - 1);
+        if (seqGap && !timeGap && !restarted &&
+            platformLostMs(r, a.tS - limits.deadlineMs / 1e3, b.tS) >=
+                kDropLostPeriodFraction * limits.framePeriodMs * missing) {
+            ++gapsPlatform;
+            continue;
+        }
         if (timeGap || restarted) ++gapsOutside;
         if (seqGap) ++seqGapsOutside;
         if (first.empty())
@@ -211,7 +276,8 @@ CheckResult checkMapsInOrder(const SoakRecords& r, const CheckLimits& limits) {
                " out of order, " + std::to_string(gapsOutside) + " gaps > " +
                fmt("%.2f s", limits.gapS) + " and " + std::to_string(seqGapsOutside) +
                " sequence gaps outside fault windows, " + std::to_string(gapsInside) +
-               " gaps inside" + fmt(" (tolerated outside: %.0f)", allowed) +
+               " gaps inside, " + std::to_string(gapsPlatform) +
+               " while the platform held the CPUs" + fmt(" (tolerated outside: %.0f)", allowed) +
                (first.empty() ? "" : "; first: " + first);
     return c;
 }
@@ -317,7 +383,8 @@ CheckResult checkRssFdFlat(const SoakRecords& r, const CheckLimits& limits) {
 
 CheckResult checkMisses(const SoakRecords& r, const CheckLimits& limits) {
     CheckResult c{"no_deadline_misses_outside_faults", true, ""};
-    int inside = 0, outside = 0;
+    int inside = 0, outside = 0, platform = 0;
+    double worstPlatformLateMs = 0.0;
     std::string first;
     for (const auto& m : r.misses) {
         bool excused = inAnyWindow(r, m.tS, m.tS, limits.graceS);
@@ -327,17 +394,30 @@ CheckResult checkMisses(const SoakRecords& r, const CheckLimits& limits) {
         }
         if (excused) {
             ++inside;
-        } else {
-            ++outside;
-            if (first.empty()) first = fmt("first at %.2f s (+%.1f ms)", m.tS, m.lateMs);
+            continue;
         }
+        // The frame lived from capture (tS) to deadline + lateness later:
+        // had the platform not taken at least the lateness from us in that
+        // time, it would have been in time.
+        const double lostMs = platformLostMs(r, m.tS, m.tS + (limits.deadlineMs + m.lateMs) / 1e3);
+        if (lostMs >= m.lateMs) {
+            ++platform;
+            worstPlatformLateMs = std::max(worstPlatformLateMs, m.lateMs);
+            continue;
+        }
+        ++outside;
+        if (first.empty())
+            first = fmt("first at %.2f s (+%.1f ms, the platform took %.1f ms)", m.tS, m.lateMs,
+                        lostMs);
     }
     const double allowed = limits.tolerancePct / 100.0 * static_cast<double>(r.maps.size());
     c.passed = static_cast<double>(outside) <= allowed;
     c.detail = std::to_string(outside) + " misses outside fault windows" +
                fmt(" (tolerated: %.0f), ", allowed) + std::to_string(inside) + " inside (grace " +
                fmt("%.1f s after a fault, ", limits.graceS) +
-               fmt("%.1f s around each start)", limits.startGraceS) +
+               fmt("%.1f s around each start), ", limits.startGraceS) + std::to_string(platform) +
+               fmt(" while the platform took at least the lateness from us (the worst +%.1f ms)",
+                   worstPlatformLateMs) +
                (first.empty() ? "" : "; " + first);
     return c;
 }

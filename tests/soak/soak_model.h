@@ -102,6 +102,14 @@ struct ProcRecord {
     int64_t rssKb = 0;
     int fds = 0;
 };
+// One run of the platform probe's workload (platform_probe.h).
+inline constexpr double kProbePeriodS = 0.05;  // one run per CPU every 50 ms
+struct PlatformSample {
+    double tS = 0;  // the run started
+    int cpu = 0;
+    double durationS = 0;  // wall time of the run
+    double slowdown = 1;   // wall time over the CPU's fastest run: 1 = the CPU was all ours
+};
 struct Kill {
     double tS = 0;
     bool watchdog = false;  // SIGABRT for a missed ping (else: a stop timeout)
@@ -118,6 +126,8 @@ struct CheckLimits {
     // Stray misses and missing frames outside fault windows allowed, in %
     // of maps received (0: none; a loaded shared CI box needs a little).
     double tolerancePct = 0.0;
+    double deadlineMs = 133.333;  // a miss's frame lived deadline + lateness
+    double framePeriodMs = 66.667;
 };
 
 struct CheckResult {
@@ -133,10 +143,25 @@ struct SoakRecords {
     std::vector<Kill> kills;
     std::vector<double> readyS;  // every READY=1 of a start (not of a reload)
     std::vector<FaultOutcome> faults;
+    // The platform probe: samples (in the order drained), and whether it ran
+    // above canopyd (SCHED_FIFO); without that its samples excuse nothing.
+    std::vector<PlatformSample> platform;
+    bool platformRealtime = false;
     int unexpectedExits = 0;
     std::string unexpectedExitDetail;
     double endS = 0;
 };
+
+// CPU time the platform took from us during [fromS, toS], in ms, estimated
+// from the probe's runs there (the window widened by one probe period, so a
+// frame-long window holds runs of every CPU): per CPU, the window's length
+// times (1 - 1 / its mean slowdown); then the mean over the CPUs, since a
+// frame's work spreads over them. 0 when the probe was not real-time or has
+// no run there.
+double platformLostMs(const SoakRecords& r, double fromS, double toS);
+// One line for the report: probe runs, slowdown p50 / p99 / max and the
+// share of runs at 2x or slower.
+std::string platformSummary(const SoakRecords& r);
 
 CheckResult checkMapsInOrder(const SoakRecords& r, const CheckLimits& limits);
 CheckResult checkFaultsRecovered(const SoakRecords& r);

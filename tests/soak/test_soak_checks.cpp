@@ -155,6 +155,67 @@ TEST(SoakChecks, MissOutsideFaultWindowAndGraceFails) {
     EXPECT_FALSE(outside);
 }
 
+// Probe runs on two CPUs every probe period over [fromS, toS) at `slowdown`.
+void addProbeRuns(SoakRecords& r, double fromS, double toS, double slowdown) {
+    constexpr int kCpus = 2;
+    for (double t = fromS; t < toS; t += kProbePeriodS) {
+        for (int cpu = 0; cpu < kCpus; ++cpu)
+            r.platform.push_back({t, cpu, 0.0005 * slowdown, slowdown});
+    }
+}
+
+TEST(SoakChecks, PlatformLostTimeFollowsTheProbeSlowdown) {
+    SoakRecords r = cleanRun();
+    r.platformRealtime = true;
+    constexpr double kSlowdown = 4.0;  // the CPUs gave us a quarter of the time
+    addProbeRuns(r, 0.0, 5.0, 1.0);
+    addProbeRuns(r, 5.0, 6.0, kSlowdown);
+    addProbeRuns(r, 6.0, 10.0, 1.0);
+
+    EXPECT_NEAR(platformLostMs(r, 5.2, 5.4), 200.0 * (1.0 - 1.0 / kSlowdown), 1e-6);
+    EXPECT_DOUBLE_EQ(platformLostMs(r, 2.0, 2.2), 0.0);  // runs at 1x: nothing taken
+    r.platformRealtime = false;  // the probe competed with canopyd: its runs prove nothing
+    EXPECT_DOUBLE_EQ(platformLostMs(r, 5.2, 5.4), 0.0);
+}
+
+TEST(SoakChecks, MissOnlyExcusedWhenThePlatformTookAtLeastItsLateness) {
+    SoakRecords r = cleanRun();
+    r.platformRealtime = true;
+    addProbeRuns(r, 0.0, 10.0, 1.0);
+    addProbeRuns(r, 10.0, 10.5, 2.0);  // half the CPU gone for 0.5 s
+    addProbeRuns(r, 10.5, 30.0, 1.0);
+    const CheckLimits limits;
+    // Lives 133 + 10 ms from 10.1 s, all in the slow stretch: ~72 ms taken.
+    r.misses.push_back({10.1, 10.0});
+    const bool smallLate = checkMisses(r, limits).passed;
+    r.misses.back().lateMs = 200.0;  // more than the platform took (~167 ms): ours
+    const bool largeLate = checkMisses(r, limits).passed;
+    r.misses.back() = {15.0, 10.0};  // at full speed: ours
+    const bool fullSpeed = checkMisses(r, limits).passed;
+
+    EXPECT_TRUE(smallLate);
+    EXPECT_FALSE(largeLate);
+    EXPECT_FALSE(fullSpeed);
+}
+
+TEST(SoakChecks, DroppedFrameOnlyExcusedWhileThePlatformHeldTheCpus) {
+    SoakRecords r = cleanRun();
+    r.platformRealtime = true;
+    addProbeRuns(r, 0.0, 30.0, 1.0);
+    r.maps.erase(r.maps.begin() + kMaps / 2);  // one frame missing, no fault
+    const bool atFullSpeed = checkMapsInOrder(r, CheckLimits{}).passed;
+    SoakRecords slow = r;
+    slow.platform.clear();
+    const double gapS = r.maps[kMaps / 2].tS;
+    addProbeRuns(slow, 0.0, gapS - 1.0, 1.0);
+    addProbeRuns(slow, gapS - 1.0, gapS + 1.0, 3.0);
+    addProbeRuns(slow, gapS + 1.0, 30.0, 1.0);
+    const bool whileHeld = checkMapsInOrder(slow, CheckLimits{}).passed;
+
+    EXPECT_FALSE(atFullSpeed);
+    EXPECT_TRUE(whileHeld);
+}
+
 TEST(SoakChecks, FaultRecoveredLateFails) {
     SoakRecords r = cleanRun();
     FaultOutcome f = fault(FaultKind::kUnplug, 5.0, 8.0, 0.0);
