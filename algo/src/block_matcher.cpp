@@ -84,37 +84,94 @@ namespace generic {
 }  // namespace generic
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define CANOPY_HAVE_AVX2_KERNELS 1
+#define CANOPY_HAVE_X86_KERNELS 1
 #pragma GCC push_options
 #pragma GCC target("avx2")
 namespace avx2 {
 #include "block_matcher_kernels.inc"
 }  // namespace avx2
 #pragma GCC pop_options
-#endif
-
-#ifdef CANOPY_HAVE_AVX2_KERNELS
-bool useAvx2() {
-    static const bool supported = __builtin_cpu_supports("avx2");
-    return supported;
-}
+// 512-bit vectors: 32 costs per instruction, so 64 disparities are two
+// (measured on AMD EPYC: about 4 % faster than AVX2, so preferred).
+#pragma GCC push_options
+#pragma GCC target("avx2,avx512f,avx512bw,avx512vl,avx512dq,prefer-vector-width=512")
+namespace avx512 {
+#include "block_matcher_kernels.inc"
+}  // namespace avx512
+#pragma GCC pop_options
 #endif
 
 }  // namespace
 
+bool bmIsaSupported(BmIsa isa) {
+    switch (isa) {
+        case BmIsa::kBaseline:
+            return true;
+#ifdef CANOPY_HAVE_X86_KERNELS
+        case BmIsa::kAvx2: {
+            static const bool supported = __builtin_cpu_supports("avx2");
+            return supported;
+        }
+        case BmIsa::kAvx512: {
+            static const bool supported =
+                __builtin_cpu_supports("avx2") && __builtin_cpu_supports("avx512f") &&
+                __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl") &&
+                __builtin_cpu_supports("avx512dq");
+            return supported;
+        }
+#else
+        case BmIsa::kAvx2:
+        case BmIsa::kAvx512:
+            return false;
+#endif
+    }
+    return false;
+}
+
+BmIsa bmBestIsa() {
+    for (const BmIsa isa : {BmIsa::kAvx512, BmIsa::kAvx2})
+        if (bmIsaSupported(isa)) return isa;
+    return BmIsa::kBaseline;
+}
+
+const char* bmIsaName(BmIsa isa) {
+    switch (isa) {
+        case BmIsa::kBaseline:
+            return "baseline";
+        case BmIsa::kAvx2:
+            return "avx2";
+        case BmIsa::kAvx512:
+            return "avx512";
+    }
+    return "?";
+}
+
+bool BlockMatcher::setIsa(BmIsa isa) {
+    if (!bmIsaSupported(isa)) return false;
+    isa_ = isa;
+    return true;
+}
+
 void BlockMatcher::accumulateRow(const cv::Mat& leftPre, int y, bool add) {
+    const uint8_t* left = leftPre.ptr<uint8_t>(y);
     const uint8_t* reversed =
         rightReversed_.data() +
         static_cast<size_t>(y) * static_cast<size_t>(width_ + numDisparities_);
-#ifdef CANOPY_HAVE_AVX2_KERNELS
-    if (useAvx2()) {
-        avx2::accumulateRowDispatch(leftPre.ptr<uint8_t>(y), reversed, width_, numDisparities_, add,
-                                    columnSad_.data());
-        return;
-    }
+    switch (isa_) {
+#ifdef CANOPY_HAVE_X86_KERNELS
+        case BmIsa::kAvx512:
+            avx512::accumulateRowDispatch(left, reversed, width_, numDisparities_, add,
+                                          columnSad_.data());
+            return;
+        case BmIsa::kAvx2:
+            avx2::accumulateRowDispatch(left, reversed, width_, numDisparities_, add,
+                                        columnSad_.data());
+            return;
 #endif
-    generic::accumulateRowDispatch(leftPre.ptr<uint8_t>(y), reversed, width_, numDisparities_, add,
-                                   columnSad_.data());
+        default:
+            generic::accumulateRowDispatch(left, reversed, width_, numDisparities_, add,
+                                           columnSad_.data());
+    }
 }
 
 // Slides the block along row y and decides each pixel whose full search
@@ -137,13 +194,18 @@ void BlockMatcher::evaluateRow(int uniquenessPct, bool leftBand, int16_t invalid
                              rightBestD_.data(),
                              leftBestD_.data(),
                              out};
-#ifdef CANOPY_HAVE_AVX2_KERNELS
-    if (useAvx2()) {
-        avx2::evaluateRowDispatch(context);
-        return;
-    }
+    switch (isa_) {
+#ifdef CANOPY_HAVE_X86_KERNELS
+        case BmIsa::kAvx512:
+            avx512::evaluateRowDispatch(context);
+            return;
+        case BmIsa::kAvx2:
+            avx2::evaluateRowDispatch(context);
+            return;
 #endif
-    generic::evaluateRowDispatch(context);
+        default:
+            generic::evaluateRowDispatch(context);
+    }
 }
 
 // Left-right consistency at integer precision (as StereoSGBM's
@@ -168,8 +230,7 @@ void BlockMatcher::match(const cv::Mat& leftPre, const cv::Mat& rightPre, int un
         int16_t* out = disp16.ptr<int16_t>(y);
         if (y - radius_ < 0 || y + radius_ >= height_) {
             for (int x = 0; x < width_; ++x) out[x] = invalidValue;
-            if (y - radius_ < 0)
-                accumulateRow(leftPre, y, true);  // rows 0 .. r-1 of the first block
+            if (y - radius_ < 0) accumulateRow(leftPre, y, -1);  // rows 0 .. r-1 of the first block
             continue;
         }
         if (y == radius_)

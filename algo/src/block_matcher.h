@@ -26,8 +26,20 @@ inline constexpr int kBmMaxDisparities = 256;  // winners stored as uint8
 // Border rows/columns get cap (no gradient). out is preallocated CV_8UC1.
 void prefilterXSobel(const cv::Mat& gray, int cap, cv::Mat& out);
 
+// The instruction sets the row kernels are built for (x86-64 GCC builds:
+// all three; otherwise baseline only). Every one gives the same output.
+enum class BmIsa { kBaseline, kAvx2, kAvx512 };
+bool bmIsaSupported(BmIsa isa);  // built in, and this CPU has it
+BmIsa bmBestIsa();               // what a BlockMatcher uses unless told otherwise
+const char* bmIsaName(BmIsa isa);
+
 class BlockMatcher {
   public:
+    // Pins the kernels' instruction set (tests, benchmarks); false, and no
+    // change, when it is not supported here.
+    bool setIsa(BmIsa isa);
+    BmIsa isa() const { return isa_; }
+
     void allocate(cv::Size sizePx, int numDisparities, int blockSizePx, int cap);
 
     // leftPre/rightPre: prefiltered CV_8UC1. disp16: preallocated CV_16SC1,
@@ -43,6 +55,7 @@ class BlockMatcher {
     void evaluateRow(int uniquenessPct, bool leftBand, int16_t invalidValue, int16_t* out);
     void checkRow(int lrMaxDiffPx, int16_t invalidValue, int16_t* out) const;
 
+    BmIsa isa_ = bmBestIsa();
     int width_ = 0;
     int height_ = 0;
     int numDisparities_ = 0;

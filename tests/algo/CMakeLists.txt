@@ -4,6 +4,7 @@ target_include_directories(canopy_algo_testscene PUBLIC ${CMAKE_CURRENT_SOURCE_D
 target_link_libraries(canopy_algo_testscene PUBLIC canopy_algo opencv_core opencv_imgproc)
 
 add_executable(test_algo_disparity test_disparity.cpp)
+target_include_directories(test_algo_disparity PRIVATE ${PROJECT_SOURCE_DIR}/algo/src)
 target_link_libraries(test_algo_disparity PRIVATE canopy_algo canopy_algo_testscene GTest::gtest_main)
 gtest_discover_tests(test_algo_disparity PROPERTIES LABELS algo)
 

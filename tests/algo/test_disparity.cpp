@@ -4,7 +4,9 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 
+#include "block_matcher.h"  // algo/src: the matcher's kernels, pinned per instruction set
 #include "canopy/algo/disparity.h"
 #include "synthetic_scene.h"
 
@@ -135,6 +137,55 @@ TEST(DisparityStage, TexturelessImageIsInvalidNotZero) {
         EXPECT_EQ(cv::countNonZero(disparity > 0.0), 0)
             << "algorithm " << static_cast<int>(algorithm);
     }
+}
+
+// The matcher's row kernels are built once per instruction set and picked
+// at run time. They must agree bit for bit, including ties (the first
+// disparity holding the minimum wins), uniqueness rejections, the left band
+// and the left-right check: a pair of unrelated random images has plenty of
+// all of them, a shifted pair has clean matches.
+TEST(BlockMatcherKernels, EveryInstructionSetGivesTheSameDisparities) {
+    constexpr int kCap = 31;
+    constexpr int kBlockPx = 9;
+    constexpr int kUniquenessPct = 5;
+    constexpr int kLrMaxDiffPx = 1;
+    constexpr int16_t kInvalid = -16;
+    cv::Mat shiftedLeft, shiftedRight, unrelatedLeft, unrelatedRight;
+    test::randomDotPair(kSize, kShiftPx, kSeed, shiftedLeft, shiftedRight);
+    test::randomDotPair(kSize, kShiftPx, kSeed + 1, unrelatedLeft, unrelatedRight);
+    unrelatedRight = shiftedRight.clone();  // independent of unrelatedLeft
+    const std::pair<const cv::Mat*, const cv::Mat*> pairs[] = {{&shiftedLeft, &shiftedRight},
+                                                               {&unrelatedLeft, &unrelatedRight}};
+    int compared = 0;
+    for (const int numDisparities : {64, 80}) {  // 80: the runtime-count kernel
+        for (const bool leftBand : {true, false}) {
+            for (const auto& [leftGray, rightGray] : pairs) {
+                cv::Mat leftPre(kSize, CV_8UC1), rightPre(kSize, CV_8UC1);
+                detail::prefilterXSobel(*leftGray, kCap, leftPre);
+                detail::prefilterXSobel(*rightGray, kCap, rightPre);
+                auto run = [&](detail::BmIsa isa) {
+                    detail::BlockMatcher matcher;
+                    EXPECT_TRUE(matcher.setIsa(isa));
+                    matcher.allocate(kSize, numDisparities, kBlockPx, kCap);
+                    cv::Mat disp16(kSize, CV_16SC1);
+                    matcher.match(leftPre, rightPre, kUniquenessPct, kLrMaxDiffPx, leftBand,
+                                  kInvalid, disp16);
+                    return disp16;
+                };
+                const cv::Mat reference = run(detail::BmIsa::kBaseline);
+                ASSERT_GT(cv::countNonZero(reference != kInvalid), 0);
+                ASSERT_GT(cv::countNonZero(reference == kInvalid), 0);
+                for (const auto isa : {detail::BmIsa::kAvx2, detail::BmIsa::kAvx512}) {
+                    if (!detail::bmIsaSupported(isa)) continue;
+                    EXPECT_EQ(cv::norm(run(isa), reference, cv::NORM_INF), 0.0)
+                        << detail::bmIsaName(isa) << ", " << numDisparities
+                        << " disparities, left band " << leftBand;
+                    ++compared;
+                }
+            }
+        }
+    }
+    if (compared == 0) GTEST_SKIP() << "only the baseline kernels are built or supported here";
 }
 
 struct BadParam {

@@ -24,6 +24,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "block_matcher.h"  // algo/src: the matcher's kernels per instruction set
 #include "canopy/algo/disparity.h"
 #include "canopy/algo/ground_fill.h"
 #include "canopy/algo/ground_fit.h"
@@ -378,6 +379,39 @@ void compareMatchers(const Input& in, const Options& o, const std::vector<cv::Ma
     });
     disp16.convertTo(disparity, CV_32F, 1.0 / 16.0);
     report("reference cv::StereoBM block 11", ns, disparity, static_cast<size_t>(runs - 1) % n);
+
+    // Our matcher's row kernels alone (prefiltered input, the stage's default
+    // rules), once per instruction set built and supported here; the stage
+    // uses the best one.
+    constexpr int kCap = 31, kBlockPx = 11;
+    constexpr int16_t kInvalid16 = -16;
+    const DisparityParams defaults;
+    std::vector<cv::Mat> leftPre(n), rightPre(n);
+    for (size_t i = 0; i < n; ++i) {
+        leftPre[i].create(size, CV_8UC1);
+        rightPre[i].create(size, CV_8UC1);
+        detail::prefilterXSobel(leftGray[i], kCap, leftPre[i]);
+        detail::prefilterXSobel(rightGray[i], kCap, rightPre[i]);
+    }
+    for (const auto isa :
+         {detail::BmIsa::kBaseline, detail::BmIsa::kAvx2, detail::BmIsa::kAvx512}) {
+        detail::BlockMatcher matcher;
+        if (!matcher.setIsa(isa)) continue;
+        matcher.allocate(size, o.numDisparities, kBlockPx, kCap);
+        cv::Mat out16(size, CV_16SC1);
+        const auto runMatch = [&](int i) {
+            matcher.match(leftPre[static_cast<size_t>(i) % n], rightPre[static_cast<size_t>(i) % n],
+                          defaults.uniquenessRatioPct, defaults.lrMaxDiffPx, true, kInvalid16,
+                          out16);
+        };
+        runMatch(0);
+        const auto kernelNs = timeRuns(runs, runMatch);
+        out16.convertTo(disparity, CV_32F, 1.0 / 16.0);
+        disparity.setTo(0.0F, disparity < 0.0F);
+        const std::string name = std::string("BlockMatcher kernels ") + detail::bmIsaName(isa) +
+                                 (isa == detail::bmBestIsa() ? " (used)" : "");
+        report(name.c_str(), kernelNs, disparity, static_cast<size_t>(runs - 1) % n);
+    }
 }
 
 PipelineConfig pipelineConfig(const Input& in, const Options& o) {
