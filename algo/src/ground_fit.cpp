@@ -34,6 +34,8 @@ Error groundError(const std::string& name, const std::string& why) {
 Status GroundFitter::validate(const GroundParams& p, const CameraModel& camera) {
     if (!(p.maxHeightAboveGroundM > 0.0))
         return groundError("max_height_above_ground_m", "must be > 0");
+    if (!(p.belowGroundDisparityPx >= 0.0 && p.belowGroundDisparityPx <= 5.0))
+        return groundError("below_ground_disparity_px", "must be in [0, 5]");
     if (!(p.maxObstacleHeightM > p.maxHeightAboveGroundM))
         return groundError("max_obstacle_height_m", "must be > max_height_above_ground_m");
     if (!(p.maxSlopeDeviation > 0.0) || p.maxSlopeDeviation >= 1.0)

@@ -89,18 +89,23 @@ void PixelLabeler::label(const cv::Mat& disparityPx, const GroundGeometry& geome
         const bool belowHorizon = groundPx > 0.0;
         // Y of the ground at this row (plane height where the profile has ended).
         const double groundY = belowHorizon ? rowFactor / groundPx : geometry.heightM();
+        // Height error of a ground pixel matched belowGroundDisparityPx too
+        // far: dY/dd = rowFactor / d^2.
+        const double below =
+            belowHorizon ? tol + params_.belowGroundDisparityPx * rowFactor / (groundPx * groundPx)
+                         : tol;
         for (int u = 0; u < disparityPx.cols; ++u) {
             label[u] = toByte(ClassId::kUnknown);
             conf[u] = 0;
             if (!(d[u] > 0.0f)) continue;
             const auto col = static_cast<size_t>(u);
             const double heightM = groundY - rowFactor / static_cast<double>(d[u]);
-            if (belowHorizon && std::abs(heightM) <= tol) {
+            if (belowHorizon && heightM <= tol && heightM >= -below) {
                 const bool foot = runRows_[col] >= kMinFootRunPx &&
                                   std::abs(d[u] - footAnchorPx_[col]) <= footTol;
                 label[u] = toByte(foot ? ClassId::kObstacle : ClassId::kGround);
                 conf[u] = foot ? static_cast<uint8_t>(kMinDecisionConfidence)
-                               : groundConfidence(heightM, tol);
+                               : groundConfidence(heightM, heightM < 0.0 ? below : tol);
                 if (!foot) runRows_[col] = 0;
             } else if (heightM > tol && heightM <= params_.maxObstacleHeightM) {
                 label[u] = toByte(ClassId::kObstacle);

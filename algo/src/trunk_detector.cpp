@@ -2,6 +2,7 @@
 #include "canopy/algo/trunk_detector.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -65,6 +66,21 @@ constexpr double kMaxConfidence = 255.0;
 constexpr double kHeightWeight = 0.4;  // confidence = weighted height, edge and density scores
 constexpr double kEdgeWeight = 0.3;
 constexpr double kDensityWeight = 0.3;
+// Tracking (step 6 in trunk_detector.h).
+constexpr int kMaxTracks = kMaxTrunks;
+constexpr int kMaxCarriedFramesLimit = 1000;
+constexpr int kMinSeenToCarry = 2;            // a track is carried once the detector found it twice
+constexpr double kMaxTrackDepthRatio = 1.25;  // one trunk: disparities within this ratio
+constexpr double kMinTrackOverlap = 0.3;      // of the narrower column span
+// Carried: at least this share of the predicted strip's valid pixels lies at
+// the predicted depth (within kMaxTrackDepthRatio).
+constexpr double kCarrySupportFraction = 0.6;
+constexpr double kCarriedConfidenceDecay = 0.8;  // per carried frame
+constexpr int kRatioBins = 90;                   // median ratio to the prediction, 0.5 % bins
+constexpr double kMinVisibleColumns = 2.0;       // a carried strip still this wide in the image
+// A detection narrower than this share of its track's predicted width (both
+// inside the image) is a part of the trunk.
+constexpr double kPartialWidthFraction = 0.5;
 
 double degrees(double rad) {
     return rad * 180.0 / std::numbers::pi;
@@ -120,6 +136,8 @@ Status TrunkDetector::validate(const TrunkParams& params, const CameraModel& cam
     if (!(params.joinStepFraction > 0.0)) return Error{"trunk.join_step_fraction: must be > 0"};
     if (!(params.fillToleranceFraction > 0.0))
         return Error{"trunk.fill_tolerance_fraction: must be > 0"};
+    if (params.maxCarriedFrames < 0 || params.maxCarriedFrames > kMaxCarriedFramesLimit)
+        return Error{"trunk.max_carried_frames: must be in [0, 1000]"};
     if (camera.widthPx <= 0 || camera.heightPx <= 0 || !(camera.focalPx > 0.0) ||
         !(camera.baselineM > 0.0))
         return Error{"trunk: camera size, focal length and baseline must be > 0"};
@@ -141,6 +159,9 @@ Result<TrunkDetector> TrunkDetector::create(const TrunkParams& params, const Cam
     sut.scratch_.resize(rows);
     sut.candidates_.resize(kMaxCandidates);
     sut.order_.resize(kMaxCandidates);
+    sut.tracks_.resize(kMaxTracks);
+    sut.nextTracks_.resize(kMaxTracks);
+    sut.trackOf_.assign(kMaxCandidates, -1);
     return sut;
 }
 
@@ -153,6 +174,7 @@ void TrunkDetector::detect(const cv::Mat& leftGray, const cv::Mat& disparityPx,
     markCandidates(disparityPx, labels, geometry);
     growRegions(disparityPx, leftGray);
     mergeSplitCandidates(disparityPx, labels);
+    followTracks(disparityPx, candidateCount_);
     for (int i = 0; i < candidateCount_; ++i) {
         Candidate& c = candidates_[static_cast<size_t>(i)];
         extendUp(disparityPx, labels, c);
@@ -168,6 +190,209 @@ void TrunkDetector::detect(const cv::Mat& leftGray, const cv::Mat& disparityPx,
             candidates_[static_cast<size_t>(order_[static_cast<size_t>(k)].second)];
         out.trunks[static_cast<size_t>(k)] = toObject(c, geometry);
     }
+    updateTracks();
+}
+
+// The candidate as seen after the camera moved along its optical axis so
+// that disparities grew by `scale`: every point's offset from the principal
+// point scales with it (slant and disparity slope per row stay).
+TrunkDetector::Candidate TrunkDetector::scaledAbout(const Candidate& c, double scale) const {
+    const double cx = camera_.cxPx, cy = camera_.cyPx;
+    auto row = [&](double v) { return cy + (v - cy) * scale; };
+    Candidate p = c;
+    p.vRef = row(c.vRef);
+    p.leftEdge = cx + (c.leftEdge - cx) * scale;
+    p.rightEdge = cx + (c.rightEdge - cx) * scale;
+    p.dRef = c.dRef * scale;
+    p.meanDisparityPx = c.meanDisparityPx * scale;
+    p.dSigmaPx = c.dSigmaPx * scale;
+    p.regionWidthPx = c.regionWidthPx * scale;
+    p.pixelCount = static_cast<int>(std::lround(c.pixelCount * scale * scale));
+    const int lastRow = camera_.heightPx - 1;
+    p.vTop = std::clamp(static_cast<int>(std::lround(row(c.vTop))), 0, lastRow);
+    p.vBottom = std::clamp(static_cast<int>(std::lround(row(c.vBottom))), p.vTop, lastRow);
+    return p;
+}
+
+// Shared columns of a and b at their common middle row, over the narrower
+// one's width inside the image (0 when they share no row).
+double TrunkDetector::columnOverlap(const Candidate& a, const Candidate& b) const {
+    const int top = std::max(a.vTop, b.vTop), bottom = std::min(a.vBottom, b.vBottom);
+    if (bottom < top) return 0.0;
+    const double vm = 0.5 * (top + bottom);
+    const double lastColumn = camera_.widthPx - 1.0;
+    auto low = [&](const Candidate& c) {
+        return std::max(0.0, c.leftEdge + c.slope * (vm - c.vRef));
+    };
+    auto high = [&](const Candidate& c) {
+        return std::min(lastColumn, c.rightEdge + c.slope * (vm - c.vRef));
+    };
+    const double narrower = std::min(high(a) - low(a), high(b) - low(b)) + 1.0;
+    if (narrower <= 0.0) return 0.0;
+    const double shared = std::min(high(a), high(b)) - std::max(low(a), low(b)) + 1.0;
+    return std::max(0.0, shared) / narrower;
+}
+
+// Columns of the candidate inside the image at its middle row.
+double TrunkDetector::visibleWidthPx(const Candidate& c) const {
+    const double vm = 0.5 * (c.vTop + c.vBottom);
+    const double shift = c.slope * (vm - c.vRef);
+    return std::min(camera_.widthPx - 1.0, c.rightEdge + shift) -
+           std::max(0.0, c.leftEdge + shift) + 1.0;
+}
+
+// Cut by the image's left or right side, or nearer than
+// kInvalidBridgeRangeM: where the detector loses trunks it saw before.
+bool TrunkDetector::whereDetectionFails(const Candidate& c) const {
+    const double depthM = camera_.focalPx * camera_.baselineM / c.meanDisparityPx;
+    if (depthM <= kInvalidBridgeRangeM) return true;
+    const double atTop = c.slope * (c.vTop - c.vRef);
+    const double atBottom = c.slope * (c.vBottom - c.vRef);
+    const double left = c.leftEdge + std::min(atTop, atBottom);
+    const double right = c.rightEdge + std::max(atTop, atBottom);
+    return left <= kSideMarginCols || right >= camera_.widthPx - 1 - kSideMarginCols;
+}
+
+namespace {
+
+bool sameDepth(double disparityA, double disparityB) {
+    const double ratio = disparityA / disparityB;
+    return ratio <= kMaxTrackDepthRatio && ratio * kMaxTrackDepthRatio >= 1.0;
+}
+
+}  // namespace
+
+// Matches this frame's first `detected` candidates to the tracks (the
+// predicted trunk and a candidate at its depth share columns), and appends
+// a carried candidate for each track missed where detection fails.
+void TrunkDetector::followTracks(const cv::Mat& disparityPx, int detected) {
+    std::fill(trackOf_.begin(), trackOf_.end(), -1);
+    for (int t = 0; t < trackCount_; ++t) {
+        const Track& track = tracks_[static_cast<size_t>(t)];
+        const Candidate predicted = scaledAbout(track.last, track.growthPerFrame);
+        int best = -1;
+        double bestOverlap = kMinTrackOverlap;
+        for (int i = 0; i < detected; ++i) {
+            const Candidate& c = candidates_[static_cast<size_t>(i)];
+            if (trackOf_[static_cast<size_t>(i)] >= 0 ||
+                !sameDepth(c.meanDisparityPx, predicted.meanDisparityPx))
+                continue;
+            const double overlap = columnOverlap(predicted, c);
+            if (overlap >= bestOverlap) {
+                bestOverlap = overlap;
+                best = i;
+            }
+        }
+        if (best >= 0) {
+            trackOf_[static_cast<size_t>(best)] = t;
+            // Much narrower than the trunk it continues, where detection
+            // fails: only a part was found (one silhouette matched). The
+            // prediction replaces it when the data bear that out.
+            Candidate& found = candidates_[static_cast<size_t>(best)];
+            Candidate carried;
+            if (track.seen >= kMinSeenToCarry && track.carried < params_.maxCarriedFrames &&
+                visibleWidthPx(found) < kPartialWidthFraction * visibleWidthPx(predicted) &&
+                carryTrack(disparityPx, track, carried))
+                found = carried;
+            continue;
+        }
+        if (track.seen < kMinSeenToCarry || track.carried >= params_.maxCarriedFrames ||
+            candidateCount_ >= kMaxCandidates)
+            continue;
+        Candidate carried;
+        if (!carryTrack(disparityPx, track, carried)) continue;
+        bool covered = false;  // two tracks that the detector now sees as one trunk
+        for (int i = 0; i < detected && !covered; ++i) {
+            const Candidate& c = candidates_[static_cast<size_t>(i)];
+            covered = sameDepth(c.meanDisparityPx, carried.meanDisparityPx) &&
+                      columnOverlap(carried, c) >= kMinTrackOverlap;
+        }
+        if (covered) continue;
+        candidates_[static_cast<size_t>(candidateCount_)] = carried;
+        trackOf_[static_cast<size_t>(candidateCount_)] = t;
+        ++candidateCount_;
+    }
+}
+
+// The track's trunk in this frame, if the data bear it out: predicted with
+// its growth per frame, then rescaled by the median ratio of the strip's
+// disparities at that depth to the prediction. False when the prediction
+// is not where detection fails, the strip holds too little at the
+// predicted depth or too much at another, or the trunk has left the image.
+bool TrunkDetector::carryTrack(const cv::Mat& disparityPx, const Track& track,
+                               Candidate& carried) const {
+    const Candidate predicted = scaledAbout(track.last, track.growthPerFrame);
+    if (!whereDetectionFails(predicted)) return false;
+    std::array<int, kRatioBins> histogram{};
+    const double minRatio = 1.0 / kMaxTrackDepthRatio;
+    const double binsPerRatio = kRatioBins / (kMaxTrackDepthRatio - minRatio);
+    int agree = 0, foreign = 0;
+    for (int v = predicted.vTop; v <= predicted.vBottom; ++v) {
+        const double shift = predicted.slope * (v - predicted.vRef);
+        const int u0 = std::max(0, static_cast<int>(std::ceil(predicted.leftEdge + shift)));
+        const int u1 = std::min(camera_.widthPx - 1,
+                                static_cast<int>(std::floor(predicted.rightEdge + shift)));
+        const double dExpected = predicted.dRef + predicted.dSlope * (v - predicted.vRef);
+        if (!(dExpected > 0.0)) continue;
+        const float* d = disparityPx.ptr<float>(v);
+        for (int u = u0; u <= u1; ++u) {
+            if (!(d[u] > 0.0f)) continue;
+            const double ratio = static_cast<double>(d[u]) / dExpected;
+            if (ratio < minRatio || ratio > kMaxTrackDepthRatio) {
+                ++foreign;
+                continue;
+            }
+            ++agree;
+            ++histogram[static_cast<size_t>(
+                std::min(kRatioBins - 1, static_cast<int>((ratio - minRatio) * binsPerRatio)))];
+        }
+    }
+    if (agree < kMinRegionPixels || agree < kCarrySupportFraction * (agree + foreign)) return false;
+    int bin = 0;
+    for (int cumulative = 0; bin < kRatioBins - 1; ++bin) {
+        cumulative += histogram[static_cast<size_t>(bin)];
+        if (2 * cumulative >= agree) break;
+    }
+    // Within the trunk's own depth relief (front to silhouette) the ratio
+    // tells where on the bark the matches lie (often one silhouette only),
+    // not that the prediction is off: it corrects only beyond that.
+    const double ratio = minRatio + (bin + 0.5) / binsPerRatio;
+    const double relief =
+        tolerancePx(predicted, predicted.meanDisparityPx) / predicted.meanDisparityPx;
+    const double correction = std::abs(ratio - 1.0) <= relief ? 1.0 : ratio;
+    carried = scaledAbout(track.last, track.growthPerFrame * correction);
+    if (visibleWidthPx(carried) < kMinVisibleColumns) return false;
+    carried.carried = true;
+    carried.confidenceScale = track.last.confidenceScale * kCarriedConfidenceDecay;
+    carried.pixelCount = agree;
+    return true;
+}
+
+// This frame's trunks (nearest first, after labelling) become the tracks:
+// a continued track keeps its count and its growth per frame (geometric
+// mean of the last two ratios), a new one starts; a track neither found
+// nor carried ends.
+void TrunkDetector::updateTracks() {
+    int count = 0;
+    for (int k = 0; k < candidateCount_ && count < kMaxTracks; ++k) {
+        const auto i = static_cast<size_t>(order_[static_cast<size_t>(k)].second);
+        const Candidate& c = candidates_[i];
+        Track& next = nextTracks_[static_cast<size_t>(count++)];
+        next = Track{};
+        next.last = c;
+        next.seen = c.carried ? 0 : 1;
+        const int t = trackOf_[i];
+        if (t < 0) continue;
+        const Track& before = tracks_[static_cast<size_t>(t)];
+        const double growth = std::clamp(c.meanDisparityPx / before.last.meanDisparityPx,
+                                         1.0 / kMaxTrackDepthRatio, kMaxTrackDepthRatio);
+        next.growthPerFrame =
+            before.seen + before.carried >= 2 ? std::sqrt(growth * before.growthPerFrame) : growth;
+        next.seen = before.seen + (c.carried ? 0 : 1);
+        next.carried = c.carried ? before.carried + 1 : 0;
+    }
+    std::swap(tracks_, nextTracks_);  // swaps the buffers: no allocation
+    trackCount_ = count;
 }
 
 // Candidates: not ground, valid disparity within maxRangeM, above the plane.
@@ -729,8 +954,8 @@ TrunkObject TrunkDetector::toObject(const Candidate& c, const GroundGeometry& ge
     const double edgeScore = std::min(1.0, c.edgeStrength / kStrongEdgeStep);
     const double area = std::max(1.0, widthPx * rows);
     const double densityScore = std::min(1.0, c.pixelCount / area);
-    t.confidence =
-        kHeightWeight * heightScore + kEdgeWeight * edgeScore + kDensityWeight * densityScore;
+    t.confidence = c.confidenceScale * (kHeightWeight * heightScore + kEdgeWeight * edgeScore +
+                                        kDensityWeight * densityScore);
     return t;
 }
 

@@ -287,6 +287,7 @@ void readPerception(TableReader t, ServiceConfig& c) {
     }
     TableReader g = t.sub("ground");
     g.number("max_height_above_ground_m", p.ground.maxHeightAboveGroundM, 0.0, 5.0);
+    g.number("below_ground_disparity_px", p.ground.belowGroundDisparityPx, 0.0, 5.0);
     g.number("max_slope_deviation", p.ground.maxSlopeDeviation, 0.0, 1.0);
     g.number("ransac_iterations", p.ground.ransacIterations, 1, kMaxIterations);
     g.number("ransac_inlier_px", p.ground.ransacInlierPx, 0.1, 50.0);
@@ -325,6 +326,7 @@ void readPerception(TableReader t, ServiceConfig& c) {
     tr.number("join_step_fraction", p.trunk.joinStepFraction, 0.001, 1.0);
     tr.number("fill_tolerance_fraction", p.trunk.fillToleranceFraction, 0.001, 1.0);
     tr.boolean("refine_edges", p.trunk.refineEdges);
+    tr.number("max_carried_frames", p.trunk.maxCarriedFrames, 0, 1000);
     TableReader wa = t.sub("water");
     wa.boolean("enabled", p.water.enabled);
     wa.number("min_polarization_ratio", p.water.minPolarizationRatio, 1.001, 10.0);

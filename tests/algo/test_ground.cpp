@@ -630,5 +630,51 @@ TEST_F(GroundScene, TrunkFootStaysObstacleWithTheFootRule) {
     EXPECT_GT(agreement(withFoot, ClassId::kGround), kMinLabelAgreement);
 }
 
+// ---- tolerance below the ground ----------------------------------------------
+
+// Far ground matched a little too far lies below the plane by metres' worth
+// of height (groundY * error / d): it stays ground; a mirror image well
+// below stays unknown.
+TEST_F(GroundScene, FarGroundMatchedSlightlyTooFarIsStillGround) {
+    const GroundGeometry geometry(camera_, kTrueHeightM, kTruePitchDeg * M_PI / 180.0);
+    auto profile = GroundProfile::create(GroundParams{}, camera_.heightPx);
+    ASSERT_TRUE(profile.ok());
+    profile->build(hist_.vdisp, geometry.line(), false);
+    const GroundParams defaults;
+    const double tooFarPx = 0.9 * defaults.belowGroundDisparityPx;
+    constexpr double kMirrorPx = 3.0;
+    // Ground pixels where that error makes 1.2 times the metric tolerance
+    // (flat ground: groundY is the camera height).
+    const double maxDisparityPx = kTrueHeightM * tooFarPx / (1.2 * defaults.maxHeightAboveGroundM);
+    cv::Mat shifted = disparity_.clone(), mirrored = disparity_.clone();
+    int farGround = 0;
+    for (int v = 0; v < shifted.rows; ++v)
+        for (int u = 0; u < shifted.cols; ++u) {
+            const float d = disparity_.at<float>(v, u);
+            const auto dPx = static_cast<double>(d);
+            if (truth_.at<uint8_t>(v, u) != toByte(ClassId::kGround) || !(dPx > kMirrorPx + 0.5) ||
+                dPx > maxDisparityPx)
+                continue;
+            shifted.at<float>(v, u) = d - static_cast<float>(tooFarPx);
+            mirrored.at<float>(v, u) = d - static_cast<float>(kMirrorPx);
+            ++farGround;
+        }
+    ASSERT_GT(farGround, 1000);
+    auto groundCount = [&](const cv::Mat& disparity, double belowPx) {
+        GroundParams params;
+        params.belowGroundDisparityPx = belowPx;
+        auto sut = PixelLabeler::create(params, disparity.size());
+        EXPECT_TRUE(sut.ok());
+        cv::Mat labels(disparity.size(), CV_8UC1), confidence(disparity.size(), CV_8UC1);
+        sut->label(disparity, geometry, *profile, labels, confidence);
+        return cv::countNonZero((truth_ == toByte(ClassId::kGround)) &
+                                (labels == toByte(ClassId::kGround)) & (disparity != disparity_));
+    };
+
+    EXPECT_GT(groundCount(shifted, defaults.belowGroundDisparityPx), 0.95 * farGround);
+    EXPECT_LT(groundCount(shifted, 0.0), 0.05 * farGround);  // metres alone lose them
+    EXPECT_LT(groundCount(mirrored, defaults.belowGroundDisparityPx), 0.05 * farGround);
+}
+
 }  // namespace
 }  // namespace canopy::algo

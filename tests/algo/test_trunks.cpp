@@ -559,6 +559,99 @@ TEST(TrunkDetector, SameInputGivesSameOutput) {
     EXPECT_EQ(cv::countNonZero(first.labels != second.labels), 0);
 }
 
+// Driving up to a trunk on the left, 0.1 m a frame (1.5 m/s at 15 fps): in
+// the last frames the trunk is cut by the image side and its bark matched
+// only in a streak at the inner silhouette, too thin for a trunk alone.
+constexpr double kApproachStepM = 0.1;
+constexpr int kApproachFrames = 10;
+constexpr int kStreakPx = 4;
+const Cylinder kApproachedTrunk{{3.0, 1.1, 0.0}, 0.2, 0.0};
+
+Cylinder approached(int frame) {
+    Cylinder trunk = kApproachedTrunk;
+    trunk.base.x -= kApproachStepM * frame;
+    return trunk;
+}
+
+// The last frames' input: only the streak keeps its disparity.
+Rendered streakOnly(const Cylinder& trunk) {
+    Rendered scene = render({{trunk}, {}});
+    keepTrunkDisparityWhere(scene, [](int, int u, int, int last) { return u > last - kStreakPx; });
+    return scene;
+}
+
+TEST(TrunkTracking, TrunkCutByTheImageSideIsCarriedFromEarlierFrames) {
+    const Cylinder last = approached(kApproachFrames + 1);
+    Rendered alone = streakOnly(last);
+    ASSERT_GT(cv::countNonZero(alone.truthTrunk.col(0)), 0) << "not cut by the side";
+    const TrunkOutput fresh = detectIn(alone);
+    ASSERT_LE(fresh.count, 1);
+    alone.disparity = render({{last}, {}}).disparity;
+    ASSERT_LT(trunkRecall(alone), 0.5) << "a detector without history already finds it";
+
+    TrunkDetector sut = makeDetector();
+    TrunkOutput out;
+    for (int frame = 0; frame < kApproachFrames; ++frame) {
+        Rendered scene = render({{approached(frame)}, {}});
+        sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+        ASSERT_EQ(out.count, 1) << "frame " << frame;
+    }
+    const double foundDiameterM = out.trunks[0].diameterM;
+    Rendered cut = streakOnly(approached(kApproachFrames));
+    sut.detect(cut.gray, cut.disparity, geometry(), cut.labels, cut.confidence, out);
+    Rendered scene = streakOnly(last);
+    sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+
+    ASSERT_EQ(out.count, 1);
+    const TrunkObject& t = out.trunks[0];
+    expectRange(t, last);
+    expectBearing(t, last);
+    // Carried, the trunk keeps the diameter it was last found with (close
+    // and pitched, the detector itself sees it up to ~18 % too wide).
+    constexpr double kCarriedDiameterTolerance = 0.05;
+    EXPECT_NEAR(t.diameterM, foundDiameterM, kCarriedDiameterTolerance * foundDiameterM);
+    EXPECT_LT(t.confidence, 0.8);  // carried: less sure than a trunk found
+    Rendered full = render({{last}, {}});
+    scene.disparity = full.disparity;
+    EXPECT_GE(trunkRecall(scene), kMinNearPixelRecall);
+    EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * cv::countNonZero(scene.truthTrunk));
+}
+
+TEST(TrunkTracking, TrackIsDroppedWhenItsStripShowsAnotherDepth) {
+    // The same approach, then the trunk is gone (it was a fault of the
+    // data, or something moved): the predicted strip now shows ground and
+    // sky, and nothing may be carried there.
+    TrunkDetector sut = makeDetector();
+    TrunkOutput out;
+    for (int frame = 0; frame < kApproachFrames; ++frame) {
+        Rendered scene = render({{approached(frame)}, {}});
+        sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+    }
+    ASSERT_EQ(out.count, 1);
+    Rendered empty = render({{}, {}});
+
+    sut.detect(empty.gray, empty.disparity, geometry(), empty.labels, empty.confidence, out);
+
+    EXPECT_EQ(out.count, 0);
+    EXPECT_EQ(falseTrunkPixels(empty), 0);
+    EXPECT_EQ(sut.trackCount(), 0);
+}
+
+TEST(TrunkTracking, TrunkSeenOnceIsNotCarried) {
+    // One frame is not a track yet: a single false detection must not live on.
+    TrunkDetector sut = makeDetector();
+    TrunkOutput out;
+    Rendered whole = render({{approached(kApproachFrames - 1)}, {}});
+    sut.detect(whole.gray, whole.disparity, geometry(), whole.labels, whole.confidence, out);
+    ASSERT_EQ(out.count, 1);
+    Rendered scene = streakOnly(approached(kApproachFrames));
+
+    sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+
+    scene.disparity = render({{approached(kApproachFrames)}, {}}).disparity;
+    EXPECT_LT(trunkRecall(scene), 0.5);
+}
+
 TEST(TrunkDetector, CreateRejectsBadParamsByName) {
     TrunkParams bad;
     bad.maxDiameterM = bad.minDiameterM;

@@ -66,8 +66,13 @@ enum class GroundMethod { kRansac, kKmeans };
 struct GroundParams {
     GroundMethod method = GroundMethod::kRansac;
     double maxHeightAboveGroundM = 0.12;  // ground tolerance, metres above the ground profile
-    double maxObstacleHeightM = 2.5;      // above this (canopy, sky) a pixel stays unknown, metres
-    double maxSlopeDeviation = 0.35;      // allowed |m - m_prior| / m_prior of the V-disparity line
+    // Below the profile the tolerance also covers this much disparity error:
+    // far ground matched a fraction of a pixel too far lies well below the
+    // plane in metres (0.17 m per px at 8 m with a 0.12 m baseline), and
+    // nothing solid stands below the ground, px.
+    double belowGroundDisparityPx = 1.0;
+    double maxObstacleHeightM = 2.5;  // above this (canopy, sky) a pixel stays unknown, metres
+    double maxSlopeDeviation = 0.35;  // allowed |m - m_prior| / m_prior of the V-disparity line
     int ransacIterations = 200;
     double ransacInlierPx = 1.5;  // V-disparity inlier band: px of disparity from the line, per row
     uint32_t ransacSeed = 12345;  // fixed seed: deterministic output
@@ -118,6 +123,10 @@ struct TrunkParams {
     double joinStepFraction = 0.08;       // neighbours join a region within this |delta d| / d
     double fillToleranceFraction = 0.05;  // labelling: |delta d| / d beyond the trunk's relief
     bool refineEdges = true;              // move the edges to the strongest intensity step nearby
+    // Tracking: a trunk found before and missed where detection fails (cut
+    // by the image side, or close) is carried by prediction for at most this
+    // many frames in a row; 0 = no tracking, frames.
+    int maxCarriedFrames = 8;
 };
 
 // Water: the thesis's four cues (polarization brightness difference at

@@ -41,6 +41,23 @@
 //     upwards through invalid disparity) down to where the trunk meets the
 //     ground plane, whose disparity is invalid or agrees with the trunk's
 //     (linear in the row) becomes trunk.
+//  6. Tracking across frames. Driving up to a trunk, the detector loses it
+//     in the last metres: cut by the image side, or so close that its bark
+//     has disparity at one silhouette only. A static point seen from a
+//     camera moving along its optical axis keeps (u - cx) / d and
+//     (v - cy) / d, so the whole trunk (edges, rows, disparity) scales
+//     about the principal point by s = d_now / d_before. Each trunk found
+//     becomes a track; a track the detector misses this frame, found in at
+//     least kMinSeenToCarry frames, is predicted with its last growth per
+//     frame, and is carried when the predicted strip holds enough
+//     disparity at the predicted depth (whose median ratio to the
+//     prediction corrects s) and little at another depth. It is carried
+//     only where the detector is known to fail: cut by the image side or
+//     nearer than kInvalidBridgeRangeM; at most trunk.max_carried_frames in
+//     a row, its confidence decaying each frame. There, a detection that
+//     continues a track but is under half its predicted width (one
+//     silhouette matched) is replaced by the prediction the same way. A
+//     carried trunk is labelled and reported like a found one.
 //
 // Threading: one thread at a time per instance (the perception thread).
 // Frame path: create() sizes every buffer; detect() does not allocate.
@@ -96,10 +113,23 @@ class TrunkDetector {
         int pixelCount = 0;
         double edgeStrength = 0.0;  // mean |intensity step| along both edges, grey levels
         double visibleHeightM = 0.0;
-        double regionWidthPx = 0.0;  // the grown region's width from its second moments
+        double regionWidthPx = 0.0;    // the grown region's width from its second moments
+        double confidenceScale = 1.0;  // < 1: carried by tracking, not found this frame
+        bool carried = false;
     };
 
+    // Forgets every track (a new sequence, or the camera moved away).
+    void resetTracks() { trackCount_ = 0; }
+    int trackCount() const { return trackCount_; }
+
   private:
+    // A trunk followed across frames (step 6).
+    struct Track {
+        Candidate last;               // as labelled in the last frame it was found or carried
+        double growthPerFrame = 1.0;  // disparity ratio between its last two frames
+        int seen = 0;                 // frames the detector found it in
+        int carried = 0;              // frames in a row carried by prediction since
+    };
     struct RegionStats;
     void markCandidates(const cv::Mat& disparityPx, const cv::Mat& labels,
                         const GroundGeometry& geometry);
@@ -131,6 +161,13 @@ class TrunkDetector {
     void fill(const Candidate& candidate, double confidence, const cv::Mat& disparityPx,
               cv::Mat& labels, cv::Mat& confidenceImage) const;
     TrunkObject toObject(const Candidate& candidate, const GroundGeometry& geometry) const;
+    void followTracks(const cv::Mat& disparityPx, int detected);
+    bool carryTrack(const cv::Mat& disparityPx, const Track& track, Candidate& carried) const;
+    void updateTracks();
+    Candidate scaledAbout(const Candidate& candidate, double scale) const;
+    double columnOverlap(const Candidate& a, const Candidate& b) const;
+    double visibleWidthPx(const Candidate& candidate) const;
+    bool whereDetectionFails(const Candidate& candidate) const;
 
     TrunkParams params_;
     CameraModel camera_;
@@ -145,6 +182,10 @@ class TrunkDetector {
     int candidateCount_ = 0;
     int firstDisparityRow_ = 0;  // this frame's first row with any disparity (BM: half a block)
     std::vector<std::pair<double, int>> order_;  // (range, candidate index), sorted per frame
+    std::vector<Track> tracks_;                  // fixed capacity, first trackCount_ used
+    std::vector<Track> nextTracks_;              // the next frame's, built in updateTracks()
+    int trackCount_ = 0;
+    std::vector<int> trackOf_;  // per candidate of this frame: the track it continues, or -1
 };
 
 // The thesis's column test, kept as the baseline TrunkDetector is measured
