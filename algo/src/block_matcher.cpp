@@ -91,14 +91,6 @@ namespace avx2 {
 #include "block_matcher_kernels.inc"
 }  // namespace avx2
 #pragma GCC pop_options
-// 512-bit vectors: 32 costs per instruction, so 64 disparities are two
-// (measured on AMD EPYC: about 4 % faster than AVX2, so preferred).
-#pragma GCC push_options
-#pragma GCC target("avx2,avx512f,avx512bw,avx512vl,avx512dq,prefer-vector-width=512")
-namespace avx512 {
-#include "block_matcher_kernels.inc"
-}  // namespace avx512
-#pragma GCC pop_options
 #endif
 
 }  // namespace
@@ -112,16 +104,8 @@ bool bmIsaSupported(BmIsa isa) {
             static const bool supported = __builtin_cpu_supports("avx2");
             return supported;
         }
-        case BmIsa::kAvx512: {
-            static const bool supported =
-                __builtin_cpu_supports("avx2") && __builtin_cpu_supports("avx512f") &&
-                __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl") &&
-                __builtin_cpu_supports("avx512dq");
-            return supported;
-        }
 #else
         case BmIsa::kAvx2:
-        case BmIsa::kAvx512:
             return false;
 #endif
     }
@@ -129,9 +113,7 @@ bool bmIsaSupported(BmIsa isa) {
 }
 
 BmIsa bmBestIsa() {
-    for (const BmIsa isa : {BmIsa::kAvx512, BmIsa::kAvx2})
-        if (bmIsaSupported(isa)) return isa;
-    return BmIsa::kBaseline;
+    return bmIsaSupported(BmIsa::kAvx2) ? BmIsa::kAvx2 : BmIsa::kBaseline;
 }
 
 const char* bmIsaName(BmIsa isa) {
@@ -140,8 +122,6 @@ const char* bmIsaName(BmIsa isa) {
             return "baseline";
         case BmIsa::kAvx2:
             return "avx2";
-        case BmIsa::kAvx512:
-            return "avx512";
     }
     return "?";
 }
@@ -159,10 +139,6 @@ void BlockMatcher::accumulateRow(const cv::Mat& leftPre, int y, bool add) {
         static_cast<size_t>(y) * static_cast<size_t>(width_ + numDisparities_);
     switch (isa_) {
 #ifdef CANOPY_HAVE_X86_KERNELS
-        case BmIsa::kAvx512:
-            avx512::accumulateRowDispatch(left, reversed, width_, numDisparities_, add,
-                                          columnSad_.data());
-            return;
         case BmIsa::kAvx2:
             avx2::accumulateRowDispatch(left, reversed, width_, numDisparities_, add,
                                         columnSad_.data());
@@ -196,9 +172,6 @@ void BlockMatcher::evaluateRow(int uniquenessPct, bool leftBand, int16_t invalid
                              out};
     switch (isa_) {
 #ifdef CANOPY_HAVE_X86_KERNELS
-        case BmIsa::kAvx512:
-            avx512::evaluateRowDispatch(context);
-            return;
         case BmIsa::kAvx2:
             avx2::evaluateRowDispatch(context);
             return;

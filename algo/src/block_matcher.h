@@ -27,8 +27,8 @@ inline constexpr int kBmMaxDisparities = 256;  // winners stored as uint8
 void prefilterXSobel(const cv::Mat& gray, int cap, cv::Mat& out);
 
 // The instruction sets the row kernels are built for (x86-64 GCC builds:
-// all three; otherwise baseline only). Every one gives the same output.
-enum class BmIsa { kBaseline, kAvx2, kAvx512 };
+// both; otherwise baseline only). Both give the same output.
+enum class BmIsa { kBaseline, kAvx2 };
 bool bmIsaSupported(BmIsa isa);  // built in, and this CPU has it
 BmIsa bmBestIsa();               // what a BlockMatcher uses unless told otherwise
 const char* bmIsaName(BmIsa isa);

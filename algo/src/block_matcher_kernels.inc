@@ -1,6 +1,6 @@
-// Row kernels of BlockMatcher, included by block_matcher.cpp once per
-// instruction set (baseline x86-64, AVX2, AVX-512BW; picked at run time).
-// Integer arithmetic only: every instance gives the same output bit for bit.
+// Row kernels of BlockMatcher, included twice by block_matcher.cpp: once
+// compiled for AVX2 and once for baseline x86-64 (picked at run time).
+// Integer arithmetic only: both give the same output bit for bit.
 // ND > 0: number of disparities fixed at compile time (unrolled loops);
 // ND == 0: taken from ndRuntime.
 

@@ -139,8 +139,8 @@ TEST(DisparityStage, TexturelessImageIsInvalidNotZero) {
     }
 }
 
-// The matcher's row kernels are built once per instruction set and picked
-// at run time. They must agree bit for bit, including ties (the first
+// The matcher's row kernels are built for baseline x86-64 and for AVX2 and
+// picked at run time. They must agree bit for bit, including ties (the first
 // disparity holding the minimum wins), uniqueness rejections, the left band
 // and the left-right check: a pair of unrelated random images has plenty of
 // all of them, a shifted pair has clean matches.
@@ -175,13 +175,10 @@ TEST(BlockMatcherKernels, EveryInstructionSetGivesTheSameDisparities) {
                 const cv::Mat reference = run(detail::BmIsa::kBaseline);
                 ASSERT_GT(cv::countNonZero(reference != kInvalid), 0);
                 ASSERT_GT(cv::countNonZero(reference == kInvalid), 0);
-                for (const auto isa : {detail::BmIsa::kAvx2, detail::BmIsa::kAvx512}) {
-                    if (!detail::bmIsaSupported(isa)) continue;
-                    EXPECT_EQ(cv::norm(run(isa), reference, cv::NORM_INF), 0.0)
-                        << detail::bmIsaName(isa) << ", " << numDisparities
-                        << " disparities, left band " << leftBand;
-                    ++compared;
-                }
+                if (!detail::bmIsaSupported(detail::BmIsa::kAvx2)) continue;
+                EXPECT_EQ(cv::norm(run(detail::BmIsa::kAvx2), reference, cv::NORM_INF), 0.0)
+                    << numDisparities << " disparities, left band " << leftBand;
+                ++compared;
             }
         }
     }

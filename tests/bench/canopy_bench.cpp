@@ -393,8 +393,7 @@ void compareMatchers(const Input& in, const Options& o, const std::vector<cv::Ma
         detail::prefilterXSobel(leftGray[i], kCap, leftPre[i]);
         detail::prefilterXSobel(rightGray[i], kCap, rightPre[i]);
     }
-    for (const auto isa :
-         {detail::BmIsa::kBaseline, detail::BmIsa::kAvx2, detail::BmIsa::kAvx512}) {
+    for (const auto isa : {detail::BmIsa::kBaseline, detail::BmIsa::kAvx2}) {
         detail::BlockMatcher matcher;
         if (!matcher.setIsa(isa)) continue;
         matcher.allocate(size, o.numDisparities, kBlockPx, kCap);
