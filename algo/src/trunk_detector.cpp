@@ -292,7 +292,7 @@ void TrunkDetector::followTracks(const cv::Mat& disparityPx, int detected) {
             Candidate carried;
             if (track.seen >= kMinSeenToCarry && track.carried < params_.maxCarriedFrames &&
                 visibleWidthPx(found) < kPartialWidthFraction * visibleWidthPx(predicted) &&
-                carryTrack(disparityPx, track, carried))
+                carryTrack(disparityPx, track, predicted, carried))
                 found = carried;
             continue;
         }
@@ -300,7 +300,7 @@ void TrunkDetector::followTracks(const cv::Mat& disparityPx, int detected) {
             candidateCount_ >= kMaxCandidates)
             continue;
         Candidate carried;
-        if (!carryTrack(disparityPx, track, carried)) continue;
+        if (!carryTrack(disparityPx, track, predicted, carried)) continue;
         bool covered = false;  // two tracks that the detector now sees as one trunk
         for (int i = 0; i < detected && !covered; ++i) {
             const Candidate& c = candidates_[static_cast<size_t>(i)];
@@ -314,25 +314,22 @@ void TrunkDetector::followTracks(const cv::Mat& disparityPx, int detected) {
     }
 }
 
-// The track's trunk in this frame, if the data bear it out: predicted with
-// its growth per frame, then rescaled by the median ratio of the strip's
+// The track's trunk in this frame, if the data bear it out: `predicted`
+// (its last trunk scaled by its growth per frame), rescaled by the median ratio of the strip's
 // disparities at that depth to the prediction. False when the prediction
 // is not where detection fails, the strip holds too little at the
 // predicted depth or too much at another, or the trunk has left the image.
 bool TrunkDetector::carryTrack(const cv::Mat& disparityPx, const Track& track,
-                               Candidate& carried) const {
-    const Candidate predicted = scaledAbout(track.last, track.growthPerFrame);
+                               const Candidate& predicted, Candidate& carried) const {
     if (!whereDetectionFails(predicted)) return false;
     std::array<int, kRatioBins> histogram{};
     const double minRatio = 1.0 / kMaxTrackDepthRatio;
     const double binsPerRatio = kRatioBins / (kMaxTrackDepthRatio - minRatio);
     int agree = 0, foreign = 0;
     for (int v = predicted.vTop; v <= predicted.vBottom; ++v) {
-        const double shift = predicted.slope * (v - predicted.vRef);
-        const int u0 = std::max(0, static_cast<int>(std::ceil(predicted.leftEdge + shift)));
-        const int u1 = std::min(camera_.widthPx - 1,
-                                static_cast<int>(std::floor(predicted.rightEdge + shift)));
-        const double dExpected = predicted.dRef + predicted.dSlope * (v - predicted.vRef);
+        int u0 = 0, u1 = 0;
+        stripColumns(predicted, v, u0, u1);
+        const double dExpected = predicted.disparityAt(v);
         if (!(dExpected > 0.0)) continue;
         const float* d = disparityPx.ptr<float>(v);
         for (int u = u0; u <= u1; ++u) {
@@ -832,15 +829,22 @@ double TrunkDetector::refineEdge(const cv::Mat& gray, const Candidate& c, double
     return bestScore >= kMinEdgeStep ? edge + inward * bestOffset : edge;
 }
 
+// The image columns between the candidate's edge lines at row v (u1 < u0:
+// none inside the image).
+void TrunkDetector::stripColumns(const Candidate& c, int v, int& u0, int& u1) const {
+    const double shift = c.slope * (v - c.vRef);
+    u0 = std::max(0, static_cast<int>(std::ceil(c.leftEdge + shift)));
+    u1 = std::min(camera_.widthPx - 1, static_cast<int>(std::floor(c.rightEdge + shift)));
+}
+
 // Pixels of the strip between the edges at row v that belong to another
 // surface: a disparity away from the trunk's, or labelled ground.
 int TrunkDetector::foreignPixels(const cv::Mat& disparityPx, const cv::Mat& labels,
                                  const Candidate& c, int v, int& stripWidth) const {
-    const int u0 = std::max(0, static_cast<int>(std::ceil(c.leftEdge + c.slope * (v - c.vRef))));
-    const int u1 = std::min(disparityPx.cols - 1,
-                            static_cast<int>(std::floor(c.rightEdge + c.slope * (v - c.vRef))));
+    int u0 = 0, u1 = 0;
+    stripColumns(c, v, u0, u1);
     stripWidth = std::max(0, u1 - u0 + 1);
-    const double dExpected = c.dRef + c.dSlope * (v - c.vRef);
+    const double dExpected = c.disparityAt(v);
     const double tol = tolerancePx(c, dExpected);
     const float* d = disparityPx.ptr<float>(v);
     const uint8_t* label = labels.ptr<uint8_t>(v);

@@ -116,6 +116,8 @@ class TrunkDetector {
         double regionWidthPx = 0.0;    // the grown region's width from its second moments
         double confidenceScale = 1.0;  // < 1: carried by tracking, not found this frame
         bool carried = false;
+
+        double disparityAt(double v) const { return dRef + dSlope * (v - vRef); }
     };
 
     // Forgets every track (a new sequence, or the camera moved away).
@@ -162,7 +164,9 @@ class TrunkDetector {
               cv::Mat& labels, cv::Mat& confidenceImage) const;
     TrunkObject toObject(const Candidate& candidate, const GroundGeometry& geometry) const;
     void followTracks(const cv::Mat& disparityPx, int detected);
-    bool carryTrack(const cv::Mat& disparityPx, const Track& track, Candidate& carried) const;
+    bool carryTrack(const cv::Mat& disparityPx, const Track& track, const Candidate& predicted,
+                    Candidate& carried) const;
+    void stripColumns(const Candidate& candidate, int v, int& u0, int& u1) const;
     void updateTracks();
     Candidate scaledAbout(const Candidate& candidate, double scale) const;
     double columnOverlap(const Candidate& a, const Candidate& b) const;
