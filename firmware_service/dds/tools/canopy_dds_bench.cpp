@@ -217,15 +217,17 @@ struct Received {
     std::vector<int64_t> labels;
     std::vector<int64_t> rosMarkers;
     uint64_t corrupt = 0;  // maps or object lists whose content differs from what was sent
+    // Health is a state topic (KEEP_LAST 1 at the reader): a newer sample may
+    // replace one not yet taken, so only the last one published must arrive.
+    uint64_t healthFrames = 0;  // highest frames_published received, plus one
 
     bool complete(size_t want) const {
-        for (const auto* topic :
-             {&map, &health, &rosGrid, &obstacles, &water, &labels, &rosMarkers}) {
+        for (const auto* topic : {&map, &rosGrid, &obstacles, &water, &labels, &rosMarkers}) {
             if (topic->size() < want) {
                 return false;
             }
         }
-        return true;
+        return healthFrames >= want;
     }
 };
 
@@ -254,6 +256,7 @@ void drain(Subscriber& sub, Received& got, Samples& s) {
     }
     while (sub.takeHealth(s.health)) {
         got.health.push_back(latencyNs(s.health));
+        got.healthFrames = std::max(got.healthFrames, s.health.health.framesPublished + 1);
     }
     while (sub.takeRosGrid(s.grid)) {
         got.rosGrid.push_back(latencyNs(s.grid));
