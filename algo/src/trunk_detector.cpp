@@ -80,7 +80,16 @@ constexpr int kRatioBins = 90;                   // median ratio to the predicti
 constexpr double kMinVisibleColumns = 2.0;       // a carried strip still this wide in the image
 // A detection narrower than this share of its track's predicted width (both
 // inside the image) is a part of the trunk.
-constexpr double kPartialWidthFraction = 0.5;
+constexpr double kPartialWidthFraction = 0.9;
+// Step 4b: an edge within this many columns of where matching stops (the
+// left band at the trunk's disparity, the right side) is tested, px; a
+// silhouette's step is this many times the bark's texture step, measured
+// along kTextureLines lines inside the strip, each row's step taken as the
+// largest within kSilhouetteSlackPx of the line.
+constexpr double kSideBandSlackPx = 16.0;
+constexpr double kSilhouetteOverTexture = 1.5;
+constexpr int kTextureLines = 3;
+constexpr int kSilhouetteSlackPx = 6;
 
 double degrees(double rad) {
     return rad * 180.0 / std::numbers::pi;
@@ -222,10 +231,11 @@ double TrunkDetector::columnOverlap(const Candidate& a, const Candidate& b) cons
     const double vm = 0.5 * (top + bottom);
     const double lastColumn = camera_.widthPx - 1.0;
     auto low = [&](const Candidate& c) {
-        return std::max(0.0, c.leftEdge + c.slope * (vm - c.vRef));
+        return c.openLeft ? 0.0 : std::max(0.0, c.leftEdge + c.slope * (vm - c.vRef));
     };
     auto high = [&](const Candidate& c) {
-        return std::min(lastColumn, c.rightEdge + c.slope * (vm - c.vRef));
+        return c.openRight ? lastColumn
+                           : std::min(lastColumn, c.rightEdge + c.slope * (vm - c.vRef));
     };
     const double narrower = std::min(high(a) - low(a), high(b) - low(b)) + 1.0;
     if (narrower <= 0.0) return 0.0;
@@ -237,15 +247,17 @@ double TrunkDetector::columnOverlap(const Candidate& a, const Candidate& b) cons
 double TrunkDetector::visibleWidthPx(const Candidate& c) const {
     const double vm = 0.5 * (c.vTop + c.vBottom);
     const double shift = c.slope * (vm - c.vRef);
-    return std::min(camera_.widthPx - 1.0, c.rightEdge + shift) -
-           std::max(0.0, c.leftEdge + shift) + 1.0;
+    const double left = c.openLeft ? 0.0 : std::max(0.0, c.leftEdge + shift);
+    const double right =
+        c.openRight ? camera_.widthPx - 1.0 : std::min(camera_.widthPx - 1.0, c.rightEdge + shift);
+    return right - left + 1.0;
 }
 
 // Cut by the image's left or right side, or nearer than
 // kInvalidBridgeRangeM: where the detector loses trunks it saw before.
 bool TrunkDetector::whereDetectionFails(const Candidate& c) const {
     const double depthM = camera_.focalPx * camera_.baselineM / c.meanDisparityPx;
-    if (depthM <= kInvalidBridgeRangeM) return true;
+    if (depthM <= kInvalidBridgeRangeM || c.openLeft || c.openRight) return true;
     const double atTop = c.slope * (c.vTop - c.vRef);
     const double atBottom = c.slope * (c.vBottom - c.vRef);
     const double left = c.leftEdge + std::min(atTop, atBottom);
@@ -285,9 +297,9 @@ void TrunkDetector::followTracks(const cv::Mat& disparityPx, int detected) {
         }
         if (best >= 0) {
             trackOf_[static_cast<size_t>(best)] = t;
-            // Much narrower than the trunk it continues, where detection
-            // fails: only a part was found (one silhouette matched). The
-            // prediction replaces it when the data bear that out.
+            // Narrower than the trunk it continues: only a part was found
+            // (one silhouette matched, or patches of a thick trunk's bark).
+            // The prediction replaces it when the data bear that out.
             Candidate& found = candidates_[static_cast<size_t>(best)];
             Candidate carried;
             if (track.seen >= kMinSeenToCarry && track.carried < params_.maxCarriedFrames &&
@@ -300,7 +312,8 @@ void TrunkDetector::followTracks(const cv::Mat& disparityPx, int detected) {
             candidateCount_ >= kMaxCandidates)
             continue;
         Candidate carried;
-        if (!carryTrack(disparityPx, track, predicted, carried)) continue;
+        if (!whereDetectionFails(predicted) || !carryTrack(disparityPx, track, predicted, carried))
+            continue;
         bool covered = false;  // two tracks that the detector now sees as one trunk
         for (int i = 0; i < detected && !covered; ++i) {
             const Candidate& c = candidates_[static_cast<size_t>(i)];
@@ -315,13 +328,12 @@ void TrunkDetector::followTracks(const cv::Mat& disparityPx, int detected) {
 }
 
 // The track's trunk in this frame, if the data bear it out: `predicted`
-// (its last trunk scaled by its growth per frame), rescaled by the median ratio of the strip's
-// disparities at that depth to the prediction. False when the prediction
-// is not where detection fails, the strip holds too little at the
-// predicted depth or too much at another, or the trunk has left the image.
+// (its last trunk scaled by its growth per frame), rescaled by the median
+// ratio of the strip's disparities at that depth to the prediction. False
+// when the strip holds too little at the predicted depth or too much at
+// another, or the trunk has left the image.
 bool TrunkDetector::carryTrack(const cv::Mat& disparityPx, const Track& track,
                                const Candidate& predicted, Candidate& carried) const {
-    if (!whereDetectionFails(predicted)) return false;
     std::array<int, kRatioBins> histogram{};
     const double minRatio = 1.0 / kMaxTrackDepthRatio;
     const double binsPerRatio = kRatioBins / (kMaxTrackDepthRatio - minRatio);
@@ -543,6 +555,8 @@ bool TrunkDetector::sameTrunk(const cv::Mat& disparityPx, const cv::Mat& labels,
     merged.meanDisparityPx =
         (a.meanDisparityPx * a.pixelCount + b.meanDisparityPx * b.pixelCount) / merged.pixelCount;
     merged.edgeStrength = std::max(a.edgeStrength, b.edgeStrength);
+    merged.openLeft = a.openLeft || b.openLeft;
+    merged.openRight = a.openRight || b.openRight;
     merged.visibleHeightM = (merged.vBottom - merged.vTop + 1) * metresPerPx;
     if (gapEnd <= gapStart + 1.0) return true;  // overlapping: nothing between them
     // The gap over the common rows: another surface there means two trunks.
@@ -740,15 +754,18 @@ void TrunkDetector::fitEdges(const RegionStats& s, const cv::Mat& leftGray, Cand
         }
         (left ? c.leftEdge : c.rightEdge) = rowsUsed > 0 ? median(scratch_, rowsUsed) : 0.0;
     }
-    if (!params_.refineEdges || leftGray.empty()) return;
-    double leftStep = 0.0, rightStep = 0.0;
-    const double left = refineEdge(leftGray, c, c.leftEdge, true, leftStep);
-    const double right = refineEdge(leftGray, c, c.rightEdge, false, rightStep);
-    c.edgeStrength = 0.5 * (leftStep + rightStep);
-    if (right - left >= 1.0) {
-        c.leftEdge = left;
-        c.rightEdge = right;
+    if (leftGray.empty()) return;
+    if (params_.refineEdges) {
+        double leftStep = 0.0, rightStep = 0.0;
+        const double left = refineEdge(leftGray, c, c.leftEdge, true, leftStep);
+        const double right = refineEdge(leftGray, c, c.rightEdge, false, rightStep);
+        c.edgeStrength = 0.5 * (leftStep + rightStep);
+        if (right - left >= 1.0) {
+            c.leftEdge = left;
+            c.rightEdge = right;
+        }
     }
+    if (params_.openToImageSides) openToImageSides(leftGray, c);
 }
 
 // Per row of the region (queue_), its leftmost and rightmost column.
@@ -797,9 +814,32 @@ void TrunkDetector::fitAxis(const RegionStats& s, RowFilter selected, Candidate&
     c.slope = slope;
 }
 
+// Mean intensity step across the line u = offset + slope * (v - vRef) over
+// the candidate's rows (left edge: between columns u-1 and u; right: u and
+// u+1), grey levels; with slackPx > 0 each row takes its largest step within
+// that many columns of the line (a silhouette that curves with perspective).
+// used: the rows where the step lies inside the image.
+double TrunkDetector::stepAlong(const cv::Mat& gray, const Candidate& c, double offset, bool left,
+                                int slackPx, int& used) const {
+    double sum = 0.0;
+    used = 0;
+    for (int v = c.vTop; v <= c.vBottom; ++v) {
+        const int col = static_cast<int>(std::lround(offset + c.slope * (v - c.vRef)));
+        const int a = left ? col - 1 : col;
+        if (a < 0 || a + 1 >= gray.cols) continue;
+        const uint8_t* row = gray.ptr<uint8_t>(v);
+        int step = 0;
+        for (int b = std::max(0, a - slackPx); b <= std::min(gray.cols - 2, a + slackPx); ++b)
+            step =
+                std::max(step, std::abs(static_cast<int>(row[b + 1]) - static_cast<int>(row[b])));
+        sum += step;
+        ++used;
+    }
+    return used > 0 ? sum / used : 0.0;
+}
+
 // Moves one edge line to the offset with the largest mean intensity step
-// across it (left edge: between columns c-1 and c; right: c and c+1).
-// meanStep: that step, grey levels.
+// across it. meanStep: that step, grey levels.
 double TrunkDetector::refineEdge(const cv::Mat& gray, const Candidate& c, double edge, bool left,
                                  double& meanStep) const {
     const int inward = left ? 1 : -1;
@@ -808,18 +848,8 @@ double TrunkDetector::refineEdge(const cv::Mat& gray, const Candidate& c, double
     double bestScore = -1.0;
     int bestOffset = 0;
     for (int k = -kEdgeSearchOutwardPx; k <= maxIn; ++k) {
-        const double offset = edge + inward * k;
-        double sum = 0.0;
         int used = 0;
-        for (int v = c.vTop; v <= c.vBottom; ++v) {
-            const int col = static_cast<int>(std::lround(offset + c.slope * (v - c.vRef)));
-            const int a = left ? col - 1 : col;
-            if (a < 0 || a + 1 >= gray.cols) continue;
-            const uint8_t* row = gray.ptr<uint8_t>(v);
-            sum += std::abs(static_cast<int>(row[a + 1]) - static_cast<int>(row[a]));
-            ++used;
-        }
-        const double score = used > 0 ? sum / used : 0.0;
+        const double score = stepAlong(gray, c, edge + inward * k, left, 0, used);
         if (score > bestScore) {
             bestScore = score;
             bestOffset = k;
@@ -829,12 +859,63 @@ double TrunkDetector::refineEdge(const cv::Mat& gray, const Candidate& c, double
     return bestScore >= kMinEdgeStep ? edge + inward * bestOffset : edge;
 }
 
+// Step 4b. A left-image column u < d shows a point the right image does not
+// hold, so a trunk at disparity d has no disparity left of about d plus
+// half a block, and none in the last half block on the right. An edge at
+// that limit is where matching stopped, not a silhouette unless the image
+// shows one there: a step along the edge line clearly above the bark's own
+// texture (kSilhouetteOverTexture x the mean step along lines inside the
+// strip). Without one there, the strongest such step beyond it is the
+// silhouette; without any, the trunk is open to the image side: its strip
+// reaches the side, and its edge stays where it was measured (diameter and
+// bearing do not guess beyond it).
+void TrunkDetector::openToImageSides(const cv::Mat& gray, Candidate& c) const {
+    const double vm = 0.5 * (c.vTop + c.vBottom);
+    const double shift = c.slope * (vm - c.vRef);
+    const bool leftAtLimit = c.leftEdge + shift <= c.disparityAt(vm) + kSideBandSlackPx;
+    const bool rightAtLimit = c.rightEdge + shift >= camera_.widthPx - 1 - kSideBandSlackPx;
+    if (!leftAtLimit && !rightAtLimit) return;
+    const int minRows = std::max(static_cast<int>(kMinFitRows), (c.vBottom - c.vTop + 1) / 2);
+    double texture = 0.0;
+    int used = 0;
+    for (int k = 1; k <= kTextureLines; ++k) {
+        const double offset = c.leftEdge + (c.rightEdge - c.leftEdge) * k / (kTextureLines + 1.0);
+        texture += stepAlong(gray, c, offset, true, kSilhouetteSlackPx, used);
+    }
+    const double threshold =
+        std::max(kMinEdgeStep, kSilhouetteOverTexture * texture / kTextureLines);
+    const double atTop = c.slope * (c.vTop - c.vRef), atBottom = c.slope * (c.vBottom - c.vRef);
+    for (const bool left : {true, false}) {
+        if (!(left ? leftAtLimit : rightAtLimit)) continue;
+        double& edge = left ? c.leftEdge : c.rightEdge;
+        if (stepAlong(gray, c, edge, left, kSilhouetteSlackPx, used) >= threshold) continue;
+        // Offsets beyond the edge, up to the line leaving the image at every row.
+        const double outside =
+            left ? -std::max(atTop, atBottom) - 1.0 : camera_.widthPx - std::min(atTop, atBottom);
+        const int direction = left ? -1 : 1;
+        double best = threshold;
+        bool found = false;
+        for (double offset = std::round(edge) + direction;
+             left ? offset > outside : offset < outside; offset += direction) {
+            const double step = stepAlong(gray, c, offset, left, kSilhouetteSlackPx, used);
+            if (used >= minRows && step >= best) {
+                best = step;
+                edge = offset;
+                found = true;
+            }
+        }
+        (left ? c.openLeft : c.openRight) = !found;
+    }
+}
+
 // The image columns between the candidate's edge lines at row v (u1 < u0:
 // none inside the image).
 void TrunkDetector::stripColumns(const Candidate& c, int v, int& u0, int& u1) const {
     const double shift = c.slope * (v - c.vRef);
-    u0 = std::max(0, static_cast<int>(std::ceil(c.leftEdge + shift)));
-    u1 = std::min(camera_.widthPx - 1, static_cast<int>(std::floor(c.rightEdge + shift)));
+    u0 = c.openLeft ? 0 : std::max(0, static_cast<int>(std::ceil(c.leftEdge + shift)));
+    u1 = c.openRight
+             ? camera_.widthPx - 1
+             : std::min(camera_.widthPx - 1, static_cast<int>(std::floor(c.rightEdge + shift)));
 }
 
 // Pixels of the strip between the edges at row v that belong to another
@@ -906,11 +987,13 @@ void TrunkDetector::fill(const Candidate& c, double confidence, const cv::Mat& d
     const auto conf =
         static_cast<uint8_t>(std::clamp(confidence * kMaxConfidence, 0.0, kMaxConfidence));
     for (int v = c.vTop; v <= c.vBottom; ++v) {
-        const int u0 =
-            std::max(0, static_cast<int>(std::ceil(c.leftEdge + c.slope * (v - c.vRef) - 0.5)));
-        const int u1 =
-            std::min(disparityPx.cols - 1,
-                     static_cast<int>(std::floor(c.rightEdge + c.slope * (v - c.vRef) + 0.5)));
+        const int u0 = c.openLeft ? 0
+                                  : std::max(0, static_cast<int>(std::ceil(
+                                                    c.leftEdge + c.slope * (v - c.vRef) - 0.5)));
+        const int u1 = c.openRight ? disparityPx.cols - 1
+                                   : std::min(disparityPx.cols - 1,
+                                              static_cast<int>(std::floor(
+                                                  c.rightEdge + c.slope * (v - c.vRef) + 0.5)));
         const double dExpected = c.dRef + c.dSlope * (v - c.vRef);
         const double tol = tolerancePx(c, dExpected);
         const float* d = disparityPx.ptr<float>(v);
@@ -930,8 +1013,10 @@ TrunkObject TrunkDetector::toObject(const Candidate& c, const GroundGeometry& ge
     TrunkObject t;
     const double atTop = c.slope * (c.vTop - c.vRef);
     const double atBottom = c.slope * (c.vBottom - c.vRef);
-    t.uMinPx = static_cast<int>(std::lround(c.leftEdge + std::min(atTop, atBottom)));
-    t.uMaxPx = static_cast<int>(std::lround(c.rightEdge + std::max(atTop, atBottom)));
+    t.uMinPx =
+        c.openLeft ? 0 : static_cast<int>(std::lround(c.leftEdge + std::min(atTop, atBottom)));
+    t.uMaxPx = c.openRight ? camera_.widthPx - 1
+                           : static_cast<int>(std::lround(c.rightEdge + std::max(atTop, atBottom)));
     t.vTopPx = c.vTop;
     t.vBottomPx = c.vBottom;
     t.tiltDeg = degrees(std::atan(c.slope));

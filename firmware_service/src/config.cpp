@@ -326,6 +326,7 @@ void readPerception(TableReader t, ServiceConfig& c) {
     tr.number("join_step_fraction", p.trunk.joinStepFraction, 0.001, 1.0);
     tr.number("fill_tolerance_fraction", p.trunk.fillToleranceFraction, 0.001, 1.0);
     tr.boolean("refine_edges", p.trunk.refineEdges);
+    tr.boolean("open_to_image_sides", p.trunk.openToImageSides);
     tr.number("max_carried_frames", p.trunk.maxCarriedFrames, 0, 1000);
     TableReader wa = t.sub("water");
     wa.boolean("enabled", p.water.enabled);

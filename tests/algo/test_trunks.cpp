@@ -539,6 +539,115 @@ TEST(TrunkDetector, ShortBoxAtTheImageSideIsNotATrunk) {
     EXPECT_EQ(falseTrunkPixels(scene), 0);
 }
 
+// Block matching's view of the left band: a left-image column u < d shows a
+// point the right image does not hold, and the block reaches half a block
+// further, so every pixel left of its disparity plus half a block has none.
+void removeLeftBand(Rendered& scene) {
+    constexpr float kHalfBlockPx = 5.0f;  // an 11 px block
+    for (int v = 0; v < kHeightPx; ++v) {
+        for (int u = 0; u < kWidthPx; ++u) {
+            float& d = scene.disparity.at<float>(v, u);
+            if (!(d > 0.0f) || static_cast<float>(u) >= d + kHalfBlockPx) continue;
+            d = -1.0f;
+            scene.labels.at<uint8_t>(v, u) = toByte(ClassId::kUnknown);
+        }
+    }
+}
+
+// Its first and last truth-trunk column in row v (-1 when none).
+std::pair<int, int> truthColumns(const Rendered& scene, int v) {
+    int first = -1, last = -1;
+    for (int u = 0; u < kWidthPx; ++u) {
+        if (!scene.truthTrunk.at<uint8_t>(v, u)) continue;
+        if (first < 0) first = u;
+        last = u;
+    }
+    return {first, last};
+}
+
+// Trunk pixel recall of a default detector on `layout`, rendered with full
+// disparity, or with the left band removed.
+double recallWith(const Scene& layout, bool leftBand, const TrunkParams& params = TrunkParams{}) {
+    Rendered scene = render(layout);
+    if (leftBand) removeLeftBand(scene);
+    TrunkDetector sut = makeDetector(params);
+    TrunkOutput out;
+    sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+    scene.disparity = render(layout).disparity;
+    return trunkRecall(scene);
+}
+
+// The left band costs at most this much recall against full disparity.
+constexpr double kMaxBandRecallLoss = 0.02;
+
+TEST(TrunkDetector, TrunkCutByTheLeftSideIsLabelledThroughTheBandWithoutDisparity) {
+    // At 2 m (d = 15 px) and cut by the left side: its first 20 columns have
+    // no disparity, so the region's left edge is where matching stops.
+    const Cylinder trunk{{2.0, 1.15, 0.0}, 0.2, 0.0};
+    const Scene layout{{trunk}, {}};
+    Rendered scene = render(layout);
+    ASSERT_GT(cv::countNonZero(scene.truthTrunk.col(0)), 0) << "not cut by the side";
+    const double fullRecall = recallWith(layout, false);
+    ASSERT_GE(fullRecall, kMinNearPixelRecall);
+    TrunkParams closed;
+    closed.openToImageSides = false;
+    ASSERT_LT(recallWith(layout, true, closed), fullRecall - 0.2) << "the band is no test";
+    removeLeftBand(scene);
+    const cv::Mat fullDisparity = render(layout).disparity;
+
+    const TrunkOutput out = detectIn(scene);
+
+    ASSERT_EQ(out.count, 1);
+    EXPECT_EQ(out.trunks[0].uMinPx, 0);
+    expectRange(out.trunks[0], trunk);
+    scene.disparity = fullDisparity;
+    EXPECT_GE(trunkRecall(scene), fullRecall - kMaxBandRecallLoss);
+    EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * cv::countNonZero(scene.truthTrunk));
+}
+
+TEST(TrunkDetector, SilhouetteInsideTheLeftBandKeepsTheTrunkFromTheSide) {
+    // At 3 m (d = 10 px) its left silhouette lies in the band without
+    // disparity, against sky and ground, where the region's edge stops: the
+    // intensity step there shows a silhouette, and the trunk is not opened
+    // to the image side.
+    const Cylinder trunk{{3.0, 1.6, 0.0}, 0.2, 0.0};
+    const Scene layout{{trunk}, {}};
+    Rendered scene = render(layout);
+    const int silhouette = truthColumns(scene, kHeightPx / 2).first;
+    ASSERT_GT(silhouette, 8);
+    ASSERT_LT(silhouette, 15) << "not inside the band";
+    // The silhouette per row of the trunk's body (not the base, which the
+    // straight edges cannot follow as it curves in).
+    const auto [midFirst, midLast] = truthColumns(scene, kHeightPx / 2);
+    std::vector<int> firstColumn(kHeightPx, -1);
+    for (int v = 0; v < kHeightPx; ++v) {
+        const auto [first, last] = truthColumns(scene, v);
+        if (first >= 0 && 5 * (last - first) >= 4 * (midLast - midFirst)) firstColumn[v] = first;
+    }
+    removeLeftBand(scene);
+    const cv::Mat fullDisparity = render(layout).disparity;
+
+    const TrunkOutput out = detectIn(scene);
+
+    ASSERT_EQ(out.count, 1);
+    EXPECT_GT(out.trunks[0].uMinPx, 0);
+    EXPECT_NEAR(out.trunks[0].diameterM, 2.0 * trunk.radiusM,
+                kDiameterTolerance * 2.0 * trunk.radiusM);
+    constexpr int kEdgeTolerancePx = 3;
+    for (int v = 0; v < kHeightPx; ++v) {
+        if (firstColumn[v] < 0) continue;
+        for (int u = 0; u < firstColumn[v] - kEdgeTolerancePx; ++u)
+            ASSERT_NE(scene.labels.at<uint8_t>(v, u), toByte(ClassId::kTrunk))
+                << "row " << v << " column " << u << " is left of the silhouette";
+    }
+    scene.disparity = fullDisparity;
+    // The edge stays at the silhouette: the labels are those of a detector
+    // that never opens a trunk to the side.
+    TrunkParams closed;
+    closed.openToImageSides = false;
+    EXPECT_DOUBLE_EQ(trunkRecall(scene), recallWith(layout, true, closed));
+}
+
 TEST(TrunkDetector, SameInputGivesSameOutput) {
     const Scene layout{{{{4.0, 1.0, 0.0}, 0.2, 0.0}, {{5.5, -1.0, 0.0}, 0.3, 12.0}}, {}};
     Rendered first = render(layout);
@@ -650,6 +759,47 @@ TEST(TrunkTracking, TrunkSeenOnceIsNotCarried) {
 
     scene.disparity = render({{approached(kApproachFrames)}, {}}).disparity;
     EXPECT_LT(trunkRecall(scene), 0.5);
+}
+
+TEST(TrunkTracking, ThickTrunkMatchedInPatchesKeepsTheWidthItsTrackHad) {
+    // A 1 m trunk at about 4 m, in the open (not where detection fails),
+    // driven up to; then its bark matches only over its left third: alone
+    // that is a narrow trunk, but the track knows the whole one.
+    const Cylinder start{{4.6, 0.0, 0.0}, 0.5, 0.0};
+    auto at = [&](int frame) {
+        Cylinder trunk = start;
+        trunk.base.x -= kApproachStepM * frame;
+        return trunk;
+    };
+    constexpr int kFrames = 6;
+    auto patchy = [&](const Cylinder& trunk) {
+        Rendered scene = render({{trunk}, {}});
+        keepTrunkDisparityWhere(
+            scene, [](int, int u, int first, int last) { return 3 * (u - first) < last - first; });
+        return scene;
+    };
+    Rendered alone = patchy(at(kFrames));
+    const TrunkOutput fresh = detectIn(alone);
+    ASSERT_EQ(fresh.count, 1);
+    ASSERT_LT(fresh.trunks[0].diameterM, 0.6 * 2.0 * start.radiusM) << "not narrow alone";
+
+    TrunkDetector sut = makeDetector();
+    TrunkOutput out;
+    for (int frame = 0; frame < kFrames; ++frame) {
+        Rendered scene = render({{at(frame)}, {}});
+        sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+        ASSERT_EQ(out.count, 1) << "frame " << frame;
+    }
+    Rendered scene = patchy(at(kFrames));
+    sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+
+    ASSERT_EQ(out.count, 1);
+    expectRange(out.trunks[0], at(kFrames));
+    EXPECT_NEAR(out.trunks[0].diameterM, 2.0 * start.radiusM,
+                kDiameterTolerance * 2.0 * start.radiusM);
+    scene.disparity = render({{at(kFrames)}, {}}).disparity;
+    EXPECT_GE(trunkRecall(scene), kMinNearPixelRecall);
+    EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * cv::countNonZero(scene.truthTrunk));
 }
 
 TEST(TrunkDetector, CreateRejectsBadParamsByName) {

@@ -1,35 +1,54 @@
-# Regression floors, raised on 2026-12-13 to the numbers of the second
-# perception stack (ground fill and profile, trunk detector, water stage; BM
-# matcher), and on 2026-12-19 for the ground tolerance below the plane (trunk
-# tracking needs more than 3 frames to show), minus a margin of 0.05 on rates to beat and plus 0.02 on rates to
-# stay under. Rates are fractions.
+# Regression floors. Raised on 2026-12-13 to the numbers of the second
+# perception stack, on 2026-12-19 for the ground tolerance below the plane,
+# and on 2026-12-19 again when the run grew from 3 to 30 frames per seed
+# (trunk tracking and the side bands only show as the vehicle closes in) and
+# gained the trunk-object scores. Output is deterministic: the margins (0.03
+# below on rates to beat, 0.01-0.02 above on rates to stay under, 0.05 on
+# object recall) leave room for deliberate trade-offs only. Rates are
+# fractions.
 # Each entry: class:within_index:key:min|max:threshold, within index
-# 0 = 7 m, 1 = 8 m, 2 = 10 m. Raise the floors as the stack improves.
+# 0 = 7 m, 1 = 8 m, 2 = 10 m; class "trunks" reads the trunk objects within
+# 7 m (its within index is ignored). Raise the floors as the stack improves.
 set(CANOPY_REGRESSION_SEEDS 1 2)
-set(CANOPY_REGRESSION_FRAMES 3)
+set(CANOPY_REGRESSION_FRAMES 30)
 set(CANOPY_WITHIN_M 7 8 10)
 
-# measured: ground@10 tpr 0.993 fpr 0.000, trunk@7 tpr 0.947 fpr 0.003
+# Checks every preset shares: trunk objects (acceptance bound on diameter).
+set(CANOPY_TRUNK_OBJECT_FLOORS "trunks:0:median_diameter_rel_error:max:0.15")
+
+# measured: ground@10 tpr 0.986 fpr 0.002, trunk@7 tpr 0.964 fpr 0.005,
+# trunks recall 1.000 false/frame 0.000 diameter error 0.085
 set(CANOPY_FLOORS_simple
-    "ground:2:tpr:min:0.94" "ground:2:fpr:max:0.02" "trunk:0:tpr:min:0.89" "trunk:0:fpr:max:0.02"
-    "water:0:fpr:max:0.01")
-# measured: ground@10 tpr 0.971 fpr 0.022, trunk@7 tpr 0.894 fpr 0.011
+    "ground:2:tpr:min:0.95" "ground:2:fpr:max:0.02" "trunk:0:tpr:min:0.93" "trunk:0:fpr:max:0.02"
+    "water:0:fpr:max:0.01" "trunks:0:recall:min:0.95" "trunks:0:false_trunks_per_frame:max:0.05"
+    ${CANOPY_TRUNK_OBJECT_FLOORS})
+# measured: ground@10 tpr 0.956 fpr 0.026, trunk@7 tpr 0.931 fpr 0.004,
+# trunks recall 1.000 false/frame 0.000 diameter error 0.050
 set(CANOPY_FLOORS_moderate
-    "ground:2:tpr:min:0.92" "ground:2:fpr:max:0.04" "trunk:0:tpr:min:0.84" "trunk:0:fpr:max:0.03"
-    "water:0:fpr:max:0.01")
-# measured: ground@10 tpr 0.988 fpr 0.012, trunk@7 tpr 0.923 fpr 0.001
+    "ground:2:tpr:min:0.92" "ground:2:fpr:max:0.04" "trunk:0:tpr:min:0.90" "trunk:0:fpr:max:0.02"
+    "water:0:fpr:max:0.01" "trunks:0:recall:min:0.95" "trunks:0:false_trunks_per_frame:max:0.05"
+    ${CANOPY_TRUNK_OBJECT_FLOORS})
+# measured: ground@10 tpr 0.961 fpr 0.016, trunk@7 tpr 0.927 fpr 0.004,
+# trunks recall 0.899 false/frame 0.000 diameter error 0.064
 set(CANOPY_FLOORS_complex
-    "ground:2:tpr:min:0.93" "ground:2:fpr:max:0.04" "trunk:0:tpr:min:0.88" "trunk:0:fpr:max:0.02"
-    "water:0:fpr:max:0.01")
-# measured: ground@10 tpr 0.980 fpr 0.024, trunk@7 tpr 0.961, water@7 tpr 0.957 fpr 0.002
+    "ground:2:tpr:min:0.93" "ground:2:fpr:max:0.03" "trunk:0:tpr:min:0.90" "trunk:0:fpr:max:0.02"
+    "water:0:fpr:max:0.01" "trunks:0:recall:min:0.85" "trunks:0:false_trunks_per_frame:max:0.05"
+    ${CANOPY_TRUNK_OBJECT_FLOORS})
+# measured: ground@10 tpr 0.955 fpr 0.014, trunk@7 tpr 0.971 fpr 0.002,
+# water@7 tpr 0.971 fpr 0.009, trunks recall 1.000 false/frame 0.000 diameter error 0.055
 set(CANOPY_FLOORS_standing-water
-    "ground:2:tpr:min:0.93" "ground:2:fpr:max:0.05" "trunk:0:tpr:min:0.92" "water:0:tpr:min:0.90"
-    "water:0:fpr:max:0.02")
-# measured: ground@10 tpr 0.981 fpr 0.021, trunk@7 tpr 0.881, water@7 tpr 0.948 fpr 0.003
+    "ground:2:tpr:min:0.92" "ground:2:fpr:max:0.03" "trunk:0:tpr:min:0.94" "water:0:tpr:min:0.94"
+    "water:0:fpr:max:0.02" "trunks:0:recall:min:0.95" "trunks:0:false_trunks_per_frame:max:0.05"
+    ${CANOPY_TRUNK_OBJECT_FLOORS})
+# measured: ground@10 tpr 0.970 fpr 0.018, trunk@7 tpr 0.935 fpr 0.008,
+# water@7 tpr 0.967 fpr 0.007, trunks recall 1.000 false/frame 0.000 diameter error 0.072
 set(CANOPY_FLOORS_running-water
-    "ground:2:tpr:min:0.93" "ground:2:fpr:max:0.04" "trunk:0:tpr:min:0.83" "water:0:tpr:min:0.90"
-    "water:0:fpr:max:0.02")
-# measured: ground@10 tpr 0.987 fpr 0.013, trunk@7 tpr 0.935 fpr 0.013
+    "ground:2:tpr:min:0.94" "ground:2:fpr:max:0.03" "trunk:0:tpr:min:0.90" "water:0:tpr:min:0.94"
+    "water:0:fpr:max:0.02" "trunks:0:recall:min:0.95" "trunks:0:false_trunks_per_frame:max:0.05"
+    ${CANOPY_TRUNK_OBJECT_FLOORS})
+# measured: ground@10 tpr 0.981 fpr 0.011, trunk@7 tpr 0.944 fpr 0.009,
+# trunks recall 1.000 false/frame 0.033 diameter error 0.065
 set(CANOPY_FLOORS_backlit
-    "ground:2:tpr:min:0.93" "ground:2:fpr:max:0.04" "trunk:0:tpr:min:0.89" "trunk:0:fpr:max:0.03"
-    "water:0:fpr:max:0.01")
+    "ground:2:tpr:min:0.95" "ground:2:fpr:max:0.02" "trunk:0:tpr:min:0.91" "trunk:0:fpr:max:0.02"
+    "water:0:fpr:max:0.01" "trunks:0:recall:min:0.95" "trunks:0:false_trunks_per_frame:max:0.08"
+    ${CANOPY_TRUNK_OBJECT_FLOORS})

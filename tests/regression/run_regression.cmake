@@ -26,7 +26,7 @@ foreach(seed IN LISTS seeds)
 endforeach()
 
 set(json ${WORK_DIR}/${PRESET}.json)
-execute_process(COMMAND ${BIN_DIR}/canopy-eval --truth ${truths} --result ${results}
+execute_process(COMMAND ${BIN_DIR}/canopy-eval --truth ${truths} --result ${results} --max-range 7
                         --json ${json} --plots ${WORK_DIR}/${PRESET}-plots
                 RESULT_VARIABLE rc OUTPUT_VARIABLE table)
 if(NOT rc EQUAL 0)
@@ -34,9 +34,14 @@ if(NOT rc EQUAL 0)
 endif()
 file(READ ${json} text)
 
-# within[] index of a range summary: 0 = 7 m, 1 = 8 m, 2 = 10 m.
+# within[] index of a range summary: 0 = 7 m, 1 = 8 m, 2 = 10 m. Class
+# "trunks": the trunk objects' scores (within index 0: the --max-range).
 function(rate class within key out)
-  string(JSON v ERROR_VARIABLE err GET "${text}" classes ${class} within ${within} ${key})
+  if(class STREQUAL "trunks")
+    string(JSON v ERROR_VARIABLE err GET "${text}" trunks ${key})
+  else()
+    string(JSON v ERROR_VARIABLE err GET "${text}" classes ${class} within ${within} ${key})
+  endif()
   if(err OR v STREQUAL "null" OR v STREQUAL "NOTFOUND")
     set(v "nan")
   endif()

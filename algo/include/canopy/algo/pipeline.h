@@ -123,6 +123,10 @@ struct TrunkParams {
     double joinStepFraction = 0.08;       // neighbours join a region within this |delta d| / d
     double fillToleranceFraction = 0.05;  // labelling: |delta d| / d beyond the trunk's relief
     bool refineEdges = true;              // move the edges to the strongest intensity step nearby
+    // An edge where matching stops (the left band at the trunk's disparity,
+    // the right side) moves to a silhouette seen beyond it by intensity, or
+    // to the image side.
+    bool openToImageSides = true;
     // Tracking: a trunk found before and missed where detection fails (cut
     // by the image side, or close) is carried by prediction for at most this
     // many frames in a row; 0 = no tracking, frames.

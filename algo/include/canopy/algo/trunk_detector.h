@@ -37,6 +37,13 @@
 //     then moved to the strongest
 //     intensity step nearby (Sobel-like horizontal difference summed along
 //     the line: stereo block matching fattens the region by half a block).
+//  4b. Where matching stops: a left-image column u < d shows a point the
+//     right image does not hold, so a trunk at disparity d has no
+//     disparity in its columns left of about d (plus half a block), nor in
+//     the last half block on the right. An edge at that limit without an
+//     intensity step of a silhouette there (clearly above the bark's own
+//     texture) moves to the strongest such step beyond it; without one the
+//     trunk is cut by the image side, and its strip reaches the side.
 //  5. Labelling: every pixel between the edges, from the region's top (grown
 //     upwards through invalid disparity) down to where the trunk meets the
 //     ground plane, whose disparity is invalid or agrees with the trunk's
@@ -54,10 +61,11 @@
 //     prediction corrects s) and little at another depth. It is carried
 //     only where the detector is known to fail: cut by the image side or
 //     nearer than kInvalidBridgeRangeM; at most trunk.max_carried_frames in
-//     a row, its confidence decaying each frame. There, a detection that
-//     continues a track but is under half its predicted width (one
-//     silhouette matched) is replaced by the prediction the same way. A
-//     carried trunk is labelled and reported like a found one.
+//     a row, its confidence decaying each frame. A detection that continues
+//     a track but is under 0.9 of its predicted width (one silhouette
+//     matched, or a thick trunk's bark in patches) is replaced by the
+//     prediction the same way, at any range. A carried trunk is labelled
+//     and reported like a found one.
 //
 // Threading: one thread at a time per instance (the perception thread).
 // Frame path: create() sizes every buffer; detect() does not allocate.
@@ -116,6 +124,10 @@ class TrunkDetector {
         double regionWidthPx = 0.0;    // the grown region's width from its second moments
         double confidenceScale = 1.0;  // < 1: carried by tracking, not found this frame
         bool carried = false;
+        // Its strip reaches the image's left/right side: the edge lies where
+        // matching stops, with no silhouette seen beyond it (step 4b).
+        bool openLeft = false;
+        bool openRight = false;
 
         double disparityAt(double v) const { return dRef + dSlope * (v - vRef); }
     };
@@ -152,8 +164,11 @@ class TrunkDetector {
     void collectRowExtents(const RegionStats& stats);
     template <typename RowFilter>
     void fitAxis(const RegionStats& stats, RowFilter selected, Candidate& candidate) const;
+    double stepAlong(const cv::Mat& leftGray, const Candidate& candidate, double offset, bool left,
+                     int slackPx, int& used) const;
     double refineEdge(const cv::Mat& leftGray, const Candidate& candidate, double edge, bool left,
                       double& meanStep) const;
+    void openToImageSides(const cv::Mat& leftGray, Candidate& candidate) const;
     int foreignPixels(const cv::Mat& disparityPx, const cv::Mat& labels, const Candidate& candidate,
                       int v, int& stripWidth) const;
     void extendUp(const cv::Mat& disparityPx, const cv::Mat& labels, Candidate& candidate) const;
