@@ -11,5 +11,9 @@ foreach(preset IN LISTS CANOPY_REGRESSION_PRESETS)
                    -DWORK_DIR=${CANOPY_REGRESSION_DIR}
                    -DFLOORS=${CMAKE_CURRENT_SOURCE_DIR}/floors.cmake
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/run_regression.cmake)
-  set_tests_properties(regression.${preset} PROPERTIES LABELS "regression" TIMEOUT 600)
+  # Both cores (the sim renders with 2 threads): ctest runs nothing beside
+  # it, so the timing-sensitive DDS and daemon tests never share the CPU
+  # with a regression run.
+  set_tests_properties(regression.${preset} PROPERTIES LABELS "regression" TIMEOUT 600
+                                                       PROCESSORS 2)
 endforeach()

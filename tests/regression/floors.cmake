@@ -16,19 +16,19 @@ set(CANOPY_WITHIN_M 7 8 10)
 # Checks every preset shares: trunk objects (acceptance bound on diameter).
 set(CANOPY_TRUNK_OBJECT_FLOORS "trunks:0:median_diameter_rel_error:max:0.15")
 
-# measured: ground@10 tpr 0.986 fpr 0.002, trunk@7 tpr 0.964 fpr 0.005,
+# measured: ground@10 tpr 0.987 fpr 0.003, trunk@7 tpr 0.963 fpr 0.005,
 # trunks recall 1.000 false/frame 0.000 diameter error 0.085
 set(CANOPY_FLOORS_simple
     "ground:2:tpr:min:0.95" "ground:2:fpr:max:0.02" "trunk:0:tpr:min:0.93" "trunk:0:fpr:max:0.02"
     "water:0:fpr:max:0.01" "trunks:0:recall:min:0.95" "trunks:0:false_trunks_per_frame:max:0.05"
     ${CANOPY_TRUNK_OBJECT_FLOORS})
-# measured: ground@10 tpr 0.956 fpr 0.026, trunk@7 tpr 0.931 fpr 0.004,
+# measured: ground@10 tpr 0.956 fpr 0.026, trunk@7 tpr 0.930 fpr 0.003,
 # trunks recall 1.000 false/frame 0.000 diameter error 0.050
 set(CANOPY_FLOORS_moderate
     "ground:2:tpr:min:0.92" "ground:2:fpr:max:0.04" "trunk:0:tpr:min:0.90" "trunk:0:fpr:max:0.02"
     "water:0:fpr:max:0.01" "trunks:0:recall:min:0.95" "trunks:0:false_trunks_per_frame:max:0.05"
     ${CANOPY_TRUNK_OBJECT_FLOORS})
-# measured: ground@10 tpr 0.961 fpr 0.016, trunk@7 tpr 0.927 fpr 0.004,
+# measured: ground@10 tpr 0.961 fpr 0.016, trunk@7 tpr 0.930 fpr 0.004,
 # trunks recall 0.899 false/frame 0.000 diameter error 0.064
 set(CANOPY_FLOORS_complex
     "ground:2:tpr:min:0.93" "ground:2:fpr:max:0.03" "trunk:0:tpr:min:0.90" "trunk:0:fpr:max:0.02"
@@ -40,14 +40,14 @@ set(CANOPY_FLOORS_standing-water
     "ground:2:tpr:min:0.92" "ground:2:fpr:max:0.03" "trunk:0:tpr:min:0.94" "water:0:tpr:min:0.94"
     "water:0:fpr:max:0.02" "trunks:0:recall:min:0.95" "trunks:0:false_trunks_per_frame:max:0.05"
     ${CANOPY_TRUNK_OBJECT_FLOORS})
-# measured: ground@10 tpr 0.970 fpr 0.018, trunk@7 tpr 0.935 fpr 0.008,
+# measured: ground@10 tpr 0.969 fpr 0.018, trunk@7 tpr 0.934 fpr 0.008,
 # water@7 tpr 0.967 fpr 0.007, trunks recall 1.000 false/frame 0.000 diameter error 0.072
 set(CANOPY_FLOORS_running-water
     "ground:2:tpr:min:0.94" "ground:2:fpr:max:0.03" "trunk:0:tpr:min:0.90" "water:0:tpr:min:0.94"
     "water:0:fpr:max:0.02" "trunks:0:recall:min:0.95" "trunks:0:false_trunks_per_frame:max:0.05"
     ${CANOPY_TRUNK_OBJECT_FLOORS})
-# measured: ground@10 tpr 0.981 fpr 0.011, trunk@7 tpr 0.944 fpr 0.009,
-# trunks recall 1.000 false/frame 0.033 diameter error 0.065
+# measured: ground@10 tpr 0.981 fpr 0.012, trunk@7 tpr 0.943 fpr 0.008,
+# trunks recall 1.000 false/frame 0.033 diameter error 0.063
 set(CANOPY_FLOORS_backlit
     "ground:2:tpr:min:0.95" "ground:2:fpr:max:0.02" "trunk:0:tpr:min:0.91" "trunk:0:fpr:max:0.02"
     "water:0:fpr:max:0.01" "trunks:0:recall:min:0.95" "trunks:0:false_trunks_per_frame:max:0.08"

@@ -11,7 +11,7 @@ foreach(seed IN LISTS seeds)
   set(out ${WORK_DIR}/${PRESET}-${seed}-result)
   file(REMOVE_RECURSE ${seq} ${out})
   execute_process(COMMAND ${BIN_DIR}/canopy-sim --preset ${PRESET} --seed ${seed}
-                          --frames ${CANOPY_REGRESSION_FRAMES} --output ${seq} --threads 1
+                          --frames ${CANOPY_REGRESSION_FRAMES} --output ${seq} --threads 2
                   RESULT_VARIABLE rc OUTPUT_QUIET)
   if(NOT rc EQUAL 0)
     message(FATAL_ERROR "canopy-sim failed for ${PRESET} seed ${seed}: ${rc}")

@@ -19,6 +19,7 @@
 //                         [--realtime PRIO]
 // Exit: 0 every topic received every sample intact; 1 DDS error, samples lost
 //       or corrupt; 2 bad arguments.
+#include <poll.h>
 #include <sched.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -47,6 +48,7 @@ constexpr int kExitFailed = 1;
 constexpr int kExitUsage = 2;
 constexpr int64_t kDiscoveryTimeoutNs = 10 * kNsPerS;
 constexpr int64_t kMarginNs = 5 * kNsPerS;
+constexpr std::chrono::milliseconds kShmConnectTime{500};  // 5 RouDi discovery rounds
 constexpr int64_t kWaitSliceNs = 100 * kNsPerMs;
 constexpr int64_t kQuietNs = 2 * kNsPerS;  // no new map for this long: the publisher is done
 constexpr double kNsPerMsD = 1e6;
@@ -283,7 +285,21 @@ void printTransport(const char* side, bool active, const std::string& note) {
                 note.empty() ? "" : " - ", note.c_str());
 }
 
-int runSubscriber(const BenchOptions& options) {
+// Every reader of the subscriber has matched the publisher's writer. The
+// writer's side matching first is not enough: a sample written before the
+// reader has matched the writer is not delivered to it (seen with iceoryx,
+// where every topic lost its first sample under load).
+bool allMatched(const Subscriber& sub) {
+    const SubscriberEvents e = sub.events();
+    return e.matchedMapWriters >= 1 && e.matchedHealthWriters >= 1 &&
+           e.matchedRosGridWriters >= 1 && e.matchedObstacleWriters >= 1 &&
+           e.matchedWaterWriters >= 1 && e.matchedLabelImageWriters >= 1 &&
+           e.matchedRosMarkerWriters >= 1;
+}
+
+// readyFd: the pipe to the publisher, written once when every reader has
+// matched (or discovery timed out), then closed.
+int runSubscriber(const BenchOptions& options, int readyFd) {
     SubscriberConfig config;
     config.domainId = options.domainId;
     config.framePeriodS = 1.0 / options.rateHz;
@@ -295,6 +311,13 @@ int runSubscriber(const BenchOptions& options) {
         std::fprintf(stderr, "canopy-dds-bench (subscriber): %s\n", sub.error().message.c_str());
         return kExitFailed;
     }
+    const int64_t discoveryEndNs = monotonicNs() + kDiscoveryTimeoutNs;
+    while (!allMatched(**sub) && monotonicNs() < discoveryEndNs) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    const char ready = allMatched(**sub) ? 'r' : 'n';
+    if (write(readyFd, &ready, 1) != 1) std::perror("canopy-dds-bench (subscriber): ready pipe");
+    close(readyFd);
     Received got;
     auto samples = std::make_unique<Samples>();
     const auto want = static_cast<size_t>(options.samples);
@@ -428,7 +451,24 @@ int reap(pid_t child, int64_t timeoutNs) {
     return WIFEXITED(status) ? WEXITSTATUS(status) : kExitFailed;
 }
 
-int runPublisher(const BenchOptions& options, pid_t child) {
+// True once the subscriber reports every reader matched; false when it
+// reports a timeout, closes the pipe without a word, or timeoutNs passes.
+bool subscriberReady(int readyFd, int64_t timeoutNs) {
+    const int64_t endNs = monotonicNs() + timeoutNs;
+    pollfd fd{readyFd, POLLIN, 0};
+    while (monotonicNs() < endNs) {
+        const int waitMs =
+            static_cast<int>(std::max<int64_t>(1, (endNs - monotonicNs()) / 1000000));
+        const int n = poll(&fd, 1, waitMs);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return false;
+        char ready = 0;
+        return read(readyFd, &ready, 1) == 1 && ready == 'r';
+    }
+    return false;
+}
+
+int runPublisher(const BenchOptions& options, pid_t child, int readyFd) {
     DdsConfig config;
     config.domainId = options.domainId;
     config.framePeriodS = 1.0 / options.rateHz;
@@ -447,10 +487,19 @@ int runPublisher(const BenchOptions& options, pid_t child) {
         std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
     WriteTimes times;
-    if (allMatched(**pub)) {
+    const bool matched = allMatched(**pub);
+    const bool ready = subscriberReady(readyFd, kDiscoveryTimeoutNs);
+    close(readyFd);
+    if (matched && ready) {
+        // Over iceoryx, RouDi connects the publisher and subscriber ports in
+        // its own discovery loop (every 100 ms by default), after DDS has
+        // matched both sides; a sample written before is not delivered.
+        if ((*pub)->sharedMemoryActive()) std::this_thread::sleep_for(kShmConnectTime);
         publishAll(**pub, options, times);
     } else {
-        std::fprintf(stderr, "canopy-dds-bench: the subscriber process never matched\n");
+        std::fprintf(stderr, "canopy-dds-bench: the subscriber process never matched (%s)\n",
+                     matched ? "its readers did not match our writers"
+                             : "our writers did not match its readers");
     }
     const int childStatus = reap(child, kMarginNs + kDiscoveryTimeoutNs);
     const Summary map = summarise(times.map);
@@ -496,13 +545,20 @@ int main(int argc, char** argv) {
             ? ("SCHED_FIFO " + std::to_string(options.realtimePriority)).c_str()
             : "normal scheduling");
     std::fflush(stdout);
+    int readyPipe[2] = {-1, -1};  // subscriber -> publisher: its readers matched
+    if (pipe(readyPipe) != 0) {
+        std::perror("canopy-dds-bench: pipe");
+        return kExitFailed;
+    }
     const pid_t child = fork();  // before any DDS entity: Cyclone's threads do not survive fork
     if (child < 0) {
         std::perror("canopy-dds-bench: fork");
         return kExitFailed;
     }
     if (child == 0) {
-        std::_Exit(runSubscriber(options));
+        close(readyPipe[0]);
+        std::_Exit(runSubscriber(options, readyPipe[1]));
     }
-    return runPublisher(options, child);
+    close(readyPipe[1]);
+    return runPublisher(options, child, readyPipe[0]);
 }
