@@ -229,27 +229,26 @@ double TrunkDetector::columnOverlap(const Candidate& a, const Candidate& b) cons
     const int top = std::max(a.vTop, b.vTop), bottom = std::min(a.vBottom, b.vBottom);
     if (bottom < top) return 0.0;
     const double vm = 0.5 * (top + bottom);
-    const double lastColumn = camera_.widthPx - 1.0;
-    auto low = [&](const Candidate& c) {
-        return c.openLeft ? 0.0 : std::max(0.0, c.leftEdge + c.slope * (vm - c.vRef));
-    };
-    auto high = [&](const Candidate& c) {
-        return c.openRight ? lastColumn
-                           : std::min(lastColumn, c.rightEdge + c.slope * (vm - c.vRef));
-    };
-    const double narrower = std::min(high(a) - low(a), high(b) - low(b)) + 1.0;
+    const auto [lowA, highA] = edgesAt(a, vm);
+    const auto [lowB, highB] = edgesAt(b, vm);
+    const double narrower = std::min(highA - lowA, highB - lowB) + 1.0;
     if (narrower <= 0.0) return 0.0;
-    const double shared = std::min(high(a), high(b)) - std::max(low(a), low(b)) + 1.0;
+    const double shared = std::min(highA, highB) - std::max(lowA, lowB) + 1.0;
     return std::max(0.0, shared) / narrower;
+}
+
+// The candidate's edge lines at row v, inside the image; an open side is
+// the image side (step 4b).
+std::pair<double, double> TrunkDetector::edgesAt(const Candidate& c, double v) const {
+    const double shift = c.slope * (v - c.vRef);
+    const double lastColumn = camera_.widthPx - 1.0;
+    return {c.openLeft ? 0.0 : std::max(0.0, c.leftEdge + shift),
+            c.openRight ? lastColumn : std::min(lastColumn, c.rightEdge + shift)};
 }
 
 // Columns of the candidate inside the image at its middle row.
 double TrunkDetector::visibleWidthPx(const Candidate& c) const {
-    const double vm = 0.5 * (c.vTop + c.vBottom);
-    const double shift = c.slope * (vm - c.vRef);
-    const double left = c.openLeft ? 0.0 : std::max(0.0, c.leftEdge + shift);
-    const double right =
-        c.openRight ? camera_.widthPx - 1.0 : std::min(camera_.widthPx - 1.0, c.rightEdge + shift);
+    const auto [left, right] = edgesAt(c, 0.5 * (c.vTop + c.vBottom));
     return right - left + 1.0;
 }
 
@@ -911,11 +910,9 @@ void TrunkDetector::openToImageSides(const cv::Mat& gray, Candidate& c) const {
 // The image columns between the candidate's edge lines at row v (u1 < u0:
 // none inside the image).
 void TrunkDetector::stripColumns(const Candidate& c, int v, int& u0, int& u1) const {
-    const double shift = c.slope * (v - c.vRef);
-    u0 = c.openLeft ? 0 : std::max(0, static_cast<int>(std::ceil(c.leftEdge + shift)));
-    u1 = c.openRight
-             ? camera_.widthPx - 1
-             : std::min(camera_.widthPx - 1, static_cast<int>(std::floor(c.rightEdge + shift)));
+    const auto [left, right] = edgesAt(c, v);
+    u0 = static_cast<int>(std::ceil(left));
+    u1 = static_cast<int>(std::floor(right));
 }
 
 // Pixels of the strip between the edges at row v that belong to another
@@ -987,14 +984,11 @@ void TrunkDetector::fill(const Candidate& c, double confidence, const cv::Mat& d
     const auto conf =
         static_cast<uint8_t>(std::clamp(confidence * kMaxConfidence, 0.0, kMaxConfidence));
     for (int v = c.vTop; v <= c.vBottom; ++v) {
-        const int u0 = c.openLeft ? 0
-                                  : std::max(0, static_cast<int>(std::ceil(
-                                                    c.leftEdge + c.slope * (v - c.vRef) - 0.5)));
-        const int u1 = c.openRight ? disparityPx.cols - 1
-                                   : std::min(disparityPx.cols - 1,
-                                              static_cast<int>(std::floor(
-                                                  c.rightEdge + c.slope * (v - c.vRef) + 0.5)));
-        const double dExpected = c.dRef + c.dSlope * (v - c.vRef);
+        // Every column the edge lines cross at least half of.
+        const auto [left, right] = edgesAt(c, v);
+        const int u0 = static_cast<int>(std::ceil(left - 0.5));
+        const int u1 = static_cast<int>(std::floor(right + 0.5));
+        const double dExpected = c.disparityAt(v);
         const double tol = tolerancePx(c, dExpected);
         const float* d = disparityPx.ptr<float>(v);
         uint8_t* label = labels.ptr<uint8_t>(v);

@@ -613,16 +613,15 @@ TEST(TrunkDetector, SilhouetteInsideTheLeftBandKeepsTheTrunkFromTheSide) {
     const Cylinder trunk{{3.0, 1.6, 0.0}, 0.2, 0.0};
     const Scene layout{{trunk}, {}};
     Rendered scene = render(layout);
-    const int silhouette = truthColumns(scene, kHeightPx / 2).first;
+    const auto [silhouette, midLast] = truthColumns(scene, kHeightPx / 2);
     ASSERT_GT(silhouette, 8);
     ASSERT_LT(silhouette, 15) << "not inside the band";
     // The silhouette per row of the trunk's body (not the base, which the
     // straight edges cannot follow as it curves in).
-    const auto [midFirst, midLast] = truthColumns(scene, kHeightPx / 2);
     std::vector<int> firstColumn(kHeightPx, -1);
     for (int v = 0; v < kHeightPx; ++v) {
         const auto [first, last] = truthColumns(scene, v);
-        if (first >= 0 && 5 * (last - first) >= 4 * (midLast - midFirst)) firstColumn[v] = first;
+        if (first >= 0 && 5 * (last - first) >= 4 * (midLast - silhouette)) firstColumn[v] = first;
     }
     removeLeftBand(scene);
     const cv::Mat fullDisparity = render(layout).disparity;
@@ -641,7 +640,7 @@ TEST(TrunkDetector, SilhouetteInsideTheLeftBandKeepsTheTrunkFromTheSide) {
                 << "row " << v << " column " << u << " is left of the silhouette";
     }
     scene.disparity = fullDisparity;
-    // The edge stays at the silhouette: the labels are those of a detector
+    // The edge stays at the silhouette: the recall is that of a detector
     // that never opens a trunk to the side.
     TrunkParams closed;
     closed.openToImageSides = false;
@@ -676,10 +675,21 @@ constexpr int kApproachFrames = 10;
 constexpr int kStreakPx = 4;
 const Cylinder kApproachedTrunk{{3.0, 1.1, 0.0}, 0.2, 0.0};
 
-Cylinder approached(int frame) {
-    Cylinder trunk = kApproachedTrunk;
+// `start` after driving `frame` steps towards it.
+Cylinder approached(int frame, const Cylinder& start = kApproachedTrunk) {
+    Cylinder trunk = start;
     trunk.base.x -= kApproachStepM * frame;
     return trunk;
+}
+
+// Drives `frames` steps towards `start` with full disparity; the detector
+// finds it as one trunk in every frame.
+void driveUp(TrunkDetector& sut, const Cylinder& start, int frames, TrunkOutput& out) {
+    for (int frame = 0; frame < frames; ++frame) {
+        Rendered scene = render({{approached(frame, start)}, {}});
+        sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+        ASSERT_EQ(out.count, 1) << "frame " << frame;
+    }
 }
 
 // The last frames' input: only the streak keeps its disparity.
@@ -700,11 +710,7 @@ TEST(TrunkTracking, TrunkCutByTheImageSideIsCarriedFromEarlierFrames) {
 
     TrunkDetector sut = makeDetector();
     TrunkOutput out;
-    for (int frame = 0; frame < kApproachFrames; ++frame) {
-        Rendered scene = render({{approached(frame)}, {}});
-        sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
-        ASSERT_EQ(out.count, 1) << "frame " << frame;
-    }
+    ASSERT_NO_FATAL_FAILURE(driveUp(sut, kApproachedTrunk, kApproachFrames, out));
     const double foundDiameterM = out.trunks[0].diameterM;
     Rendered cut = streakOnly(approached(kApproachFrames));
     sut.detect(cut.gray, cut.disparity, geometry(), cut.labels, cut.confidence, out);
@@ -766,11 +772,7 @@ TEST(TrunkTracking, ThickTrunkMatchedInPatchesKeepsTheWidthItsTrackHad) {
     // driven up to; then its bark matches only over its left third: alone
     // that is a narrow trunk, but the track knows the whole one.
     const Cylinder start{{4.6, 0.0, 0.0}, 0.5, 0.0};
-    auto at = [&](int frame) {
-        Cylinder trunk = start;
-        trunk.base.x -= kApproachStepM * frame;
-        return trunk;
-    };
+    auto at = [&](int frame) { return approached(frame, start); };
     constexpr int kFrames = 6;
     auto patchy = [&](const Cylinder& trunk) {
         Rendered scene = render({{trunk}, {}});
@@ -785,11 +787,7 @@ TEST(TrunkTracking, ThickTrunkMatchedInPatchesKeepsTheWidthItsTrackHad) {
 
     TrunkDetector sut = makeDetector();
     TrunkOutput out;
-    for (int frame = 0; frame < kFrames; ++frame) {
-        Rendered scene = render({{at(frame)}, {}});
-        sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
-        ASSERT_EQ(out.count, 1) << "frame " << frame;
-    }
+    ASSERT_NO_FATAL_FAILURE(driveUp(sut, start, kFrames, out));
     Rendered scene = patchy(at(kFrames));
     sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
 

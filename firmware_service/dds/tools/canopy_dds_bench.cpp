@@ -297,6 +297,24 @@ bool allMatched(const Subscriber& sub) {
            e.matchedRosMarkerWriters >= 1;
 }
 
+// Every writer of the publisher has matched a reader of the subscriber.
+bool allMatched(const Publisher& pub) {
+    const PublisherStats s = pub.stats();
+    return s.mapSubscribers >= 1 && s.healthSubscribers >= 1 && s.rosGridSubscribers >= 1 &&
+           s.obstacleSubscribers >= 1 && s.waterSubscribers >= 1 && s.labelImageSubscribers >= 1 &&
+           s.rosMarkerSubscribers >= 1;
+}
+
+// Polls allMatched() for at most kDiscoveryTimeoutNs; its last answer.
+template <typename Endpoint>
+bool matchedWithinDiscovery(const Endpoint& endpoint) {
+    const int64_t endNs = monotonicNs() + kDiscoveryTimeoutNs;
+    while (!allMatched(endpoint) && monotonicNs() < endNs) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    return allMatched(endpoint);
+}
+
 // readyFd: the pipe to the publisher, written once when every reader has
 // matched (or discovery timed out), then closed.
 int runSubscriber(const BenchOptions& options, int readyFd) {
@@ -311,11 +329,7 @@ int runSubscriber(const BenchOptions& options, int readyFd) {
         std::fprintf(stderr, "canopy-dds-bench (subscriber): %s\n", sub.error().message.c_str());
         return kExitFailed;
     }
-    const int64_t discoveryEndNs = monotonicNs() + kDiscoveryTimeoutNs;
-    while (!allMatched(**sub) && monotonicNs() < discoveryEndNs) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
-    const char ready = allMatched(**sub) ? 'r' : 'n';
+    const char ready = matchedWithinDiscovery(**sub) ? 'r' : 'n';
     if (write(readyFd, &ready, 1) != 1) std::perror("canopy-dds-bench (subscriber): ready pipe");
     close(readyFd);
     Received got;
@@ -390,13 +404,6 @@ WaterBodiesInfo makeWater() {
         body.outlineCount = kMaxWaterOutline;
     }
     return water;
-}
-
-bool allMatched(const Publisher& pub) {
-    const PublisherStats s = pub.stats();
-    return s.mapSubscribers >= 1 && s.healthSubscribers >= 1 && s.rosGridSubscribers >= 1 &&
-           s.obstacleSubscribers >= 1 && s.waterSubscribers >= 1 && s.labelImageSubscribers >= 1 &&
-           s.rosMarkerSubscribers >= 1;
 }
 
 struct WriteTimes {
@@ -482,12 +489,8 @@ int runPublisher(const BenchOptions& options, pid_t child, int readyFd) {
         return kExitFailed;
     }
     printTransport("publisher", (*pub)->sharedMemoryActive(), (*pub)->transportNote());
-    const int64_t discoveryEndNs = monotonicNs() + kDiscoveryTimeoutNs;
-    while (!allMatched(**pub) && monotonicNs() < discoveryEndNs) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
     WriteTimes times;
-    const bool matched = allMatched(**pub);
+    const bool matched = matchedWithinDiscovery(**pub);
     const bool ready = subscriberReady(readyFd, kDiscoveryTimeoutNs);
     close(readyFd);
     if (matched && ready) {

@@ -72,6 +72,7 @@
 #pragma once
 
 #include <array>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -182,6 +183,7 @@ class TrunkDetector {
     bool carryTrack(const cv::Mat& disparityPx, const Track& track, const Candidate& predicted,
                     Candidate& carried) const;
     void stripColumns(const Candidate& candidate, int v, int& u0, int& u1) const;
+    std::pair<double, double> edgesAt(const Candidate& candidate, double v) const;
     void updateTracks();
     Candidate scaledAbout(const Candidate& candidate, double scale) const;
     double columnOverlap(const Candidate& a, const Candidate& b) const;
