@@ -11,11 +11,15 @@
 // Domain ids 200..209. ctest runs these one at a time (RESOURCE_LOCK iceoryx).
 #include <gtest/gtest.h>
 
+#include <sched.h>
 #include <signal.h>
 
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "canopy/dds/publisher.h"
 #include "canopy/dds/subscriber.h"
@@ -91,16 +95,61 @@ class Roudi {
 };
 
 // Runs canopy-dds-bench to its end (bounded) and returns its output.
-std::string runBench(uint32_t domainId, const std::filesystem::path& dir, int& exitCode) {
-    auto bench = Child::spawn({CANOPY_DDS_BENCH_PATH, "--samples", kBenchSamples, "--domain",
-                               std::to_string(domainId), "--shm"},
-                              dir);
+// Whether this process may use SCHED_FIFO (canopy-dds-bench --realtime).
+bool mayRunRealtime() {
+    const sched_param lowest{sched_get_priority_min(SCHED_FIFO)};
+    if (sched_setscheduler(0, SCHED_FIFO, &lowest) != 0) {
+        return false;
+    }
+    const sched_param normal{0};
+    sched_setscheduler(0, SCHED_OTHER, &normal);
+    return true;
+}
+
+std::string runBench(uint32_t domainId, const std::filesystem::path& dir, int& exitCode,
+                     bool realtime = false) {
+    std::vector<std::string> args{CANOPY_DDS_BENCH_PATH,    "--samples", kBenchSamples, "--domain",
+                                  std::to_string(domainId), "--shm"};
+    if (realtime) {
+        args.insert(args.end(), {"--realtime", "1"});
+    }
+    auto bench = Child::spawn(args, dir);
     if (!bench) {
         exitCode = -1;
         return "spawn failed";
     }
     exitCode = bench->waitExit(kBenchTimeoutNs).value_or(-1);
     return bench->out() + bench->err();
+}
+
+// The benchmark's wake probes ran through the child's receive loop (at
+// least the 5 frames at 15 Hz, at 1 kHz on every CPU) and printed ordered
+// statistics; under --realtime each topic's line also splits its samples
+// by machine stalls.
+void expectWakeProbe(const std::string& out, bool realtime) {
+    static const std::regex line(
+        R"(machine wake lateness \(1 ms timer on each of ([0-9]+) CPUs, subscriber process\) )"
+        R"(p50 ([0-9.]+)  p99 ([0-9.]+)  max ([0-9.]+) ms; )"
+        R"(([0-9]+) of ([0-9]+) wakes over 0\.2 ms late)");
+    // Each topic's line says how many of its samples met a stall.
+    static const std::regex mapLine(
+        R"(canopy/terrain_map +280084 B  received +5/5  publish->receive p50 [0-9.]+  )"
+        R"(p99 [0-9.]+  max [0-9.]+ ms; +[0-5] during a machine stall, (the others p50|no others))");
+    EXPECT_EQ(std::regex_search(out, mapLine), realtime) << out;
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(out, m, line)) << out;
+    const long cpus = std::stol(m[1]);
+    const double p50 = std::stod(m[2]);
+    const double p99 = std::stod(m[3]);
+    const double max = std::stod(m[4]);
+    const long stalls = std::stol(m[5]);
+    const long wakes = std::stol(m[6]);
+    EXPECT_EQ(cpus, static_cast<long>(std::thread::hardware_concurrency())) << out;
+    EXPECT_GE(wakes, 250 * cpus) << out;
+    EXPECT_LE(stalls, wakes) << out;
+    EXPECT_GE(p50, 0.0) << out;
+    EXPECT_LE(p50, p99) << out;
+    EXPECT_LE(p99, max) << out;
 }
 
 TEST(DdsSharedMemory, GridArrivesOverSharedMemoryWhenRoudiRuns) {
@@ -125,6 +174,7 @@ TEST(DdsSharedMemory, GridArrivesOverSharedMemoryWhenRoudiRuns) {
     EXPECT_NE(out.find("canopy/terrain_map          280084 B  received   5/5"), std::string::npos)
         << out;
     EXPECT_NE(out.find("samples with unexpected content: 0"), std::string::npos) << out;
+    expectWakeProbe(out, false);
     std::filesystem::remove_all(dir);
 }
 
@@ -169,7 +219,9 @@ TEST(DdsSharedMemory, BenchFallsBackToLoopbackWithoutRoudi) {
 
     // Act
     int exitCode = 0;
-    const std::string out = runBench(kDomainBenchFallback, dir, exitCode);
+    // (under SCHED_FIFO where allowed, to cover the bench's stall split)
+    const bool realtime = mayRunRealtime();
+    const std::string out = runBench(kDomainBenchFallback, dir, exitCode, realtime);
 
     // Assert
     EXPECT_EQ(exitCode, 0) << out;
@@ -179,6 +231,7 @@ TEST(DdsSharedMemory, BenchFallsBackToLoopbackWithoutRoudi) {
         << out;
     EXPECT_NE(out.find("canopy/terrain_map          280084 B  received   5/5"), std::string::npos)
         << out;
+    expectWakeProbe(out, realtime);
     std::filesystem::remove_all(dir);
 }
 

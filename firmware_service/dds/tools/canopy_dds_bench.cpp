@@ -15,22 +15,33 @@
 // in them (threads inherit the creator's policy), run SCHED_FIFO at PRIO:
 // the setting of a planner and of canopyd's publish thread on the vehicle.
 //
+// The child also runs a wake probe: a thread that asks to wake every 1 ms
+// and records how late it woke. Its lateness is the machine's own
+// scheduling noise (on a virtual machine: the host descheduling the vCPUs),
+// which delays every topic at once and which no DDS setting can remove; it
+// is printed beside the latencies so that a tail can be told apart from it.
+//
 // Usage: canopy-dds-bench [--samples N] [--domain D] [--rate-hz F] [--shm]
-//                         [--realtime PRIO]
+//                         [--realtime PRIO] [--no-probe]
 // Exit: 0 every topic received every sample intact; 1 DDS error, samples lost
 //       or corrupt; 2 bad arguments.
 #include <poll.h>
+#include <pthread.h>
 #include <sched.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
+#include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -51,6 +62,8 @@ constexpr int64_t kMarginNs = 5 * kNsPerS;
 constexpr std::chrono::milliseconds kShmConnectTime{500};  // 5 RouDi discovery rounds
 constexpr int64_t kWaitSliceNs = 100 * kNsPerMs;
 constexpr int64_t kQuietNs = 2 * kNsPerS;  // no new map for this long: the publisher is done
+constexpr int64_t kProbePeriodNs = kNsPerMs;
+constexpr int64_t kProbeStallNs = kNsPerMs / 5;  // a wake this late: the machine stalled
 constexpr double kNsPerMsD = 1e6;
 constexpr int kGridCells = 200;  // the default 200 x 200 map at 0.1 m
 constexpr float kCellM = 0.1f;
@@ -66,14 +79,23 @@ struct BenchOptions {
     double rateHz = 15.0;
     bool sharedMemory = false;
     int realtimePriority = 0;  // 0: normal scheduling
+    bool wakeProbe = true;
 };
 
 bool parseArgs(int argc, char** argv, BenchOptions& options) {
     std::vector<std::string> args(argv + 1, argv + argc);
-    const auto shm = std::find(args.begin(), args.end(), "--shm");
-    if (shm != args.end()) {
-        options.sharedMemory = true;
-        args.erase(shm);
+    struct Switch {
+        const char* flag;
+        bool* option;
+        bool value;
+    };
+    for (const Switch& s : {Switch{"--shm", &options.sharedMemory, true},
+                            Switch{"--no-probe", &options.wakeProbe, false}}) {
+        const auto at = std::find(args.begin(), args.end(), s.flag);
+        if (at != args.end()) {
+            *s.option = s.value;
+            args.erase(at);
+        }
     }
     for (size_t i = 0; i + 1 < args.size(); i += 2) {
         const std::string& flag = args[i];
@@ -199,25 +221,156 @@ Summary summarise(std::vector<int64_t> ns) {
     return {at(0.5), at(0.99), static_cast<double>(ns.back()) / kNsPerMsD};
 }
 
-void printLatency(const char* topic, size_t bytes, const std::vector<int64_t>& ns, int expected) {
-    const Summary s = summarise(ns);
+// ---- the machine's scheduling noise
+timespec toTimespec(int64_t ns) {
+    return {static_cast<time_t>(ns / kNsPerS), static_cast<long>(ns % kNsPerS)};
+}
+
+// A span of CLOCK_REALTIME of this host: one sample's trip from dds_write
+// (its source timestamp) to the take, or one stall the probe saw.
+struct Span {
+    int64_t beginNs = 0;
+    int64_t endNs = 0;
+};
+
+// One thread per CPU, pinned to it, that sleeps to absolute 1 ms deadlines
+// and records how late each wake came: a vCPU the host deschedules stalls
+// whatever runs on it, so every CPU needs its own probe. Under --realtime
+// the probes run one SCHED_FIFO level above the DDS threads, so that their
+// work cannot delay them and the lateness is the machine's alone (without
+// --realtime the bench's own threads can delay them too). After a stall
+// longer than a period a probe restarts from the wake instead of catching
+// up, so one stall is one late wake.
+class WakeProbe {
+  public:
+    WakeProbe(int64_t durationNs, int realtimePriority) {
+        const unsigned cpus = std::max(1u, std::thread::hardware_concurrency());
+        const auto wakes = static_cast<size_t>(durationNs / kProbePeriodNs) + 1;
+        for (unsigned cpu = 0; cpu < cpus; ++cpu) {
+            auto& probe = probes_.emplace_back(std::make_unique<Probe>());
+            probe->lateNs.reserve(wakes);
+            probe->stalls.reserve(wakes);
+            probe->thread = std::thread([this, p = probe.get()] { run(*p); });
+            cpu_set_t set;
+            CPU_ZERO(&set);
+            CPU_SET(cpu, &set);
+            pthread_setaffinity_np(probe->thread.native_handle(), sizeof(set), &set);
+            if (realtimePriority > 0) {
+                const sched_param above{
+                    std::min(realtimePriority + 1, sched_get_priority_max(SCHED_FIFO))};
+                pthread_setschedparam(probe->thread.native_handle(), SCHED_FIFO, &above);
+            }
+        }
+    }
+    WakeProbe(const WakeProbe&) = delete;
+    WakeProbe& operator=(const WakeProbe&) = delete;
+    ~WakeProbe() { stop(); }
+
+    // Joins the probes and gathers what they saw.
+    void stop() {
+        stop_.store(true, std::memory_order_relaxed);
+        for (auto& probe : probes_) {
+            if (probe->thread.joinable()) {
+                probe->thread.join();
+                lateNs_.insert(lateNs_.end(), probe->lateNs.begin(), probe->lateNs.end());
+                stalls_.insert(stalls_.end(), probe->stalls.begin(), probe->stalls.end());
+            }
+        }
+    }
+    // Valid after stop(): every wake's lateness, and the wakes later than
+    // kProbeStallNs as spans of the realtime clock.
+    size_t cpus() const { return probes_.size(); }
+    const std::vector<int64_t>& lateNs() const { return lateNs_; }
+    const std::vector<Span>& stalls() const { return stalls_; }
+
+  private:
+    struct Probe {
+        std::vector<int64_t> lateNs;
+        std::vector<Span> stalls;
+        std::thread thread;
+    };
+
+    void run(Probe& probe) const {
+        int64_t deadlineNs = monotonicNs();
+        while (!stop_.load(std::memory_order_relaxed) &&
+               probe.lateNs.size() < probe.lateNs.capacity()) {
+            deadlineNs += kProbePeriodNs;
+            const timespec at = toTimespec(deadlineNs);
+            while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &at, nullptr) == EINTR) {
+            }
+            const int64_t wokeNs = monotonicNs();
+            const int64_t lateNs = wokeNs - deadlineNs;
+            probe.lateNs.push_back(lateNs);
+            if (lateNs > kProbeStallNs) {
+                const int64_t wokeRealtimeNs = realtimeNs();
+                probe.stalls.push_back({wokeRealtimeNs - lateNs, wokeRealtimeNs});
+            }
+            deadlineNs = std::max(deadlineNs, wokeNs - kProbePeriodNs);
+        }
+    }
+
+    std::vector<std::unique_ptr<Probe>> probes_;
+    std::vector<int64_t> lateNs_;
+    std::vector<Span> stalls_;
+    std::atomic<bool> stop_{false};
+};
+
+void printWakeProbe(const WakeProbe& probe) {
+    const Summary s = summarise(probe.lateNs());
+    std::printf(
+        "canopy-dds-bench: machine wake lateness (1 ms timer on each of %zu CPUs, subscriber "
+        "process) p50 %.3f  p99 %.3f  max %.3f ms; %zu of %zu wakes over %.1f ms late\n",
+        probe.cpus(), s.p50Ms, s.p99Ms, s.maxMs, probe.stalls().size(), probe.lateNs().size(),
+        static_cast<double>(kProbeStallNs) / kNsPerMsD);
+}
+
+// Whether a trip overlaps one of the stalls.
+bool duringStall(const Span& trip, const std::vector<Span>& stalls) {
+    return std::any_of(stalls.begin(), stalls.end(), [&](const Span& stall) {
+        return stall.beginNs <= trip.endNs && trip.beginNs <= stall.endNs;
+    });
+}
+
+// One line per topic: every trip's latency and, with a realtime probe, how
+// many trips overlapped a machine stall and the latency of the others.
+void printLatency(const char* topic, size_t bytes, const std::vector<Span>& trips, int expected,
+                  const WakeProbe* probe) {
+    std::vector<int64_t> all;
+    std::vector<int64_t> clear;
+    for (const Span& trip : trips) {
+        all.push_back(trip.endNs - trip.beginNs);
+        if (probe != nullptr && !duringStall(trip, probe->stalls())) {
+            clear.push_back(all.back());
+        }
+    }
+    const Summary s = summarise(all);
     std::printf(
         "canopy-dds-bench: %-26s %7zu B  received %3zu/%d  publish->receive p50 %.3f  p99 %.3f  "
-        "max %.3f ms\n",
-        topic, bytes, ns.size(), expected, s.p50Ms, s.p99Ms, s.maxMs);
+        "max %.3f ms",
+        topic, bytes, trips.size(), expected, s.p50Ms, s.p99Ms, s.maxMs);
+    if (probe != nullptr) {
+        std::printf("; %3zu during a machine stall, ", all.size() - clear.size());
+        const Summary c = summarise(clear);
+        if (clear.empty()) {
+            std::printf("no others");
+        } else {
+            std::printf("the others p50 %.3f  p99 %.3f  max %.3f ms", c.p50Ms, c.p99Ms, c.maxMs);
+        }
+    }
+    std::printf("\n");
 }
 
 // ---- the subscriber child
 algo::TerrainGrid makeGrid();
 
 struct Received {
-    std::vector<int64_t> map;
-    std::vector<int64_t> health;
-    std::vector<int64_t> rosGrid;
-    std::vector<int64_t> obstacles;
-    std::vector<int64_t> water;
-    std::vector<int64_t> labels;
-    std::vector<int64_t> rosMarkers;
+    std::vector<Span> map;
+    std::vector<Span> health;
+    std::vector<Span> rosGrid;
+    std::vector<Span> obstacles;
+    std::vector<Span> water;
+    std::vector<Span> labels;
+    std::vector<Span> rosMarkers;
     uint64_t corrupt = 0;  // maps or object lists whose content differs from what was sent
     // Health is a state topic (KEEP_LAST 1 at the reader): a newer sample may
     // replace one not yet taken, so only the last one published must arrive.
@@ -246,36 +399,36 @@ struct Samples {
 };
 
 template <typename T>
-int64_t latencyNs(const T& sample) {
-    return sample.receiveRealtimeNs - sample.sourceTimestampNs;
+Span trip(const T& sample) {
+    return {sample.sourceTimestampNs, sample.receiveRealtimeNs};
 }
 
 void drain(Subscriber& sub, Received& got, Samples& s) {
     while (sub.takeMap(s.map)) {
-        got.map.push_back(latencyNs(s.map));
+        got.map.push_back(trip(s.map));
         got.corrupt +=
             s.map.grid.cost != s.expected.cost || s.map.grid.heightM != s.expected.heightM;
     }
     while (sub.takeHealth(s.health)) {
-        got.health.push_back(latencyNs(s.health));
+        got.health.push_back(trip(s.health));
         got.healthFrames = std::max(got.healthFrames, s.health.health.framesPublished + 1);
     }
     while (sub.takeRosGrid(s.grid)) {
-        got.rosGrid.push_back(latencyNs(s.grid));
+        got.rosGrid.push_back(trip(s.grid));
     }
     while (sub.takeObstacles(s.obstacles)) {
-        got.obstacles.push_back(latencyNs(s.obstacles));
+        got.obstacles.push_back(trip(s.obstacles));
         got.corrupt += s.obstacles.list.trunkCount != kBenchTrunks ||
                        s.obstacles.list.obstacleCount != kBenchObstacles;
     }
     while (sub.takeWaterBodies(s.water)) {
-        got.water.push_back(latencyNs(s.water));
+        got.water.push_back(trip(s.water));
     }
     while (sub.takeLabelImage(s.labels)) {
-        got.labels.push_back(latencyNs(s.labels));
+        got.labels.push_back(trip(s.labels));
     }
     while (sub.takeRosMarkers(s.markers)) {
-        got.rosMarkers.push_back(latencyNs(s.markers));
+        got.rosMarkers.push_back(trip(s.markers));
     }
 }
 
@@ -339,6 +492,10 @@ int runSubscriber(const BenchOptions& options, int readyFd) {
     // Ends when everything came, at the bound, or once the publisher has
     // gone quiet (samples lost under KEEP_LAST 1 never come).
     int64_t lastSampleNs = monotonicNs();
+    std::optional<WakeProbe> probe;
+    if (options.wakeProbe) {
+        probe.emplace(runBoundNs(options), options.realtimePriority);
+    }
     while (monotonicNs() < endNs && !got.complete(want) &&
            (got.map.empty() || monotonicNs() - lastSampleNs < kQuietNs)) {
         const size_t before = got.map.size() + got.labels.size();
@@ -348,20 +505,29 @@ int runSubscriber(const BenchOptions& options, int readyFd) {
             lastSampleNs = monotonicNs();
         }
     }
+    if (probe) {
+        probe->stop();
+    }
     printTransport("subscriber", (*sub)->sharedMemoryActive(), (*sub)->transportNote());
     const size_t frameId = DdsConfig{}.frameId.size();
-    printLatency("canopy/terrain_map", terrainMapBytes(), got.map, options.samples);
-    printLatency("canopy/obstacles", obstaclesBytes(), got.obstacles, options.samples);
-    printLatency("canopy/water_bodies", waterBytes(), got.water, options.samples);
-    printLatency("canopy/label_image", labelImageBytes(), got.labels, options.samples);
-    printLatency("canopy/health", healthBytes(), got.health, options.samples);
+    // Without --realtime the bench's own threads delay the probes too, so
+    // their stalls would not be the machine's: no split then.
+    const WakeProbe* const probed = probe && options.realtimePriority > 0 ? &*probe : nullptr;
+    printLatency("canopy/terrain_map", terrainMapBytes(), got.map, options.samples, probed);
+    printLatency("canopy/obstacles", obstaclesBytes(), got.obstacles, options.samples, probed);
+    printLatency("canopy/water_bodies", waterBytes(), got.water, options.samples, probed);
+    printLatency("canopy/label_image", labelImageBytes(), got.labels, options.samples, probed);
+    printLatency("canopy/health", healthBytes(), got.health, options.samples, probed);
     printLatency("rt/canopy/costmap (ROS 2)", rosGridBytes(frameId, kMaxMapCells), got.rosGrid,
-                 options.samples);
+                 options.samples, probed);
     printLatency("rt/canopy/obstacle_markers",
                  markerArrayBytes(frameId, kBenchTrunks, kBenchObstacles), got.rosMarkers,
-                 options.samples);
+                 options.samples, probed);
     std::printf("canopy-dds-bench: samples with unexpected content: %llu\n",
                 static_cast<unsigned long long>(got.corrupt));
+    if (probe) {
+        printWakeProbe(*probe);
+    }
     std::fflush(stdout);
     return got.complete(want) && got.corrupt == 0 ? EXIT_SUCCESS : kExitFailed;
 }
@@ -529,7 +695,7 @@ int main(int argc, char** argv) {
     if (!parseArgs(argc, argv, options)) {
         std::fprintf(stderr,
                      "usage: canopy-dds-bench [--samples N] [--domain D] [--rate-hz F] [--shm] "
-                     "[--realtime PRIO]\n");
+                     "[--realtime PRIO] [--no-probe]\n");
         return kExitUsage;
     }
     if (options.realtimePriority > 0) {
