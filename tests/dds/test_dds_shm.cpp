@@ -14,9 +14,9 @@
 #include <sched.h>
 #include <signal.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -127,29 +127,43 @@ std::string runBench(uint32_t domainId, const std::filesystem::path& dir, int& e
 // statistics; under --realtime each topic's line also splits its samples
 // by machine stalls.
 void expectWakeProbe(const std::string& out, bool realtime) {
-    static const std::regex line(
-        R"(machine wake lateness \(1 ms timer on each of ([0-9]+) CPUs, subscriber process\) )"
-        R"(p50 ([0-9.]+)  p99 ([0-9.]+)  max ([0-9.]+) ms; )"
-        R"(([0-9]+) of ([0-9]+) wakes over 0\.2 ms late)");
-    // Each topic's line says how many of its samples met a stall.
-    static const std::regex mapLine(
-        R"(canopy/terrain_map +280084 B  received +5/5  publish->receive p50 [0-9.]+  )"
-        R"(p99 [0-9.]+  max [0-9.]+ ms; +[0-5] during a machine stall, (the others p50|no others))");
-    EXPECT_EQ(std::regex_search(out, mapLine), realtime) << out;
-    std::smatch m;
-    ASSERT_TRUE(std::regex_search(out, m, line)) << out;
-    const long cpus = std::stol(m[1]);
-    const double p50 = std::stod(m[2]);
-    const double p99 = std::stod(m[3]);
-    const double max = std::stod(m[4]);
-    const long stalls = std::stol(m[5]);
-    const long wakes = std::stol(m[6]);
-    EXPECT_EQ(cpus, static_cast<long>(std::thread::hardware_concurrency())) << out;
-    EXPECT_GE(wakes, 250 * cpus) << out;
+    // (sscanf, not std::regex: GCC 12's <regex> trips -Wmaybe-uninitialized
+    // in the sanitizer builds)
+    const std::string probeKey = "machine wake lateness (1 ms timer on each of ";
+    const size_t probe = out.find(probeKey);
+    ASSERT_NE(probe, std::string::npos) << out;
+    int cpus = 0;
+    double p50 = 0.0, p99 = 0.0, max = 0.0;
+    long stalls = 0, wakes = 0;
+    ASSERT_EQ(std::sscanf(out.c_str() + probe + probeKey.size(),
+                          "%d CPUs, subscriber process) p50 %lf  p99 %lf  max %lf ms; "
+                          "%ld of %ld wakes over 0.2 ms late",
+                          &cpus, &p50, &p99, &max, &stalls, &wakes),
+              6)
+        << out;
+    EXPECT_EQ(cpus, static_cast<int>(std::thread::hardware_concurrency())) << out;
+    EXPECT_GE(wakes, 250L * cpus) << out;
     EXPECT_LE(stalls, wakes) << out;
     EXPECT_GE(p50, 0.0) << out;
     EXPECT_LE(p50, p99) << out;
     EXPECT_LE(p99, max) << out;
+    // Each topic's line says how many of its samples met a stall.
+    const size_t map = out.find("canopy/terrain_map          280084 B  received   5/5");
+    ASSERT_NE(map, std::string::npos) << out;
+    const std::string mapLine = out.substr(map, out.find('\n', map) - map);
+    const size_t split = mapLine.find(" ms; ");
+    EXPECT_EQ(split != std::string::npos, realtime) << mapLine;
+    if (split != std::string::npos) {
+        int during = -1;
+        EXPECT_EQ(std::sscanf(mapLine.c_str() + split, " ms; %d during a machine stall, ", &during),
+                  1)
+            << mapLine;
+        EXPECT_GE(during, 0) << mapLine;
+        EXPECT_LE(during, 5) << mapLine;
+        EXPECT_TRUE(mapLine.find("the others p50 ") != std::string::npos ||
+                    mapLine.find("no others") != std::string::npos)
+            << mapLine;
+    }
 }
 
 TEST(DdsSharedMemory, GridArrivesOverSharedMemoryWhenRoudiRuns) {
