@@ -72,8 +72,10 @@ constexpr int kMaxCarriedFramesLimit = 1000;
 constexpr int kMinSeenToCarry = 2;            // a track is carried once the detector found it twice
 constexpr double kMaxTrackDepthRatio = 1.25;  // one trunk: disparities within this ratio
 constexpr double kMinTrackOverlap = 0.3;      // of the narrower column span
-// Carried: at least this share of the predicted strip's valid pixels lies at
-// the predicted depth (within kMaxTrackDepthRatio).
+// Carried: at least this share of the predicted strip's valid pixels that
+// are not nearer (an occluder hides a trunk; a farther point seen through
+// the strip says it is not there) lies at the predicted depth (within
+// kMaxTrackDepthRatio).
 constexpr double kCarrySupportFraction = 0.6;
 constexpr double kCarriedConfidenceDecay = 0.8;  // per carried frame
 constexpr int kRatioBins = 90;                   // median ratio to the prediction, 0.5 % bins
@@ -336,7 +338,7 @@ bool TrunkDetector::carryTrack(const cv::Mat& disparityPx, const Track& track,
     std::array<int, kRatioBins> histogram{};
     const double minRatio = 1.0 / kMaxTrackDepthRatio;
     const double binsPerRatio = kRatioBins / (kMaxTrackDepthRatio - minRatio);
-    int agree = 0, foreign = 0;
+    int agree = 0, behind = 0;
     for (int v = predicted.vTop; v <= predicted.vBottom; ++v) {
         int u0 = 0, u1 = 0;
         stripColumns(predicted, v, u0, u1);
@@ -346,8 +348,9 @@ bool TrunkDetector::carryTrack(const cv::Mat& disparityPx, const Track& track,
         for (int u = u0; u <= u1; ++u) {
             if (!(d[u] > 0.0f)) continue;
             const double ratio = static_cast<double>(d[u]) / dExpected;
-            if (ratio < minRatio || ratio > kMaxTrackDepthRatio) {
-                ++foreign;
+            if (ratio > kMaxTrackDepthRatio) continue;  // nearer: an occluder
+            if (ratio < minRatio) {
+                ++behind;
                 continue;
             }
             ++agree;
@@ -355,7 +358,7 @@ bool TrunkDetector::carryTrack(const cv::Mat& disparityPx, const Track& track,
                 std::min(kRatioBins - 1, static_cast<int>((ratio - minRatio) * binsPerRatio)))];
         }
     }
-    if (agree < kMinRegionPixels || agree < kCarrySupportFraction * (agree + foreign)) return false;
+    if (agree < kMinRegionPixels || agree < kCarrySupportFraction * (agree + behind)) return false;
     int bin = 0;
     for (int cumulative = 0; bin < kRatioBins - 1; ++bin) {
         cumulative += histogram[static_cast<size_t>(bin)];

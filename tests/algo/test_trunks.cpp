@@ -752,6 +752,46 @@ TEST(TrunkTracking, TrackIsDroppedWhenItsStripShowsAnotherDepth) {
     EXPECT_EQ(sut.trackCount(), 0);
 }
 
+TEST(TrunkTracking, TrunkCutByTheSideAndPartlyHiddenByANearerRockIsCarried) {
+    // The approach of TrunkCutByTheImageSideIsCarriedFromEarlierFrames, but
+    // in its last frame a rock in front hides the trunk's lower part. In the
+    // predicted strip the rock is nearer than the trunk: it hides the trunk
+    // and does not say that the trunk is gone (a farther depth would).
+    const Cylinder last = approached(kApproachFrames);
+    // (a slab 0.7 m in front: 1.45 times the trunk's disparity and more)
+    const Box rock{{last.base.x - 0.75, last.base.y - 0.5, 0.0},
+                   {last.base.x - 0.7, last.base.y + 0.5, 0.9}};
+    auto hiddenStreak = [&] {
+        Rendered scene = render({{last}, {rock}});
+        keepTrunkDisparityWhere(scene,
+                                [](int, int u, int, int right) { return u > right - kStreakPx; });
+        return scene;
+    };
+    Rendered alone = hiddenStreak();
+    ASSERT_GT(cv::countNonZero(alone.truthTrunk.col(0)), 0) << "not cut by the side";
+    detectIn(alone);
+    alone.disparity = render({{last}, {rock}}).disparity;
+    ASSERT_LT(trunkRecall(alone), 0.5) << "a detector without history already finds it";
+
+    TrunkDetector sut = makeDetector();
+    TrunkOutput out;
+    ASSERT_NO_FATAL_FAILURE(driveUp(sut, kApproachedTrunk, kApproachFrames, out));
+    Rendered scene = hiddenStreak();
+    sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+
+    ASSERT_GE(out.count, 1);
+    const TrunkObject* trunk = nullptr;  // the one cut by the side
+    for (int i = 0; i < out.count; ++i) {
+        if (out.trunks[i].uMinPx <= 0) trunk = &out.trunks[i];
+    }
+    ASSERT_NE(trunk, nullptr);
+    expectRange(*trunk, last);
+    scene.disparity = render({{last}, {rock}}).disparity;
+    EXPECT_GE(trunkRecall(scene), kMinNearPixelRecall);
+    // The rock keeps its own label: only the trunk's edges may spill.
+    EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * cv::countNonZero(scene.truthTrunk));
+}
+
 TEST(TrunkTracking, TrunkSeenOnceIsNotCarried) {
     // One frame is not a track yet: a single false detection must not live on.
     TrunkDetector sut = makeDetector();

@@ -58,7 +58,9 @@
 //     least kMinSeenToCarry frames, is predicted with its last growth per
 //     frame, and is carried when the predicted strip holds enough
 //     disparity at the predicted depth (whose median ratio to the
-//     prediction corrects s) and little at another depth. It is carried
+//     prediction corrects s) and little behind it (nearer points are
+//     occluders, which hide a trunk; farther ones seen through the strip
+//     say it is not there). It is carried
 //     only where the detector is known to fail: cut by the image side or
 //     nearer than kInvalidBridgeRangeM; at most trunk.max_carried_frames in
 //     a row, its confidence decaying each frame. A detection that continues
