@@ -135,12 +135,14 @@ void expectWakeProbe(const std::string& out, bool realtime) {
     int cpus = 0;
     double p50 = 0.0, p99 = 0.0, max = 0.0;
     long stalls = 0, wakes = 0;
+    int end = -1;  // set only if the whole line matched
     ASSERT_EQ(std::sscanf(out.c_str() + probe + probeKey.size(),
                           "%d CPUs, subscriber process) p50 %lf  p99 %lf  max %lf ms; "
-                          "%ld of %ld wakes over 0.2 ms late",
-                          &cpus, &p50, &p99, &max, &stalls, &wakes),
+                          "%ld of %ld wakes over 0.2 ms late%n",
+                          &cpus, &p50, &p99, &max, &stalls, &wakes, &end),
               6)
         << out;
+    ASSERT_GT(end, 0) << out;
     EXPECT_EQ(cpus, static_cast<int>(std::thread::hardware_concurrency())) << out;
     EXPECT_GE(wakes, 250L * cpus) << out;
     EXPECT_LE(stalls, wakes) << out;
@@ -154,10 +156,12 @@ void expectWakeProbe(const std::string& out, bool realtime) {
     const size_t split = mapLine.find(" ms; ");
     EXPECT_EQ(split != std::string::npos, realtime) << mapLine;
     if (split != std::string::npos) {
-        int during = -1;
-        EXPECT_EQ(std::sscanf(mapLine.c_str() + split, " ms; %d during a machine stall, ", &during),
+        int during = -1, matched = -1;
+        EXPECT_EQ(std::sscanf(mapLine.c_str() + split, " ms; %d during a machine stall, %n",
+                              &during, &matched),
                   1)
             << mapLine;
+        EXPECT_GT(matched, 0) << mapLine;
         EXPECT_GE(during, 0) << mapLine;
         EXPECT_LE(during, 5) << mapLine;
         EXPECT_TRUE(mapLine.find("the others p50 ") != std::string::npos ||
