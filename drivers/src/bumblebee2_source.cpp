@@ -649,8 +649,7 @@ FrameStatus Bumblebee2Source::read(StereoFrame& out, int64_t timeoutNs) {
             return FrameStatus::kTimeout;
         }
         const int64_t remaining = deadline - now;
-        const timespec wait{static_cast<time_t>(remaining / kNsPerS),
-                            static_cast<long>(remaining % kNsPerS)};
+        const timespec wait = toTimespec(remaining);
         pollfd pfd{fd_, POLLIN, 0};
         const int rc = ppoll(&pfd, 1, &wait, nullptr);
         if (rc < 0 && errno == EINTR) continue;

@@ -166,10 +166,7 @@ void ReplaySource::decoderLoop() {
 }
 
 void ReplaySource::paceUntil(int64_t deadlineMonoNs) {
-    timespec ts{static_cast<time_t>(deadlineMonoNs / kNsPerS),
-                static_cast<long>(deadlineMonoNs % kNsPerS)};
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-    }
+    sleepUntilMonotonicNs(deadlineMonoNs);
 }
 
 // Capture thread. Real-time pacing emulates a camera: frame k is exposed at

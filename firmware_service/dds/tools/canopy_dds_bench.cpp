@@ -15,8 +15,8 @@
 // in them (threads inherit the creator's policy), run SCHED_FIFO at PRIO:
 // the setting of a planner and of canopyd's publish thread on the vehicle.
 //
-// The child also runs a wake probe: a thread that asks to wake every 1 ms
-// and records how late it woke. Its lateness is the machine's own
+// The child also runs a wake probe: a thread per CPU that asks to wake every
+// 1 ms and records how late it woke. Its lateness is the machine's own
 // scheduling noise (on a virtual machine: the host descheduling the vCPUs),
 // which delays every topic at once and which no DDS setting can remove; it
 // is printed beside the latencies so that a tail can be told apart from it.
@@ -39,7 +39,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <ctime>
 #include <memory>
 #include <optional>
 #include <string>
@@ -222,9 +221,6 @@ Summary summarise(std::vector<int64_t> ns) {
 }
 
 // ---- the machine's scheduling noise
-timespec toTimespec(int64_t ns) {
-    return {static_cast<time_t>(ns / kNsPerS), static_cast<long>(ns % kNsPerS)};
-}
 
 // A span of CLOCK_REALTIME of this host: one sample's trip from dds_write
 // (its source timestamp) to the take, or one stall the probe saw.
@@ -295,9 +291,7 @@ class WakeProbe {
         while (!stop_.load(std::memory_order_relaxed) &&
                probe.lateNs.size() < probe.lateNs.capacity()) {
             deadlineNs += kProbePeriodNs;
-            const timespec at = toTimespec(deadlineNs);
-            while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &at, nullptr) == EINTR) {
-            }
+            sleepUntilMonotonicNs(deadlineNs);
             const int64_t wokeNs = monotonicNs();
             const int64_t lateNs = wokeNs - deadlineNs;
             probe.lateNs.push_back(lateNs);

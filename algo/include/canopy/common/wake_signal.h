@@ -38,8 +38,7 @@ class WakeSignal {
     // Returns true when woken by a notify (or the generation already moved).
     bool waitFor(uint32_t seen, int64_t timeoutNs) {
         if (generation() != seen) return true;
-        timespec rel{static_cast<time_t>(timeoutNs / kNsPerS),
-                     static_cast<long>(timeoutNs % kNsPerS)};
+        timespec rel = toTimespec(timeoutNs);
         waiters_.fetch_add(1, std::memory_order_acq_rel);
         const long rc = syscall(SYS_futex, futexWord(), FUTEX_WAIT_PRIVATE, seen, &rel, nullptr, 0);
         const int err = errno;
