@@ -46,6 +46,14 @@ constexpr int kTopMarginRows = 2;
 constexpr int kSideMarginCols = 8;
 constexpr double kSideTopFraction = 0.1;
 constexpr double kSideCutHeightFraction = 0.4;
+// A region whose top rows touch instead the left band's line, where block
+// matching stops at their disparity (u - d within kSideMarginCols: the left
+// image still shows the trunk, the right image does not), is a trunk whose
+// upper part runs into the band and needs kBandCutHeightFraction *
+// minHeightM. More than at the side: the band cuts a bush or rock into a
+// narrow, upright strip as well, and at the side the camera, not the
+// matcher, has cut the trunk.
+constexpr double kBandCutHeightFraction = 0.6;
 constexpr double kTallColumnFraction = 0.5;     // split runs: columns this tall x the tallest
 constexpr double kMinElongation = 2.0;          // axis length / width of a trunk region
 constexpr double kUniformStripVariance = 12.0;  // a uniform strip of width w has variance w^2/12
@@ -110,6 +118,7 @@ struct TrunkDetector::RegionStats {
     int count = 0;
     int minU = 0, maxU = 0, minV = 0, maxV = 0;
     int minVAtSide = std::numeric_limits<int>::max();  // top row of pixels at the image's sides
+    int minVAtBand = std::numeric_limits<int>::max();  // top row of pixels where matching stops
     double su = 0, sv = 0, suu = 0, svv = 0, suv = 0, sd = 0, sdv = 0, sdd = 0;
 
     void reset(int u, int v) {
@@ -121,6 +130,8 @@ struct TrunkDetector::RegionStats {
     void add(int u, int v, double d, int cols) {
         if (u <= kSideMarginCols || u >= cols - 1 - kSideMarginCols)
             minVAtSide = std::min(minVAtSide, v);
+        else if (u - d <= kSideMarginCols)
+            minVAtBand = std::min(minVAtBand, v);
         ++count;
         minU = std::min(minU, u);
         maxU = std::max(maxU, u);
@@ -662,8 +673,11 @@ bool TrunkDetector::isTrunkShaped(const cv::Mat& disparityPx, const RegionStats&
     // A close trunk that leans out of the image: its top is cut at the side.
     const bool topAtSide =
         s.minVAtSide <= s.minV + static_cast<int>(kSideTopFraction * (s.maxV - s.minV + 1));
-    const double minHeightM =
-        topAtSide ? kSideCutHeightFraction * params_.minHeightM : params_.minHeightM;
+    const bool topAtBand =
+        s.minVAtBand <= s.minV + static_cast<int>(kSideTopFraction * (s.maxV - s.minV + 1));
+    const double minHeightM = topAtSide   ? kSideCutHeightFraction * params_.minHeightM
+                              : topAtBand ? kBandCutHeightFraction * params_.minHeightM
+                                          : params_.minHeightM;
     if (heightM < minHeightM && !leavesTop) return false;
     if (std::abs(degrees(tiltRad)) > params_.maxTiltDeg) return false;
     if (widthM < params_.minDiameterM || widthM > params_.maxDiameterM) return false;

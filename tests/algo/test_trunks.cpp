@@ -647,6 +647,58 @@ TEST(TrunkDetector, SilhouetteInsideTheLeftBandKeepsTheTrunkFromTheSide) {
     EXPECT_DOUBLE_EQ(trunkRecall(scene), recallWith(layout, true, closed));
 }
 
+TEST(TrunkDetector, TrunkLeaningIntoTheLeftBandIsFound) {
+    // At 4.5 m (d = 6.7 px) leaning left: its upper part runs into the left
+    // band, so its region's top rows end on the band's line, and the part
+    // block matching measures is shorter than minHeightM.
+    const Cylinder trunk{{4.5, 2.4, 0.0}, 0.15, 20.0};
+    const Scene layout{{trunk}, {}};
+    Rendered scene = render(layout);
+    removeLeftBand(scene);
+    // The measured part's height: its rows with disparity, at its depth.
+    int top = kHeightPx, bottom = -1, first = kWidthPx;
+    for (int v = 0; v < kHeightPx; ++v)
+        for (int u = 0; u < kWidthPx; ++u)
+            if (scene.truthTrunk.at<uint8_t>(v, u) && scene.disparity.at<float>(v, u) > 0.0f) {
+                top = std::min(top, v);
+                bottom = std::max(bottom, v);
+                first = std::min(first, u);
+            }
+    const double depthM = trunk.base.x;
+    const double measuredM = (bottom - top + 1) * depthM / kFocalPx;
+    constexpr int kSideMarginPx = 8;  // the detector's: pixels this close to the side are at it
+    ASSERT_GT(first, kSideMarginPx) << "the measured part reaches the image side itself";
+    ASSERT_LT(measuredM, TrunkParams{}.minHeightM) << "no test of the band";
+
+    const TrunkOutput out = detectIn(scene);
+
+    ASSERT_EQ(out.count, 1);
+    expectRange(out.trunks[0], trunk);
+}
+
+TEST(TrunkDetector, ShortBoxCutByTheLeftBandIsNotATrunk) {
+    // A 0.7 m box at 3 m (d = 10 px) reaching into the left band: the band
+    // cuts it into a narrow upright strip whose top rows end on the band's
+    // line, like the trunk above, but it is not as tall.
+    const Box rock{{3.0, 1.6, 0.0}, {3.1, 2.6, 0.7}};
+    Rendered scene = render({{}, {rock}});
+    removeLeftBand(scene);
+    int first = kWidthPx, last = -1;
+    for (int v = 0; v < kHeightPx; ++v)
+        for (int u = 0; u < kWidthPx; ++u)
+            if (scene.labels.at<uint8_t>(v, u) == toByte(ClassId::kObstacle)) {
+                first = std::min(first, u);
+                last = std::max(last, u);
+            }
+    ASSERT_GT(first, 8) << "it reaches the image side itself";
+    ASSERT_LT(last - first, 30) << "the band leaves it wide: no test of the band";
+
+    const TrunkOutput out = detectIn(scene);
+
+    EXPECT_EQ(out.count, 0);
+    EXPECT_EQ(falseTrunkPixels(scene), 0);
+}
+
 TEST(TrunkDetector, SameInputGivesSameOutput) {
     const Scene layout{{{{4.0, 1.0, 0.0}, 0.2, 0.0}, {{5.5, -1.0, 0.0}, 0.3, 12.0}}, {}};
     Rendered first = render(layout);
@@ -692,9 +744,9 @@ void driveUp(TrunkDetector& sut, const Cylinder& start, int frames, TrunkOutput&
     }
 }
 
-// The last frames' input: only the streak keeps its disparity.
-Rendered streakOnly(const Cylinder& trunk) {
-    Rendered scene = render({{trunk}, {}});
+// The last frames' input: only the streak keeps its disparity (rocks: also in the scene).
+Rendered streakOnly(const Cylinder& trunk, const std::vector<Box>& rocks = {}) {
+    Rendered scene = render({{trunk}, rocks});
     keepTrunkDisparityWhere(scene, [](int, int u, int, int last) { return u > last - kStreakPx; });
     return scene;
 }
@@ -761,13 +813,7 @@ TEST(TrunkTracking, TrunkCutByTheSideAndPartlyHiddenByANearerRockIsCarried) {
     // (a slab 0.7 m in front: 1.45 times the trunk's disparity and more)
     const Box rock{{last.base.x - 0.75, last.base.y - 0.5, 0.0},
                    {last.base.x - 0.7, last.base.y + 0.5, 0.9}};
-    auto hiddenStreak = [&] {
-        Rendered scene = render({{last}, {rock}});
-        keepTrunkDisparityWhere(scene,
-                                [](int, int u, int, int right) { return u > right - kStreakPx; });
-        return scene;
-    };
-    Rendered alone = hiddenStreak();
+    Rendered alone = streakOnly(last, {rock});
     ASSERT_GT(cv::countNonZero(alone.truthTrunk.col(0)), 0) << "not cut by the side";
     detectIn(alone);
     alone.disparity = render({{last}, {rock}}).disparity;
@@ -776,7 +822,7 @@ TEST(TrunkTracking, TrunkCutByTheSideAndPartlyHiddenByANearerRockIsCarried) {
     TrunkDetector sut = makeDetector();
     TrunkOutput out;
     ASSERT_NO_FATAL_FAILURE(driveUp(sut, kApproachedTrunk, kApproachFrames, out));
-    Rendered scene = hiddenStreak();
+    Rendered scene = streakOnly(last, {rock});
     sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
 
     ASSERT_GE(out.count, 1);

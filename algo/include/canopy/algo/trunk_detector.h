@@ -20,7 +20,11 @@
 //     minHeightM, or it leaves the image at the top, i.e. reaches the
 //     frame's first row with disparity, or >= 0.4 * minHeightM when its top
 //     is cut off by the image's left/right side: a close trunk leaning out
-//     of the image), elongated (or, tall but thick and close, it goes on up
+//     of the image, or >= 0.6 * minHeightM when its top ends instead on the
+//     left band's line, u - d within 8 px, where matching stops: a trunk
+//     whose upper part runs into the band, seen whole in the left image;
+//     more than at the side, because the band also cuts a bush or a rock
+//     into a narrow upright strip), elongated (or, tall but thick and close, it goes on up
 //     to the image top through rows without disparity), of a plausible
 //     width in metres and leans at most maxTiltDeg from vertical (principal
 //     axis of the region's second moments). A region that is not is split
