@@ -91,6 +91,16 @@ constexpr double kMinVisibleColumns = 2.0;       // a carried strip still this w
 // A detection narrower than this share of its track's predicted width (both
 // inside the image) is a part of the trunk.
 constexpr double kPartialWidthFraction = 0.9;
+// An unmatched detection sharing this much of its columns (at its depth)
+// with a carried trunk is a part of that trunk.
+constexpr double kPartOverlap = 0.5;
+// The camera's forward step per frame, from the trunks found again: the
+// median of their range decreases, once at least kMinMotionTracks give one,
+// smoothed over frames with this weight for the new frame's median (one
+// frame's median scatters by about 0.03 m at 1 m/s; the weight halves that
+// and still follows a vehicle starting off within 3 frames).
+constexpr int kMinMotionTracks = 3;
+constexpr double kMotionSmoothing = 0.5;
 // Step 4b: an edge within this many columns of where matching stops (the
 // left band at the trunk's disparity, the right side) is tested, px; a
 // silhouette's step is this many times the bark's texture step, measured
@@ -184,6 +194,8 @@ Result<TrunkDetector> TrunkDetector::create(const TrunkParams& params, const Cam
     sut.tracks_.resize(kMaxTracks);
     sut.nextTracks_.resize(kMaxTracks);
     sut.trackOf_.assign(kMaxCandidates, -1);
+    sut.matchOf_.assign(kMaxTracks, -1);
+    sut.stepScratch_.assign(kMaxTracks, 0.0);
     return sut;
 }
 
@@ -291,9 +303,10 @@ bool sameDepth(double disparityA, double disparityB) {
 // a carried candidate for each track missed where detection fails.
 void TrunkDetector::followTracks(const cv::Mat& disparityPx, int detected) {
     std::fill(trackOf_.begin(), trackOf_.end(), -1);
+    // Each track's detection, predicted with the motion so far.
     for (int t = 0; t < trackCount_; ++t) {
         const Track& track = tracks_[static_cast<size_t>(t)];
-        const Candidate predicted = scaledAbout(track.last, track.growthPerFrame);
+        const Candidate predicted = scaledAbout(track.last, growthOf(track));
         int best = -1;
         double bestOverlap = kMinTrackOverlap;
         for (int i = 0; i < detected; ++i) {
@@ -307,8 +320,17 @@ void TrunkDetector::followTracks(const cv::Mat& disparityPx, int detected) {
                 best = i;
             }
         }
+        matchOf_[static_cast<size_t>(t)] = best;
+        if (best >= 0) trackOf_[static_cast<size_t>(best)] = t;
+    }
+    updateMotion();
+    // Then, with this frame's motion, the tracks the detection missed or
+    // found only in part.
+    for (int t = 0; t < trackCount_; ++t) {
+        const Track& track = tracks_[static_cast<size_t>(t)];
+        const Candidate predicted = scaledAbout(track.last, growthOf(track));
+        const int best = matchOf_[static_cast<size_t>(t)];
         if (best >= 0) {
-            trackOf_[static_cast<size_t>(best)] = t;
             // Narrower than the trunk it continues: only a part was found
             // (one silhouette matched, or patches of a thick trunk's bark).
             // The prediction replaces it when the data bear that out.
@@ -337,6 +359,67 @@ void TrunkDetector::followTracks(const cv::Mat& disparityPx, int detected) {
         trackOf_[static_cast<size_t>(candidateCount_)] = t;
         ++candidateCount_;
     }
+    dropPartsOfCarried(detected);
+}
+
+// A detection that continues no track but lies at the depth and within the
+// columns of a carried trunk is a part of it (a silhouette, a streak of
+// bark), not a second trunk: it is dropped.
+void TrunkDetector::dropPartsOfCarried(int detected) {
+    constexpr int kDropped = -2;
+    for (int i = 0; i < detected; ++i) {
+        const Candidate& part = candidates_[static_cast<size_t>(i)];
+        if (trackOf_[static_cast<size_t>(i)] >= 0) continue;
+        for (int j = 0; j < candidateCount_; ++j) {
+            const Candidate& whole = candidates_[static_cast<size_t>(j)];
+            if (j == i || !whole.carried ||
+                !sameDepth(part.meanDisparityPx, whole.meanDisparityPx) ||
+                columnOverlap(part, whole) < kPartOverlap)
+                continue;
+            trackOf_[static_cast<size_t>(i)] = kDropped;
+            break;
+        }
+    }
+    int kept = 0;
+    for (int i = 0; i < candidateCount_; ++i) {
+        if (trackOf_[static_cast<size_t>(i)] == kDropped) continue;
+        candidates_[static_cast<size_t>(kept)] = candidates_[static_cast<size_t>(i)];
+        trackOf_[static_cast<size_t>(kept)] = trackOf_[static_cast<size_t>(i)];
+        ++kept;
+    }
+    candidateCount_ = kept;
+}
+
+// The camera's forward step this frame: each track found in its last frame
+// and again now gives the decrease of its range; their median, smoothed
+// over frames. With fewer such tracks the step so far stays.
+void TrunkDetector::updateMotion() {
+    const double focalBaseline = camera_.focalPx * camera_.baselineM;
+    int count = 0;
+    for (int t = 0; t < trackCount_; ++t) {
+        const Track& track = tracks_[static_cast<size_t>(t)];
+        const int found = matchOf_[static_cast<size_t>(t)];
+        if (found < 0 || track.last.carried) continue;
+        const double before = focalBaseline / track.last.meanDisparityPx;
+        const double now = focalBaseline / candidates_[static_cast<size_t>(found)].meanDisparityPx;
+        stepScratch_[static_cast<size_t>(count++)] = before - now;
+    }
+    if (count < kMinMotionTracks) return;
+    const double step = median(stepScratch_, count);
+    stepPerFrameM_ =
+        motionKnown_ ? stepPerFrameM_ + kMotionSmoothing * (step - stepPerFrameM_) : step;
+    motionKnown_ = true;
+}
+
+// The disparity ratio that carries the track's last trunk into this frame:
+// from the camera's forward step once known (a static trunk at range z
+// seen from z - step), else the track's own last growth.
+double TrunkDetector::growthOf(const Track& track) const {
+    if (!motionKnown_) return track.growthPerFrame;
+    const double range = camera_.focalPx * camera_.baselineM / track.last.meanDisparityPx;
+    const double next = range - stepPerFrameM_;
+    if (!(next > range / kMaxTrackDepthRatio)) return kMaxTrackDepthRatio;
+    return std::max(1.0 / kMaxTrackDepthRatio, range / next);
 }
 
 // The track's trunk in this frame, if the data bear it out: `predicted`
@@ -382,7 +465,7 @@ bool TrunkDetector::carryTrack(const cv::Mat& disparityPx, const Track& track,
     const double relief =
         tolerancePx(predicted, predicted.meanDisparityPx) / predicted.meanDisparityPx;
     const double correction = std::abs(ratio - 1.0) <= relief ? 1.0 : ratio;
-    carried = scaledAbout(track.last, track.growthPerFrame * correction);
+    carried = scaledAbout(track.last, growthOf(track) * correction);
     if (visibleWidthPx(carried) < kMinVisibleColumns) return false;
     carried.carried = true;
     carried.confidenceScale = track.last.confidenceScale * kCarriedConfidenceDecay;

@@ -258,11 +258,12 @@ void expectOneTrunkAsRendered(Rendered& scene, const Cylinder& trunk) {
 
 // Removes the trunk's disparity (and its obstacle label) except where
 // kept(v, u, first, last) holds; first/last: the trunk's columns in row v.
+// Only columns below uEnd are looked at (other trunks right of it keep theirs).
 template <typename Kept>
-void keepTrunkDisparityWhere(Rendered& scene, Kept kept) {
+void keepTrunkDisparityWhere(Rendered& scene, Kept kept, int uEnd = kWidthPx) {
     for (int v = 0; v < kHeightPx; ++v) {
         int first = -1, last = -1;
-        for (int u = 0; u < kWidthPx; ++u) {
+        for (int u = 0; u < uEnd; ++u) {
             if (!scene.truthTrunk.at<uint8_t>(v, u)) continue;
             if (first < 0) first = u;
             last = u;
@@ -838,6 +839,65 @@ TEST(TrunkTracking, TrunkCutByTheSideAndPartlyHiddenByANearerRockIsCarried) {
     EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * cv::countNonZero(scene.truthTrunk));
 }
 
+// The approached trunk seen twice from a camera standing still (so its own
+// growth per frame is none), then driven up to with only the streak of
+// disparity: carried, with or without `others` in view. The detector's
+// trunk right of bearing kLeftDeg, if any, is returned in `found`.
+void standThenDrive(const std::vector<Cylinder>& others, int movedFrames, TrunkObject& found,
+                    bool& carried) {
+    constexpr int kLeftHalfPx = kWidthPx / 2;  // the approached trunk's side; the others right
+    auto frameScene = [&](int moved, bool streak) {
+        Scene layout{{approached(moved)}, {}};
+        for (const Cylinder& c : others) layout.trunks.push_back(approached(moved, c));
+        Rendered scene = render(layout);
+        if (streak)
+            keepTrunkDisparityWhere(
+                scene, [](int, int u, int, int last) { return u > last - kStreakPx; }, kLeftHalfPx);
+        return scene;
+    };
+    TrunkDetector sut = makeDetector();
+    TrunkOutput out;
+    for (int frame = 0; frame < 2; ++frame) {
+        Rendered scene = frameScene(0, false);
+        sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+        ASSERT_EQ(out.count, 1 + static_cast<int>(others.size())) << "standing, frame " << frame;
+    }
+    carried = true;
+    for (int moved = 1; moved <= movedFrames; ++moved) {
+        Rendered scene = frameScene(moved, true);
+        sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+        const auto* left = std::find_if(out.trunks.begin(), out.trunks.begin() + out.count,
+                                        [](const TrunkObject& t) { return t.bearingDeg > 10.0; });
+        carried = carried && left != out.trunks.begin() + out.count;
+        if (!carried) return;
+        found = *left;
+    }
+}
+
+TEST(TrunkTracking, CarriedTrunkMovesWithTheStepTheOtherTrunksShow) {
+    // Three trunks in the open, found in every frame, show the camera's
+    // step; the carried trunk's own growth (none: the camera stood still
+    // while it was found) would leave it where it stood.
+    const std::vector<Cylinder> others{
+        {{5.0, 0.0, 0.0}, 0.15, 0.0}, {{6.0, -1.0, 0.0}, 0.15, 0.0}, {{4.0, -1.3, 0.0}, 0.15, 0.0}};
+    constexpr int kMovedFrames = 4;
+    const Cylinder truth = approached(kMovedFrames);
+    const double trueRange = std::hypot(truth.base.x, truth.base.y);
+    TrunkObject alone;
+    bool carriedAlone = false;
+    ASSERT_NO_FATAL_FAILURE(standThenDrive({}, kMovedFrames, alone, carriedAlone));
+    ASSERT_TRUE(!carriedAlone || std::abs(alone.rangeM - trueRange) > kRangeTolerance * trueRange)
+        << "its own growth already follows the camera";
+
+    TrunkObject t;
+    bool carried = false;
+    ASSERT_NO_FATAL_FAILURE(standThenDrive(others, kMovedFrames, t, carried));
+
+    ASSERT_TRUE(carried);
+    expectRange(t, truth);
+    expectBearing(t, truth);
+}
+
 TEST(TrunkTracking, TrunkSeenOnceIsNotCarried) {
     // One frame is not a track yet: a single false detection must not live on.
     TrunkDetector sut = makeDetector();
@@ -884,6 +944,37 @@ TEST(TrunkTracking, ThickTrunkMatchedInPatchesKeepsTheWidthItsTrackHad) {
     scene.disparity = render({{at(kFrames)}, {}}).disparity;
     EXPECT_GE(trunkRecall(scene), kMinNearPixelRecall);
     EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * cv::countNonZero(scene.truthTrunk));
+}
+
+TEST(TrunkTracking, SecondPatchOfACarriedThickTrunkIsNotASecondTrunk) {
+    // The trunk of ThickTrunkMatchedInPatchesKeepsTheWidthItsTrackHad, whose
+    // bark now matches over its left third and its right fifth: two patches
+    // too far apart to merge. One continues the track and is replaced by
+    // the whole trunk; the other lies inside it and is a part of it.
+    const Cylinder start{{4.6, 0.0, 0.0}, 0.5, 0.0};
+    auto at = [&](int frame) { return approached(frame, start); };
+    constexpr int kFrames = 6;
+    auto twoPatches = [&] {
+        Rendered scene = render({{at(kFrames)}, {}});
+        keepTrunkDisparityWhere(scene, [](int, int u, int first, int last) {
+            return 3 * (u - first) < last - first || 5 * (last - u) < last - first;
+        });
+        return scene;
+    };
+    Rendered alone = twoPatches();
+    const TrunkOutput fresh = detectIn(alone);
+    ASSERT_EQ(fresh.count, 2) << "the patches are not two trunks alone";
+
+    TrunkDetector sut = makeDetector();
+    TrunkOutput out;
+    ASSERT_NO_FATAL_FAILURE(driveUp(sut, start, kFrames, out));
+    Rendered scene = twoPatches();
+    sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+
+    ASSERT_EQ(out.count, 1);
+    expectRange(out.trunks[0], at(kFrames));
+    EXPECT_NEAR(out.trunks[0].diameterM, 2.0 * start.radiusM,
+                kDiameterTolerance * 2.0 * start.radiusM);
 }
 
 TEST(TrunkDetector, CreateRejectsBadParamsByName) {

@@ -58,9 +58,14 @@
 //     camera moving along its optical axis keeps (u - cx) / d and
 //     (v - cy) / d, so the whole trunk (edges, rows, disparity) scales
 //     about the principal point by s = d_now / d_before. Each trunk found
-//     becomes a track; a track the detector misses this frame, found in at
-//     least kMinSeenToCarry frames, is predicted with its last growth per
-//     frame, and is carried when the predicted strip holds enough
+//     becomes a track. The camera's forward step per frame is the median
+//     decrease of range over the tracks found in their last frame and again
+//     in this one (at least 3 of them), smoothed over frames: a static trunk
+//     at range z is predicted at z - step, s = z / (z - step); before 3
+//     tracks have shown a step, a track's own last growth per frame is s.
+//     A track the detector misses this frame, found in at least
+//     kMinSeenToCarry frames, is predicted so, and is carried when the
+//     predicted strip holds enough
 //     disparity at the predicted depth (whose median ratio to the
 //     prediction corrects s) and little behind it (nearer points are
 //     occluders, which hide a trunk; farther ones seen through the strip
@@ -70,8 +75,10 @@
 //     a row, its confidence decaying each frame. A detection that continues
 //     a track but is under 0.9 of its predicted width (one silhouette
 //     matched, or a thick trunk's bark in patches) is replaced by the
-//     prediction the same way, at any range. A carried trunk is labelled
-//     and reported like a found one.
+//     prediction the same way, at any range; a detection that continues no
+//     track but lies within a carried trunk's columns at its depth is a
+//     part of it and is dropped. A carried trunk is labelled and reported
+//     like a found one.
 //
 // Threading: one thread at a time per instance (the perception thread).
 // Frame path: create() sizes every buffer; detect() does not allocate.
@@ -140,7 +147,11 @@ class TrunkDetector {
     };
 
     // Forgets every track (a new sequence, or the camera moved away).
-    void resetTracks() { trackCount_ = 0; }
+    void resetTracks() {
+        trackCount_ = 0;
+        motionKnown_ = false;
+        stepPerFrameM_ = 0.0;
+    }
     int trackCount() const { return trackCount_; }
 
   private:
@@ -191,6 +202,9 @@ class TrunkDetector {
     void stripColumns(const Candidate& candidate, int v, int& u0, int& u1) const;
     std::pair<double, double> edgesAt(const Candidate& candidate, double v) const;
     void updateTracks();
+    void updateMotion();
+    void dropPartsOfCarried(int detected);
+    double growthOf(const Track& track) const;
     Candidate scaledAbout(const Candidate& candidate, double scale) const;
     double columnOverlap(const Candidate& a, const Candidate& b) const;
     double visibleWidthPx(const Candidate& candidate) const;
@@ -213,6 +227,10 @@ class TrunkDetector {
     std::vector<Track> nextTracks_;              // the next frame's, built in updateTracks()
     int trackCount_ = 0;
     std::vector<int> trackOf_;  // per candidate of this frame: the track it continues, or -1
+    std::vector<int> matchOf_;  // per track: the candidate of this frame that continues it, or -1
+    std::vector<double> stepScratch_;  // per track: its range decrease this frame, m
+    double stepPerFrameM_ = 0.0;       // the camera's forward step per frame (step 6), m
+    bool motionKnown_ = false;
 };
 
 // The thesis's column test, kept as the baseline TrunkDetector is measured
