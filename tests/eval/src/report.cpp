@@ -76,18 +76,21 @@ void printSummaries(std::ostream& out, const LabelScorer& labels) {
 void printTrunks(std::ostream& out, const TrunkScorer& trunks) {
     const auto& c = trunks.counts();
     const TrunkRates r = ratesOf(c);
-    char text[512];
+    char text[768];
     std::snprintf(
         text, sizeof(text),
         "Trunk objects within %.1f m (column IoU >= %.2f, range within %.0f %%, min %d px)\n"
         "  GT trunks %lld, matched %lld, recall %s %%\n"
+        "  of them seen narrower than %.2f m: %lld, matched %lld; recall without them %s %%\n"
         "  detections %lld, matched %lld, precision %s %%\n"
         "  false trunks %lld (%.3f per frame over %d frames)\n"
         "  median relative diameter error %s %% (%zu pairs)\n\n",
         trunks.config().maxRangeM, trunks.config().minColumnIou,
         trunks.config().rangeToleranceFraction * kPercent, trunks.config().minComponentPixels,
         static_cast<long long>(c.truthObjects), static_cast<long long>(c.matchedTruth),
-        pct(r.recall).c_str(), static_cast<long long>(c.detections),
+        pct(r.recall).c_str(), trunks.config().narrowDiameterM,
+        static_cast<long long>(c.narrowTruth), static_cast<long long>(c.narrowMatchedTruth),
+        pct(r.recallWithoutNarrow).c_str(), static_cast<long long>(c.detections),
         static_cast<long long>(c.matchedDetections), pct(r.precision).c_str(),
         static_cast<long long>(c.falseTrunks()), r.falseTrunksPerFrame, c.frames,
         pct(r.medianDiameterRelError).c_str(), c.diameterRelErrors.size());
@@ -198,12 +201,16 @@ void writeTrunks(JsonWriter& json, const TrunkScorer& trunks) {
     json.key("range_tolerance_fraction").value(config.rangeToleranceFraction);
     json.key("min_component_px").value(static_cast<int64_t>(config.minComponentPixels));
     json.key("truth_objects").value(c.truthObjects).key("matched_truth").value(c.matchedTruth);
+    json.key("narrow_diameter_m").value(config.narrowDiameterM);
+    json.key("narrow_truth_objects").value(c.narrowTruth);
+    json.key("narrow_matched_truth").value(c.narrowMatchedTruth);
     json.key("detections").value(c.detections).key("matched_detections").value(c.matchedDetections);
     json.key("false_trunks")
         .value(c.falseTrunks())
         .key("frames")
         .value(static_cast<int64_t>(c.frames));
     json.key("recall").value(r.recall).key("precision").value(r.precision);
+    json.key("recall_without_narrow").value(r.recallWithoutNarrow);
     json.key("false_trunks_per_frame").value(r.falseTrunksPerFrame);
     json.key("median_diameter_rel_error").value(r.medianDiameterRelError);
     json.key("diameter_pairs").value(static_cast<int64_t>(c.diameterRelErrors.size()));

@@ -192,6 +192,11 @@ TrunkRates ratesOf(const TrunkCounts& counts) {
     rates.recall = counts.truthObjects == 0 ? kNaN
                                             : static_cast<double>(counts.matchedTruth) /
                                                   static_cast<double>(counts.truthObjects);
+    const int64_t wide = counts.truthObjects - counts.narrowTruth;
+    rates.recallWithoutNarrow =
+        wide == 0 ? kNaN
+                  : static_cast<double>(counts.matchedTruth - counts.narrowMatchedTruth) /
+                        static_cast<double>(wide);
     rates.precision = counts.detections == 0 ? kNaN
                                              : static_cast<double>(counts.matchedDetections) /
                                                    static_cast<double>(counts.detections);
@@ -239,6 +244,10 @@ void TrunkScorer::addFrame(const std::vector<TrunkObject>& truth,
         if (std::isnan(truth[t].rangeM) || !inRange(truth[t])) continue;
         ++counts_.truthObjects;
         if (truthMatched[t]) ++counts_.matchedTruth;
+        if (truth[t].diameterM < config_.narrowDiameterM) {
+            ++counts_.narrowTruth;
+            if (truthMatched[t]) ++counts_.narrowMatchedTruth;
+        }
     }
     for (size_t d = 0; d < detected.size(); ++d) {
         if (!inRange(detected[d])) continue;

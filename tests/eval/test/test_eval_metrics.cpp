@@ -231,6 +231,36 @@ TEST(TrunkScorer, oneDetectionMatchesOneTruthOnly) {
     EXPECT_EQ(sut.counts().matchedDetections, 1);
 }
 
+TEST(TrunkScorer, countsTrunksSeenNarrowApart) {
+    // Three GT trunks: one wide and found, one seen as a 0.05 m sliver and
+    // missed, one seen 0.06 m wide and found.
+    const std::vector<TrunkObject> truth = {trunk(10, 19, 3.0, 0.30), trunk(40, 41, 4.0, 0.05),
+                                            trunk(60, 61, 4.0, 0.06)};
+    const std::vector<TrunkObject> detected = {trunk(10, 19, 3.0, 0.30), trunk(60, 62, 4.0, 0.08)};
+    TrunkScorer sut;
+    ASSERT_DOUBLE_EQ(sut.config().narrowDiameterM, 0.08);
+
+    sut.addFrame(truth, detected);
+
+    const TrunkCounts& c = sut.counts();
+    EXPECT_EQ(c.truthObjects, 3);
+    EXPECT_EQ(c.matchedTruth, 2);
+    EXPECT_EQ(c.narrowTruth, 2);
+    EXPECT_EQ(c.narrowMatchedTruth, 1);
+    const TrunkRates rates = ratesOf(c);
+    EXPECT_NEAR(rates.recall, 2.0 / 3.0, kTol);  // the narrow ones stay in
+    EXPECT_NEAR(rates.recallWithoutNarrow, 1.0, kTol);
+}
+
+TEST(TrunkScorer, recallWithoutNarrowIsUnknownWhenEveryTrunkIsNarrow) {
+    TrunkScorer sut;
+
+    sut.addFrame({trunk(40, 41, 4.0, 0.05)}, {});
+
+    EXPECT_TRUE(std::isnan(ratesOf(sut.counts()).recallWithoutNarrow));
+    EXPECT_NEAR(ratesOf(sut.counts()).recall, 0.0, kTol);
+}
+
 TEST(TrunkScorer, restrictsToMaxRange) {
     TrunkMatchConfig config;
     config.maxRangeM = 10.0;

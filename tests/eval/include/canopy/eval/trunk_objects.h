@@ -37,6 +37,10 @@ struct TrunkMatchConfig {
     double rangeToleranceFraction = 0.2;
     // Only objects with Z < maxRangeM are scored (a detection of unknown range counts).
     double maxRangeM = 10.0;
+    // GT trunks seen narrower than this (their visible diameter: a sliver
+    // beside a nearer trunk or at the image side) are also counted apart, so
+    // that recall can be read without them. They stay in `recall`.
+    double narrowDiameterM = 0.08;
 };
 
 // Depth-aware connected components of `labels == classId` with at least
@@ -61,10 +65,12 @@ Result<TrunkDetections> readTrunksCsv(const std::filesystem::path& path);
 
 // Totals over frames.
 struct TrunkCounts {
-    int64_t truthObjects = 0;       // GT trunks within range
-    int64_t matchedTruth = 0;       // of those, matched by a detection
-    int64_t detections = 0;         // detections within range (or of unknown range)
-    int64_t matchedDetections = 0;  // of those, matched to any GT trunk
+    int64_t truthObjects = 0;        // GT trunks within range
+    int64_t matchedTruth = 0;        // of those, matched by a detection
+    int64_t narrowTruth = 0;         // of truthObjects, seen narrower than narrowDiameterM
+    int64_t narrowMatchedTruth = 0;  // of those, matched
+    int64_t detections = 0;          // detections within range (or of unknown range)
+    int64_t matchedDetections = 0;   // of those, matched to any GT trunk
     int frames = 0;
     std::vector<double> diameterRelErrors;  // |D_det - D_gt| / D_gt per matched pair
 
@@ -72,8 +78,9 @@ struct TrunkCounts {
 };
 
 struct TrunkRates {
-    double recall = 0.0;     // matchedTruth / truthObjects
-    double precision = 0.0;  // matchedDetections / detections
+    double recall = 0.0;               // matchedTruth / truthObjects
+    double recallWithoutNarrow = 0.0;  // the same over GT trunks not seen narrow
+    double precision = 0.0;            // matchedDetections / detections
     double falseTrunksPerFrame = 0.0;
     double medianDiameterRelError = 0.0;  // NaN when no diameters on both sides
 };
