@@ -299,8 +299,11 @@ bool sameDepth(double disparityA, double disparityB) {
 }  // namespace
 
 // Matches this frame's first `detected` candidates to the tracks (the
-// predicted trunk and a candidate at its depth share columns), and appends
-// a carried candidate for each track missed where detection fails.
+// predicted trunk and a candidate at its depth share columns), updates the
+// camera's step from the matches, then replaces a partial match by its
+// track's prediction, appends a carried candidate for each track missed
+// where detection fails, and drops the detections that are parts of a
+// carried trunk.
 void TrunkDetector::followTracks(const cv::Mat& disparityPx, int detected) {
     std::fill(trackOf_.begin(), trackOf_.end(), -1);
     // Each track's detection, predicted with the motion so far.

@@ -59,6 +59,13 @@ constexpr int kExitUsage = 2;
 constexpr int64_t kDiscoveryTimeoutNs = 10 * kNsPerS;
 constexpr int64_t kMarginNs = 5 * kNsPerS;
 constexpr std::chrono::milliseconds kShmConnectTime{500};  // 5 RouDi discovery rounds
+// After the warm-up frame, before the measured ones: a reliable reader gets in
+// step with a new writer through the writer's heartbeats (every 100 ms while
+// data is unacknowledged), and a KEEP_LAST 1 writer cannot resend a first
+// sample that the next one has replaced. Measured without it: 4 of 189 runs
+// lost the first sample of a topic although every reader and writer had
+// matched.
+constexpr std::chrono::milliseconds kReliableSyncTime{300};
 constexpr int64_t kWaitSliceNs = 100 * kNsPerMs;
 constexpr int64_t kQuietNs = 2 * kNsPerS;  // no new map for this long: the publisher is done
 constexpr int64_t kProbePeriodNs = kNsPerMs;
@@ -369,6 +376,9 @@ struct Received {
     // Health is a state topic (KEEP_LAST 1 at the reader): a newer sample may
     // replace one not yet taken, so only the last one published must arrive.
     uint64_t healthFrames = 0;  // highest frames_published received, plus one
+    // Samples the publisher wrote (DDS source timestamp, CLOCK_REALTIME) from
+    // here on are measured; earlier ones are its warm-up frame.
+    int64_t measuredFromNs = 0;
 
     bool complete(size_t want) const {
         for (const auto* topic : {&map, &rosGrid, &obstacles, &water, &labels, &rosMarkers}) {
@@ -397,31 +407,40 @@ Span trip(const T& sample) {
     return {sample.sourceTimestampNs, sample.receiveRealtimeNs};
 }
 
+// Takes everything; keeps the measured samples.
 void drain(Subscriber& sub, Received& got, Samples& s) {
+    const auto warmUp = [&](int64_t sourceNs) { return sourceNs < got.measuredFromNs; };
     while (sub.takeMap(s.map)) {
+        if (warmUp(s.map.sourceTimestampNs)) continue;
         got.map.push_back(trip(s.map));
         got.corrupt +=
             s.map.grid.cost != s.expected.cost || s.map.grid.heightM != s.expected.heightM;
     }
     while (sub.takeHealth(s.health)) {
+        if (warmUp(s.health.sourceTimestampNs)) continue;
         got.health.push_back(trip(s.health));
         got.healthFrames = std::max(got.healthFrames, s.health.health.framesPublished + 1);
     }
     while (sub.takeRosGrid(s.grid)) {
+        if (warmUp(s.grid.sourceTimestampNs)) continue;
         got.rosGrid.push_back(trip(s.grid));
     }
     while (sub.takeObstacles(s.obstacles)) {
+        if (warmUp(s.obstacles.sourceTimestampNs)) continue;
         got.obstacles.push_back(trip(s.obstacles));
         got.corrupt += s.obstacles.list.trunkCount != kBenchTrunks ||
                        s.obstacles.list.obstacleCount != kBenchObstacles;
     }
     while (sub.takeWaterBodies(s.water)) {
+        if (warmUp(s.water.sourceTimestampNs)) continue;
         got.water.push_back(trip(s.water));
     }
     while (sub.takeLabelImage(s.labels)) {
+        if (warmUp(s.labels.sourceTimestampNs)) continue;
         got.labels.push_back(trip(s.labels));
     }
     while (sub.takeRosMarkers(s.markers)) {
+        if (warmUp(s.markers.sourceTimestampNs)) continue;
         got.rosMarkers.push_back(trip(s.markers));
     }
 }
@@ -462,9 +481,26 @@ bool matchedWithinDiscovery(const Endpoint& endpoint) {
     return allMatched(endpoint);
 }
 
+// Reads `size` bytes from the pipe within timeoutNs; false on timeout, on
+// a closed pipe or a short read.
+bool readWithin(int fd, void* data, size_t size, int64_t timeoutNs) {
+    const int64_t endNs = monotonicNs() + timeoutNs;
+    pollfd poller{fd, POLLIN, 0};
+    while (monotonicNs() < endNs) {
+        const int waitMs =
+            static_cast<int>(std::max<int64_t>(1, (endNs - monotonicNs()) / 1000000));
+        const int n = poll(&poller, 1, waitMs);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return false;
+        return read(fd, data, size) == static_cast<ssize_t>(size);
+    }
+    return false;
+}
+
 // readyFd: the pipe to the publisher, written once when every reader has
-// matched (or discovery timed out), then closed.
-int runSubscriber(const BenchOptions& options, int readyFd) {
+// matched (or discovery timed out), then closed. startFd: the pipe from the
+// publisher, which sends the time its measured samples start from.
+int runSubscriber(const BenchOptions& options, int readyFd, int startFd) {
     SubscriberConfig config;
     config.domainId = options.domainId;
     config.framePeriodS = 1.0 / options.rateHz;
@@ -479,17 +515,24 @@ int runSubscriber(const BenchOptions& options, int readyFd) {
     const char ready = matchedWithinDiscovery(**sub) ? 'r' : 'n';
     if (write(readyFd, &ready, 1) != 1) std::perror("canopy-dds-bench (subscriber): ready pipe");
     close(readyFd);
+    std::optional<WakeProbe> probe;
+    if (options.wakeProbe) {
+        probe.emplace(runBoundNs(options), options.realtimePriority);
+    }
     Received got;
+    const bool started = readWithin(startFd, &got.measuredFromNs, sizeof(got.measuredFromNs),
+                                    kDiscoveryTimeoutNs + kNsPerS);
+    close(startFd);
+    if (!started) {
+        std::fprintf(stderr, "canopy-dds-bench (subscriber): the publisher never started\n");
+        return kExitFailed;
+    }
     auto samples = std::make_unique<Samples>();
     const auto want = static_cast<size_t>(options.samples);
     const int64_t endNs = monotonicNs() + runBoundNs(options);
     // Ends when everything came, at the bound, or once the publisher has
     // gone quiet (samples lost under KEEP_LAST 1 never come).
     int64_t lastSampleNs = monotonicNs();
-    std::optional<WakeProbe> probe;
-    if (options.wakeProbe) {
-        probe.emplace(runBoundNs(options), options.realtimePriority);
-    }
     while (monotonicNs() < endNs && !got.complete(want) &&
            (got.map.empty() || monotonicNs() - lastSampleNs < kQuietNs)) {
         const size_t before = got.map.size() + got.labels.size();
@@ -572,7 +615,9 @@ struct WriteTimes {
     std::vector<int64_t> health;
 };
 
-void publishAll(Publisher& pub, const BenchOptions& options, WriteTimes& times) {
+// One warm-up frame (not measured), kReliableSyncTime, the start time to the
+// subscriber through startFd, then the measured frames.
+void publishAll(Publisher& pub, const BenchOptions& options, int startFd, WriteTimes& times) {
     const algo::TerrainGrid grid = makeGrid();
     const ObstacleListInfo obstacles = makeObstacles();
     const WaterBodiesInfo water = makeWater();
@@ -582,23 +627,35 @@ void publishAll(Publisher& pub, const BenchOptions& options, WriteTimes& times) 
     }
     const LabelImageView labelView{labels.data(), kLabelWidthPx, kLabelHeightPx, kLabelWidthPx};
     const auto period = std::chrono::nanoseconds(static_cast<int64_t>(1e9 / options.rateHz));
-    auto next = std::chrono::steady_clock::now();
     HealthInfo health;
     health.sourceState = SourceState::kRunning;
-    for (int i = 0; i < options.samples; ++i) {
+    WriteTimes warmUpTimes;
+    WriteTimes* frameTimes = &warmUpTimes;
+    const auto publishFrame = [&](uint64_t sequence) {
         const int64_t startNs = monotonicNs();
-        const MapHeaderInfo info{realtimeNs(), static_cast<uint64_t>(i), 0};
+        const MapHeaderInfo info{realtimeNs(), sequence, 0};
         pub.publishMap(info, grid);
         const int64_t mapDoneNs = monotonicNs();
         pub.publishObstacles(info, obstacles);
         pub.publishWaterBodies(info, water);
         pub.publishLabelImage(info, labelView);
         const int64_t objectsDoneNs = monotonicNs();
-        health.framesPublished = static_cast<uint64_t>(i);
+        health.framesPublished = sequence;
         pub.publishHealth(health);
-        times.map.push_back(mapDoneNs - startNs);
-        times.objects.push_back(objectsDoneNs - mapDoneNs);
-        times.health.push_back(monotonicNs() - objectsDoneNs);
+        frameTimes->map.push_back(mapDoneNs - startNs);
+        frameTimes->objects.push_back(objectsDoneNs - mapDoneNs);
+        frameTimes->health.push_back(monotonicNs() - objectsDoneNs);
+    };
+    publishFrame(0);
+    std::this_thread::sleep_for(kReliableSyncTime);
+    const int64_t measuredFromNs = realtimeNs();
+    if (write(startFd, &measuredFromNs, sizeof(measuredFromNs)) !=
+        static_cast<ssize_t>(sizeof(measuredFromNs)))
+        std::perror("canopy-dds-bench: start pipe");
+    frameTimes = &times;
+    auto next = std::chrono::steady_clock::now();
+    for (int i = 0; i < options.samples; ++i) {
+        publishFrame(static_cast<uint64_t>(i));
         std::this_thread::sleep_until(next += period);
     }
 }
@@ -620,22 +677,7 @@ int reap(pid_t child, int64_t timeoutNs) {
 
 // True once the subscriber reports every reader matched; false when it
 // reports a timeout, closes the pipe without a word, or timeoutNs passes.
-bool subscriberReady(int readyFd, int64_t timeoutNs) {
-    const int64_t endNs = monotonicNs() + timeoutNs;
-    pollfd fd{readyFd, POLLIN, 0};
-    while (monotonicNs() < endNs) {
-        const int waitMs =
-            static_cast<int>(std::max<int64_t>(1, (endNs - monotonicNs()) / 1000000));
-        const int n = poll(&fd, 1, waitMs);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) return false;
-        char ready = 0;
-        return read(readyFd, &ready, 1) == 1 && ready == 'r';
-    }
-    return false;
-}
-
-int runPublisher(const BenchOptions& options, pid_t child, int readyFd) {
+int runPublisher(const BenchOptions& options, pid_t child, int readyFd, int startFd) {
     DdsConfig config;
     config.domainId = options.domainId;
     config.framePeriodS = 1.0 / options.rateHz;
@@ -651,19 +693,21 @@ int runPublisher(const BenchOptions& options, pid_t child, int readyFd) {
     printTransport("publisher", (*pub)->sharedMemoryActive(), (*pub)->transportNote());
     WriteTimes times;
     const bool matched = matchedWithinDiscovery(**pub);
-    const bool ready = subscriberReady(readyFd, kDiscoveryTimeoutNs);
+    char readyByte = 0;
+    const bool ready = readWithin(readyFd, &readyByte, 1, kDiscoveryTimeoutNs) && readyByte == 'r';
     close(readyFd);
     if (matched && ready) {
         // Over iceoryx, RouDi connects the publisher and subscriber ports in
         // its own discovery loop (every 100 ms by default), after DDS has
         // matched both sides; a sample written before is not delivered.
         if ((*pub)->sharedMemoryActive()) std::this_thread::sleep_for(kShmConnectTime);
-        publishAll(**pub, options, times);
+        publishAll(**pub, options, startFd, times);
     } else {
         std::fprintf(stderr, "canopy-dds-bench: the subscriber process never matched (%s)\n",
                      matched ? "its readers did not match our writers"
                              : "our writers did not match its readers");
     }
+    close(startFd);  // unsent: the subscriber's wait for the start ends
     const int childStatus = reap(child, kMarginNs + kDiscoveryTimeoutNs);
     const Summary map = summarise(times.map);
     const Summary objects = summarise(times.objects);
@@ -709,7 +753,8 @@ int main(int argc, char** argv) {
             : "normal scheduling");
     std::fflush(stdout);
     int readyPipe[2] = {-1, -1};  // subscriber -> publisher: its readers matched
-    if (pipe(readyPipe) != 0) {
+    int startPipe[2] = {-1, -1};  // publisher -> subscriber: measured samples start
+    if (pipe(readyPipe) != 0 || pipe(startPipe) != 0) {
         std::perror("canopy-dds-bench: pipe");
         return kExitFailed;
     }
@@ -720,8 +765,10 @@ int main(int argc, char** argv) {
     }
     if (child == 0) {
         close(readyPipe[0]);
-        std::_Exit(runSubscriber(options, readyPipe[1]));
+        close(startPipe[1]);
+        std::_Exit(runSubscriber(options, readyPipe[1], startPipe[0]));
     }
     close(readyPipe[1]);
-    return runPublisher(options, child, readyPipe[0]);
+    close(startPipe[0]);
+    return runPublisher(options, child, readyPipe[0], startPipe[1]);
 }
