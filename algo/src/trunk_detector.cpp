@@ -1110,10 +1110,19 @@ TrunkObject TrunkDetector::toObject(const Candidate& c, const GroundGeometry& ge
     TrunkObject t;
     const double atTop = c.slope * (c.vTop - c.vRef);
     const double atBottom = c.slope * (c.vBottom - c.vRef);
+    // The columns it covers in the image: a carried trunk's predicted edges
+    // may lie beyond the image side, like an open side's.
+    const int lastColumn = camera_.widthPx - 1;
     t.uMinPx =
-        c.openLeft ? 0 : static_cast<int>(std::lround(c.leftEdge + std::min(atTop, atBottom)));
-    t.uMaxPx = c.openRight ? camera_.widthPx - 1
-                           : static_cast<int>(std::lround(c.rightEdge + std::max(atTop, atBottom)));
+        c.openLeft
+            ? 0
+            : std::clamp(static_cast<int>(std::lround(c.leftEdge + std::min(atTop, atBottom))), 0,
+                         lastColumn);
+    t.uMaxPx =
+        c.openRight
+            ? lastColumn
+            : std::clamp(static_cast<int>(std::lround(c.rightEdge + std::max(atTop, atBottom))),
+                         t.uMinPx, lastColumn);
     t.vTopPx = c.vTop;
     t.vBottomPx = c.vBottom;
     t.tiltDeg = degrees(std::atan(c.slope));

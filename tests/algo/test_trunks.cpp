@@ -779,6 +779,9 @@ TEST(TrunkTracking, TrunkCutByTheImageSideIsCarriedFromEarlierFrames) {
     constexpr double kCarriedDiameterTolerance = 0.05;
     EXPECT_NEAR(t.diameterM, foundDiameterM, kCarriedDiameterTolerance * foundDiameterM);
     EXPECT_LT(t.confidence, 0.8);  // carried: less sure than a trunk found
+    // Its column span is the part in the image: it starts at the side.
+    EXPECT_EQ(t.uMinPx, 0);
+    EXPECT_GT(t.uMaxPx, 0);
     Rendered full = render({{last}, {}});
     scene.disparity = full.disparity;
     EXPECT_GE(trunkRecall(scene), kMinNearPixelRecall);

@@ -200,7 +200,7 @@ struct GroundEstimate {
 // ground_geometry.h for the frames). Bearing: angle from the x axis towards
 // +y (left), degrees.
 struct TrunkObject {
-    int uMinPx = 0;  // image column span, inclusive
+    int uMinPx = 0;  // image column span, inclusive, of the part inside the image
     int uMaxPx = 0;
     int vTopPx = 0;  // image row span, inclusive
     int vBottomPx = 0;
