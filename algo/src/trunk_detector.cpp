@@ -277,10 +277,15 @@ double TrunkDetector::visibleWidthPx(const Candidate& c) const {
     return right - left + 1.0;
 }
 
+// Camera depth (m) of a point at this disparity: Z = f * B / d.
+double TrunkDetector::depthOf(double disparityPx) const {
+    return camera_.focalPx * camera_.baselineM / disparityPx;
+}
+
 // Cut by the image's left or right side, or nearer than
 // kInvalidBridgeRangeM: where the detector loses trunks it saw before.
 bool TrunkDetector::whereDetectionFails(const Candidate& c) const {
-    const double depthM = camera_.focalPx * camera_.baselineM / c.meanDisparityPx;
+    const double depthM = depthOf(c.meanDisparityPx);
     if (depthM <= kInvalidBridgeRangeM || c.openLeft || c.openRight) return true;
     const double atTop = c.slope * (c.vTop - c.vRef);
     const double atBottom = c.slope * (c.vBottom - c.vRef);
@@ -397,15 +402,14 @@ void TrunkDetector::dropPartsOfCarried(int detected) {
 // and again now gives the decrease of its range; their median, smoothed
 // over frames. With fewer such tracks the step so far stays.
 void TrunkDetector::updateMotion() {
-    const double focalBaseline = camera_.focalPx * camera_.baselineM;
     int count = 0;
     for (int t = 0; t < trackCount_; ++t) {
         const Track& track = tracks_[static_cast<size_t>(t)];
         const int found = matchOf_[static_cast<size_t>(t)];
         if (found < 0 || track.last.carried) continue;
-        const double before = focalBaseline / track.last.meanDisparityPx;
-        const double now = focalBaseline / candidates_[static_cast<size_t>(found)].meanDisparityPx;
-        stepScratch_[static_cast<size_t>(count++)] = before - now;
+        stepScratch_[static_cast<size_t>(count++)] =
+            depthOf(track.last.meanDisparityPx) -
+            depthOf(candidates_[static_cast<size_t>(found)].meanDisparityPx);
     }
     if (count < kMinMotionTracks) return;
     const double step = median(stepScratch_, count);
@@ -419,7 +423,7 @@ void TrunkDetector::updateMotion() {
 // seen from z - step), else the track's own last growth.
 double TrunkDetector::growthOf(const Track& track) const {
     if (!motionKnown_) return track.growthPerFrame;
-    const double range = camera_.focalPx * camera_.baselineM / track.last.meanDisparityPx;
+    const double range = depthOf(track.last.meanDisparityPx);
     const double next = range - stepPerFrameM_;
     if (!(next > range / kMaxTrackDepthRatio)) return kMaxTrackDepthRatio;
     return std::max(1.0 / kMaxTrackDepthRatio, range / next);

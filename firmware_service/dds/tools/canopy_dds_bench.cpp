@@ -488,7 +488,7 @@ bool readWithin(int fd, void* data, size_t size, int64_t timeoutNs) {
     pollfd poller{fd, POLLIN, 0};
     while (monotonicNs() < endNs) {
         const int waitMs =
-            static_cast<int>(std::max<int64_t>(1, (endNs - monotonicNs()) / 1000000));
+            static_cast<int>(std::max<int64_t>(1, (endNs - monotonicNs()) / kNsPerMs));
         const int n = poll(&poller, 1, waitMs);
         if (n < 0 && errno == EINTR) continue;
         if (n <= 0) return false;

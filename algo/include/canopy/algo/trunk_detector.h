@@ -209,6 +209,7 @@ class TrunkDetector {
     double columnOverlap(const Candidate& a, const Candidate& b) const;
     double visibleWidthPx(const Candidate& candidate) const;
     bool whereDetectionFails(const Candidate& candidate) const;
+    double depthOf(double disparityPx) const;
 
     TrunkParams params_;
     CameraModel camera_;
