@@ -205,6 +205,8 @@ void TrunkDetector::detect(const cv::Mat& leftGray, const cv::Mat& disparityPx,
     out.count = 0;
     candidateCount_ = 0;
     if (open_.empty()) return;  // default-constructed
+    sinTilt_ = std::sin(-geometry.pitchRad());
+    cosTilt_ = std::cos(-geometry.pitchRad());
     markCandidates(disparityPx, labels, geometry);
     growRegions(disparityPx, leftGray);
     mergeSplitCandidates(disparityPx, labels);
@@ -241,6 +243,7 @@ TrunkDetector::Candidate TrunkDetector::scaledAbout(const Candidate& c, double s
     p.meanDisparityPx = c.meanDisparityPx * scale;
     p.dSigmaPx = c.dSigmaPx * scale;
     p.regionWidthPx = c.regionWidthPx * scale;
+    p.widthGrowthPerRow = c.widthGrowthPerRow / scale;  // the width's change per row stays
     p.pixelCount = static_cast<int>(std::lround(c.pixelCount * scale * scale));
     const int lastRow = camera_.heightPx - 1;
     p.vTop = std::clamp(static_cast<int>(std::lround(row(c.vTop))), 0, lastRow);
@@ -265,10 +268,9 @@ double TrunkDetector::columnOverlap(const Candidate& a, const Candidate& b) cons
 // The candidate's edge lines at row v, inside the image; an open side is
 // the image side (step 4b).
 std::pair<double, double> TrunkDetector::edgesAt(const Candidate& c, double v) const {
-    const double shift = c.slope * (v - c.vRef);
     const double lastColumn = camera_.widthPx - 1.0;
-    return {c.openLeft ? 0.0 : std::max(0.0, c.leftEdge + shift),
-            c.openRight ? lastColumn : std::min(lastColumn, c.rightEdge + shift)};
+    return {c.openLeft ? 0.0 : std::max(0.0, c.edgeAt(true, v)),
+            c.openRight ? lastColumn : std::min(lastColumn, c.edgeAt(false, v))};
 }
 
 // Columns of the candidate inside the image at its middle row.
@@ -287,11 +289,8 @@ double TrunkDetector::depthOf(double disparityPx) const {
 bool TrunkDetector::whereDetectionFails(const Candidate& c) const {
     const double depthM = depthOf(c.meanDisparityPx);
     if (depthM <= kInvalidBridgeRangeM || c.openLeft || c.openRight) return true;
-    const double atTop = c.slope * (c.vTop - c.vRef);
-    const double atBottom = c.slope * (c.vBottom - c.vRef);
-    const double left = c.leftEdge + std::min(atTop, atBottom);
-    const double right = c.rightEdge + std::max(atTop, atBottom);
-    return left <= kSideMarginCols || right >= camera_.widthPx - 1 - kSideMarginCols;
+    return c.outerColumn(true) <= kSideMarginCols ||
+           c.outerColumn(false) >= camera_.widthPx - 1 - kSideMarginCols;
 }
 
 namespace {
@@ -636,18 +635,19 @@ bool TrunkDetector::sameTrunk(const cv::Mat& disparityPx, const cv::Mat& labels,
     const int vm = (top + bottom) / 2;
     const Candidate& big = a.pixelCount >= b.pixelCount ? a : b;
     const Candidate& small = a.pixelCount >= b.pixelCount ? b : a;
-    auto at = [vm](const Candidate& c, double ref) { return ref + c.slope * (vm - c.vRef); };
+    auto at = [vm](const Candidate& c, bool left) { return c.edgeAt(left, vm); };
     const double dBigAt = big.dRef + big.dSlope * (vm - big.vRef);
     const double dSmallAt = small.dRef + small.dSlope * (vm - small.vRef);
     if (dBigAt <= 0.0 || std::abs(dBigAt - dSmallAt) > tolerancePx(big, dBigAt)) return false;
-    const double left = std::min(at(a, a.leftEdge), at(b, b.leftEdge));
-    const double right = std::max(at(a, a.rightEdge), at(b, b.rightEdge));
+    const double left = std::min(at(a, true), at(b, true));
+    const double right = std::max(at(a, false), at(b, false));
     const double metresPerPx = camera_.baselineM / dBigAt;
     if ((right - left + 1.0) * metresPerPx > params_.maxDiameterM) return false;
-    const double gapStart = std::min(at(a, a.rightEdge), at(b, b.rightEdge));
-    const double gapEnd = std::max(at(a, a.leftEdge), at(b, b.leftEdge));
+    const double gapStart = std::min(at(a, false), at(b, false));
+    const double gapEnd = std::max(at(a, true), at(b, true));
     if ((gapEnd - gapStart - 1.0) * metresPerPx > kInvalidBridgeGapM) return false;
     merged = big;
+    merged.widthGrowthPerRow = big.widthGrowthAt(vm);
     merged.vRef = vm;
     merged.leftEdge = left;
     merged.rightEdge = right;
@@ -782,6 +782,10 @@ bool TrunkDetector::isTrunkShaped(const cv::Mat& disparityPx, const RegionStats&
     c = Candidate{};
     c.vRef = mv;
     c.slope = std::tan(tiltRad);
+    // Step 4: an upright trunk's disparity, so its width, is proportional to
+    // g(v) = f*cos(tilt) - (v - cy)*sin(tilt).
+    const double g = camera_.focalPx * cosTilt_ - (mv - camera_.cyPx) * sinTilt_;
+    c.widthGrowthPerRow = g > 0.0 ? -sinTilt_ / g : 0.0;
     c.meanDisparityPx = md;
     // Disparity linear in the row: least squares d = dRef + dSlope * (v - mv).
     c.dSlope = cvv > 0.0 ? (s.sdv / n - md * mv) / cvv : 0.0;
@@ -850,13 +854,15 @@ void TrunkDetector::fitEdges(const RegionStats& s, const cv::Mat& leftGray, Cand
                std::abs(rowRight_[r] - rowLeft_[r] + 1 - typicalWidth) <= widthBand;
     };
     fitAxis(s, typical, c);
+    const double spread = 0.5 * typicalWidth * c.widthGrowthPerRow;
     for (const bool left : {true, false}) {
         rowsUsed = 0;
+        const double edgeSlope = left ? c.slope - spread : c.slope + spread;
         for (int v = s.minV; v <= s.maxV; ++v) {
             if (!typical(v)) continue;
             const auto r = static_cast<size_t>(v);
             scratch_[static_cast<size_t>(rowsUsed++)] =
-                (left ? rowLeft_[r] : rowRight_[r]) - c.slope * (v - c.vRef);
+                (left ? rowLeft_[r] : rowRight_[r]) - edgeSlope * (v - c.vRef);
         }
         (left ? c.leftEdge : c.rightEdge) = rowsUsed > 0 ? median(scratch_, rowsUsed) : 0.0;
     }
@@ -925,12 +931,12 @@ void TrunkDetector::fitAxis(const RegionStats& s, RowFilter selected, Candidate&
 // u+1), grey levels; with slackPx > 0 each row takes its largest step within
 // that many columns of the line (a silhouette that curves with perspective).
 // used: the rows where the step lies inside the image.
-double TrunkDetector::stepAlong(const cv::Mat& gray, const Candidate& c, double offset, bool left,
-                                int slackPx, int& used) const {
+double TrunkDetector::stepAlong(const cv::Mat& gray, const Candidate& c, double offset,
+                                double lineSlope, bool left, int slackPx, int& used) const {
     double sum = 0.0;
     used = 0;
     for (int v = c.vTop; v <= c.vBottom; ++v) {
-        const int col = static_cast<int>(std::lround(offset + c.slope * (v - c.vRef)));
+        const int col = static_cast<int>(std::lround(offset + lineSlope * (v - c.vRef)));
         const int a = left ? col - 1 : col;
         if (a < 0 || a + 1 >= gray.cols) continue;
         const uint8_t* row = gray.ptr<uint8_t>(v);
@@ -955,7 +961,8 @@ double TrunkDetector::refineEdge(const cv::Mat& gray, const Candidate& c, double
     int bestOffset = 0;
     for (int k = -kEdgeSearchOutwardPx; k <= maxIn; ++k) {
         int used = 0;
-        const double score = stepAlong(gray, c, edge + inward * k, left, 0, used);
+        const double score =
+            stepAlong(gray, c, edge + inward * k, c.edgeSlope(left), left, 0, used);
         if (score > bestScore) {
             bestScore = score;
             bestOffset = k;
@@ -977,24 +984,28 @@ double TrunkDetector::refineEdge(const cv::Mat& gray, const Candidate& c, double
 // bearing do not guess beyond it).
 void TrunkDetector::openToImageSides(const cv::Mat& gray, Candidate& c) const {
     const double vm = 0.5 * (c.vTop + c.vBottom);
-    const double shift = c.slope * (vm - c.vRef);
-    const bool leftAtLimit = c.leftEdge + shift <= c.disparityAt(vm) + kSideBandSlackPx;
-    const bool rightAtLimit = c.rightEdge + shift >= camera_.widthPx - 1 - kSideBandSlackPx;
+    const bool leftAtLimit = c.edgeAt(true, vm) <= c.disparityAt(vm) + kSideBandSlackPx;
+    const bool rightAtLimit = c.edgeAt(false, vm) >= camera_.widthPx - 1 - kSideBandSlackPx;
     if (!leftAtLimit && !rightAtLimit) return;
     const int minRows = std::max(static_cast<int>(kMinFitRows), (c.vBottom - c.vTop + 1) / 2);
     double texture = 0.0;
     int used = 0;
     for (int k = 1; k <= kTextureLines; ++k) {
         const double offset = c.leftEdge + (c.rightEdge - c.leftEdge) * k / (kTextureLines + 1.0);
-        texture += stepAlong(gray, c, offset, true, kSilhouetteSlackPx, used);
+        texture += stepAlong(gray, c, offset, c.slope, true, kSilhouetteSlackPx, used);
     }
     const double threshold =
         std::max(kMinEdgeStep, kSilhouetteOverTexture * texture / kTextureLines);
-    const double atTop = c.slope * (c.vTop - c.vRef), atBottom = c.slope * (c.vBottom - c.vRef);
     for (const bool left : {true, false}) {
         if (!(left ? leftAtLimit : rightAtLimit)) continue;
+        // The lines keep the axis's slant: the edge's spread would be half the
+        // change of a width measured only up to where matching stopped.
+        const double lineSlope = c.slope;
+        const double atTop = lineSlope * (c.vTop - c.vRef);
+        const double atBottom = lineSlope * (c.vBottom - c.vRef);
         double& edge = left ? c.leftEdge : c.rightEdge;
-        if (stepAlong(gray, c, edge, left, kSilhouetteSlackPx, used) >= threshold) continue;
+        if (stepAlong(gray, c, edge, lineSlope, left, kSilhouetteSlackPx, used) >= threshold)
+            continue;
         // Offsets beyond the edge, up to the line leaving the image at every row.
         const double outside =
             left ? -std::max(atTop, atBottom) - 1.0 : camera_.widthPx - std::min(atTop, atBottom);
@@ -1003,7 +1014,8 @@ void TrunkDetector::openToImageSides(const cv::Mat& gray, Candidate& c) const {
         bool found = false;
         for (double offset = std::round(edge) + direction;
              left ? offset > outside : offset < outside; offset += direction) {
-            const double step = stepAlong(gray, c, offset, left, kSilhouetteSlackPx, used);
+            const double step =
+                stepAlong(gray, c, offset, lineSlope, left, kSilhouetteSlackPx, used);
             if (used >= minRows && step >= best) {
                 best = step;
                 edge = offset;
@@ -1112,21 +1124,16 @@ TrunkObject TrunkDetector::toObject(const Candidate& c, const GroundGeometry& ge
     const double f = camera_.focalPx;
     const double fb = f * camera_.baselineM;
     TrunkObject t;
-    const double atTop = c.slope * (c.vTop - c.vRef);
     const double atBottom = c.slope * (c.vBottom - c.vRef);
     // The columns it covers in the image: a carried trunk's predicted edges
     // may lie beyond the image side, like an open side's.
     const int lastColumn = camera_.widthPx - 1;
-    t.uMinPx =
-        c.openLeft
-            ? 0
-            : std::clamp(static_cast<int>(std::lround(c.leftEdge + std::min(atTop, atBottom))), 0,
-                         lastColumn);
-    t.uMaxPx =
-        c.openRight
-            ? lastColumn
-            : std::clamp(static_cast<int>(std::lround(c.rightEdge + std::max(atTop, atBottom))),
-                         t.uMinPx, lastColumn);
+    t.uMinPx = c.openLeft
+                   ? 0
+                   : std::clamp(static_cast<int>(std::lround(c.outerColumn(true))), 0, lastColumn);
+    t.uMaxPx = c.openRight ? lastColumn
+                           : std::clamp(static_cast<int>(std::lround(c.outerColumn(false))),
+                                        t.uMinPx, lastColumn);
     t.vTopPx = c.vTop;
     t.vBottomPx = c.vBottom;
     t.tiltDeg = degrees(std::atan(c.slope));

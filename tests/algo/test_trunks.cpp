@@ -220,9 +220,6 @@ constexpr double kDiameterTolerance = 0.15;  // fraction (the acceptance bound)
 constexpr double kBearingToleranceDeg = 1.5;
 constexpr double kPositionToleranceM = 0.3;
 constexpr double kMinPixelRecall = 0.95;
-// Close, the pitched camera sees a trunk about 12 px wider at the top than at
-// the base, while the edges are parallel lines: a lower bound for those.
-constexpr double kMinNearPixelRecall = 0.9;
 constexpr double kMaxFalsePixelFraction = 0.15;  // of the trunk's own pixels, at its edges
 
 // The trunk's range from the camera, within kRangeTolerance.
@@ -465,9 +462,9 @@ TEST(TrunkDetector, NearTrunkWithDisparityOnlyAtItsSilhouettesAndAStreakIsFound)
     const TrunkObject& t = out.trunks[0];
     expectRange(t, trunk);
     EXPECT_NEAR(t.diameterM, 2.0 * trunk.radiusM, kDiameterTolerance * 2.0 * trunk.radiusM);
-    // Recall over the whole trunk (kMinNearPixelRecall: it is close).
+    // Recall over the whole trunk, wider at the top than at its base.
     scene.disparity = fullDisparity;
-    EXPECT_GE(trunkRecall(scene), kMinNearPixelRecall);
+    EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
     int trunkPixels = 0;
     for (int v = 0; v < kHeightPx; ++v)
         for (int u = 0; u < kWidthPx; ++u) trunkPixels += scene.truthTrunk.at<uint8_t>(v, u);
@@ -491,7 +488,7 @@ TEST(TrunkDetector, CloseTrunkWithDisparityMostlyAtOneSilhouetteKeepsItsWidth) {
 
     expectOneTrunkAsRendered(scene, trunk);
     scene.disparity = fullDisparity;
-    EXPECT_GE(trunkRecall(scene), kMinNearPixelRecall);
+    EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
 }
 
 TEST(TrunkDetector, CloseTrunkLeaningOutOfTheImageSideIsFound) {
@@ -566,6 +563,60 @@ std::pair<int, int> truthColumns(const Rendered& scene, int v) {
     return {first, last};
 }
 
+// Mean distance (px) of the labelled trunk's first and last column in a row
+// from the truth's, over the rows [v0, v1) that show the trunk; a row with
+// no trunk label counts the truth's width.
+double meanEdgeErrorPx(const Rendered& scene, int v0, int v1) {
+    double sum = 0.0;
+    int rows = 0;
+    for (int v = v0; v < v1; ++v) {
+        int first = -1, last = -1, labelFirst = -1, labelLast = -1;
+        for (int u = 0; u < kWidthPx; ++u) {
+            if (scene.truthTrunk.at<uint8_t>(v, u)) {
+                if (first < 0) first = u;
+                last = u;
+            }
+            if (scene.labels.at<uint8_t>(v, u) == toByte(ClassId::kTrunk)) {
+                if (labelFirst < 0) labelFirst = u;
+                labelLast = u;
+            }
+        }
+        if (first < 0) continue;
+        ++rows;
+        sum += labelFirst < 0 ? last - first + 1
+                              : 0.5 * (std::abs(labelFirst - first) + std::abs(labelLast - last));
+    }
+    return rows > 0 ? sum / rows : 1e9;
+}
+
+// The camera, tilted down, sees an upright trunk wider at the image top than
+// at its base (a cylinder's image width is proportional to its disparity):
+// the labelled strip follows it at both ends.
+TEST(TrunkDetector, CloseUprightTrunkIsLabelledWiderAtTheTopAsTheTiltedCameraSeesIt) {
+    constexpr int kMinWideningPx = 6;  // the rendered trunk's top row over its base row
+    constexpr double kMaxEdgeErrorPx = 1.5;
+    const Cylinder trunk{{2.5, 0.3, 0.0}, 0.25, 0.0};
+    Rendered scene = render({{trunk}, {}});
+    int top = -1, bottom = -1;
+    for (int v = 0; v < kHeightPx; ++v) {
+        if (truthColumns(scene, v).first < 0) continue;
+        if (top < 0) top = v;
+        bottom = v;
+    }
+    // Rows clear of the base, whose outline curves with the ground contact.
+    const int quarter = (bottom - top + 1) / 4;
+    const int lastStraight = bottom - quarter / 2;
+    const auto [topFirst, topLast] = truthColumns(scene, top);
+    const auto [baseFirst, baseLast] = truthColumns(scene, lastStraight);
+    ASSERT_GE((topLast - topFirst) - (baseLast - baseFirst), kMinWideningPx);
+
+    const TrunkOutput out = detectIn(scene);
+
+    ASSERT_EQ(out.count, 1);
+    EXPECT_LE(meanEdgeErrorPx(scene, top, top + quarter), kMaxEdgeErrorPx);
+    EXPECT_LE(meanEdgeErrorPx(scene, lastStraight - quarter, lastStraight), kMaxEdgeErrorPx);
+}
+
 // Trunk pixel recall of a default detector on `layout`, rendered with full
 // disparity, or with the left band removed.
 double recallWith(const Scene& layout, bool leftBand, const TrunkParams& params = TrunkParams{}) {
@@ -589,7 +640,7 @@ TEST(TrunkDetector, TrunkCutByTheLeftSideIsLabelledThroughTheBandWithoutDisparit
     Rendered scene = render(layout);
     ASSERT_GT(cv::countNonZero(scene.truthTrunk.col(0)), 0) << "not cut by the side";
     const double fullRecall = recallWith(layout, false);
-    ASSERT_GE(fullRecall, kMinNearPixelRecall);
+    ASSERT_GE(fullRecall, kMinPixelRecall);
     TrunkParams closed;
     closed.openToImageSides = false;
     ASSERT_LT(recallWith(layout, true, closed), fullRecall - 0.2) << "the band is no test";
@@ -784,7 +835,7 @@ TEST(TrunkTracking, TrunkCutByTheImageSideIsCarriedFromEarlierFrames) {
     EXPECT_GT(t.uMaxPx, 0);
     Rendered full = render({{last}, {}});
     scene.disparity = full.disparity;
-    EXPECT_GE(trunkRecall(scene), kMinNearPixelRecall);
+    EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
     EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * cv::countNonZero(scene.truthTrunk));
 }
 
@@ -837,7 +888,7 @@ TEST(TrunkTracking, TrunkCutByTheSideAndPartlyHiddenByANearerRockIsCarried) {
     ASSERT_NE(trunk, nullptr);
     expectRange(*trunk, last);
     scene.disparity = render({{last}, {rock}}).disparity;
-    EXPECT_GE(trunkRecall(scene), kMinNearPixelRecall);
+    EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
     // The rock keeps its own label: only the trunk's edges may spill.
     EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * cv::countNonZero(scene.truthTrunk));
 }
@@ -945,7 +996,7 @@ TEST(TrunkTracking, ThickTrunkMatchedInPatchesKeepsTheWidthItsTrackHad) {
     EXPECT_NEAR(out.trunks[0].diameterM, 2.0 * start.radiusM,
                 kDiameterTolerance * 2.0 * start.radiusM);
     scene.disparity = render({{at(kFrames)}, {}}).disparity;
-    EXPECT_GE(trunkRecall(scene), kMinNearPixelRecall);
+    EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
     EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * cv::countNonZero(scene.truthTrunk));
 }
 

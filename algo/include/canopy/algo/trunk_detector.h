@@ -34,10 +34,16 @@
 //  3b. Candidates at the same depth that overlap, or whose gap (at most
 //     0.3 m) shows no other surface, merge: a thick trunk whose bark matched
 //     only in patches.
-//  4. Its two edges are straight lines with the axis's slant, placed at the
+//  4. Its two edges are straight lines about the axis, placed at the
 //     region's per-row median left/right extent over the rows of typical
 //     width (when most rows are under half the region's width, they hold
-//     one silhouette only, and the rows spanning the region set the width),
+//     one silhouette only, and the rows spanning the region set the width).
+//     They are not parallel: a cylinder's image width is proportional to
+//     its disparity (w = D * d / B), and for an upright trunk d is
+//     proportional to g(v) = f*cos(tilt) - (v - cy)*sin(tilt) (forward
+//     distance x = B*g/d), so a camera tilted down by 15 deg sees a trunk at
+//     3 m about 20 % wider at the image top than at its base. Each edge
+//     spreads from the axis by half the width's change per row. They are
 //     then moved to the strongest
 //     intensity step nearby (Sobel-like horizontal difference summed along
 //     the line: stereo block matching fattens the region by half a block).
@@ -84,6 +90,7 @@
 // Frame path: create() sizes every buffer; detect() does not allocate.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <utility>
 #include <vector>
@@ -118,9 +125,10 @@ class TrunkDetector {
     void detect(const cv::Mat& leftGray, const cv::Mat& disparityPx, const GroundGeometry& geometry,
                 cv::Mat& labels, cv::Mat& confidence, TrunkOutput& out);
 
-    // A trunk found in one frame, before it becomes a TrunkObject: its edge
-    // lines u = edge + slope * (v - vRef) (first and last trunk column) and
-    // its disparity d = dRef + dSlope * (v - vRef).
+    // A trunk found in one frame, before it becomes a TrunkObject: its axis
+    // u = centre + slope * (v - vRef), its edge lines (first and last trunk
+    // column) through leftEdge/rightEdge at vRef, spreading from the axis
+    // with the width (step 4), and its disparity d = dRef + dSlope * (v - vRef).
     struct Candidate {
         double vRef = 0.0;
         double slope = 0.0;  // columns per row (tan of the image tilt)
@@ -143,7 +151,31 @@ class TrunkDetector {
         bool openLeft = false;
         bool openRight = false;
 
+        // Relative change of the image width per row (step 4): width(v) =
+        // width(vRef) * (1 + widthGrowthPerRow * (v - vRef)).
+        double widthGrowthPerRow = 0.0;
+
         double disparityAt(double v) const { return dRef + dSlope * (v - vRef); }
+        // Columns per row of one edge line: the axis's slant, minus (left)
+        // or plus (right) half the width's change per row.
+        double edgeSlope(bool left) const {
+            const double spread = 0.5 * (rightEdge - leftEdge + 1.0) * widthGrowthPerRow;
+            return left ? slope - spread : slope + spread;
+        }
+        // The edge line's column at row v (not clamped to the image).
+        double edgeAt(bool left, double v) const {
+            return (left ? leftEdge : rightEdge) + edgeSlope(left) * (v - vRef);
+        }
+        // The edge line's outermost column over rows vTop..vBottom.
+        double outerColumn(bool left) const {
+            const double top = edgeAt(left, vTop), bottom = edgeAt(left, vBottom);
+            return left ? std::min(top, bottom) : std::max(top, bottom);
+        }
+        // widthGrowthPerRow for a reference row moved to v.
+        double widthGrowthAt(double v) const {
+            const double factor = 1.0 + widthGrowthPerRow * (v - vRef);
+            return factor > 0.0 ? widthGrowthPerRow / factor : 0.0;
+        }
     };
 
     // Forgets every track (a new sequence, or the camera moved away).
@@ -182,8 +214,8 @@ class TrunkDetector {
     void collectRowExtents(const RegionStats& stats);
     template <typename RowFilter>
     void fitAxis(const RegionStats& stats, RowFilter selected, Candidate& candidate) const;
-    double stepAlong(const cv::Mat& leftGray, const Candidate& candidate, double offset, bool left,
-                     int slackPx, int& used) const;
+    double stepAlong(const cv::Mat& leftGray, const Candidate& candidate, double offset,
+                     double lineSlope, bool left, int slackPx, int& used) const;
     double refineEdge(const cv::Mat& leftGray, const Candidate& candidate, double edge, bool left,
                       double& meanStep) const;
     void openToImageSides(const cv::Mat& leftGray, Candidate& candidate) const;
@@ -214,6 +246,8 @@ class TrunkDetector {
     TrunkParams params_;
     CameraModel camera_;
     double minDisparityPx_ = 0.0;
+    double sinTilt_ = 0.0;  // this frame's camera tilt (down positive), for the width's growth
+    double cosTilt_ = 1.0;
     cv::Mat open_;                       // CV_8UC1: 0 = not a candidate, 1 = open, 2 = in a region
     std::vector<int> queue_;             // pixel indices of the region being grown (w*h)
     std::vector<int> rowLeft_;           // per row: leftmost column of the region, or -1
