@@ -782,16 +782,20 @@ bool TrunkDetector::isTrunkShaped(const cv::Mat& disparityPx, const RegionStats&
     c = Candidate{};
     c.vRef = mv;
     c.slope = std::tan(tiltRad);
-    // Step 4: an upright trunk's disparity, so its width, is proportional to
-    // g(v) = f*cos(tilt) - (v - cy)*sin(tilt).
-    const double g = camera_.focalPx * cosTilt_ - (mv - camera_.cyPx) * sinTilt_;
-    c.widthGrowthPerRow = g > 0.0 ? -sinTilt_ / g : 0.0;
     c.meanDisparityPx = md;
     // Disparity linear in the row: least squares d = dRef + dSlope * (v - mv).
     c.dSlope = cvv > 0.0 ? (s.sdv / n - md * mv) / cvv : 0.0;
     c.dRef = md;
     const double residual = s.sdd / n - md * md - c.dSlope * c.dSlope * cvv;
     c.dSigmaPx = std::sqrt(std::max(0.0, residual));
+    // Step 4: the width grows per row as the disparity does (d'/d of the
+    // fit), within what a lean of up to maxTiltDeg towards or away from the
+    // camera adds to an upright trunk's: tan(lean) / f. An upright trunk's
+    // disparity is proportional to g(v) = f*cos(tilt) - (v - cy)*sin(tilt).
+    const double g = camera_.focalPx * cosTilt_ - (mv - camera_.cyPx) * sinTilt_;
+    const double upright = g > 0.0 ? -sinTilt_ / g : 0.0;
+    const double lean = std::tan(params_.maxTiltDeg * std::numbers::pi / 180.0) / camera_.focalPx;
+    c.widthGrowthPerRow = std::clamp(c.dSlope / md, upright - lean, upright + lean);
     c.vTop = s.minV;
     c.vBottom = s.maxV;
     c.pixelCount = s.count;

@@ -55,10 +55,11 @@ double dot(Vec a, Vec b) {
 struct Cylinder {
     Vec base;
     double radiusM = 0.2;
-    double tiltDeg = 0.0;  // lean from vertical, towards +y (left)
+    double tiltDeg = 0.0;    // lean from vertical, towards +y (left)
+    double towardDeg = 0.0;  // and towards the camera (-x)
     Vec axis() const {
-        const double t = tiltDeg * kRadPerDeg;
-        return {0.0, std::sin(t), std::cos(t)};
+        const Vec a{-std::tan(towardDeg * kRadPerDeg), std::tan(tiltDeg * kRadPerDeg), 1.0};
+        return a * (1.0 / std::sqrt(dot(a, a)));
     }
 };
 struct Box {
@@ -592,29 +593,59 @@ double meanEdgeErrorPx(const Rendered& scene, int v0, int v1) {
 // The camera, tilted down, sees an upright trunk wider at the image top than
 // at its base (a cylinder's image width is proportional to its disparity):
 // the labelled strip follows it at both ends.
-TEST(TrunkDetector, CloseUprightTrunkIsLabelledWiderAtTheTopAsTheTiltedCameraSeesIt) {
-    constexpr int kMinWideningPx = 6;  // the rendered trunk's top row over its base row
-    constexpr double kMaxEdgeErrorPx = 1.5;
-    const Cylinder trunk{{2.5, 0.3, 0.0}, 0.25, 0.0};
-    Rendered scene = render({{trunk}, {}});
+// Edge errors (px, meanEdgeErrorPx) of the labelled strip after detection
+// in `scene`: over the top quarter of the trunk's rows, and over the lowest
+// quarter clear of its base (whose outline curves with the ground contact);
+// wideningPx: the rendered trunk's top row's width over that lowest row's.
+struct EdgeErrors {
+    double topPx = 0.0, basePx = 0.0;
+    int wideningPx = 0;
+};
+EdgeErrors edgeErrorsAfterDetection(Rendered& scene) {
     int top = -1, bottom = -1;
     for (int v = 0; v < kHeightPx; ++v) {
         if (truthColumns(scene, v).first < 0) continue;
         if (top < 0) top = v;
         bottom = v;
     }
-    // Rows clear of the base, whose outline curves with the ground contact.
     const int quarter = (bottom - top + 1) / 4;
     const int lastStraight = bottom - quarter / 2;
     const auto [topFirst, topLast] = truthColumns(scene, top);
     const auto [baseFirst, baseLast] = truthColumns(scene, lastStraight);
-    ASSERT_GE((topLast - topFirst) - (baseLast - baseFirst), kMinWideningPx);
+    EdgeErrors e;
+    e.wideningPx = (topLast - topFirst) - (baseLast - baseFirst);
+    EXPECT_EQ(detectIn(scene).count, 1);
+    e.topPx = meanEdgeErrorPx(scene, top, top + quarter);
+    e.basePx = meanEdgeErrorPx(scene, lastStraight - quarter, lastStraight);
+    return e;
+}
 
-    const TrunkOutput out = detectIn(scene);
+constexpr double kMaxEdgeErrorPx = 1.5;
 
-    ASSERT_EQ(out.count, 1);
-    EXPECT_LE(meanEdgeErrorPx(scene, top, top + quarter), kMaxEdgeErrorPx);
-    EXPECT_LE(meanEdgeErrorPx(scene, lastStraight - quarter, lastStraight), kMaxEdgeErrorPx);
+TEST(TrunkDetector, CloseUprightTrunkIsLabelledWiderAtTheTopAsTheTiltedCameraSeesIt) {
+    constexpr int kMinWideningPx = 6;
+    const Cylinder trunk{{2.5, 0.3, 0.0}, 0.25};
+    Rendered scene = render({{trunk}, {}});
+
+    const EdgeErrors e = edgeErrorsAfterDetection(scene);
+
+    EXPECT_GE(e.wideningPx, kMinWideningPx);
+    EXPECT_LE(e.topPx, kMaxEdgeErrorPx);
+    EXPECT_LE(e.basePx, kMaxEdgeErrorPx);
+}
+
+// Leaning towards the camera, its top is nearer still: its disparity, so its
+// width, grows faster up the image than an upright trunk's.
+TEST(TrunkDetector, TrunkLeaningTowardsTheCameraIsLabelledAsItWidens) {
+    constexpr int kMinWideningPx = 12;
+    const Cylinder trunk{{3.0, 0.3, 0.0}, 0.25, 0.0, 20.0};
+    Rendered scene = render({{trunk}, {}});
+
+    const EdgeErrors e = edgeErrorsAfterDetection(scene);
+
+    EXPECT_GE(e.wideningPx, kMinWideningPx);
+    EXPECT_LE(e.topPx, kMaxEdgeErrorPx);
+    EXPECT_LE(e.basePx, kMaxEdgeErrorPx);
 }
 
 // Trunk pixel recall of a default detector on `layout`, rendered with full

@@ -42,9 +42,12 @@
 //     its disparity (w = D * d / B), and for an upright trunk d is
 //     proportional to g(v) = f*cos(tilt) - (v - cy)*sin(tilt) (forward
 //     distance x = B*g/d), so a camera tilted down by 15 deg sees a trunk at
-//     3 m about 20 % wider at the image top than at its base. Each edge
-//     spreads from the axis by half the width's change per row. They are
-//     then moved to the strongest
+//     3 m about 20 % wider at the image top than at its base; one leaning
+//     towards the camera widens faster. Each edge spreads from the axis by
+//     half the width's change per row, which follows the region's disparity
+//     fit (d'/d) within what a lean of up to maxTiltDeg towards or away
+//     from the camera adds to an upright trunk's (tan(lean) / f per row).
+//     They are then moved to the strongest
 //     intensity step nearby (Sobel-like horizontal difference summed along
 //     the line: stereo block matching fattens the region by half a block).
 //  4b. Where matching stops: a left-image column u < d shows a point the
