@@ -64,6 +64,11 @@ constexpr double kOneSidedRowFraction = 0.5;    // narrower rows (x region width
 constexpr double kMaxCentreResidualPx = 3.0;  // second pass of the axis fit drops rows beyond this
 constexpr int kEdgeSearchInwardPx = 7;  // block matching fattens by about half a block (11 px)
 constexpr int kEdgeSearchOutwardPx = 3;
+// Step 5: a half-occlusion band is searched this far right of a strip (the
+// disparity range), and may be this much wider than the disparity step (half
+// a block: matching stops that far from the occluding edge), px.
+constexpr int kMaxOcclusionBandPx = 64;
+constexpr double kOcclusionSlackPx = 5.0;
 constexpr double kMinEdgeStep = 4.0;         // mean grey-level step that makes an edge
 constexpr double kStrongEdgeStep = 24.0;     // mean step of a clear silhouette, grey levels
 constexpr double kMaxForeignFraction = 0.3;  // upward growth stops at rows with more foreign depth
@@ -1121,6 +1126,20 @@ void TrunkDetector::fill(const Candidate& c, double confidence, const cv::Mat& d
             label[u] = toByte(ClassId::kTrunk);
             confRow[u] = conf;
         }
+        if (u1 < u0) continue;
+        // Step 5: the half-occlusion band left of a nearer surface (the right
+        // image does not see it) at disparity dNear is up to dNear - d wide.
+        // Without disparity from the strip's edge up to that surface, and no
+        // wider, it is the trunk's, hidden from the right camera only.
+        int u = u1 + 1;
+        const int end = std::min(disparityPx.cols, u + kMaxOcclusionBandPx);
+        while (u < end && !(d[u] > 0.0f)) ++u;
+        if (u == u1 + 1 || u == end) continue;
+        const double dNear = d[u];
+        if (dNear <= dExpected + tol || u - u1 - 1 > dNear - dExpected + kOcclusionSlackPx)
+            continue;
+        std::fill(label + u1 + 1, label + u, toByte(ClassId::kTrunk));
+        std::fill(confRow + u1 + 1, confRow + u, conf);
     }
 }
 

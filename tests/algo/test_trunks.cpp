@@ -416,6 +416,48 @@ TEST(TrunkDetector, TrunkBehindARockKeepsTheRockAsObstacle) {
     EXPECT_EQ(rockAsTrunk, 0);
 }
 
+// Removes the disparity (and label) of every pixel the right camera does not
+// see: a pixel at disparity d is hidden when one k columns to its right is
+// nearer by at least k px (it lands on or left of it in the right image).
+void removeHalfOcclusions(Rendered& scene) {
+    constexpr int kMaxDisparityPx = 64;
+    const cv::Mat full = scene.disparity.clone();
+    for (int v = 0; v < kHeightPx; ++v) {
+        const float* d = full.ptr<float>(v);
+        for (int u = 0; u < kWidthPx; ++u) {
+            bool hidden = false;
+            for (int k = 1; k <= kMaxDisparityPx && u + k < kWidthPx && !hidden; ++k)
+                hidden = d[u] > 0.0f && d[u + k] - d[u] >= static_cast<float>(k);
+            if (!hidden) continue;
+            scene.disparity.at<float>(v, u) = -1.0f;
+            scene.labels.at<uint8_t>(v, u) = toByte(ClassId::kUnknown);
+        }
+    }
+}
+
+// A nearer trunk hides the right part of one behind it; the right camera
+// does not see the part next to the nearer one either (7 px without
+// disparity). That part is labelled the far trunk's, up to the near one.
+TEST(TrunkDetector, TrunkPartlyBehindANearerOneIsLabelledUpToItThroughTheHalfOcclusion) {
+    const Cylinder far{{6.0, 0.0, 0.0}, 0.3};
+    const Cylinder near{{2.5, -0.24, 0.0}, 0.2};
+    Rendered scene = render({{far, near}, {}});
+    const cv::Mat fullDisparity = scene.disparity.clone();
+    removeHalfOcclusions(scene);
+    // The band is there: most of the far trunk's rows lose several columns
+    // (753 px in all; the recall without labelling them is 0.93).
+    constexpr int kMinHiddenTrunkPixels = 600;
+    ASSERT_GE(cv::countNonZero(scene.truthTrunk & (scene.disparity <= 0.0f)),
+              kMinHiddenTrunkPixels);
+
+    const TrunkOutput out = detectIn(scene);
+
+    ASSERT_EQ(out.count, 2);
+    scene.disparity = fullDisparity;
+    EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
+    EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * cv::countNonZero(scene.truthTrunk));
+}
+
 TEST(TrunkDetector, PixelsWithoutDisparityBetweenTheEdgesAreLabelled) {
     const Cylinder trunk{{4.0, 0.0, 0.0}, 0.25, 0.0};
     Rendered scene = render({{trunk}, {}});

@@ -60,7 +60,11 @@
 //  5. Labelling: every pixel between the edges, from the region's top (grown
 //     upwards through invalid disparity) down to where the trunk meets the
 //     ground plane, whose disparity is invalid or agrees with the trunk's
-//     (linear in the row) becomes trunk.
+//     (linear in the row) becomes trunk. So does, in each row, the
+//     half-occlusion band right of the strip: pixels without disparity up
+//     to a nearer surface, at most as wide as the disparity step to it
+//     (plus half a block). The right camera does not see them: the nearer
+//     surface hides the trunk's part there from it.
 //  6. Tracking across frames. Driving up to a trunk, the detector loses it
 //     in the last metres: cut by the image side, or so close that its bark
 //     has disparity at one silhouette only. A static point seen from a
