@@ -64,11 +64,11 @@ constexpr double kOneSidedRowFraction = 0.5;    // narrower rows (x region width
 constexpr double kMaxCentreResidualPx = 3.0;  // second pass of the axis fit drops rows beyond this
 constexpr int kEdgeSearchInwardPx = 7;  // block matching fattens by about half a block (11 px)
 constexpr int kEdgeSearchOutwardPx = 3;
-// Step 5: a half-occlusion band is searched this far right of a strip (the
-// disparity range), and may be this much wider than the disparity step (half
-// a block: matching stops that far from the occluding edge), px.
+// Step 5: beside a nearer surface, block matching loses up to a block (the
+// default 11 px) whose window straddles the depth step, and right of the
+// trunk also the half-occlusion band, up to the disparity range wide, px.
+constexpr int kDepthStepBlockPx = 11;
 constexpr int kMaxOcclusionBandPx = 64;
-constexpr double kOcclusionSlackPx = 5.0;
 constexpr double kMinEdgeStep = 4.0;         // mean grey-level step that makes an edge
 constexpr double kStrongEdgeStep = 24.0;     // mean step of a clear silhouette, grey levels
 constexpr double kMaxForeignFraction = 0.3;  // upward growth stops at rows with more foreign depth
@@ -1116,30 +1116,38 @@ void TrunkDetector::fill(const Candidate& c, double confidence, const cv::Mat& d
         const auto [left, right] = edgesAt(c, v);
         const int u0 = static_cast<int>(std::ceil(left - 0.5));
         const int u1 = static_cast<int>(std::floor(right + 0.5));
+        if (u1 < u0) continue;
         const double dExpected = c.disparityAt(v);
         const double tol = tolerancePx(c, dExpected);
         const float* d = disparityPx.ptr<float>(v);
         uint8_t* label = labels.ptr<uint8_t>(v);
         uint8_t* confRow = confidenceImage.ptr<uint8_t>(v);
+        auto foreign = [&](int u) {
+            return d[u] > 0.0f && std::abs(static_cast<double>(d[u]) - dExpected) > tol;
+        };
         for (int u = u0; u <= u1; ++u) {
-            if (d[u] > 0.0f && std::abs(static_cast<double>(d[u]) - dExpected) > tol) continue;
+            if (foreign(u)) continue;
             label[u] = toByte(ClassId::kTrunk);
             confRow[u] = conf;
         }
-        if (u1 < u0) continue;
-        // Step 5: the half-occlusion band left of a nearer surface (the right
-        // image does not see it) at disparity dNear is up to dNear - d wide.
-        // Without disparity from the strip's edge up to that surface, and no
-        // wider, it is the trunk's, hidden from the right camera only.
-        int u = u1 + 1;
-        const int end = std::min(disparityPx.cols, u + kMaxOcclusionBandPx);
-        while (u < end && !(d[u] > 0.0f)) ++u;
-        if (u == u1 + 1 || u == end) continue;
-        const double dNear = d[u];
-        if (dNear <= dExpected + tol || u - u1 - 1 > dNear - dExpected + kOcclusionSlackPx)
-            continue;
-        std::fill(label + u1 + 1, label + u, toByte(ClassId::kTrunk));
-        std::fill(confRow + u1 + 1, confRow + u, conf);
+        // Beyond each edge: the columns without disparity or at the trunk's
+        // depth up to a nearer surface, when it lies within kDepthStepBlockPx
+        // (left) or the disparity step plus that (right: the half-occlusion
+        // band), are the trunk's.
+        for (const int direction : {-1, 1}) {
+            const int first = direction < 0 ? u0 - 1 : u1 + 1;
+            const int reach = kDepthStepBlockPx + (direction < 0 ? 0 : kMaxOcclusionBandPx);
+            const int limit = std::clamp(first + direction * reach, -1, disparityPx.cols);
+            int u = first;
+            while (u != limit && !foreign(u)) u += direction;
+            if (u == first || u == limit || !(static_cast<double>(d[u]) > dExpected)) continue;
+            const double allowed =
+                kDepthStepBlockPx + (direction < 0 ? 0.0 : static_cast<double>(d[u]) - dExpected);
+            if (std::abs(u - first) > allowed) continue;
+            const int lo = std::min(first, u - direction), hi = std::max(first, u - direction);
+            std::fill(label + lo, label + hi + 1, toByte(ClassId::kTrunk));
+            std::fill(confRow + lo, confRow + hi + 1, conf);
+        }
     }
 }
 

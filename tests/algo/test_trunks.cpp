@@ -458,6 +458,40 @@ TEST(TrunkDetector, TrunkPartlyBehindANearerOneIsLabelledUpToItThroughTheHalfOcc
     EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * cv::countNonZero(scene.truthTrunk));
 }
 
+// Block matching loses the columns whose window straddles a depth step: a
+// nearer trunk left of a farther one leaves 8 px of it without disparity.
+// They are labelled the far trunk's, up to the near one.
+TEST(TrunkDetector, TrunkRightOfANearerOneIsLabelledUpToIt) {
+    constexpr int kLostColumns = 8;
+    const Cylinder far{{6.0, 0.0, 0.0}, 0.3};
+    const Cylinder near{{2.5, 0.24, 0.0}, 0.2};
+    Rendered scene = render({{far, near}, {}});
+    const cv::Mat fullDisparity = scene.disparity.clone();
+    const float nearD = static_cast<float>(kFocalPx * kBaselineM / 3.5);
+    int lost = 0;
+    for (int v = 0; v < kHeightPx; ++v) {
+        int u = 0;  // first column right of the near trunk
+        while (u < kWidthPx &&
+               !(scene.truthTrunk.at<uint8_t>(v, u) && scene.disparity.at<float>(v, u) > nearD))
+            ++u;
+        while (u < kWidthPx && scene.disparity.at<float>(v, u) > nearD) ++u;
+        for (int k = 0; k < kLostColumns && u + k < kWidthPx; ++k) {
+            if (!scene.truthTrunk.at<uint8_t>(v, u + k)) continue;
+            scene.disparity.at<float>(v, u + k) = -1.0f;
+            scene.labels.at<uint8_t>(v, u + k) = toByte(ClassId::kUnknown);
+            ++lost;
+        }
+    }
+    ASSERT_GE(lost, kLostColumns * kHeightPx / 3);  // most of the far trunk's rows
+
+    const TrunkOutput out = detectIn(scene);
+
+    ASSERT_EQ(out.count, 2);
+    scene.disparity = fullDisparity;
+    EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
+    EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * cv::countNonZero(scene.truthTrunk));
+}
+
 TEST(TrunkDetector, PixelsWithoutDisparityBetweenTheEdgesAreLabelled) {
     const Cylinder trunk{{4.0, 0.0, 0.0}, 0.25, 0.0};
     Rendered scene = render({{trunk}, {}});

@@ -60,11 +60,12 @@
 //  5. Labelling: every pixel between the edges, from the region's top (grown
 //     upwards through invalid disparity) down to where the trunk meets the
 //     ground plane, whose disparity is invalid or agrees with the trunk's
-//     (linear in the row) becomes trunk. So does, in each row, the
-//     half-occlusion band right of the strip: pixels without disparity up
-//     to a nearer surface, at most as wide as the disparity step to it
-//     (plus half a block). The right camera does not see them: the nearer
-//     surface hides the trunk's part there from it.
+//     (linear in the row) becomes trunk. So do, in each row, the columns
+//     beyond an edge, without disparity or at the trunk's depth, up to a
+//     nearer surface: on the left within a block (a window straddling the
+//     depth step matches neither surface), on the right within the
+//     disparity step plus a block (the half-occlusion band: the nearer
+//     surface hides that part of the trunk from the right camera).
 //  6. Tracking across frames. Driving up to a trunk, the detector loses it
 //     in the last metres: cut by the image side, or so close that its bark
 //     has disparity at one silhouette only. A static point seen from a
