@@ -69,6 +69,7 @@ constexpr int kEdgeSearchOutwardPx = 3;
 // trunk also the half-occlusion band, up to the disparity range wide, px.
 constexpr int kDepthStepBlockPx = 11;
 constexpr int kMaxOcclusionBandPx = 64;
+constexpr int kEdgeSlackPx = 5;              // half a block
 constexpr double kMinEdgeStep = 4.0;         // mean grey-level step that makes an edge
 constexpr double kStrongEdgeStep = 24.0;     // mean step of a clear silhouette, grey levels
 constexpr double kMaxForeignFraction = 0.3;  // upward growth stops at rows with more foreign depth
@@ -1133,18 +1134,32 @@ void TrunkDetector::fill(const Candidate& c, double confidence, const cv::Mat& d
         // Beyond each edge: the columns without disparity or at the trunk's
         // depth up to a nearer surface, when it lies within kDepthStepBlockPx
         // (left) or the disparity step plus that (right: the half-occlusion
-        // band), are the trunk's.
+        // band), are the trunk's. Otherwise the pixels at its depth (not
+        // ground) within kEdgeSlackPx are: the edge lines are fitted, and a
+        // silhouette row can match a few columns outside them.
         for (const int direction : {-1, 1}) {
             const int first = direction < 0 ? u0 - 1 : u1 + 1;
             const int reach = kDepthStepBlockPx + (direction < 0 ? 0 : kMaxOcclusionBandPx);
             const int limit = std::clamp(first + direction * reach, -1, disparityPx.cols);
             int u = first;
             while (u != limit && !foreign(u)) u += direction;
-            if (u == first || u == limit || !(static_cast<double>(d[u]) > dExpected)) continue;
-            const double allowed =
-                kDepthStepBlockPx + (direction < 0 ? 0.0 : static_cast<double>(d[u]) - dExpected);
-            if (std::abs(u - first) > allowed) continue;
-            const int lo = std::min(first, u - direction), hi = std::max(first, u - direction);
+            const double stepPx = u == limit ? 0.0 : static_cast<double>(d[u]) - dExpected;
+            const bool nearer =
+                u != first && u != limit && stepPx > 0.0 &&
+                std::abs(u - first) <= kDepthStepBlockPx + (direction < 0 ? 0.0 : stepPx);
+            int last = first - direction;  // the last column that becomes trunk
+            if (nearer) {
+                last = u - direction;
+            } else {
+                const int slackEnd =
+                    std::clamp(first + direction * kEdgeSlackPx, -1, disparityPx.cols);
+                for (int k = first; k != slackEnd && d[k] > 0.0f && !foreign(k) &&
+                                    label[k] != toByte(ClassId::kGround);
+                     k += direction)
+                    last = k;
+            }
+            if (last == first - direction) continue;
+            const int lo = std::min(first, last), hi = std::max(first, last);
             std::fill(label + lo, label + hi + 1, toByte(ClassId::kTrunk));
             std::fill(confRow + lo, confRow + hi + 1, conf);
         }

@@ -57,6 +57,7 @@ struct Cylinder {
     double radiusM = 0.2;
     double tiltDeg = 0.0;    // lean from vertical, towards +y (left)
     double towardDeg = 0.0;  // and towards the camera (-x)
+    double lengthM = kTrunkLengthM;
     Vec axis() const {
         const Vec a{-std::tan(towardDeg * kRadPerDeg), std::tan(tiltDeg * kRadPerDeg), 1.0};
         return a * (1.0 / std::sqrt(dot(a, a)));
@@ -105,7 +106,7 @@ std::optional<double> hitCylinder(const Cylinder& c, Vec origin, Vec dir) {
     if (disc < 0.0 || qa <= 0.0) return std::nullopt;
     const double s = (-qb - std::sqrt(disc)) / (2.0 * qa);
     const double along = dot(w + dir * s, a);
-    if (s <= 0.0 || along < 0.0 || along > kTrunkLengthM) return std::nullopt;
+    if (s <= 0.0 || along < 0.0 || along > c.lengthM) return std::nullopt;
     return s;
 }
 
@@ -490,6 +491,25 @@ TEST(TrunkDetector, TrunkRightOfANearerOneIsLabelledUpToIt) {
     scene.disparity = fullDisparity;
     EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
     EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * cv::countNonZero(scene.truthTrunk));
+}
+
+// A collar 4 px wider on each side than the trunk, over a short stretch:
+// the edge lines follow the trunk, and the collar's columns outside them,
+// at the trunk's depth, are labelled too.
+TEST(TrunkDetector, CollarSlightlyWiderThanTheEdgeLinesIsLabelled) {
+    const Cylinder trunk{{3.0, 0.3, 0.0}, 0.2};
+    const Cylinder collar{{3.0, 0.3, 0.6}, 0.25, 0.0, 0.0, 0.4};
+    Rendered scene = render({{trunk, collar}, {}});
+    const Rendered trunkOnly = render({{trunk}, {}});
+    const cv::Mat collarOnly = scene.truthTrunk & ~trunkOnly.truthTrunk;
+    constexpr int kMinCollarPixels = 200;
+    ASSERT_GE(cv::countNonZero(collarOnly), kMinCollarPixels);
+
+    ASSERT_EQ(detectIn(scene).count, 1);
+
+    // 281 of its 284 pixels; 33 with the strip between the edge lines only.
+    const int labelled = cv::countNonZero(collarOnly & (scene.labels == toByte(ClassId::kTrunk)));
+    EXPECT_GE(labelled, kMinPixelRecall * cv::countNonZero(collarOnly));
 }
 
 TEST(TrunkDetector, PixelsWithoutDisparityBetweenTheEdgesAreLabelled) {
