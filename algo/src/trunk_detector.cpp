@@ -1135,8 +1135,9 @@ void TrunkDetector::fill(const Candidate& c, double confidence, const cv::Mat& d
         // depth up to a nearer surface, when it lies within kDepthStepBlockPx
         // (left) or the disparity step plus that (right: the half-occlusion
         // band), are the trunk's. Otherwise the pixels at its depth (not
-        // ground) within kEdgeSlackPx are: the edge lines are fitted, and a
-        // silhouette row can match a few columns outside them.
+        // ground), and on the right also those without disparity, within
+        // kEdgeSlackPx are: the edge lines are fitted, and a silhouette row
+        // can lie a few columns outside them.
         for (const int direction : {-1, 1}) {
             const int first = direction < 0 ? u0 - 1 : u1 + 1;
             const int reach = kDepthStepBlockPx + (direction < 0 ? 0 : kMaxOcclusionBandPx);
@@ -1153,7 +1154,12 @@ void TrunkDetector::fill(const Candidate& c, double confidence, const cv::Mat& d
             } else {
                 const int slackEnd =
                     std::clamp(first + direction * kEdgeSlackPx, -1, disparityPx.cols);
-                for (int k = first; k != slackEnd && d[k] > 0.0f && !foreign(k) &&
+                // On the right, when what lies behind shows within a block,
+                // also without disparity: the trunk's own columns whose window
+                // straddled the step to it (not sky or bark without texture).
+                // On the left those are the background's half-occlusion band.
+                const bool stepLoss = direction > 0 && u != limit && u - first <= kDepthStepBlockPx;
+                for (int k = first; k != slackEnd && (d[k] > 0.0f || stepLoss) && !foreign(k) &&
                                     label[k] != toByte(ClassId::kGround);
                      k += direction)
                     last = k;

@@ -744,6 +744,45 @@ TEST(TrunkDetector, TrunkLeaningTowardsTheCameraIsLabelledAsItWidens) {
     EXPECT_LE(e.basePx, kMaxEdgeErrorPx);
 }
 
+// Block matching loses a trunk's last columns where its window straddles
+// the step to the background: on the right they are the trunk's, labelled
+// through; on the left the background's half-occlusion band lies there, and
+// nothing left of the trunk becomes trunk.
+TEST(TrunkDetector, ColumnsLostAtTheRightSilhouetteAreLabelledAndNothingLeftOfTheTrunk) {
+    constexpr int kLostColumns = 3;
+    const Cylinder trunk{{4.0, 0.3, 0.0}, 0.25};
+    const Box wall{{12.0, -20.0, 0.0}, {12.5, 20.0, 20.0}};  // behind it, in every row
+    const float kWallDisparityPx = static_cast<float>(kFocalPx * kBaselineM / 11.0);
+    Rendered scene = render({{trunk}, {wall}});
+    scene.gray.setTo(kRockGrey);  // no intensity step moves the edges to the silhouettes
+    keepTrunkDisparityWhere(scene,
+                            [](int, int u, int, int last) { return u <= last - kLostColumns; });
+    // The left image's columns left of the trunk that the right camera does
+    // not see: the ground's half-occlusion band.
+    removeHalfOcclusions(scene);
+
+    ASSERT_EQ(detectIn(scene).count, 1);
+
+    int rightLost = 0, rightLabelled = 0, leftOfTrunk = 0;
+    for (int v = 0; v < kHeightPx; ++v) {
+        const auto [first, last] = truthColumns(scene, v);
+        if (first < 0) continue;
+        for (int u = 0; u < first; ++u)
+            leftOfTrunk += scene.labels.at<uint8_t>(v, u) == toByte(ClassId::kTrunk);
+        // Rows with the wall right of the trunk (near its base: the ground,
+        // at the trunk's depth).
+        if (!(scene.disparity.at<float>(v, last + 1) < kWallDisparityPx)) continue;
+        for (int u = last - kLostColumns + 1; u <= last; ++u) {
+            ++rightLost;
+            rightLabelled += scene.labels.at<uint8_t>(v, u) == toByte(ClassId::kTrunk);
+        }
+    }
+    // 252 of 252 and 15 left of the trunk; without the rule 0 of 252, with
+    // it on the left as well 530 left of the trunk.
+    EXPECT_GE(rightLabelled, kMinPixelRecall * rightLost);
+    EXPECT_LE(leftOfTrunk, kMaxFalsePixelFraction * rightLost);
+}
+
 // Trunk pixel recall of a default detector on `layout`, rendered with full
 // disparity, or with the left band removed.
 double recallWith(const Scene& layout, bool leftBand, const TrunkParams& params = TrunkParams{}) {

@@ -68,7 +68,10 @@
 //     surface hides that part of the trunk from the right camera).
 //     Otherwise, the pixels at the trunk's depth (not ground) within half
 //     a block of an edge: the edge lines are a fit, and a silhouette row
-//     (a bulge, a curve, a matching shift) can lie a few columns out.
+//     (a bulge, a curve, a matching shift) can lie a few columns out. On
+//     the right, also those without disparity: the trunk's own columns
+//     whose window straddled the step to what lies behind (on the left,
+//     such columns are the background's half-occlusion band).
 //  6. Tracking across frames. Driving up to a trunk, the detector loses it
 //     in the last metres: cut by the image side, or so close that its bark
 //     has disparity at one silhouette only. A static point seen from a
