@@ -121,6 +121,15 @@ double degrees(double rad) {
     return rad * 180.0 / std::numbers::pi;
 }
 
+double radians(double deg) {
+    return deg * std::numbers::pi / 180.0;
+}
+
+// A valid disparity away from the expected one by more than tol.
+bool atOtherDepth(float d, double expected, double tol) {
+    return d > 0.0f && std::abs(static_cast<double>(d) - expected) > tol;
+}
+
 double median(std::vector<double>& values, int count) {
     const auto mid = values.begin() + count / 2;
     std::nth_element(values.begin(), mid, values.begin() + count);
@@ -800,7 +809,7 @@ bool TrunkDetector::isTrunkShaped(const cv::Mat& disparityPx, const RegionStats&
     // disparity is proportional to g(v) = f*cos(tilt) - (v - cy)*sin(tilt).
     const double g = camera_.focalPx * cosTilt_ - (mv - camera_.cyPx) * sinTilt_;
     const double upright = g > 0.0 ? -sinTilt_ / g : 0.0;
-    const double lean = std::tan(params_.maxTiltDeg * std::numbers::pi / 180.0) / camera_.focalPx;
+    const double lean = std::tan(radians(params_.maxTiltDeg)) / camera_.focalPx;
     c.widthGrowthPerRow = std::clamp(c.dSlope / md, upright - lean, upright + lean);
     c.vTop = s.minV;
     c.vBottom = s.maxV;
@@ -1123,53 +1132,54 @@ void TrunkDetector::fill(const Candidate& c, double confidence, const cv::Mat& d
         const float* d = disparityPx.ptr<float>(v);
         uint8_t* label = labels.ptr<uint8_t>(v);
         uint8_t* confRow = confidenceImage.ptr<uint8_t>(v);
-        auto foreign = [&](int u) {
-            return d[u] > 0.0f && std::abs(static_cast<double>(d[u]) - dExpected) > tol;
-        };
         for (int u = u0; u <= u1; ++u) {
-            if (foreign(u)) continue;
+            if (atOtherDepth(d[u], dExpected, tol)) continue;
             label[u] = toByte(ClassId::kTrunk);
             confRow[u] = conf;
         }
-        // Beyond each edge: the columns without disparity or at the trunk's
-        // depth up to a nearer surface, when it lies within kDepthStepBlockPx
-        // (left) or the disparity step plus that (right: the half-occlusion
-        // band), are the trunk's. Otherwise the pixels at its depth (not
-        // ground), and on the right also those without disparity, within
-        // kEdgeSlackPx are: the edge lines are fitted, and a silhouette row
-        // can lie a few columns outside them.
         for (const int direction : {-1, 1}) {
             const int first = direction < 0 ? u0 - 1 : u1 + 1;
-            const int reach = kDepthStepBlockPx + (direction < 0 ? 0 : kMaxOcclusionBandPx);
-            const int limit = std::clamp(first + direction * reach, -1, disparityPx.cols);
-            int u = first;
-            while (u != limit && !foreign(u)) u += direction;
-            const double stepPx = u == limit ? 0.0 : static_cast<double>(d[u]) - dExpected;
-            const bool nearer =
-                u != first && u != limit && stepPx > 0.0 &&
-                std::abs(u - first) <= kDepthStepBlockPx + (direction < 0 ? 0.0 : stepPx);
-            int last = first - direction;  // the last column that becomes trunk
-            if (nearer) {
-                last = u - direction;
-            } else {
-                const int slackEnd =
-                    std::clamp(first + direction * kEdgeSlackPx, -1, disparityPx.cols);
-                // On the right, when what lies behind shows within a block,
-                // also without disparity: the trunk's own columns whose window
-                // straddled the step to it (not sky or bark without texture).
-                // On the left those are the background's half-occlusion band.
-                const bool stepLoss = direction > 0 && u != limit && u - first <= kDepthStepBlockPx;
-                for (int k = first; k != slackEnd && (d[k] > 0.0f || stepLoss) && !foreign(k) &&
-                                    label[k] != toByte(ClassId::kGround);
-                     k += direction)
-                    last = k;
-            }
+            const int last =
+                lastTrunkColumnBeyond(d, label, disparityPx.cols, first, direction, dExpected, tol);
             if (last == first - direction) continue;
             const int lo = std::min(first, last), hi = std::max(first, last);
             std::fill(label + lo, label + hi + 1, toByte(ClassId::kTrunk));
             std::fill(confRow + lo, confRow + hi + 1, conf);
         }
     }
+}
+
+// Step 5, beyond an edge (direction -1: left of the strip, +1: right; first:
+// the column next to it). The columns without disparity or at the trunk's
+// depth up to a nearer surface, when it lies within kDepthStepBlockPx (left)
+// or the disparity step plus that (right: the half-occlusion band), are the
+// trunk's. Otherwise the pixels at its depth (not ground), and on the right
+// also those without disparity, within kEdgeSlackPx are: the edge lines are
+// fitted, and a silhouette row can lie a few columns outside them. Returns
+// the last such column (first - direction: none).
+int TrunkDetector::lastTrunkColumnBeyond(const float* d, const uint8_t* label, int cols, int first,
+                                         int direction, double dExpected, double tol) {
+    auto foreign = [&](int u) { return atOtherDepth(d[u], dExpected, tol); };
+    const int reach = kDepthStepBlockPx + (direction < 0 ? 0 : kMaxOcclusionBandPx);
+    const int limit = std::clamp(first + direction * reach, -1, cols);
+    int u = first;
+    while (u != limit && !foreign(u)) u += direction;
+    const double stepPx = u == limit ? 0.0 : static_cast<double>(d[u]) - dExpected;
+    const bool nearer = u != first && u != limit && stepPx > 0.0 &&
+                        std::abs(u - first) <= kDepthStepBlockPx + (direction < 0 ? 0.0 : stepPx);
+    if (nearer) return u - direction;
+    // On the right, when what lies behind shows within a block, also without
+    // disparity: the trunk's own columns whose window straddled the step to
+    // it (not sky or bark without texture). On the left those are the
+    // background's half-occlusion band.
+    const bool stepLoss = direction > 0 && u != limit && u - first <= kDepthStepBlockPx;
+    const int slackEnd = std::clamp(first + direction * kEdgeSlackPx, -1, cols);
+    int last = first - direction;
+    for (int k = first; k != slackEnd && (d[k] > 0.0f || stepLoss) && !foreign(k) &&
+                        label[k] != toByte(ClassId::kGround);
+         k += direction)
+        last = k;
+    return last;
 }
 
 TrunkObject TrunkDetector::toObject(const Candidate& c, const GroundGeometry& geometry) const {

@@ -689,15 +689,14 @@ double meanEdgeErrorPx(const Rendered& scene, int v0, int v1) {
 // The camera, tilted down, sees an upright trunk wider at the image top than
 // at its base (a cylinder's image width is proportional to its disparity):
 // the labelled strip follows it at both ends.
-// Edge errors (px, meanEdgeErrorPx) of the labelled strip after detection
-// in `scene`: over the top quarter of the trunk's rows, and over the lowest
-// quarter clear of its base (whose outline curves with the ground contact);
-// wideningPx: the rendered trunk's top row's width over that lowest row's.
-struct EdgeErrors {
-    double topPx = 0.0, basePx = 0.0;
-    int wideningPx = 0;
-};
-EdgeErrors edgeErrorsAfterDetection(Rendered& scene) {
+// Renders `trunk` alone and detects it: the rendered trunk's top row is at
+// least minWideningPx wider than its lowest row clear of the base (whose
+// outline curves with the ground contact), and the labelled strip's mean
+// edge error (meanEdgeErrorPx) is within kMaxEdgeErrorPx over the top
+// quarter of its rows and over the lowest quarter clear of the base.
+void expectStripFollowsItsWidening(const Cylinder& trunk, int minWideningPx) {
+    constexpr double kMaxEdgeErrorPx = 1.5;
+    Rendered scene = render({{trunk}, {}});
     int top = -1, bottom = -1;
     for (int v = 0; v < kHeightPx; ++v) {
         if (truthColumns(scene, v).first < 0) continue;
@@ -708,40 +707,22 @@ EdgeErrors edgeErrorsAfterDetection(Rendered& scene) {
     const int lastStraight = bottom - quarter / 2;
     const auto [topFirst, topLast] = truthColumns(scene, top);
     const auto [baseFirst, baseLast] = truthColumns(scene, lastStraight);
-    EdgeErrors e;
-    e.wideningPx = (topLast - topFirst) - (baseLast - baseFirst);
+    EXPECT_GE((topLast - topFirst) - (baseLast - baseFirst), minWideningPx);
+
     EXPECT_EQ(detectIn(scene).count, 1);
-    e.topPx = meanEdgeErrorPx(scene, top, top + quarter);
-    e.basePx = meanEdgeErrorPx(scene, lastStraight - quarter, lastStraight);
-    return e;
+
+    EXPECT_LE(meanEdgeErrorPx(scene, top, top + quarter), kMaxEdgeErrorPx);
+    EXPECT_LE(meanEdgeErrorPx(scene, lastStraight - quarter, lastStraight), kMaxEdgeErrorPx);
 }
 
-constexpr double kMaxEdgeErrorPx = 1.5;
-
 TEST(TrunkDetector, CloseUprightTrunkIsLabelledWiderAtTheTopAsTheTiltedCameraSeesIt) {
-    constexpr int kMinWideningPx = 6;
-    const Cylinder trunk{{2.5, 0.3, 0.0}, 0.25};
-    Rendered scene = render({{trunk}, {}});
-
-    const EdgeErrors e = edgeErrorsAfterDetection(scene);
-
-    EXPECT_GE(e.wideningPx, kMinWideningPx);
-    EXPECT_LE(e.topPx, kMaxEdgeErrorPx);
-    EXPECT_LE(e.basePx, kMaxEdgeErrorPx);
+    expectStripFollowsItsWidening(Cylinder{{2.5, 0.3, 0.0}, 0.25}, 6);
 }
 
 // Leaning towards the camera, its top is nearer still: its disparity, so its
 // width, grows faster up the image than an upright trunk's.
 TEST(TrunkDetector, TrunkLeaningTowardsTheCameraIsLabelledAsItWidens) {
-    constexpr int kMinWideningPx = 12;
-    const Cylinder trunk{{3.0, 0.3, 0.0}, 0.25, 0.0, 20.0};
-    Rendered scene = render({{trunk}, {}});
-
-    const EdgeErrors e = edgeErrorsAfterDetection(scene);
-
-    EXPECT_GE(e.wideningPx, kMinWideningPx);
-    EXPECT_LE(e.topPx, kMaxEdgeErrorPx);
-    EXPECT_LE(e.basePx, kMaxEdgeErrorPx);
+    expectStripFollowsItsWidening(Cylinder{{3.0, 0.3, 0.0}, 0.25, 0.0, 20.0}, 12);
 }
 
 // Block matching loses a trunk's last columns where its window straddles

@@ -239,6 +239,8 @@ class TrunkDetector {
     void extendDown(const cv::Mat& disparityPx, const cv::Mat& labels,
                     const GroundGeometry& geometry, Candidate& candidate) const;
     double tolerancePx(const Candidate& candidate, double dExpected) const;
+    static int lastTrunkColumnBeyond(const float* disparityRow, const uint8_t* labelRow, int cols,
+                                     int first, int direction, double dExpected, double tol);
     void fill(const Candidate& candidate, double confidence, const cv::Mat& disparityPx,
               cv::Mat& labels, cv::Mat& confidenceImage) const;
     TrunkObject toObject(const Candidate& candidate, const GroundGeometry& geometry) const;
