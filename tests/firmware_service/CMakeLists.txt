@@ -8,6 +8,8 @@ gtest_discover_tests(test_spsc_ring PROPERTIES LABELS tsan)
 
 add_executable(test_service_units test_latency_histogram.cpp test_config.cpp)
 target_link_libraries(test_service_units PRIVATE canopy_service GTest::gtest_main)
+target_compile_definitions(test_service_units PRIVATE
+  CANOPY_SHIPPED_CONFIG="${PROJECT_SOURCE_DIR}/deploy/config/canopyd.toml")
 gtest_discover_tests(test_service_units PROPERTIES LABELS service)
 
 # Multi-process tests against the real canopyd, real NOTIFY_SOCKET, real DDS.

@@ -23,6 +23,21 @@ TEST(Config, EmptyFileGivesDefaults) {
     EXPECT_EQ(sut->threads[0].policy, SchedPolicy::kFifo);
 }
 
+// canopyd on the vehicle runs deploy/config/canopyd.toml, while the accuracy
+// figures (tests/eval/run_acceptance.sh) are measured with the defaults: the
+// shipped file must not run other perception parameters. (It did: a ground
+// tolerance of 0.15 m against the measured 0.12 m default.)
+TEST(Config, ShippedConfigRunsThePerceptionTheAcceptanceMeasures) {
+    auto sut = loadConfig(CANOPY_SHIPPED_CONFIG);
+    ASSERT_TRUE(sut.ok()) << sut.error().message;
+    const algo::PipelineConfig defaults;
+    EXPECT_TRUE(sut->pipeline.disparity == defaults.disparity) << "[perception.disparity]";
+    EXPECT_TRUE(sut->pipeline.ground == defaults.ground) << "[perception.ground]";
+    EXPECT_TRUE(sut->pipeline.trunk == defaults.trunk) << "[perception.trunk]";
+    EXPECT_TRUE(sut->pipeline.water == defaults.water) << "[perception.water]";
+    EXPECT_TRUE(sut->pipeline.grid == defaults.grid) << "[perception.grid]";
+}
+
 TEST(Config, ReadsEveryTable) {
     auto sut = parseConfig(R"(
 [service]

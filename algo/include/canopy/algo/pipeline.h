@@ -55,6 +55,8 @@ struct DisparityParams {
     // StereoBM) over the disparities whose block stays inside the right
     // image: near objects at the left edge get disparity.
     bool matchLeftBand = true;
+
+    bool operator==(const DisparityParams&) const = default;
 };
 
 // Ground estimation method: "ransac" (robust line with a slope prior in
@@ -108,6 +110,8 @@ struct GroundParams {
     int kmeansSampleStep = 2;    // features from every n-th row and column of the lower half
     // U-disparity cell count above which pixels are upright (thesis: 20).
     int uDispObstacleCount = 20;
+
+    bool operator==(const GroundParams&) const = default;
 };
 
 // Trunks: regions of depth-continuous pixels outside the ground that stand
@@ -131,6 +135,8 @@ struct TrunkParams {
     // by the image side, or close) is carried by prediction for at most this
     // many frames in a row; 0 = no tracking, frames.
     int maxCarriedFrames = 8;
+
+    bool operator==(const TrunkParams&) const = default;
 };
 
 // Water: the thesis's four cues (polarization brightness difference at
@@ -154,6 +160,8 @@ struct WaterParams {
     double minReflectionDepthM = 0.2;  // a disparity this far below the ground plane is a mirror
                                        // image (reflection cue), metres
     int windowPx = 5;                  // odd box for brightness means and texture, px
+
+    bool operator==(const WaterParams&) const = default;
 };
 
 struct GridParams {
@@ -165,6 +173,8 @@ struct GridParams {
     int minObstaclePixels = 3;  // obstacle wins a cell over ground from this many pixels
     double fillGapM = 1.0;  // fill ground between vertically adjacent ground pixels up to this far
                             // apart, m; 0 = off
+
+    bool operator==(const GridParams&) const = default;
 };
 
 struct PipelineConfig {
