@@ -93,7 +93,13 @@ constexpr double kMinTrackOverlap = 0.3;      // of the narrower column span
 constexpr double kCarrySupportFraction = 0.6;
 constexpr double kCarriedConfidenceDecay = 0.8;  // per carried frame
 constexpr int kRatioBins = 90;                   // median ratio to the prediction, 0.5 % bins
-constexpr double kMinVisibleColumns = 2.0;       // a carried strip still this wide in the image
+constexpr double kMinTrackRatio = 1.0 / kMaxTrackDepthRatio;
+constexpr double kRatioBinsPerUnit = kRatioBins / (kMaxTrackDepthRatio - kMinTrackRatio);
+constexpr double kMinVisibleColumns = 2.0;  // a carried strip still this wide in the image
+// A carried strip's side is trimmed when its outer columns hold more pixels
+// behind the predicted depth than at it, by more than this many whole
+// columns of the strip's rows (a rounded edge straddles one column).
+constexpr int kMinOverhangColumns = 2;
 // A detection narrower than this share of its track's predicted width (both
 // inside the image) is a part of the trunk.
 constexpr double kPartialWidthFraction = 0.9;
@@ -203,6 +209,8 @@ Result<TrunkDetector> TrunkDetector::create(const TrunkParams& params, const Cam
     sut.rowLeft_.resize(rows);
     sut.rowRight_.resize(rows);
     sut.columnCount_.resize(static_cast<size_t>(camera.widthPx));
+    sut.stripAgree_.resize(2 * static_cast<size_t>(camera.widthPx));
+    sut.stripBehind_.resize(2 * static_cast<size_t>(camera.widthPx));
     sut.scratch_.resize(rows);
     sut.candidates_.resize(kMaxCandidates);
     sut.order_.resize(kMaxCandidates);
@@ -440,53 +448,145 @@ double TrunkDetector::growthOf(const Track& track) const {
     const double range = depthOf(track.last.meanDisparityPx);
     const double next = range - stepPerFrameM_;
     if (!(next > range / kMaxTrackDepthRatio)) return kMaxTrackDepthRatio;
-    return std::max(1.0 / kMaxTrackDepthRatio, range / next);
+    return std::max(kMinTrackRatio, range / next);
 }
 
-// The track's trunk in this frame, if the data bear it out: `predicted`
-// (its last trunk scaled by its growth per frame), rescaled by the median
-// ratio of the strip's disparities at that depth to the prediction. False
-// when the strip holds too little at the predicted depth or too much at
-// another, or the trunk has left the image.
-bool TrunkDetector::carryTrack(const cv::Mat& disparityPx, const Track& track,
-                               const Candidate& predicted, Candidate& carried) const {
-    std::array<int, kRatioBins> histogram{};
-    const double minRatio = 1.0 / kMaxTrackDepthRatio;
-    const double binsPerRatio = kRatioBins / (kMaxTrackDepthRatio - minRatio);
-    int agree = 0, behind = 0;
-    for (int v = predicted.vTop; v <= predicted.vBottom; ++v) {
+struct TrunkDetector::CarrySupport {
+    int agree = 0;   // valid pixels at the predicted depth (within kMaxTrackDepthRatio)
+    int behind = 0;  // valid pixels farther than that
+    std::array<int, kRatioBins> histogram{};  // of the agreeing pixels' ratio to the prediction
+};
+
+// Counts the strip's support for a carried trunk. byColumn: also per
+// column into stripAgree_/stripBehind_, each row's strip mapped onto its
+// width at vRef (entry widthPx + k: k columns right of the left edge line
+// there), so that a trim follows the edge lines' spread.
+void TrunkDetector::countCarrySupport(const cv::Mat& disparityPx, const Candidate& strip,
+                                      bool byColumn, CarrySupport& support) {
+    const int width = camera_.widthPx;
+    if (byColumn) {
+        std::fill(stripAgree_.begin(), stripAgree_.end(), 0);
+        std::fill(stripBehind_.begin(), stripBehind_.end(), 0);
+    }
+    const double refWidth = strip.rightEdge - strip.leftEdge + 1.0;
+    for (int v = strip.vTop; v <= strip.vBottom; ++v) {
         int u0 = 0, u1 = 0;
-        stripColumns(predicted, v, u0, u1);
-        const double dExpected = predicted.disparityAt(v);
+        stripColumns(strip, v, u0, u1);
+        const double dExpected = strip.disparityAt(v);
         if (!(dExpected > 0.0)) continue;
+        const double left = strip.edgeAt(true, v);
+        const double toRef = refWidth / (strip.edgeAt(false, v) - left + 1.0);
         const float* d = disparityPx.ptr<float>(v);
         for (int u = u0; u <= u1; ++u) {
             if (!(d[u] > 0.0f)) continue;
             const double ratio = static_cast<double>(d[u]) / dExpected;
             if (ratio > kMaxTrackDepthRatio) continue;  // nearer: an occluder
-            if (ratio < minRatio) {
-                ++behind;
-                continue;
+            const bool isBehind = ratio < kMinTrackRatio;
+            if (isBehind) {
+                ++support.behind;
+            } else {
+                ++support.agree;
+                ++support.histogram[static_cast<size_t>(
+                    std::min(kRatioBins - 1,
+                             static_cast<int>((ratio - kMinTrackRatio) * kRatioBinsPerUnit)))];
             }
-            ++agree;
-            ++histogram[static_cast<size_t>(
-                std::min(kRatioBins - 1, static_cast<int>((ratio - minRatio) * binsPerRatio)))];
+            if (!byColumn) continue;
+            const int k = std::clamp(width + static_cast<int>(std::floor((u - left) * toRef)), 0,
+                                     2 * width - 1);
+            ++(isBehind ? stripBehind_ : stripAgree_)[static_cast<size_t>(k)];
         }
     }
-    if (agree < kMinRegionPixels || agree < kCarrySupportFraction * (agree + behind)) return false;
+}
+
+// The columns to trim off the strip's left and right sides (after
+// countCarrySupport with byColumn): of its columns, the run holding the
+// most pixels at the predicted depth net of those behind it is kept; a
+// side beyond it is trimmed when it holds more pixels behind than at the
+// depth by over kMinOverhangColumns whole columns of the strip's rows. An
+// open side (the image side) is not trimmed.
+std::pair<int, int> TrunkDetector::overhangColumns(const Candidate& strip) const {
+    const int width = camera_.widthPx;
+    const int first = width;
+    const int last =
+        std::clamp(width + static_cast<int>(std::ceil(strip.rightEdge - strip.leftEdge)), first,
+                   2 * width - 1);
+    auto net = [&](int k) {
+        return stripAgree_[static_cast<size_t>(k)] - stripBehind_[static_cast<size_t>(k)];
+    };
+    // The run of columns with the largest net sum (Kadane's scan).
+    int bestSum = 0, bestFirst = first, bestLast = last, runSum = 0, runFirst = first;
+    bool any = false;
+    for (int k = first; k <= last; ++k) {
+        if (runSum <= 0) {
+            runSum = 0;
+            runFirst = k;
+        }
+        runSum += net(k);
+        if (!any || runSum > bestSum) {
+            any = true;
+            bestSum = runSum;
+            bestFirst = runFirst;
+            bestLast = k;
+        }
+    }
+    const int rows = strip.vBottom - strip.vTop + 1;
+    auto excessBehind = [&](int from, int to) {
+        int sum = 0;
+        for (int k = from; k <= to; ++k) sum -= net(k);
+        return sum;
+    };
+    const int minExcess = kMinOverhangColumns * rows;
+    const int left =
+        !strip.openLeft && excessBehind(first, bestFirst - 1) > minExcess ? bestFirst - first : 0;
+    const int right =
+        !strip.openRight && excessBehind(bestLast + 1, last) > minExcess ? last - bestLast : 0;
+    return {left, right};
+}
+
+// The track's trunk in this frame, if the data bear it out: `predicted`
+// (its last trunk scaled by its growth per frame), its sides trimmed back
+// where they overhang what lies behind, rescaled by the median ratio of the
+// strip's disparities at that depth to the prediction. False when the strip
+// holds too little at the predicted depth or too much behind it, or the
+// trunk has left the image.
+bool TrunkDetector::carryTrack(const cv::Mat& disparityPx, const Track& track,
+                               const Candidate& predicted, Candidate& carried) {
+    CarrySupport whole;
+    countCarrySupport(disparityPx, predicted, true, whole);
+    const auto [trimLeft, trimRight] = overhangColumns(predicted);
+    const double widthPx = predicted.rightEdge - predicted.leftEdge + 1.0;
+    if (trimLeft + trimRight > widthPx - kMinVisibleColumns) return false;
+    Candidate strip = predicted;
+    strip.leftEdge += trimLeft;
+    strip.rightEdge -= trimRight;
+    CarrySupport support;
+    if (trimLeft + trimRight > 0) {
+        countCarrySupport(disparityPx, strip, false, support);
+    } else {
+        support = whole;
+    }
+    const int agree = support.agree;
+    if (agree < kMinRegionPixels || agree < kCarrySupportFraction * (agree + support.behind))
+        return false;
     int bin = 0;
     for (int cumulative = 0; bin < kRatioBins - 1; ++bin) {
-        cumulative += histogram[static_cast<size_t>(bin)];
+        cumulative += support.histogram[static_cast<size_t>(bin)];
         if (2 * cumulative >= agree) break;
     }
     // Within the trunk's own depth relief (front to silhouette) the ratio
     // tells where on the bark the matches lie (often one silhouette only),
     // not that the prediction is off: it corrects only beyond that.
-    const double ratio = minRatio + (bin + 0.5) / binsPerRatio;
+    const double ratio = kMinTrackRatio + (bin + 0.5) / kRatioBinsPerUnit;
     const double relief =
         tolerancePx(predicted, predicted.meanDisparityPx) / predicted.meanDisparityPx;
     const double correction = std::abs(ratio - 1.0) <= relief ? 1.0 : ratio;
-    carried = scaledAbout(track.last, growthOf(track) * correction);
+    // The trim, moved back into the last frame's columns (the prediction
+    // scales them by the growth).
+    const double growth = growthOf(track);
+    Candidate last = track.last;
+    last.leftEdge += trimLeft / growth;
+    last.rightEdge -= trimRight / growth;
+    carried = scaledAbout(last, growth * correction);
     if (visibleWidthPx(carried) < kMinVisibleColumns) return false;
     carried.carried = true;
     carried.confidenceScale = track.last.confidenceScale * kCarriedConfidenceDecay;
@@ -511,7 +611,7 @@ void TrunkDetector::updateTracks() {
         if (t < 0) continue;
         const Track& before = tracks_[static_cast<size_t>(t)];
         const double growth = std::clamp(c.meanDisparityPx / before.last.meanDisparityPx,
-                                         1.0 / kMaxTrackDepthRatio, kMaxTrackDepthRatio);
+                                         kMinTrackRatio, kMaxTrackDepthRatio);
         next.growthPerFrame =
             before.seen + before.carried >= 2 ? std::sqrt(growth * before.growthPerFrame) : growth;
         next.seen = before.seen + (c.carried ? 0 : 1);
@@ -872,7 +972,9 @@ void TrunkDetector::fitEdges(const RegionStats& s, const cv::Mat& leftGray, Cand
         return rowLeft_[r] >= 0 &&
                std::abs(rowRight_[r] - rowLeft_[r] + 1 - typicalWidth) <= widthBand;
     };
-    fitAxis(s, typical, c);
+    // The axis: through the row centres (the moments' slope when too few).
+    c.slope = fitSlope(
+        s, typical, [&](size_t r) { return 0.5 * (rowLeft_[r] + rowRight_[r]); }, c.vRef, c.slope);
     const double spread = 0.5 * typicalWidth * c.widthGrowthPerRow;
     for (const bool left : {true, false}) {
         rowsUsed = 0;
@@ -896,7 +998,42 @@ void TrunkDetector::fitEdges(const RegionStats& s, const cv::Mat& leftGray, Cand
             c.rightEdge = right;
         }
     }
-    if (params_.openToImageSides) openToImageSides(leftGray, c);
+    if (params_.openToImageSides) {
+        openToImageSides(leftGray, c);
+        if (c.openLeft != c.openRight) slantByClosedEdge(s, leftGray, c);
+    }
+}
+
+// A candidate open on one side: there the region's extent, row by row, is
+// where matching stopped (close bark may match in some rows only at its
+// silhouette), not the trunk's, and it tilts the row centres. The axis (its
+// bearing, range and the upright test) keeps that slant: the open side's
+// position is unknown anyway. But the closed edge line is the silhouette
+// seen in every row, and the strip is labelled and carried along it: its
+// slope is fitted to the closed side's extent in every row of the region,
+// and set through the width's change per row (only the closed edge shows
+// it). The edge keeps its column at vRef and is refined along the new line.
+void TrunkDetector::slantByClosedEdge(const RegionStats& s, const cv::Mat& leftGray,
+                                      Candidate& c) const {
+    const bool closedLeft = c.openRight;
+    const double closedSlope = fitSlope(
+        s, [&](int v) { return rowLeft_[static_cast<size_t>(v)] >= 0; },
+        [&](size_t r) { return closedLeft ? rowLeft_[r] : rowRight_[r]; }, c.vRef,
+        c.edgeSlope(closedLeft));
+    // edgeSlope(closed) = slope -/+ half the width times its change per row.
+    auto followClosedEdge = [&] {
+        const double widthPx = c.rightEdge - c.leftEdge + 1.0;
+        c.widthGrowthPerRow =
+            2.0 * (closedLeft ? c.slope - closedSlope : closedSlope - c.slope) / widthPx;
+    };
+    followClosedEdge();
+    if (!params_.refineEdges) return;
+    double step = 0.0;
+    double& edge = closedLeft ? c.leftEdge : c.rightEdge;
+    const double refined = refineEdge(leftGray, c, edge, closedLeft, step);
+    if (c.rightEdge - c.leftEdge < 1.0 + std::abs(refined - edge)) return;
+    edge = refined;
+    followClosedEdge();
 }
 
 // Per row of the region (queue_), its leftmost and rightmost column.
@@ -916,33 +1053,33 @@ void TrunkDetector::collectRowExtents(const RegionStats& s) {
     }
 }
 
-// Least-squares line u = centre + slope * (v - vRef) through the centres of
-// the selected rows, refitted once without rows far from the first fit.
-// Keeps the moments' slope when too few rows take part.
-template <typename RowFilter>
-void TrunkDetector::fitAxis(const RegionStats& s, RowFilter selected, Candidate& c) const {
-    double centre = 0.0, slope = c.slope, maxResidual = 1e9;
+// Least-squares line u = centre + slope * (v - vRef) through a column per
+// selected row (columnOf), refitted once without rows far from the first
+// fit. Returns the slope, or `fallback` when too few rows take part.
+template <typename RowFilter, typename RowColumn>
+double TrunkDetector::fitSlope(const RegionStats& s, RowFilter selected, RowColumn columnOf,
+                               double vRef, double fallback) const {
+    double centre = 0.0, slope = fallback, maxResidual = 1e9;
     for (int pass = 0; pass < 2; ++pass) {
         double n = 0, sv = 0, sc = 0, svv = 0, svc = 0;
         for (int v = s.minV; v <= s.maxV; ++v) {
             if (!selected(v)) continue;
-            const auto r = static_cast<size_t>(v);
-            const double mid = 0.5 * (rowLeft_[r] + rowRight_[r]);
-            const double dv = v - c.vRef;
-            if (pass > 0 && std::abs(mid - centre - slope * dv) > maxResidual) continue;
+            const double column = columnOf(static_cast<size_t>(v));
+            const double dv = v - vRef;
+            if (pass > 0 && std::abs(column - centre - slope * dv) > maxResidual) continue;
             n += 1;
             sv += dv;
-            sc += mid;
+            sc += column;
             svv += dv * dv;
-            svc += dv * mid;
+            svc += dv * column;
         }
         const double det = n * svv - sv * sv;
-        if (n < kMinFitRows || det <= 0.0) return;
+        if (n < kMinFitRows || det <= 0.0) return fallback;
         slope = (n * svc - sv * sc) / det;
         centre = (sc - slope * sv) / n;
         maxResidual = kMaxCentreResidualPx;
     }
-    c.slope = slope;
+    return slope;
 }
 
 // Mean intensity step across the line u = offset + slope * (v - vRef) over

@@ -804,6 +804,48 @@ TEST(TrunkDetector, TrunkCutByTheLeftSideIsLabelledThroughTheBandWithoutDisparit
     EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * cv::countNonZero(scene.truthTrunk));
 }
 
+TEST(TrunkDetector, TrunkCutByTheLeftSideAndMatchedAboveOnlyAtItsSilhouetteFollowsIt) {
+    // The trunk of TrunkCutByTheLeftSideIsLabelledThroughTheBandWithoutDisparity,
+    // whose bark above mid-height matches only in a streak at its right
+    // silhouette (close bark with little texture): those rows of its region
+    // are narrow on the right, and tilt the row centres. The strip is
+    // labelled along the silhouette all the same.
+    const Cylinder trunk{{2.0, 1.15, 0.0}, 0.2, 0.0};
+    const Scene layout{{trunk}, {}};
+    Rendered scene = render(layout);
+    removeLeftBand(scene);
+    constexpr int kSilhouetteStreakPx = 6;
+    keepTrunkDisparityWhere(scene, [](int v, int u, int, int last) {
+        return 2 * v >= kHeightPx || u > last - kSilhouetteStreakPx;
+    });
+    std::vector<int> lastColumn(kHeightPx, -1);  // the silhouette per row
+    for (int v = 0; v < kHeightPx; ++v) lastColumn[v] = truthColumns(scene, v).second;
+
+    const TrunkOutput out = detectIn(scene);
+
+    ASSERT_EQ(out.count, 1);
+    EXPECT_EQ(out.trunks[0].uMinPx, 0);
+    // Per row, the last trunk-labelled column against the silhouette.
+    double errorSum = 0.0;
+    int rows = 0;
+    for (int v = 0; v < kHeightPx; ++v) {
+        if (lastColumn[v] < 0 || scene.labels.at<uint8_t>(v, 0) != toByte(ClassId::kTrunk))
+            continue;
+        int labelled = 0;
+        while (labelled + 1 < kWidthPx &&
+               scene.labels.at<uint8_t>(v, labelled + 1) == toByte(ClassId::kTrunk))
+            ++labelled;
+        errorSum += std::abs(labelled - lastColumn[v]);
+        ++rows;
+    }
+    ASSERT_GT(rows, kHeightPx / 2);
+    constexpr double kMaxMeanEdgeErrorPx = 1.5;
+    EXPECT_LE(errorSum / rows, kMaxMeanEdgeErrorPx);
+    scene.disparity = render(layout).disparity;
+    EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
+    EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * cv::countNonZero(scene.truthTrunk));
+}
+
 TEST(TrunkDetector, SilhouetteInsideTheLeftBandKeepsTheTrunkFromTheSide) {
     // At 3 m (d = 10 px) its left silhouette lies in the band without
     // disparity, against sky and ground, where the region's edge stops: the
@@ -982,6 +1024,49 @@ TEST(TrunkTracking, TrunkCutByTheImageSideIsCarriedFromEarlierFrames) {
     EXPECT_GT(t.uMaxPx, 0);
     Rendered full = render({{last}, {}});
     scene.disparity = full.disparity;
+    EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
+    EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * cv::countNonZero(scene.truthTrunk));
+}
+
+TEST(TrunkTracking, CarriedStripOverhangingTheBackgroundIsTrimmedToTheTrunk) {
+    // The approach of TrunkCutByTheImageSideIsCarriedFromEarlierFrames, but
+    // in its last frame the vehicle has also moved sideways: the trunk
+    // stands further left in the image than its track predicts, and the
+    // prediction's inner side overhangs the ground behind it by about as
+    // many columns as the streak of bark that still matches.
+    constexpr double kSidewaysM = 0.08;
+    Cylinder last = approached(kApproachFrames + 1);
+    last.base.y += kSidewaysM;
+    Rendered alone = streakOnly(last);
+    ASSERT_GT(cv::countNonZero(alone.truthTrunk.col(0)), 0) << "not cut by the side";
+    detectIn(alone);
+    alone.disparity = render({{last}, {}}).disparity;
+    ASSERT_LT(trunkRecall(alone), 0.5) << "a detector without history already finds it";
+
+    TrunkDetector sut = makeDetector();
+    TrunkOutput out;
+    ASSERT_NO_FATAL_FAILURE(driveUp(sut, kApproachedTrunk, kApproachFrames, out));
+    Rendered cut = streakOnly(approached(kApproachFrames));
+    sut.detect(cut.gray, cut.disparity, geometry(), cut.labels, cut.confidence, out);
+    ASSERT_EQ(out.count, 1) << "not carried before it moved sideways";
+    const int predictedRightPx = out.trunks[0].uMaxPx;  // about where the trunk would end now
+    Rendered scene = streakOnly(last);
+    int trueRightPx = 0;
+    for (int u = 0; u < kWidthPx; ++u)
+        if (cv::countNonZero(scene.truthTrunk.col(u)) > 0) trueRightPx = u;
+    ASSERT_GT(predictedRightPx - trueRightPx, kStreakPx) << "no overhang wider than the streak";
+
+    sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+
+    ASSERT_EQ(out.count, 1);
+    const TrunkObject& t = out.trunks[0];
+    expectRange(t, last);
+    EXPECT_EQ(t.uMinPx, 0);
+    // Trimmed: its right side within a streak's width of the trunk's (the
+    // edge lines' spread is the model's, not the trunk's), and the ground
+    // it overhung not labelled trunk (it is about a third of the trunk).
+    EXPECT_NEAR(t.uMaxPx, trueRightPx, kStreakPx);
+    scene.disparity = render({{last}, {}}).disparity;
     EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
     EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * cv::countNonZero(scene.truthTrunk));
 }

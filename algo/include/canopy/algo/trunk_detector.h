@@ -57,6 +57,12 @@
 //     intensity step of a silhouette there (clearly above the bark's own
 //     texture) moves to the strongest such step beyond it; without one the
 //     trunk is cut by the image side, and its strip reaches the side.
+//     Then the open side's extent per row is where matching stopped, and
+//     close bark may match in some rows only at the silhouette: the row
+//     centres tilt. The axis keeps that slant (the open side is unknown),
+//     but the closed edge line gets its own, fitted to the region's extent
+//     on that side in every row (the silhouette), through the width's
+//     change per row, which only that edge shows.
 //  5. Labelling: every pixel between the edges, from the region's top (grown
 //     upwards through invalid disparity) down to where the trunk meets the
 //     ground plane, whose disparity is invalid or agrees with the trunk's
@@ -89,7 +95,10 @@
 //     disparity at the predicted depth (whose median ratio to the
 //     prediction corrects s) and little behind it (nearer points are
 //     occluders, which hide a trunk; farther ones seen through the strip
-//     say it is not there). It is carried
+//     say it is not there). A strip whose side overhangs what lies
+//     behind (the prediction drifted wider, or sideways, than the trunk) is
+//     first trimmed back to where the trunk's depth dominates its columns.
+//     It is carried
 //     only where the detector is known to fail: cut by the image side or
 //     nearer than kInvalidBridgeRangeM; at most trunk.max_carried_frames in
 //     a row, its confidence decaying each frame. A detection that continues
@@ -209,6 +218,7 @@ class TrunkDetector {
         int carried = 0;              // frames in a row carried by prediction since
     };
     struct RegionStats;
+    struct CarrySupport;
     void markCandidates(const cv::Mat& disparityPx, const cv::Mat& labels,
                         const GroundGeometry& geometry);
     void growRegions(const cv::Mat& disparityPx, const cv::Mat& leftGray);
@@ -226,8 +236,11 @@ class TrunkDetector {
                            double dTrunk) const;
     void fitEdges(const RegionStats& stats, const cv::Mat& leftGray, Candidate& candidate);
     void collectRowExtents(const RegionStats& stats);
-    template <typename RowFilter>
-    void fitAxis(const RegionStats& stats, RowFilter selected, Candidate& candidate) const;
+    template <typename RowFilter, typename RowColumn>
+    double fitSlope(const RegionStats& stats, RowFilter selected, RowColumn columnOf, double vRef,
+                    double fallback) const;
+    void slantByClosedEdge(const RegionStats& stats, const cv::Mat& leftGray,
+                           Candidate& candidate) const;
     double stepAlong(const cv::Mat& leftGray, const Candidate& candidate, double offset,
                      double lineSlope, bool left, int slackPx, int& used) const;
     double refineEdge(const cv::Mat& leftGray, const Candidate& candidate, double edge, bool left,
@@ -246,7 +259,10 @@ class TrunkDetector {
     TrunkObject toObject(const Candidate& candidate, const GroundGeometry& geometry) const;
     void followTracks(const cv::Mat& disparityPx, int detected);
     bool carryTrack(const cv::Mat& disparityPx, const Track& track, const Candidate& predicted,
-                    Candidate& carried) const;
+                    Candidate& carried);
+    void countCarrySupport(const cv::Mat& disparityPx, const Candidate& strip, bool byColumn,
+                           CarrySupport& support);
+    std::pair<int, int> overhangColumns(const Candidate& strip) const;
     void stripColumns(const Candidate& candidate, int v, int& u0, int& u1) const;
     std::pair<double, double> edgesAt(const Candidate& candidate, double v) const;
     void updateTracks();
@@ -264,11 +280,16 @@ class TrunkDetector {
     double minDisparityPx_ = 0.0;
     double sinTilt_ = 0.0;  // this frame's camera tilt (down positive), for the width's growth
     double cosTilt_ = 1.0;
-    cv::Mat open_;                       // CV_8UC1: 0 = not a candidate, 1 = open, 2 = in a region
-    std::vector<int> queue_;             // pixel indices of the region being grown (w*h)
-    std::vector<int> rowLeft_;           // per row: leftmost column of the region, or -1
-    std::vector<int> rowRight_;          // per row: rightmost column
-    std::vector<int> columnCount_;       // per column: pixels of the region being split
+    cv::Mat open_;                  // CV_8UC1: 0 = not a candidate, 1 = open, 2 = in a region
+    std::vector<int> queue_;        // pixel indices of the region being grown (w*h)
+    std::vector<int> rowLeft_;      // per row: leftmost column of the region, or -1
+    std::vector<int> rowRight_;     // per row: rightmost column
+    std::vector<int> columnCount_;  // per column: pixels of the region being split
+    // Per column of a carried strip (entry widthPx: its left edge line),
+    // each row mapped onto the strip's width at vRef: pixels at the
+    // predicted depth, and pixels behind it.
+    std::vector<int> stripAgree_;
+    std::vector<int> stripBehind_;
     std::vector<double> scratch_;        // per row values for medians
     std::vector<Candidate> candidates_;  // fixed capacity, first candidateCount_ used
     int candidateCount_ = 0;
