@@ -134,7 +134,7 @@ struct TrunkParams {
     // Tracking: a trunk found before and missed where detection fails (cut
     // by the image side, or close) is carried by prediction for at most this
     // many frames in a row; 0 = no tracking, frames.
-    int maxCarriedFrames = 8;
+    int maxCarriedFrames = 12;
 
     bool operator==(const TrunkParams&) const = default;
 };
