@@ -389,17 +389,42 @@ void TrunkDetector::followTracks(const cv::Mat& disparityPx, int detected) {
         trackOf_[static_cast<size_t>(candidateCount_)] = t;
         ++candidateCount_;
     }
-    dropPartsOfCarried(detected);
+    dropUnconfirmed(detected);
+}
+
+// Whether a track's prediction at the candidate's depth reaches the same
+// image side as the candidate: a trunk seen before that is leaving the
+// image there (its prediction may have drifted off the part still seen).
+bool TrunkDetector::leavesWithATrack(const Candidate& c) const {
+    const int lastColumn = camera_.widthPx - 1;
+    auto atRight = [&](const Candidate& x) {
+        return x.openRight || x.outerColumn(false) >= lastColumn - kSideMarginCols;
+    };
+    auto atLeft = [&](const Candidate& x) {
+        return x.openLeft || x.outerColumn(true) <= kSideMarginCols;
+    };
+    for (int t = 0; t < trackCount_; ++t) {
+        const Track& track = tracks_[static_cast<size_t>(t)];
+        const Candidate predicted = scaledAbout(track.last, growthOf(track));
+        if (!sameDepth(c.meanDisparityPx, predicted.meanDisparityPx)) continue;
+        if ((atRight(c) && atRight(predicted)) || (atLeft(c) && atLeft(predicted))) return true;
+    }
+    return false;
 }
 
 // A detection that continues no track but lies at the depth and within the
 // columns of a carried trunk is a part of it (a silhouette, a streak of
-// bark), not a second trunk: it is dropped.
-void TrunkDetector::dropPartsOfCarried(int detected) {
+// bark), not a second trunk: it is dropped. So is one that needs a track
+// and continues none, unless a track is leaving the image beside it.
+void TrunkDetector::dropUnconfirmed(int detected) {
     constexpr int kDropped = -2;
     for (int i = 0; i < detected; ++i) {
         const Candidate& part = candidates_[static_cast<size_t>(i)];
         if (trackOf_[static_cast<size_t>(i)] >= 0) continue;
+        if (part.needsTrack) {
+            if (!leavesWithATrack(part)) trackOf_[static_cast<size_t>(i)] = kDropped;
+            continue;
+        }
         for (int j = 0; j < candidateCount_; ++j) {
             const Candidate& whole = candidates_[static_cast<size_t>(j)];
             if (j == i || !whole.carried ||
@@ -775,6 +800,7 @@ bool TrunkDetector::sameTrunk(const cv::Mat& disparityPx, const cv::Mat& labels,
     merged.edgeStrength = std::max(a.edgeStrength, b.edgeStrength);
     merged.openLeft = a.openLeft || b.openLeft;
     merged.openRight = a.openRight || b.openRight;
+    merged.needsTrack = a.needsTrack && b.needsTrack;
     merged.visibleHeightM = (merged.vBottom - merged.vTop + 1) * metresPerPx;
     if (gapEnd <= gapStart + 1.0) return true;  // overlapping: nothing between them
     // The gap over the common rows: another surface there means two trunks.
@@ -884,6 +910,14 @@ bool TrunkDetector::isTrunkShaped(const cv::Mat& disparityPx, const RegionStats&
                               : topAtBand ? kBandCutHeightFraction * params_.minHeightM
                                           : params_.minHeightM;
     if (heightM < minHeightM && !leavesTop) return false;
+    // Shorter than minHeightM by the side's allowance alone, and what lies
+    // above it shows another depth: it may be a rock or bush that goes on
+    // beyond the image side as well. Such a one is kept only as the
+    // continuation of a track (a trunk seen whole before, now leaving the
+    // image).
+    const bool needsTrack = topAtSide && heightM < params_.minHeightM && !leavesTop &&
+                            !continuesToTheTop(disparityPx, s.minV,
+                                               mu + std::tan(tiltRad) * (s.minV - mv), widthPx, md);
     if (std::abs(degrees(tiltRad)) > params_.maxTiltDeg) return false;
     if (widthM < params_.minDiameterM || widthM > params_.maxDiameterM) return false;
     // A thick, close trunk cannot look elongated: the pitched camera sees
@@ -916,6 +950,7 @@ bool TrunkDetector::isTrunkShaped(const cv::Mat& disparityPx, const RegionStats&
     c.pixelCount = s.count;
     c.visibleHeightM = heightM;
     c.regionWidthPx = widthPx;
+    c.needsTrack = needsTrack;
     return true;
 }
 

@@ -634,6 +634,35 @@ TEST(TrunkDetector, ShortBoxAtTheImageSideIsNotATrunk) {
     EXPECT_EQ(falseTrunkPixels(scene), 0);
 }
 
+TEST(TrunkDetector, UprightRockCutByTheSideWithTheBackgroundAboveItIsNotATrunk) {
+    // A 0.8 m rock at 6.5 m going on beyond the right side, about a trunk's
+    // width of it in view, with a wall far behind: its top rows touch the
+    // side like those of a trunk leaning out of the image, and it is tall
+    // enough for that case. But above it the wall shows another depth, and
+    // no trunk was seen there before: no trunk.
+    const Box rock{{6.5, -4.6, 0.0}, {6.8, -3.95, 0.8}};
+    const Box wall{{16.0, -9.0, 0.0}, {16.5, -2.0, 6.0}};
+    Rendered scene = render({{}, {rock, wall}});
+    const double nearerThanTheWall = 1.5 * kFocalPx * kBaselineM / wall.min.x;  // px
+    int first = kWidthPx, top = kHeightPx, bottom = -1;
+    for (int v = 0; v < kHeightPx; ++v)
+        for (int u = 0; u < kWidthPx; ++u)
+            if (static_cast<double>(scene.disparity.at<float>(v, u)) > nearerThanTheWall &&
+                scene.labels.at<uint8_t>(v, u) == toByte(ClassId::kObstacle)) {
+                first = std::min(first, u);
+                top = std::min(top, v);
+                bottom = std::max(bottom, v);
+            }
+    ASSERT_LT(bottom, kHeightPx) << "the rock is not in view";
+    ASSERT_GT(first, kWidthPx - 30) << "more than a trunk's width of it in view";
+    ASSERT_GT(top, 2) << "it leaves the image top";
+
+    const TrunkOutput out = detectIn(scene);
+
+    EXPECT_EQ(out.count, 0);
+    EXPECT_EQ(falseTrunkPixels(scene), 0);
+}
+
 // Block matching's view of the left band: a left-image column u < d shows a
 // point the right image does not hold, and the block reaches half a block
 // further, so every pixel left of its disparity plus half a block has none.
@@ -1069,6 +1098,39 @@ TEST(TrunkTracking, CarriedStripOverhangingTheBackgroundIsTrimmedToTheTrunk) {
     scene.disparity = render({{last}, {}}).disparity;
     EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
     EXPECT_LE(falseTrunkPixels(scene), kMaxFalsePixelFraction * cv::countNonZero(scene.truthTrunk));
+}
+
+TEST(TrunkTracking, TrunkLeaningOutOfTheSideBeforeAWallIsFoundWhenItWasSeenBefore) {
+    // The trunk of CloseTrunkLeaningOutOfTheImageSideIsFound, before a wall:
+    // above its short visible part the wall shows another depth, as above
+    // the rock of UprightRockCutByTheSideWithTheBackgroundAboveItIsNotATrunk.
+    // Seen alone it is not a trunk; driven up to from where it was seen
+    // whole, it is one (its track is leaving the image at that side).
+    const Cylinder last{{2.0, -1.35, 0.0}, 0.15, -15.0};
+    const Box wall{{9.0, -9.0, 0.0}, {9.5, 3.0, 6.0}};
+    constexpr int kFrames = 8;
+    auto at = [&](int frame) {
+        Cylinder c = last;
+        c.base.x += kApproachStepM * (kFrames - 1 - frame);
+        return c;
+    };
+    Rendered alone = render({{last}, {wall}});
+    ASSERT_EQ(detectIn(alone).count, 0) << "found without a track";
+
+    TrunkDetector sut = makeDetector();
+    TrunkOutput out;
+    for (int frame = 0; frame < kFrames; ++frame) {
+        Rendered scene = render({{at(frame)}, {wall}});
+        sut.detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence, out);
+        const int trunks = static_cast<int>(
+            std::count_if(out.trunks.begin(), out.trunks.begin() + out.count,
+                          [&](const TrunkObject& t) { return t.rangeM < at(frame).base.x + 1.0; }));
+        ASSERT_EQ(trunks, 1) << "frame " << frame;
+        if (frame + 1 == kFrames) {
+            expectRange(out.trunks[0], last);
+            EXPECT_GE(trunkRecall(scene), kMinPixelRecall);
+        }
+    }
 }
 
 TEST(TrunkTracking, TrackIsDroppedWhenItsStripShowsAnotherDepth) {

@@ -107,7 +107,12 @@
 //     prediction the same way, at any range; a detection that continues no
 //     track but lies within a carried trunk's columns at its depth is a
 //     part of it and is dropped. A carried trunk is labelled and reported
-//     like a found one.
+//     like a found one. A region whose top touches the image side passes
+//     the height test with less than minHeightM (a close trunk leaning out
+//     of the image); when the rows above it show another depth it may also
+//     be a rock or bush going on beyond the side, and it is kept only if it
+//     continues a track, or a track at its depth is leaving the image at
+//     that side.
 //
 // Threading: one thread at a time per instance (the perception thread).
 // Frame path: create() sizes every buffer; detect() does not allocate.
@@ -173,6 +178,9 @@ class TrunkDetector {
         // matching stops, with no silhouette seen beyond it (step 4b).
         bool openLeft = false;
         bool openRight = false;
+        // Short and at the image side with another depth above it: a trunk
+        // only as the continuation of a track (step 6), else dropped.
+        bool needsTrack = false;
 
         // Relative change of the image width per row (step 4): width(v) =
         // width(vRef) * (1 + widthGrowthPerRow * (v - vRef)).
@@ -267,7 +275,8 @@ class TrunkDetector {
     std::pair<double, double> edgesAt(const Candidate& candidate, double v) const;
     void updateTracks();
     void updateMotion();
-    void dropPartsOfCarried(int detected);
+    void dropUnconfirmed(int detected);
+    bool leavesWithATrack(const Candidate& candidate) const;
     double growthOf(const Track& track) const;
     Candidate scaledAbout(const Candidate& candidate, double scale) const;
     double columnOverlap(const Candidate& a, const Candidate& b) const;
