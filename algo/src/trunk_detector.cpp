@@ -500,7 +500,11 @@ void TrunkDetector::countCarrySupport(const cv::Mat& disparityPx, const Candidat
         const double dExpected = strip.disparityAt(v);
         if (!(dExpected > 0.0)) continue;
         const double left = strip.edgeAt(true, v);
-        const double toRef = refWidth / (strip.edgeAt(false, v) - left + 1.0);
+        // (an open side's row may reach past its edge line; the lines may
+        // even cross there: such a row is not counted by column)
+        const double rowWidth = strip.edgeAt(false, v) - left + 1.0;
+        const bool rowByColumn = byColumn && rowWidth >= 1.0;
+        const double toRef = rowByColumn ? refWidth / rowWidth : 0.0;
         const float* d = disparityPx.ptr<float>(v);
         for (int u = u0; u <= u1; ++u) {
             if (!(d[u] > 0.0f)) continue;
@@ -515,7 +519,7 @@ void TrunkDetector::countCarrySupport(const cv::Mat& disparityPx, const Candidat
                     std::min(kRatioBins - 1,
                              static_cast<int>((ratio - kMinTrackRatio) * kRatioBinsPerUnit)))];
             }
-            if (!byColumn) continue;
+            if (!rowByColumn) continue;
             const int k = std::clamp(width + static_cast<int>(std::floor((u - left) * toRef)), 0,
                                      2 * width - 1);
             ++(isBehind ? stripBehind_ : stripAgree_)[static_cast<size_t>(k)];
