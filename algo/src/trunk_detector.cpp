@@ -914,24 +914,25 @@ bool TrunkDetector::isTrunkShaped(const cv::Mat& disparityPx, const RegionStats&
                               : topAtBand ? kBandCutHeightFraction * params_.minHeightM
                                           : params_.minHeightM;
     if (heightM < minHeightM && !leavesTop) return false;
-    // Shorter than minHeightM by the side's allowance alone, and what lies
-    // above it shows another depth: it may be a rock or bush that goes on
-    // beyond the image side as well. Such a one is kept only as the
-    // continuation of a track (a trunk seen whole before, now leaving the
-    // image).
-    const bool needsTrack = topAtSide && heightM < params_.minHeightM && !leavesTop &&
-                            !continuesToTheTop(disparityPx, s.minV,
-                                               mu + std::tan(tiltRad) * (s.minV - mv), widthPx, md);
     if (std::abs(degrees(tiltRad)) > params_.maxTiltDeg) return false;
     if (widthM < params_.minDiameterM || widthM > params_.maxDiameterM) return false;
     // A thick, close trunk cannot look elongated: the pitched camera sees
     // only about 2 m of it. Tall enough on its own, it passes when it goes on
     // up to the image top through rows without disparity.
+    auto upToTheTop = [&] {
+        return continuesToTheTop(disparityPx, s.minV, mu + std::tan(tiltRad) * (s.minV - mv),
+                                 widthPx, md);
+    };
     if (!leavesTop && lengthPx < kMinElongation * widthPx &&
-        (heightM < params_.minHeightM ||
-         !continuesToTheTop(disparityPx, s.minV, mu + std::tan(tiltRad) * (s.minV - mv), widthPx,
-                            md)))
+        (heightM < params_.minHeightM || !upToTheTop()))
         return false;
+    // Shorter than minHeightM by the side's allowance alone, and what lies
+    // above it shows another depth: it may be a rock or bush that goes on
+    // beyond the image side as well. Such a one is kept only as the
+    // continuation of a track (a trunk seen whole before, now leaving the
+    // image).
+    const bool needsTrack =
+        topAtSide && heightM < params_.minHeightM && !leavesTop && !upToTheTop();
     c = Candidate{};
     c.vRef = mv;
     c.slope = std::tan(tiltRad);
