@@ -92,6 +92,20 @@ class Child {
             kill(pid_, number);
         }
     }
+    // SIGSTOP, returning true once every thread of the child has stopped
+    // (the group stop is complete). False if it ended instead (then reaped).
+    bool stop() {
+        int status = 0;
+        if (pid_ <= 0 || kill(pid_, SIGSTOP) != 0 || waitpid(pid_, &status, WUNTRACED) != pid_) {
+            return false;
+        }
+        if (WIFSTOPPED(status)) {
+            return true;
+        }
+        pid_ = 0;
+        exitCode_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        return false;
+    }
     std::string out() const { return readFile(stdout_); }
     std::string err() const { return readFile(stderr_); }
 

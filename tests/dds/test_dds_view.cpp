@@ -44,6 +44,7 @@ constexpr uint32_t kDomainSigterm = 171;
 constexpr uint32_t kDomainKilled = 172;
 constexpr uint32_t kDomainSlowReader = 173;
 constexpr uint32_t kDomainDeadlineMiss = 174;
+constexpr uint32_t kDomainAcks = 175;
 constexpr uint32_t kInvalidDomain = 300;
 
 constexpr uint32_t kSensorId = 7;
@@ -51,6 +52,7 @@ constexpr uint32_t kOtherSensorId = 8;
 constexpr int64_t kFramePeriodNs = kNsPerS / 15;
 constexpr int64_t kChildTimeoutNs = 20 * kNsPerS;
 constexpr int64_t kExitTimeoutNs = 5 * kNsPerS;
+constexpr double kAckTimeoutS = 5.0 * test::kTimingScale;
 constexpr int64_t kHealthPeriodNs = kNsPerS;
 constexpr int kMaxMaps = 5;
 constexpr int kLatencySamples = 15;
@@ -234,7 +236,9 @@ TEST(DdsView, CanopyViewCountsAndPrintsDeadlineMissEvents) {
     ASSERT_TRUE(sut);
     ASSERT_TRUE(waitUntil([&] { return (*pub)->stats().deadlineMissSubscribers >= 1; }));
 
-    // Act: the misses go out before any map, so the view has them before it stops.
+    // Act: the misses go out before any map and are acknowledged (so in the
+    // view's reader cache, whenever its side of discovery completes) before
+    // the first map, so the view has them before it stops.
     for (int i = 0; i < kMisses; ++i) {
         DeadlineMissInfo miss;
         miss.captureRealtimeNs = realtimeNs();
@@ -244,6 +248,7 @@ TEST(DdsView, CanopyViewCountsAndPrintsDeadlineMissEvents) {
         miss.endToEndNs = kFramePeriodNs + miss.latenessNs;
         ASSERT_TRUE((*pub)->publishDeadlineMiss(miss));
     }
+    ASSERT_TRUE((*pub)->waitForAcknowledgements(kAckTimeoutS));
     publishUntil(
         **pub, [&] { return sut->poll().has_value(); }, kChildTimeoutNs);
     const std::optional<int> exitCode = sut->waitExit(kExitTimeoutNs);
@@ -255,6 +260,38 @@ TEST(DdsView, CanopyViewCountsAndPrintsDeadlineMissEvents) {
     EXPECT_NE(out.find("deadline miss sensor=7 frame=2 stage=ground late=5.000 ms"),
               std::string::npos)
         << out;
+    std::filesystem::remove_all(dir);
+}
+
+TEST(DdsView, AcknowledgementWaitEndsOnlyOnceTheViewHasTheSample) {
+    // Arrange
+    constexpr double kStoppedWaitS = 0.3;
+    const auto dir = freshDir("acks");
+    auto pub = Publisher::create(publisherConfig(kDomainAcks, kSensorId));
+    ASSERT_TRUE(pub.ok());
+    auto sut = Child::spawn(viewArgs(kDomainAcks, {"--duration-s", "20", "--max-maps", "1"}), dir);
+    ASSERT_TRUE(sut);
+    ASSERT_TRUE(waitUntil([&] { return (*pub)->stats().deadlineMissSubscribers >= 1; }));
+    DeadlineMissInfo miss;
+    miss.captureRealtimeNs = realtimeNs();
+    miss.frameSequence = 1;
+    miss.latenessNs = 2 * kNsPerMs;
+
+    // Act: the view's process is stopped, so it cannot acknowledge.
+    ASSERT_TRUE(sut->stop());
+    ASSERT_TRUE((*pub)->publishDeadlineMiss(miss));
+    const bool ackedWhileStopped = (*pub)->waitForAcknowledgements(kStoppedWaitS);
+    sut->signal(SIGCONT);
+    const bool ackedAfterwards = (*pub)->waitForAcknowledgements(kAckTimeoutS);
+    publishUntil(
+        **pub, [&] { return sut->poll().has_value(); }, kChildTimeoutNs);
+    const std::optional<int> exitCode = sut->waitExit(kExitTimeoutNs);
+
+    // Assert
+    EXPECT_FALSE(ackedWhileStopped);
+    EXPECT_TRUE(ackedAfterwards);
+    ASSERT_EQ(exitCode, 0) << sut->err();
+    EXPECT_EQ(summaryValue(sut->out(), "deadline_miss_events"), 1) << sut->out();
     std::filesystem::remove_all(dir);
 }
 

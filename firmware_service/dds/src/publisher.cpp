@@ -3,6 +3,7 @@
 
 #include <dds/ddsc/dds_loan_api.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstring>
 #include <vector>
@@ -311,6 +312,23 @@ bool Publisher::publishDeadlineMiss(const DeadlineMissInfo& miss) {
     (rc < 0 ? s.deadlineMissesFailed : s.deadlineMissesWritten)
         .fetch_add(1, std::memory_order_relaxed);
     return rc >= 0;
+}
+
+bool Publisher::waitForAcknowledgements(double timeoutS) const {
+    const Impl& s = *impl_;
+    const int64_t deadlineNs = monotonicNs() + static_cast<int64_t>(timeoutS * kNsPerS);
+    for (const dds_entity_t writer :
+         {s.mapWriter, s.healthWriter, s.deadlineMissWriter, s.rosGridWriter, s.obstacleWriter,
+          s.waterWriter, s.labelWriter, s.rosMarkerWriter}) {
+        if (writer == 0) {
+            continue;  // topic disabled
+        }
+        const int64_t leftNs = std::max<int64_t>(deadlineNs - monotonicNs(), 0);
+        if (dds_wait_for_acks(writer, leftNs) != DDS_RETCODE_OK) {
+            return false;
+        }
+    }
+    return true;
 }
 
 bool Publisher::publishHealth(const HealthInfo& health, int64_t stampRealtimeNs) {

@@ -85,6 +85,13 @@ class Publisher {
     bool publishLabelImage(const MapHeaderInfo& info, const LabelImageView& labels);
     bool labelImageEnabled() const;
 
+    // Start-up/shutdown thread (never the publish thread: it blocks). Waits
+    // until every matched reliable reader has acknowledged every sample
+    // written so far on every topic, at most timeoutS in all. False on
+    // timeout or a DDS error. An acknowledged sample is in the reader's
+    // cache, so a reader that takes later is sure to see it.
+    bool waitForAcknowledgements(double timeoutS) const;
+
     PublisherStats stats() const;
     // True if the terrain_map writer delivers over iceoryx shared memory.
     bool sharedMemoryActive() const;
