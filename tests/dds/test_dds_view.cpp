@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -281,6 +282,9 @@ TEST(DdsView, AcknowledgementWaitEndsOnlyOnceTheViewHasTheSample) {
     ASSERT_TRUE(sut->stop());
     ASSERT_TRUE((*pub)->publishDeadlineMiss(miss));
     const bool ackedWhileStopped = (*pub)->waitForAcknowledgements(kStoppedWaitS);
+    const bool checkedWhileStopped = (*pub)->waitForAcknowledgements(0.0) ||
+                                     (*pub)->waitForAcknowledgements(-1.0) ||
+                                     (*pub)->waitForAcknowledgements(std::nan(""));
     sut->signal(SIGCONT);
     const bool ackedAfterwards = (*pub)->waitForAcknowledgements(kAckTimeoutS);
     publishUntil(
@@ -289,6 +293,7 @@ TEST(DdsView, AcknowledgementWaitEndsOnlyOnceTheViewHasTheSample) {
 
     // Assert
     EXPECT_FALSE(ackedWhileStopped);
+    EXPECT_FALSE(checkedWhileStopped);  // no wait, and no undefined cast
     EXPECT_TRUE(ackedAfterwards);
     ASSERT_EQ(exitCode, 0) << sut->err();
     EXPECT_EQ(summaryValue(sut->out(), "deadline_miss_events"), 1) << sut->out();

@@ -316,7 +316,10 @@ bool Publisher::publishDeadlineMiss(const DeadlineMissInfo& miss) {
 
 bool Publisher::waitForAcknowledgements(double timeoutS) const {
     const Impl& s = *impl_;
-    const int64_t deadlineNs = monotonicNs() + static_cast<int64_t>(timeoutS * kNsPerS);
+    // NaN or negative: do not wait; a year bounds the cast.
+    constexpr double kMaxWaitS = 365.0 * 24 * 3600;
+    const double waitS = timeoutS > 0.0 ? std::min(timeoutS, kMaxWaitS) : 0.0;
+    const int64_t deadlineNs = monotonicNs() + static_cast<int64_t>(waitS * kNsPerS);
     for (const dds_entity_t writer :
          {s.mapWriter, s.healthWriter, s.deadlineMissWriter, s.rosGridWriter, s.obstacleWriter,
           s.waterWriter, s.labelWriter, s.rosMarkerWriter}) {

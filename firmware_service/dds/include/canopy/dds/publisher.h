@@ -88,8 +88,9 @@ class Publisher {
     // Start-up/shutdown thread (never the publish thread: it blocks). Waits
     // until every matched reliable reader has acknowledged every sample
     // written so far on every topic, at most timeoutS in all. False on
-    // timeout or a DDS error. An acknowledged sample is in the reader's
-    // cache, so a reader that takes later is sure to see it.
+    // timeout or a DDS error; timeoutS <= 0 (or NaN) only checks. An
+    // acknowledged sample is in the reader's cache, so a reader that takes
+    // later is sure to see it.
     bool waitForAcknowledgements(double timeoutS) const;
 
     PublisherStats stats() const;
