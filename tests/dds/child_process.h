@@ -76,8 +76,7 @@ class Child {
         if (pid_ <= 0 || waitpid(pid_, &status, WNOHANG) != pid_) {
             return exitCode_;
         }
-        pid_ = 0;
-        exitCode_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        reaped(status);
         return exitCode_;
     }
 
@@ -102,8 +101,7 @@ class Child {
         if (WIFSTOPPED(status)) {
             return true;
         }
-        pid_ = 0;
-        exitCode_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        reaped(status);
         return false;
     }
     std::string out() const { return readFile(stdout_); }
@@ -111,6 +109,11 @@ class Child {
 
   private:
     Child() = default;
+    // waitpid reported the end: keep the exit code, forget the pid.
+    void reaped(int status) {
+        pid_ = 0;
+        exitCode_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    }
     pid_t pid_ = 0;
     std::optional<int> exitCode_;
     std::filesystem::path stdout_;
