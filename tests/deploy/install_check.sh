@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # `cmake --install` into a temporary DESTDIR puts every file where the unit
-# and the docs say, the installed unit is consistent with them and passes
-# verify, the default config validates, and sysusers/tmpfiles entries apply.
+# and the docs say (binaries, unit, configs, every doc the installed docs
+# refer to), the installed unit is wanted at boot, consistent with them and
+# passes verify, the default config runs the camera and validates, and
+# sysusers/tmpfiles entries apply.
 #   install_check.sh BUILD_DIR PREFIX CONFDIR BINDIR DOCDIR
 # (PREFIX, CONFDIR, BINDIR, DOCDIR: the absolute install paths from the build's cache.)
 set -euo pipefail
@@ -17,16 +19,67 @@ fail() { echo "FAIL: $*"; exit 1; }
 DESTDIR=$dest cmake --install "$build" > "$dest.log" 2>&1 || { cat "$dest.log"; rm -f "$dest.log"; fail "cmake --install"; }
 rm -f "$dest.log"
 root=$dest
+src=$(cd "$(dirname "$0")/../.." && pwd)
 unit=$root$prefix/lib/systemd/system/canopyd.service
-for f in "$root$bindir/canopyd" "$root$bindir/canopy-replay" "$root$bindir/canopy-view" \
-         "$root$bindir/canopy-report"; do
-    [[ -x $f ]] || fail "not installed or not executable: ${f#$root}"
+for f in canopyd canopy-replay canopy-record canopy-view canopy-report canopy-calibrate \
+         canopy-soak canopy-sim canopy-roudi; do
+    [[ -x $root$bindir/$f ]] || fail "not installed or not executable: $bindir/$f"
 done
-for f in "$unit" "$root$prefix/lib/sysusers.d/canopy.conf" "$root$prefix/lib/tmpfiles.d/canopy.conf" \
-         "$root$confdir/canopyd.toml" "$root$confdir/cyclonedds-loopback.xml"; do
+[[ -x $root$prefix/share/canopy/security/make-security.sh ]] || fail "make-security.sh not installed"
+files=("$unit" "$root$prefix/lib/sysusers.d/canopy.conf" "$root$prefix/lib/tmpfiles.d/canopy.conf"
+       "$root$prefix/share/canopy/security/canopyd-security.conf")
+for f in canopyd.toml cyclonedds-loopback.xml cyclonedds-shm.xml roudi.toml; do
+    files+=("$root$confdir/$f")
+done
+for f in operations.md config.md daemon.md deadline-report.md dds.md security.md drivers/README.md \
+         $(cd "$src/docs" && find soak -type f); do
+    files+=("$root$docdir/$f")
+done
+for f in "${files[@]}"; do
     [[ -s $f ]] || fail "not installed or empty: ${f#$root}"
 done
-echo "installed: binaries, unit, sysusers, tmpfiles, config, cyclone config"
+echo "installed: 9 binaries, unit, sysusers, tmpfiles, 4 configs, security kit, ${#files[@]} files in all"
+
+# `systemctl enable` has something to do: the unit is wanted at boot.
+sed -n '/^\[Install\]$/,/^\[/p' "$unit" | grep -qxF "WantedBy=multi-user.target" \
+    || fail "installed unit has no [Install] WantedBy=multi-user.target"
+echo "[Install] WantedBy=multi-user.target"
+
+# Every doc an installed doc or the unit's Documentation= refers to is
+# installed: docs/X is DOCDIR/X, another repository path P is DOCDIR/P.
+# Absolute paths in the docs show the packager layout and are checked above.
+# Not in this repository, so not installable (owner of docs/dds.md told):
+not_ours=" shared/spec/sequence-format.md "
+refs=0
+while IFS=: read -r doc ref; do
+    [[ ${ref:0:1} == [A-Za-z0-9_] ]] || ref=${ref:1}  # the character before the reference
+    ref=${ref%%[.,;]}
+    [[ $not_ours == *" $ref "* ]] && continue
+    [[ -e $root$docdir/${ref#docs/} ]] || fail "${doc#$root} refers to $ref, not installed in $docdir"
+    refs=$((refs + 1))
+done < <(find "$root$docdir" -name '*.md' -print0 | xargs -0 grep -oHE \
+             '(^|[^/A-Za-z0-9_.-])(docs/[A-Za-z0-9_./-]*|[A-Za-z0-9_][A-Za-z0-9_./-]*\.md)' | sort -u)
+(( refs >= 5 )) || fail "found only $refs doc references in the installed docs"
+for url in $(sed -n 's/^Documentation=//p' "$unit"); do
+    [[ $url == file://* ]] || continue
+    [[ -s $root${url#file://} ]] || fail "unit Documentation=$url is not installed"
+done
+echo "doc references: $refs in the installed docs and the unit's Documentation= all installed"
+
+# The installed config runs the camera; apart from the source and the
+# calibration it is the replay example, whose perception the acceptance
+# measures (tests/firmware_service/test_config.cpp).
+config=$root$confdir/canopyd.toml
+grep -qxE 'kind = "dc1394"' "$config" || fail "installed canopyd.toml does not run the camera (dc1394)"
+grep -qE "^calibration_file = \"$confdir/calibration.yaml\"" "$config" \
+    || fail "installed canopyd.toml does not read $confdir/calibration.yaml"
+tables_but_source() {  # TOML key = value lines per table, comments dropped, [source*] and [perception] left out
+    awk '/^\[/ { t = $0; next } { sub(/ *#.*/, ""); gsub(/ +/, " ") }
+         NF && t !~ /^\[source/ && t != "[perception]" { print t, $0 }' "$1"
+}
+diff <(tables_but_source "$config") <(tables_but_source "$src/deploy/config/canopyd.toml") \
+    || fail "installed canopyd.toml and deploy/config/canopyd.toml differ outside [source*], [perception]"
+echo "installed canopyd.toml: the camera, $confdir/calibration.yaml, otherwise the replay example"
 
 # The installed unit names the installed binary and configs.
 grep -qxF "ExecStart=$bindir/canopyd --config $confdir/canopyd.toml" "$unit" \
@@ -36,7 +89,7 @@ grep -qxF "Environment=CYCLONEDDS_URI=file://$confdir/cyclonedds-loopback.xml" "
 "$(dirname "$0")/unit_verify.sh" "$unit" "$root$bindir/canopyd"
 # Apart from those paths the installed unit is the source unit, so the
 # exposure measured on deploy/systemd/canopyd.service holds for it.
-src_unit=$(cd "$(dirname "$0")/../.." && pwd)/deploy/systemd/canopyd.service
+src_unit=$src/deploy/systemd/canopyd.service
 sed -e "s#$bindir/canopyd#/usr/bin/canopyd#g" -e "s#$confdir/#/etc/canopy/#g" \
     -e "s#$docdir/#/usr/share/doc/canopy/#g" "$unit" | cmp -s - "$src_unit" \
     || fail "installed unit differs from $src_unit beyond the install paths"
@@ -50,7 +103,7 @@ done
 echo "CPUAffinity=$affinity covers the config's thread CPUs"
 
 # The default config is valid as installed (--check-config validates keys and
-# values; the replay sequence path is checked at start-up, not here).
+# values; the calibration file is read at start-up, not here).
 "$root$bindir/canopyd" --check-config "$root$confdir/canopyd.toml" || fail "installed canopyd.toml rejected"
 grep -q 'NetworkInterface name="lo"' "$root$confdir/cyclonedds-loopback.xml" || fail "Cyclone config is not loopback-only"
 
@@ -66,7 +119,6 @@ done
 echo "sysusers: user canopy in canopy-camera; tmpfiles: /var/lib/canopy, /var/log/canopy 0750"
 
 # The udev rule, when the tree has one, is installed too.
-src=$(cd "$(dirname "$0")/../.." && pwd)
 if [[ -f $src/deploy/udev/99-canopy-bumblebee.rules ]]; then
     rule=$root$prefix/lib/udev/rules.d/99-canopy-bumblebee.rules
     [[ -s $rule ]] || fail "udev rule not installed"

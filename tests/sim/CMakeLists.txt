@@ -11,6 +11,8 @@ target_link_libraries(canopy_sim PUBLIC canopy_sequence canopy_bumblebee_raw ope
                                         opencv_imgcodecs Threads::Threads)
 add_executable(canopy-sim tools/canopy_sim_main.cpp)
 target_link_libraries(canopy-sim PRIVATE canopy_sim)
+# Installed: canopy-soak runs it, and it renders replay or sim-camera sequences on the vehicle.
+install(TARGETS canopy-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Tests (label: sim). Small images (160x120) keep the whole set to a few seconds.
 foreach(name test_sim_geometry test_sim_determinism test_sim_polarization test_bumblebee_raw)

@@ -41,3 +41,6 @@ set_tests_properties(soak.report_names_malformed_line PROPERTIES LABELS "soak;un
 add_test(NAME soak.cli_rejects_unknown_fault COMMAND canopy-soak --faults explode@3)
 set_tests_properties(soak.cli_rejects_unknown_fault PROPERTIES LABELS "soak;unit"
   PASS_REGULAR_EXPRESSION "--faults: fault 'explode@3': unknown kind 'explode'")
+
+# Installed beside canopyd for soaks on the vehicle (docs/operations.md, "Soak runs").
+install(TARGETS canopy-soak RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
