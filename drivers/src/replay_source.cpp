@@ -2,6 +2,7 @@
 #include "canopy/drivers/replay_source.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <ctime>
 #include <optional>
 
@@ -15,6 +16,20 @@ namespace {
 constexpr const char* kLogCategory = "replay";
 // How long the decoder waits for a free slot before re-checking for stop.
 constexpr int64_t kDecoderWaitNs = 100 * kNsPerMs;
+
+// The pacing period of a sequence's rate. readSequenceInfo already refuses a
+// rate outside kSequenceFpsRangeHz; checking again here means the period can
+// never be 0 (read() divides by it) nor overflow int64 (a rate near 0).
+Result<int64_t> framePeriodNs(double fps, const std::filesystem::path& file) {
+    if (!(fps >= kSequenceFpsRangeHz.min && fps <= kSequenceFpsRangeHz.max)) {
+        char text[96];
+        std::snprintf(text, sizeof(text), "%g Hz cannot be replayed (outside [%g, %g] Hz)", fps,
+                      kSequenceFpsRangeHz.min, kSequenceFpsRangeHz.max);
+        return Error{file.string() + ": key 'fps': " + text};
+    }
+    // Truncated as before: the range keeps it within [1 ms, 10 s].
+    return static_cast<int64_t>(static_cast<double>(kNsPerS) / fps);
+}
 }  // namespace
 
 // The enum lists the states in kSourceStateNames' order.
@@ -67,17 +82,20 @@ Result<std::unique_ptr<ReplaySource>> ReplaySource::create(const ReplayConfig& c
     if (config.prefetchFrames < 1) return Error{"replay: prefetch_frames must be >= 1"};
     auto stamps = readTimestamps(config.sequenceDir);
     if (!stamps) return stamps.error();
-    return std::unique_ptr<ReplaySource>(new ReplaySource(config, std::move(info.value())));
+    auto periodNs = framePeriodNs(info->fps, config.sequenceDir / "sequence.yaml");
+    if (!periodNs) return periodNs.error();
+    return std::unique_ptr<ReplaySource>(
+        new ReplaySource(config, std::move(info.value()), periodNs.value()));
 }
 
-ReplaySource::ReplaySource(ReplayConfig config, SequenceInfo info)
+ReplaySource::ReplaySource(ReplayConfig config, SequenceInfo info, int64_t periodNs)
     : config_(std::move(config)),
       info_(std::move(info)),
+      periodNs_(periodNs),
       decoded_(static_cast<size_t>(config_.prefetchFrames)),
       freeSlots_(static_cast<size_t>(config_.prefetchFrames)),
       readySlots_(static_cast<size_t>(config_.prefetchFrames)) {
     geometry_ = geometryFromSequence(info_);
-    periodNs_ = static_cast<int64_t>(static_cast<double>(kNsPerS) / info_.fps);
     for (uint32_t i = 0; i < decoded_.size(); ++i) {
         decoded_[i].left.create(info_.imageHeightPx, info_.imageWidthPx, CV_8UC3);
         decoded_[i].right.create(info_.imageHeightPx, info_.imageWidthPx, CV_8UC3);

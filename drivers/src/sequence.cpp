@@ -10,6 +10,7 @@
 #include <limits>
 #include <sstream>
 #include <system_error>
+#include <utility>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -28,6 +29,38 @@ Error keyError(const fs::path& file, const char* key, const std::string& what) {
     return Error{file.string() + ": key '" + key + "': " + what};
 }
 
+// "%g": 1e+12, 0.001, inf; short enough for a message. A NaN's sign (OpenCV
+// reads ".nan" as -nan) means nothing, so every NaN is "nan".
+std::string formatNumber(double value) {
+    if (std::isnan(value)) return "nan";
+    char text[32];
+    std::snprintf(text, sizeof(text), "%g", value);
+    return text;
+}
+
+bool inRange(double value, ValueRange range) {
+    return value >= range.min && value <= range.max;
+}
+
+std::string rangeText(ValueRange range, const char* unit) {
+    return "[" + formatNumber(range.min) + ", " + formatNumber(range.max) + "] " + unit;
+}
+
+// One number and where it must lie, in `unit`.
+struct RangeCheck {
+    const char* key;
+    double value;
+    ValueRange range;
+    const char* unit;
+};
+
+Status checkRange(const fs::path& file, const RangeCheck& check) {
+    if (inRange(check.value, check.range)) return {};
+    return keyError(file, check.key,
+                    formatNumber(check.value) + " " + check.unit + " is outside " +
+                        rangeText(check.range, check.unit));
+}
+
 // Reads a numeric key that must exist. cv::FileNode converts int/real freely.
 template <typename T>
 Status readNumber(const cv::FileStorage& fsIn, const fs::path& file, const char* key, T& out) {
@@ -44,7 +77,9 @@ Status readNumber(const cv::FileStorage& fsIn, const fs::path& file, const char*
         }
         out = static_cast<T>(v);
     } else {
-        out = static_cast<T>(node.real());
+        const double v = node.real();
+        if (!std::isfinite(v)) return keyError(file, key, formatNumber(v) + ": must be finite");
+        out = static_cast<T>(v);
     }
     return {};
 }
@@ -67,21 +102,47 @@ Status readMatrix(const cv::FileStorage& fsIn, const fs::path& file, const char*
     return {};
 }
 
-Status validate(const SequenceInfo& info, const fs::path& file) {
-    if (info.imageWidthPx <= 0) return keyError(file, "image_width", "must be > 0");
-    if (info.imageHeightPx <= 0) return keyError(file, "image_height", "must be > 0");
-    if (!(info.fps > 0.0)) return keyError(file, "fps", "must be > 0");
-    if (!(info.focalPx > 0.0)) return keyError(file, "focal_px", "must be > 0");
-    if (!(info.baselineM > 0.0)) return keyError(file, "baseline_m", "must be > 0");
+// Every number of sequence.yaml in its plausible range, in key order (the
+// principal point may sit anywhere on the image, edges included).
+Status validateRanges(const SequenceInfo& info, const fs::path& file) {
+    const double widthPx = info.imageWidthPx;
+    const double heightPx = info.imageHeightPx;
+    const RangeCheck checks[] = {
+        {"image_width", widthPx, kImageSideRangePx, "px"},
+        {"image_height", heightPx, kImageSideRangePx, "px"},
+        {"fps", info.fps, kSequenceFpsRangeHz, "Hz"},
+        {"focal_px", info.focalPx, kFocalRangePx, "px"},
+        {"cx", info.cxPx, {0.0, widthPx}, "px"},
+        {"cy", info.cyPx, {0.0, heightPx}, "px"},
+        {"baseline_m", info.baselineM, kSequenceBaselineRangeM, "m"},
+        {"mount_height_m", info.mountHeightM, kMountHeightRangeM, "m"},
+        {"mount_pitch_deg", info.mountPitchDeg, kMountPitchRangeDeg, "deg"},
+        {"polarizer_left_deg", info.polarizerLeftDeg, kPolarizerRangeDeg, "deg"},
+        {"polarizer_right_deg", info.polarizerRightDeg, kPolarizerRangeDeg, "deg"},
+    };
+    for (const RangeCheck& check : checks)
+        if (Status s = checkRange(file, check); !s) return s;
     if (info.frameCount < 0) return keyError(file, "frame_count", "must be >= 0");
-    if (!(info.mountHeightM >= 0.0)) return keyError(file, "mount_height_m", "must be >= 0");
+    return {};
+}
+
+// Either no polarizers (both kNoPolarizerDeg) or exactly one side at 0 deg.
+Status validatePolarizers(const SequenceInfo& info, const fs::path& file) {
+    if (!info.hasPolarizers()) return {};
     const bool leftRef = std::fabs(info.polarizerLeftDeg) < 1e-6;
     const bool rightRef = std::fabs(info.polarizerRightDeg) < 1e-6;
     if (leftRef == rightRef) {
         return keyError(file, "polarizer_left_deg",
-                        "exactly one of polarizer_left_deg / polarizer_right_deg must be 0");
+                        "exactly one of polarizer_left_deg / polarizer_right_deg must be 0 "
+                        "(or both -1: no polarizers)");
     }
     return {};
+}
+
+Status validate(const SequenceInfo& info, const fs::path& file) {
+    if (Status s = validateRanges(info, file); !s) return s;
+    if (Status s = validatePolarizers(info, file); !s) return s;
+    return info.rectified ? Status{} : validateStereoCalibration(info, file);
 }
 
 uint32_t readBigEndian32(const uint8_t* in) {
@@ -119,8 +180,12 @@ Status checkPngHeader(const std::vector<uint8_t>& encoded, const fs::path& path,
 
 }  // namespace
 
+bool SequenceInfo::hasPolarizers() const {
+    return !(polarizerLeftDeg == kNoPolarizerDeg && polarizerRightDeg == kNoPolarizerDeg);
+}
+
 bool SequenceInfo::referenceIsLeft() const {
-    return std::fabs(polarizerLeftDeg) < 1e-6;
+    return !hasPolarizers() || std::fabs(polarizerLeftDeg) < 1e-6;
 }
 
 const char* streamFolder(SequenceStream stream) {
@@ -352,6 +417,119 @@ Result<cv::Mat> decodeFrameImage(const std::vector<uint8_t>& encoded, const fs::
                      "x" + std::to_string(expectedHeightPx)};
     }
     return img;
+}
+
+namespace {
+
+std::string elementName(const cv::Mat& m, size_t index) {
+    const size_t cols = static_cast<size_t>(std::max(m.cols, 1));
+    return "[" + std::to_string(index / cols) + "][" + std::to_string(index % cols) + "]";
+}
+
+// Every element finite (NaN or inf would map every cell unknown).
+Status checkFinite(const cv::Mat& m, const fs::path& file, const char* key) {
+    cv::Mat values;
+    m.convertTo(values, CV_64F);
+    values = values.reshape(1);  // continuous: convertTo allocated it
+    const double* elements = values.ptr<double>();
+    for (size_t i = 0; i < values.total(); ++i) {
+        const double v = elements[i];
+        if (!std::isfinite(v)) {
+            return keyError(file, key,
+                            "element " + elementName(values, i) + " is " + formatNumber(v) +
+                                ", must be finite");
+        }
+    }
+    return {};
+}
+
+bool isShape(const cv::Mat& m, int rows, int cols) {
+    return m.rows == rows && m.cols == cols && m.channels() == 1;
+}
+
+Status checkFocal(const cv::Mat& k, const fs::path& file, const char* key, int row,
+                  const char* name) {
+    const double focalPx = k.at<double>(row, row);
+    if (inRange(focalPx, kFocalRangePx)) return {};
+    const std::string element = std::to_string(row);
+    return keyError(file, key,
+                    std::string(name) + " (element [" + element + "][" + element + "]) is " +
+                        formatNumber(focalPx) + " px, outside " + rangeText(kFocalRangePx, "px"));
+}
+
+// [fx s cx; 0 fy cy; 0 0 1], fx and fy plausible.
+Status checkCameraMatrix(const cv::Mat& kIn, const fs::path& file, const char* key) {
+    if (!isShape(kIn, 3, 3)) return keyError(file, key, "must be a 3x3 camera matrix");
+    cv::Mat k;
+    kIn.convertTo(k, CV_64F);
+    const double lowerSum = std::fabs(k.at<double>(1, 0)) + std::fabs(k.at<double>(2, 0)) +
+                            std::fabs(k.at<double>(2, 1));
+    if (!(lowerSum <= kCameraMatrixTolerance)) {
+        return keyError(file, key,
+                        "not an upper-triangular camera matrix ([1][0], [2][0], [2][1] must be 0)");
+    }
+    if (!(std::fabs(k.at<double>(2, 2) - 1.0) <= kCameraMatrixTolerance)) {
+        return keyError(file, key,
+                        "element [2][2] is " + formatNumber(k.at<double>(2, 2)) + ", must be 1");
+    }
+    if (Status s = checkFocal(k, file, key, 0, "fx"); !s) return s;
+    return checkFocal(k, file, key, 1, "fy");
+}
+
+// The coefficient counts OpenCV's distortion models take.
+Status checkDistortion(const cv::Mat& d, const fs::path& file, const char* key) {
+    constexpr size_t kModelSizes[] = {4, 5, 8, 12, 14};
+    const size_t count = d.total() * static_cast<size_t>(d.channels());
+    for (const size_t n : kModelSizes)
+        if (count == n) return {};
+    return keyError(file, key,
+                    std::to_string(count) +
+                        " coefficients, expected 4, 5, 8, 12 or 14 (OpenCV distortion models)");
+}
+
+Status checkRotation(const cv::Mat& rIn, const fs::path& file) {
+    if (!isShape(rIn, 3, 3)) return keyError(file, "R", "must be 3x3");
+    cv::Mat r;
+    rIn.convertTo(r, CV_64F);
+    const double orthoError = cv::norm(r * r.t() - cv::Mat::eye(3, 3, CV_64F), cv::NORM_INF);
+    if (!(orthoError <= kRotationTolerance)) {
+        return keyError(file, "R",
+                        "not a rotation: R*R^T differs from the identity by " +
+                            formatNumber(orthoError) + " (tolerance " +
+                            formatNumber(kRotationTolerance) + ")");
+    }
+    const double det = cv::determinant(r);
+    if (!(std::fabs(det - 1.0) <= kRotationTolerance)) {
+        return keyError(file, "R",
+                        "not a rotation: determinant " + formatNumber(det) + ", must be +1");
+    }
+    return {};
+}
+
+Status checkTranslation(const cv::Mat& t, const fs::path& file) {
+    if (t.total() * static_cast<size_t>(t.channels()) != 3) {
+        return keyError(file, "T", "must have 3 elements");
+    }
+    const double baselineM = cv::norm(t);
+    if (inRange(baselineM, kCalibrationBaselineRangeM)) return {};
+    return keyError(file, "T",
+                    "baseline |T| is " + formatNumber(baselineM) + " m, outside " +
+                        rangeText(kCalibrationBaselineRangeM, "m") + " (T in metres)");
+}
+
+}  // namespace
+
+Status validateStereoMatrices(const StereoMatrices& m, const fs::path& file) {
+    const std::pair<const char*, const cv::Mat*> all[] = {
+        {"K1", &m.K1}, {"D1", &m.D1}, {"K2", &m.K2}, {"D2", &m.D2}, {"R", &m.R}, {"T", &m.T}};
+    for (const auto& [key, mat] : all)
+        if (Status s = checkFinite(*mat, file, key); !s) return s;
+    if (Status s = checkCameraMatrix(m.K1, file, "K1"); !s) return s;
+    if (Status s = checkCameraMatrix(m.K2, file, "K2"); !s) return s;
+    if (Status s = checkDistortion(m.D1, file, "D1"); !s) return s;
+    if (Status s = checkDistortion(m.D2, file, "D2"); !s) return s;
+    if (Status s = checkRotation(m.R, file); !s) return s;
+    return checkTranslation(m.T, file);
 }
 
 }  // namespace canopy::drivers

@@ -73,11 +73,15 @@ Result<algo::StereoCalibration> parseStereoCalibration(const std::string& text,
     if (w.empty() || h.empty()) {
         return Error{file.string() + ": keys 'image_width' and 'image_height' required"};
     }
+    if (!w.isInt() || !h.isInt()) {
+        return Error{file.string() + ": keys 'image_width' and 'image_height' must be integers"};
+    }
     if (static_cast<int>(w) != expectedWidthPx || static_cast<int>(h) != expectedHeightPx) {
         return Error{file.string() + ": calibrated for " + std::to_string(static_cast<int>(w)) +
                      "x" + std::to_string(static_cast<int>(h)) + ", camera delivers " +
                      std::to_string(expectedWidthPx) + "x" + std::to_string(expectedHeightPx)};
     }
+    if (Status s = drivers::validateStereoCalibration(cal, file); !s) return s.error();
     return cal;
 }
 

@@ -32,6 +32,12 @@ add_test(NAME calibrate_cli_opencv_chessboards
 set_tests_properties(calibrate_cli_opencv_chessboards PROPERTIES LABELS "drivers;unit"
                      PASS_REGULAR_EXPRESSION "RMS reprojection error 0\\.[0-9]+ px")
 
+# Issue 19: bad numbers in sequence.yaml and calibration files are refused, naming file, key and value.
+add_executable(test_input_validation test_input_validation.cpp)
+target_link_libraries(test_input_validation PRIVATE canopy_stereo_calibration canopy_service
+                                                    opencv_imgcodecs GTest::gtest_main)
+gtest_discover_tests(test_input_validation PROPERTIES LABELS "drivers;unit" DISCOVERY_TIMEOUT 30)
+
 # A real Bumblebee2 when attached; exit 77 = skipped otherwise.
 add_executable(test_bumblebee2_hardware test_bumblebee2_hardware.cpp)
 target_link_libraries(test_bumblebee2_hardware PRIVATE canopy_drivers)

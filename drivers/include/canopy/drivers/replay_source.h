@@ -64,7 +64,7 @@ class ReplaySource final : public FrameSource {
         int64_t frameIndex = -1;
     };
 
-    ReplaySource(ReplayConfig config, SequenceInfo info);
+    ReplaySource(ReplayConfig config, SequenceInfo info, int64_t periodNs);
     void decoderLoop();
     bool decodeInto(int64_t frameIndex, Decoded& slot);
     void paceUntil(int64_t deadlineMonoNs);
@@ -72,7 +72,7 @@ class ReplaySource final : public FrameSource {
     ReplayConfig config_;
     SequenceInfo info_;
     SourceGeometry geometry_;
-    int64_t periodNs_ = 0;
+    int64_t periodNs_ = 0;  // > 0: checked by create()
 
     std::vector<Decoded> decoded_;
     SpscRing<uint32_t> freeSlots_;   // capture -> decoder

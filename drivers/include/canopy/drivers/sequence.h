@@ -38,9 +38,30 @@ struct SequenceInfo {
     // Present only when rectified == false (OpenCV stereoCalibrate conventions).
     cv::Mat K1, D1, K2, D2, R, T;
 
-    // The side whose polarizer is at 0 deg is the reference (brighter on water).
+    // False for a camera without polarizers (both angles kNoPolarizerDeg).
+    bool hasPolarizers() const;
+    // The side whose polarizer is at 0 deg is the reference (brighter on water);
+    // the left side without polarizers.
     bool referenceIsLeft() const;
 };
+
+// An inclusive range of plausible values, in the unit its name states.
+struct ValueRange {
+    double min;
+    double max;
+};
+
+// What readSequenceInfo accepts (sequence-format.md); anything else is
+// refused with the file, key and value. fps bounds the replay period.
+inline constexpr ValueRange kSequenceFpsRangeHz{0.1, 1000.0};
+inline constexpr ValueRange kImageSideRangePx{1.0, 16384.0};
+inline constexpr ValueRange kFocalRangePx{1.0, 100000.0};
+inline constexpr ValueRange kSequenceBaselineRangeM{0.001, 10.0};
+inline constexpr ValueRange kMountHeightRangeM{0.0, 10.0};
+inline constexpr ValueRange kMountPitchRangeDeg{-90.0, 90.0};
+inline constexpr ValueRange kPolarizerRangeDeg{-180.0, 180.0};
+// Both polarizer angles at this value: no polarizers (sequence-format.md).
+inline constexpr double kNoPolarizerDeg = -1.0;
 
 // Streams inside a sequence folder.
 enum class SequenceStream { kLeft, kRight, kLabels, kDisparity };
@@ -51,8 +72,9 @@ const char* streamFolder(SequenceStream stream);
 std::filesystem::path framePath(const std::filesystem::path& sequenceDir, SequenceStream stream,
                                 int frameIndex);
 
-// Reads and validates SEQ/sequence.yaml (format string, positive sizes and
-// rates, calibration present when not rectified). Errors name the file and key.
+// Reads and validates SEQ/sequence.yaml (format string, every number finite
+// and in the ranges above, a valid calibration when not rectified). Errors
+// name the file, key and value.
 Result<SequenceInfo> readSequenceInfo(const std::filesystem::path& sequenceDir);
 
 // Writes SEQ/sequence.yaml (creating SEQ and its stream folders).
@@ -93,5 +115,35 @@ Result<std::vector<FrameTimestamp>> parseTimestamps(const std::string& text,
 Result<cv::Mat> decodeFrameImage(const std::vector<uint8_t>& encoded,
                                  const std::filesystem::path& path, int expectedWidthPx,
                                  int expectedHeightPx, int expectedType);
+
+// A raw-to-rectified stereo calibration's matrices (OpenCV stereoCalibrate
+// conventions, T in metres), as sequence.yaml and calibration files hold them.
+struct StereoMatrices {
+    const cv::Mat& K1;
+    const cv::Mat& D1;
+    const cv::Mat& K2;
+    const cv::Mat& D2;
+    const cv::Mat& R;
+    const cv::Mat& T;
+};
+
+// What a loaded calibration must satisfy (else every cell maps unknown).
+inline constexpr ValueRange kCalibrationBaselineRangeM{0.01, 2.0};  // |T|
+inline constexpr double kRotationTolerance = 1e-3;                  // |R*R^T - I|, |det R - 1|
+inline constexpr double kCameraMatrixTolerance = 1e-6;              // K's zeros and K[2][2] = 1
+
+// The one check of a calibration, wherever one is loaded: every element
+// finite; K1, K2 upper-triangular camera matrices with fx, fy in
+// kFocalRangePx and K[2][2] = 1; D1, D2 an OpenCV distortion model (4, 5, 8,
+// 12 or 14 coefficients); R a rotation; |T| in kCalibrationBaselineRangeM.
+// Errors name `file`, the key and what is wrong.
+Status validateStereoMatrices(const StereoMatrices& m, const std::filesystem::path& file);
+
+// The same for any calibration type with members K1 D1 K2 D2 R T
+// (algo::StereoCalibration, SequenceInfo, StereoCalibrationResult).
+template <typename Calibration>
+Status validateStereoCalibration(const Calibration& c, const std::filesystem::path& file) {
+    return validateStereoMatrices({c.K1, c.D1, c.K2, c.D2, c.R, c.T}, file);
+}
 
 }  // namespace canopy::drivers

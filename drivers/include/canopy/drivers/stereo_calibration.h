@@ -7,7 +7,8 @@
 //
 // The written OpenCV YAML holds K1 D1 K2 D2 R T image_width image_height
 // (what firmware_service's loadStereoCalibration reads; T in metres when
-// squareM is), plus E F R1 R2 P1 P2 Q and the two error figures.
+// squareM is), plus E F R1 R2 P1 P2 Q and the two error figures. Readers
+// check what they load with validateStereoCalibration (sequence.h).
 #pragma once
 
 #include <filesystem>
