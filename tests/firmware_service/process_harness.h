@@ -13,6 +13,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
@@ -107,6 +108,14 @@ class NotifyListener {
             }
             const int64_t left = until - steadyNowNs();
             if (left <= 0) return std::nullopt;
+            pump(static_cast<int>(std::max<int64_t>(1, left / 1'000'000)));
+        }
+    }
+
+    // Reads everything that arrives until `untilNs` (steady clock), so each
+    // datagram is stamped when it arrives, not when the test looks.
+    void pumpUntil(int64_t untilNs) {
+        for (int64_t left = untilNs - steadyNowNs(); left > 0; left = untilNs - steadyNowNs()) {
             pump(static_cast<int>(std::max<int64_t>(1, left / 1'000'000)));
         }
     }
@@ -254,6 +263,26 @@ inline std::string osrfInterposer() {
 // loopback-only configuration. Set before the first participant exists.
 inline void useLoopbackDds() {
     setenv("CYCLONEDDS_URI", envOr("CYCLONEDDS_URI", CANOPY_DEFAULT_CYCLONEDDS_URI).c_str(), 1);
+}
+
+// canopyd refuses [test] config keys (fault injection) without this flag.
+inline const std::string kAllowTestKeysFlag = "--allow-test-keys";
+
+// A canopyd config for the integration tests: the fixture's replay sequence
+// (looped, real-time pace) at 320x240, state in `stateDir`, DDS on `domain`,
+// capture and perception at normal priority; `extra` tables appended.
+inline std::string replayDaemonConfig(const std::filesystem::path& stateDir, uint32_t domain,
+                                      const std::string& extra = "") {
+    return "[service]\nstate_dir = \"" + stateDir.string() +
+           "\"\nstatus_interval_ms = 250\nlock_memory = false\n"
+           "[camera]\nimage_width = 320\nimage_height = 240\n"
+           "[source.replay]\npath = \"" +
+           testSequence() +
+           "\"\nloop = true\npace = \"realtime\"\n"
+           "[dds]\ndomain_id = " +
+           std::to_string(domain) +
+           "\n[threads.capture]\npolicy = \"other\"\n[threads.perception]\npolicy = \"other\"\n" +
+           extra;
 }
 
 }  // namespace canopy::test

@@ -11,37 +11,30 @@ namespace canopy::test {
 namespace {
 
 constexpr int64_t kSecondNs = 1'000'000'000;
-constexpr int64_t kWatchdogUs = 1'000'000;  // WatchdogSec=1s -> ping every 0.5 s
-constexpr int64_t kPingNs = kWatchdogUs * 1000 / 2;
+constexpr int64_t kWatchdogUs = 1'000'000;  // WatchdogSec=1s -> check and ping every 0.25 s
+// canopyd checks progress (and pings) 4 times per WatchdogSec (kChecksPerWatchdog,
+// systemd_notifier.cpp; docs/daemon.md).
+constexpr int64_t kChecksPerWatchdog = 4;
+constexpr int64_t kPingNs = kWatchdogUs * 1000 / kChecksPerWatchdog;
 constexpr int64_t kReadyTimeoutNs = 30 * kSecondNs;
 constexpr int64_t kExitTimeoutNs = 30 * kSecondNs;
-
-std::string baseConfig(const std::filesystem::path& stateDir, uint32_t domain,
-                       const std::string& extra = "") {
-    return "[service]\nstate_dir = \"" + stateDir.string() +
-           "\"\nstatus_interval_ms = 250\nlock_memory = false\n"
-           "[camera]\nimage_width = 320\nimage_height = 240\n"
-           "[source.replay]\npath = \"" +
-           testSequence() +
-           "\"\nloop = true\npace = \"realtime\"\n"
-           "[dds]\ndomain_id = " +
-           std::to_string(domain) +
-           "\n[threads.capture]\npolicy = \"other\"\n[threads.perception]\npolicy = \"other\"\n" +
-           extra;
-}
 
 class DaemonTest : public ::testing::Test {
   protected:
     void SetUp() override { useLoopbackDds(); }
 
-    void startDaemon(uint32_t domain, const std::string& extraConfig = "") {
+    // `extraArgs` follow --config on canopyd's command line.
+    void startDaemon(uint32_t domain, const std::string& extraConfig = "",
+                     const std::vector<std::string>& extraArgs = {}) {
         domain_ = domain;
         configPath_ = dir_.path() / "canopyd.toml";
-        writeFile(configPath_, baseConfig(dir_.path() / "state", domain, extraConfig));
+        writeFile(configPath_, replayDaemonConfig(dir_.path() / "state", domain, extraConfig));
+        std::vector<std::string> argv{binPath("canopyd"), "--config", configPath_.string()};
+        argv.insert(argv.end(), extraArgs.begin(), extraArgs.end());
         notify_ = std::make_unique<NotifyListener>(dir_.path() / "notify.sock");
         ASSERT_TRUE(notify_->bound());
         daemon_ = std::make_unique<ChildProcess>(
-            std::vector<std::string>{binPath("canopyd"), "--config", configPath_.string()},
+            argv,
             std::map<std::string, std::string>{{"NOTIFY_SOCKET", notify_->path().string()},
                                                {"WATCHDOG_USEC", std::to_string(kWatchdogUs)}},
             dir_.path() / "canopyd.log");
@@ -158,8 +151,10 @@ TEST_F(DaemonTest, StalledPerceptionWithholdsWatchdogUntilItRecovers) {
     constexpr int64_t kStallMs = 2500;
     auto sub = subscribe(kDomain);
     ASSERT_TRUE(sub);
-    startDaemon(kDomain, "[test]\nstall_frame = " + std::to_string(kStallFrame) +
-                             "\nstall_ms = " + std::to_string(kStallMs) + "\n");
+    startDaemon(kDomain,
+                "[test]\nstall_frame = " + std::to_string(kStallFrame) +
+                    "\nstall_ms = " + std::to_string(kStallMs) + "\n",
+                {kAllowTestKeysFlag});
     const auto ready = notify_->waitFor("READY=1", kReadyTimeoutNs);
     ASSERT_TRUE(ready) << daemon_->log();
     // Frame 20 comes late on a loaded machine under the sanitizers: allow a minute.
@@ -172,14 +167,16 @@ TEST_F(DaemonTest, StalledPerceptionWithholdsWatchdogUntilItRecovers) {
     notify_->pump(0);
     const auto pings = notify_->timesOf("WATCHDOG=1", *ready);
     // Find the longest ping gap: it must cover the stall, and the last ping
-    // before it came no later than one watchdog interval after the stall
-    // began (gap >= stall - one interval).
+    // before it came no later than one ping interval after the stall began
+    // (gap > stall - one interval). Pings resume at the first check after
+    // the stall: within one interval, plus the stalled frame's own work and
+    // a loaded machine's scheduling (allowed: one watchdog period in all).
     int64_t longestGap = 0;
     for (size_t i = 1; i < pings.size(); ++i)
         longestGap = std::max(longestGap, pings[i] - pings[i - 1]);
     const int64_t stallNs = kStallMs * 1'000'000;
-    EXPECT_GE(longestGap, stallNs - kWatchdogUs * 1000) << "pings continued during the stall";
-    EXPECT_LE(longestGap, stallNs + 2 * kWatchdogUs * 1000) << "pings resumed late";
+    EXPECT_GE(longestGap, stallNs - kPingNs) << "pings continued during the stall";
+    EXPECT_LE(longestGap, stallNs + kWatchdogUs * 1000) << "pings resumed late";
     // Before the stall, pings were regular (none withheld for no reason).
     ASSERT_GE(pings.size(), 3u);
     EXPECT_LT(pings[1] - pings[0], 2 * kPingNs);

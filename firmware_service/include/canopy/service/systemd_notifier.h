@@ -16,7 +16,8 @@ class SystemdNotifier {
     static SystemdNotifier fromEnvironment();
 
     bool connected() const { return connected_; }
-    // Half of WATCHDOG_USEC, as systemd recommends; 0 when no watchdog is set.
+    // A quarter of WATCHDOG_USEC (the progress-check and ping interval; see
+    // kChecksPerWatchdog for the guarantee it gives); 0 when no watchdog is set.
     int64_t watchdogPingIntervalNs() const { return pingIntervalNs_; }
 
     void ready() const;
