@@ -28,6 +28,15 @@ gtest_discover_tests(test_daemon_integration
   PROPERTIES LABELS integration FIXTURES_REQUIRED seq_small
              TIMEOUT 180 RESOURCE_LOCK cpu_heavy)
 
+# The watchdog margin against a model of systemd's watchdog (issue 19).
+add_executable(test_watchdog test_watchdog.cpp)
+target_link_libraries(test_watchdog PRIVATE GTest::gtest_main)
+target_compile_definitions(test_watchdog PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
+add_dependencies(test_watchdog canopyd)
+gtest_discover_tests(test_watchdog
+  PROPERTIES LABELS integration FIXTURES_REQUIRED seq_small
+             TIMEOUT 180 RESOURCE_LOCK cpu_heavy)
+
 # Allocation counting needs the osrf interposer preloaded, which sanitizer
 # runtimes do not allow: normal builds only.
 if(CANOPY_SANITIZE STREQUAL "")
