@@ -11,6 +11,7 @@ add_library(canopy_service
   src/engine.cpp
   src/latency_histogram.cpp
   src/pipeline_factory.cpp
+  src/preflight.cpp
   src/supervisor.cpp
   src/systemd_notifier.cpp
   src/thread_table.cpp

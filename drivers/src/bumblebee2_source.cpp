@@ -67,14 +67,24 @@ uint32_t format7PacketBytes(int widthPx, int heightPx, double fps) {
 Result<std::unique_ptr<Bumblebee2Source>> Bumblebee2Source::create(std::unique_ptr<Dc1394Bus> bus,
                                                                    const Bumblebee2Config& config) {
     if (!bus) return Error{"bumblebee2: no bus"};
+    if (Status s = validate(config); !s) return s.error();
+    return std::unique_ptr<Bumblebee2Source>(new Bumblebee2Source(std::move(bus), config));
+}
+
+Status Bumblebee2Source::validate(const Bumblebee2Config& config) {
     if (config.dmaBuffers < 1) return Error{"bumblebee2: dma_buffers must be >= 1"};
-    if (!(config.fps > 0.0)) return Error{"bumblebee2: fps must be > 0"};
+    if (!(config.fps > 0.0 && std::isfinite(config.fps))) {
+        return Error{"bumblebee2: fps must be finite and > 0"};
+    }
     if (config.widthPx <= 0 || config.heightPx <= 0) return Error{"bumblebee2: bad image size"};
-    if (Status s = checkAutoExposureLimits(config.autoExposure); !s) return s.error();
+    if (Status s = checkAutoExposureLimits(config.autoExposure); !s) return s;
     if (config.maxConsecutiveFaults < 1 || config.lostAfterMs < 1) {
         return Error{"bumblebee2: max_consecutive_faults and lost_after_ms must be >= 1"};
     }
-    return std::unique_ptr<Bumblebee2Source>(new Bumblebee2Source(std::move(bus), config));
+    if (config.backoffInitialMs > config.backoffMaxMs) {
+        return Error{"bumblebee2: backoff_initial_ms must be <= backoff_max_ms"};
+    }
+    return {};
 }
 
 Bumblebee2Source::Bumblebee2Source(std::unique_ptr<Dc1394Bus> bus, const Bumblebee2Config& config)

@@ -4,6 +4,7 @@ add_library(canopy_dds
   src/cyclone.cpp
   src/wire.cpp
   src/publisher.cpp
+  src/config_check.cpp
   src/subscriber.cpp
   src/types.cpp
 )

@@ -2,8 +2,13 @@
 // keys; whatever it did not consume is reported as unknown, with its line.
 #include "canopy/service/config.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdlib>
-#include <fstream>
+#include <cstring>
 #include <set>
 #include <sstream>
 
@@ -112,6 +117,8 @@ class TableReader {
         errors_.add(n->source(), qualified(key), "must be one of " + names);
     }
 
+    // Marks a key as handled elsewhere (not reported as unknown).
+    void skip(const char* key) { used_.insert(key); }
     ErrorList& errors() { return errors_; }
     const toml::node* node(const char* key) const { return table_ ? table_->get(key) : nullptr; }
     std::string qualified(const std::string& key) const {
@@ -406,7 +413,8 @@ void readCamera(TableReader t, ServiceConfig& c) {
 
 }  // namespace
 
-Result<ServiceConfig> parseConfig(const std::string& text, const std::string& name) {
+Result<ServiceConfig> parseConfig(const std::string& text, const std::string& name,
+                                  const LoadOptions& options) {
     toml::table root;
     try {
         root = toml::parse(text, name);
@@ -427,7 +435,15 @@ Result<ServiceConfig> parseConfig(const std::string& text, const std::string& na
         readPerception(top.sub("perception"), c);
         readDds(top.sub("dds"), c);
         readThreads(top.sub("threads"), c);
-        readTest(top.sub("test"), c);
+        // [test] injects faults: refused as a whole table unless allowed.
+        if (const toml::node* test = root.get("test"); test && !options.allowTestKeys) {
+            errors.add(test->source(), "test",
+                       "[test] keys inject faults and are refused in a production config "
+                       "(canopyd --allow-test-keys allows them, for tests and the soak)");
+            top.skip("test");
+        } else {
+            readTest(top.sub("test"), c);
+        }
     }
     if (!errors.empty()) return Error{errors.joined()};
     c.camera.bumblebee.widthPx = c.imageWidthPx;
@@ -439,16 +455,52 @@ Result<ServiceConfig> parseConfig(const std::string& text, const std::string& na
     return c;
 }
 
-Result<ServiceConfig> loadConfig(const std::filesystem::path& file) {
-    std::ifstream in(file);
-    if (!in) return Error{file.string() + ": cannot open config file"};
-    std::stringstream ss;
-    ss << in.rdbuf();
-    auto config = parseConfig(ss.str(), file.string());
+Result<std::string> readRegularFile(const std::filesystem::path& file, int64_t maxBytes) {
+    const std::string name = file.string();
+    // O_NONBLOCK: a FIFO in the config's place must not hang the caller
+    // (the supervisor thread on a reload); it is refused below.
+    const int fd = ::open(file.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+    if (fd < 0) return Error{name + ": cannot open: " + std::strerror(errno)};
+    struct FdCloser {
+        int fd;
+        ~FdCloser() { ::close(fd); }
+    } closer{fd};
+    struct stat st {};
+    if (::fstat(fd, &st) != 0) return Error{name + ": cannot stat: " + std::strerror(errno)};
+    if (!S_ISREG(st.st_mode)) {
+        const char* what = S_ISDIR(st.st_mode)    ? "a directory"
+                           : S_ISFIFO(st.st_mode) ? "a FIFO"
+                           : S_ISCHR(st.st_mode)  ? "a character device"
+                           : S_ISBLK(st.st_mode)  ? "a block device"
+                           : S_ISSOCK(st.st_mode) ? "a socket"
+                                                  : "not a regular file";
+        return Error{name + ": is " + std::string(what) + ", must be a regular file"};
+    }
+    if (st.st_size > maxBytes) {
+        return Error{name + ": " + std::to_string(st.st_size) + " bytes, larger than the " +
+                     std::to_string(maxBytes) + "-byte limit"};
+    }
+    std::string text(static_cast<size_t>(st.st_size), '\0');
+    size_t got = 0;
+    while (got < text.size()) {
+        const ssize_t n = ::read(fd, text.data() + got, text.size() - got);
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) return Error{name + ": read failed: " + std::strerror(errno)};
+        if (n == 0) break;  // shrank while reading: parse what is there
+        got += static_cast<size_t>(n);
+    }
+    text.resize(got);
+    return text;
+}
+
+Result<ServiceConfig> loadConfig(const std::filesystem::path& file, const LoadOptions& options) {
+    auto text = readRegularFile(file, kMaxConfigFileBytes);
+    if (!text) return Error{text.error().message + " (config file)"};
+    auto config = parseConfig(text.value(), file.string(), options);
     if (!config) return config;
     // Relative paths in the config are relative to the config file's folder.
     const auto base = file.parent_path();
-    if (config->replay.sequenceDir.is_relative()) {
+    if (!config->replay.sequenceDir.empty() && config->replay.sequenceDir.is_relative()) {
         config->replay.sequenceDir = base / config->replay.sequenceDir;
     }
     if (!config->camera.simPath.empty() && config->camera.simPath.is_relative()) {
@@ -522,6 +574,8 @@ std::string keysNeedingRestart(const ServiceConfig& a, const ServiceConfig& b) {
               ga.yMaxM != gb.yMaxM || ga.cellM != gb.cellM,
           "perception.grid");
     check(a.frameRateHz != b.frameRateHz, "service.frame_rate_hz");
+    check(a.captureTimeoutMs != b.captureTimeoutMs, "service.capture_timeout_ms");
+    check(a.maxMissEvents != b.maxMissEvents, "service.max_miss_events");
     check(a.lockMemory != b.lockMemory, "service.lock_memory");
     check(a.exitAtEnd != b.exitAtEnd, "source.replay.exit_at_end");
     check(a.dds.domainId != b.dds.domainId, "dds.domain_id");

@@ -3,9 +3,11 @@
 #include "canopy/service/dds_sink.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 
+#include "canopy/algo/grid_mapper.h"
 #include "canopy/common/class_ids.h"
 #include "canopy/common/clock.h"
 #include "canopy/common/log.h"
@@ -239,7 +241,8 @@ void ObstacleClusterer::grow(const algo::TerrainGrid& grid, int seed, Group& gro
     }
 }
 
-Result<std::unique_ptr<MapSink>> makeDdsSink(const ServiceConfig& config) {
+namespace {
+dds::DdsConfig ddsConfigFrom(const ServiceConfig& config) {
     dds::DdsConfig d;
     d.domainId = config.dds.domainId;
     d.sensorId = config.sensorId;
@@ -250,6 +253,32 @@ Result<std::unique_ptr<MapSink>> makeDdsSink(const ServiceConfig& config) {
     d.rosObstacleTopic = config.dds.rosObstacleTopic;
     d.publishLabelImage = config.dds.publishLabelImage;
     d.sharedMemory = config.dds.sharedMemory;
+    return d;
+}
+}  // namespace
+
+Status checkDdsSink(const ServiceConfig& config) {
+    const std::string file = config.sourceFile.string();
+    if (Status s = dds::validateDdsConfig(ddsConfigFrom(config)); !s) {
+        return Error{file + ": " + s.error().message};
+    }
+    // The grid as the perception sizes it, against what one sample carries.
+    auto mapper = algo::GridMapper::create(config.pipeline.grid, config.imageWidthPx);
+    if (!mapper) return Error{file + ": perception." + mapper.error().message};
+    const int64_t cells =
+        static_cast<int64_t>(mapper->widthCells()) * static_cast<int64_t>(mapper->heightCells());
+    if (cells > dds::kMaxMapCells) {
+        return Error{file + ": perception.grid: " + std::to_string(mapper->heightCells()) + " x " +
+                     std::to_string(mapper->widthCells()) + " = " + std::to_string(cells) +
+                     " cells, more than the " + std::to_string(dds::kMaxMapCells) +
+                     " a TerrainMap sample carries: widen cell_m or shrink the extent"};
+    }
+    return dds::checkCycloneEnvironment(std::getenv("CYCLONEDDS_URI"));
+}
+
+Result<std::unique_ptr<MapSink>> makeDdsSink(const ServiceConfig& config) {
+    if (Status s = checkDdsSink(config); !s) return s.error();
+    const dds::DdsConfig d = ddsConfigFrom(config);
     auto publisher = dds::Publisher::create(d);
     if (!publisher) return publisher.error();
     if (!publisher.value()->transportNote().empty()) {

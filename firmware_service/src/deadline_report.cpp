@@ -1,9 +1,11 @@
 #include "canopy/service/deadline_report.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <cstring>
 #include <ctime>
-#include <fstream>
 
 #include <nlohmann/json.hpp>
 
@@ -126,30 +128,88 @@ std::string buildDeadlineReport(const Engine& engine, const ReportContext& ctx) 
     return report.dump(2) + "\n";
 }
 
+namespace {
+
+constexpr const char* kReportPrefix = "deadline-report-";
+constexpr const char* kTempSuffix = ".tmp";
+
+std::string errnoText(const std::string& what, const std::filesystem::path& file) {
+    return file.string() + ": " + what + ": " + std::strerror(errno);
+}
+
+// Every byte of `text` to `fd`, retrying short writes and EINTR.
+bool writeAll(int fd, const std::string& text) {
+    size_t done = 0;
+    while (done < text.size()) {
+        const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return false;
+        done += static_cast<size_t>(n);
+    }
+    return true;
+}
+
+// <path>.tmp written, fsync'ed and renamed over <path>; the temp file is
+// removed on any failure, and errno is kept for the message.
+Status writeFileAtomically(const std::filesystem::path& path, const std::string& text) {
+    const std::filesystem::path tmp = path.string() + kTempSuffix;
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0640);
+    if (fd < 0) return Error{errnoText("cannot create", tmp)};
+    std::string failure;
+    if (!writeAll(fd, text)) failure = errnoText("write failed", tmp);
+    if (failure.empty() && ::fsync(fd) != 0) failure = errnoText("fsync failed", tmp);
+    if (::close(fd) != 0 && failure.empty()) failure = errnoText("close failed", tmp);
+    if (failure.empty() && ::rename(tmp.c_str(), path.c_str()) != 0) {
+        failure = errnoText("rename to " + path.filename().string() + " failed", tmp);
+    }
+    if (!failure.empty()) {
+        ::unlink(tmp.c_str());
+        return Error{failure};
+    }
+    return {};
+}
+
+}  // namespace
+
 Result<std::filesystem::path> writeDeadlineReport(const std::filesystem::path& stateDir,
                                                   const Engine& engine, const ReportContext& ctx) {
     std::error_code ec;
     std::filesystem::create_directories(stateDir, ec);
     if (ec) return Error{stateDir.string() + ": cannot create state directory: " + ec.message()};
     const std::string text = buildDeadlineReport(engine, ctx);
-    const std::string name = "deadline-report-" + std::to_string(ctx.sensorId) + "-" +
+    const std::string name = std::string(kReportPrefix) + std::to_string(ctx.sensorId) + "-" +
                              utcStamp(realtimeNs(), StampStyle::kCompact) + ".json";
     const auto path = stateDir / name;
-    const auto tmp = stateDir / (name + ".tmp");
-    {
-        std::ofstream out(tmp, std::ios::trunc);
-        if (!out) return Error{tmp.string() + ": cannot write: " + std::strerror(errno)};
-        out << text;
-        if (!out.flush()) return Error{tmp.string() + ": write failed"};
+    if (Status s = writeFileAtomically(path, text); !s) return s.error();
+    const auto latest = stateDir / (std::string(kReportPrefix) + "latest.json");
+    if (Status s = writeFileAtomically(latest, text); !s) {
+        return Error{s.error().message + " (" + path.filename().string() + " was written)"};
     }
-    std::filesystem::rename(tmp, path, ec);
-    if (ec) return Error{path.string() + ": rename failed: " + ec.message()};
-    const auto latest = stateDir / "deadline-report-latest.json";
-    const auto latestTmp = stateDir / "deadline-report-latest.json.tmp";
-    std::filesystem::copy_file(path, latestTmp, std::filesystem::copy_options::overwrite_existing,
-                               ec);
-    if (!ec) std::filesystem::rename(latestTmp, latest, ec);
     return path;
+}
+
+Result<int> prepareStateDir(const std::filesystem::path& stateDir, bool removeStaleTemps) {
+    std::error_code ec;
+    std::filesystem::create_directories(stateDir, ec);
+    if (ec) return Error{stateDir.string() + ": cannot create state directory: " + ec.message()};
+    const auto probe = stateDir / (".canopyd-write-probe-" + std::to_string(::getpid()));
+    const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0640);
+    if (fd < 0)
+        return Error{errnoText("state directory not writable (cannot create a file)", stateDir)};
+    const bool wrote = writeAll(fd, "probe\n");
+    const std::string writeError = wrote ? "" : errnoText("state directory not writable", stateDir);
+    ::close(fd);
+    ::unlink(probe.c_str());
+    if (!wrote) return Error{writeError};
+    int removed = 0;
+    if (!removeStaleTemps) return removed;
+    for (const auto& entry : std::filesystem::directory_iterator(stateDir, ec)) {
+        const std::string file = entry.path().filename().string();
+        const bool stale = file.rfind(kReportPrefix, 0) == 0 && file.size() > 4 &&
+                           file.compare(file.size() - 4, 4, kTempSuffix) == 0;
+        if (stale && std::filesystem::remove(entry.path(), ec)) ++removed;
+    }
+    return removed;
 }
 
 }  // namespace canopy::service

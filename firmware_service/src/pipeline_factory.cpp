@@ -143,23 +143,10 @@ Result<std::unique_ptr<drivers::FrameSource>> makeSimCamera(const ServiceConfig&
 // kind = "dc1394": the real camera; raw frames are unrectified, so the
 // calibration file is required.
 Result<std::unique_ptr<drivers::FrameSource>> makeDc1394Camera(const ServiceConfig& config) {
-    if (config.calibrationFile.empty()) {
-        return Error{config.sourceFile.string() +
-                     ": key 'perception.calibration_file': required when source.kind = \"dc1394\""};
-    }
+    auto geometry = dc1394Geometry(config);
+    if (!geometry) return geometry.error();
     drivers::Bumblebee2Config b = config.camera.bumblebee;
-    // The rectified camera model (focal, principal point, baseline) follows
-    // from the calibration exactly as the pipeline's Rectifier will build it.
-    auto cal = loadStereoCalibration(config.calibrationFile, b.widthPx, b.heightPx);
-    if (!cal) return cal.error();
-    auto rectifier = algo::Rectifier::create(cal.value(), cv::Size(b.widthPx, b.heightPx));
-    if (!rectifier) return rectifier.error();
-    const cv::Mat& p1 = rectifier->leftProjection();
-    b.geometry.focalPx = p1.at<double>(0, 0);
-    b.geometry.cxPx = p1.at<double>(0, 2);
-    b.geometry.cyPx = p1.at<double>(1, 2);
-    b.geometry.baselineM = cv::norm(cal->T);  // calibration T is in metres
-    b.geometry.rectified = false;
+    b.geometry = geometry.value();
     auto bus = drivers::createDc1394Bus();
     if (!bus) return bus.error();
     auto source = drivers::Bumblebee2Source::create(std::move(bus.value()), b);
@@ -167,6 +154,28 @@ Result<std::unique_ptr<drivers::FrameSource>> makeDc1394Camera(const ServiceConf
     return std::unique_ptr<drivers::FrameSource>(std::move(source.value()));
 }
 }  // namespace
+
+Result<drivers::SourceGeometry> dc1394Geometry(const ServiceConfig& config) {
+    if (config.calibrationFile.empty()) {
+        return Error{config.sourceFile.string() +
+                     ": key 'perception.calibration_file': required when source.kind = \"dc1394\""};
+    }
+    const drivers::Bumblebee2Config& b = config.camera.bumblebee;
+    // The rectified camera model (focal, principal point, baseline) follows
+    // from the calibration exactly as the pipeline's Rectifier will build it.
+    auto cal = loadStereoCalibration(config.calibrationFile, b.widthPx, b.heightPx);
+    if (!cal) return cal.error();
+    auto rectifier = algo::Rectifier::create(cal.value(), cv::Size(b.widthPx, b.heightPx));
+    if (!rectifier) return rectifier.error();
+    drivers::SourceGeometry g = b.geometry;
+    const cv::Mat& p1 = rectifier->leftProjection();
+    g.focalPx = p1.at<double>(0, 0);
+    g.cxPx = p1.at<double>(0, 2);
+    g.cyPx = p1.at<double>(1, 2);
+    g.baselineM = cv::norm(cal->T);  // calibration T is in metres
+    g.rectified = false;
+    return g;
+}
 
 Result<std::unique_ptr<drivers::FrameSource>> makeSource(const ServiceConfig& config) {
     switch (config.sourceKind) {

@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 
@@ -24,6 +25,7 @@
 #include "canopy/service/deadline_report.h"
 #include "canopy/service/engine.h"
 #include "canopy/service/pipeline_factory.h"
+#include "canopy/service/preflight.h"
 #include "canopy/service/systemd_notifier.h"
 
 namespace canopy::service {
@@ -74,6 +76,20 @@ EngineConfig engineConfigFrom(const ServiceConfig& c, int64_t checkIntervalNs) {
     return e;
 }
 
+// The signals the supervisor reads from its signalfd: the four it acts on
+// and the unused ones it logs and ignores (their default would kill the
+// daemon without a drain). One list, for blockDaemonSignals and openSignals.
+sigset_t daemonSignalSet() {
+    sigset_t set;
+    sigemptyset(&set);
+    for (int s :
+         {SIGTERM, SIGINT, SIGHUP, SIGUSR1, SIGUSR2, SIGALRM, SIGVTALRM, SIGPROF, SIGIO, SIGPWR}) {
+        sigaddset(&set, s);
+    }
+    for (int s = SIGRTMIN; s <= SIGRTMAX; ++s) sigaddset(&set, s);
+    return set;
+}
+
 class Supervisor {
   public:
     Supervisor(const DaemonOptions& options, ServiceConfig config)
@@ -93,6 +109,7 @@ class Supervisor {
     void publishStatus(int64_t nowNs);
     void noteSourceState();
     void writeReport(const char* reason);
+    void applySupervisorKeys();
     std::string statusLine(const HealthSnapshot& snap) const;
 
     DaemonOptions options_;
@@ -114,20 +131,51 @@ class Supervisor {
     int64_t lastStatusNs_ = 0;
     drivers::SourceState sourceState_ = drivers::SourceState::kRunning;
     uint64_t recoveriesSeen_ = 0;
+    std::filesystem::path stateDir_;  // resolved once: --state-dir, config, environment
+    int64_t startNs_ = 0;
+    int64_t statusIntervalNs_ = 0;
+    std::string lastReload_;   // "", "applied" or "rejected: <why>", until the next reload
+    std::string reportError_;  // the last report write's error, until one succeeds
+    uint64_t reportWriteFailures_ = 0;
 };
 
+LoadOptions loadOptions(const DaemonOptions& options) {
+    LoadOptions o;
+    o.allowTestKeys = options.allowTestKeys;
+    return o;
+}
+
+std::filesystem::path stateDirFor(const DaemonOptions& options, const ServiceConfig& config) {
+    ServiceConfig forDir = config;
+    if (!options.stateDirOverride.empty()) forDir.stateDir = options.stateDirOverride;
+    return resolveStateDir(forDir);
+}
+
+// The [service] keys the supervisor itself reads, live on a reload.
+void Supervisor::applySupervisorKeys() {
+    statusIntervalNs_ = static_cast<int64_t>(config_.statusIntervalMs) * kNsPerMs;
+    deadlineNs_ = config_.runDurationS > 0
+                      ? startNs_ + static_cast<int64_t>(config_.runDurationS * kNsPerS)
+                      : 0;
+}
+
 bool Supervisor::openSignals() {
-    sigset_t set;
-    sigemptyset(&set);
-    for (int s : {SIGTERM, SIGINT, SIGHUP, SIGUSR1}) sigaddset(&set, s);
-    // Blocked before any thread starts, so every thread inherits the mask and
-    // only this signalfd sees them.
+    // Blocked again (main() did so first, blockDaemonSignals) for callers
+    // that run the supervisor without canopyd's main, such as tests.
+    const sigset_t set = daemonSignalSet();
     if (pthread_sigmask(SIG_BLOCK, &set, nullptr) != 0) return false;
     signalFd_ = signalfd(-1, &set, SFD_CLOEXEC | SFD_NONBLOCK);
     return signalFd_ >= 0;
 }
 
 Status Supervisor::startUp() {
+    // An unwritable state dir would lose the report at stop: refuse to start.
+    auto stateDir = prepareStateDir(stateDir_, true);
+    if (!stateDir) return stateDir.error();
+    if (stateDir.value() > 0) {
+        logInfo("state dir: removed " + std::to_string(stateDir.value()) +
+                " temp file(s) left by an interrupted report write");
+    }
     lockMemory(config_.lockMemory);
     // OpenCV runs sequentially inside the perception thread: its own thread
     // pool would allocate and compete with our pinned threads.
@@ -167,12 +215,13 @@ Status Supervisor::startUp() {
 void Supervisor::writeReport(const char* reason) {
     if (!engine_) return;
     report_.reason = reason;
-    ServiceConfig forDir = config_;
-    if (!options_.stateDirOverride.empty()) forDir.stateDir = options_.stateDirOverride;
-    auto path = writeDeadlineReport(resolveStateDir(forDir), *engine_, report_);
+    auto path = writeDeadlineReport(stateDir_, *engine_, report_);
     if (path) {
         logInfo("deadline report written: " + path->string());
+        reportError_.clear();
     } else {
+        ++reportWriteFailures_;
+        reportError_ = path.error().message;
         logError("deadline report: " + path.error().message);
     }
 }
@@ -199,7 +248,7 @@ Status Supervisor::applyCameraExposure(const ServiceConfig& next) {
 
 void Supervisor::reload() {
     notifier_.reloading();
-    auto next = loadConfig(options_.configFile);
+    auto next = loadConfig(options_.configFile, loadOptions(options_));
     std::string why;
     if (!next) {
         why = next.error().message;
@@ -215,14 +264,18 @@ void Supervisor::reload() {
         engine_->replacePipeline(std::move(p.value()));
         engine_->setTestStall(next->test.stallFrame, next->test.stallMs * kNsPerMs);
         config_ = std::move(next.value());
+        applySupervisorKeys();
         ++report_.reloadsApplied;
+        lastReload_ = "applied";
         logInfo("reload: applied " + options_.configFile.string());
         notifier_.ready();
         return;
     }
     ++report_.reloadsRejected;
+    // Kept in STATUS= until the next reload (statusLine).
+    lastReload_ = "rejected: " + why.substr(0, why.find('\n'));
     logError("reload rejected, keeping the running config: " + why);
-    notifier_.status("reload rejected: " + why.substr(0, why.find('\n')));
+    notifier_.status("reload " + lastReload_);
     notifier_.ready();
 }
 
@@ -239,6 +292,8 @@ void Supervisor::handleSignal(int signo) {
             writeReport("sigusr1");
             break;
         default:
+            logWarning(std::string("signal ") + std::to_string(signo) + " (" + strsignal(signo) +
+                       ") has no use in canopyd: ignored");
             break;
     }
 }
@@ -291,7 +346,13 @@ std::string Supervisor::statusLine(const HealthSnapshot& s) const {
                   static_cast<unsigned long long>(drops),
                   static_cast<unsigned long long>(s.sourceFaults), s.sourceState.data(), exposure,
                   stalled_.empty() ? "" : " STALLED stage=", stalled_.c_str());
-    return line;
+    std::string out = line;
+    if (reportWriteFailures_ > 0 && !reportError_.empty()) {
+        out += " REPORT_WRITE_FAILED=" + std::to_string(reportWriteFailures_) + " (" +
+               reportError_ + ")";
+    }
+    if (!lastReload_.empty()) out += " last_reload=" + lastReload_;
+    return out;
 }
 
 void Supervisor::publishStatus(int64_t nowNs) {
@@ -307,7 +368,7 @@ void Supervisor::publishStatus(int64_t nowNs) {
     if (!engine_->submitHealth(snap)) logWarning("health: publish thread behind, sample dropped");
     if (stalled_.empty()) notifier_.status(statusLine(snap));
     engine_->collectRetired();
-    nextStatusNs_ = nowNs + static_cast<int64_t>(config_.statusIntervalMs) * kNsPerMs;
+    nextStatusNs_ = nowNs + statusIntervalNs_;
 }
 
 // Logs camera loss (as sampled here, once per loop) and every completed
@@ -342,6 +403,7 @@ int Supervisor::run() {
         logError(std::string("signalfd: ") + std::strerror(errno));
         return 1;
     }
+    stateDir_ = stateDirFor(options_, config_);
     const int64_t statusNs = static_cast<int64_t>(config_.statusIntervalMs) * kNsPerMs;
     checkIntervalNs_ =
         notifier_.watchdogPingIntervalNs() > 0 ? notifier_.watchdogPingIntervalNs() : statusNs;
@@ -350,13 +412,11 @@ int Supervisor::run() {
         notifier_.status("start-up failed: " + s.error().message.substr(0, 200));
         return 1;
     }
-    const int64_t startNs = monotonicNs();
-    lastStatusNs_ = startNs;
-    nextCheckNs_ = startNs + checkIntervalNs_;
-    nextStatusNs_ = startNs + statusNs;
-    if (config_.runDurationS > 0) {
-        deadlineNs_ = startNs + static_cast<int64_t>(config_.runDurationS * kNsPerS);
-    }
+    startNs_ = monotonicNs();
+    applySupervisorKeys();
+    lastStatusNs_ = startNs_;
+    nextCheckNs_ = startNs_ + checkIntervalNs_;
+    nextStatusNs_ = startNs_ + statusIntervalNs_;
     lastBeats_ = engine_->heartbeats();
     notifier_.ready();
     logInfo("ready: source=" + report_.sourceKind +
@@ -405,8 +465,29 @@ int Supervisor::run() {
 
 }  // namespace
 
+void blockDaemonSignals() {
+    const sigset_t set = daemonSignalSet();
+    pthread_sigmask(SIG_BLOCK, &set, nullptr);
+    std::signal(SIGPIPE, SIG_IGN);
+    std::signal(SIGXFSZ, SIG_IGN);
+}
+
+int checkConfig(const DaemonOptions& options) {
+    auto config = loadConfig(options.configFile, loadOptions(options));
+    if (!config) {
+        std::fprintf(stderr, "%s\n", config.error().message.c_str());
+        return 1;
+    }
+    if (Status s = preflight(config.value(), stateDirFor(options, config.value())); !s) {
+        std::fprintf(stderr, "%s\n", s.error().message.c_str());
+        return 1;
+    }
+    std::printf("%s: valid\n", options.configFile.c_str());
+    return 0;
+}
+
 int runDaemon(const DaemonOptions& options) {
-    auto config = loadConfig(options.configFile);
+    auto config = loadConfig(options.configFile, loadOptions(options));
     if (!config) {
         logError("config rejected:\n" + config.error().message);
         return 1;

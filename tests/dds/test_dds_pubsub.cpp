@@ -377,7 +377,8 @@ TEST(DdsPubSub, TooLongFrameIdFailsCreateWithReason) {
 
     // Assert
     ASSERT_FALSE(sut.ok());
-    EXPECT_NE(sut.error().message.find("frame id"), std::string::npos);
+    EXPECT_NE(sut.error().message.find("dds.frame_id"), std::string::npos);
+    EXPECT_NE(sut.error().message.find("longer than 31"), std::string::npos);
 }
 
 TEST(DdsPubSub, InvalidDomainFailsCreateWithDdsReason) {

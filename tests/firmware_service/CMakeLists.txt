@@ -62,3 +62,11 @@ target_compile_definitions(test_canopy_record PRIVATE ${CANOPY_DAEMON_TEST_DEFS}
 add_dependencies(test_canopy_record canopy-record canopy-sim)  # canopy-sim: raw frames for --keep-raw
 gtest_discover_tests(test_canopy_record
   PROPERTIES LABELS integration FIXTURES_REQUIRED seq_small TIMEOUT 120)
+
+# canopyd --check-config against the daemon's own start-up (issue 19).
+add_executable(test_check_config test_check_config.cpp)
+target_link_libraries(test_check_config PRIVATE GTest::gtest_main)
+target_compile_definitions(test_check_config PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
+add_dependencies(test_check_config canopyd)
+gtest_discover_tests(test_check_config
+  PROPERTIES LABELS integration FIXTURES_REQUIRED seq_small TIMEOUT 300)

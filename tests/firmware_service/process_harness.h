@@ -199,27 +199,27 @@ class ChildProcess {
     int waitExit(int64_t timeoutNs) {
         const int64_t until = steadyNowNs() + timeoutNs;
         for (;;) {
-            int status = 0;
-            const pid_t r = waitpid(pid_, &status, WNOHANG);
-            if (r == pid_) {
-                exited_ = true;
-                if (WIFEXITED(status)) return WEXITSTATUS(status);
-                return 128 + WTERMSIG(status);
-            }
+            if (!running()) return exitCode_;
             if (steadyNowNs() > until) {
                 kill(pid_, SIGKILL);
                 waitpid(pid_, nullptr, 0);
                 exited_ = true;
-                return -1;
+                exitCode_ = -1;
+                return exitCode_;
             }
             // Child exit cannot be waited on with a timeout portably; poll on
             // a pipe-less 20 ms tick is bounded by the deadline above.
             usleep(20'000);
         }
     }
+    // False once the child has exited; its status is kept for waitExit().
     bool running() {
         if (exited_) return false;
-        return waitpid(pid_, nullptr, WNOHANG) == 0;
+        int status = 0;
+        if (waitpid(pid_, &status, WNOHANG) != pid_) return true;
+        exited_ = true;
+        exitCode_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        return false;
     }
     std::string log() const { return readFile(logFile_); }
 
@@ -228,6 +228,7 @@ class ChildProcess {
     pid_t pid_ = -1;
     bool spawned_ = false;
     bool exited_ = false;
+    int exitCode_ = -1;
 };
 
 inline std::string envOr(const char* name, const char* fallback) {

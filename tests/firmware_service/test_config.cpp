@@ -68,7 +68,7 @@ cpu = -1
 stall_frame = 5
 stall_ms = 100
 )",
-                           kName);
+                           kName, LoadOptions{true});
     ASSERT_TRUE(sut.ok()) << sut.error().message;
     EXPECT_EQ(sut->sensorId, 7u);
     EXPECT_DOUBLE_EQ(sut->frameRateHz, 10.0);

@@ -726,10 +726,12 @@ void Soak::startDaemon() {
     const fs::path logFile = o_.output / ("canopyd-" + std::to_string(run_) + ".log");
     logOffset_ = 0;
     const auto watchdogUs = static_cast<int64_t>(o_.watchdogS * 1e6);
-    pid_ = spawnLogged({o_.binDir + "/canopyd", "--config", configFile_.string()},
-                       {{"NOTIFY_SOCKET", notify_->path().string()},
-                        {"WATCHDOG_USEC", std::to_string(watchdogUs)}},
-                       logFile);
+    // The soak injects perception stalls through [test] keys.
+    pid_ =
+        spawnLogged({o_.binDir + "/canopyd", "--config", configFile_.string(), "--allow-test-keys"},
+                    {{"NOTIFY_SOCKET", notify_->path().string()},
+                     {"WATCHDOG_USEC", std::to_string(watchdogUs)}},
+                    logFile);
     spawnS_ = now;
     stopRequested_ = restartAfterStop_ = killSent_ = false;
     if (pid_ < 0) {

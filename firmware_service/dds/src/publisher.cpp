@@ -257,13 +257,7 @@ Status Publisher::Impl::open(const DdsConfig& config) {
 }
 
 Result<std::unique_ptr<Publisher>> Publisher::create(const DdsConfig& config) {
-    if (config.frameId.size() >= canopy_msg_FRAME_ID_CAPACITY) {
-        return Error{"DDS: frame id '" + config.frameId + "' longer than " +
-                     std::to_string(canopy_msg_FRAME_ID_CAPACITY - 1) + " characters"};
-    }
-    if (!(config.framePeriodS > 0.0) || !(config.livelinessLeaseS > 0.0)) {
-        return Error{"DDS: frame period and liveliness lease must be positive"};
-    }
+    if (Status valid = validateDdsConfig(config); !valid) return valid.error();
     auto impl = std::make_unique<Impl>();
     if (Status opened = impl->open(config); !opened) {
         return opened.error();

@@ -100,6 +100,9 @@ class Bumblebee2Source final : public FrameSource {
   public:
     static Result<std::unique_ptr<Bumblebee2Source>> create(std::unique_ptr<Dc1394Bus> bus,
                                                             const Bumblebee2Config& config);
+    // The checks create() runs on `config`, without a bus or camera
+    // (canopyd --check-config).
+    static Status validate(const Bumblebee2Config& config);
     ~Bumblebee2Source() override;
 
     const SourceGeometry& geometry() const override { return geometry_; }

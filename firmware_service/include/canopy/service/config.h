@@ -85,10 +85,29 @@ struct ServiceConfig {
     std::filesystem::path sourceFile;  // where this config came from
 };
 
+// How a config is read.
+struct LoadOptions {
+    // [test] keys inject faults (a perception stall); a production config
+    // that holds them is refused unless the command line allows them
+    // (canopyd --allow-test-keys, used by the tests and the soak).
+    bool allowTestKeys = false;
+};
+
+// A config file must be a regular file of at most this size; it is opened
+// without blocking, so a FIFO or device in its place is refused, not waited on.
+inline constexpr int64_t kMaxConfigFileBytes = 1 << 20;
+
 // Parses and validates a config file.
-Result<ServiceConfig> loadConfig(const std::filesystem::path& file);
+Result<ServiceConfig> loadConfig(const std::filesystem::path& file,
+                                 const LoadOptions& options = {});
 // Parses a config from text; `name` is used in messages.
-Result<ServiceConfig> parseConfig(const std::string& text, const std::string& name);
+Result<ServiceConfig> parseConfig(const std::string& text, const std::string& name,
+                                  const LoadOptions& options = {});
+
+// Reads a whole small file (a config) without blocking: it must be a
+// regular file of at most maxBytes. Errors name the file and say why
+// (a FIFO, a directory, too large, or the errno of open/read).
+Result<std::string> readRegularFile(const std::filesystem::path& file, int64_t maxBytes);
 
 // Empty when `next` may replace `current` at run time (SIGHUP); otherwise
 // the names of the keys that need a restart.

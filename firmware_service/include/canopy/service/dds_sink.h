@@ -20,6 +20,11 @@ namespace canopy::service {
 // iox-roudi is not running, and falls back to the network.
 Result<std::unique_ptr<MapSink>> makeDdsSink(const ServiceConfig& config);
 
+// What makeDdsSink checks before it opens a participant (canopyd
+// --check-config runs it alone): the [dds] names, the grid against the wire's
+// cell capacity, and the Cyclone configuration in $CYCLONEDDS_URI.
+Status checkDdsSink(const ServiceConfig& config);
+
 // Groups the obstacle cells (class 4) of a TerrainGrid into 4-connected
 // components: centroid, outer extent and highest point of each, in the
 // grid's (vehicle) frame. Runs on the publish thread: the work buffers are

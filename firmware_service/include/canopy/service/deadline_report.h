@@ -34,11 +34,19 @@ struct ReportContext {
 // Builds the report text (JSON).
 std::string buildDeadlineReport(const Engine& engine, const ReportContext& context);
 
-// Writes it atomically (temp file + rename) as
-// <stateDir>/deadline-report-<sensor>-<UTC time>.json and refreshes
-// <stateDir>/deadline-report-latest.json. Returns the path written.
+// Writes it atomically (temp file, fsync, rename) as
+// <stateDir>/deadline-report-<sensor>-<UTC time>.json, then refreshes
+// <stateDir>/deadline-report-latest.json the same way, so `latest` only
+// ever holds a complete report. On failure the temp file is removed and the
+// error names the file and the errno. Returns the path written.
 Result<std::filesystem::path> writeDeadlineReport(const std::filesystem::path& stateDir,
                                                   const Engine& engine,
                                                   const ReportContext& context);
+
+// Start-up (and --check-config): the state directory exists or can be
+// made, and a file can be created and written in it. With
+// `removeStaleTemps`, temp files left by a write cut short (a full disk, a
+// kill) are removed; returns how many were.
+Result<int> prepareStateDir(const std::filesystem::path& stateDir, bool removeStaleTemps);
 
 }  // namespace canopy::service

@@ -24,7 +24,12 @@ Result<algo::StereoCalibration> parseStereoCalibration(const std::string& text,
 Result<algo::PipelineConfig> makePipelineConfig(const ServiceConfig& config,
                                                 const drivers::SourceGeometry& geometry);
 
-// Creates the replay source the config names (the only kind so far).
+// Creates the source the config names: replay, simulated or real Bumblebee2.
 Result<std::unique_ptr<drivers::FrameSource>> makeSource(const ServiceConfig& config);
+
+// The real camera's rectified geometry (focal, principal point, baseline)
+// from the calibration file, as the pipeline's Rectifier builds it; the
+// mount and rate from the config. Opens no camera.
+Result<drivers::SourceGeometry> dc1394Geometry(const ServiceConfig& config);
 
 }  // namespace canopy::service

@@ -55,6 +55,17 @@ struct PublisherStats {
 // i.e. DdsConfig::sharedMemory would take effect. Any thread.
 bool sharedMemoryDaemonRunning();
 
+// The checks of `config` that need no participant (create() runs them
+// too): frame id length against the wire, topic and frame names as ROS 2
+// allows them, positive periods. Errors name the config key.
+Status validateDdsConfig(const DdsConfig& config);
+
+// Refuses a Cyclone configuration (the CYCLONEDDS_URI value: file URIs,
+// paths or inline XML, comma-separated) that cannot work, such as DDS
+// Security together with EnableTopicDiscoveryEndpoints (Cyclone aborts).
+// Null or empty: Cyclone's defaults, accepted.
+Status checkCycloneEnvironment(const char* cycloneUri);
+
 class Publisher {
   public:
     static Result<std::unique_ptr<Publisher>> create(const DdsConfig& config);
