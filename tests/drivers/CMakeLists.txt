@@ -25,9 +25,21 @@ target_link_libraries(test_stereo_calibration PRIVATE canopy_stereo_calibration 
 gtest_discover_tests(test_stereo_calibration PROPERTIES LABELS "drivers;unit" DISCOVERY_TIMEOUT 30)
 add_test(NAME calibrate_cli_rejects_bad_argument COMMAND canopy-calibrate --square-m nope --output x)
 set_tests_properties(calibrate_cli_rejects_bad_argument PROPERTIES LABELS "drivers;unit"
-                     PASS_REGULAR_EXPRESSION "--square-m: expected a positive number")
+                     PASS_REGULAR_EXPRESSION "--square-m: expected a number of metres, got 'nope'")
+# Issue 19: the square size sets the scale of every range, so it has no default.
+add_test(NAME calibrate_cli_requires_square_m
+         COMMAND canopy-calibrate --output x --pair l.png r.png)
+set_tests_properties(calibrate_cli_requires_square_m PROPERTIES LABELS "drivers;unit"
+                     PASS_REGULAR_EXPRESSION "--square-m METRES is required")
+add_test(NAME calibrate_cli_rejects_square_in_mm COMMAND canopy-calibrate --square-m 25 --output x)
+set_tests_properties(calibrate_cli_rejects_square_in_mm PROPERTIES LABELS "drivers;unit"
+                     PASS_REGULAR_EXPRESSION "--square-m: 25 m is not a plausible chessboard square")
+add_test(NAME calibrate_cli_rejects_nan_square COMMAND canopy-calibrate --square-m nan --output x)
+set_tests_properties(calibrate_cli_rejects_nan_square PROPERTIES LABELS "drivers;unit"
+                     PASS_REGULAR_EXPRESSION "--square-m: expected a number of metres, got 'nan'")
 add_test(NAME calibrate_cli_opencv_chessboards
-         COMMAND canopy-calibrate --image-list /usr/share/doc/opencv-doc/examples/data/stereo_calib.xml
+         COMMAND canopy-calibrate --square-m 0.025
+                 --image-list /usr/share/doc/opencv-doc/examples/data/stereo_calib.xml
                  --output ${CMAKE_CURRENT_BINARY_DIR}/opencv_chessboard_calibration.yaml)
 set_tests_properties(calibrate_cli_opencv_chessboards PROPERTIES LABELS "drivers;unit"
                      PASS_REGULAR_EXPRESSION "RMS reprojection error 0\\.[0-9]+ px")
