@@ -35,6 +35,7 @@
 #include "canopy/drivers/sequence.h"
 #include "canopy/service/config.h"
 #include "canopy/service/pipeline_factory.h"
+#include "canopy/tools/progress.h"
 #include "tool_args.h"
 
 namespace {
@@ -145,7 +146,9 @@ int fromRaw(const Options& opt) {
     }
     std::vector<uint8_t> raw;
     cv::Mat leftBayer, rightBayer, left, right;
+    auto progress = canopy::tools::ProgressMeter::forTerminal("frames", info->frameCount);
     for (int i = 0; i < info->frameCount; ++i) {
+        progress.update(i);
         if (auto s = canopy::drivers::readRawFrame(opt.fromRaw, i, *format, raw); !s) {
             std::fprintf(stderr, "canopy-record: %s\n", s.error().message.c_str());
             return kExitData;
@@ -161,6 +164,8 @@ int fromRaw(const Options& opt) {
             return kExitData;
         }
     }
+    progress.update(info->frameCount);
+    progress.finish();
     if (auto s = canopy::drivers::writeTimestamps(opt.output, *stamps); !s) {
         std::fprintf(stderr, "canopy-record: %s\n", s.error().message.c_str());
         return kExitData;
@@ -216,7 +221,9 @@ int record(const Options& opt) {
     int64_t firstNs = -1;
     int failures = 0;
     int consecutiveFailures = 0;
+    auto progress = canopy::tools::ProgressMeter::forTerminal("frames", opt.frames);
     while (static_cast<int>(stamps.size()) < opt.frames) {
+        progress.update(static_cast<int>(stamps.size()));
         const auto st = src.read(frame, static_cast<int64_t>(opt.timeoutMs) * canopy::kNsPerMs);
         if (st == canopy::FrameStatus::kEndOfStream) break;
         if (st != canopy::FrameStatus::kOk) {
@@ -252,6 +259,8 @@ int record(const Options& opt) {
     }
     src.stop();
     const int recorded = static_cast<int>(stamps.size());
+    progress.update(recorded);
+    progress.finish();
     if (auto s = canopy::drivers::writeSequenceInfo(opt.output, infoFor(g, recorded)); !s) {
         std::fprintf(stderr, "canopy-record: %s\n", s.error().message.c_str());
         return kExitData;

@@ -24,6 +24,7 @@
 #include "canopy/drivers/sequence.h"
 #include "canopy/service/config.h"
 #include "canopy/service/pipeline_factory.h"
+#include "canopy/tools/progress.h"
 #include "tool_args.h"
 
 namespace {
@@ -135,7 +136,9 @@ int run(const Options& opt) {
     int faults = 0;
     cv::Mat disparity16;
     cv::Mat overlay;
+    auto progress = canopy::tools::ProgressMeter::forTerminal("frames", frames);
     for (int f = 0; f < frames; ++f) {
+        progress.update(f);
         auto left = canopy::drivers::readFrameImage(
             canopy::drivers::framePath(opt.input, SequenceStream::kLeft, f), w, h, CV_8UC3);
         auto right = canopy::drivers::readFrameImage(
@@ -175,6 +178,8 @@ int run(const Options& opt) {
                << ',' << result.ground.cameraHeightM << ',' << result.ground.cameraPitchDeg << ','
                << result.ground.horizonRow << '\n';
     }
+    progress.update(frames);
+    progress.finish();
     std::printf("canopy-replay: %d frames processed, %d skipped -> %s\n", frames - faults, faults,
                 opt.output.c_str());
     return faults == frames && frames > 0 ? kExitData : kExitOk;

@@ -15,7 +15,7 @@ target_include_directories(canopy_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/includ
 target_link_libraries(canopy_eval PUBLIC canopy_sequence opencv_core opencv_imgproc opencv_imgcodecs)
 
 add_executable(canopy-eval src/main.cpp)
-target_link_libraries(canopy-eval PRIVATE canopy_eval)
+target_link_libraries(canopy-eval PRIVATE canopy_eval canopy_tool_progress)
 
 # Tests (LABELS eval). The Middlebury tests skip when the shared data is absent.
 set(CANOPY_MIDDLEBURY_ROOT "/work/shared/data/middlebury-v2" CACHE PATH "Middlebury v2 scenes for the eval tests")

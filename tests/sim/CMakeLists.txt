@@ -10,7 +10,7 @@ target_include_directories(canopy_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
 target_link_libraries(canopy_sim PUBLIC canopy_sequence canopy_bumblebee_raw opencv_core
                                         opencv_imgcodecs Threads::Threads)
 add_executable(canopy-sim tools/canopy_sim_main.cpp)
-target_link_libraries(canopy-sim PRIVATE canopy_sim)
+target_link_libraries(canopy-sim PRIVATE canopy_sim canopy_tool_progress)
 # Installed: canopy-soak runs it, and it renders replay or sim-camera sequences on the vehicle.
 install(TARGETS canopy-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 

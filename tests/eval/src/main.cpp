@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,7 @@
 #include "canopy/eval/plots.h"
 #include "canopy/eval/report.h"
 #include "canopy/eval/sequence_eval.h"
+#include "canopy/tools/progress.h"
 
 namespace {
 
@@ -106,9 +108,14 @@ int runSequences(const Options& options) {
     config.maxRangeM = options.maxRangeM;
     SequenceEvaluator evaluator(config);
     for (size_t i = 0; i < options.truth.size(); ++i) {
-        if (auto status = evaluator.addSequence(options.truth[i], options.results[i]); !status) {
-            return fail(status.error());
-        }
+        std::optional<tools::ProgressMeter> progress;  // one line per sequence
+        const auto onFrame = [&](int done, int total) {
+            if (!progress) progress.emplace("frames", total);
+            progress->update(done);
+        };
+        auto status = evaluator.addSequence(options.truth[i], options.results[i], onFrame);
+        progress.reset();
+        if (!status) return fail(status.error());
     }
     printSequenceReport(std::cout, evaluator);
     if (!options.jsonPath.empty()) {
@@ -140,10 +147,18 @@ int runMiddlebury(const Options& options) {
     auto names = listMiddleburyScenes(options.middleburyRoot);
     if (!names) return fail(names.error());
     std::vector<MiddleburyEntry> entries;
-    for (const auto& name : names.value()) {
-        auto entry = scoreScene(options, name);
-        if (!entry) return fail(entry.error());
-        entries.push_back(entry.value());
+    {
+        const int sceneCount = static_cast<int>(names->size());
+        auto progress = tools::ProgressMeter::forTerminal("scenes", sceneCount);
+        for (const auto& name : names.value()) {
+            auto entry = scoreScene(options, name);
+            if (!entry) {
+                progress.finish();
+                return fail(entry.error());
+            }
+            entries.push_back(entry.value());
+            progress.update(static_cast<int>(entries.size()));
+        }
     }
     printMiddleburyReport(std::cout, entries);
     if (!options.jsonPath.empty()) {

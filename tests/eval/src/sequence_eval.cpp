@@ -54,7 +54,8 @@ bool SequenceEvaluator::hasDisparity() const {
                        [](const PairSummary& p) { return p.hasResultDisparity; });
 }
 
-Status SequenceEvaluator::addSequence(const fs::path& truthDir, const fs::path& resultDir) {
+Status SequenceEvaluator::addSequence(const fs::path& truthDir, const fs::path& resultDir,
+                                      const FramesScored& onFrameScored) {
     auto info = drivers::readSequenceInfo(truthDir);
     if (!info) return info.error();
     PairInputs inputs{truthDir, resultDir,   info.value(), {info->focalPx, info->baselineM},
@@ -83,6 +84,7 @@ Status SequenceEvaluator::addSequence(const fs::path& truthDir, const fs::path& 
     }
     for (int frame = 0; frame < info->frameCount; ++frame) {
         if (auto status = scoreFrame(inputs, frame); !status) return status;
+        if (onFrameScored) onFrameScored(frame + 1, info->frameCount);
     }
     pairs_.push_back({truthDir.string(), resultDir.string(), info->frameCount,
                       inputs.hasResultDisparity, inputs.detections.has_value()});

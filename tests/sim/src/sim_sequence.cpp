@@ -88,7 +88,7 @@ fs::path rawFramePath(const fs::path& sequenceDir, int frameIndex) {
 }
 
 Status writeSimSequence(Renderer& renderer, int frameCount, const fs::path& sequenceDir,
-                        const RawOutputOptions& raw) {
+                        const RawOutputOptions& raw, const FramesWritten& onFrameWritten) {
     if (frameCount < 1) return Error{"frames: must be >= 1"};
     const drivers::SequenceInfo info = renderer.sequenceInfo(frameCount);
     if (Status s = drivers::writeSequenceInfo(sequenceDir, info); !s) return s;
@@ -121,6 +121,7 @@ Status writeSimSequence(Renderer& renderer, int frameCount, const fs::path& sequ
             if (Status s = rawWriter.write(frame); !s) return s;
         }
         stamps.push_back({i, frame.captureUs});
+        if (onFrameWritten) onFrameWritten(i + 1);
     }
     return drivers::writeTimestamps(sequenceDir, stamps);
 }

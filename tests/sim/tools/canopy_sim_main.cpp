@@ -13,6 +13,7 @@
 
 #include "canopy/sim/renderer.h"
 #include "canopy/sim/sim_sequence.h"
+#include "canopy/tools/progress.h"
 
 namespace {
 
@@ -173,15 +174,21 @@ int run(const Options& o) {
     }
     const auto start = std::chrono::steady_clock::now();
     const std::clock_t cpuStart = std::clock();
+    auto progress = canopy::tools::ProgressMeter::forTerminal("frames", o.frames);
     if (o.bench) {
         canopy::sim::RenderedFrame frame;
-        for (int i = 0; i < o.frames; ++i) renderer->render(i, frame);
-    } else if (Status s =
-                   canopy::sim::writeSimSequence(renderer.value(), o.frames, o.output, o.raw);
+        for (int i = 0; i < o.frames; ++i) {
+            renderer->render(i, frame);
+            progress.update(i + 1);
+        }
+    } else if (Status s = canopy::sim::writeSimSequence(renderer.value(), o.frames, o.output, o.raw,
+                                                        [&](int n) { progress.update(n); });
                !s) {
+        progress.finish();
         std::fprintf(stderr, "canopy-sim: %s\n", s.error().message.c_str());
         return 1;
     }
+    progress.finish();
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const double cpuSeconds = static_cast<double>(std::clock() - cpuStart) / CLOCKS_PER_SEC;

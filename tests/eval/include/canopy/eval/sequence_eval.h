@@ -10,6 +10,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -43,8 +44,12 @@ class SequenceEvaluator {
 
     // Scores every frame of one pair. On error nothing of this pair is kept
     // half-way meaningful: treat the evaluator as failed.
+    // `onFrameScored(done, frameCount)` runs after each frame (the caller's
+    // thread; canopy-eval draws its progress line from it).
+    using FramesScored = std::function<void(int framesScored, int frameCount)>;
     Status addSequence(const std::filesystem::path& truthDir,
-                       const std::filesystem::path& resultDir);
+                       const std::filesystem::path& resultDir,
+                       const FramesScored& onFrameScored = {});
 
     const EvalConfig& config() const { return config_; }
     const LabelScorer& labels() const { return labels_; }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 
 #include "canopy/common/result.h"
 #include "canopy/drivers/bumblebee_raw.h"
@@ -17,10 +18,15 @@ struct RawOutputOptions {
     bool frameInfo = false;  // embed timestamp + frame counter (bumblebee_raw.h)
 };
 
+// Called after each written frame with the number written so far (the
+// caller's thread; canopy-sim draws its progress line from it).
+using FramesWritten = std::function<void(int framesWritten)>;
+
 // Renders frames [0, frameCount) with `renderer` and writes them under
 // `sequenceDir`. Errors name the file that failed.
 Status writeSimSequence(Renderer& renderer, int frameCount,
-                        const std::filesystem::path& sequenceDir, const RawOutputOptions& raw);
+                        const std::filesystem::path& sequenceDir, const RawOutputOptions& raw,
+                        const FramesWritten& onFrameWritten = {});
 
 // SEQ/raw/NNNNNN.raw
 std::filesystem::path rawFramePath(const std::filesystem::path& sequenceDir, int frameIndex);
