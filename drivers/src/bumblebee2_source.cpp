@@ -57,11 +57,58 @@ cv::Rect meterRegion(const AutoExposureConfig& ae, int widthPx, int heightPx) {
 }
 }  // namespace
 
-uint32_t format7PacketBytes(int widthPx, int heightPx, double fps) {
+namespace {
+// Bytes per packet for one frame per period at `fps`, rounded up to `unitBytes`.
+uint32_t periodPacketBytes(int widthPx, int heightPx, double fps, uint32_t unitBytes) {
     const double bytes =
         static_cast<double>(rawStereoFrameBytes(widthPx, heightPx)) * fps / pgr::kIsoPacketsPerS;
-    const auto rounded = static_cast<uint32_t>(std::ceil(bytes / kPacketUnitBytes));
-    return rounded * kPacketUnitBytes;
+    const auto units = static_cast<uint32_t>(std::ceil(bytes / unitBytes));
+    return units * unitBytes;
+}
+}  // namespace
+
+uint32_t format7PacketBytes(int widthPx, int heightPx, double fps) {
+    return periodPacketBytes(widthPx, heightPx, fps, kPacketUnitBytes);
+}
+
+Result<Format7PacketPlan> planFormat7Packets(const Format7PacketLimits& limits, int widthPx,
+                                             int heightPx, double fps) {
+    if (limits.unitBytes == 0 || limits.maxBytes < limits.unitBytes) {
+        return Error{"bumblebee2: Format7 mode 3 reports packet unit " +
+                     std::to_string(limits.unitBytes) + " B, max " +
+                     std::to_string(limits.maxBytes) + " B"};
+    }
+    Format7PacketPlan plan;
+    plan.unitBytes = limits.unitBytes;
+    plan.frameRateControl = limits.frameRateControl;
+    const uint32_t allowed = std::min(limits.maxBytes, pgr::kS400MaxIsoBytesPerCycle);
+    plan.maxBytes = allowed / plan.unitBytes * plan.unitBytes;
+    plan.minBytes = periodPacketBytes(widthPx, heightPx, fps, plan.unitBytes);
+    if (plan.minBytes > plan.maxBytes) {
+        return Error{"bumblebee2: " + std::to_string(fps) + " fps at " + std::to_string(widthPx) +
+                     "x" + std::to_string(heightPx) + " needs " + std::to_string(plan.minBytes) +
+                     " B packets; Format7 and S400 allow at most " + std::to_string(plan.maxBytes) +
+                     " B"};
+    }
+    // Without FRAME_RATE the Format7 rate follows the packet size.
+    if (!plan.frameRateControl) plan.maxBytes = plan.minBytes;
+    return plan;
+}
+
+uint32_t fallbackPacketBytes(const Format7PacketPlan& plan, int retry, int retries) {
+    if (retries <= 0 || retry <= 0) return plan.maxBytes;
+    const uint64_t span = plan.maxBytes - plan.minBytes;
+    const uint64_t step =
+        span * static_cast<uint64_t>(std::min(retry, retries)) / static_cast<uint64_t>(retries);
+    const auto bytes = static_cast<uint32_t>(plan.maxBytes - step);
+    return std::max(plan.minBytes, bytes / plan.unitBytes * plan.unitBytes);
+}
+
+int64_t format7TransferNs(int widthPx, int heightPx, uint32_t packetBytes) {
+    if (packetBytes == 0) return 0;
+    return static_cast<int64_t>(static_cast<double>(rawStereoFrameBytes(widthPx, heightPx)) /
+                                (static_cast<double>(packetBytes) * pgr::kIsoPacketsPerS) *
+                                static_cast<double>(kNsPerS));
 }
 
 Result<std::unique_ptr<Bumblebee2Source>> Bumblebee2Source::create(std::unique_ptr<Dc1394Bus> bus,
@@ -98,10 +145,10 @@ Bumblebee2Source::Bumblebee2Source(std::unique_ptr<Dc1394Bus> bus, const Bumbleb
     geometry_.fps = config_.fps;
     geometry_.referenceIsLeft = config_.polarizer0degLeft;
     periodNs_ = static_cast<int64_t>(static_cast<double>(kNsPerS) / config_.fps);
-    const uint32_t packet = format7PacketBytes(config_.widthPx, config_.heightPx, config_.fps);
-    transferNs_ = static_cast<int64_t>(
-        static_cast<double>(rawStereoFrameBytes(config_.widthPx, config_.heightPx)) /
-        (static_cast<double>(packet) * pgr::kIsoPacketsPerS) * static_cast<double>(kNsPerS));
+    // Until the first open: the period packet (the conservative stamp offset).
+    transferNs_ =
+        format7TransferNs(config_.widthPx, config_.heightPx,
+                          format7PacketBytes(config_.widthPx, config_.heightPx, config_.fps));
     leftBayer_.create(config_.heightPx, config_.widthPx, CV_8UC1);
     rightBayer_.create(config_.heightPx, config_.widthPx, CV_8UC1);
     meterRoi_ = meterRegion(live_.autoExposure, config_.widthPx, config_.heightPx);
@@ -115,23 +162,32 @@ Bumblebee2Source::~Bumblebee2Source() {
 
 // ---- set-up (supervisor or recovery thread, cameraMutex_ held) --------------
 
+// Enumerates every time (start and each recovery attempt), so a camera
+// plugged in later is found; cameraAbsent_ says the bus had none of ours.
 Status Bumblebee2Source::findCamera() {
-    uint64_t guid = config_.guid;
+    cameraAbsent_ = false;
+    auto cameras = bus_->enumerate();
+    if (!cameras) return cameras.error();
+    uint64_t guid = 0;
+    bool otherBumblebee = false;  // configured GUID absent, another one present: wrong GUID
+    std::string seen;
+    for (const auto& c : *cameras) {
+        otherBumblebee = otherBumblebee || isBumblebee(c);
+        const bool wanted = config_.guid == 0 ? isBumblebee(c) : c.guid == config_.guid;
+        if (wanted) {
+            guid = c.guid;
+            break;
+        }
+        seen += (seen.empty() ? "" : ", ") + c.vendor + " " + c.model;
+    }
     if (guid == 0) {
-        auto cameras = bus_->enumerate();
-        if (!cameras) return cameras.error();
-        std::string seen;
-        for (const auto& c : *cameras) {
-            if (isBumblebee(c)) {
-                guid = c.guid;
-                break;
-            }
-            seen += (seen.empty() ? "" : ", ") + c.vendor + " " + c.model;
+        cameraAbsent_ = !otherBumblebee;
+        const std::string found = seen.empty() ? std::string("nothing") : seen;
+        if (config_.guid != 0) {
+            return Error{"bumblebee2: camera " + guidToString(config_.guid) +
+                         " not on the bus (found: " + found + ")"};
         }
-        if (guid == 0) {
-            return Error{"bumblebee2: no Point Grey Bumblebee on the bus (found: " +
-                         (seen.empty() ? std::string("nothing") : seen) + ")"};
-        }
+        return Error{"bumblebee2: no Point Grey Bumblebee on the bus (found: " + found + ")"};
     }
     auto camera = bus_->open(guid);
     if (!camera) return camera.error();
@@ -340,18 +396,27 @@ Status Bumblebee2Source::applyExposure(const CameraExposure& settings, bool cont
     return writeAbsolute(CameraFeature::kGain, aeGainDb_);
 }
 
-Status Bumblebee2Source::startCapture() {
+// Format7 is already set to plan.maxBytes. On a bandwidth failure: release
+// what this camera holds (leaked by an earlier process or session), step the
+// packet down (less bandwidth, longer transfer) and try again.
+Status Bumblebee2Source::startCapture(ColorCoding coding, const Format7PacketPlan& plan) {
+    uint32_t packet = plan.maxBytes;
     Status setup = camera_->setupCapture(config_.dmaBuffers);
-    for (int attempt = 0; !setup && attempt < config_.bandwidthRetries; ++attempt) {
-        // Bandwidth or channels leaked by an earlier process or session:
-        // release everything this camera holds and try again.
+    for (int retry = 1; !setup && retry <= config_.bandwidthRetries; ++retry) {
         stats_.bandwidthRetries.fetch_add(1, std::memory_order_relaxed);
         (void)camera_->isoReleaseAll();
-        setup = camera_->setupCapture(config_.dmaBuffers);
+        packet = fallbackPacketBytes(plan, retry, config_.bandwidthRetries);
+        setup = camera_->setFormat7Mode3(coding, config_.widthPx, config_.heightPx, packet);
+        if (setup) setup = camera_->setupCapture(config_.dmaBuffers);
     }
     if (!setup) {
         return Error{setup.error().message + " (after " + std::to_string(config_.bandwidthRetries) +
-                     " iso releases; is another process using the bus?)"};
+                     " iso releases, packets down to " + std::to_string(packet) +
+                     " B; is another process using the bus?)"};
+    }
+    usePacket(packet);
+    if (plan.frameRateControl) {
+        if (Status s = camera_->setFrameRate(static_cast<float>(config_.fps)); !s) return s;
     }
     if (Status s = camera_->setTransmission(true); !s) return s;
     fd_ = camera_->captureFd();
@@ -359,12 +424,22 @@ Status Bumblebee2Source::startCapture() {
     return {};
 }
 
+void Bumblebee2Source::usePacket(uint32_t packetBytes) {
+    transferNs_ = format7TransferNs(config_.widthPx, config_.heightPx, packetBytes);
+    counters_.packetBytes.store(packetBytes, std::memory_order_relaxed);
+    counters_.transferNs.store(transferNs_, std::memory_order_relaxed);
+}
+
 Status Bumblebee2Source::openAndConfigure() {
     if (Status s = findCamera(); !s) return s;
     if (Status s = checkBoard(); !s) return s;
     const ColorCoding coding = mono_ ? ColorCoding::kMono16 : ColorCoding::kRaw16;
-    const uint32_t packet = format7PacketBytes(config_.widthPx, config_.heightPx, config_.fps);
-    if (Status s = camera_->setFormat7Mode3(coding, config_.widthPx, config_.heightPx, packet);
+    auto limits = camera_->format7PacketLimits(coding, config_.widthPx, config_.heightPx);
+    if (!limits) return limits.error();
+    auto plan = planFormat7Packets(*limits, config_.widthPx, config_.heightPx, config_.fps);
+    if (!plan) return plan.error();
+    if (Status s =
+            camera_->setFormat7Mode3(coding, config_.widthPx, config_.heightPx, plan->maxBytes);
         !s) {
         return s;
     }
@@ -373,7 +448,7 @@ Status Bumblebee2Source::openAndConfigure() {
     if (Status s = readFeatureRanges(); !s) return s;
     if (Status s = checkExposure(desired_); !s) return s;
     if (Status s = applyExposure(desired_, false); !s) return s;
-    if (Status s = startCapture(); !s) return s;
+    if (Status s = startCapture(coding, *plan); !s) return s;
     haveLast_ = false;
     consecutiveFaults_ = 0;
     lastFrameNs_ = monotonicNs();
@@ -390,19 +465,36 @@ void Bumblebee2Source::teardown() {
     fd_ = -1;
 }
 
+// No camera on the bus is not a start-up error: the source starts lost and
+// the recovery thread waits for one. Any other set-up failure is.
 Status Bumblebee2Source::start() {
     if (recovery_.joinable()) return Error{"bumblebee2: already started"};
     {
         std::lock_guard lock(cameraMutex_);
         if (Status s = openAndConfigure(); !s) {
             teardown();
-            return s;
+            if (!cameraAbsent_) return s;
+            setDetail("no camera attached: " + s.error().message + "; re-enumerating");
+            lostAtNs_.store(monotonicNs(), std::memory_order_relaxed);
+        } else {
+            everOpened_ = true;
         }
     }
     stopping_.store(false, std::memory_order_release);
-    state_.store(SourceState::kRunning, std::memory_order_release);
+    state_.store(everOpened_ ? SourceState::kRunning : SourceState::kLost,
+                 std::memory_order_release);
     recovery_ = std::thread([this] { recoveryLoop(); });
     return {};
+}
+
+std::string Bumblebee2Source::stateDetail() const {
+    std::lock_guard lock(detailMutex_);
+    return detail_;
+}
+
+void Bumblebee2Source::setDetail(std::string detail) {
+    std::lock_guard lock(detailMutex_);
+    detail_ = std::move(detail);
 }
 
 void Bumblebee2Source::stop() {
@@ -466,18 +558,30 @@ void Bumblebee2Source::recoveryLoop() {
         }
         state_.store(SourceState::kRecovering, std::memory_order_release);
         const int64_t lostAt = lostAtNs_.load(std::memory_order_relaxed);
+        int64_t timeoutFromNs = lostAt;
         int64_t backoffNs = config_.backoffInitialMs * kNsPerMs;
         for (int attempt = 0;; ++attempt) {
             Status reopened;
+            bool absent = false;
             {
                 std::lock_guard lock(cameraMutex_);
                 if (camera_ && attempt % kBusResetEveryAttempts == 1) (void)camera_->resetBus();
                 teardown();
                 reopened = openAndConfigure();
                 if (!reopened) teardown();
+                absent = cameraAbsent_;
             }
             const int64_t now = monotonicNs();
+            if (!reopened) {
+                setDetail(std::string(absent ? "no camera attached: " : "camera lost: ") +
+                          reopened.error().message + "; re-enumerating");
+            }
+            // Waiting for a first camera is never fatal: the timeout counts
+            // from the first attempt that found one (or from the loss).
+            if (!reopened && absent && !everOpened_) timeoutFromNs = now;
             if (reopened) {
+                everOpened_ = true;
+                setDetail({});
                 stats_.recoveries.fetch_add(1, std::memory_order_relaxed);
                 stats_.lastRecoveryNs.store(now - lostAt, std::memory_order_relaxed);
                 counters_.lastRecoveryNs.store(now - lostAt, std::memory_order_relaxed);
@@ -486,7 +590,7 @@ void Bumblebee2Source::recoveryLoop() {
                 recoveredSignal_.notify();
                 break;
             }
-            if (now - lostAt + backoffNs > config_.recoveryTimeoutMs * kNsPerMs) {
+            if (now - timeoutFromNs + backoffNs > config_.recoveryTimeoutMs * kNsPerMs) {
                 fatal_.store(true, std::memory_order_release);
                 state_.store(SourceState::kLost, std::memory_order_release);
                 recoveredSignal_.notify();

@@ -70,6 +70,60 @@ class RealCamera final : public Dc1394Camera {
                                    static_cast<int32_t>(packetBytes), 0, 0, widthPx, heightPx),
             "dc1394_format7_set_roi", info_.guid);
     }
+    Result<Format7PacketLimits> format7PacketLimits(ColorCoding coding, int widthPx,
+                                                    int heightPx) override {
+        constexpr dc1394video_mode_t kMode = DC1394_VIDEO_MODE_FORMAT7_3;
+        const dc1394color_coding_t dcCoding =
+            coding == ColorCoding::kRaw16 ? DC1394_COLOR_CODING_RAW16 : DC1394_COLOR_CODING_MONO16;
+        // The limits depend on the mode's size and coding: set them first.
+        Status s = check(dc1394_video_set_mode(camera_, kMode), "dc1394_video_set_mode(FORMAT7_3)",
+                         info_.guid);
+        if (s) {
+            s = check(dc1394_format7_set_color_coding(camera_, kMode, dcCoding),
+                      "dc1394_format7_set_color_coding", info_.guid);
+        }
+        if (s) {
+            s = check(dc1394_format7_set_image_position(camera_, kMode, 0, 0),
+                      "dc1394_format7_set_image_position", info_.guid);
+        }
+        if (s) {
+            s = check(dc1394_format7_set_image_size(camera_, kMode, static_cast<uint32_t>(widthPx),
+                                                    static_cast<uint32_t>(heightPx)),
+                      "dc1394_format7_set_image_size", info_.guid);
+        }
+        Format7PacketLimits limits;
+        if (s) {
+            s = check(dc1394_format7_get_packet_parameters(camera_, kMode, &limits.unitBytes,
+                                                           &limits.maxBytes),
+                      "dc1394_format7_get_packet_parameters", info_.guid);
+        }
+        if (!s) return s.error();
+        dc1394bool_t flag = DC1394_FALSE;
+        if (dc1394_feature_is_present(camera_, DC1394_FEATURE_FRAME_RATE, &flag) ==
+                DC1394_SUCCESS &&
+            flag == DC1394_TRUE &&
+            dc1394_feature_has_absolute_control(camera_, DC1394_FEATURE_FRAME_RATE, &flag) ==
+                DC1394_SUCCESS) {
+            limits.frameRateControl = flag == DC1394_TRUE;
+        }
+        return limits;
+    }
+    Status setFrameRate(float fps) override {
+        constexpr dc1394feature_t kFeature = DC1394_FEATURE_FRAME_RATE;
+        Status s = check(dc1394_feature_set_power(camera_, kFeature, DC1394_ON),
+                         "dc1394_feature_set_power(FRAME_RATE)", info_.guid);
+        if (s) {
+            s = check(dc1394_feature_set_mode(camera_, kFeature, DC1394_FEATURE_MODE_MANUAL),
+                      "dc1394_feature_set_mode(FRAME_RATE)", info_.guid);
+        }
+        if (s) {
+            s = check(dc1394_feature_set_absolute_control(camera_, kFeature, DC1394_ON),
+                      "dc1394_feature_set_absolute_control(FRAME_RATE)", info_.guid);
+        }
+        if (!s) return s;
+        return check(dc1394_feature_set_absolute_value(camera_, kFeature, fps),
+                     "dc1394_feature_set_absolute_value(FRAME_RATE)", info_.guid);
+    }
     Status setIsoSpeed(IsoSpeed /*speed*/) override {
         return check(dc1394_video_set_iso_speed(camera_, DC1394_ISO_SPEED_400),
                      "dc1394_video_set_iso_speed(400)", info_.guid);

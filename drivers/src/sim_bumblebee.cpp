@@ -130,31 +130,68 @@ SimBumblebee::~SimBumblebee() {
     if (eventFd_ >= 0) close(eventFd_);
 }
 
-double SimBumblebee::framePeriodS() const {
-    std::lock_guard lock(mutex_);
+// One frame on the wire: frame bytes / (packet bytes * 8000 packets/s).
+double SimBumblebee::transferLockedS() const {
     if (packetBytes_ == 0) return 0.0;
     return static_cast<double>(rawStereoFrameBytes(widthPx_, heightPx_)) /
            (static_cast<double>(packetBytes_) * pgr::kIsoPacketsPerS);
 }
 
-// Ticker thread (paced mode): one frame per Format7 period while transmitting.
+// FRAME_RATE holds the rate below what the packet size allows; without it
+// Format7 sends frames back to back.
+double SimBumblebee::periodLockedS() const {
+    const double transferS = transferLockedS();
+    if (frameRateHz_ <= 0.0F) return transferS;
+    return std::max(1.0 / static_cast<double>(frameRateHz_), transferS);
+}
+
+double SimBumblebee::deliveryDelayLockedS() const {
+    const double exposureS = std::min(static_cast<double>(shutter_.value), periodLockedS());
+    return exposureS + transferLockedS();
+}
+
+double SimBumblebee::framePeriodS() const {
+    std::lock_guard lock(mutex_);
+    return periodLockedS();
+}
+double SimBumblebee::transferS() const {
+    std::lock_guard lock(mutex_);
+    return transferLockedS();
+}
+uint32_t SimBumblebee::packetBytes() const {
+    std::lock_guard lock(mutex_);
+    return packetBytes_;
+}
+float SimBumblebee::frameRateHz() const {
+    std::lock_guard lock(mutex_);
+    return frameRateHz_;
+}
+SimFrameTiming SimBumblebee::lastFrameTiming() const {
+    std::lock_guard lock(mutex_);
+    return lastTiming_;
+}
+
+// Ticker thread (paced mode): exposures start one period apart while
+// transmitting; each frame is queued exposure + transfer after its start.
 void SimBumblebee::tickerLoop() {
+    using Clock = std::chrono::steady_clock;
+    const auto toDuration = [](double s) {
+        return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+    };
     std::unique_lock lock(mutex_);
-    auto next = std::chrono::steady_clock::now();
+    auto exposureStart = Clock::now();
     constexpr auto kIdle = std::chrono::milliseconds(5);
     while (!stopping_) {
         runScheduleLocked();
         if (!transmitting_ || packetBytes_ == 0) {
             tickerWake_.wait_for(lock, kIdle);
-            next = std::chrono::steady_clock::now();
+            exposureStart = Clock::now();
             continue;
         }
-        const double periodS = static_cast<double>(rawStereoFrameBytes(widthPx_, heightPx_)) /
-                               (static_cast<double>(packetBytes_) * pgr::kIsoPacketsPerS);
-        next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-            std::chrono::duration<double>(periodS));
-        tickerWake_.wait_until(lock, next, [this] { return stopping_; });
+        const auto queueAt = exposureStart + toDuration(deliveryDelayLockedS());
+        tickerWake_.wait_until(lock, queueAt, [this] { return stopping_; });
         if (!stopping_) tickLocked();
+        exposureStart += toDuration(periodLockedS());
     }
 }
 
@@ -167,10 +204,9 @@ void SimBumblebee::tickLocked() {
         --stallFrames_;
         return;
     }
+    constexpr double kUsPerS = 1e6;
     const auto captureUs =
-        static_cast<int64_t>(static_cast<double>(ticks_) *
-                             static_cast<double>(rawStereoFrameBytes(widthPx_, heightPx_)) /
-                             (static_cast<double>(packetBytes_) * pgr::kIsoPacketsPerS) * 1e6) +
+        static_cast<int64_t>(static_cast<double>(ticks_) * periodLockedS() * kUsPerS) +
         config_.cycleEpochUs;
     if (stuckFrames_ > 0) {
         --stuckFrames_;
@@ -179,6 +215,11 @@ void SimBumblebee::tickLocked() {
     }
     if (static_cast<int>(queued_.size()) >= dmaBuffers_) return;  // DMA ring overflow
     queued_.push_back(Queued{counter_, cycleTimeFromUs(captureUs), ticks_});
+    lastTiming_.queuedNs = monotonicNs();
+    lastTiming_.exposureStartNs =
+        lastTiming_.queuedNs -
+        static_cast<int64_t>(deliveryDelayLockedS() * static_cast<double>(kNsPerS));
+    ++lastTiming_.frames;
     notifyFdLocked(1);
 }
 
@@ -472,15 +513,32 @@ class SimCamera final : public Dc1394Camera {
             return Error{"sim camera: Format7 mode 3 is " + std::to_string(d.widthPx_) + "x" +
                          std::to_string(d.heightPx_)};
         }
-        // IIDC: packet sizes are multiples of 4 bytes, at most 4096 B at S400.
-        constexpr uint32_t kMaxPacketBytes = 4096;
-        constexpr uint32_t kPacketUnitBytes = 4;
-        if (packetBytes == 0 || packetBytes > kMaxPacketBytes ||
-            packetBytes % kPacketUnitBytes != 0) {
+        // IIDC: packet sizes are multiples of the unit, at most the mode's maximum.
+        if (packetBytes == 0 || packetBytes > d.config_.maxPacketBytes ||
+            packetBytes % d.config_.packetUnitBytes != 0) {
             return Error{"sim camera: packet size " + std::to_string(packetBytes) + " B invalid"};
         }
         d.packetBytes_ = packetBytes;
         d.format7Set_ = true;
+        return {};
+    }
+    Result<Format7PacketLimits> format7PacketLimits(ColorCoding /*coding*/, int /*widthPx*/,
+                                                    int /*heightPx*/) override {
+        std::lock_guard lock(device_->mutex_);
+        if (!device_->sessionValidLocked(session_)) return gone("Format7 packet parameters");
+        const SimBumblebeeConfig& c = device_->config_;
+        return Format7PacketLimits{c.packetUnitBytes, c.maxPacketBytes, c.frameRateControl};
+    }
+    Status setFrameRate(float fps) override {
+        std::lock_guard lock(device_->mutex_);
+        if (!device_->sessionValidLocked(session_)) return gone("set frame rate");
+        if (!device_->config_.frameRateControl) {
+            return Error{"sim camera: no FRAME_RATE feature on this model"};
+        }
+        if (!(fps > 0.0F && std::isfinite(fps))) {
+            return Error{"sim camera: frame rate " + std::to_string(fps) + " out of range"};
+        }
+        device_->frameRateHz_ = fps;
         return {};
     }
     Status setIsoSpeed(IsoSpeed /*speed*/) override {
@@ -557,6 +615,12 @@ class SimCamera final : public Dc1394Camera {
         if (d.failBandwidth_ > 0) {
             --d.failBandwidth_;
             return Error{"sim camera: capture setup: failed to allocate iso bandwidth (" +
+                         guidToString(info_.guid) + ")"};
+        }
+        if (d.packetBytes_ > d.config_.isoFreeBytesPerCycle) {
+            return Error{"sim camera: capture setup: failed to allocate iso bandwidth (" +
+                         std::to_string(d.packetBytes_) + " B per cycle, " +
+                         std::to_string(d.config_.isoFreeBytesPerCycle) + " B free, " +
                          guidToString(info_.guid) + ")"};
         }
         if (d.captureSetUp_) return Error{"sim camera: capture already set up"};
@@ -673,6 +737,9 @@ class SimCamera final : public Dc1394Camera {
 Result<std::vector<CameraInfo>> SimBus::enumerate() {
     std::lock_guard lock(device_->mutex_);
     std::vector<CameraInfo> cameras;
+    if (enumerations_.fetch_add(1, std::memory_order_relaxed) < absentEnumerations_) {
+        return cameras;  // not plugged in yet
+    }
     if (device_->plugged_) {
         cameras.push_back(CameraInfo{device_->config_.guid, kPointGreyVendorId, 0x0,
                                      "Point Grey Research", device_->config_.model});
@@ -682,7 +749,9 @@ Result<std::vector<CameraInfo>> SimBus::enumerate() {
 
 Result<std::unique_ptr<Dc1394Camera>> SimBus::open(uint64_t guid) {
     std::lock_guard lock(device_->mutex_);
-    if (!device_->plugged_ || guid != device_->config_.guid) {
+    if (!device_->plugged_ || guid != device_->config_.guid ||
+        (absentEnumerations_ > 0 &&
+         enumerations_.load(std::memory_order_relaxed) <= absentEnumerations_)) {
         return Error{"sim bus: no camera with GUID " + guidToString(guid)};
     }
     ++device_->openCount_;

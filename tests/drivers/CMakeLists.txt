@@ -7,6 +7,11 @@ add_executable(test_bumblebee2_source test_bumblebee2_source.cpp)
 target_link_libraries(test_bumblebee2_source PRIVATE canopy_drivers canopy_sim GTest::gtest_main)
 gtest_discover_tests(test_bumblebee2_source PROPERTIES LABELS "drivers;unit;tsan" DISCOVERY_TIMEOUT 30)
 
+# Issue 19: Format7 packet size (shortest transfer), the sim's exposure + transfer model, no camera at start.
+add_executable(test_bumblebee2_transfer test_bumblebee2_transfer.cpp)
+target_link_libraries(test_bumblebee2_transfer PRIVATE canopy_drivers GTest::gtest_main)
+gtest_discover_tests(test_bumblebee2_transfer PROPERTIES LABELS "drivers;unit;tsan" DISCOVERY_TIMEOUT 30)
+
 # The lock-free settings mailbox (supervisor -> capture thread).
 add_executable(test_latest_value_mailbox test_latest_value_mailbox.cpp)
 target_link_libraries(test_latest_value_mailbox PRIVATE canopy_drivers GTest::gtest_main)

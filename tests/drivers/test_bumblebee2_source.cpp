@@ -186,14 +186,20 @@ TEST(Bumblebee2Setup, WrongGuidIsAClearError) {
         << started.error().message;
 }
 
-TEST(Bumblebee2Setup, NoCameraOnTheBusIsAClearError) {
+// Issue 19: no camera is not a start-up error; the source waits, saying so.
+TEST(Bumblebee2Setup, NoCameraOnTheBusStartsLostAndSaysSo) {
     Rig rig = makeRig(false, sourceConfig(kSteppedFps));
     rig.camera->unplug();
 
     const Status started = rig.sut->start();
 
-    ASSERT_FALSE(started.ok());
-    EXPECT_NE(started.error().message.find("no Point Grey Bumblebee"), std::string::npos);
+    ASSERT_TRUE(started.ok()) << started.error().message;
+    EXPECT_NE(rig.sut->state(), SourceState::kRunning);
+    EXPECT_FALSE(rig.sut->fatal());
+    EXPECT_NE(rig.sut->stateDetail().find("no camera attached"), std::string::npos)
+        << rig.sut->stateDetail();
+    EXPECT_NE(rig.sut->stateDetail().find("no Point Grey Bumblebee"), std::string::npos);
+    EXPECT_EQ(rig.sut->read(rig.frame, kReadTimeoutNs), FrameStatus::kTimeout);
 }
 
 TEST(Bumblebee2Setup, RegisterThatDoesNotReadBackIsAClearError) {

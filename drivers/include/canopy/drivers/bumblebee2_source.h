@@ -1,13 +1,26 @@
 // The Bumblebee2 frame source, over the Dc1394Bus wrapper: the same code
 // drives the real camera (createDc1394Bus) and the simulated one (SimBus).
 //
-// Set-up (start(), supervisor thread): open by GUID or the first Point Grey
-// Bumblebee found; read SENSOR_BOARD_INFO and the serial; Format7 mode 3
-// RAW16 (MONO16 on mono boards) at ISO 400 with the packet size for the
-// configured fps; write then read back 0x884 and 0x1048; read the Bayer
-// tile; enable FRAME_INFO when present; gain and shutter; capture with N DMA
-// buffers (a bandwidth allocation failure is retried after an iso release).
+// Set-up (start(), supervisor thread): enumerate, open by GUID or the first
+// Point Grey Bumblebee found; read SENSOR_BOARD_INFO and the serial; Format7
+// mode 3 RAW16 (MONO16 on mono boards) at ISO 400; write then read back
+// 0x884 and 0x1048; read the Bayer tile; enable FRAME_INFO when present;
+// gain and shutter; capture with N DMA buffers; FRAME_RATE = fps.
 // Any mismatch is a start-up error naming the camera and register.
+//
+// Packet size (planFormat7Packets): the largest the camera's Format7 mode
+// and the S400 cycle (4096 B) allow, so a frame crosses the bus in the
+// shortest time (640x480 RAW16: 18.75 ms, not a whole 66.7 ms period) while
+// FRAME_RATE holds the configured rate. A bandwidth allocation failure is
+// retried after an iso release with a smaller packet, stepping down to the
+// frame-period packet (format7PacketBytes) on the last of bandwidthRetries.
+// Without FRAME_RATE the period packet is the only one that keeps the rate.
+// The packet used and its transfer time are in counters().
+//
+// No camera at start(): start() succeeds in kLost, stateDetail() says "no
+// camera attached", and the recovery thread re-enumerates with its back-off
+// until one appears. The recovery timeout counts only once a camera has been
+// opened (or found), so waiting for a first camera is never fatal.
 //
 // Capture (read(), capture thread): poll() on the capture fd with the
 // caller's timeout, dequeue (POLL policy), deinterlace into preallocated
@@ -81,8 +94,23 @@ struct Bumblebee2Config {
     SourceGeometry geometry;             // calibration-side facts (mount, focal...)
 };
 
-// Bytes per iso packet for `fps` (8000 packets/s), rounded up to 4 bytes.
+// Bytes per iso packet for `fps` (8000 packets/s), rounded up to 4 bytes:
+// the packet whose transfer spans a whole frame period.
 uint32_t format7PacketBytes(int widthPx, int heightPx, double fps);
+
+// The packet sizes one open may use, largest (shortest transfer) first.
+struct Format7PacketPlan {
+    uint32_t unitBytes = 0;
+    uint32_t maxBytes = 0;  // min(camera's Format7 max, S400 cycle budget), in units
+    uint32_t minBytes = 0;  // one frame per period: the least bandwidth that keeps fps
+    bool frameRateControl = false;
+};
+Result<Format7PacketPlan> planFormat7Packets(const Format7PacketLimits& limits, int widthPx,
+                                             int heightPx, double fps);
+// Packet for bandwidth retry `retry` (1..retries): max stepping down to min.
+uint32_t fallbackPacketBytes(const Format7PacketPlan& plan, int retry, int retries);
+// One frame on the bus at `packetBytes` per 125 us cycle.
+int64_t format7TransferNs(int widthPx, int heightPx, uint32_t packetBytes);
 
 // Diagnostics beyond SourceCounters. Written by the capture/recovery threads.
 struct Bumblebee2Stats {
@@ -113,6 +141,7 @@ class Bumblebee2Source final : public FrameSource {
     const SourceCounters& counters() const override { return counters_; }
     const char* kind() const override { return kind_; }
     bool fatal() const override { return fatal_.load(std::memory_order_acquire); }
+    std::string stateDetail() const override;
 
     // Supervisor (any one) thread: validates `settings` against the camera's
     // feature ranges and the AE limits, keeps them for every later reopen and
@@ -152,7 +181,9 @@ class Bumblebee2Source final : public FrameSource {
     Status writeAbsolute(CameraFeature feature, float value);
     Status applyExposure(const CameraExposure& settings, bool continueAe);
     void applyPendingExposure();
-    Status startCapture();
+    Status startCapture(ColorCoding coding, const Format7PacketPlan& plan);
+    void usePacket(uint32_t packetBytes);
+    void setDetail(std::string detail);
     void teardown();
     void recoveryLoop();
     bool waitBackoff(int64_t backoffNs);
@@ -183,7 +214,11 @@ class Bumblebee2Source final : public FrameSource {
     std::atomic<uint32_t> serial_{0};
     std::atomic<uint64_t> guid_{0};
     int64_t periodNs_ = 0;
-    int64_t transferNs_ = 0;
+    int64_t transferNs_ = 0;     // written at open, read by capture while running
+    bool cameraAbsent_ = false;  // cameraMutex_: the last findCamera() found none
+    bool everOpened_ = false;    // recovery thread / start(): a camera was opened once
+    mutable std::mutex detailMutex_;
+    std::string detail_;  // detailMutex_: stateDetail()
     std::atomic<float> gainDbNow_{std::numeric_limits<float>::quiet_NaN()};
     std::atomic<float> shutterMsNow_{std::numeric_limits<float>::quiet_NaN()};
 

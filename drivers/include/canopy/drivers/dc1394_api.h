@@ -51,6 +51,16 @@ struct FeatureRange {
     float maxAbsolute = 0.0F;
 };
 
+// What Format7 mode 3 allows at a given size and coding (IIDC
+// PACKET_PARA_INQ): packets are a multiple of unitBytes, at most maxBytes.
+// frameRateControl: the camera has the FRAME_RATE feature with absolute
+// control, so the frame rate can be held below what the packet size allows.
+struct Format7PacketLimits {
+    uint32_t unitBytes = 0;
+    uint32_t maxBytes = 0;
+    bool frameRateControl = false;
+};
+
 // One frame owned by the capture ring between dequeue() and enqueue().
 struct DequeuedFrame {
     const uint8_t* data = nullptr;
@@ -85,6 +95,13 @@ class Dc1394Camera {
     virtual Status setFormat7Mode3(ColorCoding coding, int widthPx, int heightPx,
                                    uint32_t packetBytes) = 0;
     virtual Status setIsoSpeed(IsoSpeed speed) = 0;
+    // Selects Format7 mode 3 at this size and coding and reads its packet
+    // limits (dc1394_format7_get_packet_parameters) and FRAME_RATE presence.
+    virtual Result<Format7PacketLimits> format7PacketLimits(ColorCoding coding, int widthPx,
+                                                            int heightPx) = 0;
+    // FRAME_RATE feature, manual absolute (frames/s): holds the frame rate
+    // when the packet size would allow a faster one.
+    virtual Status setFrameRate(float fps) = 0;
 
     virtual Result<FeatureRange> featureRange(CameraFeature feature) = 0;
     virtual Status setFeatureMode(CameraFeature feature, FeatureMode mode) = 0;

@@ -77,6 +77,10 @@ struct SourceCounters {
     // last one took, written before `recoveries` is bumped (read it first).
     std::atomic<uint64_t> recoveries{0};
     std::atomic<int64_t> lastRecoveryNs{0};
+    // Camera sources: the iso packet size in use (bytes per 125 us cycle) and
+    // the time one frame takes on the bus with it; 0 before the first open.
+    std::atomic<uint32_t> packetBytes{0};
+    std::atomic<int64_t> transferNs{0};
 };
 
 class FrameSource {
@@ -103,6 +107,10 @@ class FrameSource {
     // Any thread: true once the source has given up (e.g. a camera recovery
     // that took too long). The daemon then exits non-zero so systemd restarts it.
     virtual bool fatal() const { return false; }
+
+    // Supervisor thread: one line saying why the source is not running (e.g.
+    // "no camera attached: ..."), empty while it runs. For logs and STATUS.
+    virtual std::string stateDetail() const { return {}; }
 
     // Supervisor thread: hands new gain/shutter/auto-exposure settings to a
     // running camera without restarting capture. Validates them (clear error

@@ -47,5 +47,8 @@ inline constexpr uint32_t kBoardMono1024 = 0xD;
 
 // IEEE-1394 isochronous cycles per second (Format7 rate = packet bytes * this / frame bytes).
 inline constexpr double kIsoPacketsPerS = 8000.0;
+// Isochronous payload one channel may carry per 125 us cycle at S400 (IEEE
+// 1394a): the largest Format7 packet the bus allows the BB2.
+inline constexpr uint32_t kS400MaxIsoBytesPerCycle = 4096;
 
 }  // namespace canopy::drivers::pgr

@@ -4,8 +4,9 @@
 // It models what the driver depends on: the PGR register file (0x884 image
 // order, 0x1048 byte order, 0x1040 Bayer tile, 0x1F20 serial, 0x1F28 board
 // info, 0x12F8 FRAME_INFO), gain and shutter (manual / auto / one-push,
-// absolute and raw), Format7 mode 3 RAW16 with the frame rate set by the
-// packet size, iso bandwidth, a DMA ring of N buffers that overflows when
+// absolute and raw), Format7 mode 3 RAW16 with its packet limits (unit,
+// max), the FRAME_RATE feature (without it the frame rate follows the packet
+// size), iso bandwidth (a budget per cycle), a DMA ring of N buffers that overflows when
 // the host is late, and a capture fd (eventfd) readable when a frame is
 // queued. Frames are the sensor images of a SimScene (from a folder written
 // by `canopy-sim --raw`, or handed in by a test), interleaved at dequeue
@@ -13,6 +14,12 @@
 // relative to the scene's reference exposure) and stamped with FRAME_INFO.
 //
 // Faults are injected on command from any thread (SimBumblebee methods).
+//
+// Timing (paced mode): frame k's exposure starts at k periods after
+// transmission starts; it is queued (the fd turns readable) after its
+// shutter time (at most one period) plus its transfer time, frame bytes /
+// (packet bytes * 8000 packets/s). The period is 1 / FRAME_RATE when set
+// (never shorter than the transfer), else the transfer time itself.
 //
 // Threads: in paced mode a ticker thread queues one frame per period while
 // transmitting; in stepped mode (paced = false) only emitFrames() does, so
@@ -35,6 +42,7 @@
 
 #include "canopy/drivers/bumblebee_raw.h"
 #include "canopy/drivers/dc1394_api.h"
+#include "canopy/drivers/pgr_registers.h"
 
 namespace canopy::drivers {
 
@@ -72,6 +80,21 @@ struct SimBumblebeeConfig {
     int64_t cycleEpochUs = 0;                  // device clock at the first frame
     bool imageOrderWritable = true;            // false: 0x884 ignores writes (a firmware fault)
     std::vector<SimFaultEvent> faultSchedule;  // paced mode: run by the ticker thread
+    // Format7 mode 3 packet limits (PACKET_PARA_INQ) and FRAME_RATE presence.
+    uint32_t packetUnitBytes = 4;
+    uint32_t maxPacketBytes = pgr::kS400MaxIsoBytesPerCycle;
+    bool frameRateControl = true;
+    // Iso bytes per cycle left for this camera on the bus: setupCapture()
+    // with a larger packet fails for lack of bandwidth.
+    uint32_t isoFreeBytesPerCycle = pgr::kS400MaxIsoBytesPerCycle;
+};
+
+// The last frame queued (host CLOCK_MONOTONIC): its exposure start and when
+// it became readable (exposure + transfer later).
+struct SimFrameTiming {
+    int64_t exposureStartNs = 0;
+    int64_t queuedNs = 0;
+    uint64_t frames = 0;  // frames queued so far
 };
 
 // The device. Shared by the bus, the open camera and the test that injects faults.
@@ -103,7 +126,11 @@ class SimBumblebee {
     bool transmitting() const;
     int openCount() const;
     int isoReleaseCount() const;
-    double framePeriodS() const;
+    double framePeriodS() const;  // frame pacing: 1 / FRAME_RATE or the transfer time
+    double transferS() const;     // one frame on the wire at the current packet size
+    uint32_t packetBytes() const;
+    float frameRateHz() const;  // 0: FRAME_RATE not set
+    SimFrameTiming lastFrameTiming() const;
     const SimBumblebeeConfig& config() const { return config_; }
 
   private:
@@ -123,6 +150,9 @@ class SimBumblebee {
     SimBumblebee(const SimBumblebeeConfig& config, SimScene scene);
     void tickerLoop();
     void tickLocked();
+    double transferLockedS() const;
+    double periodLockedS() const;
+    double deliveryDelayLockedS() const;  // shutter (at most a period) + transfer
     void runScheduleLocked();
     void applyFaultLocked(const SimFaultEvent& fault);
     void loseCaptureLocked(bool unplug);
@@ -153,6 +183,8 @@ class SimBumblebee {
     Feature gain_;
     Feature shutter_;
     uint32_t packetBytes_ = 0;
+    float frameRateHz_ = 0.0F;  // FRAME_RATE feature, 0 = follow the packet size
+    SimFrameTiming lastTiming_;
     bool format7Set_ = false;
     bool transmitting_ = false;
     bool captureSetUp_ = false;
@@ -183,15 +215,21 @@ class SimBumblebee {
     cv::Mat scaledRight_;
 };
 
-// The bus with one simulated camera on it (plugged or not).
+// The bus with one simulated camera on it (plugged or not). The first
+// `absentEnumerations` enumerations find nothing (a camera plugged in after
+// the daemon started); open() fails until the camera has been enumerated.
 class SimBus final : public Dc1394Bus {
   public:
-    explicit SimBus(std::shared_ptr<SimBumblebee> device) : device_(std::move(device)) {}
+    explicit SimBus(std::shared_ptr<SimBumblebee> device, int absentEnumerations = 0)
+        : device_(std::move(device)), absentEnumerations_(absentEnumerations) {}
     Result<std::vector<CameraInfo>> enumerate() override;
     Result<std::unique_ptr<Dc1394Camera>> open(uint64_t guid) override;
+    int enumerations() const { return enumerations_.load(std::memory_order_relaxed); }
 
   private:
     std::shared_ptr<SimBumblebee> device_;
+    int absentEnumerations_ = 0;
+    std::atomic<int> enumerations_{0};
 };
 
 }  // namespace canopy::drivers
