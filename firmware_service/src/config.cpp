@@ -152,13 +152,20 @@ constexpr int kMaxPriority = 99;
 constexpr int kMaxCpu = 1023;
 
 void readService(TableReader t, ServiceConfig& c) {
-    constexpr double kMaxRateHz = 240.0;
+    constexpr double kMinDeadlineMs = 1.0;
+    constexpr double kMaxDeadlineMs = 10'000.0;
     constexpr int kMaxIntervalMs = 60'000;
     constexpr int kMaxEvents = 1'000'000;
     constexpr double kMaxRunS = 1e7;
     t.number<uint32_t>("sensor_id", c.sensorId, 0, UINT32_MAX);
     t.string("state_dir", c.stateDir);
-    t.number("frame_rate_hz", c.frameRateHz, 0.1, kMaxRateHz);
+    t.number("deadline_ms", c.deadlineMs, kMinDeadlineMs, kMaxDeadlineMs);
+    if (const auto* n = t.node("frame_rate_hz")) {
+        t.skip("frame_rate_hz");
+        t.errors().add(n->source(), t.qualified("frame_rate_hz"),
+                       "replaced by service.deadline_ms (exposure to dds_write, ms); the frame "
+                       "rate comes from the source (source.camera.fps or the sequence's fps)");
+    }
     t.number("pool_frames", c.poolFrames, 2, kMaxPool);
     t.number("pool_results", c.poolResults, 2, kMaxPool);
     t.boolean("lock_memory", c.lockMemory);
@@ -573,7 +580,7 @@ std::string keysNeedingRestart(const ServiceConfig& a, const ServiceConfig& b) {
     check(ga.xMinM != gb.xMinM || ga.xMaxM != gb.xMaxM || ga.yMinM != gb.yMinM ||
               ga.yMaxM != gb.yMaxM || ga.cellM != gb.cellM,
           "perception.grid");
-    check(a.frameRateHz != b.frameRateHz, "service.frame_rate_hz");
+    check(a.deadlineMs != b.deadlineMs, "service.deadline_ms");
     check(a.captureTimeoutMs != b.captureTimeoutMs, "service.capture_timeout_ms");
     check(a.maxMissEvents != b.maxMissEvents, "service.max_miss_events");
     check(a.lockMemory != b.lockMemory, "service.lock_memory");

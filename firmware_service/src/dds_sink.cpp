@@ -114,6 +114,8 @@ class DdsSink final : public MapSink {
         info.stage = static_cast<dds::Stage>(miss.worstStage);
         info.latenessNs = miss.latenessNs;
         info.endToEndNs = miss.endToEndNs;
+        info.deadlineNs = miss.deadlineNs;
+        std::copy(miss.partNs.begin(), miss.partNs.end(), info.stageNs.begin());
         return publisher_->publishDeadlineMiss(info);
     }
 
@@ -242,13 +244,13 @@ void ObstacleClusterer::grow(const algo::TerrainGrid& grid, int seed, Group& gro
 }
 
 namespace {
-dds::DdsConfig ddsConfigFrom(const ServiceConfig& config) {
+dds::DdsConfig ddsConfigFrom(const ServiceConfig& config, double sourceFps) {
     dds::DdsConfig d;
     d.domainId = config.dds.domainId;
     d.sensorId = config.sensorId;
     d.topicPrefix = config.dds.topicPrefix;
     d.frameId = config.dds.frameId;
-    d.framePeriodS = 1.0 / config.frameRateHz;
+    d.framePeriodS = 1.0 / sourceFps;  // the map writer's DEADLINE QoS follows the real rate
     d.rosGridTopic = config.dds.rosGridTopic;
     d.rosObstacleTopic = config.dds.rosObstacleTopic;
     d.publishLabelImage = config.dds.publishLabelImage;
@@ -257,9 +259,9 @@ dds::DdsConfig ddsConfigFrom(const ServiceConfig& config) {
 }
 }  // namespace
 
-Status checkDdsSink(const ServiceConfig& config) {
+Status checkDdsSink(const ServiceConfig& config, double sourceFps) {
     const std::string file = config.sourceFile.string();
-    if (Status s = dds::validateDdsConfig(ddsConfigFrom(config)); !s) {
+    if (Status s = dds::validateDdsConfig(ddsConfigFrom(config, sourceFps)); !s) {
         return Error{file + ": " + s.error().message};
     }
     // The grid as the perception sizes it, against what one sample carries.
@@ -276,9 +278,9 @@ Status checkDdsSink(const ServiceConfig& config) {
     return dds::checkCycloneEnvironment(std::getenv("CYCLONEDDS_URI"));
 }
 
-Result<std::unique_ptr<MapSink>> makeDdsSink(const ServiceConfig& config) {
-    if (Status s = checkDdsSink(config); !s) return s.error();
-    const dds::DdsConfig d = ddsConfigFrom(config);
+Result<std::unique_ptr<MapSink>> makeDdsSink(const ServiceConfig& config, double sourceFps) {
+    if (Status s = checkDdsSink(config, sourceFps); !s) return s.error();
+    const dds::DdsConfig d = ddsConfigFrom(config, sourceFps);
     auto publisher = dds::Publisher::create(d);
     if (!publisher) return publisher.error();
     if (!publisher.value()->transportNote().empty()) {

@@ -21,7 +21,7 @@ double toMs(int64_t ns) {
     return static_cast<double>(ns) / static_cast<double>(kNsPerMs);
 }
 
-json stageJson(const LatencyHistogram& h, int64_t periodNs) {
+json stageJson(const LatencyHistogram& h, int64_t deadlineNs, double share) {
     const LatencySummary s = h.summary();
     json bins = json::array();
     for (const auto& [edgeNs, count] : h.nonEmptyBins()) bins.push_back({toMs(edgeNs), count});
@@ -32,9 +32,19 @@ json stageJson(const LatencyHistogram& h, int64_t periodNs) {
             {"p99_ms", toMs(s.p99Ns)},
             {"p999_ms", toMs(s.p999Ns)},
             {"max_ms", toMs(s.maxNs)},
-            {"over_period", s.count ? h.percentileNs(1.0) > periodNs : false},
+            {"budget_ms", toMs(static_cast<int64_t>(share * static_cast<double>(deadlineNs)))},
+            {"over_period", s.count ? h.percentileNs(1.0) > deadlineNs : false},
             {"histogram_bin_ms", toMs(LatencyHistogram::kBinWidthNs)},
             {"histogram", bins}};
+}
+
+// One miss's time per part, by stage name (end_to_end included).
+json partsJson(const StageTimes& partNs) {
+    json parts = json::object();
+    for (int p = 0; p < kMetricStageCount; ++p) {
+        parts[metricStageName(static_cast<MetricStage>(p))] = toMs(partNs[static_cast<size_t>(p)]);
+    }
+    return parts;
 }
 
 enum class StampStyle { kIso, kCompact };
@@ -65,7 +75,8 @@ std::string buildDeadlineReport(const Engine& engine, const ReportContext& ctx) 
     json stages = json::object();
     for (int s = 0; s < kMetricStageCount; ++s) {
         const auto stage = static_cast<MetricStage>(s);
-        stages[metricStageName(stage)] = stageJson(engine.histogram(stage), ctx.framePeriodNs);
+        stages[metricStageName(stage)] = stageJson(engine.histogram(stage), ctx.deadlineNs,
+                                                   kDeadlineShare[static_cast<size_t>(s)]);
     }
     json misses = json::array();
     for (const MissEvent& m : engine.missEvents()) {
@@ -75,7 +86,8 @@ std::string buildDeadlineReport(const Engine& engine, const ReportContext& ctx) 
                           {"end_to_end_ms", toMs(m.endToEndNs)},
                           {"lateness_ms", toMs(m.latenessNs)},
                           {"stage", metricStageName(m.worstStage)},
-                          {"stage_ms", toMs(m.worstStageNs)}});
+                          {"stage_ms", toMs(m.worstStageNs)},
+                          {"parts_ms", partsJson(m.partNs)}});
     }
     const auto allocs = engine.allocationsAfterWarmup();
     json allocations = {{"measured", ctx.allocationCounting}};
@@ -106,6 +118,7 @@ std::string buildDeadlineReport(const Engine& engine, const ReportContext& ctx) 
         {"written_utc", utcStamp(nowReal, StampStyle::kIso)},
         {"duration_s", durationS},
         {"frame_period_ms", toMs(ctx.framePeriodNs)},
+        {"deadline_ms", toMs(ctx.deadlineNs)},
         {"frames",
          {{"captured", snap.framesCaptured},
           {"processed", snap.framesProcessed},

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <limits>
 
 #include "canopy/common/clock.h"
 #include "canopy/service/alloc_probe.h"
@@ -50,6 +51,8 @@ const char* metricStageName(MetricStage stage) {
     switch (stage) {
         case MetricStage::kCapture:
             return "capture";
+        case MetricStage::kQueueWait:
+            return "queue_wait";
         case MetricStage::kRectify:
             return "rectify";
         case MetricStage::kDisparity:
@@ -62,6 +65,8 @@ const char* metricStageName(MetricStage stage) {
             return "labels";
         case MetricStage::kMap:
             return "map";
+        case MetricStage::kPublishWait:
+            return "publish_wait";
         case MetricStage::kPublish:
             return "publish";
         case MetricStage::kEndToEnd:
@@ -70,6 +75,22 @@ const char* metricStageName(MetricStage stage) {
             break;
     }
     return "unknown";
+}
+
+MetricStage blamedPart(const StageTimes& partNs, int64_t deadlineNs) {
+    MetricStage worst = MetricStage::kCapture;
+    double worstOverNs = -std::numeric_limits<double>::infinity();
+    for (int p = 0; p < kMetricStageCount; ++p) {
+        if (static_cast<MetricStage>(p) == MetricStage::kEndToEnd) continue;
+        const double shareNs =
+            kDeadlineShare[static_cast<size_t>(p)] * static_cast<double>(deadlineNs);
+        const double overNs = static_cast<double>(partNs[static_cast<size_t>(p)]) - shareNs;
+        if (overNs > worstOverNs) {
+            worstOverNs = overNs;
+            worst = static_cast<MetricStage>(p);
+        }
+    }
+    return worst;
 }
 
 Result<std::unique_ptr<Engine>> Engine::create(const EngineConfig& config,
@@ -98,6 +119,7 @@ Engine::Engine(const EngineConfig& config, std::unique_ptr<drivers::FrameSource>
       pipeline_(std::move(pipeline)),
       sink_(std::move(sink)),
       frames_(static_cast<size_t>(config.poolFrames)),
+      frameQueuedMonoNs_(static_cast<size_t>(config.poolFrames), 0),
       maps_(static_cast<size_t>(config.poolResults)),
       freeFrames_(static_cast<size_t>(config.poolFrames)),
       readyFrames_(static_cast<size_t>(config.poolFrames)),
@@ -206,7 +228,9 @@ void Engine::captureLoop() {
             counters_.dropsNoFrameSlot.fetch_add(1, std::memory_order_relaxed);
             continue;
         }
-        histograms_[static_cast<size_t>(MetricStage::kCapture)].record(monotonicNs() -
+        const int64_t queuedNs = monotonicNs();
+        frameQueuedMonoNs_[slot] = queuedNs;
+        histograms_[static_cast<size_t>(MetricStage::kCapture)].record(queuedNs -
                                                                        target.captureMonoNs);
         (void)readyFrames_.tryPush(slot);
         slot = kNoSlot;
@@ -228,7 +252,7 @@ void Engine::adoptPendingPipeline() {
     delete retiredPipeline_.exchange(old, std::memory_order_acq_rel);
 }
 
-void Engine::processFrame(uint32_t frameSlot) {
+void Engine::processFrame(uint32_t frameSlot, int64_t takenMonoNs) {
     drivers::StereoFrame& frame = frames_[frameSlot];
     // A map slot not filled (bad input) stays held for the next frame: only
     // the publish thread pushes into freeMaps_ (SPSC).
@@ -249,17 +273,26 @@ void Engine::processFrame(uint32_t frameSlot) {
     // Test-only: a stage that stops making progress (watchdog tests). It fires
     // once, on the first frame processed at or after `stall_frame`: on a
     // loaded machine that exact frame may have been dropped before perception.
+    int64_t stalledNs = 0;
     if (stallFrame >= 0 && frame.sequence >= static_cast<uint64_t>(stallFrame) &&
         testStallFrame_.compare_exchange_strong(stallFrame, -1, std::memory_order_relaxed)) {
-        const int64_t until = monotonicNs() + testStallNs_.load(std::memory_order_relaxed);
+        const int64_t from = monotonicNs();
+        const int64_t until = from + testStallNs_.load(std::memory_order_relaxed);
         while (monotonicNs() < until) {
         }
+        stalledNs = monotonicNs() - from;
     }
     const FrameStatus status = pipeline_->process(frame.left, frame.right, out.result);
     if (status != FrameStatus::kOk) {
         counters_.badFrames.fetch_add(1, std::memory_order_relaxed);
         return;
     }
+    // The test stall stands for a first perception stage that stopped
+    // making progress: its time is that stage's.
+    out.result.stageNs[static_cast<size_t>(algo::Stage::kRectify)] += stalledNs;
+    out.captureNs = frameQueuedMonoNs_[frameSlot] - frame.captureMonoNs;
+    out.queueWaitNs = takenMonoNs - frameQueuedMonoNs_[frameSlot];
+    histograms_[static_cast<size_t>(MetricStage::kQueueWait)].record(out.queueWaitNs);
     for (int s = 0; s < algo::kStageCount; ++s) {
         histograms_[static_cast<size_t>(metricFor(static_cast<algo::Stage>(s)))].record(
             out.result.stageNs[static_cast<size_t>(s)]);
@@ -298,7 +331,7 @@ void Engine::perceptionLoop() {
             frameFreed_.notify();
         }
         adoptPendingPipeline();
-        processFrame(*slot);
+        processFrame(*slot, monotonicNs());
         (void)freeFrames_.tryPush(*slot);
         frameFreed_.notify();
         warmup.onFrame(allocs);
@@ -309,39 +342,44 @@ void Engine::perceptionLoop() {
 
 // ---- publish thread --------------------------------------------------------
 
-MissEvent Engine::recordMiss(const MapSlot& slot, int64_t endToEndNs) {
+MissEvent Engine::recordMiss(const MapSlot& slot, const StageTimes& partNs) {
     counters_.deadlineMisses.fetch_add(1, std::memory_order_relaxed);
-    // Blame the perception stage that took more than half of the end-to-end
-    // time; otherwise no single stage is at fault (queueing, a stall, DDS).
-    MetricStage worst = MetricStage::kEndToEnd;
-    int64_t worstNs = endToEndNs;
-    int64_t longestNs = 0;
-    for (int s = 0; s < algo::kStageCount; ++s) {
-        const int64_t ns = slot.result.stageNs[static_cast<size_t>(s)];
-        if (ns > longestNs) {
-            longestNs = ns;
-            if (ns > endToEndNs / 2) {
-                worst = metricFor(static_cast<algo::Stage>(s));
-                worstNs = ns;
-            }
-        }
-    }
-    const uint64_t n = missEventCount_.fetch_add(1, std::memory_order_relaxed);
-    MissEventSlot& e = missEvents_[n % missEvents_.size()];
-    e.frameSequence.store(slot.header.sequence, std::memory_order_relaxed);
-    e.captureMonoNs.store(slot.header.captureMonoNs, std::memory_order_relaxed);
-    e.endToEndNs.store(endToEndNs, std::memory_order_relaxed);
-    e.latenessNs.store(endToEndNs - config_.framePeriodNs, std::memory_order_relaxed);
-    e.worstStage.store(static_cast<uint8_t>(worst), std::memory_order_relaxed);
-    e.worstStageNs.store(worstNs, std::memory_order_relaxed);
     MissEvent m;
     m.frameSequence = slot.header.sequence;
     m.captureMonoNs = slot.header.captureMonoNs;
-    m.endToEndNs = endToEndNs;
-    m.latenessNs = endToEndNs - config_.framePeriodNs;
-    m.worstStage = worst;
-    m.worstStageNs = worstNs;
+    m.endToEndNs = partNs[static_cast<size_t>(MetricStage::kEndToEnd)];
+    m.deadlineNs = config_.deadlineNs;
+    m.latenessNs = m.endToEndNs - config_.deadlineNs;
+    m.worstStage = blamedPart(partNs, config_.deadlineNs);
+    m.worstStageNs = partNs[static_cast<size_t>(m.worstStage)];
+    m.partNs = partNs;
+    const uint64_t n = missEventCount_.fetch_add(1, std::memory_order_relaxed);
+    MissEventSlot& e = missEvents_[n % missEvents_.size()];
+    e.frameSequence.store(m.frameSequence, std::memory_order_relaxed);
+    e.captureMonoNs.store(m.captureMonoNs, std::memory_order_relaxed);
+    e.endToEndNs.store(m.endToEndNs, std::memory_order_relaxed);
+    e.latenessNs.store(m.latenessNs, std::memory_order_relaxed);
+    e.worstStage.store(static_cast<uint8_t>(m.worstStage), std::memory_order_relaxed);
+    e.worstStageNs.store(m.worstStageNs, std::memory_order_relaxed);
+    for (size_t p = 0; p < partNs.size(); ++p)
+        e.partNs[p].store(partNs[p], std::memory_order_relaxed);
     return m;
+}
+
+// This frame's time in each part of the frame path, end to end last.
+StageTimes Engine::partsOf(const MapSlot& slot, int64_t doneNs) {
+    StageTimes parts{};
+    parts[static_cast<size_t>(MetricStage::kCapture)] = slot.captureNs;
+    parts[static_cast<size_t>(MetricStage::kQueueWait)] = slot.queueWaitNs;
+    for (int s = 0; s < algo::kStageCount; ++s) {
+        parts[static_cast<size_t>(metricFor(static_cast<algo::Stage>(s)))] =
+            slot.result.stageNs[static_cast<size_t>(s)];
+    }
+    parts[static_cast<size_t>(MetricStage::kPublishWait)] =
+        slot.header.publishStartMonoNs - slot.perceptionDoneMonoNs;
+    parts[static_cast<size_t>(MetricStage::kPublish)] = doneNs - slot.header.publishStartMonoNs;
+    parts[static_cast<size_t>(MetricStage::kEndToEnd)] = doneNs - slot.header.captureMonoNs;
+    return parts;
 }
 
 void Engine::publishSlot(uint32_t mapSlot) {
@@ -349,17 +387,19 @@ void Engine::publishSlot(uint32_t mapSlot) {
     slot.header.publishStartMonoNs = monotonicNs();
     const bool ok = sink_->publishMap(slot.header, slot.result);
     const int64_t doneNs = monotonicNs();
-    histograms_[static_cast<size_t>(MetricStage::kPublish)].record(doneNs -
-                                                                   slot.header.publishStartMonoNs);
-    const int64_t endToEndNs = doneNs - slot.header.captureMonoNs;
-    histograms_[static_cast<size_t>(MetricStage::kEndToEnd)].record(endToEndNs);
+    const StageTimes parts = partsOf(slot, doneNs);
+    for (MetricStage part :
+         {MetricStage::kPublishWait, MetricStage::kPublish, MetricStage::kEndToEnd}) {
+        histograms_[static_cast<size_t>(part)].record(parts[static_cast<size_t>(part)]);
+    }
+    const int64_t endToEndNs = parts[static_cast<size_t>(MetricStage::kEndToEnd)];
     if (ok) {
         counters_.published.fetch_add(1, std::memory_order_relaxed);
     } else {
         counters_.publishFailures.fetch_add(1, std::memory_order_relaxed);
     }
-    if (endToEndNs > config_.framePeriodNs) {
-        (void)sink_->publishDeadlineMiss(recordMiss(slot, endToEndNs), slot.header);
+    if (endToEndNs > config_.deadlineNs) {
+        (void)sink_->publishDeadlineMiss(recordMiss(slot, parts), slot.header);
     }
 }
 
@@ -473,6 +513,8 @@ std::vector<MissEvent> Engine::missEvents() const {
         m.latenessNs = e.latenessNs.load();
         m.worstStage = static_cast<MetricStage>(e.worstStage.load());
         m.worstStageNs = e.worstStageNs.load();
+        m.deadlineNs = config_.deadlineNs;
+        for (size_t p = 0; p < m.partNs.size(); ++p) m.partNs[p] = e.partNs[p].load();
         out.push_back(m);
     }
     return out;

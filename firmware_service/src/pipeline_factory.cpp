@@ -168,6 +168,11 @@ Result<drivers::SourceGeometry> dc1394Geometry(const ServiceConfig& config) {
     auto rectifier = algo::Rectifier::create(cal.value(), cv::Size(b.widthPx, b.heightPx));
     if (!rectifier) return rectifier.error();
     drivers::SourceGeometry g = b.geometry;
+    // As the source reports it once open (Bumblebee2Source's constructor).
+    g.widthPx = b.widthPx;
+    g.heightPx = b.heightPx;
+    g.fps = b.fps;
+    g.referenceIsLeft = b.polarizer0degLeft;
     const cv::Mat& p1 = rectifier->leftProjection();
     g.focalPx = p1.at<double>(0, 0);
     g.cxPx = p1.at<double>(0, 2);

@@ -29,9 +29,9 @@ Result<drivers::SourceGeometry> sourceGeometry(const ServiceConfig& config) {
 
 Status preflight(const ServiceConfig& config, const std::filesystem::path& stateDir) {
     if (auto dir = prepareStateDir(stateDir, false); !dir) return dir.error();
-    if (Status dds = checkDdsSink(config); !dds) return dds;
     auto geometry = sourceGeometry(config);
     if (!geometry) return geometry.error();
+    if (Status dds = checkDdsSink(config, geometry->fps); !dds) return dds;
     auto pipelineConfig = makePipelineConfig(config, geometry.value());
     if (!pipelineConfig) return pipelineConfig.error();
     if (auto pipeline = algo::Pipeline::create(pipelineConfig.value()); !pipeline) {

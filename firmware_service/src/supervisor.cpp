@@ -54,6 +54,10 @@ void lockMemory(bool wanted) {
     }
 }
 
+int64_t deadlineNsOf(const ServiceConfig& c) {
+    return static_cast<int64_t>(c.deadlineMs * static_cast<double>(kNsPerMs));
+}
+
 // checkIntervalNs: how often the supervisor checks progress. Every frame-path
 // wait is bounded well below it, so an idle but healthy thread still beats
 // in every interval and only a stuck one withholds the watchdog.
@@ -63,7 +67,7 @@ EngineConfig engineConfigFrom(const ServiceConfig& c, int64_t checkIntervalNs) {
     EngineConfig e;
     e.poolFrames = c.poolFrames;
     e.poolResults = c.poolResults;
-    e.framePeriodNs = static_cast<int64_t>(static_cast<double>(kNsPerS) / c.frameRateHz);
+    e.deadlineNs = deadlineNsOf(c);
     e.readTimeoutNs = std::min(static_cast<int64_t>(c.captureTimeoutMs) * kNsPerMs,
                                checkIntervalNs / kWaitsPerCheck);
     e.idleWaitNs = std::min(kMaxIdleWaitNs, checkIntervalNs / kWaitsPerCheck);
@@ -194,7 +198,9 @@ Status Supervisor::startUp() {
     if (!pipelineConfig) return pipelineConfig.error();
     auto pipeline = algo::Pipeline::create(pipelineConfig.value());
     if (!pipeline) return Error{"perception: " + pipeline.error().message};
-    auto sink = makeDdsSink(config_);
+    const double fps = source.value()->geometry().fps;
+    report_.framePeriodNs = static_cast<int64_t>(static_cast<double>(kNsPerS) / fps);
+    auto sink = makeDdsSink(config_, fps);
     if (!sink) return Error{"dds: " + sink.error().message};
     report_.sourceKind = source.value()->kind();
     auto engine =
@@ -397,8 +403,7 @@ int Supervisor::run() {
     report_.configFile = options_.configFile.string();
     report_.startRealtimeNs = realtimeNs();
     report_.startMonoNs = monotonicNs();
-    report_.framePeriodNs =
-        static_cast<int64_t>(static_cast<double>(kNsPerS) / config_.frameRateHz);
+    report_.deadlineNs = deadlineNsOf(config_);
     if (!openSignals()) {
         logError(std::string("signalfd: ") + std::strerror(errno));
         return 1;

@@ -145,9 +145,10 @@ void readStage(Reader& in, const std::string& name, const Json& node, StageStats
 // Pipeline order for the table and plots; stages canopyd adds later sort
 // just before end_to_end, in file order.
 int stageRank(const std::string& name) {
-    static const char* const kOrder[] = {"capture", "rectify", "disparity", "vdisparity", "ground",
-                                         "labels",  "map",     "publish",   kEndToEnd};
-    constexpr int kUnknownRank = 8;  // the index of end_to_end: unknown stages go before it
+    static const char* const kOrder[] = {"capture",      "queue_wait", "rectify", "disparity",
+                                         "vdisparity",   "ground",     "labels",  "map",
+                                         "publish_wait", "publish",    kEndToEnd};
+    constexpr int kUnknownRank = 10;  // the index of end_to_end: unknown stages go before it
     const auto* it = std::find(std::begin(kOrder), std::end(kOrder), name);
     const int rank = static_cast<int>(it - std::begin(kOrder));
     return name == kEndToEnd ? rank + 1 : it == std::end(kOrder) ? kUnknownRank : rank;
@@ -345,7 +346,7 @@ void summarizeMisses(const Report& r, std::string& out) {
               [](const MissEvent& a, const MissEvent& b) { return a.latenessMs > b.latenessMs; });
     if (worst.size() > kWorstMissesShown) worst.resize(kWorstMissesShown);
     for (const auto& m : worst) {
-        out += format("    frame %.0f at %.2f s: %.2f ms (+%.2f), longest stage %s %.2f ms\n",
+        out += format("    frame %.0f at %.2f s: %.2f ms (+%.2f), over its share: %s %.2f ms\n",
                       m.frame, m.tS, m.endToEndMs, m.latenessMs, m.stage.c_str(), m.stageMs);
     }
 }

@@ -422,6 +422,10 @@ TEST(DdsPubSub, DeadlineMissRoundTripCarriesEveryField) {
     miss.stage = Stage::kDisparity;
     miss.latenessNs = 21 * kNsPerMs + 345 * kNsPerUs;
     miss.endToEndNs = 88 * kNsPerMs + 12 * kNsPerUs;  // whole microseconds: the wire unit
+    miss.deadlineNs = 66 * kNsPerMs + 700 * kNsPerUs;
+    for (int i = 0; i < kStageCount; ++i) {
+        miss.stageNs[static_cast<size_t>(i)] = (i + 1) * kNsPerMs + i * kNsPerUs;
+    }
 
     // Act
     const int64_t beforeNs = realtimeNs();
@@ -440,6 +444,8 @@ TEST(DdsPubSub, DeadlineMissRoundTripCarriesEveryField) {
     EXPECT_EQ(received.stage, "disparity");
     EXPECT_EQ(received.latenessNs, miss.latenessNs);
     EXPECT_EQ(received.endToEndNs, miss.endToEndNs);
+    EXPECT_EQ(received.deadlineNs, miss.deadlineNs);
+    EXPECT_EQ(received.stageNs, miss.stageNs);
     EXPECT_GE(received.sourceTimestampNs, beforeNs);
     EXPECT_EQ(sut->stats().deadlineMissesWritten, 1u);
     EXPECT_FALSE(sub->takeMap(*std::make_unique<ReceivedMap>()));  // nothing on the map topic

@@ -102,9 +102,57 @@ done
 [[ -n $(sed -nE 's/^cpu *= *([0-9]+).*/\1/p' "$root$confdir/canopyd.toml") ]] || fail "no cpu = in canopyd.toml"
 echo "CPUAffinity=$affinity covers the config's thread CPUs"
 
-# The default config is valid as installed (--check-config validates keys and
-# values; the calibration file is read at start-up, not here).
-"$root$bindir/canopyd" --check-config "$root$confdir/canopyd.toml" || fail "installed canopyd.toml rejected"
+# The installed config runs the camera, whose calibration the operator
+# installs: --check-config (every start-up check but opening the camera and
+# DDS) names the missing file, and passes once a calibration is in place.
+state=$dest/check-state
+cal_path=$(sed -nE 's/^calibration_file *= *"([^"]+)".*/\1/p' "$root$confdir/canopyd.toml")
+[[ -n $cal_path ]] || fail "installed canopyd.toml names no calibration_file"
+if out=$("$root$bindir/canopyd" --check-config "$root$confdir/canopyd.toml" --state-dir "$state" 2>&1); then
+    [[ -e $cal_path ]] || fail "installed canopyd.toml accepted without $cal_path"
+else
+    [[ $out == *"$cal_path"* ]] || fail "installed canopyd.toml rejected for another reason: $out"
+fi
+cat > "$dest/calibration.yaml" <<'CAL'
+%YAML:1.0
+---
+image_width: 640
+image_height: 480
+K1: !!opencv-matrix
+   rows: 3
+   cols: 3
+   dt: d
+   data: [ 800., 0., 320., 0., 800., 240., 0., 0., 1. ]
+D1: !!opencv-matrix
+   rows: 1
+   cols: 5
+   dt: d
+   data: [ 0., 0., 0., 0., 0. ]
+K2: !!opencv-matrix
+   rows: 3
+   cols: 3
+   dt: d
+   data: [ 800., 0., 320., 0., 800., 240., 0., 0., 1. ]
+D2: !!opencv-matrix
+   rows: 1
+   cols: 5
+   dt: d
+   data: [ 0., 0., 0., 0., 0. ]
+R: !!opencv-matrix
+   rows: 3
+   cols: 3
+   dt: d
+   data: [ 1., 0., 0., 0., 1., 0., 0., 0., 1. ]
+T: !!opencv-matrix
+   rows: 3
+   cols: 1
+   dt: d
+   data: [ -0.12, 0., 0. ]
+CAL
+sed "s#^calibration_file *=.*#calibration_file = \"$dest/calibration.yaml\"#" "$root$confdir/canopyd.toml" > "$dest/with-cal.toml"
+out=$("$root$bindir/canopyd" --check-config "$dest/with-cal.toml" --state-dir "$state" 2>&1) \
+    || fail "installed canopyd.toml with a calibration rejected: $out"
+echo "installed config: refused without its calibration, valid with one"
 grep -q 'NetworkInterface name="lo"' "$root$confdir/cyclonedds-loopback.xml" || fail "Cyclone config is not loopback-only"
 
 # sysusers and tmpfiles entries apply to an empty root.

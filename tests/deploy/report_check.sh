@@ -65,7 +65,7 @@ expect "$work/stdout.txt" "drops 3: no_frame_slot 1  no_map_slot 0  stale 2"
 expect "$work/stdout.txt" "source replay (running): faults 2  timeouts 1  skipped 4"
 expect "$work/stdout.txt" "  capture            100      1.00      1.50      1.50      1.45"
 expect "$work/stdout.txt" "  end_to_end         100     10.00     20.00     20.00     19.50"
-expect "$work/stdout.txt" "frame 50 at 5.00 s: 75.50 ms (+25.50), longest stage ground 30.00 ms"
+expect "$work/stdout.txt" "frame 50 at 5.00 s: 75.50 ms (+25.50), over its share: ground 30.00 ms"
 # Pipeline order: capture before end_to_end although the file lists it second.
 [[ $(grep -n '^  capture ' "$work/stdout.txt" | cut -d: -f1) -lt \
    $(grep -n '^  end_to_end ' "$work/stdout.txt" | cut -d: -f1) ]] || fail "stages not in pipeline order"

@@ -6,7 +6,7 @@ add_executable(test_spsc_ring test_spsc_ring.cpp)
 target_link_libraries(test_spsc_ring PRIVATE canopy_algo GTest::gtest_main Threads::Threads)
 gtest_discover_tests(test_spsc_ring PROPERTIES LABELS tsan)
 
-add_executable(test_service_units test_latency_histogram.cpp test_config.cpp)
+add_executable(test_service_units test_latency_histogram.cpp test_config.cpp test_deadline_blame.cpp)
 target_link_libraries(test_service_units PRIVATE canopy_service GTest::gtest_main)
 target_compile_definitions(test_service_units PRIVATE
   CANOPY_SHIPPED_CONFIG="${PROJECT_SOURCE_DIR}/deploy/config/canopyd.toml")

@@ -18,7 +18,7 @@ TEST(Config, EmptyFileGivesDefaults) {
     auto sut = parseConfig("", kName);
     ASSERT_TRUE(sut.ok()) << sut.error().message;
     EXPECT_EQ(sut->poolFrames, 4);
-    EXPECT_DOUBLE_EQ(sut->frameRateHz, 15.0);
+    EXPECT_DOUBLE_EQ(sut->deadlineMs, kDefaultDeadlineMs);
     EXPECT_EQ(sut->pipeline.disparity.numDisparities, 64);
     EXPECT_EQ(sut->threads[0].policy, SchedPolicy::kFifo);
 }
@@ -42,7 +42,7 @@ TEST(Config, ReadsEveryTable) {
     auto sut = parseConfig(R"(
 [service]
 sensor_id = 7
-frame_rate_hz = 10
+deadline_ms = 100
 pool_frames = 6
 [camera]
 image_width = 320
@@ -71,7 +71,7 @@ stall_ms = 100
                            kName, LoadOptions{true});
     ASSERT_TRUE(sut.ok()) << sut.error().message;
     EXPECT_EQ(sut->sensorId, 7u);
-    EXPECT_DOUBLE_EQ(sut->frameRateHz, 10.0);
+    EXPECT_DOUBLE_EQ(sut->deadlineMs, 100.0);
     EXPECT_EQ(sut->poolFrames, 6);
     EXPECT_EQ(sut->imageWidthPx, 320);
     EXPECT_EQ(sut->pipeline.camera.widthPx, 320);
@@ -119,8 +119,12 @@ TEST(Config, FloatForIntegerIsAnError) {
 }
 
 TEST(Config, OutOfRangeNamesRange) {
-    const std::string e = errorOf("[service]\nframe_rate_hz = 0.0\n");
-    EXPECT_NE(e.find("key 'service.frame_rate_hz': value 0 out of range"), std::string::npos) << e;
+    const std::string e = errorOf("[service]\ndeadline_ms = 0.0\n");
+    EXPECT_NE(e.find("key 'service.deadline_ms': value 0 out of range"), std::string::npos) << e;
+    const std::string old = errorOf("[service]\nframe_rate_hz = 15.0\n");
+    EXPECT_NE(old.find("key 'service.frame_rate_hz': replaced by service.deadline_ms"),
+              std::string::npos)
+        << old;
 }
 
 TEST(Config, BadChoiceListsOptions) {

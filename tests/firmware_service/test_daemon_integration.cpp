@@ -197,6 +197,11 @@ TEST_F(DaemonTest, StalledPerceptionWithholdsWatchdogUntilItRecovers) {
     EXPECT_LE(miss.frameSequence, static_cast<uint64_t>(kStallFrame) + 15)
         << "stalled far too late";
     EXPECT_GE(miss.endToEndNs, stallNs);
+    // The stall stands for a stalled first perception stage: blamed there,
+    // with its time in that part of the breakdown.
+    EXPECT_EQ(miss.stage, "rectify");
+    EXPECT_GE(miss.stageNs[2], stallNs);  // kStageNames[2] == "rectify"
+    EXPECT_GT(miss.deadlineNs, 0);
     daemon_->signal(SIGTERM);
     EXPECT_EQ(daemon_->waitExit(kExitTimeoutNs), 0) << daemon_->log();
 }

@@ -16,7 +16,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     auto sut = canopy::service::parseConfig(text, "fuzz.toml");
     if (rejectedNaming(sut, "fuzz.toml")) return 0;
     const auto& c = *sut;
-    check(c.frameRateHz > 0.0);
+    check(c.deadlineMs > 0.0);
     check(c.poolFrames >= 2 && c.poolResults >= 2);
     check(c.imageWidthPx > 0 && c.imageHeightPx > 0);
     check(c.pipeline.grid.xMaxM > c.pipeline.grid.xMinM);

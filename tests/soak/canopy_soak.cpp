@@ -96,7 +96,7 @@ struct Options {
     int widthPx = 320;
     int heightPx = 240;
     double fps = 15;
-    // The deadline (service.frame_rate_hz = 1000 / deadlineMs). Default two
+    // The deadline (service.deadline_ms). Default two
     // frame periods: the exposure stamp is the start of the frame and a
     // Bumblebee2 (and the sim) spends one whole period sending it over the
     // bus, so capture alone takes one period. -1: two periods.
@@ -587,7 +587,7 @@ bool Soak::setUp() {
                  .count();
     dds::SubscriberConfig sc;
     sc.domainId = static_cast<uint32_t>(o_.domainId);
-    sc.framePeriodS = o_.deadlineMs / kMsPerS;  // the daemon's map DEADLINE is 2 of these
+    sc.framePeriodS = 1.0 / o_.fps;  // the daemon's map DEADLINE is 2 of these
     auto sub = dds::Subscriber::create(sc);
     if (!sub) {
         std::fprintf(stderr, "canopy-soak: DDS subscriber: %s\n", sub.error().message.c_str());
@@ -601,8 +601,8 @@ std::string Soak::configText(bool forStart) {
     std::ostringstream t;
     t << "# written by canopy-soak\n[service]\nlock_memory = " << (lockMemory_ ? "true" : "false")
       << "\nstatus_interval_ms = 250\n"
-      << "capture_timeout_ms = 200\nframe_rate_hz = " << kMsPerS / o_.deadlineMs
-      << "\nstate_dir = \"" << reportsDir_.string() << "\"\n[camera]\nimage_width = " << o_.widthPx
+      << "capture_timeout_ms = 200\ndeadline_ms = " << o_.deadlineMs << "\nstate_dir = \""
+      << reportsDir_.string() << "\"\n[camera]\nimage_width = " << o_.widthPx
       << "\nimage_height = " << o_.heightPx << "\n[source]\nkind = \"" << o_.source
       << "\"\n[source.camera]\nfps = " << o_.fps << "\n";
     if (o_.source == "sim") {
@@ -718,7 +718,7 @@ void Soak::startDaemon() {
         simFaultsThisRun_ = simFaultsFor(faults_, run_, now + startupEstimateS_, o_.fps);
     stallInConfig_ = false;
     if (corruptNextStart_) {
-        writeConfig("[service\nframe_rate_hz = \"fifteen\"\n# corrupted by canopy-soak\n");
+        writeConfig("[service\ndeadline_ms = \"fifteen\"\n# corrupted by canopy-soak\n");
         corruptNextStart_ = false;
     } else {
         writeConfig(configText(true));
@@ -933,7 +933,7 @@ void Soak::logRealtimeNeighbours(const std::string& when) {
 void Soak::spawnView() {
     ++viewRuns_;
     char fps[32];
-    std::snprintf(fps, sizeof(fps), "%g", kMsPerS / o_.deadlineMs);
+    std::snprintf(fps, sizeof(fps), "%g", o_.fps);
     viewPid_ = spawnLogged({o_.binDir + "/canopy-view", "--domain", std::to_string(o_.domainId),
                             "--fps", fps, "--quiet", "--ros-grid", "none"},
                            {}, o_.output / ("canopy-view-" + std::to_string(viewRuns_) + ".log"));

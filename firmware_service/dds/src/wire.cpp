@@ -165,6 +165,10 @@ void copyDeadlineMiss(const DeadlineMissInfo& miss, canopy_msg_DeadlineMiss& sam
     copyName(sample.stage, toString(miss.stage));
     sample.lateness_us = toClampedUs(miss.latenessNs);
     sample.end_to_end_us = toClampedUs(miss.endToEndNs);
+    sample.deadline_us = toClampedUs(miss.deadlineNs);
+    for (int i = 0; i < kStageCount; ++i) {
+        sample.stage_us[i] = toClampedUs(miss.stageNs[static_cast<size_t>(i)]);
+    }
 }
 
 void readDeadlineMiss(const canopy_msg_DeadlineMiss& sample, ReceivedDeadlineMiss& out) {
@@ -173,6 +177,10 @@ void readDeadlineMiss(const canopy_msg_DeadlineMiss& sample, ReceivedDeadlineMis
     out.stage = readName(sample.stage);
     out.latenessNs = static_cast<int64_t>(sample.lateness_us) * kNsPerUs;
     out.endToEndNs = static_cast<int64_t>(sample.end_to_end_us) * kNsPerUs;
+    out.deadlineNs = static_cast<int64_t>(sample.deadline_us) * kNsPerUs;
+    for (int i = 0; i < kStageCount; ++i) {
+        out.stageNs[static_cast<size_t>(i)] = static_cast<int64_t>(sample.stage_us[i]) * kNsPerUs;
+    }
 }
 
 void initRosGrid(nav_msgs_msg_dds__OccupancyGrid_& sample, char* frameId, int8_t* data,

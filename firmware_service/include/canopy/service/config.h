@@ -22,6 +22,11 @@ namespace canopy::service {
 
 enum class SourceKind { kReplay, kSim, kDc1394 };
 
+// service.deadline_ms by default: one frame period at the camera's 15 fps,
+// which the camera path at 640x480 meets with a full-speed Format7 transfer.
+// The frame rate itself comes from the source (camera fps or sequence fps).
+inline constexpr double kDefaultDeadlineMs = 66.7;
+
 // [source.camera]: the Bumblebee2, real ("dc1394") or simulated ("sim").
 struct CameraSourceSettings {
     drivers::Bumblebee2Config bumblebee;  // size from [camera], geometry from sim/calibration
@@ -49,15 +54,15 @@ struct TestSwitches {
 struct ServiceConfig {
     // [service]
     uint32_t sensorId = 0;
-    std::string stateDir;         // "" = $STATE_DIRECTORY, else /var/lib/canopy
-    double frameRateHz = 15.0;    // deadline period = 1 / frameRateHz
-    int poolFrames = 4;           // stereo frame slots
-    int poolResults = 3;          // output map slots
-    bool lockMemory = true;       // mlockall + pre-fault when permitted
-    int statusIntervalMs = 1000;  // STATUS= and health cadence
-    int captureTimeoutMs = 500;   // source read timeout
-    int maxMissEvents = 1024;     // miss events kept for the report (ring)
-    double runDurationS = 0.0;    // > 0: drain and exit after this long (demo, tests)
+    std::string stateDir;                    // "" = $STATE_DIRECTORY, else /var/lib/canopy
+    double deadlineMs = kDefaultDeadlineMs;  // exposure end -> dds_write returned
+    int poolFrames = 4;                      // stereo frame slots
+    int poolResults = 3;                     // output map slots
+    bool lockMemory = true;                  // mlockall + pre-fault when permitted
+    int statusIntervalMs = 1000;             // STATUS= and health cadence
+    int captureTimeoutMs = 500;              // source read timeout
+    int maxMissEvents = 1024;                // miss events kept for the report (ring)
+    double runDurationS = 0.0;               // > 0: drain and exit after this long (demo, tests)
 
     // [camera]
     int imageWidthPx = 640;

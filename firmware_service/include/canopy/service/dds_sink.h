@@ -18,12 +18,13 @@ namespace canopy::service {
 
 // Logs a warning (start-up thread) when dds.shared_memory is on but
 // iox-roudi is not running, and falls back to the network.
-Result<std::unique_ptr<MapSink>> makeDdsSink(const ServiceConfig& config);
+// sourceFps: the source's frame rate, for the map writer's DEADLINE QoS.
+Result<std::unique_ptr<MapSink>> makeDdsSink(const ServiceConfig& config, double sourceFps);
 
 // What makeDdsSink checks before it opens a participant (canopyd
 // --check-config runs it alone): the [dds] names, the grid against the wire's
 // cell capacity, and the Cyclone configuration in $CYCLONEDDS_URI.
-Status checkDdsSink(const ServiceConfig& config);
+Status checkDdsSink(const ServiceConfig& config, double sourceFps);
 
 // Groups the obstacle cells (class 4) of a TerrainGrid into 4-connected
 // components: centroid, outer extent and highest point of each, in the

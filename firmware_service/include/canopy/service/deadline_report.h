@@ -22,8 +22,9 @@ struct ReportContext {
     std::string sourceKind;
     int64_t startRealtimeNs = 0;
     int64_t startMonoNs = 0;
-    int64_t framePeriodNs = 0;
-    std::string reason;  // "exit", "sigusr1", ...
+    int64_t framePeriodNs = 0;  // the source's frame period
+    int64_t deadlineNs = 0;     // service.deadline_ms
+    std::string reason;         // "exit", "sigusr1", ...
     bool allocationCounting = false;
     uint64_t watchdogPings = 0;
     uint64_t watchdogWithheld = 0;  // intervals where a stage made no progress

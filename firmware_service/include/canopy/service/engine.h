@@ -56,7 +56,7 @@ class MapSink {
 struct EngineConfig {
     int poolFrames = 4;
     int poolResults = 3;
-    int64_t framePeriodNs = 66'666'667;   // deadline
+    int64_t deadlineNs = 66'666'667;      // service.deadline_ms: exposure to dds_write returned
     int64_t readTimeoutNs = 200'000'000;  // source read timeout
     int64_t idleWaitNs = 100'000'000;     // consumer wait before a heartbeat
     bool waitForSlots = false;            // true: as-fast-as-consumed, never drop
@@ -121,6 +121,8 @@ class Engine {
         algo::FrameResult result;
         MapHeader header;
         int64_t perceptionDoneMonoNs = 0;
+        int64_t captureNs = 0;    // exposure end -> queued for perception
+        int64_t queueWaitNs = 0;  // queued -> taken by the perception thread
     };
 
     Engine(const EngineConfig& config, std::unique_ptr<drivers::FrameSource> source,
@@ -130,9 +132,10 @@ class Engine {
     void perceptionLoop();
     void publishLoop();
     void enterThread(ThreadRole role);
-    void processFrame(uint32_t frameSlot);
+    void processFrame(uint32_t frameSlot, int64_t takenMonoNs);
     void publishSlot(uint32_t mapSlot);
-    MissEvent recordMiss(const MapSlot& slot, int64_t endToEndNs);
+    MissEvent recordMiss(const MapSlot& slot, const StageTimes& partNs);
+    static StageTimes partsOf(const MapSlot& slot, int64_t doneNs);
     void adoptPendingPipeline();
     void beat(ThreadRole role) {
         heartbeats_[static_cast<size_t>(role)].fetch_add(1, std::memory_order_relaxed);
@@ -144,6 +147,9 @@ class Engine {
     std::unique_ptr<MapSink> sink_;
 
     std::vector<drivers::StereoFrame> frames_;
+    // When each frame slot was queued for perception (capture thread writes
+    // before the ring push, perception reads after the pop).
+    std::vector<int64_t> frameQueuedMonoNs_;
     drivers::StereoFrame dropFrame_;  // scratch target for frames we must drop
     std::vector<MapSlot> maps_;
     std::array<HealthSnapshot, 3> healthSlots_{};

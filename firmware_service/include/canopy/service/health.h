@@ -15,18 +15,41 @@ namespace canopy::service {
 
 // Latency metrics kept per frame. Names match the health topic's stage list.
 enum class MetricStage : uint8_t {
-    kCapture,  // exposure end -> frame queued for perception
+    kCapture,    // exposure end -> frame queued for perception (exposure + transfer)
+    kQueueWait,  // queued -> perception started on it
     kRectify,
     kDisparity,
     kVDisparity,
     kGround,
     kLabels,
     kMap,
-    kPublish,   // dds_write duration
-    kEndToEnd,  // exposure end -> dds_write returned
+    kPublishWait,  // map done -> the publish thread started writing it
+    kPublish,      // dds_write duration
+    kEndToEnd,     // exposure end -> dds_write returned
     kCount
 };
 inline constexpr int kMetricStageCount = static_cast<int>(MetricStage::kCount);
+using StageTimes = std::array<int64_t, kMetricStageCount>;
+
+// Each part's share of service.deadline_ms (kEndToEnd: the whole). A miss is
+// blamed on the part whose time exceeds its share by the most; the shares
+// sum to 1, so when the parts add up to more than the deadline at least one
+// of them is over its share. Sized from the camera path at 640x480, 15 fps:
+// exposure plus a full-speed Format7 transfer (~20-30 ms), block matching
+// (~12 ms), the other perception stages (~10 ms), publish (~2 ms).
+inline constexpr std::array<double, kMetricStageCount> kDeadlineShare = {
+    0.40,  // capture
+    0.05,  // queue_wait
+    0.05,  // rectify
+    0.20,  // disparity
+    0.03,  // vdisparity
+    0.05,  // ground
+    0.10,  // labels
+    0.04,  // map
+    0.03,  // publish_wait
+    0.05,  // publish
+    1.00,  // end_to_end
+};
 const char* metricStageName(MetricStage stage);
 
 struct MapHeader {
@@ -92,10 +115,16 @@ struct MissEvent {
     uint64_t frameSequence = 0;
     int64_t captureMonoNs = 0;
     int64_t endToEndNs = 0;
-    int64_t latenessNs = 0;                           // endToEnd - period
-    MetricStage worstStage = MetricStage::kEndToEnd;  // the stage that took longest
+    int64_t latenessNs = 0;                          // endToEnd - deadline
+    int64_t deadlineNs = 0;                          // service.deadline_ms in effect
+    MetricStage worstStage = MetricStage::kCapture;  // the part most over its share
     int64_t worstStageNs = 0;
+    StageTimes partNs{};  // this frame's time in each part (kEndToEnd: the whole)
 };
+
+// The part of `partNs` (kEndToEnd excluded) most over its kDeadlineShare of
+// `deadlineNs`.
+MetricStage blamedPart(const StageTimes& partNs, int64_t deadlineNs);
 
 // Ring entry written by the publish thread, read by the supervisor.
 // Each field is atomic so a report taken mid-run is race-free.
@@ -106,6 +135,7 @@ struct MissEventSlot {
     std::atomic<int64_t> latenessNs{0};
     std::atomic<uint8_t> worstStage{0};
     std::atomic<int64_t> worstStageNs{0};
+    std::array<std::atomic<int64_t>, kMetricStageCount> partNs{};
 };
 
 }  // namespace canopy::service

@@ -17,19 +17,21 @@ namespace canopy::dds {
 // Pipeline stages reported in Health, in wire order.
 enum class Stage : uint8_t {
     kCapture,
+    kQueueWait,
     kRectify,
     kDisparity,
     kVDisparity,
     kGround,
     kLabels,
     kMap,
+    kPublishWait,
     kPublish,
     kEndToEnd,
 };
-inline constexpr int kStageCount = 9;
+inline constexpr int kStageCount = 11;
 inline constexpr std::array<const char*, kStageCount> kStageNames = {
-    "capture", "rectify", "disparity", "vdisparity", "ground",
-    "labels",  "map",     "publish",   "end_to_end",
+    "capture", "queue_wait", "rectify",      "disparity", "vdisparity", "ground",
+    "labels",  "map",        "publish_wait", "publish",   "end_to_end",
 };
 inline const char* toString(Stage stage) {
     return kStageNames[static_cast<size_t>(stage)];
@@ -140,9 +142,11 @@ struct MapHeaderInfo {
 struct DeadlineMissInfo {
     int64_t captureRealtimeNs = 0;   // CLOCK_REALTIME capture time of the late frame
     uint64_t frameSequence = 0;      // MapHeaderInfo::sequence of that frame
-    Stage stage = Stage::kEndToEnd;  // stage that overran (kEndToEnd: none in particular)
-    int64_t latenessNs = 0;  // end-to-end time minus the frame period (clamped to uint32 us)
-    int64_t endToEndNs = 0;  // capture to the end of the pipeline
+    Stage stage = Stage::kEndToEnd;  // the part that overran its share of the deadline most
+    int64_t latenessNs = 0;          // end-to-end time minus the deadline (clamped to uint32 us)
+    int64_t endToEndNs = 0;          // exposure to dds_write returned
+    int64_t deadlineNs = 0;
+    std::array<int64_t, kStageCount> stageNs{};  // this frame's time per part (kStageNames)
 };
 
 struct StageLatency {
@@ -196,6 +200,8 @@ struct ReceivedDeadlineMiss {
     std::string stage;  // a kStageNames entry (not parsed: a newer daemon may add stages)
     int64_t latenessNs = 0;
     int64_t endToEndNs = 0;
+    int64_t deadlineNs = 0;
+    std::array<int64_t, kStageCount> stageNs{};  // this frame's time per part (kStageNames)
 };
 
 // A received ROS 2 nav_msgs/OccupancyGrid, in ROS terms: map x = vehicle
