@@ -72,6 +72,7 @@ struct Report {
     std::string reason, startedUtc, configFile;
     double sensorId = 0;
     double durationS = 0, periodMs = 0, fps = 0;
+    double deadlineMs = 0;  // deadline_ms, else frame_period_ms (reports before issue 19)
     double captured = 0, processed = 0, published = 0, badInput = 0, publishFailures = 0;
     double dropsNoFrameSlot = 0, dropsNoMapSlot = 0, dropsStale = 0, misses = 0;
     std::string sourceKind, sourceState;
@@ -100,6 +101,10 @@ class Reader {
         return node;
     }
     double number(const std::string& key) { return numberIn(root_, key, key); }
+    // A top-level key newer daemons write: `fallback` when absent, an error when not a number.
+    double optionalNumber(const std::string& key, double fallback) {
+        return root_.contains(key) ? number(key) : fallback;
+    }
     double numberIn(const Json& from, const std::string& key, const std::string& shown) {
         const Json* n = find(from, key, shown);
         if (n && !n->is_number()) fail("key '" + shown + "' is not a number");
@@ -195,6 +200,7 @@ void readCounters(Reader& in, Report& r) {
     r.configFile = in.text("config_file");
     r.durationS = in.number("duration_s");
     r.periodMs = in.number("frame_period_ms");
+    r.deadlineMs = in.optionalNumber("deadline_ms", r.periodMs);
     r.fps = in.number("fps");
     r.captured = in.number("frames.captured");
     r.processed = in.number("frames.processed");
@@ -275,6 +281,7 @@ Report combine(const std::vector<Report>& reports) {
     Report all;
     all.file = "all " + std::to_string(reports.size()) + " reports";
     all.periodMs = reports.front().periodMs;
+    all.deadlineMs = reports.front().deadlineMs;
     double offsetS = 0;
     for (const auto& r : reports) {
         all.durationS += r.durationS;
@@ -291,6 +298,7 @@ Report combine(const std::vector<Report>& reports) {
         all.sourceTimeouts += r.sourceTimeouts;
         all.sourceSkipped += r.sourceSkipped;
         all.periodMs = std::min(all.periodMs, r.periodMs);
+        all.deadlineMs = std::min(all.deadlineMs, r.deadlineMs);
         for (const auto& s : r.stages) {
             auto it = std::find_if(all.stages.begin(), all.stages.end(),
                                    [&](const StageStats& a) { return a.name == s.name; });
@@ -334,9 +342,9 @@ void summarizeStages(const Report& r, std::string& out) {
     out += format("  %-12s %9s %9s %9s %9s %9s\n", "stage", "count", "p50 ms", "p99 ms", "p99.9 ms",
                   "max ms");
     for (const auto& s : r.stages) {
-        out +=
-            format("  %-12s %9.0f %9.2f %9.2f %9.2f %9.2f%s\n", s.name.c_str(), s.count, s.p50Ms,
-                   s.p99Ms, s.p999Ms, s.maxMs, s.maxMs > r.periodMs ? "  (max over deadline)" : "");
+        out += format("  %-12s %9.0f %9.2f %9.2f %9.2f %9.2f%s\n", s.name.c_str(), s.count, s.p50Ms,
+                      s.p99Ms, s.p999Ms, s.maxMs,
+                      s.maxMs > r.deadlineMs ? "  (max over deadline)" : "");
     }
 }
 
@@ -356,7 +364,7 @@ std::string summarize(const Report& r) {
     if (!r.reason.empty()) {
         out += format("  written on %s, started %s\n", r.reason.c_str(), r.startedUtc.c_str());
     }
-    out += format("  %.1f s, deadline %.2f ms, fps %.2f\n", r.durationS, r.periodMs, r.fps);
+    out += format("  %.1f s, deadline %.2f ms, fps %.2f\n", r.durationS, r.deadlineMs, r.fps);
     out += format(
         "  frames captured %.0f  processed %.0f  published %.0f  bad_input %.0f  "
         "publish_failures %.0f\n",
@@ -388,14 +396,17 @@ constexpr double kHeadroom = 1.1;
 const cv::Scalar kWhite{255, 255, 255}, kBlack{0, 0, 0}, kGrey{200, 200, 200};
 const cv::Scalar kBlue{200, 110, 30}, kRed{40, 40, 220}, kGreen{60, 160, 60};
 
-// A linear plot area: data coordinates to pixels.
+// A plot area: data coordinates to pixels; y linear, or logarithmic when
+// logY (then y0 must be > 0).
 struct Axes {
     cv::Rect area{kMarginLeftPx, kMarginTopPx, kPlotWidthPx - kMarginLeftPx - kMarginRightPx,
                   kPlotHeightPx - kMarginTopPx - kMarginBottomPx};
     double x0 = 0, x1 = 1, y0 = 0, y1 = 1;
+    bool logY = false;
     int px(double x) const { return area.x + static_cast<int>((x - x0) / (x1 - x0) * area.width); }
     int py(double y) const {
-        return area.y + area.height - static_cast<int>((y - y0) / (y1 - y0) * area.height);
+        const double t = logY ? std::log10(y / y0) / std::log10(y1 / y0) : (y - y0) / (y1 - y0);
+        return area.y + area.height - static_cast<int>(t * area.height);
     }
 };
 
@@ -413,16 +424,30 @@ void text(cv::Mat& img, const std::string& s, cv::Point at, const cv::Scalar& co
     cv::putText(img, s, at, cv::FONT_HERSHEY_SIMPLEX, kFontScale, colour, 1, cv::LINE_AA);
 }
 
+// y tick values: 1-2-5 steps, or each power of ten on a log axis.
+std::vector<double> yTicks(const Axes& ax, int ticks) {
+    std::vector<double> out;
+    if (ax.logY) {
+        for (double y = std::pow(10.0, std::ceil(std::log10(ax.y0))); y <= ax.y1; y *= 10) {
+            out.push_back(y);
+        }
+        return out;
+    }
+    const double ys = niceStep(ax.y1 - ax.y0, ticks);
+    for (double y = std::ceil(ax.y0 / ys) * ys; y <= ax.y1; y += ys) out.push_back(y);
+    return out;
+}
+
 cv::Mat drawAxes(const Axes& ax, const std::string& title, const std::string& xLabel,
                  const std::string& yLabel) {
     constexpr int kTicks = 8, kTickPx = 4, kLabelGapPx = 18;
     cv::Mat img(kPlotHeightPx, kPlotWidthPx, CV_8UC3, kWhite);
-    const double xs = niceStep(ax.x1 - ax.x0, kTicks), ys = niceStep(ax.y1 - ax.y0, kTicks);
+    const double xs = niceStep(ax.x1 - ax.x0, kTicks);
     for (double x = std::ceil(ax.x0 / xs) * xs; x <= ax.x1; x += xs) {
         cv::line(img, {ax.px(x), ax.area.y}, {ax.px(x), ax.area.br().y}, kGrey);
         text(img, format("%g", x), {ax.px(x) - kTickPx * 2, ax.area.br().y + kLabelGapPx});
     }
-    for (double y = std::ceil(ax.y0 / ys) * ys; y <= ax.y1; y += ys) {
+    for (double y : yTicks(ax, kTicks)) {
         cv::line(img, {ax.area.x, ax.py(y)}, {ax.area.br().x, ax.py(y)}, kGrey);
         text(img, format("%g", y), {kTickPx, ax.py(y) + kTickPx});
     }
@@ -433,62 +458,183 @@ cv::Mat drawAxes(const Axes& ax, const std::string& title, const std::string& xL
     return img;
 }
 
-void markX(cv::Mat& img, const Axes& ax, double x, const std::string& label,
-           const cv::Scalar& colour) {
-    if (x < ax.x0 || x > ax.x1) return;
-    cv::line(img, {ax.px(x), ax.area.y}, {ax.px(x), ax.area.br().y}, colour, 2);
-    text(img, label, {ax.px(x) + 3, ax.area.y + 14}, colour);
+// A vertical marker line at data x with its label.
+struct Marker {
+    double x = 0;
+    std::string label;
+    cv::Scalar colour;
+};
+
+constexpr int kLabelPadPx = 3;
+
+// A label box beside the line at `linePx`, clear of every marker line in
+// `linesPx`: to the right of the line and of any line it would cover, or,
+// when that runs past the plot's right edge, to the left likewise.
+cv::Rect besideLines(cv::Size size, int linePx, std::vector<int> linesPx, const cv::Rect& area) {
+    std::sort(linesPx.begin(), linesPx.end());
+    cv::Rect box{linePx + kLabelPadPx, area.y + kLabelPadPx, size.width, size.height};
+    for (int x : linesPx) {
+        if (x >= box.x - kLabelPadPx && x < box.br().x + kLabelPadPx) box.x = x + kLabelPadPx;
+    }
+    if (box.br().x <= area.br().x) return box;
+    box.x = linePx - kLabelPadPx - box.width;
+    for (auto x = linesPx.rbegin(); x != linesPx.rend(); ++x) {
+        if (*x > box.x - kLabelPadPx && *x <= box.br().x + kLabelPadPx)
+            box.x = *x - kLabelPadPx - box.width;
+    }
+    return box;
 }
 
-// Bins regrouped into kHistogramColumns display columns from 0 to the maximum.
-cv::Mat plotHistogram(const StageStats& s, double periodMs) {
+// Label boxes for markers drawn at pixel columns `xPx`: each beside its
+// line and clear of the other marker lines, in the top row where it
+// overlaps no earlier label, so labels never overprint each other or a line
+// (p99 and the deadline are often a pixel apart).
+std::vector<cv::Rect> placeLabels(const std::vector<std::string>& labels,
+                                  const std::vector<int>& xPx, const cv::Rect& area) {
+    std::vector<cv::Rect> boxes;
+    for (size_t i = 0; i < labels.size(); ++i) {
+        int baseline = 0;
+        const cv::Size textPx =
+            cv::getTextSize(labels[i], cv::FONT_HERSHEY_SIMPLEX, kFontScale, 1, &baseline);
+        cv::Rect box = besideLines(
+            {textPx.width + 2 * kLabelPadPx, textPx.height + baseline + 2 * kLabelPadPx}, xPx[i],
+            xPx, area);
+        const auto overlaps = [&] {
+            return std::any_of(boxes.begin(), boxes.end(),
+                               [&](const cv::Rect& b) { return !(b & box).empty(); });
+        };
+        while (overlaps()) box.y += box.height;
+        boxes.push_back(box);
+    }
+    return boxes;
+}
+
+// Marker lines, then their labels on white boxes placed by placeLabels().
+void drawMarkers(cv::Mat& img, const Axes& ax, const std::vector<Marker>& markers) {
+    std::vector<std::string> labels;
+    std::vector<int> xPx;
+    std::vector<cv::Scalar> colours;
+    for (const auto& m : markers) {
+        if (m.x < ax.x0 || m.x > ax.x1) continue;
+        cv::line(img, {ax.px(m.x), ax.area.y}, {ax.px(m.x), ax.area.br().y}, m.colour, 2);
+        labels.push_back(m.label);
+        xPx.push_back(ax.px(m.x));
+        colours.push_back(m.colour);
+    }
+    const std::vector<cv::Rect> boxes = placeLabels(labels, xPx, ax.area);
+    for (size_t i = 0; i < boxes.size(); ++i) {
+        cv::rectangle(img, boxes[i], kWhite, cv::FILLED);
+        cv::rectangle(img, boxes[i], colours[i]);
+        text(img, labels[i], {boxes[i].x + kLabelPadPx, boxes[i].br().y - 2 * kLabelPadPx},
+             colours[i]);
+    }
+}
+
+// Bins regrouped into kHistogramColumns display columns from 0 to the
+// maximum. The count axis is logarithmic: a stage's tail (the frames that
+// miss) is a few frames beside thousands at the mode, one pixel high or
+// less on a linear axis; on a log axis a single frame is a visible bar. The
+// x axis stays linear so the gap to the deadline reads in milliseconds.
+cv::Mat plotHistogram(const StageStats& s, double deadlineMs) {
+    constexpr double kLogFloor = 0.5;     // below 1 frame: a count of 1 has height
+    constexpr double kLogHeadroom = 2.0;  // a factor above the highest column
     Axes ax;
+    ax.logY = true;
     ax.x1 = std::max(s.maxMs, s.histogram.empty() ? 1.0 : s.histogram.rbegin()->first);
-    if (s.name == kEndToEnd) ax.x1 = std::max(ax.x1, periodMs);
+    if (s.name == kEndToEnd) ax.x1 = std::max(ax.x1, deadlineMs);
     ax.x1 *= kHeadroom;
     std::vector<double> columns(kHistogramColumns, 0.0);
     for (const auto& [edge, count] : s.histogram) {
         const auto c = static_cast<size_t>(edge / ax.x1 * kHistogramColumns);
         columns[std::min(c, columns.size() - 1)] += count;
     }
-    ax.y1 = std::max(1.0, *std::max_element(columns.begin(), columns.end()) * kHeadroom);
+    ax.y0 = kLogFloor;
+    ax.y1 = std::max(1.0, *std::max_element(columns.begin(), columns.end())) * kLogHeadroom;
     cv::Mat img = drawAxes(ax,
                            format("%s: %.0f samples, p50 %.2f ms, p99 %.2f ms, max %.2f ms",
                                   s.name.c_str(), s.count, s.p50Ms, s.p99Ms, s.maxMs),
-                           "latency (ms)", "frames");
+                           "latency (ms)", "frames (log)");
     const double colMs = ax.x1 / kHistogramColumns;
     for (size_t c = 0; c < columns.size(); ++c) {
         if (columns[c] <= 0) continue;
         const double left = static_cast<double>(c) * colMs;
         cv::rectangle(img, cv::Point{ax.px(left), ax.py(columns[c])},
-                      cv::Point{ax.px(left + colMs) - 1, ax.py(0)}, kBlue, cv::FILLED);
+                      cv::Point{ax.px(left + colMs) - 1, ax.py(ax.y0)}, kBlue, cv::FILLED);
     }
-    markX(img, ax, s.p99Ms, "p99", kGreen);
-    markX(img, ax, periodMs, "deadline", kRed);
+    drawMarkers(img, ax,
+                {{s.p99Ms, format("p99 %.2f ms", s.p99Ms), kGreen},
+                 {deadlineMs, format("deadline %.2f ms", deadlineMs), kRed}});
     return img;
 }
 
+// One fixed colour (BGR) per stage a miss is blamed on, in pipeline order.
+struct StageColour {
+    const char* stage;
+    cv::Scalar bgr;
+};
+const StageColour kStageColours[] = {
+    {"capture", {180, 119, 31}},  {"queue_wait", {14, 127, 255}},  {"rectify", {44, 160, 44}},
+    {"disparity", {40, 39, 214}}, {"vdisparity", {189, 103, 148}}, {"ground", {75, 86, 140}},
+    {"labels", {194, 119, 227}},  {"map", {34, 189, 188}},         {"publish_wait", {207, 190, 23}},
+    {"publish", {127, 127, 127}}, {kEndToEnd, {0, 0, 0}},
+};
+const cv::Scalar kOtherStageBgr{190, 190, 190};  // a stage name this tool does not know
+
+cv::Scalar stageColour(const std::string& stage) {
+    for (const auto& c : kStageColours) {
+        if (stage == c.stage) return c.bgr;
+    }
+    return kOtherStageBgr;
+}
+
+// The stages blamed in `events`, one row each (pipeline order), right of the plot area.
+void drawStageLegend(cv::Mat& img, const Axes& ax, const std::vector<MissEvent>& events) {
+    constexpr int kRowPx = 18, kDotPx = 4;
+    std::vector<std::string> stages;
+    for (const auto& m : events) {
+        if (std::find(stages.begin(), stages.end(), m.stage) == stages.end())
+            stages.push_back(m.stage);
+    }
+    std::stable_sort(stages.begin(), stages.end(), [](const std::string& a, const std::string& b) {
+        return stageRank(a) < stageRank(b);
+    });
+    const int x = ax.area.br().x + kLabelPadPx * 4;
+    int y = ax.area.y + kRowPx / 2;
+    text(img, "blamed stage", {x, y});
+    for (const auto& stage : stages) {
+        y += kRowPx;
+        cv::circle(img, {x + kDotPx, y - kDotPx}, kDotPx, stageColour(stage), cv::FILLED);
+        text(img, stage, {x + kDotPx * 3, y});
+    }
+}
+
 cv::Mat plotTimeline(const Report& all) {
-    constexpr int kDotRadiusPx = 3;
+    constexpr int kDotRadiusPx = 3, kLegendColumnPx = 130;
     Axes ax;
+    ax.area.width -= kLegendColumnPx;
     ax.x1 = std::max(all.durationS, 1.0);
-    double yMax = all.periodMs;
+    double yMax = all.deadlineMs;
     for (const auto& m : all.missEvents) {
         ax.x1 = std::max(ax.x1, m.tS);
         yMax = std::max(yMax, m.endToEndMs);
     }
     ax.y1 = yMax * kHeadroom;
     cv::Mat img = drawAxes(ax,
-                           format("deadline misses: %.0f (%zu kept), end-to-end latency; "
-                                  "deadline %.2f ms",
-                                  all.misses, all.missEvents.size(), all.periodMs),
+                           format("deadline misses: %.0f (%zu kept), end-to-end latency by the "
+                                  "stage blamed; deadline %.2f ms",
+                                  all.misses, all.missEvents.size(), all.deadlineMs),
                            "time since start (s)", "end to end (ms)");
-    cv::line(img, {ax.area.x, ax.py(all.periodMs)}, {ax.area.br().x, ax.py(all.periodMs)}, kRed, 2);
-    text(img, "deadline", {ax.area.x + 4, ax.py(all.periodMs) - 4}, kRed);
-    for (double startS : all.runStartsS) markX(img, ax, startS, "next run", kGreen);
+    cv::line(img, {ax.area.x, ax.py(all.deadlineMs)}, {ax.area.br().x, ax.py(all.deadlineMs)}, kRed,
+             2);
+    text(img, "deadline", {ax.area.x + 4, ax.py(all.deadlineMs) - 4}, kRed);
+    std::vector<Marker> runs;
+    for (double startS : all.runStartsS) runs.push_back({startS, "next run", kGreen});
+    drawMarkers(img, ax, runs);
     for (const auto& m : all.missEvents) {
-        cv::circle(img, {ax.px(m.tS), ax.py(m.endToEndMs)}, kDotRadiusPx, kBlue, cv::FILLED);
+        cv::circle(img, {ax.px(m.tS), ax.py(m.endToEndMs)}, kDotRadiusPx, stageColour(m.stage),
+                   cv::FILLED);
     }
+    drawStageLegend(img, ax, all.missEvents);
     if (all.missEvents.empty()) {
         text(img, all.misses > 0 ? "misses counted, no miss events kept" : "no deadline misses",
              {ax.area.x + ax.area.width / 3, ax.area.y + ax.area.height / 2});
@@ -802,7 +948,7 @@ std::string writeOutputs(const fs::path& dir, const std::string& summary, const 
     if (all != nullptr) {
         for (const auto& s : all->stages) {
             const fs::path png = dir / ("hist-" + s.name + ".png");
-            if (!cv::imwrite(png.string(), plotHistogram(s, all->periodMs)))
+            if (!cv::imwrite(png.string(), plotHistogram(s, all->deadlineMs)))
                 return png.string() + ": write failed";
         }
         const fs::path timeline = dir / "timeline-misses.png";

@@ -78,6 +78,18 @@ done
 [[ $(ls "$work/out" | wc -l) == 4 ]] || fail "expected summary.txt + 3 plots, got: $(ls "$work/out")"
 echo "one report: summary numbers, stage order, summary.txt and 3 PNG plots"
 
+# deadline_ms (newer daemons) is the deadline of the summary and the plots,
+# not frame_period_ms; miss events with parts_ms are read as before.
+sed -e 's/"frame_period_ms": 50.0,/"frame_period_ms": 50.0, "deadline_ms": 40.0,/' \
+    -e 's/"stage_ms": 40.0}/"stage_ms": 40.0, "parts_ms": {"disparity": 40.0, "end_to_end": 60.0}}/' \
+    "$a" > "$work/deadline.json"
+"$tool" "$work/deadline.json" --output "$work/out-deadline" > "$work/deadline.txt" ||
+    fail "canopy-report exit $? on a report with deadline_ms and parts_ms"
+expect "$work/deadline.txt" "10.0 s, deadline 40.00 ms, fps 9.70"
+cmp -s "$work/out/timeline-misses.png" "$work/out-deadline/timeline-misses.png" &&
+    fail "timeline-misses.png ignores deadline_ms"
+echo "deadline_ms: used as the deadline (summary and plots); parts_ms accepted"
+
 # Two reports: a section each plus the combined one from merged histograms:
 # 50 x 10 ms + 50 x 20 ms + 100 x 30 ms -> p50 20 ms; p99 and p99.9 in the
 # 30 ms bin, capped at the larger maximum 29.7 ms.

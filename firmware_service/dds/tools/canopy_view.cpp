@@ -242,7 +242,8 @@ void writeWaterJson(std::ostream& out, const ReceivedWaterBodies& received) {
 }
 
 // Saves what arrives under --output: maps/NNNNNN.png (receive order, with
-// the frame's obstacles and water outlines drawn in), labels/NNNNNN.png,
+// the frame's obstacles and water outlines drawn in, a colour key, scale bar
+// and caption beside and below), labels/NNNNNN.png,
 // received.csv (one line per map), obstacles.jsonl and water_bodies.jsonl
 // (one line per sample) and health.json (the newest health).
 class Recorder {
@@ -269,7 +270,8 @@ class Recorder {
                   const WaterBodiesInfo* water) {
         cv::Mat image = renderMap(map.grid);
         drawObjects(map.grid, obstacles, water, image);
-        const bool saved = cv::imwrite((dir_ / "maps" / pngName(index)).string(), image,
+        const bool saved = cv::imwrite((dir_ / "maps" / pngName(index)).string(),
+                                       annotateMap(image, map.grid, map.header),
                                        {cv::IMWRITE_PNG_COMPRESSION, kPngCompression});
         csv_ << index << ',' << map.header.sensorId << ',' << map.header.sequence << ','
              << map.header.stampRealtimeNs << ',' << map.receiveRealtimeNs << ','

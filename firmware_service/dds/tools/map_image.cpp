@@ -2,10 +2,13 @@
 #include "map_image.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <ctime>
 #include <opencv2/imgproc.hpp>
 
 #include "canopy/common/class_ids.h"
+#include "canopy/common/clock.h"
 
 namespace canopy::dds {
 
@@ -81,6 +84,101 @@ void drawVehicle(const algo::TerrainGrid& grid, cv::Mat& image) {
     cv::fillConvexPoly(image, triangle, kVehicleBgr);
 }
 
+// --- annotation: colour key, scale bar, caption (annotateMap) ---------------
+
+const cv::Scalar kPaperBgr{255, 255, 255};
+const cv::Scalar kInkBgr{0, 0, 0};
+constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
+constexpr double kFontScale = 0.45;
+constexpr int kPadPx = 10;           // between the map, the key, the strip and the edges
+constexpr int kLegendWidthPx = 190;  // fits "obstacle group (box)" at kFontScale
+constexpr int kLegendRowPx = 20;
+constexpr int kSwatchPx = 14;
+constexpr int kTextBaselineInsetPx = 5;  // from a row's bottom to the text baseline
+constexpr int kScaleBarHeightPx = 6;
+constexpr int kCaptionHeightPx = 16;
+constexpr double kScaleBarShareOfWidth = 0.2;  // issue 19: about a fifth of the map
+constexpr int8_t kMidCost = 50;
+
+cv::Scalar toScalar(const cv::Vec3b& bgr) {
+    return {static_cast<double>(bgr[0]), static_cast<double>(bgr[1]), static_cast<double>(bgr[2])};
+}
+
+struct LegendEntry {
+    cv::Scalar bgr;
+    const char* name;
+};
+
+// Every colour renderMap() and drawObjects() draw, in that order.
+std::array<LegendEntry, 11> legendEntries() {
+    const auto cell = [](ClassId id, int8_t cost) {
+        return toScalar(cellColour(toByte(id), cost));
+    };
+    return {{{cell(ClassId::kUnknown, -1), "unknown"},
+             {cell(ClassId::kGround, 0), "free (cost 0)"},
+             {cell(ClassId::kGround, kMidCost), "cost 50"},
+             {cell(ClassId::kObstacle, static_cast<int8_t>(kMaxCost)), "lethal (cost 100)"},
+             {toScalar(kWaterBgr), "water cell"},
+             {toScalar(kTrunkBgr), "trunk cell"},
+             {kGridLineBgr, "grid line (1 m)"},
+             {kVehicleBgr, "vehicle (forward up)"},
+             {kObstacleMarkBgr, "obstacle group (box)"},
+             {kTrunkMarkBgr, "trunk (disc)"},
+             {kWaterMarkBgr, "water body outline"}}};
+}
+
+int scaleBarPx(const algo::TerrainGrid& grid) {
+    const double widthM = grid.widthCells * static_cast<double>(grid.cellM);
+    return static_cast<int>(
+        std::lround(scaleBarM(widthM) / static_cast<double>(grid.cellM) * kMapImagePxPerCell));
+}
+
+// The longest caption mapCaption() writes (20-digit sequence, 10-digit sensor).
+int captionWidthPx() {
+    int baseline = 0;
+    return cv::getTextSize(
+               "0000-00-00 00:00:00.000 UTC  seq 00000000000000000000  sensor "
+               "0000000000",
+               kFont, kFontScale, 1, &baseline)
+        .width;
+}
+
+MapImageLayout layoutFor(cv::Size mapPx, const algo::TerrainGrid& grid) {
+    MapImageLayout l;
+    l.map = {0, 0, mapPx.width, mapPx.height};
+    const int legendRows = static_cast<int>(legendEntries().size());
+    l.legend = {l.map.br().x + kPadPx, kPadPx, kLegendWidthPx, legendRows * kLegendRowPx};
+    const int stripY = std::max(l.map.br().y, l.legend.br().y) + kPadPx;
+    l.scaleBar = {kPadPx, stripY, scaleBarPx(grid), kScaleBarHeightPx};
+    const int widthPx = std::max(l.legend.br().x, kPadPx + captionWidthPx()) + kPadPx;
+    l.caption = {kPadPx, l.scaleBar.br().y + kPadPx, widthPx - 2 * kPadPx, kCaptionHeightPx};
+    l.image = {widthPx, l.caption.br().y + kPadPx};
+    return l;
+}
+
+void drawText(cv::Mat& image, const std::string& text, cv::Point baseline) {
+    cv::putText(image, text, baseline, kFont, kFontScale, kInkBgr, 1, cv::LINE_AA);
+}
+
+void drawLegend(const cv::Rect& box, cv::Mat& image) {
+    int y = box.y;
+    for (const LegendEntry& e : legendEntries()) {
+        const cv::Rect swatch{box.x, y + (kLegendRowPx - kSwatchPx) / 2, kSwatchPx, kSwatchPx};
+        cv::rectangle(image, swatch, e.bgr, cv::FILLED);
+        cv::rectangle(image, swatch, kInkBgr);  // outline: the white vehicle on white paper
+        drawText(image, e.name,
+                 {swatch.br().x + kPadPx / 2, y + kLegendRowPx - kTextBaselineInsetPx});
+        y += kLegendRowPx;
+    }
+}
+
+void drawScaleBar(const cv::Rect& bar, double metres, cv::Mat& image) {
+    cv::rectangle(image, bar, kInkBgr, cv::FILLED);
+    char label[32];
+    std::snprintf(label, sizeof(label), "%g m", metres);
+    drawText(image, label, {bar.br().x + kPadPx / 2, bar.br().y});
+}
+
 }  // namespace
 
 cv::Vec3b cellColour(uint8_t classId, int8_t cost) {
@@ -151,6 +249,53 @@ cv::Mat renderLabels(const ReceivedLabelImage& labels) {
         const auto scale = static_cast<double>(labels.decimation);
         cv::resize(image, image, {}, scale, scale, cv::INTER_NEAREST);
     }
+    return image;
+}
+
+double scaleBarM(double widthM) {
+    const double target = widthM * kScaleBarShareOfWidth;
+    if (!(target > 0.0)) {
+        return 1.0;
+    }
+    const double decade = std::pow(10.0, std::floor(std::log10(target)));
+    double best = decade;
+    for (const double step : {1.0, 2.0, 5.0, 10.0}) {
+        if (std::abs(std::log(step * decade / target)) < std::abs(std::log(best / target))) {
+            best = step * decade;
+        }
+    }
+    return best;
+}
+
+MapImageLayout mapImageLayout(const algo::TerrainGrid& grid) {
+    return layoutFor({grid.widthCells * kMapImagePxPerCell, grid.heightCells * kMapImagePxPerCell},
+                     grid);
+}
+
+std::string mapCaption(const SampleHeader& header) {
+    const int64_t ns = header.stampRealtimeNs;
+    const int64_t flooredS = (ns >= 0 ? ns : ns - (kNsPerS - 1)) / kNsPerS;
+    const auto ms = static_cast<int>((ns - flooredS * kNsPerS) / kNsPerMs);
+    const auto seconds = static_cast<std::time_t>(flooredS);
+    std::tm utc{};
+    gmtime_r(&seconds, &utc);
+    char stamp[32];
+    std::strftime(stamp, sizeof(stamp), "%Y-%m-%d %H:%M:%S", &utc);
+    char caption[128];
+    std::snprintf(caption, sizeof(caption), "%s.%03d UTC  seq %llu  sensor %u", stamp, ms,
+                  static_cast<unsigned long long>(header.sequence),
+                  static_cast<unsigned>(header.sensorId));
+    return caption;
+}
+
+cv::Mat annotateMap(const cv::Mat& map, const algo::TerrainGrid& grid, const SampleHeader& header) {
+    const MapImageLayout layout = layoutFor(map.size(), grid);
+    cv::Mat image(layout.image, CV_8UC3, kPaperBgr);
+    map.copyTo(image(layout.map));
+    drawLegend(layout.legend, image);
+    drawScaleBar(layout.scaleBar, scaleBarM(grid.widthCells * static_cast<double>(grid.cellM)),
+                 image);
+    drawText(image, mapCaption(header), {layout.caption.x, layout.caption.br().y - 3});
     return image;
 }
 
