@@ -29,6 +29,10 @@ target_include_directories(canopy_stereo_calibration PUBLIC ${CMAKE_CURRENT_SOUR
                                                             ${PROJECT_SOURCE_DIR}/algo/include)
 target_link_libraries(canopy_stereo_calibration PUBLIC opencv_core
                                                 PRIVATE opencv_calib3d opencv_imgproc opencv_imgcodecs)
+# ROS camera_info YAML <-> the OpenCV calibration (canopy-calibrate --from/--to-camera-info).
+add_library(canopy_camera_info tools/camera_info.cpp)
+target_include_directories(canopy_camera_info PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)
+target_link_libraries(canopy_camera_info PUBLIC canopy_sequence opencv_core PRIVATE opencv_calib3d)
 add_executable(canopy-calibrate tools/canopy_calibrate.cpp)
-target_link_libraries(canopy-calibrate PRIVATE canopy_stereo_calibration)
+target_link_libraries(canopy-calibrate PRIVATE canopy_stereo_calibration canopy_camera_info)
 install(TARGETS canopy-calibrate RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

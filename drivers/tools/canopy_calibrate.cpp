@@ -1,9 +1,12 @@
 // canopy-calibrate: chessboard stereo calibration writing the OpenCV YAML
-// that canopyd's [perception] calibration_file reads.
+// that canopyd's [perception] calibration_file reads, and its conversion to
+// and from ROS camera_info YAML (camera_info.h).
 //
 //   canopy-calibrate --square-m METRES --output FILE
 //                    (--image-list LIST.xml | --pair LEFT RIGHT ...)
 //                    [--board-cols 9] [--board-rows 6]
+//   canopy-calibrate --from-camera-info LEFT.yaml RIGHT.yaml --output FILE
+//   canopy-calibrate --to-camera-info FILE --output-dir DIR
 //
 // --square-m, the printed edge of one chessboard square, sets the scale of T
 // and so of every range canopyd measures: it has no default (a silent 25 mm
@@ -13,9 +16,13 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
+#include "camera_info.h"
 #include "canopy/drivers/stereo_calibration.h"
 
 namespace {
@@ -27,13 +34,24 @@ constexpr int kExitUsage = 2;
 constexpr double kMinSquareM = 0.001;
 constexpr double kMaxSquareM = 1.0;
 
+constexpr const char* kUsage =
+    "usage: canopy-calibrate --square-m METRES --output FILE "
+    "(--image-list LIST.xml | --pair LEFT RIGHT ...)\n"
+    "                        [--board-cols N] [--board-rows N]\n"
+    "       canopy-calibrate --from-camera-info LEFT.yaml RIGHT.yaml --output FILE\n"
+    "           ROS camera_info pair -> the OpenCV YAML canopyd reads\n"
+    "       canopy-calibrate --to-camera-info FILE --output-dir DIR\n"
+    "           OpenCV YAML -> DIR/left.yaml, DIR/right.yaml (ROS camera_info)\n"
+    "       canopy-calibrate --help\n";
+
 int usage(const std::string& why) {
-    std::fprintf(stderr,
-                 "canopy-calibrate: %s\nusage: canopy-calibrate --square-m METRES --output FILE "
-                 "(--image-list LIST.xml | --pair LEFT RIGHT ...)\n"
-                 "       [--board-cols N] [--board-rows N]\n",
-                 why.c_str());
+    std::fprintf(stderr, "canopy-calibrate: %s\n%s", why.c_str(), kUsage);
     return kExitUsage;
+}
+
+int failed(const canopy::Error& error) {
+    std::fprintf(stderr, "canopy-calibrate: %s\n", error.message.c_str());
+    return kExitFailed;
 }
 
 bool parseNumber(const char* text, double& out) {
@@ -56,68 +74,148 @@ std::optional<std::string> checkSquareM(const char* text, double& squareM) {
     return std::nullopt;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-    using namespace canopy::drivers;
-    ChessboardSpec board;
+// What the command line asks for; which mode is chosen by the fields set.
+struct Options {
+    canopy::drivers::ChessboardSpec board;
+    bool squareGiven = false;
     std::string output;
     std::string list;
-    std::vector<ImagePair> pairs;
-    bool squareGiven = false;
+    std::vector<canopy::drivers::ImagePair> pairs;
+    std::vector<std::string> fromCameraInfo;  // left, right
+    std::string toCameraInfo;
+    std::string outputDir;
+    bool help = false;
+};
+
+// Fills `o` from argv, or says why the arguments are refused.
+std::optional<std::string> parseArguments(int argc, char** argv, Options& o) {
     for (int i = 1; i < argc; ++i) {
         const std::string arg = argv[i];
         auto next = [&](int n) { return i + n < argc; };
         double v = 0.0;
-        if (arg == "--output" && next(1)) {
-            output = argv[++i];
+        if (arg == "--help" || arg == "-h") {
+            o.help = true;
+        } else if (arg == "--output" && next(1)) {
+            o.output = argv[++i];
         } else if (arg == "--image-list" && next(1)) {
-            list = argv[++i];
+            o.list = argv[++i];
         } else if (arg == "--pair" && next(2)) {
-            pairs.emplace_back(argv[i + 1], argv[i + 2]);
+            o.pairs.emplace_back(argv[i + 1], argv[i + 2]);
             i += 2;
+        } else if (arg == "--from-camera-info" && next(2)) {
+            o.fromCameraInfo = {argv[i + 1], argv[i + 2]};
+            i += 2;
+        } else if (arg == "--to-camera-info" && next(1)) {
+            o.toCameraInfo = argv[++i];
+        } else if (arg == "--output-dir" && next(1)) {
+            o.outputDir = argv[++i];
         } else if (arg == "--square-m" && next(1)) {
-            if (auto why = checkSquareM(argv[++i], board.squareM)) return usage(*why);
-            squareGiven = true;
+            if (auto why = checkSquareM(argv[++i], o.board.squareM)) return why;
+            o.squareGiven = true;
         } else if ((arg == "--board-cols" || arg == "--board-rows") && next(1)) {
             if (!parseNumber(argv[++i], v) || !(v > 0.0))
-                return usage(arg + ": expected a positive number");
-            if (arg == "--board-cols") board.innerCornersX = static_cast<int>(v);
-            if (arg == "--board-rows") board.innerCornersY = static_cast<int>(v);
+                return arg + ": expected a positive number";
+            if (arg == "--board-cols") o.board.innerCornersX = static_cast<int>(v);
+            if (arg == "--board-rows") o.board.innerCornersY = static_cast<int>(v);
         } else {
-            return usage("unknown or incomplete argument '" + arg + "'");
+            return "unknown or incomplete argument '" + arg + "'";
         }
     }
-    if (output.empty()) return usage("--output is required");
-    if (!squareGiven) {
+    return std::nullopt;
+}
+
+bool chessboardArgumentsGiven(const Options& o) {
+    return o.squareGiven || !o.list.empty() || !o.pairs.empty();
+}
+
+// --from-camera-info LEFT RIGHT --output FILE
+int fromCameraInfo(const Options& o) {
+    using namespace canopy::drivers;
+    if (o.output.empty()) return usage("--from-camera-info needs --output FILE");
+    const std::filesystem::path leftFile = o.fromCameraInfo[0];
+    const std::filesystem::path rightFile = o.fromCameraInfo[1];
+    auto left = readCameraInfo(leftFile);
+    if (!left) return failed(left.error());
+    auto right = readCameraInfo(rightFile);
+    if (!right) return failed(right.error());
+    auto pair = stereoFromCameraInfo(*left, *right, leftFile, rightFile);
+    if (!pair) return failed(pair.error());
+    if (auto s = writeStereoPair(*pair, o.output); !s) return failed(s.error());
+    std::printf("image %dx%d\nbaseline %.4f m\nwritten %s\n", pair->imageSize.width,
+                pair->imageSize.height, cv::norm(pair->T), o.output.c_str());
+    return 0;
+}
+
+// --to-camera-info FILE --output-dir DIR
+int toCameraInfo(const Options& o) {
+    using namespace canopy::drivers;
+    if (o.outputDir.empty()) return usage("--to-camera-info needs --output-dir DIR");
+    auto pair = readStereoPair(o.toCameraInfo);
+    if (!pair) return failed(pair.error());
+    auto infos = cameraInfoFromStereo(*pair);
+    if (!infos) return failed(infos.error());
+    const std::filesystem::path dir = o.outputDir;
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) return failed({dir.string() + ": cannot create: " + ec.message()});
+    for (const auto& [info, name] :
+         {std::pair{&infos->first, "left.yaml"}, std::pair{&infos->second, "right.yaml"}}) {
+        if (auto s = writeCameraInfo(*info, dir / name); !s) return failed(s.error());
+        std::printf("written %s\n", (dir / name).c_str());
+    }
+    std::printf("baseline %.4f m\n", cv::norm(pair->T));
+    return 0;
+}
+
+// --square-m METRES --output FILE (--image-list LIST | --pair LEFT RIGHT ...)
+int chessboard(Options o) {
+    using namespace canopy::drivers;
+    if (o.output.empty()) return usage("--output is required");
+    if (!o.squareGiven) {
         return usage(
             "--square-m METRES is required: the measured edge of one printed chessboard "
             "square sets the scale of every range (no default)");
     }
-    if (!list.empty()) {
-        auto listed = readImageList(list);
-        if (!listed) {
-            std::fprintf(stderr, "canopy-calibrate: %s\n", listed.error().message.c_str());
-            return kExitFailed;
-        }
-        pairs.insert(pairs.end(), listed->begin(), listed->end());
+    if (!o.list.empty()) {
+        auto listed = readImageList(o.list);
+        if (!listed) return failed(listed.error());
+        o.pairs.insert(o.pairs.end(), listed->begin(), listed->end());
     }
-    if (pairs.empty()) return usage("give --image-list or --pair");
-    auto result = calibrateStereo(pairs, board);
-    if (!result) {
-        std::fprintf(stderr, "canopy-calibrate: %s\n", result.error().message.c_str());
-        return kExitFailed;
-    }
+    if (o.pairs.empty()) return usage("give --image-list or --pair");
+    auto result = calibrateStereo(o.pairs, o.board);
+    if (!result) return failed(result.error());
     for (const auto& why : result->rejected)
         std::fprintf(stderr, "canopy-calibrate: skipped %s\n", why.c_str());
-    if (auto s = writeStereoCalibration(*result, output); !s) {
-        std::fprintf(stderr, "canopy-calibrate: %s\n", s.error().message.c_str());
-        return kExitFailed;
-    }
+    if (auto s = writeStereoCalibration(*result, o.output); !s) return failed(s.error());
     std::printf(
         "pairs used %d of %zu, image %dx%d\nRMS reprojection error %.4f px\n"
         "rectified epipolar error %.4f px (mean |dy|)\nbaseline %.4f m\nwritten %s\n",
-        result->pairsUsed, pairs.size(), result->imageSize.width, result->imageSize.height,
-        result->rmsPx, result->epipolarErrorPx, cv::norm(result->T), output.c_str());
+        result->pairsUsed, o.pairs.size(), result->imageSize.width, result->imageSize.height,
+        result->rmsPx, result->epipolarErrorPx, cv::norm(result->T), o.output.c_str());
     return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    Options o;
+    if (auto why = parseArguments(argc, argv, o)) return usage(*why);
+    if (o.help) {
+        std::fputs(kUsage, stdout);
+        return 0;
+    }
+    const bool from = !o.fromCameraInfo.empty();
+    const bool to = !o.toCameraInfo.empty();
+    if (from && to) return usage("give --from-camera-info or --to-camera-info, not both");
+    if ((from || to) && chessboardArgumentsGiven(o))
+        return usage(
+            "--square-m, --image-list and --pair calibrate from chessboards; they do "
+            "not apply to --from-camera-info or --to-camera-info");
+    if (!to && !o.outputDir.empty()) return usage("--output-dir goes with --to-camera-info");
+    if (to && !o.output.empty())
+        return usage(
+            "--to-camera-info writes --output-dir DIR (left.yaml, right.yaml), not --output");
+    if (from) return fromCameraInfo(o);
+    if (to) return toCameraInfo(o);
+    return chessboard(std::move(o));
 }

@@ -49,6 +49,29 @@ add_test(NAME calibrate_cli_opencv_chessboards
 set_tests_properties(calibrate_cli_opencv_chessboards PROPERTIES LABELS "drivers;unit"
                      PASS_REGULAR_EXPRESSION "RMS reprojection error 0\\.[0-9]+ px")
 
+# Issue 19: canopy-calibrate --from-camera-info / --to-camera-info (ROS camera_info YAML).
+add_executable(test_camera_info test_camera_info.cpp)
+target_link_libraries(test_camera_info PRIVATE canopy_camera_info canopy_service GTest::gtest_main)
+target_compile_definitions(test_camera_info PRIVATE
+    CANOPY_DEFAULT_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+add_dependencies(test_camera_info canopy-calibrate)
+gtest_discover_tests(test_camera_info PROPERTIES LABELS "drivers;unit" DISCOVERY_TIMEOUT 30)
+add_test(NAME calibrate_cli_help_lists_camera_info COMMAND canopy-calibrate --help)
+set_tests_properties(calibrate_cli_help_lists_camera_info PROPERTIES LABELS "drivers;unit"
+                     PASS_REGULAR_EXPRESSION "--from-camera-info LEFT.yaml RIGHT.yaml --output FILE.*--to-camera-info FILE --output-dir DIR")
+add_test(NAME calibrate_cli_from_camera_info_needs_output
+         COMMAND canopy-calibrate --from-camera-info left.yaml right.yaml)
+set_tests_properties(calibrate_cli_from_camera_info_needs_output PROPERTIES LABELS "drivers;unit"
+                     PASS_REGULAR_EXPRESSION "--from-camera-info needs --output FILE")
+add_test(NAME calibrate_cli_to_camera_info_needs_output_dir
+         COMMAND canopy-calibrate --to-camera-info stereo.yaml --output x)
+set_tests_properties(calibrate_cli_to_camera_info_needs_output_dir PROPERTIES LABELS "drivers;unit"
+                     PASS_REGULAR_EXPRESSION "--to-camera-info writes --output-dir DIR")
+add_test(NAME calibrate_cli_camera_info_refuses_square_m
+         COMMAND canopy-calibrate --from-camera-info l.yaml r.yaml --output x --square-m 0.025)
+set_tests_properties(calibrate_cli_camera_info_refuses_square_m PROPERTIES LABELS "drivers;unit"
+                     PASS_REGULAR_EXPRESSION "do not apply to --from-camera-info")
+
 # Issue 19: bad numbers in sequence.yaml and calibration files are refused, naming file, key and value.
 add_executable(test_input_validation test_input_validation.cpp)
 target_link_libraries(test_input_validation PRIVATE canopy_stereo_calibration canopy_service
