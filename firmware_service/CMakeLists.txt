@@ -12,6 +12,7 @@ add_library(canopy_service
   src/latency_histogram.cpp
   src/pipeline_factory.cpp
   src/preflight.cpp
+  src/journal_sink.cpp
   src/supervisor.cpp
   src/systemd_notifier.cpp
   src/thread_table.cpp
@@ -24,8 +25,31 @@ target_link_libraries(canopy_service
   PRIVATE canopy_dds tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json PkgConfig::SYSTEMD
           /usr/lib/x86_64-linux-gnu/libosrf_memory_tools.so)
 
-add_executable(canopyd src/canopyd_main.cpp)
-target_link_libraries(canopyd PRIVATE canopy_service)
+# canopyd is a libc-only launcher that blocks the daemon's signals and
+# execs canopyd-daemon (canopyd_launcher.cpp says why).
+add_executable(canopyd-daemon src/canopyd_main.cpp)
+target_link_libraries(canopyd-daemon PRIVATE canopy_service)
+add_executable(canopyd src/canopyd_launcher.cpp)
+target_include_directories(canopyd PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+file(RELATIVE_PATH canopy_daemon_from_bindir ${CMAKE_INSTALL_FULL_BINDIR}
+     ${CMAKE_INSTALL_FULL_LIBEXECDIR}/canopy)
+target_compile_definitions(canopyd PRIVATE CANOPY_DAEMON_FROM_BINDIR="${canopy_daemon_from_bindir}")
+# Static: no shared library to load before the signals are blocked. Not
+# under the sanitizers, whose runtimes do not link statically.
+if(CANOPY_SANITIZE STREQUAL "")
+  target_link_options(canopyd PRIVATE -static)
+endif()
+add_dependencies(canopyd canopyd-daemon)
+install(TARGETS canopyd-daemon RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/canopy)
+
+# The systemd journal catalog, generated from the event table (log_events.h).
+set(CANOPY_CATALOG ${CMAKE_CURRENT_BINARY_DIR}/canopy.catalog)
+add_custom_command(OUTPUT ${CANOPY_CATALOG}
+  COMMAND canopyd --print-journal-catalog > ${CANOPY_CATALOG}
+  DEPENDS canopyd
+  COMMENT "journal catalog from canopyd's event table")
+add_custom_target(canopy_catalog ALL DEPENDS ${CANOPY_CATALOG})
+install(FILES ${CANOPY_CATALOG} DESTINATION lib/systemd/catalog)
 
 add_executable(canopy-replay tools/canopy_replay.cpp)
 target_link_libraries(canopy-replay PRIVATE canopy_service opencv_imgcodecs)

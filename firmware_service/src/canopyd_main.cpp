@@ -1,10 +1,13 @@
-// canopyd: the Canopy terrain perception daemon (entry point).
+// canopyd-daemon: the Canopy terrain perception daemon (entry point),
+// started through the canopyd launcher (canopyd_launcher.cpp).
 //   canopyd --config FILE [--state-dir DIR] [--count-allocations] [--allow-test-keys]
 //   canopyd --check-config FILE [--state-dir DIR] [--allow-test-keys]
 #include <cstdio>
 #include <cstring>
 #include <string>
 
+#include "canopy/service/daemon_signals.h"
+#include "canopy/service/log_events.h"
 #include "canopy/service/supervisor.h"
 
 namespace {
@@ -24,6 +27,7 @@ void usage(FILE* out) {
         "  --count-allocations  count heap allocations per thread (needs\n"
         "                       LD_PRELOAD=libosrf_memory_tools_interpose.so)\n"
         "  --allow-test-keys    accept the [test] fault-injection table (tests, soak)\n"
+        "  --print-journal-catalog  print the systemd journal catalog of canopyd's events\n"
         "Signals: SIGTERM/SIGINT drain and stop, SIGHUP reloads the config,\n"
         "SIGUSR1 writes a deadline-miss report; SIGUSR2 and other unused signals\n"
         "are logged and ignored.\n",
@@ -33,7 +37,8 @@ void usage(FILE* out) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    // First: a signal during start-up must reach the supervisor's signalfd.
+    // The launcher (canopyd) blocked them before this binary was loaded;
+    // again here for a daemon started directly.
     canopy::service::blockDaemonSignals();
     canopy::service::DaemonOptions options;
     bool checkOnly = false;
@@ -50,6 +55,9 @@ int main(int argc, char** argv) {
             options.stateDirOverride = argv[++i];
         } else if (arg == "--count-allocations") {
             options.countAllocations = true;
+        } else if (arg == "--print-journal-catalog") {
+            std::fputs(canopy::service::journalCatalog().c_str(), stdout);
+            return kExitOk;
         } else if (arg == "--allow-test-keys") {
             options.allowTestKeys = true;
         } else {

@@ -21,9 +21,11 @@
 #include "canopy/common/clock.h"
 #include "canopy/common/log.h"
 #include "canopy/service/alloc_probe.h"
+#include "canopy/service/daemon_signals.h"
 #include "canopy/service/dds_sink.h"
 #include "canopy/service/deadline_report.h"
 #include "canopy/service/engine.h"
+#include "canopy/service/log_events.h"
 #include "canopy/service/pipeline_factory.h"
 #include "canopy/service/preflight.h"
 #include "canopy/service/systemd_notifier.h"
@@ -80,20 +82,6 @@ EngineConfig engineConfigFrom(const ServiceConfig& c, int64_t checkIntervalNs) {
     return e;
 }
 
-// The signals the supervisor reads from its signalfd: the four it acts on
-// and the unused ones it logs and ignores (their default would kill the
-// daemon without a drain). One list, for blockDaemonSignals and openSignals.
-sigset_t daemonSignalSet() {
-    sigset_t set;
-    sigemptyset(&set);
-    for (int s :
-         {SIGTERM, SIGINT, SIGHUP, SIGUSR1, SIGUSR2, SIGALRM, SIGVTALRM, SIGPROF, SIGIO, SIGPWR}) {
-        sigaddset(&set, s);
-    }
-    for (int s = SIGRTMIN; s <= SIGRTMAX; ++s) sigaddset(&set, s);
-    return set;
-}
-
 class Supervisor {
   public:
     Supervisor(const DaemonOptions& options, ServiceConfig config)
@@ -112,7 +100,7 @@ class Supervisor {
     void checkProgress(int64_t nowNs);
     void publishStatus(int64_t nowNs);
     void noteSourceState();
-    void writeReport(const char* reason);
+    bool writeReport(const char* reason);
     void applySupervisorKeys();
     std::string statusLine(const HealthSnapshot& snap) const;
 
@@ -218,18 +206,21 @@ Status Supervisor::startUp() {
     return {};
 }
 
-void Supervisor::writeReport(const char* reason) {
-    if (!engine_) return;
+bool Supervisor::writeReport(const char* reason) {
+    if (!engine_) return false;
     report_.reason = reason;
     auto path = writeDeadlineReport(stateDir_, *engine_, report_);
     if (path) {
-        logInfo("deadline report written: " + path->string());
+        logEvent(LogEvent::kReportWritten, LogLevel::kInfo, kLog,
+                 "deadline report written: " + path->string());
         reportError_.clear();
-    } else {
-        ++reportWriteFailures_;
-        reportError_ = path.error().message;
-        logError("deadline report: " + path.error().message);
+        return true;
     }
+    ++reportWriteFailures_;
+    reportError_ = path.error().message;
+    logEvent(LogEvent::kReportFailed, LogLevel::kError, kLog,
+             "deadline report: " + path.error().message, nullptr, true);
+    return false;
 }
 
 // Gain/shutter/AE keys reach the running camera without a restart: the
@@ -273,14 +264,16 @@ void Supervisor::reload() {
         applySupervisorKeys();
         ++report_.reloadsApplied;
         lastReload_ = "applied";
-        logInfo("reload: applied " + options_.configFile.string());
+        logEvent(LogEvent::kReloadApplied, LogLevel::kInfo, kLog,
+                 "reload: applied " + options_.configFile.string());
         notifier_.ready();
         return;
     }
     ++report_.reloadsRejected;
     // Kept in STATUS= until the next reload (statusLine).
     lastReload_ = "rejected: " + why.substr(0, why.find('\n'));
-    logError("reload rejected, keeping the running config: " + why);
+    logEvent(LogEvent::kReloadRejected, LogLevel::kError, kLog,
+             "reload rejected, keeping the running config: " + why, nullptr, true);
     notifier_.status("reload " + lastReload_);
     notifier_.ready();
 }
@@ -298,8 +291,9 @@ void Supervisor::handleSignal(int signo) {
             writeReport("sigusr1");
             break;
         default:
-            logWarning(std::string("signal ") + std::to_string(signo) + " (" + strsignal(signo) +
-                       ") has no use in canopyd: ignored");
+            logEvent(LogEvent::kSignalIgnored, LogLevel::kWarning, kLog,
+                     std::string("signal ") + std::to_string(signo) + " (" + strsignal(signo) +
+                         ") has no use in canopyd: ignored");
             break;
     }
 }
@@ -322,11 +316,16 @@ void Supervisor::checkProgress(int64_t nowNs) {
             notifier_.watchdogPing();
             ++report_.watchdogPings;
         }
-        if (!stalled_.empty()) logInfo("progress resumed: " + stalled_);
+        if (!stalled_.empty()) {
+            logEvent(LogEvent::kProgressResumed, LogLevel::kInfo, kLog,
+                     "progress resumed: " + stalled_, stalled_.c_str());
+        }
     } else {
         ++report_.watchdogWithheld;
         if (stalled != stalled_) {
-            logError("no progress in stage(s) " + stalled + ": watchdog ping withheld");
+            logEvent(LogEvent::kStageStalled, LogLevel::kError, kLog,
+                     "no progress in stage(s) " + stalled + ": watchdog ping withheld",
+                     stalled.c_str(), true);
         }
         notifier_.status("STALLED stage=" + stalled + " (no progress for " +
                          std::to_string(checkIntervalNs_ / kNsPerMs) + " ms)");
@@ -357,6 +356,10 @@ std::string Supervisor::statusLine(const HealthSnapshot& s) const {
         out += " REPORT_WRITE_FAILED=" + std::to_string(reportWriteFailures_) + " (" +
                reportError_ + ")";
     }
+    if (const std::string detail = engine_->source().stateDetail();
+        !detail.empty() && s.sourceStateCode != drivers::SourceState::kRunning) {
+        out += " (" + detail + ")";
+    }
     if (!lastReload_.empty()) out += " last_reload=" + lastReload_;
     return out;
 }
@@ -385,17 +388,22 @@ void Supervisor::noteSourceState() {
     const drivers::SourceState state = source.state();
     if (state != sourceState_ && sourceState_ == drivers::SourceState::kRunning &&
         (state == drivers::SourceState::kLost || state == drivers::SourceState::kRecovering)) {
-        logWarning(std::string("source ") + source.kind() + ": camera " + drivers::toString(state) +
-                   ", reopening");
+        const std::string detail = source.stateDetail();
+        logEvent(LogEvent::kCameraLost, LogLevel::kWarning, kLog,
+                 std::string("source ") + source.kind() + ": camera " + drivers::toString(state) +
+                     (detail.empty() ? ", reopening" : ": " + detail),
+                 "capture", true);
     }
     sourceState_ = state;
     const uint64_t recoveries = source.counters().recoveries.load(std::memory_order_acquire);
     if (recoveries == recoveriesSeen_) return;
     recoveriesSeen_ = recoveries;
     const int64_t tookNs = source.counters().lastRecoveryNs.load(std::memory_order_relaxed);
-    logInfo(std::string("source ") + source.kind() + ": camera recovered (recovery " +
-            std::to_string(recoveries) + "), lost -> running in " +
-            std::to_string(tookNs / kNsPerMs) + " ms");
+    logEvent(LogEvent::kCameraRecovered, LogLevel::kInfo, kLog,
+             std::string("source ") + source.kind() + ": camera recovered (recovery " +
+                 std::to_string(recoveries) + "), lost -> running in " +
+                 std::to_string(tookNs / kNsPerMs) + " ms",
+             "capture");
 }
 
 int Supervisor::run() {
@@ -413,7 +421,8 @@ int Supervisor::run() {
     checkIntervalNs_ =
         notifier_.watchdogPingIntervalNs() > 0 ? notifier_.watchdogPingIntervalNs() : statusNs;
     if (Status s = startUp(); !s) {
-        logError("start-up failed: " + s.error().message);
+        logEvent(LogEvent::kStartupFailed, LogLevel::kError, kLog,
+                 "start-up failed: " + s.error().message, nullptr, true);
         notifier_.status("start-up failed: " + s.error().message.substr(0, 200));
         return 1;
     }
@@ -424,8 +433,9 @@ int Supervisor::run() {
     nextStatusNs_ = startNs_ + statusIntervalNs_;
     lastBeats_ = engine_->heartbeats();
     notifier_.ready();
-    logInfo("ready: source=" + report_.sourceKind +
-            " sensor_id=" + std::to_string(config_.sensorId) +
+    logEvent(
+        LogEvent::kReady, LogLevel::kInfo, kLog,
+        "ready: source=" + report_.sourceKind + " sensor_id=" + std::to_string(config_.sensorId) +
             " watchdog_ping_ms=" + std::to_string(notifier_.watchdogPingIntervalNs() / kNsPerMs));
     int exitCode = 0;
     while (!stopRequested_) {
@@ -437,8 +447,10 @@ int Supervisor::run() {
         if (engine_->source().fatal()) {
             // The source gave up recovering (camera gone too long): exit
             // non-zero so systemd's Restart=on-failure starts us afresh.
-            logError(std::string("source ") + engine_->source().kind() +
-                     ": recovery failed for too long; exiting so systemd restarts the service");
+            logEvent(LogEvent::kSourceFatal, LogLevel::kError, kLog,
+                     std::string("source ") + engine_->source().kind() +
+                         ": recovery failed for too long; exiting so systemd restarts the service",
+                     "capture", true);
             notifier_.status("FATAL: camera lost, recovery timed out");
             exitCode = 1;
             break;
@@ -459,23 +471,17 @@ int Supervisor::run() {
     }
     notifier_.stopping();
     notifier_.status("stopping: draining the pipeline");
-    logInfo("stopping: draining");
+    logEvent(LogEvent::kStopping, LogLevel::kInfo, kLog, "stopping: draining");
     engine_->stopAndDrain();
     publishStatus(monotonicNs());  // last counters into STATUS
-    writeReport("exit");
+    // The report is the run's record: losing it is a failure, not a clean stop.
+    if (!writeReport("exit") && exitCode == 0) exitCode = 1;
     stopAllocationCounting();
     close(signalFd_);
     return exitCode;
 }
 
 }  // namespace
-
-void blockDaemonSignals() {
-    const sigset_t set = daemonSignalSet();
-    pthread_sigmask(SIG_BLOCK, &set, nullptr);
-    std::signal(SIGPIPE, SIG_IGN);
-    std::signal(SIGXFSZ, SIG_IGN);
-}
 
 int checkConfig(const DaemonOptions& options) {
     auto config = loadConfig(options.configFile, loadOptions(options));
@@ -494,9 +500,11 @@ int checkConfig(const DaemonOptions& options) {
 int runDaemon(const DaemonOptions& options) {
     auto config = loadConfig(options.configFile, loadOptions(options));
     if (!config) {
-        logError("config rejected:\n" + config.error().message);
+        logEvent(LogEvent::kStartupFailed, LogLevel::kError, kLog,
+                 "config rejected:\n" + config.error().message, nullptr, true);
         return 1;
     }
+    useJournalWhenConnected(config->sensorId);
     Supervisor supervisor(options, std::move(config.value()));
     return supervisor.run();
 }

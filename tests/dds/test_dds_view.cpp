@@ -171,8 +171,10 @@ TEST(DdsView, CanopyViewReceivesMapsAndSavesOutputs) {
         char name[16];
         std::snprintf(name, sizeof(name), "%06d.png", i);
         const cv::Mat image = cv::imread((dir / "out" / "maps" / name).string());
-        EXPECT_EQ(image.cols, expectedPx) << name;
-        EXPECT_EQ(image.rows, expectedPx) << name;
+        // The map at the top left, its colour key right of it and the scale
+        // bar and caption below (map_image.h).
+        EXPECT_GT(image.cols, expectedPx) << name;
+        EXPECT_GT(image.rows, expectedPx) << name;
     }
     const std::string csv = readFile(dir / "out" / "received.csv");
     EXPECT_EQ(countLines(csv), 1 + kMaxMaps) << csv;

@@ -25,6 +25,9 @@ for f in canopyd canopy-replay canopy-record canopy-view canopy-report canopy-ca
          canopy-soak canopy-sim canopy-roudi; do
     [[ -x $root$bindir/$f ]] || fail "not installed or not executable: $bindir/$f"
 done
+# The daemon proper, which the canopyd launcher execs (it blocks signals first).
+[[ -x $root$prefix/libexec/canopy/canopyd-daemon ]] || fail "not installed: $prefix/libexec/canopy/canopyd-daemon"
+[[ $("$root$bindir/canopyd" --help | head -1) == usage:* ]] || fail "installed canopyd does not reach canopyd-daemon"
 [[ -x $root$prefix/share/canopy/security/make-security.sh ]] || fail "make-security.sh not installed"
 files=("$unit" "$root$prefix/lib/sysusers.d/canopy.conf" "$root$prefix/lib/tmpfiles.d/canopy.conf"
        "$root$prefix/share/canopy/security/canopyd-security.conf")
@@ -154,6 +157,22 @@ out=$("$root$bindir/canopyd" --check-config "$dest/with-cal.toml" --state-dir "$
     || fail "installed canopyd.toml with a calibration rejected: $out"
 echo "installed config: refused without its calibration, valid with one"
 grep -q 'NetworkInterface name="lo"' "$root$confdir/cyclonedds-loopback.xml" || fail "Cyclone config is not loopback-only"
+
+# The journal catalog: installed, compiled by journalctl in the install
+# root, and it explains every event id canopyd logs.
+catalog=$root$prefix/lib/systemd/catalog/canopy.catalog
+[[ -s $catalog ]] || fail "journal catalog not installed: ${catalog#$root}"
+# journalctl reads catalogs from <root>/usr/lib/systemd/catalog only: a
+# root of its own holds the installed file whatever the prefix.
+jroot=$dest/journal-root
+mkdir -p "$jroot/usr/lib/systemd/catalog"
+cp "$catalog" "$jroot/usr/lib/systemd/catalog/"
+journalctl --root="$jroot" --update-catalog || fail "journalctl --update-catalog"
+listed=$(journalctl --root="$jroot" --list-catalog)
+for id in $("$root$bindir/canopyd" --print-journal-catalog | sed -n 's/^-- //p'); do
+    [[ $listed == *"$id canopy:"* ]] || fail "catalog entry $id not listed by journalctl"
+done
+echo "journal catalog: $(grep -c '^-- ' "$catalog") entries, all listed by journalctl"
 
 # sysusers and tmpfiles entries apply to an empty root.
 mkdir -p "$root/etc"

@@ -70,3 +70,19 @@ target_compile_definitions(test_check_config PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
 add_dependencies(test_check_config canopyd)
 gtest_discover_tests(test_check_config
   PROPERTIES LABELS integration FIXTURES_REQUIRED seq_small TIMEOUT 300)
+
+# Structured journal lines and the catalog (issue 19).
+add_executable(test_journal test_journal.cpp)
+target_link_libraries(test_journal PRIVATE canopy_service GTest::gtest_main)
+target_compile_definitions(test_journal PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
+add_dependencies(test_journal canopyd)
+gtest_discover_tests(test_journal
+  PROPERTIES LABELS integration FIXTURES_REQUIRED seq_small TIMEOUT 120 RESOURCE_LOCK journald_socket)
+
+# Signals, reloads and report failures as an operator meets them (issue 19).
+add_executable(test_operator_signals test_operator_signals.cpp)
+target_link_libraries(test_operator_signals PRIVATE GTest::gtest_main)
+target_compile_definitions(test_operator_signals PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
+add_dependencies(test_operator_signals canopyd)
+gtest_discover_tests(test_operator_signals
+  PROPERTIES LABELS integration FIXTURES_REQUIRED seq_small TIMEOUT 120)

@@ -18,14 +18,6 @@ struct DaemonOptions {
     bool allowTestKeys = false;     // --allow-test-keys: [test] fault injection (tests, soak)
 };
 
-// Blocks every signal the daemon handles or ignores through its signalfd.
-// Called on the first line of main(), before any thread or library starts,
-// so that every thread inherits the mask: a SIGTERM during start-up waits
-// for the loop (drain + report) instead of killing the process, and SIGUSR2
-// and the other unused signals are logged and ignored instead of killing
-// it. SIGPIPE and SIGXFSZ are ignored outright (they become EPIPE / EFBIG).
-void blockDaemonSignals();
-
 // Runs the daemon until SIGTERM/SIGINT (or run_duration_s / exit_at_end).
 // Returns the process exit code: 0 clean stop, 1 start-up failure.
 int runDaemon(const DaemonOptions& options);
