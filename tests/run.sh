@@ -4,7 +4,8 @@
 #   tests/run.sh --sanitize address   ASan+UBSan build in build-asan/, unit + integration subset
 #   tests/run.sh --sanitize thread    TSan build in build-tsan/, threaded subset
 #   tests/run.sh --lint               clang-format check and clang-tidy on the daemon sources
-#   tests/run.sh --fuzz [SECONDS]     libFuzzer build in build-fuzz/ (clang), each target SECONDS (20)
+#   tests/run.sh --fuzz [SECONDS]     libFuzzer build in build-fuzz/ (clang), each target SECONDS (20),
+#                                     then the semantic fuzzer from build/ for SECONDS
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 mode=${1:-}
@@ -84,6 +85,25 @@ case "$mode" in
       execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
       echo "fuzz_$target: ${execs:-0} executions in ${seconds} s, corpus $(find "$corpus" -type f | wc -l) inputs"
     done
+    # The semantic fuzzer (tests/fuzz/semantic): generated configs and
+    # sequence files through canopyd --check-config and a short replay, for
+    # SECONDS. It runs canopyd itself, so it runs from the normal g++ build
+    # (build/, which tests/run.sh makes first in CI; brought up to date here),
+    # not from the libFuzzer tree. Failing cases stay in
+    # build-fuzz/fuzz-artifacts/semantic/seed-N/case-M.
+    main=$root/build
+    CANOPY_BUILD_TARGETS="canopyd canopy-sim canopy-config-fuzz" "$root/deploy/build.sh" "$main"
+    seq=$main/testdata/moderate-320
+    [ -f "$seq/sequence.yaml" ] || "$main/bin/canopy-sim" --preset moderate --seed 7 --frames 24 \
+                                     --width 320 --height 240 --output "$seq"
+    log=$dir/fuzz-artifacts/semantic.log
+    if ! "$main/bin/canopy-config-fuzz" --cases 1000000 --max-seconds "$seconds" --sequence "$seq" \
+           --out "$dir/fuzz-artifacts/semantic" > "$log" 2>&1; then
+      status=1
+      grep -A 60 '=== FAILURE' "$log" | head -n 200
+      echo "canopy-config-fuzz: FAILED (log $log)"
+    fi
+    tail -n 1 "$log"
     exit "$status"
     ;;
   *)

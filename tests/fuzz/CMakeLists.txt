@@ -3,7 +3,10 @@
 # see tests/run.sh --fuzz); the top-level CMakeLists instruments everything
 # with -fsanitize=fuzzer-no-link,address,undefined, here the targets get
 # libFuzzer's main. ctest -L fuzz replays the seeds and the regression inputs.
+# The semantic fuzzer (semantic/, canopyd end to end) is for the normal trees
+# (g++, ASan); tests/run.sh --fuzz runs it from build/.
 if(NOT CANOPY_FUZZ)
+  add_subdirectory(semantic)
   return()
 endif()
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
