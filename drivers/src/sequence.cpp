@@ -14,10 +14,19 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "canopy/common/regular_file.h"
 #include "canopy/drivers/opencv_text.h"
 
 namespace canopy::drivers {
 namespace fs = std::filesystem;
+
+namespace {
+// Size limits of the files a sequence holds (sequence-format.md): far above
+// any real one, low enough that a wrong file in their place is refused.
+constexpr int64_t kMaxInfoFileBytes = 1 << 20;
+constexpr int64_t kMaxTimestampsFileBytes = 64 << 20;  // ~1.5 M frames
+constexpr int64_t kMaxFrameFileBytes = 64 << 20;       // a 4096x4096 16-bit PNG fits
+}  // namespace
 
 namespace {
 
@@ -211,12 +220,10 @@ fs::path framePath(const fs::path& sequenceDir, SequenceStream stream, int frame
 Result<SequenceInfo> readSequenceInfo(const fs::path& sequenceDir) {
     const fs::path file = sequenceDir / kInfoFile;
     std::error_code ec;
-    if (!fs::is_regular_file(file, ec)) return Error{file.string() + ": no such file"};
-    std::ifstream stream(file, std::ios::binary);
-    if (!stream) return Error{file.string() + ": cannot open"};
-    std::ostringstream text;
-    text << stream.rdbuf();
-    return parseSequenceInfo(text.str(), file);
+    if (!fs::exists(file, ec)) return Error{file.string() + ": no such file"};
+    auto text = readRegularFile(file, kMaxInfoFileBytes);
+    if (!text) return text.error();
+    return parseSequenceInfo(text.value(), file);
 }
 
 namespace {
@@ -314,11 +321,9 @@ Result<std::vector<FrameTimestamp>> readTimestamps(const fs::path& sequenceDir) 
     std::vector<FrameTimestamp> stamps;
     std::error_code ec;
     if (!fs::exists(file, ec)) return stamps;
-    std::ifstream stream(file, std::ios::binary);
-    if (!stream) return Error{file.string() + ": cannot open"};
-    std::ostringstream text;
-    text << stream.rdbuf();
-    return parseTimestamps(text.str(), file);
+    auto text = readRegularFile(file, kMaxTimestampsFileBytes);
+    if (!text) return text.error();
+    return parseTimestamps(text.value(), file);
 }
 
 Result<std::vector<FrameTimestamp>> parseTimestamps(const std::string& text, const fs::path& file) {
@@ -382,11 +387,10 @@ void decodeDisparityPng(const cv::Mat& encoded16u, cv::Mat& disparityPx32f) {
 Result<cv::Mat> readFrameImage(const fs::path& path, int expectedWidthPx, int expectedHeightPx,
                                int expectedType) {
     std::error_code ec;
-    if (!fs::is_regular_file(path, ec)) return Error{path.string() + ": missing"};
-    std::ifstream stream(path, std::ios::binary);
-    if (!stream) return Error{path.string() + ": cannot open"};
-    const std::vector<uint8_t> encoded((std::istreambuf_iterator<char>(stream)),
-                                       std::istreambuf_iterator<char>());
+    if (!fs::exists(path, ec)) return Error{path.string() + ": missing"};
+    auto file = readRegularFile(path, kMaxFrameFileBytes);
+    if (!file) return file.error();
+    const std::vector<uint8_t> encoded(file->begin(), file->end());
     return decodeFrameImage(encoded, path, expectedWidthPx, expectedHeightPx, expectedType);
 }
 

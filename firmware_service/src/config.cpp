@@ -2,10 +2,6 @@
 // keys; whatever it did not consume is reported as unknown, with its line.
 #include "canopy/service/config.h"
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -13,6 +9,8 @@
 #include <sstream>
 
 #include <toml++/toml.h>
+
+#include "canopy/common/regular_file.h"
 
 namespace canopy::service {
 namespace {
@@ -460,44 +458,6 @@ Result<ServiceConfig> parseConfig(const std::string& text, const std::string& na
     c.pipeline.camera.widthPx = c.imageWidthPx;
     c.pipeline.camera.heightPx = c.imageHeightPx;
     return c;
-}
-
-Result<std::string> readRegularFile(const std::filesystem::path& file, int64_t maxBytes) {
-    const std::string name = file.string();
-    // O_NONBLOCK: a FIFO in the config's place must not hang the caller
-    // (the supervisor thread on a reload); it is refused below.
-    const int fd = ::open(file.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
-    if (fd < 0) return Error{name + ": cannot open: " + std::strerror(errno)};
-    struct FdCloser {
-        int fd;
-        ~FdCloser() { ::close(fd); }
-    } closer{fd};
-    struct stat st {};
-    if (::fstat(fd, &st) != 0) return Error{name + ": cannot stat: " + std::strerror(errno)};
-    if (!S_ISREG(st.st_mode)) {
-        const char* what = S_ISDIR(st.st_mode)    ? "a directory"
-                           : S_ISFIFO(st.st_mode) ? "a FIFO"
-                           : S_ISCHR(st.st_mode)  ? "a character device"
-                           : S_ISBLK(st.st_mode)  ? "a block device"
-                           : S_ISSOCK(st.st_mode) ? "a socket"
-                                                  : "not a regular file";
-        return Error{name + ": is " + std::string(what) + ", must be a regular file"};
-    }
-    if (st.st_size > maxBytes) {
-        return Error{name + ": " + std::to_string(st.st_size) + " bytes, larger than the " +
-                     std::to_string(maxBytes) + "-byte limit"};
-    }
-    std::string text(static_cast<size_t>(st.st_size), '\0');
-    size_t got = 0;
-    while (got < text.size()) {
-        const ssize_t n = ::read(fd, text.data() + got, text.size() - got);
-        if (n < 0 && errno == EINTR) continue;
-        if (n < 0) return Error{name + ": read failed: " + std::strerror(errno)};
-        if (n == 0) break;  // shrank while reading: parse what is there
-        got += static_cast<size_t>(n);
-    }
-    text.resize(got);
-    return text;
 }
 
 Result<ServiceConfig> loadConfig(const std::filesystem::path& file, const LoadOptions& options) {

@@ -6,6 +6,7 @@
 #include <opencv2/core/persistence.hpp>
 
 #include "canopy/algo/rectifier.h"
+#include "canopy/common/regular_file.h"
 #include "canopy/drivers/bumblebee2_source.h"
 #include "canopy/drivers/opencv_text.h"
 #include "canopy/drivers/replay_source.h"
@@ -33,11 +34,10 @@ Status readMat(const cv::FileStorage& fs, const std::filesystem::path& file, con
 
 Result<algo::StereoCalibration> loadStereoCalibration(const std::filesystem::path& file,
                                                       int expectedWidthPx, int expectedHeightPx) {
-    std::ifstream stream(file, std::ios::binary);
-    if (!stream) return Error{file.string() + ": cannot open calibration file"};
-    std::ostringstream text;
-    text << stream.rdbuf();
-    return parseStereoCalibration(text.str(), file, expectedWidthPx, expectedHeightPx);
+    constexpr int64_t kMaxCalibrationBytes = 1 << 20;  // a few kB in practice
+    auto text = readRegularFile(file, kMaxCalibrationBytes);
+    if (!text) return Error{text.error().message + " (calibration file)"};
+    return parseStereoCalibration(text.value(), file, expectedWidthPx, expectedHeightPx);
 }
 
 Result<algo::StereoCalibration> parseStereoCalibration(const std::string& text,

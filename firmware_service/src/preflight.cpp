@@ -29,15 +29,16 @@ Result<drivers::SourceGeometry> sourceGeometry(const ServiceConfig& config) {
 
 Status preflight(const ServiceConfig& config, const std::filesystem::path& stateDir) {
     if (auto dir = prepareStateDir(stateDir, false); !dir) return dir.error();
+    // In the daemon's start-up order (Supervisor::startUp), so that both
+    // report the same first error.
     auto geometry = sourceGeometry(config);
     if (!geometry) return geometry.error();
-    if (Status dds = checkDdsSink(config, geometry->fps); !dds) return dds;
     auto pipelineConfig = makePipelineConfig(config, geometry.value());
     if (!pipelineConfig) return pipelineConfig.error();
     if (auto pipeline = algo::Pipeline::create(pipelineConfig.value()); !pipeline) {
         return Error{config.sourceFile.string() + ": perception: " + pipeline.error().message};
     }
-    return {};
+    return checkDdsSink(config, geometry->fps);
 }
 
 }  // namespace canopy::service

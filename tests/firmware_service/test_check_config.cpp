@@ -197,6 +197,19 @@ TEST_F(CheckConfigParity, SequenceRatesThatCannotBePacedAreRefused) {
     }
 }
 
+TEST_F(CheckConfigParity, CalibrationOrTimestampsThatAreNotRegularFilesAreRefused) {
+    // Found by canopy-config-fuzz: both used to be read until memory ran out
+    // (/dev/zero) or to block forever (a FIFO).
+    expectBothRefuse(replayConfig("[perception]\ncalibration_file = \"/dev/zero\"\n"),
+                     "/dev/zero: is a character device");
+    const auto seq = sequenceWith("fps", "15.");
+    std::filesystem::remove(seq / "timestamps.txt");
+    ASSERT_EQ(mkfifo((seq / "timestamps.txt").c_str(), 0600), 0);
+    std::string config = replayDaemonConfig(dir_.path() / "state", kDomain);
+    config.replace(config.find(testSequence()), testSequence().size(), seq.string());
+    expectBothRefuse(write("canopyd.toml", config), "timestamps.txt: is a FIFO");
+}
+
 TEST_F(CheckConfigParity, InvertedAutoExposureRegionIsRefusedForTheCamera) {
     // The real camera's settings are checked without opening it.
     const auto config = write("camera.toml",

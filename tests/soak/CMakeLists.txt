@@ -7,7 +7,7 @@ target_include_directories(canopy_soak_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                                     ${PROJECT_SOURCE_DIR}/algo/include)
 
 add_executable(canopy-soak canopy_soak.cpp platform_probe.cpp soak_process.cpp)
-target_link_libraries(canopy-soak PRIVATE canopy_soak_model canopy_dds nlohmann_json::nlohmann_json
+target_link_libraries(canopy-soak PRIVATE canopy_soak_model canopy_dds canopy_service nlohmann_json::nlohmann_json
                                           Threads::Threads)
 target_compile_definitions(canopy-soak PRIVATE
     CANOPY_SOAK_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"

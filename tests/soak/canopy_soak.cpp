@@ -41,6 +41,7 @@
 #include <nlohmann/json.hpp>
 
 #include "canopy/dds/subscriber.h"
+#include "canopy/service/config.h"
 #include "platform_probe.h"
 #include "soak_model.h"
 #include "soak_process.h"
@@ -93,13 +94,12 @@ struct Options {
     fs::path output;
     std::string source = "sim";  // "sim" or "dc1394"
     fs::path simPath;            // a canopy-sim --raw folder; empty: rendered into output
-    int widthPx = 320;
-    int heightPx = 240;
+    int widthPx = 640;           // the Bumblebee2's resolution, as the vehicle runs it
+    int heightPx = 480;
     double fps = 15;
-    // The deadline (service.deadline_ms). Default two
-    // frame periods: the exposure stamp is the start of the frame and a
-    // Bumblebee2 (and the sim) spends one whole period sending it over the
-    // bus, so capture alone takes one period. -1: two periods.
+    // The deadline (service.deadline_ms). Default (-1): the shipped one,
+    // service::kDefaultDeadlineMs, which the camera path at 640x480 meets
+    // with its full-speed Format7 transfer.
     double deadlineMs = -1;
     double watchdogS = 2.0;
     double restartS = 1.0;
@@ -221,7 +221,7 @@ std::string parseArgs(int argc, char** argv, Options& o) {
             return a + ": unknown flag";
         if (!err.empty()) return err;
     }
-    if (o.deadlineMs < 0) o.deadlineMs = 2 * kMsPerS / o.fps;
+    if (o.deadlineMs < 0) o.deadlineMs = service::kDefaultDeadlineMs;
     if (o.source == "dc1394" && o.calibration.empty())
         return "--source dc1394 needs --calibration FILE (raw camera frames are unrectified)";
     return {};

@@ -109,11 +109,6 @@ Result<ServiceConfig> loadConfig(const std::filesystem::path& file,
 Result<ServiceConfig> parseConfig(const std::string& text, const std::string& name,
                                   const LoadOptions& options = {});
 
-// Reads a whole small file (a config) without blocking: it must be a
-// regular file of at most maxBytes. Errors name the file and say why
-// (a FIFO, a directory, too large, or the errno of open/read).
-Result<std::string> readRegularFile(const std::filesystem::path& file, int64_t maxBytes);
-
 // Empty when `next` may replace `current` at run time (SIGHUP); otherwise
 // the names of the keys that need a restart.
 std::string keysNeedingRestart(const ServiceConfig& current, const ServiceConfig& next);
