@@ -177,6 +177,16 @@ TEST(Config, ReloadAllowsPerceptionChangesOnly) {
     const std::string keys = keysNeedingRestart(*a, *c);
     EXPECT_NE(keys.find("service.pool_frames"), std::string::npos) << keys;
     EXPECT_NE(keys.find("dds.domain_id"), std::string::npos) << keys;
+    // Read once by the engine at start: a reload cannot apply them.
+    auto d = parseConfig("[service]\ncapture_timeout_ms = 300\nmax_miss_events = 10\n", kName);
+    ASSERT_TRUE(d.ok());
+    const std::string engineKeys = keysNeedingRestart(*a, *d);
+    EXPECT_NE(engineKeys.find("service.capture_timeout_ms"), std::string::npos) << engineKeys;
+    EXPECT_NE(engineKeys.find("service.max_miss_events"), std::string::npos) << engineKeys;
+    // Read by the supervisor itself: applied live.
+    auto e = parseConfig("[service]\nrun_duration_s = 5\nstatus_interval_ms = 500\n", kName);
+    ASSERT_TRUE(e.ok());
+    EXPECT_EQ(keysNeedingRestart(*a, *e), "");
 }
 
 }  // namespace
