@@ -193,6 +193,7 @@ class ChildProcess {
         }
     }
     bool spawned() const { return spawned_; }
+    pid_t pid() const { return pid_; }
     void signal(int signo) const { kill(pid_, signo); }
 
     // Exit code, or -1 on timeout (the child is then killed), or 128+signal.

@@ -151,8 +151,14 @@ TEST_F(CheckConfigParity, DdsNamesTheWireOrRos2WouldRefuse) {
     expectBothRefuse(
         replayConfigWithDds("frame_id = \"" + std::string(kOverLongFrameId, 'f') + "\"\n"),
         "dds.frame_id");
+    expectBothRefuse(replayConfigWithDds("frame_id = \"base link\"\n"), "dds.frame_id");
     expectBothRefuse(replayConfigWithDds("topic_prefix = \"bad prefix\"\n"), "dds.topic_prefix");
     expectBothRefuse(replayConfigWithDds("topic_prefix = \"canopy//x\"\n"), "must not hold '//'");
+}
+
+TEST_F(CheckConfigParity, FrameIdsAreNotTopicNames) {
+    // TF frame ids often hold '-' and '.', which topic names may not.
+    expectBothAccept(replayConfigWithDds("frame_id = \"camera-head.1\"\n"));
 }
 
 TEST_F(CheckConfigParity, PerceptionRulesBeyondSingleKeyRanges) {

@@ -4,6 +4,9 @@
 // Cyclone DDS on loopback, the fixture's replay sequence.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <fstream>
+
 #include "process_harness.h"
 
 namespace canopy::test {
@@ -46,9 +49,32 @@ class OperatorSignals : public ::testing::Test {
     std::unique_ptr<ChildProcess> daemon_;
 };
 
+// True once the process blocks SIGTERM (/proc/<pid>/status SigBlk).
+bool blocksSigterm(pid_t pid) {
+    std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+    std::string line;
+    while (std::getline(status, line)) {
+        if (line.rfind("SigBlk:", 0) != 0) continue;
+        const unsigned long long mask = std::stoull(line.substr(7), nullptr, 16);
+        return (mask >> (SIGTERM - 1)) & 1ULL;
+    }
+    return false;
+}
+
 TEST_F(OperatorSignals, SigtermAtOnceAfterStartDrainsAndWritesTheReport) {
     start(81);
-    daemon_->signal(SIGTERM);  // before the daemon's libraries have even loaded
+    // The launcher blocks the signals within microseconds of exec, long
+    // before the daemon's ~160 libraries are loaded (~100 ms): SIGTERM then.
+    // (Before the process's first instruction no program can catch it.)
+    const int64_t until = steadyNowNs() + kReadyTimeoutNs;
+    while (!blocksSigterm(daemon_->pid()) && steadyNowNs() < until) usleep(50);
+    const std::string exe =
+        std::filesystem::read_symlink("/proc/" + std::to_string(daemon_->pid()) + "/exe")
+            .filename()
+            .string();
+    daemon_->signal(SIGTERM);
+    std::printf("SIGTERM sent while %s was running\n", exe.c_str());
+    EXPECT_FALSE(notify_->waitFor("READY=1", 0).has_value()) << "sent too late to test start-up";
     EXPECT_EQ(daemon_->waitExit(kExitTimeoutNs), 0) << daemon_->log();
     EXPECT_TRUE(std::filesystem::exists(stateDir() / "deadline-report-latest.json"))
         << daemon_->log();

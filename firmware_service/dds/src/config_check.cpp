@@ -51,6 +51,19 @@ Status checkName(const char* key, const std::string& name, bool leadingSlash, bo
     return {};
 }
 
+// A TF frame id is not a topic name ('-' and '.' are common in them): any
+// visible ASCII, no spaces, not empty.
+Status checkFrameId(const std::string& frameId) {
+    if (frameId.empty()) return Error{"dds.frame_id: must not be empty"};
+    for (char c : frameId) {
+        if (c <= ' ' || c > '~') {
+            return Error{"dds.frame_id '" + frameId +
+                         "': holds a space or a character outside visible ASCII"};
+        }
+    }
+    return {};
+}
+
 // The XML of CYCLONEDDS_URI: a comma-separated list of file:// URIs, bare
 // paths or inline XML fragments.
 Result<std::string> cycloneXml(const std::string& uri) {
@@ -93,7 +106,7 @@ Status validateDdsConfig(const DdsConfig& config) {
                      std::to_string(canopy_msg_FRAME_ID_CAPACITY - 1) +
                      " characters (the wire's Header.frame_id)"};
     }
-    if (Status s = checkName("dds.frame_id", config.frameId, false, false); !s) return s;
+    if (Status s = checkFrameId(config.frameId); !s) return s;
     if (Status s = checkName("dds.topic_prefix", config.topicPrefix, false, false); !s) return s;
     if (Status s = checkName("dds.ros_grid_topic", config.rosGridTopic, true, true); !s) return s;
     if (Status s = checkName("dds.ros_obstacle_topic", config.rosObstacleTopic, true, true); !s) {
