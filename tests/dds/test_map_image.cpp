@@ -2,6 +2,7 @@
 // TerrainGrid and its colour key, scale bar and caption.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "canopy/common/class_ids.h"
@@ -95,10 +96,15 @@ SampleHeader header() {
     return h;
 }
 
+// Pixels of box equal to colour. Sequential on purpose: cv::Mat::forEach runs in parallel, and a
+// captured counter there is a data race that can lose every hit (seen in CI).
+int pixelsOf(const cv::Mat& image, const cv::Rect& box, const cv::Vec3b& colour) {
+    const cv::Mat roi = image(box);
+    return static_cast<int>(std::count(roi.begin<cv::Vec3b>(), roi.end<cv::Vec3b>(), colour));
+}
+
 int inkedPixels(const cv::Mat& image, const cv::Rect& box) {
-    int count = 0;
-    image(box).forEach<cv::Vec3b>([&](const cv::Vec3b& px, const int*) { count += px != kPaper; });
-    return count;
+    return box.area() - pixelsOf(image, box, kPaper);
 }
 
 TEST(MapImage, AnnotationLeavesTheMapPixelIdentical) {
@@ -134,10 +140,7 @@ TEST(MapImage, LegendHasASwatchPerColour) {
     // Every class colour appears in the key.
     for (const ClassId id : {ClassId::kUnknown, ClassId::kWater, ClassId::kTrunk}) {
         const cv::Vec3b colour = cellColour(toByte(id), kLethalCost);
-        int found = 0;
-        sut(legend).forEach<cv::Vec3b>(
-            [&](const cv::Vec3b& px, const int*) { found += px == colour; });
-        EXPECT_GT(found, 0) << "class " << static_cast<int>(toByte(id));
+        EXPECT_GT(pixelsOf(sut, legend, colour), 0) << "class " << static_cast<int>(toByte(id));
     }
 }
 
