@@ -58,6 +58,8 @@ pkg_check_modules(DC1394 REQUIRED IMPORTED_TARGET libdc1394-2)
 include(GNUInstallDirs)
 enable_testing()
 
+# The bottom layer first: canopy_common (algo/common/CMakeLists.txt says why).
+add_subdirectory(algo/common)
 add_subdirectory(dds_idl)
 add_subdirectory(algo)
 add_subdirectory(drivers)

@@ -16,7 +16,7 @@ add_library(canopy_algo
   src/water.cpp
 )
 target_include_directories(canopy_algo PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(canopy_algo PUBLIC opencv_core opencv_imgproc opencv_calib3d)
+target_link_libraries(canopy_algo PUBLIC canopy_common opencv_core opencv_imgproc opencv_calib3d)
 # The per-pixel loops (the matcher's over disparity, box sums, morphology,
 # colour and mask passes) are written to be vectorised, which GCC does at
 # -O3 only (its -O2 cost model leaves loops with runtime alias checks

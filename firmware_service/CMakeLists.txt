@@ -21,7 +21,7 @@ add_library(canopy_service
 target_include_directories(canopy_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(canopy_service SYSTEM PRIVATE /usr/include/osrf_testing_tools_cpp/..)
 target_link_libraries(canopy_service
-  PUBLIC canopy_algo canopy_drivers Threads::Threads
+  PUBLIC canopy_common canopy_algo canopy_drivers Threads::Threads
   PRIVATE canopy_dds tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json PkgConfig::SYSTEMD
           /usr/lib/x86_64-linux-gnu/libosrf_memory_tools.so)
 

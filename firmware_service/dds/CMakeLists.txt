@@ -12,7 +12,7 @@ target_include_directories(canopy_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                       PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # TerrainGrid and the common headers are header-only: no need to link canopy_algo.
 target_include_directories(canopy_dds PUBLIC ${PROJECT_SOURCE_DIR}/algo/include)
-target_link_libraries(canopy_dds PRIVATE canopy_idl CycloneDDS::ddsc)
+target_link_libraries(canopy_dds PUBLIC canopy_common PRIVATE canopy_idl CycloneDDS::ddsc)
 # TSan builds: Cyclone (and GDAL, behind OpenCV imgcodecs) are not
 # instrumented, so TSan reports races inside them. Every executable that
 # links canopy_dds compiles these suppressions in (INTERFACE source: a

@@ -14,7 +14,7 @@ gtest_discover_tests(test_bumblebee2_transfer PROPERTIES LABELS "drivers;unit;ts
 
 # The lock-free settings mailbox (supervisor -> capture thread).
 add_executable(test_latest_value_mailbox test_latest_value_mailbox.cpp)
-target_link_libraries(test_latest_value_mailbox PRIVATE canopy_drivers GTest::gtest_main)
+target_link_libraries(test_latest_value_mailbox PRIVATE canopy_common GTest::gtest_main)
 gtest_discover_tests(test_latest_value_mailbox PROPERTIES LABELS "drivers;unit;tsan")
 
 # [source.camera] keys and makeSource() for kind = "sim" / "dc1394".

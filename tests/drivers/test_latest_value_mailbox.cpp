@@ -6,9 +6,9 @@
 #include <atomic>
 #include <thread>
 
-#include "canopy/drivers/latest_value_mailbox.h"
+#include "canopy/common/latest_value_mailbox.h"
 
-namespace canopy::drivers {
+namespace canopy {
 namespace {
 
 struct Pair {
@@ -70,4 +70,4 @@ TEST(LatestValueMailbox, ConcurrentWriterAndReaderSeeWholeIncreasingValues) {
 }
 
 }  // namespace
-}  // namespace canopy::drivers
+}  // namespace canopy

@@ -3,7 +3,7 @@
 set(CANOPY_OSRF_INTERPOSE /usr/lib/x86_64-linux-gnu/libosrf_memory_tools_interpose.so)
 
 add_executable(test_spsc_ring test_spsc_ring.cpp)
-target_link_libraries(test_spsc_ring PRIVATE canopy_algo GTest::gtest_main Threads::Threads)
+target_link_libraries(test_spsc_ring PRIVATE canopy_common GTest::gtest_main Threads::Threads)
 gtest_discover_tests(test_spsc_ring PROPERTIES LABELS tsan)
 
 add_executable(test_service_units test_latency_histogram.cpp test_config.cpp test_deadline_blame.cpp)

@@ -3,8 +3,8 @@ find_package(nlohmann_json 3 REQUIRED)
 
 # The fault schedule and the checks: no processes, unit-tested.
 add_library(canopy_soak_model STATIC soak_model.cpp)
-target_include_directories(canopy_soak_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
-                                                    ${PROJECT_SOURCE_DIR}/algo/include)
+target_include_directories(canopy_soak_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(canopy_soak_model PUBLIC canopy_common)
 
 add_executable(canopy-soak canopy_soak.cpp platform_probe.cpp soak_process.cpp)
 target_link_libraries(canopy-soak PRIVATE canopy_soak_model canopy_dds canopy_service nlohmann_json::nlohmann_json

@@ -64,12 +64,12 @@
 #include <thread>
 #include <vector>
 
+#include "canopy/common/latest_value_mailbox.h"
 #include "canopy/common/wake_signal.h"
 #include "canopy/drivers/bumblebee_raw.h"
 #include "canopy/drivers/camera_exposure.h"
 #include "canopy/drivers/dc1394_api.h"
 #include "canopy/drivers/frame_source.h"
-#include "canopy/drivers/latest_value_mailbox.h"
 
 namespace canopy::drivers {
 

@@ -11,7 +11,7 @@
 #include <atomic>
 #include <cstdint>
 
-namespace canopy::drivers {
+namespace canopy {
 
 template <typename T>
 class LatestValueMailbox {
@@ -44,4 +44,4 @@ class LatestValueMailbox {
     std::atomic<uint8_t> middle_{2};  // shared slot index (+ fresh bit)
 };
 
-}  // namespace canopy::drivers
+}  // namespace canopy
