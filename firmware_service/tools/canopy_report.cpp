@@ -672,7 +672,7 @@ struct SoakLogData {
     std::vector<double> startsS;  // each daemon start
     std::vector<std::string> checks;
     std::string platform;  // the platform probe's summary line (canopy-soak)
-    std::map<int, std::pair<double, double>> lastStatus;  // run -> (misses, drops) in STATUS=
+    std::map<int, std::pair<double, double>> lastStatus;  // run -> (misses, drops), status records
 };
 
 // True when the file's first line is a canopy-soak log start record.
@@ -712,14 +712,10 @@ void readSoakRecord(const Json& j, SoakLogData& d) {
                     num(j, "recovery_s", -1),
                     num(j, "bound_s")};
         d.faults.push_back(f);
-    } else if (type == "notify") {
-        // STATUS=fps=... misses=N drops=N ...: counters since that process started.
-        const std::string t = j.value("text", "");
-        const size_t m = t.find(" misses="), dr = t.find(" drops=");
-        if (t.rfind("STATUS=fps=", 0) == 0 && m != std::string::npos && dr != std::string::npos) {
-            d.lastStatus[static_cast<int>(num(j, "run"))] = {std::atof(t.c_str() + m + 8),
-                                                             std::atof(t.c_str() + dr + 7)};
-        }
+    } else if (type == "status") {
+        // The daemon's counters (canopy-soak's record of each STATUS= line):
+        // totals since that process started, so the last one per run counts.
+        d.lastStatus[static_cast<int>(num(j, "run"))] = {num(j, "misses"), num(j, "drops")};
     } else if (type == "platform_summary") {
         d.platform = j.value("text", "");
     } else if (type == "check") {

@@ -2,7 +2,7 @@
 find_package(nlohmann_json 3 REQUIRED)
 
 # The fault schedule and the checks: no processes, unit-tested.
-add_library(canopy_soak_model STATIC soak_model.cpp)
+add_library(canopy_soak_model STATIC soak_model.cpp daemon_status.cpp)
 target_include_directories(canopy_soak_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(canopy_soak_model PUBLIC canopy_common)
 
@@ -18,6 +18,9 @@ add_dependencies(canopy-soak canopyd canopy-view canopy-sim canopy-report)
 add_executable(test_soak_checks test_soak_checks.cpp)
 target_link_libraries(test_soak_checks PRIVATE canopy_soak_model GTest::gtest_main)
 gtest_discover_tests(test_soak_checks PROPERTIES LABELS "soak;unit")
+add_executable(test_daemon_status test_daemon_status.cpp)
+target_link_libraries(test_daemon_status PRIVATE canopy_soak_model GTest::gtest_main)
+gtest_discover_tests(test_daemon_status PROPERTIES LABELS "soak;unit")
 
 # The short soak: every fault kind once, compressed, about 2.5 minutes of
 # wall time (canopyd, canopy-view, canopy-sim and canopy-report must be built).
@@ -34,6 +37,12 @@ add_test(NAME soak.report_reads_soak_log
                  --output ${CMAKE_CURRENT_BINARY_DIR}/mini-soak-report)
 set_tests_properties(soak.report_reads_soak_log PROPERTIES LABELS "soak;unit"
   PASS_REGULAR_EXPRESSION "RSS start 58\\.6 MB, end 59\\.6 MB.*unplug +2\\.0 +PASS +0\\.60")
+# The daemon counters come from the structured status records (the last
+# one of each process), not from the STATUS= text.
+add_test(NAME soak.report_reads_status_records
+         COMMAND canopy-report ${CMAKE_CURRENT_SOURCE_DIR}/testdata/mini-soak-log.jsonl)
+set_tests_properties(soak.report_reads_status_records PROPERTIES LABELS "soak;unit"
+  PASS_REGULAR_EXPRESSION "daemon counters \\(last STATUS= of each of 1 processes\\): misses 3, drops 4")
 add_test(NAME soak.report_names_malformed_line
          COMMAND canopy-report ${CMAKE_CURRENT_SOURCE_DIR}/testdata/malformed-soak-log.jsonl)
 set_tests_properties(soak.report_names_malformed_line PROPERTIES LABELS "soak;unit"

@@ -42,6 +42,7 @@
 
 #include "canopy/dds/subscriber.h"
 #include "canopy/service/config.h"
+#include "daemon_status.h"
 #include "platform_probe.h"
 #include "soak_model.h"
 #include "soak_process.h"
@@ -489,7 +490,7 @@ class Soak {
     int64_t stallFrame_ = -1;
     bool goodReloadApplied_ = false;
     bool lockMemory_ = true;
-    std::string lastStatus_;
+    DaemonStatus lastStatus_;
     size_t logOffset_ = 0;
 
     // planner side
@@ -796,12 +797,19 @@ void Soak::onNotify(const std::string& datagram) {
 }
 
 void Soak::onStatusText(const std::string& text) {
-    lastStatus_ = text;
-    if (const size_t s = text.find("source="); s != std::string::npos) {
-        statusSource_ = text.substr(s + 7, text.find(' ', s) - s - 7);
-    }
-    if (const size_t f = text.find("faults="); f != std::string::npos) {
-        statusFaults_ = std::strtoull(text.c_str() + f + 7, nullptr, 10);
+    lastStatus_ = parseDaemonStatus(text);
+    if (lastStatus_.counters) {
+        statusSource_ = lastStatus_.source;
+        statusFaults_ = lastStatus_.faults;
+        log_.write(Json{{"type", "status"},
+                        {"t", round3(nowS())},
+                        {"run", run_},
+                        {"fps", lastStatus_.fps},
+                        {"e2e_p99_ms", lastStatus_.e2eP99Ms},
+                        {"misses", lastStatus_.misses},
+                        {"drops", lastStatus_.drops},
+                        {"faults", lastStatus_.faults},
+                        {"source", lastStatus_.source}});
     }
     for (auto& f : faults_) {
         if (f.phase == 0 || f.phase == 3 || f.out.detectedS >= 0) continue;
@@ -811,9 +819,9 @@ void Soak::onStatusText(const std::string& text) {
             (k == FaultKind::kUnplug && cameraDown) ||
             ((k == FaultKind::kBusReset || k == FaultKind::kTimeout || k == FaultKind::kCorrupt) &&
              (cameraDown || statusFaults_ > f.faultsAtStart));
-        const bool rejected = k == FaultKind::kSighupBad && text.rfind("reload rejected", 0) == 0;
-        const bool stalled = k == FaultKind::kPerceptionStall &&
-                             text.find("STALLED stage=perception") != std::string::npos;
+        const bool rejected = k == FaultKind::kSighupBad && lastStatus_.reloadRejected;
+        const bool stalled =
+            k == FaultKind::kPerceptionStall && lastStatus_.stalledIn("perception");
         if (!cameraSeen && !rejected && !stalled) continue;
         f.out.detectedS = nowS();
         f.out.detectedBy = "STATUS=" + text;
@@ -1143,8 +1151,7 @@ void Soak::evaluate(FaultState& f) {
         std::ifstream in(logFile);
         const std::string text((std::istreambuf_iterator<char>(in)),
                                std::istreambuf_iterator<char>());
-        if (text.find("reload: applied") != std::string::npos &&
-            lastStatus_.rfind("reload rejected", 0) != 0) {
+        if (text.find("reload: applied") != std::string::npos && !lastStatus_.reloadRejected) {
             f.out.detectedS = now;
             f.out.detectedBy = "RELOADING=1, READY=1, log 'reload: applied'";
             logFault(f, "detected", f.out.detectedBy);
