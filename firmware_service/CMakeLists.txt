@@ -2,6 +2,12 @@
 add_subdirectory(dds)
 
 find_package(nlohmann_json 3 REQUIRED)
+find_package(osrf_testing_tools_cpp REQUIRED)  # memory_tools: --count-allocations
+
+# firmware_service/include on its own: canopyd (the libc-only launcher) and
+# the fuzz build, which compiles the config reader without the rest.
+add_library(canopy_service_headers INTERFACE)
+target_include_directories(canopy_service_headers INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 
 # Everything of the daemon but main(), so tests drive the real components.
 add_library(canopy_service
@@ -18,19 +24,17 @@ add_library(canopy_service
   src/thread_table.cpp
   src/dds_sink.cpp
 )
-target_include_directories(canopy_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_include_directories(canopy_service SYSTEM PRIVATE /usr/include/osrf_testing_tools_cpp/..)
 target_link_libraries(canopy_service
-  PUBLIC canopy_common canopy_algo canopy_drivers Threads::Threads
+  PUBLIC canopy_service_headers canopy_common canopy_algo canopy_drivers Threads::Threads
   PRIVATE canopy_dds tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json PkgConfig::SYSTEMD
-          /usr/lib/x86_64-linux-gnu/libosrf_memory_tools.so)
+          osrf_testing_tools_cpp::memory_tools)
 
 # canopyd is a libc-only launcher that blocks the daemon's signals and
 # execs canopyd-daemon (canopyd_launcher.cpp says why).
 add_executable(canopyd-daemon src/canopyd_main.cpp)
 target_link_libraries(canopyd-daemon PRIVATE canopy_service)
 add_executable(canopyd src/canopyd_launcher.cpp)
-target_include_directories(canopyd PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(canopyd PRIVATE canopy_service_headers)
 file(RELATIVE_PATH canopy_daemon_from_bindir ${CMAKE_INSTALL_FULL_BINDIR}
      ${CMAKE_INSTALL_FULL_LIBEXECDIR}/canopy)
 target_compile_definitions(canopyd PRIVATE CANOPY_DAEMON_FROM_BINDIR="${canopy_daemon_from_bindir}")

@@ -11,8 +11,7 @@ add_library(canopy_dds
 target_include_directories(canopy_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                       PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # TerrainGrid and the common headers are header-only: no need to link canopy_algo.
-target_include_directories(canopy_dds PUBLIC ${PROJECT_SOURCE_DIR}/algo/include)
-target_link_libraries(canopy_dds PUBLIC canopy_common PRIVATE canopy_idl CycloneDDS::ddsc)
+target_link_libraries(canopy_dds PUBLIC canopy_algo_headers PRIVATE canopy_idl CycloneDDS::ddsc)
 # TSan builds: Cyclone (and GDAL, behind OpenCV imgcodecs) are not
 # instrumented, so TSan reports races inside them. Every executable that
 # links canopy_dds compiles these suppressions in (INTERFACE source: a
@@ -23,9 +22,8 @@ endif()
 
 # canopy-view: planner-side viewer/recorder of the two topics.
 add_library(canopy_map_image STATIC tools/map_image.cpp)
-target_include_directories(canopy_map_image PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools
-                                                   ${PROJECT_SOURCE_DIR}/algo/include)
-target_link_libraries(canopy_map_image PUBLIC canopy_dds opencv_core opencv_imgproc)
+target_include_directories(canopy_map_image PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)
+target_link_libraries(canopy_map_image PUBLIC canopy_dds canopy_algo_headers opencv_core opencv_imgproc)
 
 add_executable(canopy-view tools/canopy_view.cpp)
 target_link_libraries(canopy-view PRIVATE canopy_dds canopy_map_image opencv_imgcodecs)

@@ -4,8 +4,7 @@ target_include_directories(canopy_algo_testscene PUBLIC ${CMAKE_CURRENT_SOURCE_D
 target_link_libraries(canopy_algo_testscene PUBLIC canopy_algo opencv_core opencv_imgproc)
 
 add_executable(test_algo_disparity test_disparity.cpp)
-target_include_directories(test_algo_disparity PRIVATE ${PROJECT_SOURCE_DIR}/algo/src)
-target_link_libraries(test_algo_disparity PRIVATE canopy_algo canopy_algo_testscene GTest::gtest_main)
+target_link_libraries(test_algo_disparity PRIVATE canopy_algo_internals canopy_algo_testscene GTest::gtest_main)
 gtest_discover_tests(test_algo_disparity PROPERTIES LABELS algo)
 
 add_executable(test_algo_ground test_ground.cpp)
@@ -22,8 +21,7 @@ gtest_discover_tests(test_algo_pipeline PROPERTIES LABELS algo)
 
 # Trunk detector: constructed ray-cast scenes plus one canopy-sim trunk.
 add_executable(test_trunks test_trunks.cpp)
-target_include_directories(test_trunks PRIVATE ${PROJECT_SOURCE_DIR}/tests/sim)
-target_link_libraries(test_trunks PRIVATE canopy_algo canopy_sim GTest::gtest_main)
+target_link_libraries(test_trunks PRIVATE canopy_algo canopy_sim_test_support GTest::gtest_main)
 gtest_discover_tests(test_trunks PROPERTIES LABELS algo)
 
 # Allocation test: counts malloc/realloc/calloc inside process() through the

@@ -1,7 +1,6 @@
 # canopy-bench: pipeline latency / accuracy benchmark (lands in build/bin/).
 add_executable(canopy-bench canopy_bench.cpp)
-target_include_directories(canopy-bench PRIVATE ${PROJECT_SOURCE_DIR}/algo/src)
-target_link_libraries(canopy-bench PRIVATE canopy_algo canopy_algo_testscene canopy_sequence
+target_link_libraries(canopy-bench PRIVATE canopy_algo_internals canopy_algo_testscene canopy_sequence
                       opencv_calib3d opencv_imgproc Threads::Threads)
 # Render scenes with canopy_sim when that library is part of the build.
 option(CANOPY_BENCH_USE_SIM "canopy-bench: render inputs with canopy_sim (--sim PRESET)" ON)

@@ -20,8 +20,7 @@ set(CANOPY_FUZZ_SEEDS ${CMAKE_CURRENT_BINARY_DIR}/seeds)
 set(service_src ${PROJECT_SOURCE_DIR}/firmware_service/src)
 add_library(canopy_fuzz_service STATIC ${service_src}/config.cpp ${service_src}/pipeline_factory.cpp
                                        ${service_src}/thread_table.cpp)
-target_include_directories(canopy_fuzz_service PUBLIC ${PROJECT_SOURCE_DIR}/firmware_service/include)
-target_link_libraries(canopy_fuzz_service PUBLIC canopy_algo canopy_drivers
+target_link_libraries(canopy_fuzz_service PUBLIC canopy_service_headers canopy_algo canopy_drivers
                                           PRIVATE tomlplusplus::tomlplusplus)
 
 # name -> libraries

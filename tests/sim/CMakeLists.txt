@@ -14,6 +14,12 @@ target_link_libraries(canopy-sim PRIVATE canopy_sim canopy_tool_progress)
 # Installed: canopy-soak runs it, and it renders replay or sim-camera sequences on the vehicle.
 install(TARGETS canopy-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
+# sim_test_support.h (scene helpers shared by the sim tests and tests/algo's
+# test_trunks), for tests only.
+add_library(canopy_sim_test_support INTERFACE)
+target_include_directories(canopy_sim_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(canopy_sim_test_support INTERFACE canopy_sim)
+
 # Tests (label: sim). Small images (160x120) keep the whole set to a few seconds.
 foreach(name test_sim_geometry test_sim_determinism test_sim_polarization test_bumblebee_raw)
   add_executable(${name} ${name}.cpp)
