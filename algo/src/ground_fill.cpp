@@ -47,8 +47,8 @@ Result<GroundFiller> GroundFiller::create(const GroundParams& params, cv::Size i
     filler.upChroma_.create(imageSizePx, CV_32FC2);
     filler.colLast_.assign(static_cast<size_t>(imageSizePx.width), kBorder);
     filler.colChroma_.assign(static_cast<size_t>(imageSizePx.width), Chroma{});
-    filler.groundHist_.assign(static_cast<size_t>(kChromaBins * kChromaBins), 0);
-    filler.obstacleHist_.assign(static_cast<size_t>(kChromaBins * kChromaBins), 0);
+    filler.groundHist_.assign(static_cast<size_t>(kChromaBins) * kChromaBins, 0);
+    filler.obstacleHist_.assign(static_cast<size_t>(kChromaBins) * kChromaBins, 0);
     return filler;
 }
 

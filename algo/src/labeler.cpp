@@ -85,7 +85,7 @@ void PixelLabeler::label(const cv::Mat& disparityPx, const GroundGeometry& geome
         uint8_t* label = labels.ptr<uint8_t>(v);
         uint8_t* conf = confidence.ptr<uint8_t>(v);
         const double rowFactor = baselineM * geometry.rowHeightFactor(v);
-        const double groundPx = profile.groundDisparityPx(v);
+        const double groundPx = static_cast<double>(profile.groundDisparityPx(v));
         const bool belowHorizon = groundPx > 0.0;
         // Y of the ground at this row (plane height where the profile has ended).
         const double groundY = belowHorizon ? rowFactor / groundPx : geometry.heightM();

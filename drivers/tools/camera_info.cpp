@@ -19,7 +19,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr size_t kMaxCameraInfoBytes = 64 * 1024;  // a camera_info file is < 2 KiB
+constexpr size_t kMaxCameraInfoBytes = size_t{64} * 1024;  // a camera_info file is < 2 KiB
 constexpr double kProjectionTol = 1e-9;            // P's exact zeros and ones, as ROS writes them
 constexpr int kPlumbBobCoefficients = 5;
 constexpr int kRationalPolynomialCoefficients = 8;
@@ -61,7 +61,7 @@ Result<cv::Mat> readMatrix(const cv::FileNode& root, const fs::path& file, const
     if ((rows != 0 && r != rows) || (cols != 0 && c != cols) || r * c == 0)
         return keyError(file, key, "is " + shapeText(r, c) + ", expected " + shapeText(rows, cols));
     const cv::FileNode data = node["data"];
-    if (data.size() != static_cast<size_t>(r * c)) {
+    if (data.size() != static_cast<size_t>(r) * static_cast<size_t>(c)) {
         return keyError(
             file, key,
             "data holds " + std::to_string(data.size()) + " numbers, not " + std::to_string(r * c));
