@@ -13,6 +13,7 @@ target_include_directories(canopy_service_headers INTERFACE ${CMAKE_CURRENT_SOUR
 add_library(canopy_service
   src/alloc_probe.cpp
   src/config.cpp
+  src/config_schema.cpp
   src/deadline_report.cpp
   src/engine.cpp
   src/latency_histogram.cpp

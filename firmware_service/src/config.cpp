@@ -1,419 +1,385 @@
-// TOML config reader. Each [table] is read by a TableReader that knows its
-// keys; whatever it did not consume is reported as unknown, with its line.
+// canopyd's config: one descriptor table per TOML table. Each key is one
+// entry (config_schema.h): name, the member it fills, its range or allowed
+// values, its unit (as docs/config.md says it) and live or restart-only.
+// The reader, the range check, the restart diff (keysNeedingRestart) and the
+// docs check (configKeys, tests/firmware_service/test_config_docs.cpp) all
+// read these tables; what a table cannot say (rules between keys) follows
+// them in checkCrossKeyRules.
 #include "canopy/service/config.h"
 
-#include <cerrno>
 #include <cstdlib>
-#include <cstring>
-#include <set>
 #include <sstream>
+#include <utility>
 
 #include <toml++/toml.h>
 
 #include "canopy/common/regular_file.h"
+#include "config_schema.h"
 
 namespace canopy::service {
 namespace {
 
-class ErrorList {
-  public:
-    explicit ErrorList(std::string file) : file_(std::move(file)) {}
-    void add(const toml::source_region& where, const std::string& key, const std::string& what) {
-        std::ostringstream os;
-        os << file_ << ':' << where.begin.line << ':' << where.begin.column << ": key '" << key
-           << "': " << what;
-        lines_.push_back(os.str());
-    }
-    void addPlain(const std::string& what) { lines_.push_back(file_ + ": " + what); }
-    bool empty() const { return lines_.empty(); }
-    std::string joined() const {
-        std::string out;
-        for (const auto& l : lines_) out += (out.empty() ? "" : "\n") + l;
-        return out;
-    }
-    const std::string& file() const { return file_; }
-
-  private:
-    std::string file_;
-    std::vector<std::string> lines_;
-};
-
-class TableReader {
-  public:
-    TableReader(const toml::table* table, std::string path, ErrorList& errors)
-        : table_(table), path_(std::move(path)), errors_(errors) {}
-
-    ~TableReader() { reportUnknown(); }
-    TableReader(const TableReader&) = delete;
-    TableReader& operator=(const TableReader&) = delete;
-
-    TableReader sub(const char* key) {
-        used_.insert(key);
-        const toml::node* n = table_ ? table_->get(key) : nullptr;
-        if (n && !n->is_table()) {
-            errors_.add(n->source(), qualified(key), "must be a table");
-            n = nullptr;
-        }
-        return TableReader(n ? n->as_table() : nullptr, qualified(key), errors_);
-    }
-
-    template <typename T>
-    void number(const char* key, T& out, T min, T max) {
-        const toml::node* n = find(key);
-        if (!n) return;
-        double v = 0.0;
-        if (n->is_integer()) {
-            v = static_cast<double>(n->as_integer()->get());
-        } else if (n->is_floating_point() && !std::is_integral_v<T>) {
-            v = n->as_floating_point()->get();
-        } else {
-            errors_.add(n->source(), qualified(key),
-                        std::is_integral_v<T> ? "must be an integer" : "must be a number");
-            return;
-        }
-        if (!(v >= static_cast<double>(min) && v <= static_cast<double>(max))) {
-            std::ostringstream os;
-            os << "value " << v << " out of range [" << min << ", " << max << "]";
-            errors_.add(n->source(), qualified(key), os.str());
-            return;
-        }
-        out = static_cast<T>(v);
-    }
-
-    void boolean(const char* key, bool& out) {
-        const toml::node* n = find(key);
-        if (!n) return;
-        if (!n->is_boolean()) {
-            errors_.add(n->source(), qualified(key), "must be true or false");
-            return;
-        }
-        out = n->as_boolean()->get();
-    }
-
-    void string(const char* key, std::string& out) {
-        const toml::node* n = find(key);
-        if (!n) return;
-        if (!n->is_string()) {
-            errors_.add(n->source(), qualified(key), "must be a string");
-            return;
-        }
-        out = n->as_string()->get();
-    }
-
-    template <typename E>
-    void choice(const char* key, E& out, std::initializer_list<std::pair<const char*, E>> options) {
-        const toml::node* n = find(key);
-        if (!n) return;
-        std::string names;
-        for (const auto& [name, value] : options) {
-            names += (names.empty() ? "" : ", ") + std::string("\"") + name + "\"";
-            if (n->is_string() && n->as_string()->get() == name) {
-                out = value;
-                return;
-            }
-        }
-        errors_.add(n->source(), qualified(key), "must be one of " + names);
-    }
-
-    // Marks a key as handled elsewhere (not reported as unknown).
-    void skip(const char* key) { used_.insert(key); }
-    ErrorList& errors() { return errors_; }
-    const toml::node* node(const char* key) const { return table_ ? table_->get(key) : nullptr; }
-    std::string qualified(const std::string& key) const {
-        return path_.empty() ? key : path_ + "." + key;
-    }
-
-  private:
-    const toml::node* find(const char* key) {
-        used_.insert(key);
-        return table_ ? table_->get(key) : nullptr;
-    }
-
-    void reportUnknown() {
-        if (!table_) return;
-        for (auto&& [k, v] : *table_) {
-            if (!used_.count(std::string(k.str()))) {
-                errors_.add(k.source(), qualified(std::string(k.str())), "unknown key");
-            }
-        }
-    }
-
-    const toml::table* table_;
-    std::string path_;
-    ErrorList& errors_;
-    std::set<std::string> used_;
-};
+using namespace schema;  // the tables' vocabulary
 
 constexpr int kMaxPool = 64;
 constexpr int kMaxImageSidePx = 4096;
-constexpr int kMaxPriority = 99;
-constexpr int kMaxCpu = 1023;
+constexpr int kMaxIntervalMs = 60'000;
+constexpr int64_t kMaxCount = INT64_MAX / 2;  // "no limit" for frame counts
+constexpr float kMaxGainDb = 48.0F;
+constexpr float kMaxShutterMs = 1000.0F;
+constexpr int64_t kMaxCameraMs = 600'000;
+constexpr int kMaxIterations = 100'000;
 
-void readService(TableReader t, ServiceConfig& c) {
-    constexpr double kMinDeadlineMs = 1.0;
-    constexpr double kMaxDeadlineMs = 10'000.0;
-    constexpr int kMaxIntervalMs = 60'000;
-    constexpr int kMaxEvents = 1'000'000;
-    constexpr double kMaxRunS = 1e7;
-    t.number<uint32_t>("sensor_id", c.sensorId, 0, UINT32_MAX);
-    t.string("state_dir", c.stateDir);
-    t.number("deadline_ms", c.deadlineMs, kMinDeadlineMs, kMaxDeadlineMs);
-    if (const auto* n = t.node("frame_rate_hz")) {
-        t.skip("frame_rate_hz");
-        t.errors().add(n->source(), t.qualified("frame_rate_hz"),
-                       "replaced by service.deadline_ms (exposure to dds_write, ms); the frame "
-                       "rate comes from the source (source.camera.fps or the sequence's fps)");
-    }
-    t.number("pool_frames", c.poolFrames, 2, kMaxPool);
-    t.number("pool_results", c.poolResults, 2, kMaxPool);
-    t.boolean("lock_memory", c.lockMemory);
-    t.number("status_interval_ms", c.statusIntervalMs, 50, kMaxIntervalMs);
-    t.number("capture_timeout_ms", c.captureTimeoutMs, 10, kMaxIntervalMs);
-    t.number("max_miss_events", c.maxMissEvents, 1, kMaxEvents);
-    t.number("run_duration_s", c.runDurationS, 0.0, kMaxRunS);
-}
+// --- Allowed values of the string-enum keys ---------------------------------
 
-// <name>_mode, <valueKey> (dB or ms) and <name>_raw of one camera feature.
-void readFeature(TableReader& t, const std::string& name, const char* valueKey,
-                 drivers::FeatureSetting& f, float maxValue) {
-    t.choice<drivers::FeatureMode>((name + "_mode").c_str(), f.mode,
-                                   {{"manual", drivers::FeatureMode::kManual},
+constexpr Choice kSourceKinds[] = {
+    {"replay", SourceKind::kReplay}, {"sim", SourceKind::kSim}, {"dc1394", SourceKind::kDc1394}};
+constexpr Choice kPacings[] = {{"realtime", drivers::ReplayPacing::kRealTime},
+                               {"fast", drivers::ReplayPacing::kAsFastAsConsumed}};
+constexpr Choice kPolarizerSides[] = {{"left", true}, {"right", false}};
+constexpr Choice kImageOrders[] = {{"left-first", drivers::StereoOrder::kLeftFirst},
+                                   {"right-first", drivers::StereoOrder::kRightFirst}};
+constexpr Choice kByteOrders[] = {{"native", 0x80000001U}, {"swapped", 0x80000000U}};
+constexpr Choice kFeatureModes[] = {{"manual", drivers::FeatureMode::kManual},
                                     {"auto", drivers::FeatureMode::kAuto},
-                                    {"one-push", drivers::FeatureMode::kOnePush}});
-    t.number(valueKey, f.value, 0.0F, maxValue);
-    t.number<int64_t>((name + "_raw").c_str(), f.raw, -1, UINT32_MAX);
+                                    {"one-push", drivers::FeatureMode::kOnePush}};
+constexpr Choice kMeterSides[] = {{"reference", true}, {"polarized", false}};
+constexpr Choice kDisparityAlgorithms[] = {{"bm", algo::DisparityAlgorithm::kBlockMatching},
+                                           {"sgbm", algo::DisparityAlgorithm::kSgbm},
+                                           {"sgbm3way", algo::DisparityAlgorithm::kSgbm3Way}};
+constexpr Choice kGroundMethods[] = {{"ransac", algo::GroundMethod::kRansac},
+                                     {"kmeans", algo::GroundMethod::kKmeans}};
+constexpr Choice kSchedPolicies[] = {
+    {"other", SchedPolicy::kOther}, {"fifo", SchedPolicy::kFifo}, {"rr", SchedPolicy::kRoundRobin}};
+
+std::string simFaultsError(const std::string& text) {
+    auto faults = drivers::parseSimFaults(text);
+    return faults ? std::string() : faults.error().message;
 }
 
-// [source.camera]: Bumblebee2 set-up, exposure and recovery (docs/config.md).
-void readSourceCamera(TableReader t, CameraSourceSettings& s) {
-    constexpr double kMaxFps = 60.0;
-    constexpr int kMaxDmaBuffers = 64;
-    constexpr float kMaxGainDb = 48.0F;
-    constexpr float kMaxShutterMs = 1000.0F;
-    constexpr int64_t kMaxMs = 600'000;
-    drivers::Bumblebee2Config& b = s.bumblebee;
-    std::string guid;
-    t.string("guid", guid);
-    if (!guid.empty()) {
-        try {
-            size_t used = 0;
-            b.guid = std::stoull(guid, &used, 0);
-            if (used != guid.size()) throw std::invalid_argument(guid);
-        } catch (const std::exception&) {
-            t.errors().add(t.node("guid")->source(), t.qualified("guid"),
-                           "must be a hex GUID like \"0x00b09d0100a1b2c3\" (or \"\" for the first "
-                           "Bumblebee2)");
-        }
-    }
-    t.number("fps", b.fps, 1.0, kMaxFps);
-    t.number("dma_buffers", b.dmaBuffers, 1, kMaxDmaBuffers);
-    bool zeroLeft = b.polarizer0degLeft;
-    t.choice<bool>("polarizer_0deg_side", zeroLeft, {{"left", true}, {"right", false}});
-    b.polarizer0degLeft = zeroLeft;
-    t.choice<drivers::StereoOrder>("image_order", b.imageOrder,
-                                   {{"left-first", drivers::StereoOrder::kLeftFirst},
-                                    {"right-first", drivers::StereoOrder::kRightFirst}});
-    t.choice<uint32_t>("byte_order", b.byteOrder,
-                       {{"native", 0x80000001U}, {"swapped", 0x80000000U}});
-    t.boolean("frame_info", b.frameInfo);
-    readFeature(t, "gain", "gain_db", b.exposure.gain, kMaxGainDb);
-    readFeature(t, "shutter", "shutter_ms", b.exposure.shutter, kMaxShutterMs);
-    drivers::AutoExposureConfig& ae = b.autoExposure;
-    t.boolean("auto_exposure", ae.enabled);
-    t.choice<bool>("ae_meter_side", ae.meterReference, {{"reference", true}, {"polarized", false}});
-    t.number("ae_target_level", ae.targetLevel, 1.0, 254.0);
-    t.number("ae_min_shutter_ms", ae.minShutterMs, 0.001F, kMaxShutterMs);
-    t.number("ae_max_shutter_ms", ae.maxShutterMs, 0.001F, kMaxShutterMs);
-    t.number("ae_max_gain_db", ae.maxGainDb, 0.0F, kMaxGainDb);
-    t.number("ae_region_x0", ae.regionX0, 0.0, 1.0);
-    t.number("ae_region_y0", ae.regionY0, 0.0, 1.0);
-    t.number("ae_region_x1", ae.regionX1, 0.0, 1.0);
-    t.number("ae_region_y1", ae.regionY1, 0.0, 1.0);
-    t.number<int64_t>("lost_after_ms", b.lostAfterMs, 50, kMaxMs);
-    t.number("max_consecutive_faults", b.maxConsecutiveFaults, 1, 1000);
-    t.number("bandwidth_retries", b.bandwidthRetries, 0, 100);
-    t.number<int64_t>("backoff_initial_ms", b.backoffInitialMs, 1, kMaxMs);
-    t.number<int64_t>("backoff_max_ms", b.backoffMaxMs, 1, kMaxMs);
-    t.number<int64_t>("recovery_timeout_ms", b.recoveryTimeoutMs, 100, kMaxMs);
-    t.number("mount_height_m", b.geometry.mountHeightM, 0.0, 10.0);
-    t.number("mount_pitch_deg", b.geometry.mountPitchDeg, -90.0, 90.0);
-    std::string simPath;
-    t.string("sim_path", simPath);
-    if (!simPath.empty()) s.simPath = simPath;
-    t.number("sim_max_frames", s.simMaxFrames, 0, 10'000);
-    t.string("sim_faults", s.simFaults);
-    if (auto faults = drivers::parseSimFaults(s.simFaults); !faults) {
-        t.errors().add(t.node("sim_faults")->source(), t.qualified("sim_faults"),
-                       faults.error().message);
+// --- The tables -------------------------------------------------------------
+
+using C = ServiceConfig;
+
+// [service]
+constexpr Key<C> kServiceKeys[] = {
+    inRange("sensor_id", &C::sensorId, 0, UINT32_MAX, "-", kRestart),
+    text("state_dir", &C::stateDir, "path", kRestart),
+    inRange("deadline_ms", &C::deadlineMs, 1.0, 10'000.0, "ms", kRestart),
+    retired<C>("frame_rate_hz",
+               "replaced by service.deadline_ms (exposure to dds_write, ms); the frame rate "
+               "comes from the source (source.camera.fps or the sequence's fps)"),
+    inRange("pool_frames", &C::poolFrames, 2, kMaxPool, "slots", kRestart),
+    inRange("pool_results", &C::poolResults, 2, kMaxPool, "slots", kRestart),
+    flag("lock_memory", &C::lockMemory, kRestart),
+    inRange("status_interval_ms", &C::statusIntervalMs, 50, kMaxIntervalMs, "ms", kLive),
+    inRange("capture_timeout_ms", &C::captureTimeoutMs, 10, kMaxIntervalMs, "ms", kRestart),
+    inRange("max_miss_events", &C::maxMissEvents, 1, 1'000'000, "events", kRestart),
+    inRange("run_duration_s", &C::runDurationS, 0.0, 1e7, "s", kLive),
+};
+
+// [camera]
+constexpr Key<C> kCameraKeys[] = {
+    inRange("image_width", &C::imageWidthPx, 16, kMaxImageSidePx, "px", kRestart),
+    inRange("image_height", &C::imageHeightPx, 16, kMaxImageSidePx, "px", kRestart),
+};
+
+// [source]
+constexpr Key<C> kSourceKeys[] = {
+    oneOf<&C::sourceKind>("kind", kSourceKinds, kRestart),
+};
+
+// [source.replay]
+using Replay = drivers::ReplayConfig;
+constexpr Key<Replay> kReplayKeys[] = {
+    text("path", &Replay::sequenceDir, "path", kRestart),
+    flag("loop", &Replay::loop, kRestart),
+    oneOf<&Replay::pacing>("pace", kPacings, kRestart),
+    inRange("prefetch_frames", &Replay::prefetchFrames, 1, kMaxPool, "frames", kRestart),
+    inRange("max_frames", &Replay::maxFrames, 0, kMaxCount, "frames", kRestart),
+};
+constexpr Key<C> kReplayServiceKeys[] = {
+    flag("exit_at_end", &C::exitAtEnd, kRestart),
+};
+
+// [source.camera]: the Bumblebee2 set-up and recovery need a reopen ...
+using Bb2 = drivers::Bumblebee2Config;
+constexpr Key<Bb2> kBumblebeeKeys[] = {
+    hexGuid("guid", &Bb2::guid, kRestart),
+    inRange("fps", &Bb2::fps, 1.0, 60.0, "Hz", kRestart),
+    inRange("dma_buffers", &Bb2::dmaBuffers, 1, 64, "frames", kRestart),
+    oneOf<&Bb2::polarizer0degLeft>("polarizer_0deg_side", kPolarizerSides, kRestart),
+    oneOf<&Bb2::imageOrder>("image_order", kImageOrders, kRestart),
+    oneOf<&Bb2::byteOrder>("byte_order", kByteOrders, kRestart),
+    flag("frame_info", &Bb2::frameInfo, kRestart),
+    inRange("lost_after_ms", &Bb2::lostAfterMs, 50, kMaxCameraMs, "ms", kRestart),
+    inRange("max_consecutive_faults", &Bb2::maxConsecutiveFaults, 1, 1000, "frames", kRestart),
+    inRange("bandwidth_retries", &Bb2::bandwidthRetries, 0, 100, "-", kRestart),
+    inRange("backoff_initial_ms", &Bb2::backoffInitialMs, 1, kMaxCameraMs, "ms", kRestart),
+    inRange("backoff_max_ms", &Bb2::backoffMaxMs, 1, kMaxCameraMs, "ms", kRestart),
+    inRange("recovery_timeout_ms", &Bb2::recoveryTimeoutMs, 100, kMaxCameraMs, "ms", kRestart),
+};
+using Mount = drivers::SourceGeometry;
+constexpr Key<Mount> kMountKeys[] = {
+    inRange("mount_height_m", &Mount::mountHeightM, 0.0, 10.0, "m", kRestart),
+    inRange("mount_pitch_deg", &Mount::mountPitchDeg, -90.0, 90.0, "deg", kRestart),
+};
+using Cam = CameraSourceSettings;
+constexpr Key<Cam> kSimKeys[] = {
+    text("sim_path", &Cam::simPath, "path", kRestart),
+    inRange("sim_max_frames", &Cam::simMaxFrames, 0, 10'000, "frames", kRestart),
+    checkedText("sim_faults", &Cam::simFaults, &simFaultsError, kRestart),
+};
+// ... while gain, shutter and the driver AE reach the running camera.
+using Feature = drivers::FeatureSetting;
+constexpr Key<Feature> kGainKeys[] = {
+    oneOf<&Feature::mode>("gain_mode", kFeatureModes, kLive),
+    inRange("gain_db", &Feature::value, 0.0F, kMaxGainDb, "dB", kLive),
+    inRange("gain_raw", &Feature::raw, -1, UINT32_MAX, "-", kLive),
+};
+constexpr Key<Feature> kShutterKeys[] = {
+    oneOf<&Feature::mode>("shutter_mode", kFeatureModes, kLive),
+    inRange("shutter_ms", &Feature::value, 0.0F, kMaxShutterMs, "ms", kLive),
+    inRange("shutter_raw", &Feature::raw, -1, UINT32_MAX, "-", kLive),
+};
+using Ae = drivers::AutoExposureConfig;
+constexpr Key<Ae> kAutoExposureKeys[] = {
+    flag("auto_exposure", &Ae::enabled, kLive),
+    oneOf<&Ae::meterReference>("ae_meter_side", kMeterSides, kLive),
+    inRange("ae_target_level", &Ae::targetLevel, 1.0, 254.0, "grey level", kLive),
+    inRange("ae_min_shutter_ms", &Ae::minShutterMs, 0.001F, kMaxShutterMs, "ms", kLive),
+    inRange("ae_max_shutter_ms", &Ae::maxShutterMs, 0.001F, kMaxShutterMs, "ms", kLive),
+    inRange("ae_max_gain_db", &Ae::maxGainDb, 0.0F, kMaxGainDb, "dB", kLive),
+    inRange("ae_region_x0", &Ae::regionX0, 0.0, 1.0, "fraction", kLive),
+    inRange("ae_region_y0", &Ae::regionY0, 0.0, 1.0, "fraction", kLive),
+    inRange("ae_region_x1", &Ae::regionX1, 0.0, 1.0, "fraction", kLive),
+    inRange("ae_region_y1", &Ae::regionY1, 0.0, 1.0, "fraction", kLive),
+};
+
+// [perception]
+constexpr Key<C> kPerceptionKeys[] = {
+    text("calibration_file", &C::calibrationFile, "path", kRestart),
+};
+
+// [perception.disparity]
+using Disp = algo::DisparityParams;
+constexpr Key<Disp> kDisparityKeys[] = {
+    oneOf<&Disp::algorithm>("algorithm", kDisparityAlgorithms, kLive),
+    multipleOf16InRange("num_disparities", &Disp::numDisparities, 16, 256, "px", kRestart),
+    // 5-31: the SAD matcher's supported window range
+    oddInRange("block_size_px", &Disp::blockSizePx, 5, 31, "px", kLive),
+    inRange("texture_threshold", &Disp::textureThreshold, 0, 10'000, "-", kLive),
+    inRange("uniqueness_ratio_pct", &Disp::uniquenessRatioPct, 0, 100, "%", kLive),
+    inRange("lr_max_diff_px", &Disp::lrMaxDiffPx, -1, 64, "px", kLive),
+    inRange("speckle_window_px", &Disp::speckleWindowPx, 0, 10'000, "px", kLive),
+    inRange("speckle_range_px", &Disp::speckleRangePx, 0, 64, "px", kLive),
+    flag("match_left_band", &Disp::matchLeftBand, kLive),
+};
+
+// [perception.ground]
+using G = algo::GroundParams;
+constexpr Key<G> kGroundKeys[] = {
+    inRange("max_height_above_ground_m", &G::maxHeightAboveGroundM, 0.0, 5.0, "m", kLive),
+    inRange("below_ground_disparity_px", &G::belowGroundDisparityPx, 0.0, 5.0, "px", kLive),
+    inRange("max_slope_deviation", &G::maxSlopeDeviation, 0.0, 1.0, "fraction", kLive),
+    inRange("ransac_iterations", &G::ransacIterations, 1, kMaxIterations, "-", kLive),
+    inRange("ransac_inlier_px", &G::ransacInlierPx, 0.1, 50.0, "px", kLive),
+    inRange("ransac_seed", &G::ransacSeed, 0, UINT32_MAX, "-", kLive),
+    inRange("min_ground_points", &G::minGroundPoints, 2, 10'000'000, "points", kLive),
+    inRange("max_obstacle_height_m", &G::maxObstacleHeightM, 0.0, 50.0, "m", kLive),
+    inRange("min_inlier_disparities", &G::minInlierDisparities, 2, 256, "bins", kLive),
+    inRange("smoothing_alpha", &G::smoothingAlpha, 0.0, 0.99, "-", kLive),
+    oneOf<&G::method>("method", kGroundMethods, kLive),
+    inRange("slope_tracking_alpha", &G::slopeTrackingAlpha, 0.0, 0.99, "-", kLive),
+    inRange("track_hold_frames", &G::trackHoldFrames, 0, 1000, "frames", kLive),
+    flag("profile_enabled", &G::profileEnabled, kLive),
+    inRange("profile_search_px", &G::profileSearchPx, 0.1, 20.0, "px", kLive),
+    inRange("profile_window_rows", &G::profileWindowRows, 1, 101, "rows", kLive),
+    inRange("profile_min_row_support", &G::profileMinRowSupport, 1, 100'000, "pixels", kLive),
+    inRange("foot_disparity_tol_px", &G::footDisparityTolPx, 0.0, 5.0, "px", kLive),
+    flag("fill_enabled", &G::fillEnabled, kLive),
+    inRange("fill_min_sides", &G::fillMinSides, 1, 4, "sides", kLive),
+    inRange("fill_confidence", &G::fillConfidence, 0, 255, "0-255", kLive),
+    inRange("fill_max_chroma_dist", &G::fillMaxChromaDist, 0.0, 255.0, "chromaticity (0-255)",
+            kLive),
+    inRange("kmeans_clusters", &G::kmeansClusters, 2, 16, "-", kLive),
+    inRange("kmeans_iterations", &G::kmeansIterations, 1, 100, "-", kLive),
+    inRange("kmeans_epsilon", &G::kmeansEpsilon, 0.0, 255.0, "feature units", kLive),
+    inRange("kmeans_seed", &G::kmeansSeed, 0, UINT32_MAX, "-", kLive),
+    inRange("kmeans_sample_step", &G::kmeansSampleStep, 1, 16, "px", kLive),
+    inRange("udisp_obstacle_count", &G::uDispObstacleCount, 1, 100'000, "pixels", kLive),
+};
+
+// [perception.trunk]
+using Trunk = algo::TrunkParams;
+constexpr Key<Trunk> kTrunkKeys[] = {
+    flag("enabled", &Trunk::enabled, kLive),
+    inRange("min_height_m", &Trunk::minHeightM, 0.1, 50.0, "m", kLive),
+    inRange("max_range_m", &Trunk::maxRangeM, 0.5, 100.0, "m", kLive),
+    inRange("min_diameter_m", &Trunk::minDiameterM, 0.01, 5.0, "m", kLive),
+    inRange("max_diameter_m", &Trunk::maxDiameterM, 0.02, 10.0, "m", kLive),
+    inRange("max_tilt_deg", &Trunk::maxTiltDeg, 0.0, 60.0, "deg", kLive),
+    inRange("join_step_fraction", &Trunk::joinStepFraction, 0.001, 1.0, "fraction", kLive),
+    inRange("fill_tolerance_fraction", &Trunk::fillToleranceFraction, 0.001, 1.0, "fraction",
+            kLive),
+    flag("refine_edges", &Trunk::refineEdges, kLive),
+    flag("open_to_image_sides", &Trunk::openToImageSides, kLive),
+    inRange("max_carried_frames", &Trunk::maxCarriedFrames, 0, 1000, "frames", kLive),
+};
+
+// [perception.water]
+using Water = algo::WaterParams;
+constexpr Key<Water> kWaterKeys[] = {
+    flag("enabled", &Water::enabled, kLive),
+    inRange("min_polarization_ratio", &Water::minPolarizationRatio, 1.001, 10.0, "ratio", kLive),
+    inRange("max_texture_std", &Water::maxTextureStdDev, 0.1, 255.0, "grey levels", kLive),
+    inRange("persistence_alpha", &Water::persistenceAlpha, 0.0, 0.99, "-", kLive),
+    inRange("min_body_pixels", &Water::minBodyPixels, 1, 10'000'000, "px", kLive),
+    inRange("max_range_m", &Water::maxRangeM, 0.1, 100.0, "m", kLive),
+    inRange("fill_gap_m", &Water::fillGapM, 0.0, 20.0, "m", kLive),
+    inRange("min_reflection_depth_m", &Water::minReflectionDepthM, 0.01, 10.0, "m", kLive),
+    oddInRange("window_px", &Water::windowPx, 3, 15, "px", kLive),
+};
+
+// [perception.grid]: max > min on both axes is checked in checkCrossKeyRules.
+using Grid = algo::GridParams;
+constexpr Key<Grid> kGridKeys[] = {
+    inRange("x_min_m", &Grid::xMinM, -100.0, 100.0, "m", kRestart),
+    inRange("x_max_m", &Grid::xMaxM, -100.0, 100.0, "m", kRestart),
+    inRange("y_min_m", &Grid::yMinM, -100.0, 100.0, "m", kRestart),
+    inRange("y_max_m", &Grid::yMaxM, -100.0, 100.0, "m", kRestart),
+    inRange("cell_m", &Grid::cellM, 0.01, 10.0, "m", kRestart),
+    inRange("min_obstacle_pixels", &Grid::minObstaclePixels, 1, 100'000, "px", kLive),
+    inRange("fill_gap_m", &Grid::fillGapM, 0.0, 20.0, "m", kLive),
+};
+
+// [dds]
+using Dds = DdsSettings;
+constexpr Key<Dds> kDdsKeys[] = {
+    inRange("domain_id", &Dds::domainId, 0, 232, "-", kRestart),  // DDS-RTPS port mapping limit
+    nonEmptyText("topic_prefix", &Dds::topicPrefix, kRestart),
+    text("frame_id", &Dds::frameId, "-", kRestart),
+    text("ros_grid_topic", &Dds::rosGridTopic, "-", kRestart),
+    text("ros_obstacle_topic", &Dds::rosObstacleTopic, "-", kRestart),
+    flag("publish_label_image", &Dds::publishLabelImage, kRestart),
+    flag("shared_memory", &Dds::sharedMemory, kRestart),
+};
+
+// [threads.<name>], one per thread of the thread table: 1-99 for fifo/rr is
+// checked in checkCrossKeyRules.
+constexpr Key<ThreadSpec> kThreadKeys[] = {
+    oneOf<&ThreadSpec::policy>("policy", kSchedPolicies, kRestart),
+    inRange("priority", &ThreadSpec::priority, 0, 99, "-", kRestart),
+    inRange("cpu", &ThreadSpec::cpu, -1, 1023, "-", kRestart),
+};
+
+// [test]: refused as a whole unless LoadOptions::allowTestKeys.
+constexpr const char* kTestTable = "test";
+constexpr Key<TestSwitches> kTestKeys[] = {
+    inRange("stall_frame", &TestSwitches::stallFrame, -1, kMaxCount, "frame", kLive),
+    inRange("stall_ms", &TestSwitches::stallMs, 0, 600'000, "ms", kLive),
+};
+
+// --- Where each table's struct sits in a ServiceConfig ----------------------
+
+template <size_t I>
+struct ThreadAt {
+    auto& operator()(auto& c) const { return c.threads[I]; }
+};
+
+template <size_t... I>
+void appendThreadSections(std::vector<Section>& out, std::index_sequence<I...> /*threads*/) {
+    const ThreadTable names = defaultThreadTable();
+    (out.push_back(section<kThreadKeys>(std::string("threads.") + names[I].name, ThreadAt<I>{})),
+     ...);
+}
+
+// In reading order; a TOML table may fill several structs.
+const std::vector<Section>& sections() {
+    static const std::vector<Section> all = [] {
+        std::vector<Section> s = {
+            section<kServiceKeys>(
+                "service", [](auto& c) -> auto& { return c; }),
+            section<kCameraKeys>(
+                "camera", [](auto& c) -> auto& { return c; }),
+            section<kSourceKeys>(
+                "source", [](auto& c) -> auto& { return c; }),
+            section<kBumblebeeKeys>(
+                "source.camera", [](auto& c) -> auto& { return c.camera.bumblebee; }),
+            section<kGainKeys>(
+                "source.camera", [](auto& c) -> auto& { return c.camera.bumblebee.exposure.gain; }),
+            section<kShutterKeys>(
+                "source.camera",
+                [](auto& c) -> auto& { return c.camera.bumblebee.exposure.shutter; }),
+            section<kAutoExposureKeys>(
+                "source.camera", [](auto& c) -> auto& { return c.camera.bumblebee.autoExposure; }),
+            section<kMountKeys>(
+                "source.camera", [](auto& c) -> auto& { return c.camera.bumblebee.geometry; }),
+            section<kSimKeys>(
+                "source.camera", [](auto& c) -> auto& { return c.camera; }),
+            section<kReplayKeys>(
+                "source.replay", [](auto& c) -> auto& { return c.replay; }),
+            section<kReplayServiceKeys>(
+                "source.replay", [](auto& c) -> auto& { return c; }),
+            section<kPerceptionKeys>(
+                "perception", [](auto& c) -> auto& { return c; }),
+            section<kDisparityKeys>(
+                "perception.disparity", [](auto& c) -> auto& { return c.pipeline.disparity; }),
+            section<kGroundKeys>(
+                "perception.ground", [](auto& c) -> auto& { return c.pipeline.ground; }),
+            section<kTrunkKeys>(
+                "perception.trunk", [](auto& c) -> auto& { return c.pipeline.trunk; }),
+            section<kWaterKeys>(
+                "perception.water", [](auto& c) -> auto& { return c.pipeline.water; }),
+            section<kGridKeys>(
+                "perception.grid", [](auto& c) -> auto& { return c.pipeline.grid; }),
+            section<kDdsKeys>(
+                "dds", [](auto& c) -> auto& { return c.dds; }),
+        };
+        appendThreadSections(s, std::make_index_sequence<kThreadCount>{});
+        s.push_back(section<kTestKeys>(
+            kTestTable, [](auto& c) -> auto& { return c.test; }));
+        return s;
+    }();
+    return all;
+}
+
+// --- What the tables cannot say: rules between keys -------------------------
+
+void checkGridExtent(Document& doc, const algo::GridParams& g) {
+    if (g.xMaxM > g.xMinM && g.yMaxM > g.yMinM) return;
+    TableReader& m = doc.table("perception.grid");
+    if (const auto* n = m.node("x_max_m") ? m.node("x_max_m") : m.node("y_max_m")) {
+        m.error(*n, "x_max_m", "grid extent must have max > min on both axes");
+    } else {
+        m.errors().addPlain("perception.grid: extent must have max > min on both axes");
     }
 }
 
-void readSource(TableReader t, ServiceConfig& c) {
-    t.choice<SourceKind>("kind", c.sourceKind,
-                         {{"replay", SourceKind::kReplay},
-                          {"sim", SourceKind::kSim},
-                          {"dc1394", SourceKind::kDc1394}});
-    readSourceCamera(t.sub("camera"), c.camera);
-    TableReader r = t.sub("replay");
-    std::string path;
-    r.string("path", path);
-    if (!path.empty()) c.replay.sequenceDir = path;
-    r.boolean("loop", c.replay.loop);
-    r.choice<drivers::ReplayPacing>("pace", c.replay.pacing,
-                                    {{"realtime", drivers::ReplayPacing::kRealTime},
-                                     {"fast", drivers::ReplayPacing::kAsFastAsConsumed}});
-    r.number("prefetch_frames", c.replay.prefetchFrames, 1, kMaxPool);
-    r.number<int64_t>("max_frames", c.replay.maxFrames, 0, INT64_MAX / 2);
-    r.boolean("exit_at_end", c.exitAtEnd);
-}
-
-void readPerception(TableReader t, ServiceConfig& c) {
-    constexpr int kMaxDisparities = 256;
-    constexpr int kMinBlockPx = 5;  // the SAD matcher's supported window range
-    constexpr int kMaxBlockPx = 31;
-    constexpr int kMaxIterations = 100'000;
-    algo::PipelineConfig& p = c.pipeline;
-    t.string("calibration_file", c.calibrationFile);
-    TableReader d = t.sub("disparity");
-    d.choice<algo::DisparityAlgorithm>("algorithm", p.disparity.algorithm,
-                                       {{"bm", algo::DisparityAlgorithm::kBlockMatching},
-                                        {"sgbm", algo::DisparityAlgorithm::kSgbm},
-                                        {"sgbm3way", algo::DisparityAlgorithm::kSgbm3Way}});
-    d.number("num_disparities", p.disparity.numDisparities, 16, kMaxDisparities);
-    d.number("block_size_px", p.disparity.blockSizePx, kMinBlockPx, kMaxBlockPx);
-    d.number("texture_threshold", p.disparity.textureThreshold, 0, 10'000);
-    d.number("uniqueness_ratio_pct", p.disparity.uniquenessRatioPct, 0, 100);
-    d.number("lr_max_diff_px", p.disparity.lrMaxDiffPx, -1, 64);
-    d.number("speckle_window_px", p.disparity.speckleWindowPx, 0, 10'000);
-    d.number("speckle_range_px", p.disparity.speckleRangePx, 0, 64);
-    d.boolean("match_left_band", p.disparity.matchLeftBand);
-    if (p.disparity.numDisparities % 16 != 0) {
-        if (const auto* n = d.node("num_disparities")) {
-            d.errors().add(n->source(), d.qualified("num_disparities"), "must be a multiple of 16");
-        }
-    }
-    if (p.disparity.blockSizePx % 2 == 0) {
-        if (const auto* n = d.node("block_size_px")) {
-            d.errors().add(n->source(), d.qualified("block_size_px"), "must be odd");
-        }
-    }
-    TableReader g = t.sub("ground");
-    g.number("max_height_above_ground_m", p.ground.maxHeightAboveGroundM, 0.0, 5.0);
-    g.number("below_ground_disparity_px", p.ground.belowGroundDisparityPx, 0.0, 5.0);
-    g.number("max_slope_deviation", p.ground.maxSlopeDeviation, 0.0, 1.0);
-    g.number("ransac_iterations", p.ground.ransacIterations, 1, kMaxIterations);
-    g.number("ransac_inlier_px", p.ground.ransacInlierPx, 0.1, 50.0);
-    g.number<uint32_t>("ransac_seed", p.ground.ransacSeed, 0, UINT32_MAX);
-    g.number("min_ground_points", p.ground.minGroundPoints, 2, 10'000'000);
-    g.number("max_obstacle_height_m", p.ground.maxObstacleHeightM, 0.0, 50.0);
-    g.number("min_inlier_disparities", p.ground.minInlierDisparities, 2, 256);
-    g.number("smoothing_alpha", p.ground.smoothingAlpha, 0.0, 0.99);
-    g.choice<algo::GroundMethod>(
-        "method", p.ground.method,
-        {{"ransac", algo::GroundMethod::kRansac}, {"kmeans", algo::GroundMethod::kKmeans}});
-    g.number("slope_tracking_alpha", p.ground.slopeTrackingAlpha, 0.0, 0.99);
-    g.number("track_hold_frames", p.ground.trackHoldFrames, 0, 1000);
-    g.boolean("profile_enabled", p.ground.profileEnabled);
-    g.number("profile_search_px", p.ground.profileSearchPx, 0.1, 20.0);
-    g.number("profile_window_rows", p.ground.profileWindowRows, 1, 101);
-    g.number("profile_min_row_support", p.ground.profileMinRowSupport, 1, 100'000);
-    g.number("foot_disparity_tol_px", p.ground.footDisparityTolPx, 0.0, 5.0);
-    g.boolean("fill_enabled", p.ground.fillEnabled);
-    g.number("fill_min_sides", p.ground.fillMinSides, 1, 4);
-    g.number("fill_confidence", p.ground.fillConfidence, 0, 255);
-    g.number("fill_max_chroma_dist", p.ground.fillMaxChromaDist, 0.0, 255.0);
-    g.number("kmeans_clusters", p.ground.kmeansClusters, 2, 16);
-    g.number("kmeans_iterations", p.ground.kmeansIterations, 1, 100);
-    g.number("kmeans_epsilon", p.ground.kmeansEpsilon, 0.0, 255.0);
-    g.number<uint32_t>("kmeans_seed", p.ground.kmeansSeed, 0, UINT32_MAX);
-    g.number("kmeans_sample_step", p.ground.kmeansSampleStep, 1, 16);
-    g.number("udisp_obstacle_count", p.ground.uDispObstacleCount, 1, 100'000);
-    TableReader tr = t.sub("trunk");
-    tr.boolean("enabled", p.trunk.enabled);
-    tr.number("min_height_m", p.trunk.minHeightM, 0.1, 50.0);
-    tr.number("max_range_m", p.trunk.maxRangeM, 0.5, 100.0);
-    tr.number("min_diameter_m", p.trunk.minDiameterM, 0.01, 5.0);
-    tr.number("max_diameter_m", p.trunk.maxDiameterM, 0.02, 10.0);
-    tr.number("max_tilt_deg", p.trunk.maxTiltDeg, 0.0, 60.0);
-    tr.number("join_step_fraction", p.trunk.joinStepFraction, 0.001, 1.0);
-    tr.number("fill_tolerance_fraction", p.trunk.fillToleranceFraction, 0.001, 1.0);
-    tr.boolean("refine_edges", p.trunk.refineEdges);
-    tr.boolean("open_to_image_sides", p.trunk.openToImageSides);
-    tr.number("max_carried_frames", p.trunk.maxCarriedFrames, 0, 1000);
-    TableReader wa = t.sub("water");
-    wa.boolean("enabled", p.water.enabled);
-    wa.number("min_polarization_ratio", p.water.minPolarizationRatio, 1.001, 10.0);
-    wa.number("max_texture_std", p.water.maxTextureStdDev, 0.1, 255.0);
-    wa.number("persistence_alpha", p.water.persistenceAlpha, 0.0, 0.99);
-    wa.number("min_body_pixels", p.water.minBodyPixels, 1, 10'000'000);
-    wa.number("max_range_m", p.water.maxRangeM, 0.1, 100.0);
-    wa.number("fill_gap_m", p.water.fillGapM, 0.0, 20.0);
-    wa.number("min_reflection_depth_m", p.water.minReflectionDepthM, 0.01, 10.0);
-    wa.number("window_px", p.water.windowPx, 3, 15);
-    if (p.water.windowPx % 2 == 0) {
-        if (const auto* n = wa.node("window_px")) {
-            wa.errors().add(n->source(), wa.qualified("window_px"), "must be odd");
-        }
-    }
-    TableReader m = t.sub("grid");
-    m.number("x_min_m", p.grid.xMinM, -100.0, 100.0);
-    m.number("x_max_m", p.grid.xMaxM, -100.0, 100.0);
-    m.number("y_min_m", p.grid.yMinM, -100.0, 100.0);
-    m.number("y_max_m", p.grid.yMaxM, -100.0, 100.0);
-    m.number("cell_m", p.grid.cellM, 0.01, 10.0);
-    m.number("min_obstacle_pixels", p.grid.minObstaclePixels, 1, 100'000);
-    m.number("fill_gap_m", p.grid.fillGapM, 0.0, 20.0);
-    if (p.grid.xMaxM <= p.grid.xMinM || p.grid.yMaxM <= p.grid.yMinM) {
-        if (const auto* n = m.node("x_max_m") ? m.node("x_max_m") : m.node("y_max_m")) {
-            m.errors().add(n->source(), m.qualified("x_max_m"),
-                           "grid extent must have max > min on both axes");
-        } else {
-            m.errors().addPlain("perception.grid: extent must have max > min on both axes");
-        }
-    }
-}
-
-void readDds(TableReader t, ServiceConfig& c) {
-    constexpr uint32_t kMaxDomain = 232;  // DDS-RTPS port mapping limit
-    t.number<uint32_t>("domain_id", c.dds.domainId, 0, kMaxDomain);
-    t.string("topic_prefix", c.dds.topicPrefix);
-    t.string("frame_id", c.dds.frameId);
-    t.string("ros_grid_topic", c.dds.rosGridTopic);
-    t.string("ros_obstacle_topic", c.dds.rosObstacleTopic);
-    t.boolean("publish_label_image", c.dds.publishLabelImage);
-    t.boolean("shared_memory", c.dds.sharedMemory);
-    if (c.dds.topicPrefix.empty()) {
-        if (const auto* n = t.node("topic_prefix")) {
-            t.errors().add(n->source(), t.qualified("topic_prefix"), "must not be empty");
-        }
-    }
-}
-
-void readThreads(TableReader t, ServiceConfig& c) {
-    for (auto& spec : c.threads) {
-        TableReader s = t.sub(spec.name);
-        s.choice<SchedPolicy>("policy", spec.policy,
-                              {{"other", SchedPolicy::kOther},
-                               {"fifo", SchedPolicy::kFifo},
-                               {"rr", SchedPolicy::kRoundRobin}});
-        s.number("priority", spec.priority, 0, kMaxPriority);
-        s.number("cpu", spec.cpu, -1, kMaxCpu);
+// Priority 1-99 for fifo/rr; "other" runs at priority 0 whatever was given.
+void checkThreadPriorities(Document& doc, ServiceConfig& c) {
+    for (ThreadSpec& spec : c.threads) {
         if (spec.policy == SchedPolicy::kOther) spec.priority = 0;
-        if (spec.policy != SchedPolicy::kOther && spec.priority < 1) {
-            const auto* n = s.node("priority") ? s.node("priority") : s.node("policy");
-            if (n) s.errors().add(n->source(), s.qualified("priority"), "must be 1-99 for fifo/rr");
-        }
+        if (spec.policy == SchedPolicy::kOther || spec.priority >= 1) continue;
+        TableReader& s = doc.table(std::string("threads.") + spec.name);
+        const auto* n = s.node("priority") ? s.node("priority") : s.node("policy");
+        if (n) s.error(*n, "priority", "must be 1-99 for fifo/rr");
     }
 }
 
-void readTest(TableReader t, ServiceConfig& c) {
-    t.number<int64_t>("stall_frame", c.test.stallFrame, -1, INT64_MAX / 2);
-    t.number<int64_t>("stall_ms", c.test.stallMs, 0, 600'000);
+void checkCrossKeyRules(Document& doc, ServiceConfig& c) {
+    checkGridExtent(doc, c.pipeline.grid);
+    checkThreadPriorities(doc, c);
 }
 
-void readCamera(TableReader t, ServiceConfig& c) {
-    t.number("image_width", c.imageWidthPx, 16, kMaxImageSidePx);
-    t.number("image_height", c.imageHeightPx, 16, kMaxImageSidePx);
+// [camera] sizes every stage; the sources and the pipeline take it from here.
+void applyImageSize(ServiceConfig& c) {
+    c.camera.bumblebee.widthPx = c.imageWidthPx;
+    c.camera.bumblebee.heightPx = c.imageHeightPx;
+    c.replay.expectedWidthPx = c.imageWidthPx;
+    c.replay.expectedHeightPx = c.imageHeightPx;
+    c.pipeline.camera.widthPx = c.imageWidthPx;
+    c.pipeline.camera.heightPx = c.imageHeightPx;
 }
 
 }  // namespace
@@ -432,31 +398,24 @@ Result<ServiceConfig> parseConfig(const std::string& text, const std::string& na
     ServiceConfig c;
     c.sourceFile = name;
     ErrorList errors(name);
-    {
-        TableReader top(&root, "", errors);
-        readService(top.sub("service"), c);
-        readCamera(top.sub("camera"), c);
-        readSource(top.sub("source"), c);
-        readPerception(top.sub("perception"), c);
-        readDds(top.sub("dds"), c);
-        readThreads(top.sub("threads"), c);
-        // [test] injects faults: refused as a whole table unless allowed.
-        if (const toml::node* test = root.get("test"); test && !options.allowTestKeys) {
-            errors.add(test->source(), "test",
-                       "[test] keys inject faults and are refused in a production config "
-                       "(canopyd --allow-test-keys allows them, for tests and the soak)");
-            top.skip("test");
-        } else {
-            readTest(top.sub("test"), c);
-        }
+    Document doc(root, errors);
+    // [test] injects faults: refused as a whole table unless allowed.
+    const toml::node* test = root.get(kTestTable);
+    const bool refuseTest = test && !options.allowTestKeys;
+    if (refuseTest) {
+        errors.add(test->source(), kTestTable,
+                   "[test] keys inject faults and are refused in a production config "
+                   "(canopyd --allow-test-keys allows them, for tests and the soak)");
+        doc.table("").skip(kTestTable);
     }
+    for (const Section& s : sections()) {
+        if (refuseTest && s.table == kTestTable) continue;
+        s.read(doc.table(s.table), c);
+    }
+    checkCrossKeyRules(doc, c);
+    doc.finish();
     if (!errors.empty()) return Error{errors.joined()};
-    c.camera.bumblebee.widthPx = c.imageWidthPx;
-    c.camera.bumblebee.heightPx = c.imageHeightPx;
-    c.replay.expectedWidthPx = c.imageWidthPx;
-    c.replay.expectedHeightPx = c.imageHeightPx;
-    c.pipeline.camera.widthPx = c.imageWidthPx;
-    c.pipeline.camera.heightPx = c.imageHeightPx;
+    applyImageSize(c);
     return c;
 }
 
@@ -480,88 +439,22 @@ Result<ServiceConfig> loadConfig(const std::filesystem::path& file, const LoadOp
     return config;
 }
 
-namespace {
-bool sameFeature(const drivers::FeatureSetting& a, const drivers::FeatureSetting& b) {
-    return a.mode == b.mode && a.value == b.value && a.raw == b.raw;
+std::vector<ConfigKeyInfo> configKeys() {
+    std::vector<ConfigKeyInfo> keys;
+    for (const Section& s : sections()) s.list(s.table, keys);
+    return keys;
 }
-
-// Gain, shutter and the driver AE (modes, values, limits, region, side) are
-// applied live on a reload (cameraExposureChanged); the rest needs a reopen.
-bool sameExposure(const drivers::Bumblebee2Config& a, const drivers::Bumblebee2Config& b) {
-    const auto& x = a.autoExposure;
-    const auto& y = b.autoExposure;
-    return sameFeature(a.exposure.gain, b.exposure.gain) &&
-           sameFeature(a.exposure.shutter, b.exposure.shutter) && x.enabled == y.enabled &&
-           x.meterReference == y.meterReference && x.targetLevel == y.targetLevel &&
-           x.minShutterMs == y.minShutterMs && x.maxShutterMs == y.maxShutterMs &&
-           x.maxGainDb == y.maxGainDb && x.regionX0 == y.regionX0 && x.regionY0 == y.regionY0 &&
-           x.regionX1 == y.regionX1 && x.regionY1 == y.regionY1;
-}
-
-bool sameCamera(const CameraSourceSettings& x, const CameraSourceSettings& y) {
-    const auto& a = x.bumblebee;
-    const auto& b = y.bumblebee;
-    return x.simPath == y.simPath && x.simMaxFrames == y.simMaxFrames &&
-           x.simFaults == y.simFaults && a.guid == b.guid && a.fps == b.fps &&
-           a.dmaBuffers == b.dmaBuffers && a.polarizer0degLeft == b.polarizer0degLeft &&
-           a.imageOrder == b.imageOrder && a.byteOrder == b.byteOrder &&
-           a.frameInfo == b.frameInfo && a.lostAfterMs == b.lostAfterMs &&
-           a.maxConsecutiveFaults == b.maxConsecutiveFaults &&
-           a.bandwidthRetries == b.bandwidthRetries && a.backoffInitialMs == b.backoffInitialMs &&
-           a.backoffMaxMs == b.backoffMaxMs && a.recoveryTimeoutMs == b.recoveryTimeoutMs &&
-           a.geometry.mountHeightM == b.geometry.mountHeightM &&
-           a.geometry.mountPitchDeg == b.geometry.mountPitchDeg;
-}
-}  // namespace
 
 std::string keysNeedingRestart(const ServiceConfig& a, const ServiceConfig& b) {
+    std::vector<std::string> changed;
+    for (const Section& s : sections()) s.diff(a, b, s.table, changed);
     std::string keys;
-    auto check = [&keys](bool differs, const char* key) {
-        if (differs) keys += (keys.empty() ? "" : ", ") + std::string(key);
-    };
-    check(a.sensorId != b.sensorId, "service.sensor_id");
-    check(a.poolFrames != b.poolFrames, "service.pool_frames");
-    check(a.poolResults != b.poolResults, "service.pool_results");
-    check(a.stateDir != b.stateDir, "service.state_dir");
-    check(a.imageWidthPx != b.imageWidthPx, "camera.image_width");
-    check(a.imageHeightPx != b.imageHeightPx, "camera.image_height");
-    check(a.sourceKind != b.sourceKind, "source.kind");
-    check(a.replay.sequenceDir != b.replay.sequenceDir, "source.replay.path");
-    check(a.replay.pacing != b.replay.pacing, "source.replay.pace");
-    check(a.replay.loop != b.replay.loop, "source.replay.loop");
-    check(a.replay.maxFrames != b.replay.maxFrames, "source.replay.max_frames");
-    check(a.replay.prefetchFrames != b.replay.prefetchFrames, "source.replay.prefetch_frames");
-    check(!sameCamera(a.camera, b.camera), "source.camera (other than gain/shutter/ae_*)");
-    check(a.calibrationFile != b.calibrationFile, "perception.calibration_file");
-    check(a.pipeline.disparity.numDisparities != b.pipeline.disparity.numDisparities,
-          "perception.disparity.num_disparities");
-    const auto& ga = a.pipeline.grid;
-    const auto& gb = b.pipeline.grid;
-    check(ga.xMinM != gb.xMinM || ga.xMaxM != gb.xMaxM || ga.yMinM != gb.yMinM ||
-              ga.yMaxM != gb.yMaxM || ga.cellM != gb.cellM,
-          "perception.grid");
-    check(a.deadlineMs != b.deadlineMs, "service.deadline_ms");
-    check(a.captureTimeoutMs != b.captureTimeoutMs, "service.capture_timeout_ms");
-    check(a.maxMissEvents != b.maxMissEvents, "service.max_miss_events");
-    check(a.lockMemory != b.lockMemory, "service.lock_memory");
-    check(a.exitAtEnd != b.exitAtEnd, "source.replay.exit_at_end");
-    check(a.dds.domainId != b.dds.domainId, "dds.domain_id");
-    check(a.dds.topicPrefix != b.dds.topicPrefix, "dds.topic_prefix");
-    check(a.dds.frameId != b.dds.frameId, "dds.frame_id");
-    check(a.dds.rosGridTopic != b.dds.rosGridTopic, "dds.ros_grid_topic");
-    check(a.dds.rosObstacleTopic != b.dds.rosObstacleTopic, "dds.ros_obstacle_topic");
-    check(a.dds.publishLabelImage != b.dds.publishLabelImage, "dds.publish_label_image");
-    check(a.dds.sharedMemory != b.dds.sharedMemory, "dds.shared_memory");
-    for (int i = 0; i < kThreadCount; ++i) {
-        const auto& x = a.threads[static_cast<size_t>(i)];
-        const auto& y = b.threads[static_cast<size_t>(i)];
-        check(x.policy != y.policy || x.priority != y.priority || x.cpu != y.cpu, x.name);
-    }
+    for (const auto& k : changed) keys += (keys.empty() ? "" : ", ") + k;
     return keys;
 }
 
 bool cameraExposureChanged(const ServiceConfig& a, const ServiceConfig& b) {
-    return !sameExposure(a.camera.bumblebee, b.camera.bumblebee);
+    return cameraExposure(a) != cameraExposure(b);
 }
 
 drivers::CameraExposure cameraExposure(const ServiceConfig& config) {

@@ -127,7 +127,7 @@ TEST(CameraSourceConfig, ExposureChangeIsLiveOtherCameraKeysNeedRestart) {
     EXPECT_EQ(keysNeedingRestart(*a, *exposure), "");
     EXPECT_TRUE(cameraExposureChanged(*a, *exposure));
     EXPECT_FLOAT_EQ(cameraExposure(*exposure).exposure.shutter.value, 3.0F);
-    EXPECT_NE(keysNeedingRestart(*a, *other).find("source.camera"), std::string::npos);
+    EXPECT_EQ(keysNeedingRestart(*a, *other), "source.camera.max_consecutive_faults");
     EXPECT_FALSE(cameraExposureChanged(*a, *other));
 }
 

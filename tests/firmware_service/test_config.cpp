@@ -1,6 +1,8 @@
 // Config validation: every bad-input case names file, line and key.
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include "canopy/service/config.h"
 
 namespace canopy::service {
@@ -141,6 +143,35 @@ TEST(Config, DisparityConstraints) {
               std::string::npos);
 }
 
+TEST(Config, WaterWindowIsOddWithinItsRange) {
+    EXPECT_NE(errorOf("[perception.water]\nwindow_px = 4\n")
+                  .find("key 'perception.water.window_px': must be odd"),
+              std::string::npos);
+    EXPECT_NE(errorOf("[perception.water]\nwindow_px = 17\n")
+                  .find("key 'perception.water.window_px': value 17 out of range [3, 15]"),
+              std::string::npos);
+}
+
+TEST(Config, TestKeysNeedAllowTestKeys) {
+    const std::string text = "[test]\nstall_ms = 100\n";
+    const std::string e = errorOf(text);
+    EXPECT_NE(e.find("key 'test': [test] keys inject faults"), std::string::npos) << e;
+    EXPECT_NE(e.find("--allow-test-keys"), std::string::npos) << e;
+    auto sut = parseConfig(text, kName, LoadOptions{true});
+    ASSERT_TRUE(sut.ok()) << sut.error().message;
+    EXPECT_EQ(sut->test.stallMs, 100);
+}
+
+// Two entries for one key would let the second silently win.
+TEST(Config, EveryKeyHasOneTableEntry) {
+    std::set<std::string> seen;
+    for (const auto& k : configKeys()) {
+        EXPECT_TRUE(seen.insert(k.name).second) << k.name << " has two entries";
+    }
+    ASSERT_EQ(seen.count("service.frame_rate_hz"), 1u);
+    EXPECT_GT(seen.size(), 100u);
+}
+
 TEST(Config, GridExtentMustBePositive) {
     const std::string e = errorOf("[perception.grid]\nx_min_m = 5.0\nx_max_m = 1.0\n");
     EXPECT_NE(e.find("max > min"), std::string::npos) << e;
@@ -187,6 +218,27 @@ TEST(Config, ReloadAllowsPerceptionChangesOnly) {
     auto e = parseConfig("[service]\nrun_duration_s = 5\nstatus_interval_ms = 500\n", kName);
     ASSERT_TRUE(e.ok());
     EXPECT_EQ(keysNeedingRestart(*a, *e), "");
+}
+
+// The diff names each restart-only key that changed, from the tables.
+TEST(Config, ReloadNamesEveryChangedRestartKey) {
+    auto a = parseConfig("", kName);
+    auto b = parseConfig(R"([perception.grid]
+cell_m = 0.2
+[perception.disparity]
+num_disparities = 32
+block_size_px = 7
+[threads.capture]
+priority = 60
+)",
+                         kName);
+    ASSERT_TRUE(a.ok() && b.ok()) << b.error().message;
+
+    const std::string keys = keysNeedingRestart(*a, *b);
+
+    EXPECT_EQ(keys,
+              "perception.disparity.num_disparities, perception.grid.cell_m, "
+              "threads.capture.priority");
 }
 
 }  // namespace

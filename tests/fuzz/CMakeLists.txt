@@ -18,7 +18,8 @@ set(CANOPY_FUZZ_SEEDS ${CMAKE_CURRENT_BINARY_DIR}/seeds)
 # The daemon's readers without the rest of canopy_service (no DDS, systemd):
 # the config parser, the calibration reader and what they call.
 set(service_src ${PROJECT_SOURCE_DIR}/firmware_service/src)
-add_library(canopy_fuzz_service STATIC ${service_src}/config.cpp ${service_src}/pipeline_factory.cpp
+add_library(canopy_fuzz_service STATIC ${service_src}/config.cpp ${service_src}/config_schema.cpp
+                                       ${service_src}/pipeline_factory.cpp
                                        ${service_src}/thread_table.cpp)
 target_link_libraries(canopy_fuzz_service PUBLIC canopy_service_headers canopy_algo canopy_drivers
                                           PRIVATE tomlplusplus::tomlplusplus)

@@ -15,11 +15,15 @@ struct FeatureSetting {
     FeatureMode mode = FeatureMode::kManual;
     float value = 0.0F;  // gain: dB; shutter: ms (manual mode, absolute control)
     int64_t raw = -1;    // raw register value, used when the camera lacks absolute control
+
+    bool operator==(const FeatureSetting&) const = default;
 };
 
 struct ExposureSettings {
     FeatureSetting gain{FeatureMode::kManual, 0.0F};
     FeatureSetting shutter{FeatureMode::kManual, 10.0F};
+
+    bool operator==(const ExposureSettings&) const = default;
 };
 
 // Driver-side auto-exposure: the camera's AE is off (it would meter both
@@ -40,12 +44,16 @@ struct AutoExposureConfig {
     float maxShutterMs = 30.0F;  // longer blurs at driving speed
     float maxGainDb = 12.0F;
     int settleFrames = 2;  // frames between changes (the camera applies them late)
+
+    bool operator==(const AutoExposureConfig&) const = default;
 };
 
 // Everything a reload may change on a running camera without reopening it.
 struct CameraExposure {
     ExposureSettings exposure;
     AutoExposureConfig autoExposure;
+
+    bool operator==(const CameraExposure&) const = default;
 };
 
 }  // namespace canopy::drivers

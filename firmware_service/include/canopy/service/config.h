@@ -1,8 +1,9 @@
 // canopyd's configuration: one TOML file, read with toml++.
 //
-// Every key, its unit and default is documented in docs/config.md. Unknown
-// keys, wrong types and out-of-range values are errors naming the file,
-// line and key; all errors of a file are reported at once.
+// Every key is one entry of a descriptor table (config.cpp) and one line of
+// docs/config.md (checked by test_config_docs). Unknown keys, wrong types
+// and out-of-range values are errors naming the file, line and key; all
+// errors of a file are reported at once.
 // Start-up / reload code only (allocates, not real-time).
 #pragma once
 
@@ -10,6 +11,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "canopy/algo/pipeline.h"
 #include "canopy/common/result.h"
@@ -110,8 +112,18 @@ Result<ServiceConfig> parseConfig(const std::string& text, const std::string& na
                                   const LoadOptions& options = {});
 
 // Empty when `next` may replace `current` at run time (SIGHUP); otherwise
-// the names of the keys that need a restart.
+// the qualified names of the restart-only keys that differ, from the tables.
 std::string keysNeedingRestart(const ServiceConfig& current, const ServiceConfig& next);
+
+// One key of the descriptor tables, for the docs check and tools.
+struct ConfigKeyInfo {
+    std::string name;      // qualified: "perception.water.window_px"
+    std::string unit;      // as docs/config.md's unit column says it ("-": none)
+    bool restart = false;  // a reload changing it is refused
+    bool retired = false;  // refused with a pointer to its replacement
+};
+// Every key of every table, in reading order.
+std::vector<ConfigKeyInfo> configKeys();
 
 // True when a reload changes [source.camera] gain/shutter keys or the driver
 // AE keys: these are applied to the running camera (no restart).
