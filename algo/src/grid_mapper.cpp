@@ -26,14 +26,14 @@ int cellsAlong(double minM, double maxM, double cellM) {
 
 }  // namespace
 
+// Each parameter's own range is the config's [perception.grid] table's; here
+// the extent and the cell count it makes (cell_m > 0 so that count means it).
 Status GridMapper::validate(const GridParams& p) {
     if (!(p.cellM > 0.0)) return Error{"grid.cell_m: must be > 0"};
     if (!(p.xMaxM > p.xMinM)) return Error{"grid.x_max_m: must be > grid.x_min_m"};
     if (!(p.yMaxM > p.yMinM)) return Error{"grid.y_max_m: must be > grid.y_min_m"};
     const double cells = ((p.xMaxM - p.xMinM) / p.cellM) * ((p.yMaxM - p.yMinM) / p.cellM);
     if (cells > 4.0e6) return Error{"grid.cell_m: grid would exceed 4e6 cells"};
-    if (p.minObstaclePixels <= 0) return Error{"grid.min_obstacle_pixels: must be > 0"};
-    if (!(p.fillGapM >= 0.0)) return Error{"grid.fill_gap_m: must be >= 0"};
     return Status::success();
 }
 

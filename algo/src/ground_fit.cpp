@@ -31,24 +31,17 @@ Error groundError(const std::string& name, const std::string& why) {
 
 }  // namespace
 
+// The config's [perception.ground] table holds each parameter's range; kept
+// here are the rules between parameters and the two bounds the table cannot
+// state (it has closed ranges only: max_height_above_ground_m > 0,
+// max_slope_deviation in the open (0, 1)).
 Status GroundFitter::validate(const GroundParams& p, const CameraModel& camera) {
     if (!(p.maxHeightAboveGroundM > 0.0))
         return groundError("max_height_above_ground_m", "must be > 0");
-    if (!(p.belowGroundDisparityPx >= 0.0 && p.belowGroundDisparityPx <= 5.0))
-        return groundError("below_ground_disparity_px", "must be in [0, 5]");
     if (!(p.maxObstacleHeightM > p.maxHeightAboveGroundM))
         return groundError("max_obstacle_height_m", "must be > max_height_above_ground_m");
     if (!(p.maxSlopeDeviation > 0.0) || p.maxSlopeDeviation >= 1.0)
         return groundError("max_slope_deviation", "must be in (0, 1)");
-    if (p.ransacIterations <= 0) return groundError("ransac_iterations", "must be > 0");
-    if (!(p.ransacInlierPx > 0.0)) return groundError("ransac_inlier_px", "must be > 0");
-    if (p.minGroundPoints <= 0) return groundError("min_ground_points", "must be > 0");
-    if (!(p.smoothingAlpha >= 0.0 && p.smoothingAlpha < 1.0))
-        return groundError("smoothing_alpha", "must be in [0, 1)");
-    if (p.minInlierDisparities <= 1) return groundError("min_inlier_disparities", "must be > 1");
-    if (!(p.slopeTrackingAlpha >= 0.0 && p.slopeTrackingAlpha < 1.0))
-        return groundError("slope_tracking_alpha", "must be in [0, 1)");
-    if (p.trackHoldFrames < 0) return groundError("track_hold_frames", "must be >= 0");
     if (!(camera.focalPx > 0.0)) return Error{"camera.focal_px: must be > 0"};
     if (!(camera.baselineM > 0.0)) return Error{"camera.baseline_m: must be > 0"};
     if (!(camera.mountHeightM > 0.0)) return Error{"camera.mount_height_m: must be > 0"};

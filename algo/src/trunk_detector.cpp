@@ -82,7 +82,6 @@ constexpr double kEdgeWeight = 0.3;
 constexpr double kDensityWeight = 0.3;
 // Tracking (step 6 in trunk_detector.h).
 constexpr int kMaxTracks = kMaxTrunks;
-constexpr int kMaxCarriedFramesLimit = 1000;
 constexpr int kMinSeenToCarry = 2;            // a track is carried once the detector found it twice
 constexpr double kMaxTrackDepthRatio = 1.25;  // one trunk: disparities within this ratio
 constexpr double kMinTrackOverlap = 0.3;      // of the narrower column span
@@ -179,18 +178,11 @@ struct TrunkDetector::RegionStats {
     }
 };
 
+// Each parameter's own range is the config's [perception.trunk] table's;
+// here only the rules between parameters and the camera.
 Status TrunkDetector::validate(const TrunkParams& params, const CameraModel& camera) {
-    if (!(params.minHeightM > 0.0)) return Error{"trunk.min_height_m: must be > 0"};
-    if (!(params.maxRangeM > 0.0)) return Error{"trunk.max_range_m: must be > 0"};
     if (!(params.minDiameterM > 0.0 && params.maxDiameterM > params.minDiameterM))
         return Error{"trunk.min_diameter_m/max_diameter_m: need 0 < min < max"};
-    if (!(params.maxTiltDeg >= 0.0 && params.maxTiltDeg < 90.0))
-        return Error{"trunk.max_tilt_deg: must be in [0, 90)"};
-    if (!(params.joinStepFraction > 0.0)) return Error{"trunk.join_step_fraction: must be > 0"};
-    if (!(params.fillToleranceFraction > 0.0))
-        return Error{"trunk.fill_tolerance_fraction: must be > 0"};
-    if (params.maxCarriedFrames < 0 || params.maxCarriedFrames > kMaxCarriedFramesLimit)
-        return Error{"trunk.max_carried_frames: must be in [0, 1000]"};
     if (camera.widthPx <= 0 || camera.heightPx <= 0 || !(camera.focalPx > 0.0) ||
         !(camera.baselineM > 0.0))
         return Error{"trunk: camera size, focal length and baseline must be > 0"};

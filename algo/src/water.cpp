@@ -186,25 +186,10 @@ double polygonArea(const cv::Point2d* pts, int n) {
 
 }  // namespace
 
-Status WaterDetector::validate(const WaterParams& p) {
-    if (!(p.minPolarizationRatio > 1.0 && p.minPolarizationRatio <= 10.0))
-        return Error{"water.min_polarization_ratio: must be in (1, 10]"};
-    if (!(p.maxTextureStdDev > 0.0 && p.maxTextureStdDev <= 255.0))
-        return Error{"water.max_texture_std: must be in (0, 255] grey levels"};
-    if (!(p.persistenceAlpha >= 0.0 && p.persistenceAlpha < 1.0))
-        return Error{"water.persistence_alpha: must be in [0, 1)"};
-    if (p.minBodyPixels < 1) return Error{"water.min_body_pixels: must be >= 1"};
-    if (!(p.maxRangeM > 0.0)) return Error{"water.max_range_m: must be > 0"};
-    if (!(p.fillGapM >= 0.0)) return Error{"water.fill_gap_m: must be >= 0"};
-    if (!(p.minReflectionDepthM > 0.0)) return Error{"water.min_reflection_depth_m: must be > 0"};
-    if (p.windowPx < 3 || p.windowPx > 15 || p.windowPx % 2 == 0)
-        return Error{"water.window_px: must be odd, 3-15"};
-    return Status::success();
-}
-
+// Each parameter's own range (window_px odd, 3-15, ...) is the config's
+// [perception.water] table's; here only what relates it to the image.
 Result<WaterDetector> WaterDetector::create(const WaterParams& params, const CameraModel& camera,
                                             bool referenceIsLeft) {
-    if (Status valid = validate(params); !valid) return valid.error();
     if (camera.widthPx <= params.windowPx || camera.heightPx <= params.windowPx)
         return Error{"water: image smaller than water.window_px"};
     WaterDetector d;

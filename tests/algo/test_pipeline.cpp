@@ -71,11 +71,12 @@ TEST(Pipeline, CreateRejectsBadConfigNamingTheParam) {
     PipelineConfig badDisparity = config();
     badDisparity.disparity.numDisparities = 40;
     PipelineConfig badGround = config();
-    badGround.ground.ransacIterations = 0;
+    badGround.ground.maxObstacleHeightM = badGround.ground.maxHeightAboveGroundM;
     PipelineConfig badGrid = config();
     badGrid.grid.cellM = 0.0;
-    const std::pair<PipelineConfig, const char*> cases[] = {
-        {badDisparity, "num_disparities"}, {badGround, "ransac_iterations"}, {badGrid, "cell_m"}};
+    const std::pair<PipelineConfig, const char*> cases[] = {{badDisparity, "num_disparities"},
+                                                            {badGround, "max_obstacle_height_m"},
+                                                            {badGrid, "cell_m"}};
     for (const auto& [c, name] : cases) {
         auto sut = Pipeline::create(c);
 

@@ -312,9 +312,11 @@ TEST_F(WaterTest, WrongSizedInputFindsNothing) {
     EXPECT_EQ(countWater(frame.labels), 0);
 }
 
-TEST(WaterParamsTest, BadParamsAreNamed) {
+// window_px's own range is the config's; the detector refuses a window the
+// image cannot hold.
+TEST(WaterParamsTest, WindowLargerThanTheImageIsNamed) {
     WaterParams params;
-    params.windowPx = 4;
+    params.windowPx = kHeightPx + 1;
 
     auto sut = WaterDetector::create(params, test::scaledCamera(kWidthPx, kHeightPx), true);
 

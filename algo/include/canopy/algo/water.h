@@ -49,9 +49,6 @@ class WaterDetector {
     static Result<WaterDetector> create(const WaterParams& params, const CameraModel& camera,
                                         bool referenceIsLeft);
 
-    // Validation shared with create(); errors name the param.
-    static Status validate(const WaterParams& params);
-
     // leftBgr: rectified left colour (CV_8UC3), or empty (the colour cue is
     // then skipped). leftGray/rightGray: rectified CV_8UC1. disparityPx:
     // CV_32FC1 of the left image (<= 0 invalid). labels/confidence: CV_8UC1,
