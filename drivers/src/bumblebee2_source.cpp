@@ -12,6 +12,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "canopy/common/clock.h"
+#include "canopy/common/posix_call.h"
 #include "canopy/drivers/pgr_registers.h"
 
 namespace canopy::drivers {
@@ -27,6 +28,8 @@ constexpr int kBusResetEveryAttempts = 2;
 constexpr double kMaxLevel = 255.0;
 constexpr double kMaxAeStep = 4.0;  // largest exposure factor per AE step
 constexpr double kDbPerDecade = 20.0;
+// The frame wait: EINTR is an outcome, as read() re-checks its own deadline.
+constexpr PosixCall kFramePoll{.name = "ppoll", .outcomeErrnos = {EINTR}};
 
 bool isBumblebee(const CameraInfo& info) {
     return info.vendorId == kPointGreyVendorId && info.model.find("Bumblebee") != std::string::npos;
@@ -765,10 +768,10 @@ FrameStatus Bumblebee2Source::read(StereoFrame& out, int64_t timeoutNs) {
         const int64_t remaining = deadline - now;
         const timespec wait = toTimespec(remaining);
         pollfd pfd{fd_, POLLIN, 0};
-        const int rc = ppoll(&pfd, 1, &wait, nullptr);
-        if (rc < 0 && errno == EINTR) continue;
-        if (rc == 0) continue;  // the deadline check above reports the timeout
-        if (rc < 0 || (pfd.revents & (POLLERR | POLLHUP | POLLNVAL)) != 0) {
+        const auto polled = posixCall(kFramePoll, ::ppoll, &pfd, nfds_t{1}, &wait, nullptr);
+        if (polled.errnum() == EINTR) continue;
+        if (polled.ok() && polled.value() == 0) continue;  // the deadline check above reports it
+        if (!polled.ok() || (pfd.revents & (POLLERR | POLLHUP | POLLNVAL)) != 0) {
             declareLost();
             return FrameStatus::kSourceFault;
         }

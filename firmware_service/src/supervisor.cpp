@@ -20,6 +20,7 @@
 
 #include "canopy/common/clock.h"
 #include "canopy/common/log.h"
+#include "canopy/common/posix_call.h"
 #include "canopy/service/alloc_probe.h"
 #include "canopy/service/daemon_signals.h"
 #include "canopy/service/dds_sink.h"
@@ -45,13 +46,21 @@ void logInfo(const std::string& m) {
     logMessage(LogLevel::kInfo, kLog, m);
 }
 
+// The supervisor's POSIX calls. poll: EINTR is an outcome, as the loop
+// recomputes its timeout and polls again.
+constexpr PosixCall kMlockall{.name = "mlockall"};
+constexpr PosixCall kSigmask{.name = "pthread_sigmask", .failure = PosixFailure::kReturnsErrno};
+constexpr PosixCall kSignalfd{.name = "signalfd"};
+constexpr PosixCall kPoll{.name = "poll", .outcomeErrnos = {EINTR}};
+
 // mlockall + keep glibc from returning memory (which would re-fault later).
 void lockMemory(bool wanted) {
     if (!wanted) return;
     mallopt(M_TRIM_THRESHOLD, -1);
     mallopt(M_MMAP_MAX, 0);
-    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
-        logWarning(std::string("mlockall failed (") + std::strerror(errno) +
+    if (const auto locked = posixCall(kMlockall, ::mlockall, MCL_CURRENT | MCL_FUTURE);
+        !locked.ok()) {
+        logWarning(std::string("mlockall failed (") + locked.errnoText() +
                    "); running with pageable memory. Grant LimitMEMLOCK=infinity.");
     }
 }
@@ -93,7 +102,7 @@ class Supervisor {
 
   private:
     Status startUp();
-    bool openSignals();
+    Status openSignals();
     void handleSignal(int signo);
     void reload();
     Status applyCameraExposure(const ServiceConfig& next);
@@ -151,13 +160,16 @@ void Supervisor::applySupervisorKeys() {
                       : 0;
 }
 
-bool Supervisor::openSignals() {
+Status Supervisor::openSignals() {
     // Blocked again (main() did so first, blockDaemonSignals) for callers
     // that run the supervisor without canopyd's main, such as tests.
     const sigset_t set = daemonSignalSet();
-    if (pthread_sigmask(SIG_BLOCK, &set, nullptr) != 0) return false;
-    signalFd_ = signalfd(-1, &set, SFD_CLOEXEC | SFD_NONBLOCK);
-    return signalFd_ >= 0;
+    const auto blocked = posixCall(kSigmask, ::pthread_sigmask, SIG_BLOCK, &set, nullptr);
+    if (!blocked.ok()) return blocked.toStatus();
+    const auto opened = posixCall(kSignalfd, ::signalfd, -1, &set, SFD_CLOEXEC | SFD_NONBLOCK);
+    if (!opened.ok()) return opened.toStatus();
+    signalFd_ = opened.value();
+    return Status::success();
 }
 
 Status Supervisor::startUp() {
@@ -412,8 +424,8 @@ int Supervisor::run() {
     report_.startRealtimeNs = realtimeNs();
     report_.startMonoNs = monotonicNs();
     report_.deadlineNs = deadlineNsOf(config_);
-    if (!openSignals()) {
-        logError(std::string("signalfd: ") + std::strerror(errno));
+    if (Status s = openSignals(); !s) {
+        logError(s.error().message);
         return 1;
     }
     stateDir_ = stateDirFor(options_, config_);
@@ -462,7 +474,8 @@ int Supervisor::run() {
         const int timeoutMs = static_cast<int>(
             std::clamp<int64_t>((wakeNs - now) / kNsPerMs, 0, kMaxPollNs / kNsPerMs));
         pollfd pfd{signalFd_, POLLIN, 0};
-        if (poll(&pfd, 1, timeoutMs) > 0) {
+        if (const auto polled = posixCall(kPoll, ::poll, &pfd, nfds_t{1}, timeoutMs);
+            polled.ok() && polled.value() > 0) {
             signalfd_siginfo info{};
             while (::read(signalFd_, &info, sizeof(info)) == sizeof(info)) {
                 handleSignal(static_cast<int>(info.ssi_signo));

@@ -6,6 +6,11 @@ add_executable(test_spsc_ring test_spsc_ring.cpp)
 target_link_libraries(test_spsc_ring PRIVATE canopy_common GTest::gtest_main Threads::Threads)
 gtest_discover_tests(test_spsc_ring PROPERTIES LABELS tsan)
 
+# posixCall (canopy/common/posix_call.h) on real calls, EINTR included.
+add_executable(test_posix_call test_posix_call.cpp)
+target_link_libraries(test_posix_call PRIVATE canopy_common GTest::gtest_main)
+gtest_discover_tests(test_posix_call PROPERTIES LABELS unit)
+
 add_executable(test_service_units test_latency_histogram.cpp test_config.cpp test_config_docs.cpp
                test_deadline_blame.cpp)
 target_link_libraries(test_service_units PRIVATE canopy_service GTest::gtest_main)

@@ -3,8 +3,9 @@
 // The consumer of a ring waits here instead of spinning or sleep-polling;
 // the producer calls notify() after a push. notify() is one atomic increment
 // plus a FUTEX_WAKE syscall only when a waiter is parked: no lock, no
-// allocation, safe on a real-time thread. Lost wake-ups are impossible
-// because the waiter passes the generation it saw before checking the ring.
+// allocation (posixCall builds no text), safe on a real-time thread. Lost
+// wake-ups are impossible because the waiter passes the generation it saw
+// before checking the ring.
 #pragma once
 
 #include <linux/futex.h>
@@ -18,6 +19,7 @@
 #include <ctime>
 
 #include "canopy/common/clock.h"
+#include "canopy/common/posix_call.h"
 
 namespace canopy {
 
@@ -30,7 +32,11 @@ class WakeSignal {
     void notify() {
         generation_.fetch_add(1, std::memory_order_acq_rel);
         if (waiters_.load(std::memory_order_acquire) > 0) {
-            syscall(SYS_futex, futexWord(), FUTEX_WAKE_PRIVATE, INT_MAX, nullptr, nullptr, 0);
+            // Fails only on a bad futex word, which futexWord() rules out.
+            (void)posixCall(kFutexWake, [this] {
+                return syscall(SYS_futex, futexWord(), FUTEX_WAKE_PRIVATE, INT_MAX, nullptr,
+                               nullptr, 0);
+            });
         }
     }
 
@@ -40,14 +46,21 @@ class WakeSignal {
         if (generation() != seen) return true;
         timespec rel = toTimespec(timeoutNs);
         waiters_.fetch_add(1, std::memory_order_acq_rel);
-        const long rc = syscall(SYS_futex, futexWord(), FUTEX_WAIT_PRIVATE, seen, &rel, nullptr, 0);
-        const int err = errno;
+        const auto waited = posixCall(kFutexWait, [this, seen, &rel] {
+            return syscall(SYS_futex, futexWord(), FUTEX_WAIT_PRIVATE, seen, &rel, nullptr, 0);
+        });
         waiters_.fetch_sub(1, std::memory_order_acq_rel);
-        if (rc == 0 || err == EAGAIN) return generation() != seen;
-        return false;  // ETIMEDOUT or EINTR: caller re-checks its condition anyway
+        // EAGAIN: the word no longer held `seen` when the kernel looked.
+        if (waited.errnum() == 0 || waited.errnum() == EAGAIN) return generation() != seen;
+        return false;  // ETIMEDOUT, EINTR (or a failure): caller re-checks its condition anyway
     }
 
   private:
+    // Not retried on EINTR: the relative timeout would start again.
+    static constexpr PosixCall kFutexWait{.name = "futex(FUTEX_WAIT)",
+                                          .outcomeErrnos = {EAGAIN, ETIMEDOUT, EINTR}};
+    static constexpr PosixCall kFutexWake{.name = "futex(FUTEX_WAKE)"};
+
     uint32_t* futexWord() { return reinterpret_cast<uint32_t*>(&generation_); }
 
     static_assert(sizeof(std::atomic<uint32_t>) == sizeof(uint32_t));
