@@ -294,45 +294,49 @@ void appendThreadSections(std::vector<Section>& out, std::index_sequence<I...> /
      ...);
 }
 
+// Picks a table's struct out of a config, const or not.
+constexpr auto kWhole = [](auto& c) -> auto& {
+    return c;
+};
+constexpr auto kBumblebee = [](auto& c) -> auto& {
+    return c.camera.bumblebee;
+};
+constexpr auto kPipeline = [](auto& c) -> auto& {
+    return c.pipeline;
+};
+
 // In reading order; a TOML table may fill several structs.
 const std::vector<Section>& sections() {
     static const std::vector<Section> all = [] {
         std::vector<Section> s = {
-            section<kServiceKeys>(
-                "service", [](auto& c) -> auto& { return c; }),
-            section<kCameraKeys>(
-                "camera", [](auto& c) -> auto& { return c; }),
-            section<kSourceKeys>(
-                "source", [](auto& c) -> auto& { return c; }),
-            section<kBumblebeeKeys>(
-                "source.camera", [](auto& c) -> auto& { return c.camera.bumblebee; }),
+            section<kServiceKeys>("service", kWhole),
+            section<kCameraKeys>("camera", kWhole),
+            section<kSourceKeys>("source", kWhole),
+            section<kBumblebeeKeys>("source.camera", kBumblebee),
             section<kGainKeys>(
-                "source.camera", [](auto& c) -> auto& { return c.camera.bumblebee.exposure.gain; }),
+                "source.camera", [](auto& c) -> auto& { return kBumblebee(c).exposure.gain; }),
             section<kShutterKeys>(
-                "source.camera",
-                [](auto& c) -> auto& { return c.camera.bumblebee.exposure.shutter; }),
+                "source.camera", [](auto& c) -> auto& { return kBumblebee(c).exposure.shutter; }),
             section<kAutoExposureKeys>(
-                "source.camera", [](auto& c) -> auto& { return c.camera.bumblebee.autoExposure; }),
+                "source.camera", [](auto& c) -> auto& { return kBumblebee(c).autoExposure; }),
             section<kMountKeys>(
-                "source.camera", [](auto& c) -> auto& { return c.camera.bumblebee.geometry; }),
+                "source.camera", [](auto& c) -> auto& { return kBumblebee(c).geometry; }),
             section<kSimKeys>(
                 "source.camera", [](auto& c) -> auto& { return c.camera; }),
             section<kReplayKeys>(
                 "source.replay", [](auto& c) -> auto& { return c.replay; }),
-            section<kReplayServiceKeys>(
-                "source.replay", [](auto& c) -> auto& { return c; }),
-            section<kPerceptionKeys>(
-                "perception", [](auto& c) -> auto& { return c; }),
+            section<kReplayServiceKeys>("source.replay", kWhole),
+            section<kPerceptionKeys>("perception", kWhole),
             section<kDisparityKeys>(
-                "perception.disparity", [](auto& c) -> auto& { return c.pipeline.disparity; }),
+                "perception.disparity", [](auto& c) -> auto& { return kPipeline(c).disparity; }),
             section<kGroundKeys>(
-                "perception.ground", [](auto& c) -> auto& { return c.pipeline.ground; }),
+                "perception.ground", [](auto& c) -> auto& { return kPipeline(c).ground; }),
             section<kTrunkKeys>(
-                "perception.trunk", [](auto& c) -> auto& { return c.pipeline.trunk; }),
+                "perception.trunk", [](auto& c) -> auto& { return kPipeline(c).trunk; }),
             section<kWaterKeys>(
-                "perception.water", [](auto& c) -> auto& { return c.pipeline.water; }),
+                "perception.water", [](auto& c) -> auto& { return kPipeline(c).water; }),
             section<kGridKeys>(
-                "perception.grid", [](auto& c) -> auto& { return c.pipeline.grid; }),
+                "perception.grid", [](auto& c) -> auto& { return kPipeline(c).grid; }),
             section<kDdsKeys>(
                 "dds", [](auto& c) -> auto& { return c.dds; }),
         };

@@ -84,33 +84,26 @@ struct Key {
 // --- The entry kinds -------------------------------------------------------
 
 // Bounds are written in the member's kind (integer or real) and kept exactly.
-template <typename S, typename T, typename Lo, typename Hi>
-constexpr Key<S> inRange(const char* name, T S::*m, Lo min, Hi max, const char* unit,
+template <typename S, typename T>
+constexpr Key<S> bounded(Rule rule, const char* name, T S::*m, auto min, auto max, const char* unit,
                          Reload reload) {
-    return {name,
-            m,
-            {Rule::kRange, static_cast<long double>(min), static_cast<long double>(max)},
-            unit,
-            reload};
+    const Check check{rule, static_cast<long double>(min), static_cast<long double>(max)};
+    return {name, m, check, unit, reload};
+}
+template <typename S, typename T>
+constexpr Key<S> inRange(const char* name, T S::*m, auto min, auto max, const char* unit,
+                         Reload reload) {
+    return bounded(Rule::kRange, name, m, min, max, unit, reload);
 }
 template <typename S>
 constexpr Key<S> oddInRange(const char* name, int S::*m, int min, int max, const char* unit,
                             Reload reload) {
-    return {name,
-            m,
-            {Rule::kOddInRange, static_cast<long double>(min), static_cast<long double>(max)},
-            unit,
-            reload};
+    return bounded(Rule::kOddInRange, name, m, min, max, unit, reload);
 }
 template <typename S>
 constexpr Key<S> multipleOf16InRange(const char* name, int S::*m, int min, int max,
                                      const char* unit, Reload reload) {
-    return {
-        name,
-        m,
-        {Rule::kMultipleOf16InRange, static_cast<long double>(min), static_cast<long double>(max)},
-        unit,
-        reload};
+    return bounded(Rule::kMultipleOf16InRange, name, m, min, max, unit, reload);
 }
 template <typename S>
 constexpr Key<S> flag(const char* name, bool S::*m, Reload reload) {
