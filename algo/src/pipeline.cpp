@@ -20,26 +20,6 @@
 
 namespace canopy::algo {
 
-const char* stageName(Stage stage) {
-    switch (stage) {
-        case Stage::kRectify:
-            return "rectify";
-        case Stage::kDisparity:
-            return "disparity";
-        case Stage::kVDisparity:
-            return "vdisparity";
-        case Stage::kGround:
-            return "ground";
-        case Stage::kLabels:
-            return "labels";
-        case Stage::kMap:
-            return "map";
-        case Stage::kCount:
-            break;
-    }
-    return "unknown";
-}
-
 namespace {
 
 // Busy-waits (no sleep: the point is a stage that keeps the CPU and does not
@@ -152,7 +132,7 @@ class PipelineImpl final : public Pipeline {
         int64_t t = monotonicNs();
         auto lap = [&t, &result](Stage stage) {
             const int64_t now = monotonicNs();
-            result.stageNs[static_cast<size_t>(stage)] = now - t;
+            result.stageNs[stageIndex(stage)] = now - t;
             t = now;
         };
         rectifier_.rectify(left, right, leftGray_, rightGray_, leftColour_);

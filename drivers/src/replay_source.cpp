@@ -8,7 +8,6 @@
 
 #include "canopy/common/clock.h"
 #include "canopy/common/log.h"
-#include "canopy/common/source_state_names.h"
 
 namespace canopy::drivers {
 
@@ -31,17 +30,6 @@ Result<int64_t> framePeriodNs(double fps, const std::filesystem::path& file) {
     return static_cast<int64_t>(static_cast<double>(kNsPerS) / fps);
 }
 }  // namespace
-
-// The enum lists the states in kSourceStateNames' order.
-static_assert(static_cast<int>(SourceState::kStarting) == 0 &&
-              static_cast<int>(SourceState::kRunning) == 1 &&
-              static_cast<int>(SourceState::kLost) == 2 &&
-              static_cast<int>(SourceState::kRecovering) == 3 &&
-              static_cast<size_t>(SourceState::kEnded) + 1 == kSourceStateNames.size());
-
-const char* toString(SourceState state) {
-    return sourceStateName(static_cast<int>(state));
-}
 
 SourceGeometry geometryFromSequence(const SequenceInfo& info) {
     SourceGeometry g;

@@ -6,7 +6,6 @@ add_library(canopy_dds
   src/publisher.cpp
   src/config_check.cpp
   src/subscriber.cpp
-  src/types.cpp
 )
 target_include_directories(canopy_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                       PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

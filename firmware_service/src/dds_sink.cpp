@@ -18,28 +18,6 @@ namespace {
 
 constexpr const char* kLog = "dds";
 
-uint32_t toUs(int64_t ns) {
-    constexpr int64_t kMaxUs = UINT32_MAX;
-    return static_cast<uint32_t>(std::clamp<int64_t>(ns / kNsPerUs, 0, kMaxUs));
-}
-
-// The driver's state as the wire enum: one enum-to-enum mapping.
-dds::SourceState toWire(drivers::SourceState state) {
-    switch (state) {
-        case drivers::SourceState::kStarting:
-            return dds::SourceState::kStarting;
-        case drivers::SourceState::kRunning:
-            return dds::SourceState::kRunning;
-        case drivers::SourceState::kLost:
-            return dds::SourceState::kLost;
-        case drivers::SourceState::kRecovering:
-            return dds::SourceState::kRecovering;
-        case drivers::SourceState::kEnded:
-            return dds::SourceState::kEnded;
-    }
-    return dds::SourceState::kStarting;
-}
-
 dds::TrunkInfo toWire(const algo::TrunkObject& t) {
     return {static_cast<float>(t.xM),          static_cast<float>(t.yM),
             static_cast<float>(t.diameterM),   static_cast<float>(t.rangeM),
@@ -61,11 +39,6 @@ void copyWater(const algo::FrameResult& result, dds::WaterBodiesInfo& out) {
     }
 }
 
-static_assert(algo::kMaxTrunks <= dds::kMaxTrunks &&
-                  algo::kMaxWaterBodies <= dds::kMaxWaterBodies &&
-                  algo::kMaxWaterOutline <= dds::kMaxWaterOutline,
-              "the wire lists must hold everything perception reports");
-
 class DdsSink final : public MapSink {
   public:
     explicit DdsSink(std::unique_ptr<dds::Publisher> publisher)
@@ -81,41 +54,18 @@ class DdsSink final : public MapSink {
         return written;
     }
 
-    bool publishHealth(const HealthSnapshot& h) override {
-        dds::HealthInfo w;
-        w.fps = static_cast<float>(h.fps);
-        w.framesCaptured = h.framesCaptured;
-        w.framesProcessed = h.framesProcessed;
-        w.framesPublished = h.framesPublished;
-        w.dropsRingFull = h.dropsNoFrameSlot + h.dropsNoMapSlot + h.dropsStale;
-        w.sourceFaults = h.sourceFaults;
-        w.deadlineMisses = h.deadlineMisses;
-        static_assert(kMetricStageCount == dds::kStageCount, "stage lists must match");
-        for (size_t s = 0; s < w.stages.size(); ++s) {
-            w.stages[s].p50Us = toUs(h.stages[s].p50Ns);
-            w.stages[s].p99Us = toUs(h.stages[s].p99Ns);
-            w.stages[s].maxUs = toUs(h.stages[s].maxNs);
-        }
-        w.sourceState = toWire(h.sourceStateCode);
-        w.stalledStage = h.stalledStage.data();
-        w.cameraGainDb = h.cameraGainDb;
-        w.cameraShutterMs = h.cameraShutterMs;
-        w.cameraTemperatureC = h.cameraTemperatureC;
-        return publisher_->publishHealth(w, h.stampRealtimeNs);
-    }
+    // The health goes to the adapter as it is: canopy_dds converts it once.
+    bool publishHealth(const Health& health) override { return publisher_->publishHealth(health); }
 
     bool publishDeadlineMiss(const MissEvent& miss, const MapHeader& header) override {
-        static_assert(
-            static_cast<int>(MetricStage::kEndToEnd) == static_cast<int>(dds::Stage::kEndToEnd),
-            "metric and wire stage orders must match");
         dds::DeadlineMissInfo info;
         info.captureRealtimeNs = header.captureRealtimeNs;
         info.frameSequence = miss.frameSequence;
-        info.stage = static_cast<dds::Stage>(miss.worstStage);
+        info.stage = miss.worstStage;
         info.latenessNs = miss.latenessNs;
         info.endToEndNs = miss.endToEndNs;
         info.deadlineNs = miss.deadlineNs;
-        std::copy(miss.partNs.begin(), miss.partNs.end(), info.stageNs.begin());
+        info.stageNs = miss.partNs;
         return publisher_->publishDeadlineMiss(info);
     }
 

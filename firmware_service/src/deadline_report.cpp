@@ -41,9 +41,7 @@ json stageJson(const LatencyHistogram& h, int64_t deadlineNs, double share) {
 // One miss's time per part, by stage name (end_to_end included).
 json partsJson(const StageTimes& partNs) {
     json parts = json::object();
-    for (int p = 0; p < kMetricStageCount; ++p) {
-        parts[metricStageName(static_cast<MetricStage>(p))] = toMs(partNs[static_cast<size_t>(p)]);
-    }
+    for (const StageInfo& part : kStages) parts[part.name] = toMs(partNs[stageIndex(part.stage)]);
     return parts;
 }
 
@@ -67,16 +65,15 @@ std::string utcStamp(int64_t realtimeNs, StampStyle style) {
 std::string buildDeadlineReport(const Engine& engine, const ReportContext& ctx) {
     const int64_t nowReal = realtimeNs();
     const int64_t nowMono = monotonicNs();
-    HealthSnapshot snap;
+    Health snap;
     engine.fillSnapshot(snap);
     const double durationS =
         static_cast<double>(nowMono - ctx.startMonoNs) / static_cast<double>(kNsPerS);
 
     json stages = json::object();
-    for (int s = 0; s < kMetricStageCount; ++s) {
-        const auto stage = static_cast<MetricStage>(s);
-        stages[metricStageName(stage)] = stageJson(engine.histogram(stage), ctx.deadlineNs,
-                                                   kDeadlineShare[static_cast<size_t>(s)]);
+    for (const StageInfo& stage : kStages) {
+        stages[stage.name] = stageJson(engine.histogram(stage.stage), ctx.deadlineNs,
+                                       kDeadlineShare[stageIndex(stage.stage)]);
     }
     json misses = json::array();
     for (const MissEvent& m : engine.missEvents()) {
@@ -85,7 +82,7 @@ std::string buildDeadlineReport(const Engine& engine, const ReportContext& ctx) 
                                       static_cast<double>(kNsPerS)},
                           {"end_to_end_ms", toMs(m.endToEndNs)},
                           {"lateness_ms", toMs(m.latenessNs)},
-                          {"stage", metricStageName(m.worstStage)},
+                          {"stage", stageName(m.worstStage)},
                           {"stage_ms", toMs(m.worstStageNs)},
                           {"parts_ms", partsJson(m.partNs)}});
     }
@@ -110,7 +107,7 @@ std::string buildDeadlineReport(const Engine& engine, const ReportContext& ctx) 
         {"config_file", ctx.configFile},
         {"source",
          {{"kind", ctx.sourceKind},
-          {"state", snap.sourceState.data()},
+          {"state", toString(snap.sourceState)},
           {"faults", snap.sourceFaults},
           {"timeouts", snap.sourceTimeouts},
           {"skipped", snap.sourceSkipped}}},

@@ -25,11 +25,6 @@ void prefaultStack() {
     (void)stack[0];
 }
 
-MetricStage metricFor(algo::Stage stage) {
-    return static_cast<MetricStage>(static_cast<int>(MetricStage::kRectify) +
-                                    static_cast<int>(stage));
-}
-
 // Tracks one thread's allocations after its warm-up.
 class WarmupTracker {
   public:
@@ -47,47 +42,17 @@ class WarmupTracker {
 };
 }  // namespace
 
-const char* metricStageName(MetricStage stage) {
-    switch (stage) {
-        case MetricStage::kCapture:
-            return "capture";
-        case MetricStage::kQueueWait:
-            return "queue_wait";
-        case MetricStage::kRectify:
-            return "rectify";
-        case MetricStage::kDisparity:
-            return "disparity";
-        case MetricStage::kVDisparity:
-            return "vdisparity";
-        case MetricStage::kGround:
-            return "ground";
-        case MetricStage::kLabels:
-            return "labels";
-        case MetricStage::kMap:
-            return "map";
-        case MetricStage::kPublishWait:
-            return "publish_wait";
-        case MetricStage::kPublish:
-            return "publish";
-        case MetricStage::kEndToEnd:
-            return "end_to_end";
-        case MetricStage::kCount:
-            break;
-    }
-    return "unknown";
-}
-
-MetricStage blamedPart(const StageTimes& partNs, int64_t deadlineNs) {
-    MetricStage worst = MetricStage::kCapture;
+Stage blamedPart(const StageTimes& partNs, int64_t deadlineNs) {
+    Stage worst = Stage::kCapture;
     double worstOverNs = -std::numeric_limits<double>::infinity();
-    for (int p = 0; p < kMetricStageCount; ++p) {
-        if (static_cast<MetricStage>(p) == MetricStage::kEndToEnd) continue;
-        const double shareNs =
-            kDeadlineShare[static_cast<size_t>(p)] * static_cast<double>(deadlineNs);
-        const double overNs = static_cast<double>(partNs[static_cast<size_t>(p)]) - shareNs;
+    for (const StageInfo& part : kStages) {
+        if (part.kind == StageKind::kWhole) continue;
+        const size_t p = stageIndex(part.stage);
+        const double shareNs = kDeadlineShare[p] * static_cast<double>(deadlineNs);
+        const double overNs = static_cast<double>(partNs[p]) - shareNs;
         if (overNs > worstOverNs) {
             worstOverNs = overNs;
-            worst = static_cast<MetricStage>(p);
+            worst = part.stage;
         }
     }
     return worst;
@@ -230,8 +195,7 @@ void Engine::captureLoop() {
         }
         const int64_t queuedNs = monotonicNs();
         frameQueuedMonoNs_[slot] = queuedNs;
-        histograms_[static_cast<size_t>(MetricStage::kCapture)].record(queuedNs -
-                                                                       target.captureMonoNs);
+        histograms_[stageIndex(Stage::kCapture)].record(queuedNs - target.captureMonoNs);
         (void)readyFrames_.tryPush(slot);
         slot = kNoSlot;
         frameReady_.notify();
@@ -289,13 +253,12 @@ void Engine::processFrame(uint32_t frameSlot, int64_t takenMonoNs) {
     }
     // The test stall stands for a first perception stage that stopped
     // making progress: its time is that stage's.
-    out.result.stageNs[static_cast<size_t>(algo::Stage::kRectify)] += stalledNs;
+    out.result.stageNs[stageIndex(Stage::kRectify)] += stalledNs;
     out.captureNs = frameQueuedMonoNs_[frameSlot] - frame.captureMonoNs;
     out.queueWaitNs = takenMonoNs - frameQueuedMonoNs_[frameSlot];
-    histograms_[static_cast<size_t>(MetricStage::kQueueWait)].record(out.queueWaitNs);
-    for (int s = 0; s < algo::kStageCount; ++s) {
-        histograms_[static_cast<size_t>(metricFor(static_cast<algo::Stage>(s)))].record(
-            out.result.stageNs[static_cast<size_t>(s)]);
+    histograms_[stageIndex(Stage::kQueueWait)].record(out.queueWaitNs);
+    for (const Stage stage : algo::kPipelineStages) {
+        histograms_[stageIndex(stage)].record(out.result.stageNs[stageIndex(stage)]);
     }
     out.header.sequence = frame.sequence;
     out.header.captureMonoNs = frame.captureMonoNs;
@@ -347,11 +310,11 @@ MissEvent Engine::recordMiss(const MapSlot& slot, const StageTimes& partNs) {
     MissEvent m;
     m.frameSequence = slot.header.sequence;
     m.captureMonoNs = slot.header.captureMonoNs;
-    m.endToEndNs = partNs[static_cast<size_t>(MetricStage::kEndToEnd)];
+    m.endToEndNs = partNs[stageIndex(Stage::kEndToEnd)];
     m.deadlineNs = config_.deadlineNs;
     m.latenessNs = m.endToEndNs - config_.deadlineNs;
     m.worstStage = blamedPart(partNs, config_.deadlineNs);
-    m.worstStageNs = partNs[static_cast<size_t>(m.worstStage)];
+    m.worstStageNs = partNs[stageIndex(m.worstStage)];
     m.partNs = partNs;
     const uint64_t n = missEventCount_.fetch_add(1, std::memory_order_relaxed);
     MissEventSlot& e = missEvents_[n % missEvents_.size()];
@@ -369,16 +332,15 @@ MissEvent Engine::recordMiss(const MapSlot& slot, const StageTimes& partNs) {
 // This frame's time in each part of the frame path, end to end last.
 StageTimes Engine::partsOf(const MapSlot& slot, int64_t doneNs) {
     StageTimes parts{};
-    parts[static_cast<size_t>(MetricStage::kCapture)] = slot.captureNs;
-    parts[static_cast<size_t>(MetricStage::kQueueWait)] = slot.queueWaitNs;
-    for (int s = 0; s < algo::kStageCount; ++s) {
-        parts[static_cast<size_t>(metricFor(static_cast<algo::Stage>(s)))] =
-            slot.result.stageNs[static_cast<size_t>(s)];
+    parts[stageIndex(Stage::kCapture)] = slot.captureNs;
+    parts[stageIndex(Stage::kQueueWait)] = slot.queueWaitNs;
+    for (const Stage stage : algo::kPipelineStages) {
+        parts[stageIndex(stage)] = slot.result.stageNs[stageIndex(stage)];
     }
-    parts[static_cast<size_t>(MetricStage::kPublishWait)] =
+    parts[stageIndex(Stage::kPublishWait)] =
         slot.header.publishStartMonoNs - slot.perceptionDoneMonoNs;
-    parts[static_cast<size_t>(MetricStage::kPublish)] = doneNs - slot.header.publishStartMonoNs;
-    parts[static_cast<size_t>(MetricStage::kEndToEnd)] = doneNs - slot.header.captureMonoNs;
+    parts[stageIndex(Stage::kPublish)] = doneNs - slot.header.publishStartMonoNs;
+    parts[stageIndex(Stage::kEndToEnd)] = doneNs - slot.header.captureMonoNs;
     return parts;
 }
 
@@ -388,11 +350,10 @@ void Engine::publishSlot(uint32_t mapSlot) {
     const bool ok = sink_->publishMap(slot.header, slot.result);
     const int64_t doneNs = monotonicNs();
     const StageTimes parts = partsOf(slot, doneNs);
-    for (MetricStage part :
-         {MetricStage::kPublishWait, MetricStage::kPublish, MetricStage::kEndToEnd}) {
-        histograms_[static_cast<size_t>(part)].record(parts[static_cast<size_t>(part)]);
+    for (const Stage part : {Stage::kPublishWait, Stage::kPublish, Stage::kEndToEnd}) {
+        histograms_[stageIndex(part)].record(parts[stageIndex(part)]);
     }
-    const int64_t endToEndNs = parts[static_cast<size_t>(MetricStage::kEndToEnd)];
+    const int64_t endToEndNs = parts[stageIndex(Stage::kEndToEnd)];
     if (ok) {
         counters_.published.fetch_add(1, std::memory_order_relaxed);
     } else {
@@ -447,7 +408,7 @@ void Engine::setTestStall(int64_t frame, int64_t stallNs) {
     testStallFrame_.store(frame, std::memory_order_relaxed);
 }
 
-bool Engine::submitHealth(const HealthSnapshot& health) {
+bool Engine::submitHealth(const Health& health) {
     const auto slot = freeHealth_.tryPop();
     if (!slot) return false;
     healthSlots_[*slot] = health;
@@ -470,7 +431,7 @@ std::array<uint64_t, kThreadCount> Engine::allocationsAfterWarmup() const {
     return out;
 }
 
-void Engine::fillSnapshot(HealthSnapshot& out) const {
+void Engine::fillSnapshot(Health& out) const {
     out.framesCaptured = counters_.captured.load();
     out.framesProcessed = counters_.processed.load();
     out.framesPublished = counters_.published.load();
@@ -485,7 +446,7 @@ void Engine::fillSnapshot(HealthSnapshot& out) const {
     out.sourceSkipped = sc.skipped.load();
     out.cameraGainDb = source_->gainDbNow();
     out.cameraShutterMs = source_->shutterMsNow();
-    for (int s = 0; s < kMetricStageCount; ++s) {
+    for (int s = 0; s < kStageCount; ++s) {
         const LatencySummary sum = histograms_[static_cast<size_t>(s)].summary();
         StageLatency& l = out.stages[static_cast<size_t>(s)];
         l.p50Ns = sum.p50Ns;
@@ -494,9 +455,7 @@ void Engine::fillSnapshot(HealthSnapshot& out) const {
         l.maxNs = sum.maxNs;
         l.count = sum.count;
     }
-    out.sourceStateCode = source_->state();
-    std::strncpy(out.sourceState.data(), drivers::toString(out.sourceStateCode),
-                 out.sourceState.size() - 1);
+    out.sourceState = source_->state();
 }
 
 std::vector<MissEvent> Engine::missEvents() const {
@@ -511,7 +470,7 @@ std::vector<MissEvent> Engine::missEvents() const {
         m.captureMonoNs = e.captureMonoNs.load();
         m.endToEndNs = e.endToEndNs.load();
         m.latenessNs = e.latenessNs.load();
-        m.worstStage = static_cast<MetricStage>(e.worstStage.load());
+        m.worstStage = static_cast<Stage>(e.worstStage.load());
         m.worstStageNs = e.worstStageNs.load();
         m.deadlineNs = config_.deadlineNs;
         for (size_t p = 0; p < m.partNs.size(); ++p) m.partNs[p] = e.partNs[p].load();

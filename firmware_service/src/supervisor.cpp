@@ -111,7 +111,7 @@ class Supervisor {
     void noteSourceState();
     bool writeReport(const char* reason);
     void applySupervisorKeys();
-    std::string statusLine(const HealthSnapshot& snap) const;
+    std::string statusLine(const Health& snap) const;
 
     DaemonOptions options_;
     ServiceConfig config_;
@@ -346,10 +346,10 @@ void Supervisor::checkProgress(int64_t nowNs) {
     nextCheckNs_ = nowNs + checkIntervalNs_;
 }
 
-std::string Supervisor::statusLine(const HealthSnapshot& s) const {
+std::string Supervisor::statusLine(const Health& s) const {
     char line[256];
-    const uint64_t drops = s.dropsNoFrameSlot + s.dropsNoMapSlot + s.dropsStale;
-    const auto& e2e = s.stages[static_cast<size_t>(MetricStage::kEndToEnd)];
+    const uint64_t drops = s.dropsRingFull();
+    const auto& e2e = s.stages[stageIndex(Stage::kEndToEnd)];
     // Camera sources add the gain and shutter in effect (not for replay).
     char exposure[64] = "";
     if (std::isfinite(s.cameraGainDb) && std::isfinite(s.cameraShutterMs)) {
@@ -361,15 +361,15 @@ std::string Supervisor::statusLine(const HealthSnapshot& s) const {
                   s.fps, static_cast<double>(e2e.p99Ns) / static_cast<double>(kNsPerMs),
                   static_cast<unsigned long long>(s.deadlineMisses),
                   static_cast<unsigned long long>(drops),
-                  static_cast<unsigned long long>(s.sourceFaults), s.sourceState.data(), exposure,
-                  stalled_.empty() ? "" : " STALLED stage=", stalled_.c_str());
+                  static_cast<unsigned long long>(s.sourceFaults), toString(s.sourceState),
+                  exposure, stalled_.empty() ? "" : " STALLED stage=", stalled_.c_str());
     std::string out = line;
     if (reportWriteFailures_ > 0 && !reportError_.empty()) {
         out += " REPORT_WRITE_FAILED=" + std::to_string(reportWriteFailures_) + " (" +
                reportError_ + ")";
     }
     if (const std::string detail = engine_->source().stateDetail();
-        !detail.empty() && s.sourceStateCode != drivers::SourceState::kRunning) {
+        !detail.empty() && s.sourceState != SourceState::kRunning) {
         out += " (" + detail + ")";
     }
     if (!lastReload_.empty()) out += " last_reload=" + lastReload_;
@@ -377,7 +377,7 @@ std::string Supervisor::statusLine(const HealthSnapshot& s) const {
 }
 
 void Supervisor::publishStatus(int64_t nowNs) {
-    HealthSnapshot snap;
+    Health snap;
     engine_->fillSnapshot(snap);
     snap.sequence = healthSequence_++;
     snap.stampRealtimeNs = realtimeNs();
@@ -402,7 +402,7 @@ void Supervisor::noteSourceState() {
         (state == drivers::SourceState::kLost || state == drivers::SourceState::kRecovering)) {
         const std::string detail = source.stateDetail();
         logEvent(LogEvent::kCameraLost, LogLevel::kWarning, kLog,
-                 std::string("source ") + source.kind() + ": camera " + drivers::toString(state) +
+                 std::string("source ") + source.kind() + ": camera " + toString(state) +
                      (detail.empty() ? ", reopening" : ": " + detail),
                  "capture", true);
     }

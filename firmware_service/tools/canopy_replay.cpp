@@ -116,8 +116,8 @@ int run(const Options& opt) {
     }
     std::ofstream timing(opt.output / "timing.csv");
     timing << "frame";
-    for (int s = 0; s < canopy::algo::kStageCount; ++s) {
-        timing << ',' << canopy::algo::stageName(static_cast<canopy::algo::Stage>(s)) << "_ms";
+    for (const canopy::Stage stage : canopy::algo::kPipelineStages) {
+        timing << ',' << canopy::stageName(stage) << "_ms";
     }
     timing << ",total_ms,ground_valid,camera_height_m,camera_pitch_deg,horizon_row\n";
     std::ofstream trunks(opt.output / "trunks.csv");
@@ -173,7 +173,9 @@ int run(const Options& opt) {
             disparity16);
         writeTrunks(f, result, trunks);
         timing << f;
-        for (int64_t ns : result.stageNs) timing << ',' << static_cast<double>(ns) * 1e-6;
+        for (const canopy::Stage stage : canopy::algo::kPipelineStages) {
+            timing << ',' << static_cast<double>(result.stageNs[canopy::stageIndex(stage)]) * 1e-6;
+        }
         timing << ',' << static_cast<double>(totalNs) * 1e-6 << ',' << (result.ground.valid ? 1 : 0)
                << ',' << result.ground.cameraHeightM << ',' << result.ground.cameraPitchDeg << ','
                << result.ground.horizonRow << '\n';

@@ -2,6 +2,7 @@
 // accuracy, determinism, rectification, stall injection, stage names.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -139,7 +140,7 @@ TEST_P(PipelineOnScene, RecoversGroundAndMapsTheBox) {
     const auto groundCell = static_cast<size_t>(30) * static_cast<size_t>(result.grid.widthCells) +
                             115;  // x 3.0 m, y 1.5 m
     EXPECT_EQ(result.grid.cost[groundCell], 0);
-    for (int s = 0; s < kStageCount; ++s) EXPECT_GE(result.stageNs[static_cast<size_t>(s)], 0);
+    for (const Stage s : kPipelineStages) EXPECT_GE(result.stageNs[stageIndex(s)], 0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Matchers, PipelineOnScene,
@@ -315,16 +316,39 @@ TEST(Pipeline, TestStallBusyWaitsInTheGroundStage) {
 
     ASSERT_EQ(sut->process(renderedPair().left, renderedPair().right, result), FrameStatus::kOk);
 
-    EXPECT_GE(result.stageNs[static_cast<size_t>(Stage::kGround)], kStallNs);
+    EXPECT_GE(result.stageNs[stageIndex(Stage::kGround)], kStallNs);
 }
 
-TEST(Pipeline, StageNames) {
+TEST(Pipeline, ItsStagesAreTheAlgoRowsOfTheStageTable) {
+    const std::array<Stage, 6> expected = {Stage::kRectify, Stage::kDisparity, Stage::kVDisparity,
+                                           Stage::kGround,  Stage::kLabels,    Stage::kMap};
+    EXPECT_EQ(kPipelineStages, expected);
     EXPECT_STREQ(stageName(Stage::kRectify), "rectify");
     EXPECT_STREQ(stageName(Stage::kDisparity), "disparity");
     EXPECT_STREQ(stageName(Stage::kVDisparity), "vdisparity");
     EXPECT_STREQ(stageName(Stage::kGround), "ground");
     EXPECT_STREQ(stageName(Stage::kLabels), "labels");
     EXPECT_STREQ(stageName(Stage::kMap), "map");
+}
+
+TEST(Pipeline, TimesOnlyItsOwnStages) {
+    constexpr int64_t kUntouched = -1;
+    auto sut = makePipeline(config());
+    ASSERT_TRUE(sut);
+    FrameResult result;
+    sut->prepareResult(result);
+    result.stageNs.fill(kUntouched);
+
+    ASSERT_EQ(sut->process(renderedPair().left, renderedPair().right, result), FrameStatus::kOk);
+
+    for (const StageInfo& stage : kStages) {
+        const int64_t ns = result.stageNs[stageIndex(stage.stage)];
+        if (stage.kind == StageKind::kAlgo) {
+            EXPECT_GE(ns, 0) << stage.name;
+        } else {
+            EXPECT_EQ(ns, kUntouched) << stage.name << " is the daemon's to measure";
+        }
+    }
 }
 
 }  // namespace

@@ -476,6 +476,7 @@ void singleCore(const Input& in, const Options& o) {
     pipeline->prepareResult(result);
     const size_t n = in.frames.size();
     (void)pipeline->process(in.frames[0].left, in.frames[0].right, result);  // warm-up
+    // By stageIndex(); the kPipelineStages entries are used.
     std::vector<std::vector<int64_t>> stageNs(kStageCount);
     GroundStats ground;
     LabelStats labels;
@@ -483,8 +484,8 @@ void singleCore(const Input& in, const Options& o) {
     const auto total = timeRuns(o.frames, [&](int i) {
         const Frame& f = in.frames[static_cast<size_t>(i) % n];
         (void)pipeline->process(f.left, f.right, result);
-        for (int s = 0; s < kStageCount; ++s)
-            stageNs[static_cast<size_t>(s)].push_back(result.stageNs[static_cast<size_t>(s)]);
+        for (const Stage s : kPipelineStages)
+            stageNs[stageIndex(s)].push_back(result.stageNs[stageIndex(s)]);
         if (static_cast<size_t>(i) < n) {
             ground.add(result.ground);
             labels.add(result.labels, f.truthLabels);
@@ -496,8 +497,8 @@ void singleCore(const Input& in, const Options& o) {
         algorithmName(o.pipelineAlgorithm),
         o.groundMethod == GroundMethod::kKmeans ? "kmeans" : "ransac", o.frames);
     printHeader();
-    for (int s = 0; s < kStageCount; ++s)
-        printRow(stageName(static_cast<Stage>(s)), percentilesMs(stageNs[static_cast<size_t>(s)]));
+    for (const Stage s : kPipelineStages)
+        printRow(stageName(s), percentilesMs(stageNs[stageIndex(s)]));
     const Percentiles e2e = percentilesMs(total);
     printRow("end-to-end", e2e);
     std::printf("  max sustained: %.1f fps (1 / mean), measured throughput %.1f fps\n",
@@ -699,7 +700,7 @@ void references(const Input& in, const Options& o, const std::vector<cv::Mat>& l
             std::vector<int64_t> ns;
             for (int i = 0; i < runs; ++i) {
                 (void)(*p)->process(in.frames[0].left, in.frames[0].right, r);
-                ns.push_back(r.stageNs[static_cast<size_t>(Stage::kRectify)]);
+                ns.push_back(r.stageNs[stageIndex(Stage::kRectify)]);
             }
             printRow("pipeline rectify (2 sides)", percentilesMs(ns));
         }

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -72,21 +73,27 @@ bool mapsMatched(const Publisher& pub, const Subscriber& sub) {
     return pub.stats().mapSubscribers >= 1 && sub.events().matchedMapWriters >= 1;
 }
 
-HealthInfo makeHealth(int salt) {
-    HealthInfo health;
-    health.fps = 14.5f + static_cast<float>(salt);
+// Whole microseconds everywhere: the wire's unit.
+Health makeHealth(int salt) {
+    Health health;
+    health.fps = 14.5 + salt;
     health.framesCaptured = 1000 + static_cast<uint64_t>(salt);
     health.framesProcessed = 990 + static_cast<uint64_t>(salt);
     health.framesPublished = 980 + static_cast<uint64_t>(salt);
-    health.dropsRingFull = 3;
+    health.dropsNoFrameSlot = 1;
+    health.dropsNoMapSlot = 2;
+    health.dropsStale = 4;
     health.sourceFaults = 2;
     health.deadlineMisses = 1;
-    for (int i = 0; i < kStageCount; ++i) {
-        const auto base = static_cast<uint32_t>(100 * (i + 1) + salt);
-        health.stages[static_cast<size_t>(i)] = {base, base + 10, base + 20};
+    for (size_t i = 0; i < health.stages.size(); ++i) {
+        const int64_t baseNs = (100 * static_cast<int64_t>(i + 1) + salt) * kNsPerUs;
+        health.stages[i].p50Ns = baseNs;
+        health.stages[i].p99Ns = baseNs + 10 * kNsPerUs;
+        health.stages[i].maxNs = baseNs + 20 * kNsPerUs;
     }
     health.sourceState = SourceState::kRecovering;
-    health.stalledStage = "perception";
+    const std::string stalled = "perception";
+    std::copy(stalled.begin(), stalled.end(), health.stalledStage.begin());
     health.cameraGainDb = 6.5f;
     health.cameraShutterMs = 8.25f;
     return health;  // temperature stays NaN (unknown)
@@ -165,31 +172,32 @@ TEST(DdsPubSub, HealthRoundTripCarriesEveryField) {
     auto sub = makeSubscriber(subscriberConfig(kDomainHealthRoundTrip));
     ASSERT_TRUE(sut && sub);
     ASSERT_TRUE(waitUntil([&] { return sut->stats().healthSubscribers >= 1; }));
-    const HealthInfo health = makeHealth(/*salt=*/5);
+    Health health = makeHealth(/*salt=*/5);
     const int64_t stampNs = realtimeNs();
+    health.stampRealtimeNs = stampNs;
 
     // Act
-    ASSERT_TRUE(sut->publishHealth(health, stampNs));
+    ASSERT_TRUE(sut->publishHealth(health));
     ReceivedHealth received;
     ASSERT_TRUE(receiveHealth(*sub, received));
 
     // Assert
-    const HealthInfo& got = received.health;
+    const Health& got = received.health;
     EXPECT_EQ(received.header.sensorId, kSensorA);
     EXPECT_EQ(received.header.stampRealtimeNs, stampNs);
     EXPECT_EQ(received.header.sequence, 0u);
     EXPECT_EQ(received.header.frameId, "base_link");
-    EXPECT_FLOAT_EQ(got.fps, health.fps);
+    EXPECT_FLOAT_EQ(static_cast<float>(got.fps), static_cast<float>(health.fps));
     EXPECT_EQ(got.framesCaptured, health.framesCaptured);
     EXPECT_EQ(got.framesProcessed, health.framesProcessed);
     EXPECT_EQ(got.framesPublished, health.framesPublished);
-    EXPECT_EQ(got.dropsRingFull, health.dropsRingFull);
+    EXPECT_EQ(got.dropsRingFull(), health.dropsRingFull());  // the wire carries the sum
     EXPECT_EQ(got.sourceFaults, health.sourceFaults);
     EXPECT_EQ(got.deadlineMisses, health.deadlineMisses);
     for (size_t i = 0; i < health.stages.size(); ++i) {
-        EXPECT_EQ(got.stages[i].p50Us, health.stages[i].p50Us) << kStageNames[i];
-        EXPECT_EQ(got.stages[i].p99Us, health.stages[i].p99Us) << kStageNames[i];
-        EXPECT_EQ(got.stages[i].maxUs, health.stages[i].maxUs) << kStageNames[i];
+        EXPECT_EQ(got.stages[i].p50Ns, health.stages[i].p50Ns) << kStages[i].name;
+        EXPECT_EQ(got.stages[i].p99Ns, health.stages[i].p99Ns) << kStages[i].name;
+        EXPECT_EQ(got.stages[i].maxNs, health.stages[i].maxNs) << kStages[i].name;
     }
     EXPECT_EQ(got.sourceState, health.sourceState);
     EXPECT_EQ(got.stalledStage, health.stalledStage);

@@ -95,7 +95,7 @@ void publishUntil(Publisher& pub, const std::function<bool()>& done, int64_t tim
     auto next = std::chrono::steady_clock::now();
     while (!done() && monotonicNs() < deadlineNs) {
         if (monotonicNs() >= nextHealthNs) {
-            HealthInfo health;
+            Health health;
             health.sourceState = SourceState::kRunning;
             health.framesPublished = sequence;
             pub.publishHealth(health);

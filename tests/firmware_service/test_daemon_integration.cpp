@@ -200,7 +200,7 @@ TEST_F(DaemonTest, StalledPerceptionWithholdsWatchdogUntilItRecovers) {
     // The stall stands for a stalled first perception stage: blamed there,
     // with its time in that part of the breakdown.
     EXPECT_EQ(miss.stage, "rectify");
-    EXPECT_GE(miss.stageNs[2], stallNs);  // kStageNames[2] == "rectify"
+    EXPECT_GE(miss.stageNs[canopy::stageIndex(canopy::Stage::kRectify)], stallNs);
     EXPECT_GT(miss.deadlineNs, 0);
     daemon_->signal(SIGTERM);
     EXPECT_EQ(daemon_->waitExit(kExitTimeoutNs), 0) << daemon_->log();

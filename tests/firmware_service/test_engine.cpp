@@ -35,7 +35,7 @@ class RecordingSink final : public MapSink {
         changed_.notify_all();
         return true;
     }
-    bool publishHealth(const HealthSnapshot& /*health*/) override {
+    bool publishHealth(const Health& /*health*/) override {
         std::lock_guard lock(mutex_);
         ++health_;
         changed_.notify_all();
@@ -137,8 +137,7 @@ TEST(Engine, FastPacingPublishesEveryFrameInOrderAndFinishes) {
     EXPECT_EQ(sut.sink->sequences(), expected);
     const auto& c = sut.engine->counters();
     EXPECT_EQ(c.dropsNoFrameSlot.load() + c.dropsNoMapSlot.load() + c.dropsStale.load(), 0u);
-    EXPECT_EQ(sut.engine->histogram(MetricStage::kEndToEnd).count(),
-              static_cast<uint64_t>(kFrames));
+    EXPECT_EQ(sut.engine->histogram(Stage::kEndToEnd).count(), static_cast<uint64_t>(kFrames));
 }
 
 TEST(Engine, TestStallArmedForAPassedFrameFiresOnceOnTheNextOne) {
@@ -196,7 +195,7 @@ TEST(Engine, StalledPublisherMakesPerceptionDropNotWaitAndCaptureGoesOn) {
 TEST(Engine, HealthSubmittedByTheSupervisorIsPublished) {
     Rig sut = makeRig(drivers::ReplayPacing::kRealTime, 0, false);
     ASSERT_TRUE(sut.engine->start().ok());
-    HealthSnapshot snap;
+    Health snap;
     sut.engine->fillSnapshot(snap);
     ASSERT_TRUE(sut.engine->submitHealth(snap));
     EXPECT_TRUE(sut.sink->waitUntil([](RecordingSink& s) { return s.health() >= 1; }));

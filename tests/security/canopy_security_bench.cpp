@@ -100,7 +100,7 @@ int runPublisher(uint32_t domainId, double rateHz) {
         return kExitFailed;
     }
     const algo::TerrainGrid grid = makeGrid();
-    dds::HealthInfo health;
+    dds::Health health;
     std::vector<int64_t> writeNs;
     const auto periodNs = static_cast<int64_t>(static_cast<double>(kNsPerS) / rateHz);
     int64_t nextNs = monotonicNs();

@@ -207,7 +207,7 @@ int runPublisher(uint32_t domainId, const std::string& frameId, uint64_t sequenc
     std::printf("publisher: ready on domain %u\n", domainId);
     std::fflush(stdout);
     const algo::TerrainGrid grid = makeWallGrid();
-    dds::HealthInfo health;
+    dds::Health health;
     health.sourceState = dds::SourceState::kRunning;
     long long maxMapSubscribers = 0;
     const int64_t endNs = monotonicNs() + kChildRunLimitNs;

@@ -343,7 +343,7 @@ class Recorder {
                 const auto& h = health.health;
                 got.health.push_back({nowS(), static_cast<double>(h.fps), h.framesPublished,
                                       h.sourceFaults, h.deadlineMisses,
-                                      dds::toString(h.sourceState), h.stalledStage});
+                                      canopy::toString(h.sourceState), h.stalledStage.data()});
             }
             while (sub_->takeDeadlineMiss(miss)) {
                 got.misses.push_back({realtimeToSoakS(miss.header.stampRealtimeNs),

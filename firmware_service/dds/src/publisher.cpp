@@ -328,9 +328,9 @@ bool Publisher::waitForAcknowledgements(double timeoutS) const {
     return true;
 }
 
-bool Publisher::publishHealth(const HealthInfo& health, int64_t stampRealtimeNs) {
+bool Publisher::publishHealth(const Health& health) {
     Impl& s = *impl_;
-    const int64_t stampNs = stampRealtimeNs != 0 ? stampRealtimeNs : realtimeNs();
+    const int64_t stampNs = health.stampRealtimeNs != 0 ? health.stampRealtimeNs : realtimeNs();
     wire::setStamp(s.healthSample->header, stampNs, s.healthSequence++, 0);
     wire::copyHealth(health, *s.healthSample);
     const dds_return_t rc = dds_write(s.healthWriter, s.healthSample.get());

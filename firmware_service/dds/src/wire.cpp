@@ -2,6 +2,7 @@
 #include "wire.h"
 
 #include <algorithm>
+#include <array>
 #include <cstring>
 #include <limits>
 
@@ -11,13 +12,42 @@ namespace canopy::dds::wire {
 
 namespace {
 
-static_assert(kMaxMapCells == canopy_msg_MAX_MAP_CELLS, "types.h and canopy.idl disagree");
-static_assert(kStageCount == canopy_msg_STAGE_COUNT, "types.h and canopy.idl disagree");
-static_assert(kMaxTrunks == canopy_msg_MAX_TRUNKS && kMaxObstacles == canopy_msg_MAX_OBSTACLES &&
-                  kMaxWaterBodies == canopy_msg_MAX_WATER_BODIES &&
-                  kMaxWaterOutline == canopy_msg_MAX_WATER_OUTLINE &&
+// The IDL's capacities against their one C++ definition each.
+static_assert(algo::kMaxTrunks == canopy_msg_MAX_TRUNKS &&
+                  algo::kMaxObstacles == canopy_msg_MAX_OBSTACLES &&
+                  algo::kMaxWaterBodies == canopy_msg_MAX_WATER_BODIES &&
+                  algo::kMaxWaterOutline == canopy_msg_MAX_WATER_OUTLINE,
+              "canopy/algo/frame_capacities.h and canopy.idl disagree");
+static_assert(kMaxMapCells == canopy_msg_MAX_MAP_CELLS &&
                   kMaxLabelPixels == canopy_msg_MAX_LABEL_PIXELS,
-              "types.h and canopy.idl disagree");
+              "canopy/dds/types.h and canopy.idl disagree");
+// The stage table (canopy/common/stages.h) against Health.stages and
+// DeadlineMiss.stage_us, the health text against stalled_stage.
+static_assert(kStageCount == canopy_msg_STAGE_COUNT,
+              "canopy/common/stages.h and canopy.idl disagree");
+constexpr bool stageNamesFit() {
+    for (const StageInfo& s : kStages) {
+        size_t n = 0;
+        while (s.name[n] != '\0') ++n;
+        if (n + 1 > canopy_msg_STAGE_NAME_CAPACITY) return false;
+    }
+    return true;
+}
+static_assert(stageNamesFit(), "a stage name is longer than canopy.idl's STAGE_NAME_CAPACITY");
+static_assert(kStalledTextBytes == canopy_msg_STALLED_TEXT_CAPACITY,
+              "canopy/common/health.h and canopy.idl disagree");
+
+// canopy::SourceState lists the states in the IDL enum's order, so the
+// conversion is a cast.
+constexpr bool sameState(canopy_msg_SourceState wire, SourceState ours) {
+    return static_cast<int>(wire) == static_cast<int>(ours);
+}
+static_assert(sameState(canopy_msg_SOURCE_STARTING, SourceState::kStarting) &&
+                  sameState(canopy_msg_SOURCE_RUNNING, SourceState::kRunning) &&
+                  sameState(canopy_msg_SOURCE_LOST, SourceState::kLost) &&
+                  sameState(canopy_msg_SOURCE_RECOVERING, SourceState::kRecovering) &&
+                  sameState(canopy_msg_SOURCE_ENDED, SourceState::kEnded),
+              "canopy/common/source_state.h and canopy.idl disagree");
 
 // Marker display: trunk height is not measured, so cylinders get a nominal
 // height; flat obstacles still get a visible box.
@@ -42,6 +72,22 @@ void copyName(char (&dst)[N], const char* src) {
     std::strncpy(dst, src, N - 1);
 }
 
+// Fixed text buffer to fixed text buffer of the same capacity, always
+// NUL-terminated (whatever a remote sender wrote).
+template <size_t N>
+void copyText(const char* src, char* dst) {
+    std::memset(dst, 0, N);
+    std::memcpy(dst, src, strnlen(src, N - 1));
+}
+template <size_t N>
+void copyName(char (&dst)[N], const std::array<char, N>& src) {
+    copyText<N>(src.data(), dst);
+}
+template <size_t N>
+void copyName(std::array<char, N>& dst, const char (&src)[N]) {
+    copyText<N>(src, dst.data());
+}
+
 template <size_t N>
 std::string readName(const char (&src)[N]) {
     return std::string(src, strnlen(src, N));
@@ -53,35 +99,18 @@ uint32_t toClampedUs(int64_t ns) {
 }
 
 canopy_msg_SourceState toWire(SourceState state) {
-    switch (state) {
-        case SourceState::kStarting:
-            return canopy_msg_SOURCE_STARTING;
-        case SourceState::kRunning:
-            return canopy_msg_SOURCE_RUNNING;
-        case SourceState::kLost:
-            return canopy_msg_SOURCE_LOST;
-        case SourceState::kRecovering:
-            return canopy_msg_SOURCE_RECOVERING;
-        case SourceState::kEnded:
-            return canopy_msg_SOURCE_ENDED;
-    }
-    return canopy_msg_SOURCE_STARTING;
+    return static_cast<canopy_msg_SourceState>(state);
 }
 
+// A value off the enum (a newer daemon) reads as starting.
 SourceState fromWire(canopy_msg_SourceState state) {
-    switch (state) {
-        case canopy_msg_SOURCE_STARTING:
-            return SourceState::kStarting;
-        case canopy_msg_SOURCE_RUNNING:
-            return SourceState::kRunning;
-        case canopy_msg_SOURCE_LOST:
-            return SourceState::kLost;
-        case canopy_msg_SOURCE_RECOVERING:
-            return SourceState::kRecovering;
-        case canopy_msg_SOURCE_ENDED:
-            return SourceState::kEnded;
-    }
-    return SourceState::kStarting;
+    const auto value = static_cast<int>(state);
+    return value >= 0 && value < kSourceStateCount ? static_cast<SourceState>(value)
+                                                   : SourceState::kStarting;
+}
+
+uint64_t nsFromUs(uint32_t us) {
+    return static_cast<uint64_t>(us) * kNsPerUs;
 }
 
 template <typename T>
@@ -101,8 +130,8 @@ void initHeader(canopy_msg_Header& header, uint32_t sensorId, const std::string&
 }
 
 void initHealth(canopy_msg_Health& sample) {
-    for (int i = 0; i < kStageCount; ++i) {
-        copyName(sample.stages[i].name, kStageNames[static_cast<size_t>(i)]);
+    for (const StageInfo& stage : kStages) {
+        copyName(sample.stages[stageIndex(stage.stage)].name, stage.name);
     }
 }
 
@@ -139,22 +168,22 @@ void copyGrid(const algo::TerrainGrid& grid, canopy_msg_TerrainMap& sample, int 
     copyLayer(grid.cost, sample.cost, used, previous);
 }
 
-void copyHealth(const HealthInfo& health, canopy_msg_Health& sample) {
-    sample.fps = health.fps;
+void copyHealth(const Health& health, canopy_msg_Health& sample) {
+    sample.fps = static_cast<float>(health.fps);
     sample.frames_captured = health.framesCaptured;
     sample.frames_processed = health.framesProcessed;
     sample.frames_published = health.framesPublished;
-    sample.drops_ring_full = health.dropsRingFull;
+    sample.drops_ring_full = health.dropsRingFull();
     sample.source_faults = health.sourceFaults;
     sample.deadline_misses = health.deadlineMisses;
-    for (int i = 0; i < kStageCount; ++i) {
-        const StageLatency& stage = health.stages[static_cast<size_t>(i)];
-        sample.stages[i].p50_us = stage.p50Us;
-        sample.stages[i].p99_us = stage.p99Us;
-        sample.stages[i].max_us = stage.maxUs;
+    for (size_t i = 0; i < health.stages.size(); ++i) {
+        const StageLatency& stage = health.stages[i];
+        sample.stages[i].p50_us = toClampedUs(stage.p50Ns);
+        sample.stages[i].p99_us = toClampedUs(stage.p99Ns);
+        sample.stages[i].max_us = toClampedUs(stage.maxNs);
     }
     sample.source_state = toWire(health.sourceState);
-    copyName(sample.stalled_stage, health.stalledStage.c_str());
+    copyName(sample.stalled_stage, health.stalledStage);
     sample.camera_gain_db = health.cameraGainDb;
     sample.camera_shutter_ms = health.cameraShutterMs;
     sample.camera_temperature_c = health.cameraTemperatureC;
@@ -162,7 +191,7 @@ void copyHealth(const HealthInfo& health, canopy_msg_Health& sample) {
 
 void copyDeadlineMiss(const DeadlineMissInfo& miss, canopy_msg_DeadlineMiss& sample) {
     sample.frame_sequence = miss.frameSequence;
-    copyName(sample.stage, toString(miss.stage));
+    copyName(sample.stage, stageName(miss.stage));
     sample.lateness_us = toClampedUs(miss.latenessNs);
     sample.end_to_end_us = toClampedUs(miss.endToEndNs);
     sample.deadline_us = toClampedUs(miss.deadlineNs);
@@ -489,22 +518,23 @@ bool readMap(const canopy_msg_TerrainMap& sample, algo::TerrainGrid& grid) {
     return true;
 }
 
-void readHealth(const canopy_msg_Health& sample, HealthInfo& out) {
-    out.fps = sample.fps;
+void readHealth(const canopy_msg_Health& sample, Health& out) {
+    out = Health{};
+    out.fps = static_cast<double>(sample.fps);
     out.framesCaptured = sample.frames_captured;
     out.framesProcessed = sample.frames_processed;
     out.framesPublished = sample.frames_published;
-    out.dropsRingFull = sample.drops_ring_full;
+    out.dropsNoFrameSlot = sample.drops_ring_full;  // the wire's sum (see Health)
     out.sourceFaults = sample.source_faults;
     out.deadlineMisses = sample.deadline_misses;
-    for (int i = 0; i < kStageCount; ++i) {
-        StageLatency& stage = out.stages[static_cast<size_t>(i)];
-        stage.p50Us = sample.stages[i].p50_us;
-        stage.p99Us = sample.stages[i].p99_us;
-        stage.maxUs = sample.stages[i].max_us;
+    for (size_t i = 0; i < out.stages.size(); ++i) {
+        StageLatency& stage = out.stages[i];
+        stage.p50Ns = static_cast<int64_t>(nsFromUs(sample.stages[i].p50_us));
+        stage.p99Ns = static_cast<int64_t>(nsFromUs(sample.stages[i].p99_us));
+        stage.maxNs = static_cast<int64_t>(nsFromUs(sample.stages[i].max_us));
     }
     out.sourceState = fromWire(sample.source_state);
-    out.stalledStage = readName(sample.stalled_stage);
+    copyName(out.stalledStage, sample.stalled_stage);
     out.cameraGainDb = sample.camera_gain_db;
     out.cameraShutterMs = sample.camera_shutter_ms;
     out.cameraTemperatureC = sample.camera_temperature_c;

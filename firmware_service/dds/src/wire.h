@@ -26,7 +26,9 @@ bool fits(const algo::TerrainGrid& grid);
 // Copies the grid into `sample`; cells beyond the used area (up to
 // previousCells) are cleared so the sample never carries stale data.
 void copyGrid(const algo::TerrainGrid& grid, canopy_msg_TerrainMap& sample, int previousCells);
-void copyHealth(const HealthInfo& health, canopy_msg_Health& sample);
+// The one conversion of the daemon's health to the wire: nanoseconds to
+// clamped microseconds, the ring drops summed, the state enum cast.
+void copyHealth(const Health& health, canopy_msg_Health& sample);
 
 void copyDeadlineMiss(const DeadlineMissInfo& miss, canopy_msg_DeadlineMiss& sample);
 void readDeadlineMiss(const canopy_msg_DeadlineMiss& sample, ReceivedDeadlineMiss& out);
@@ -86,6 +88,8 @@ void readMarkers(const visualization_msgs_msg_dds__MarkerArray_& sample, Receive
 void readHeader(const canopy_msg_Header& header, SampleHeader& out);
 // False if the sample's width x height is out of range.
 bool readMap(const canopy_msg_TerrainMap& sample, algo::TerrainGrid& grid);
-void readHealth(const canopy_msg_Health& sample, HealthInfo& out);
+// The wire's fields into `out`; what the wire does not carry stays 0
+// (canopy/common/health.h says which).
+void readHealth(const canopy_msg_Health& sample, Health& out);
 
 }  // namespace canopy::dds::wire

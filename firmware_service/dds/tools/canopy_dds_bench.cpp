@@ -627,7 +627,7 @@ void publishAll(Publisher& pub, const BenchOptions& options, int startFd, WriteT
     }
     const LabelImageView labelView{labels.data(), kLabelWidthPx, kLabelHeightPx, kLabelWidthPx};
     const auto period = std::chrono::nanoseconds(static_cast<int64_t>(1e9 / options.rateHz));
-    HealthInfo health;
+    Health health;
     health.sourceState = SourceState::kRunning;
     WriteTimes warmUpTimes;
     WriteTimes* frameTimes = &warmUpTimes;

@@ -164,7 +164,7 @@ std::string jsonNumber(float value) {
 }
 
 void writeHealthJson(std::ostream& out, const ReceivedHealth& received) {
-    const HealthInfo& h = received.health;
+    const Health& h = received.health;
     out << "{\n  \"sensor_id\": " << received.header.sensorId
         << ",\n  \"sequence\": " << received.header.sequence
         << ",\n  \"stamp_ns\": " << received.header.stampRealtimeNs
@@ -173,16 +173,17 @@ void writeHealthJson(std::ostream& out, const ReceivedHealth& received) {
         << ",\n  \"frames_captured\": " << h.framesCaptured
         << ",\n  \"frames_processed\": " << h.framesProcessed
         << ",\n  \"frames_published\": " << h.framesPublished
-        << ",\n  \"drops_ring_full\": " << h.dropsRingFull
+        << ",\n  \"drops_ring_full\": " << h.dropsRingFull()
         << ",\n  \"source_faults\": " << h.sourceFaults
         << ",\n  \"deadline_misses\": " << h.deadlineMisses << ",\n  \"stages\": {";
     for (size_t i = 0; i < h.stages.size(); ++i) {
-        out << (i == 0 ? "\n" : ",\n") << "    \"" << kStageNames[i]
-            << "\": {\"p50_us\": " << h.stages[i].p50Us << ", \"p99_us\": " << h.stages[i].p99Us
-            << ", \"max_us\": " << h.stages[i].maxUs << "}";
+        out << (i == 0 ? "\n" : ",\n") << "    \"" << kStages[i].name
+            << "\": {\"p50_us\": " << h.stages[i].p50Ns / kNsPerUs
+            << ", \"p99_us\": " << h.stages[i].p99Ns / kNsPerUs
+            << ", \"max_us\": " << h.stages[i].maxNs / kNsPerUs << "}";
     }
     out << "\n  },\n  \"source_state\": \"" << toString(h.sourceState)
-        << "\",\n  \"stalled_stage\": \"" << h.stalledStage
+        << "\",\n  \"stalled_stage\": \"" << h.stalledStage.data()
         << "\",\n  \"camera_gain_db\": " << jsonNumber(h.cameraGainDb)
         << ",\n  \"camera_shutter_ms\": " << jsonNumber(h.cameraShutterMs)
         << ",\n  \"camera_temperature_c\": " << jsonNumber(h.cameraTemperatureC) << "\n}\n";

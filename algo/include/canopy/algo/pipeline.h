@@ -16,8 +16,10 @@
 
 #include <opencv2/core.hpp>
 
+#include "canopy/algo/frame_capacities.h"
 #include "canopy/algo/terrain_grid.h"
 #include "canopy/common/result.h"
+#include "canopy/common/stages.h"
 
 namespace canopy::algo {
 
@@ -191,9 +193,9 @@ struct PipelineConfig {
     int64_t testStallNs = 0;
 };
 
-enum class Stage : uint8_t { kRectify, kDisparity, kVDisparity, kGround, kLabels, kMap, kCount };
-inline constexpr int kStageCount = static_cast<int>(Stage::kCount);
-const char* stageName(Stage stage);
+// The pipeline's own stages, the kAlgo rows of the one stage table
+// (canopy/common/stages.h), in order: names and indexes are the table's.
+inline constexpr auto kPipelineStages = stagesOf<StageKind::kAlgo>();
 
 // Per-frame ground estimate.
 struct GroundEstimate {
@@ -224,10 +226,8 @@ struct TrunkObject {
     double tiltDeg = 0.0;     // lean of the axis in the image from vertical; > 0: top leans left
     double confidence = 0.0;  // [0, 1]
 };
-inline constexpr int kMaxTrunks = 32;
 
 // A water body: one connected water region of the label image.
-inline constexpr int kMaxWaterOutline = 16;  // outline vertices, vehicle frame
 struct WaterBody {
     int uMinPx = 0;  // image bounding box, inclusive
     int uMaxPx = 0;
@@ -241,7 +241,6 @@ struct WaterBody {
     std::array<float, kMaxWaterOutline> outlineXM{};
     std::array<float, kMaxWaterOutline> outlineYM{};
 };
-inline constexpr int kMaxWaterBodies = 8;
 
 // Everything process() writes for one frame. Sized once by prepareResult().
 struct FrameResult {
@@ -256,7 +255,9 @@ struct FrameResult {
         waterBodies{};  // first waterBodyCount used, nearest first
     int waterBodyCount = 0;
     double polarizationGain = 1.0;  // estimated reference/polarized gain ratio G this frame
-    std::array<int64_t, kStageCount> stageNs{};  // wall time of each stage this frame
+    // Wall time of each kPipelineStages stage this frame, by stageIndex();
+    // the other stages' entries stay 0 (the daemon measures those).
+    StageTimes stageNs{};
 };
 
 class Pipeline {

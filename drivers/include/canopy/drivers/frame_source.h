@@ -17,6 +17,7 @@
 #include <opencv2/core.hpp>
 
 #include "canopy/common/result.h"
+#include "canopy/common/source_state.h"
 #include "canopy/drivers/camera_exposure.h"
 
 namespace canopy::drivers {
@@ -64,8 +65,8 @@ struct SourceGeometry {
     cv::Mat K1, D1, K2, D2, R, T;  // only when !rectified
 };
 
-enum class SourceState : int { kStarting, kRunning, kLost, kRecovering, kEnded };
-const char* toString(SourceState state);
+// The source's state: the one enum of the bottom layer (canopy/common/source_state.h).
+using canopy::SourceState;
 
 // Monotonic counters, written by the source's threads, read by anyone.
 struct SourceCounters {

@@ -6,7 +6,7 @@
 // Pools (allocated once in create(), sized from the config):
 //   frame slots  [pool_frames]   capture -> perception   (StereoFrame)
 //   map slots    [pool_results]  perception -> publish   (FrameResult + header)
-//   health slots [3]             supervisor -> publish   (HealthSnapshot)
+//   health slots [3]             supervisor -> publish   (Health)
 // Slot indices travel through SPSC rings; each pool has a "free" ring going
 // back. Every ring can hold its whole pool, so a push can never fail.
 //
@@ -48,7 +48,7 @@ class MapSink {
   public:
     virtual ~MapSink() = default;
     virtual bool publishMap(const MapHeader& header, const algo::FrameResult& result) = 0;
-    virtual bool publishHealth(const HealthSnapshot& health) = 0;
+    virtual bool publishHealth(const Health& health) = 0;
     // A frame that missed its deadline (after its map was written).
     virtual bool publishDeadlineMiss(const MissEvent& miss, const MapHeader& header) = 0;
 };
@@ -98,16 +98,14 @@ class Engine {
     }
 
     // Supervisor thread: queue a health sample for the publish thread.
-    bool submitHealth(const HealthSnapshot& health);
+    bool submitHealth(const Health& health);
 
     std::array<uint64_t, kThreadCount> heartbeats() const;
     // Fills counters and latency summaries; leaves identity fields alone.
-    void fillSnapshot(HealthSnapshot& out) const;
+    void fillSnapshot(Health& out) const;
     const std::vector<std::string>& startWarnings() const { return startWarnings_; }
     const drivers::FrameSource& source() const { return *source_; }
-    const LatencyHistogram& histogram(MetricStage stage) const {
-        return histograms_[static_cast<size_t>(stage)];
-    }
+    const LatencyHistogram& histogram(Stage stage) const { return histograms_[stageIndex(stage)]; }
     std::vector<MissEvent> missEvents() const;
     const EngineCounters& counters() const { return counters_; }
 
@@ -152,7 +150,7 @@ class Engine {
     std::vector<int64_t> frameQueuedMonoNs_;
     drivers::StereoFrame dropFrame_;  // scratch target for frames we must drop
     std::vector<MapSlot> maps_;
-    std::array<HealthSnapshot, 3> healthSlots_{};
+    std::array<Health, 3> healthSlots_{};
 
     SpscRing<uint32_t> freeFrames_;   // perception -> capture
     SpscRing<uint32_t> readyFrames_;  // capture -> perception
@@ -165,7 +163,7 @@ class Engine {
     WakeSignal mapReady_;
     WakeSignal mapFreed_;
 
-    std::array<LatencyHistogram, kMetricStageCount> histograms_;
+    std::array<LatencyHistogram, kStageCount> histograms_;
     std::vector<MissEventSlot> missEvents_;
     std::atomic<uint64_t> missEventCount_{0};
     EngineCounters counters_;

@@ -82,8 +82,8 @@ class Publisher {
     bool publishMap(const MapHeaderInfo& info, const algo::TerrainGrid& grid);
     // Publish thread only. One sample on <prefix>/deadline_miss.
     bool publishDeadlineMiss(const DeadlineMissInfo& miss);
-    // Publish thread only. stampRealtimeNs 0 means "now".
-    bool publishHealth(const HealthInfo& health, int64_t stampRealtimeNs = 0);
+    // Publish thread only. Stamped with health.stampRealtimeNs (0: now).
+    bool publishHealth(const Health& health);
 
     // Publish thread only. One ObstacleList sample, stamped like the map of
     // the same frame (info.sequence = the map's), then (unless

@@ -5,50 +5,37 @@
 
 #include <array>
 #include <cstdint>
-#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "canopy/algo/frame_capacities.h"
 #include "canopy/algo/terrain_grid.h"
+#include "canopy/common/health.h"
+#include "canopy/common/source_state.h"
+#include "canopy/common/stages.h"
 
 namespace canopy::dds {
 
-// Pipeline stages reported in Health, in wire order.
-enum class Stage : uint8_t {
-    kCapture,
-    kQueueWait,
-    kRectify,
-    kDisparity,
-    kVDisparity,
-    kGround,
-    kLabels,
-    kMap,
-    kPublishWait,
-    kPublish,
-    kEndToEnd,
-};
-inline constexpr int kStageCount = 11;
-inline constexpr std::array<const char*, kStageCount> kStageNames = {
-    "capture", "queue_wait", "rectify",      "disparity", "vdisparity", "ground",
-    "labels",  "map",        "publish_wait", "publish",   "end_to_end",
-};
-inline const char* toString(Stage stage) {
-    return kStageNames[static_cast<size_t>(stage)];
-}
+// The stages (canopy/common/stages.h), the source state
+// (canopy/common/source_state.h) and the health sample (canopy/common/health.h)
+// are the bottom layer's; wire.cpp maps them to the IDL types.
+using canopy::Health;
+using canopy::SourceState;
+using canopy::Stage;
 
-// State of the camera source, as Health.source_state.
-enum class SourceState : uint8_t { kStarting, kRunning, kLost, kRecovering, kEnded };
-const char* toString(SourceState state);
-
+// Capacities of the wire samples. The object lists carry what one frame
+// reports, so they are algo's (canopy/algo/frame_capacities.h); the grid and
+// the label image are limits of the wire itself. wire.cpp checks each
+// against the IDL's MAX_* constant.
 // Largest grid a TerrainMap sample carries (IDL MAX_MAP_CELLS): 200 x 200.
 inline constexpr int kMaxMapCells = 40000;
-// Capacities of the object lists and the label image (IDL MAX_*).
-inline constexpr int kMaxTrunks = 32;
-inline constexpr int kMaxObstacles = 64;
-inline constexpr int kMaxWaterBodies = 8;
-inline constexpr int kMaxWaterOutline = 16;
+// Largest label image (IDL MAX_LABEL_PIXELS): 640 x 480; larger ones go decimated.
 inline constexpr int kMaxLabelPixels = 640 * 480;
+using algo::kMaxObstacles;
+using algo::kMaxTrunks;
+using algo::kMaxWaterBodies;
+using algo::kMaxWaterOutline;
 
 struct DdsConfig {
     uint32_t domainId = 0;
@@ -146,34 +133,7 @@ struct DeadlineMissInfo {
     int64_t latenessNs = 0;          // end-to-end time minus the deadline (clamped to uint32 us)
     int64_t endToEndNs = 0;          // exposure to dds_write returned
     int64_t deadlineNs = 0;
-    std::array<int64_t, kStageCount> stageNs{};  // this frame's time per part (kStageNames)
-};
-
-struct StageLatency {
-    uint32_t p50Us = 0;
-    uint32_t p99Us = 0;
-    uint32_t maxUs = 0;
-};
-
-inline constexpr float kUnknownFloat = std::numeric_limits<float>::quiet_NaN();
-
-// Mirrors canopy::msg::Health (minus the header).
-struct HealthInfo {
-    float fps = 0.0f;
-    uint64_t framesCaptured = 0;
-    uint64_t framesProcessed = 0;
-    uint64_t framesPublished = 0;
-    uint64_t dropsRingFull = 0;
-    uint64_t sourceFaults = 0;
-    uint64_t deadlineMisses = 0;
-    std::array<StageLatency, kStageCount> stages{};  // indexed by Stage
-    SourceState sourceState = SourceState::kStarting;
-    // Frame-path threads without progress ("perception", ...); "" when none.
-    // At most 31 characters on the wire.
-    std::string stalledStage;
-    float cameraGainDb = kUnknownFloat;
-    float cameraShutterMs = kUnknownFloat;
-    float cameraTemperatureC = kUnknownFloat;
+    StageTimes stageNs{};  // this frame's time per part, by stageIndex()
 };
 
 // The header of a received sample, in our units.
@@ -197,11 +157,11 @@ struct ReceivedDeadlineMiss {
     int64_t sourceTimestampNs = 0;
     int64_t receiveRealtimeNs = 0;
     uint64_t frameSequence = 0;
-    std::string stage;  // a kStageNames entry (not parsed: a newer daemon may add stages)
+    std::string stage;  // a kStages name (not parsed: a newer daemon may add stages)
     int64_t latenessNs = 0;
     int64_t endToEndNs = 0;
     int64_t deadlineNs = 0;
-    std::array<int64_t, kStageCount> stageNs{};  // this frame's time per part (kStageNames)
+    StageTimes stageNs{};  // this frame's time per part, by stageIndex()
 };
 
 // A received ROS 2 nav_msgs/OccupancyGrid, in ROS terms: map x = vehicle
@@ -268,7 +228,7 @@ struct ReceivedHealth {
     SampleHeader header;
     int64_t sourceTimestampNs = 0;
     int64_t receiveRealtimeNs = 0;
-    HealthInfo health;
+    Health health;  // the fields the wire carries (canopy/common/health.h says which)
 };
 
 }  // namespace canopy::dds

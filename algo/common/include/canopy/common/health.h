@@ -1,0 +1,65 @@
+// The daemon's health, defined once: the supervisor fills one sample from
+// the engine's counters and latency histograms, the deadline report and
+// STATUS= read it, and the DDS adapter converts it to the wire's
+// canopy::msg::Health (firmware_service/dds, the one conversion) and back
+// into it on the planner side. Fixed size, no heap: it crosses threads in
+// the engine's health slots.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <limits>
+
+#include "canopy/common/source_state.h"
+#include "canopy/common/stages.h"
+
+namespace canopy {
+
+// Latency of one stage over the daemon's run so far, nanoseconds. The wire
+// carries p50, p99 and max in microseconds; p999Ns and count stay 0 on a
+// received sample.
+struct StageLatency {
+    int64_t p50Ns = 0;
+    int64_t p99Ns = 0;
+    int64_t p999Ns = 0;
+    int64_t maxNs = 0;
+    uint64_t count = 0;
+};
+
+// Capacity of Health::stalledStage, including the terminating NUL (the
+// wire's STALLED_TEXT_CAPACITY).
+inline constexpr int kStalledTextBytes = 32;
+
+// One health sample (supervisor -> publish thread; subscriber on the planner side).
+struct Health {
+    uint64_t sequence = 0;  // health samples taken by this daemon (not on the wire)
+    int64_t stampRealtimeNs = 0;
+    double fps = 0.0;  // published maps per second over the last interval
+    uint64_t framesCaptured = 0;
+    uint64_t framesProcessed = 0;
+    uint64_t framesPublished = 0;
+    // Frames dropped at each hand-off ring; the wire carries their sum
+    // (drops_ring_full), so a received sample has the sum in dropsNoFrameSlot
+    // and the other two at 0 (dropsRingFull() is right on both sides).
+    uint64_t dropsNoFrameSlot = 0;
+    uint64_t dropsNoMapSlot = 0;
+    uint64_t dropsStale = 0;
+    uint64_t sourceFaults = 0;
+    uint64_t sourceTimeouts = 0;  // not on the wire
+    uint64_t sourceSkipped = 0;   // not on the wire
+    uint64_t deadlineMisses = 0;
+    uint64_t publishFailures = 0;                    // not on the wire
+    std::array<StageLatency, kStageCount> stages{};  // indexed by stageIndex()
+    SourceState sourceState = SourceState::kStarting;
+    // Frame-path threads without progress ("perception", ...), comma-separated;
+    // "" when none.
+    std::array<char, kStalledTextBytes> stalledStage{};
+    float cameraGainDb = std::numeric_limits<float>::quiet_NaN();
+    float cameraShutterMs = std::numeric_limits<float>::quiet_NaN();
+    float cameraTemperatureC = std::numeric_limits<float>::quiet_NaN();
+
+    // Frames dropped because a hand-off ring was full: the wire's drops_ring_full.
+    uint64_t dropsRingFull() const { return dropsNoFrameSlot + dropsNoMapSlot + dropsStale; }
+};
+
+}  // namespace canopy
