@@ -4,29 +4,36 @@ add_subdirectory(dds)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(osrf_testing_tools_cpp REQUIRED)  # memory_tools: --count-allocations
 
-# firmware_service/include on its own: canopyd (the libc-only launcher) and
-# the fuzz build, which compiles the config reader without the rest.
+# firmware_service/include on its own, for canopyd (the libc-only launcher).
 add_library(canopy_service_headers INTERFACE)
 target_include_directories(canopy_service_headers INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+
+# The config reader and what it calls, without DDS or systemd: part of
+# canopy_service, and on its own the fuzz build's config and calibration targets.
+add_library(canopy_service_config STATIC
+  src/config.cpp
+  src/config_schema.cpp
+  src/pipeline_factory.cpp
+  src/thread_table.cpp
+)
+target_link_libraries(canopy_service_config PUBLIC canopy_service_headers canopy_algo canopy_drivers
+                                            PRIVATE tomlplusplus::tomlplusplus)
 
 # Everything of the daemon but main(), so tests drive the real components.
 add_library(canopy_service
   src/alloc_probe.cpp
-  src/config.cpp
-  src/config_schema.cpp
   src/deadline_report.cpp
   src/engine.cpp
   src/latency_histogram.cpp
-  src/pipeline_factory.cpp
   src/preflight.cpp
   src/journal_sink.cpp
   src/supervisor.cpp
   src/systemd_notifier.cpp
-  src/thread_table.cpp
   src/dds_sink.cpp
 )
 target_link_libraries(canopy_service
-  PUBLIC canopy_service_headers canopy_common canopy_algo canopy_drivers Threads::Threads
+  PUBLIC canopy_service_config canopy_service_headers canopy_common canopy_algo canopy_drivers
+         Threads::Threads
   PRIVATE canopy_dds tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json PkgConfig::SYSTEMD
           osrf_testing_tools_cpp::memory_tools)
 

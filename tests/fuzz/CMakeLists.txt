@@ -16,18 +16,13 @@ endif()
 set(CANOPY_FUZZ_SEEDS ${CMAKE_CURRENT_BINARY_DIR}/seeds)
 
 # The daemon's readers without the rest of canopy_service (no DDS, systemd):
-# the config parser, the calibration reader and what they call.
-set(service_src ${PROJECT_SOURCE_DIR}/firmware_service/src)
-add_library(canopy_fuzz_service STATIC ${service_src}/config.cpp ${service_src}/config_schema.cpp
-                                       ${service_src}/pipeline_factory.cpp
-                                       ${service_src}/thread_table.cpp)
-target_link_libraries(canopy_fuzz_service PUBLIC canopy_service_headers canopy_algo canopy_drivers
-                                          PRIVATE tomlplusplus::tomlplusplus)
+# canopy_service_config (the config parser and what it calls) and the
+# calibration reader.
 
 # name -> libraries
 set(canopy_fuzz_targets config calibration sequence_yaml timestamps frame_png bumblebee_raw)
-set(canopy_fuzz_libs_config canopy_fuzz_service)
-set(canopy_fuzz_libs_calibration canopy_fuzz_service canopy_stereo_calibration)
+set(canopy_fuzz_libs_config canopy_service_config)
+set(canopy_fuzz_libs_calibration canopy_service_config canopy_stereo_calibration)
 set(canopy_fuzz_libs_sequence_yaml canopy_sequence)
 set(canopy_fuzz_libs_timestamps canopy_sequence)
 set(canopy_fuzz_libs_frame_png canopy_sequence)
