@@ -17,6 +17,7 @@ add_library(canopy_algo
   src/ground_profile.cpp
   src/ground_geometry.cpp
   src/labeler.cpp
+  src/obstacle_clusterer.cpp
   src/pipeline.cpp
   src/rectifier.cpp
   src/trunk_detector.cpp

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "canopy/common/class_ids.h"
 
@@ -26,6 +27,10 @@ int cellsAlong(double minM, double maxM, double cellM) {
 
 }  // namespace
 
+// Each parameter's own range is the config's [perception.grid] table's; here
+// the extent and the cell count it makes (cell_m > 0 so that count means it).
+// Each parameter's own range is the config's [perception.grid] table's; here
+// the extent and the cell count it makes (cell_m > 0 so that count means it).
 // Each parameter's own range is the config's [perception.grid] table's; here
 // the extent and the cell count it makes (cell_m > 0 so that count means it).
 Status GridMapper::validate(const GridParams& p) {
@@ -55,9 +60,9 @@ Result<GridMapper> GridMapper::create(const GridParams& params, int imageWidthPx
 
 void GridMapper::prepare(TerrainGrid& grid) const {
     grid.allocate(widthCells_, heightCells_);
-    grid.cellM = static_cast<float>(params_.cellM);
-    grid.originXM = static_cast<float>(params_.xMinM);
-    grid.originYM = static_cast<float>(params_.yMinM);
+    grid.cellM = params_.cellM;
+    grid.originXM = params_.xMinM;
+    grid.originYM = params_.yMinM;
 }
 
 void GridMapper::clear(TerrainGrid& grid) {
@@ -89,7 +94,6 @@ void GridMapper::update(const cv::Mat& labels, const cv::Mat& confidence,
     clear(grid);
     std::fill(previousGroundCell_.begin(), previousGroundCell_.end(), -1);
     const int fillColumns = std::min(labels.cols, static_cast<int>(previousGroundCell_.size()));
-    const double inverseCell = 1.0 / params_.cellM;
     const double baselineM = geometry.camera().baselineM;
     const double cxPx = geometry.camera().cxPx;
     for (int v = 0; v < labels.rows; ++v) {
@@ -107,15 +111,13 @@ void GridMapper::update(const cv::Mat& labels, const cv::Mat& confidence,
             const double inverseD = 1.0 / static_cast<double>(d[u]);  // one division per pixel
             const double xM = forwardFactor * inverseD;
             const double yM = (cxPx - u) * baselineM * inverseD;  // = geometry.lateralM(u, d)
-            const double row = (xM - params_.xMinM) * inverseCell;
-            const double col = (yM - params_.yMinM) * inverseCell;
-            if (!(row >= 0.0 && row < heightCells_ && col >= 0.0 && col < widthCells_)) continue;
-            const int cell = static_cast<int>(row) * widthCells_ +
-                             static_cast<int>(col);  // >= 0: truncation = floor
+            const std::optional<int> inGrid = grid.cellAt(xM, yM);
+            if (!inGrid) continue;
+            const int cell = *inGrid;
             const auto heightM = static_cast<float>(geometry.heightM() - heightFactor * inverseD);
             accumulate(cell, label[u], conf[u], heightM, grid);
             if (label[u] != toByte(ClassId::kGround) || previous == nullptr) continue;
-            if (fromCell >= 0) fillGroundGap(fromCell, cell, conf[u]);
+            if (fromCell >= 0) fillGroundGap(grid, fromCell, cell, conf[u]);
             *previous = cell;
         }
     }
@@ -124,15 +126,15 @@ void GridMapper::update(const cv::Mat& labels, const cv::Mat& confidence,
 
 // Ground votes for the cells strictly between two cells (a straight walk in
 // cell coordinates), when they are at most maxFillCells_ apart.
-void GridMapper::fillGroundGap(int fromCell, int toCell, uint8_t confidence) {
-    const int r0 = fromCell / widthCells_, c0 = fromCell % widthCells_;
-    const int r1 = toCell / widthCells_, c1 = toCell % widthCells_;
+void GridMapper::fillGroundGap(const TerrainGrid& grid, int fromCell, int toCell,
+                               uint8_t confidence) {
+    const int r0 = grid.rowOf(fromCell), c0 = grid.colOf(fromCell);
+    const int r1 = grid.rowOf(toCell), c1 = grid.colOf(toCell);
     const int steps = std::max(std::abs(r1 - r0), std::abs(c1 - c0));
     if (steps < 2 || steps > maxFillCells_) return;
     for (int k = 1; k < steps; ++k) {
         const int r = r0 + (r1 - r0) * k / steps, c = c0 + (c1 - c0) * k / steps;
-        const auto cell =
-            static_cast<size_t>(r) * static_cast<size_t>(widthCells_) + static_cast<size_t>(c);
+        const auto cell = static_cast<size_t>(grid.cellIndex(r, c));
         auto& groundCount = classCount_[cell][0];
         if (groundCount == std::numeric_limits<uint16_t>::max()) continue;
         ++groundCount;

@@ -12,6 +12,7 @@
 #include "canopy/algo/ground_kmeans.h"
 #include "canopy/algo/ground_profile.h"
 #include "canopy/algo/labeler.h"
+#include "canopy/algo/obstacle_clusterer.h"
 #include "canopy/algo/rectifier.h"
 #include "canopy/algo/trunk_detector.h"
 #include "canopy/algo/vdisparity.h"
@@ -21,14 +22,6 @@
 namespace canopy::algo {
 
 namespace {
-
-// Busy-waits (no sleep: the point is a stage that keeps the CPU and does not
-// return), for the daemon's watchdog tests.
-void busyWait(int64_t durationNs) {
-    const int64_t endNs = monotonicNs() + durationNs;
-    while (monotonicNs() < endNs) {
-    }
-}
 
 // The ground stage's parts, created and validated together.
 struct GroundStages {
@@ -71,7 +64,8 @@ class PipelineImpl final : public Pipeline {
           labeler_(std::move(ground.labeler)),
           filler_(std::move(ground.filler)),
           water_(std::move(water)),
-          mapper_(std::move(mapper)) {
+          mapper_(std::move(mapper)),
+          obstacles_(mapper_.widthCells() * mapper_.heightCells()) {
         const cv::Size size(config.camera.widthPx, config.camera.heightPx);
         leftGray_.create(size, CV_8UC1);
         rightGray_.create(size, CV_8UC1);
@@ -144,7 +138,6 @@ class PipelineImpl final : public Pipeline {
         lap(Stage::kDisparity);
         computeUVDisparity(result.disparityPx, vdisp_, udisp_);
         lap(Stage::kVDisparity);
-        if (config_.testStallNs > 0) busyWait(config_.testStallNs);
         const GroundGeometry geometry = estimateGround(leftColour, result);
         lap(Stage::kGround);
         labeler_.label(result.disparityPx, geometry, profile_, result.labels, result.confidence);
@@ -168,6 +161,7 @@ class PipelineImpl final : public Pipeline {
                          result.confidence);
         lap(Stage::kLabels);
         mapper_.update(result.labels, result.confidence, result.disparityPx, geometry, result.grid);
+        obstacles_.extract(result.grid, result.obstacles);  // sized for this grid: cannot refuse
         lap(Stage::kMap);
     }
 
@@ -206,6 +200,7 @@ class PipelineImpl final : public Pipeline {
     WaterOutput waterOut_;
     cv::Mat noColour_;  // empty: no rectified colour image this frame
     GridMapper mapper_;
+    ObstacleClusterer obstacles_;  // the map's obstacle cell groups
     cv::Mat leftGray_, rightGray_;   // CV_8UC1 matcher input
     cv::Mat leftColour_;             // CV_8UC3 rectified left colour (with a calibration)
     cv::Mat vdisp_, udisp_;          // CV_32SC1 histograms
@@ -228,7 +223,6 @@ Status validateCamera(const CameraModel& camera) {
 
 Result<std::unique_ptr<Pipeline>> Pipeline::create(const PipelineConfig& config) {
     if (Status valid = validateCamera(config.camera); !valid) return valid.error();
-    if (config.testStallNs < 0) return Error{"test_stall_ns: must be >= 0"};
     if (Status trunk = TrunkDetector::validate(config.trunk, config.camera); !trunk)
         return trunk.error();
     const cv::Size size(config.camera.widthPx, config.camera.heightPx);

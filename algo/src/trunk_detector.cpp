@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <span>
 
 #include "canopy/algo/vdisparity.h"
 #include "canopy/common/class_ids.h"
@@ -197,7 +198,7 @@ Result<TrunkDetector> TrunkDetector::create(const TrunkParams& params, const Cam
     sut.minDisparityPx_ = camera.focalPx * camera.baselineM / params.maxRangeM;
     sut.open_.create(camera.heightPx, camera.widthPx, CV_8UC1);
     const size_t rows = static_cast<size_t>(camera.heightPx);
-    sut.queue_.resize(static_cast<size_t>(camera.widthPx) * rows);
+    sut.region_ = ComponentGrower(static_cast<size_t>(camera.widthPx) * rows);
     sut.rowLeft_.resize(rows);
     sut.rowRight_.resize(rows);
     sut.columnCount_.resize(static_cast<size_t>(camera.widthPx));
@@ -682,7 +683,7 @@ void TrunkDetector::growRegions(const cv::Mat& disparityPx, const cv::Mat& leftG
     }
 }
 
-// Adds the region (its pixels first in queue_) as a candidate if it is
+// Adds the region (its pixels first in region_.members()) as a candidate if it is
 // trunk-shaped and its edges stand upright. False: not trunk-shaped.
 bool TrunkDetector::tryCandidate(const cv::Mat& disparityPx, const cv::Mat& leftGray,
                                  const RegionStats& stats) {
@@ -706,7 +707,7 @@ void TrunkDetector::splitByColumns(const cv::Mat& disparityPx, const cv::Mat& le
     const int cols = open_.cols;
     const auto count = columnCount_.begin();
     std::fill(count + region.minU, count + region.maxU + 1, 0);
-    const auto pixels = queue_.begin();
+    const auto pixels = region_.members().begin();
     const auto end = pixels + region.count;
     for (auto it = pixels; it != end; ++it) ++count[*it % cols];
     const int peak = *std::max_element(count + region.minU, count + region.maxU + 1);
@@ -719,7 +720,7 @@ void TrunkDetector::splitByColumns(const cv::Mat& disparityPx, const cv::Mat& le
         int u1 = u0;
         while (u1 < region.maxU && count[u1 + 1] >= tall) ++u1;
         if (u0 == region.minU && u1 == region.maxU) return;
-        // The run's pixels first in queue_ (fitEdges reads them there).
+        // The run's pixels first in region_.members() (fitEdges reads them there).
         const auto runEnd = std::partition(pixels, end, [&](int index) {
             const int u = index % cols;
             return u >= u0 && u <= u1;
@@ -818,7 +819,8 @@ bool TrunkDetector::sameTrunk(const cv::Mat& disparityPx, const cv::Mat& labels,
     return foreign <= kMaxForeignFraction * width;
 }
 
-// Breadth-first growth from one seed; the region's pixels stay in queue_.
+// Breadth-first growth from one seed (ComponentGrower); the region's pixels
+// stay in region_.members().
 // A neighbour that is not a candidate (no disparity on low-texture bark,
 // or labelled ground) is bridged: the growth looks past it, up to
 // kBridgeGapM at the pixel's depth, for a candidate at the same depth.
@@ -832,12 +834,9 @@ void TrunkDetector::growOne(const cv::Mat& disparityPx, int seedIndex, RegionSta
     const double bridgePerPx = kBridgeGapM / camera_.baselineM;  // px of gap per px of disparity
     const double invalidBridgePerPx = kInvalidBridgeGapM / camera_.baselineM;
     const double invalidBridgeMinD = camera_.focalPx * camera_.baselineM / kInvalidBridgeRangeM;
-    size_t head = 0, tail = 0;
-    queue_[tail++] = seedIndex;
     open[seedIndex] = kConsumed;
     stats.reset(seedIndex % cols, seedIndex / cols);
-    while (head < tail) {
-        const int index = queue_[head++];
+    region_.grow(seedIndex, [&](int index, const auto& push) {
         const int u = index % cols;
         const int v = index / cols;
         const float d = dAll[index];
@@ -867,7 +866,7 @@ void TrunkDetector::growOne(const cv::Mat& disparityPx, int seedIndex, RegionSta
                 if (open[n] == kOpen && std::abs(dAll[n] - d) <= step &&
                     std::abs(dAll[n] - meanD) <= spread) {
                     open[n] = kConsumed;
-                    queue_[tail++] = n;
+                    push(n);
                 }
                 return;
             }
@@ -876,7 +875,7 @@ void TrunkDetector::growOne(const cv::Mat& disparityPx, int seedIndex, RegionSta
         visit(1, cols - 1 - u);
         visit(-cols, v);
         visit(cols, rows - 1 - v);
-    }
+    });
 }
 
 // Tall, elongated, upright, of trunk width: from the region's second moments.
@@ -1068,12 +1067,13 @@ void TrunkDetector::slantByClosedEdge(const RegionStats& s, const cv::Mat& leftG
     followClosedEdge();
 }
 
-// Per row of the region (queue_), its leftmost and rightmost column.
+// Per row of the region (region_.members()), its leftmost and rightmost column.
 void TrunkDetector::collectRowExtents(const RegionStats& s) {
     const int cols = open_.cols;
     std::fill(rowLeft_.begin() + s.minV, rowLeft_.begin() + s.maxV + 1, -1);
+    const std::span<const int> members = region_.members();
     for (int i = 0; i < s.count; ++i) {
-        const int index = queue_[static_cast<size_t>(i)];
+        const int index = members[static_cast<size_t>(i)];
         const int u = index % cols;
         const auto v = static_cast<size_t>(index / cols);
         if (rowLeft_[v] < 0) {

@@ -209,7 +209,7 @@ Result<WaterDetector> WaterDetector::create(const WaterParams& params, const Cam
     d.mask_ = cv::Mat::zeros(h, w, CV_8UC1);
     d.maskTmp_ = cv::Mat::zeros(h, w, CV_8UC1);
     d.gainHistogram_.assign(kGainBins, 0);
-    d.queue_.assign(static_cast<size_t>(w) * static_cast<size_t>(h), 0);
+    d.components_ = ComponentGrower(static_cast<size_t>(w) * static_cast<size_t>(h));
     d.rowMinU_.assign(static_cast<size_t>(h), w);
     d.rowMaxU_.assign(static_cast<size_t>(h), -1);
     d.colLastWater_.assign(static_cast<size_t>(w), -1);
@@ -502,53 +502,44 @@ uint8_t WaterDetector::pixelConfidence(float evidence) {
     return static_cast<uint8_t>(std::clamp(c, kMinDecisionConfidence, kMaxConfidence));
 }
 
-// 4-connected components of the mask by breadth-first flood fill over a
-// preallocated queue; the queue doubles as the component's pixel list.
+// 4-connected components of the mask (ComponentGrower); its member list
+// clears a dropped component.
 void WaterDetector::extractBodies(WaterOutput& out) {
     const int w = camera_.widthPx, h = camera_.heightPx;
-    for (int v = firstRow_; v < h; ++v) {
-        for (int u = 0; u < w; ++u) {
-            if (mask_.ptr<uint8_t>(v)[u] != kMaskWater) continue;
-            BodyStats stats{0, u, u, v, v, 0.0};
-            int head = 0, tail = 0;
-            mask_.ptr<uint8_t>(v)[u] = kMaskBody;
-            queue_[static_cast<size_t>(tail++)] = v * w + u;
-            while (head < tail) {
-                const int index = queue_[static_cast<size_t>(head++)];
-                const int pv = index / w, pu = index % w;
-                ++stats.count;
-                stats.uMin = std::min(stats.uMin, pu);
-                stats.uMax = std::max(stats.uMax, pu);
-                stats.vMin = std::min(stats.vMin, pv);
-                stats.vMax = std::max(stats.vMax, pv);
-                stats.confSum += pixelConfidence(evidence_.ptr<float>(pv)[pu]);
-                int& rowMin = rowMinU_[static_cast<size_t>(pv)];
-                int& rowMax = rowMaxU_[static_cast<size_t>(pv)];
-                rowMin = std::min(rowMin, pu);
-                rowMax = std::max(rowMax, pu);
-                auto visit = [&](int nu, int nv) {
-                    if (nu < 0 || nu >= w || nv < firstRow_ || nv >= h) return;
-                    uint8_t& m = mask_.ptr<uint8_t>(nv)[nu];
-                    if (m != kMaskWater) return;
-                    m = kMaskBody;
-                    queue_[static_cast<size_t>(tail++)] = nv * w + nu;
-                };
-                visit(pu - 1, pv);
-                visit(pu + 1, pv);
-                visit(pu, pv - 1);
-                visit(pu, pv + 1);
-            }
-            if (stats.count < params_.minBodyPixels) {
-                for (int i = 0; i < tail; ++i) mask_.data[queue_[static_cast<size_t>(i)]] = 0;
-            } else {
-                addBody(stats, out);
-            }
-            for (int r = stats.vMin; r <= stats.vMax; ++r) {
-                rowMinU_[static_cast<size_t>(r)] = w;
-                rowMaxU_[static_cast<size_t>(r)] = -1;
-            }
+    uint8_t* mask = mask_.data;  // continuous, w x h
+    const auto claim = [mask](int index) {
+        if (mask[index] != kMaskWater) return false;
+        mask[index] = kMaskBody;
+        return true;
+    };
+    for (int seed = firstRow_ * w; seed < w * h; ++seed) {
+        if (!claim(seed)) continue;
+        BodyStats stats{0, seed % w, seed % w, seed / w, seed / w, 0.0};
+        components_.grow4(seed, w, firstRow_, h, claim,
+                          [&](int index) { addToBody(index / w, index % w, stats); });
+        if (stats.count < params_.minBodyPixels) {
+            for (const int index : components_.members()) mask[index] = 0;
+        } else {
+            addBody(stats, out);
+        }
+        for (int r = stats.vMin; r <= stats.vMax; ++r) {
+            rowMinU_[static_cast<size_t>(r)] = w;
+            rowMaxU_[static_cast<size_t>(r)] = -1;
         }
     }
+}
+
+void WaterDetector::addToBody(int v, int u, BodyStats& stats) {
+    ++stats.count;
+    stats.uMin = std::min(stats.uMin, u);
+    stats.uMax = std::max(stats.uMax, u);
+    stats.vMin = std::min(stats.vMin, v);
+    stats.vMax = std::max(stats.vMax, v);
+    stats.confSum += pixelConfidence(evidence_.ptr<float>(v)[u]);
+    int& rowMin = rowMinU_[static_cast<size_t>(v)];
+    int& rowMax = rowMaxU_[static_cast<size_t>(v)];
+    rowMin = std::min(rowMin, u);
+    rowMax = std::max(rowMax, u);
 }
 
 // Outline: the row extremes of the component, projected onto the ground

@@ -1,14 +1,11 @@
-// DdsSink: the daemon's MapSink over canopy_dds, and the obstacle-cell
-// grouping it publishes with every map. Publish thread only after create().
+// DdsSink: the daemon's MapSink over canopy_dds: converts and publishes.
+// Publish thread only after create().
 #include "canopy/service/dds_sink.h"
 
 #include <algorithm>
 #include <cstdlib>
-#include <cstring>
-#include <limits>
 
 #include "canopy/algo/grid_mapper.h"
-#include "canopy/common/class_ids.h"
 #include "canopy/common/clock.h"
 #include "canopy/common/log.h"
 #include "canopy/dds/publisher.h"
@@ -23,6 +20,17 @@ dds::TrunkInfo toWire(const algo::TrunkObject& t) {
             static_cast<float>(t.diameterM),   static_cast<float>(t.rangeM),
             static_cast<float>(t.rangeSigmaM), static_cast<float>(t.bearingDeg),
             static_cast<float>(t.tiltDeg),     static_cast<float>(t.confidence)};
+}
+
+// The map's obstacle groups (grouped by perception, algo::ObstacleClusterer).
+void copyObstacles(const algo::ObstacleGroups& in, dds::ObstacleListInfo& out) {
+    out.obstacleCount = std::clamp(in.count, 0, dds::kMaxObstacles);
+    out.obstaclesDropped = in.dropped;
+    for (int i = 0; i < out.obstacleCount; ++i) {
+        const algo::ObstacleGroup& g = in.groups[static_cast<size_t>(i)];
+        out.obstacles[static_cast<size_t>(i)] = {g.xM,    g.yM,    g.minXM,      g.maxXM,
+                                                 g.minYM, g.maxYM, g.maxHeightM, g.cellCount};
+    }
 }
 
 void copyWater(const algo::FrameResult& result, dds::WaterBodiesInfo& out) {
@@ -42,7 +50,7 @@ void copyWater(const algo::FrameResult& result, dds::WaterBodiesInfo& out) {
 class DdsSink final : public MapSink {
   public:
     explicit DdsSink(std::unique_ptr<dds::Publisher> publisher)
-        : publisher_(std::move(publisher)), clusterer_(dds::kMaxMapCells) {}
+        : publisher_(std::move(publisher)) {}
 
     bool publishMap(const MapHeader& header, const algo::FrameResult& result) override {
         dds::MapHeaderInfo info;
@@ -78,7 +86,7 @@ class DdsSink final : public MapSink {
         for (int i = 0; i < objects_.trunkCount; ++i) {
             objects_.trunks[static_cast<size_t>(i)] = toWire(result.trunks[static_cast<size_t>(i)]);
         }
-        clusterer_.extract(result.grid, objects_);
+        copyObstacles(result.obstacles, objects_);
         info.captureToPublishNs = monotonicNs() - header.captureMonoNs;
         publisher_->publishObstacles(info, objects_);
         copyWater(result, water_);
@@ -94,104 +102,11 @@ class DdsSink final : public MapSink {
     }
 
     std::unique_ptr<dds::Publisher> publisher_;
-    ObstacleClusterer clusterer_;
     dds::ObstacleListInfo objects_;  // reused every frame (fixed size)
     dds::WaterBodiesInfo water_;
 };
 
 }  // namespace
-
-// Running totals of one group of cells while it grows.
-struct ObstacleClusterer::Group {
-    int64_t rowSum = 0;
-    int64_t colSum = 0;
-    int minRow = std::numeric_limits<int>::max();
-    int maxRow = -1;
-    int minCol = std::numeric_limits<int>::max();
-    int maxCol = -1;
-    float maxHeightM = 0.0f;
-    uint32_t cells = 0;
-};
-
-ObstacleClusterer::ObstacleClusterer(int maxCells)
-    : visited_(static_cast<size_t>(std::max(maxCells, 0))),
-      stack_(static_cast<size_t>(std::max(maxCells, 0))) {}
-
-bool ObstacleClusterer::extract(const algo::TerrainGrid& grid, dds::ObstacleListInfo& list) {
-    list.obstacleCount = 0;
-    list.obstaclesDropped = 0;
-    const int64_t cells = static_cast<int64_t>(grid.widthCells) * grid.heightCells;
-    if (cells <= 0 || cells > static_cast<int64_t>(visited_.size()) ||
-        grid.classId.size() < static_cast<size_t>(cells) ||
-        grid.heightM.size() < static_cast<size_t>(cells)) {
-        return false;
-    }
-    std::memset(visited_.data(), 0, static_cast<size_t>(cells));
-    const uint8_t obstacle = toByte(ClassId::kObstacle);
-    for (int cell = 0; cell < static_cast<int>(cells); ++cell) {
-        const auto at = static_cast<size_t>(cell);
-        if (visited_[at] != 0 || grid.classId[at] != obstacle) {
-            continue;
-        }
-        Group group;
-        grow(grid, cell, group);
-        if (list.obstacleCount >= dds::kMaxObstacles) {
-            ++list.obstaclesDropped;
-            continue;
-        }
-        const float cellM = grid.cellM;
-        const auto cellMD = static_cast<double>(cellM);
-        const double n = static_cast<double>(group.cells);
-        dds::ObstacleInfo& o = list.obstacles[static_cast<size_t>(list.obstacleCount++)];
-        // Cell centres: + half a cell from the cell's lower edge.
-        o.xM = grid.originXM +
-               static_cast<float>((static_cast<double>(group.rowSum) / n + 0.5) * cellMD);
-        o.yM = grid.originYM +
-               static_cast<float>((static_cast<double>(group.colSum) / n + 0.5) * cellMD);
-        o.minXM = grid.originXM + static_cast<float>(group.minRow) * cellM;
-        o.maxXM = grid.originXM + static_cast<float>(group.maxRow + 1) * cellM;
-        o.minYM = grid.originYM + static_cast<float>(group.minCol) * cellM;
-        o.maxYM = grid.originYM + static_cast<float>(group.maxCol + 1) * cellM;
-        o.maxHeightM = group.maxHeightM;
-        o.cellCount = group.cells;
-    }
-    return true;
-}
-
-// Depth-first flood fill over 4-neighbours; a cell is marked when pushed,
-// so the stack never holds more than every cell once.
-void ObstacleClusterer::grow(const algo::TerrainGrid& grid, int seed, Group& group) {
-    const int width = grid.widthCells;
-    const int height = grid.heightCells;
-    const uint8_t obstacle = toByte(ClassId::kObstacle);
-    size_t top = 0;
-    stack_[top++] = seed;
-    visited_[static_cast<size_t>(seed)] = 1;
-    const auto push = [&](int cell) {
-        const auto at = static_cast<size_t>(cell);
-        if (visited_[at] == 0 && grid.classId[at] == obstacle) {
-            visited_[at] = 1;
-            stack_[top++] = cell;
-        }
-    };
-    while (top > 0) {
-        const int cell = stack_[--top];
-        const int row = cell / width;
-        const int col = cell % width;
-        group.rowSum += row;
-        group.colSum += col;
-        group.minRow = std::min(group.minRow, row);
-        group.maxRow = std::max(group.maxRow, row);
-        group.minCol = std::min(group.minCol, col);
-        group.maxCol = std::max(group.maxCol, col);
-        group.maxHeightM = std::max(group.maxHeightM, grid.heightM[static_cast<size_t>(cell)]);
-        ++group.cells;
-        if (row > 0) push(cell - width);
-        if (row + 1 < height) push(cell + width);
-        if (col > 0) push(cell - 1);
-        if (col + 1 < width) push(cell + 1);
-    }
-}
 
 namespace {
 dds::DdsConfig ddsConfigFrom(const ServiceConfig& config, double sourceFps) {

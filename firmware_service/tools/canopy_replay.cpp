@@ -6,9 +6,11 @@
 // Writes OUT/labels/NNNNNN.png (8-bit class ids), OUT/disparity/NNNNNN.png
 // (16-bit KITTI: d*256, left image, 0 = none) and OUT/timing.csv (per-stage
 // milliseconds per frame) and OUT/trunks.csv (one row per detected trunk per
-// frame: frame,u_min,u_max,range_m,bearing_deg,diameter_m,confidence; range_m
-// is the camera depth f*B/d of the trunk, as canopy-eval defines a trunk's
-// range, tests/eval/README.md). Accuracy is measured through this contract.
+// frame: frame,u_min,u_max,depth_m,range_m,bearing_deg,diameter_m,confidence;
+// depth_m is the camera depth f*B/d of the trunk's visible surface, which
+// canopy-eval scores (tests/eval/README.md); range_m is the horizontal
+// distance to the trunk's axis, as DDS Trunk.range_m). Accuracy is measured
+// through this contract.
 // --overlays also writes OUT/overlay/NNNNNN.png: the left image tinted by class.
 #include <cstdio>
 #include <filesystem>
@@ -68,8 +70,8 @@ void drawOverlay(const cv::Mat& leftBgr, const cv::Mat& labels, cv::Mat& out) {
 void writeTrunks(int frame, const canopy::algo::FrameResult& result, std::ofstream& out) {
     for (int i = 0; i < result.trunkCount; ++i) {
         const canopy::algo::TrunkObject& t = result.trunks[static_cast<size_t>(i)];
-        out << frame << ',' << t.uMinPx << ',' << t.uMaxPx << ',' << t.depthM << ',' << t.bearingDeg
-            << ',' << t.diameterM << ',' << t.confidence << '\n';
+        out << frame << ',' << t.uMinPx << ',' << t.uMaxPx << ',' << t.depthM << ',' << t.rangeM
+            << ',' << t.bearingDeg << ',' << t.diameterM << ',' << t.confidence << '\n';
     }
 }
 
@@ -121,7 +123,7 @@ int run(const Options& opt) {
     }
     timing << ",total_ms,ground_valid,camera_height_m,camera_pitch_deg,horizon_row\n";
     std::ofstream trunks(opt.output / "trunks.csv");
-    trunks << "frame,u_min,u_max,range_m,bearing_deg,diameter_m,confidence\n";
+    trunks << "frame,u_min,u_max,depth_m,range_m,bearing_deg,diameter_m,confidence\n";
     if (!timing || !trunks) {
         std::fprintf(stderr, "canopy-replay: %s: cannot write timing.csv/trunks.csv\n",
                      opt.output.c_str());

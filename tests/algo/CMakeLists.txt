@@ -19,6 +19,10 @@ add_executable(test_algo_pipeline test_pipeline.cpp)
 target_link_libraries(test_algo_pipeline PRIVATE canopy_algo canopy_algo_testscene GTest::gtest_main)
 gtest_discover_tests(test_algo_pipeline PROPERTIES LABELS algo)
 
+add_executable(test_algo_obstacle_clusterer test_obstacle_clusterer.cpp)
+target_link_libraries(test_algo_obstacle_clusterer PRIVATE canopy_algo GTest::gtest_main)
+gtest_discover_tests(test_algo_obstacle_clusterer PROPERTIES LABELS algo)
+
 # Trunk detector: constructed ray-cast scenes plus one canopy-sim trunk.
 add_executable(test_trunks test_trunks.cpp)
 target_link_libraries(test_trunks PRIVATE canopy_algo canopy_sim_test_support GTest::gtest_main)

@@ -107,6 +107,8 @@ class Allocations : public ::testing::Test {
         const int count = countAllocations(
             [&] { failures += sut->process(left_, right_, result) != FrameStatus::kOk; });
         EXPECT_EQ(failures, 0);
+        // The scene's box becomes obstacle cells: the map's grouping ran under the count.
+        EXPECT_GT(result.obstacles.count, 0);
         return count;
     }
 

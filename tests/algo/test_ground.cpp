@@ -159,10 +159,7 @@ TEST_F(GroundScene, MapPutsObstacleInItsCellWithLethalCost) {
     sut->update(labels, confidence, disparity_, geometry, grid);
 
     auto cellAt = [&](double xM, double yM) {
-        const int row = static_cast<int>(std::floor((xM - gridParams.xMinM) / gridParams.cellM));
-        const int col = static_cast<int>(std::floor((yM - gridParams.yMinM) / gridParams.cellM));
-        return static_cast<size_t>(row) * static_cast<size_t>(grid.widthCells) +
-               static_cast<size_t>(col);
+        return static_cast<size_t>(grid.cellAt(xM, yM).value());  // the points lie on the grid
     };
     const test::BoxObstacle& box = scene_.box;
     const double yMidM = (box.yMinM + box.yMaxM) / 2;
@@ -174,20 +171,17 @@ TEST_F(GroundScene, MapPutsObstacleInItsCellWithLethalCost) {
     EXPECT_EQ(std::max(grid.cost[frontCell], grid.cost[behindFrontCell]), kCostLethal);
     // Every obstacle cell lies on the box footprint (one cell of slack).
     int obstacleCells = 0;
-    for (int row = 0; row < grid.heightCells; ++row)
-        for (int col = 0; col < grid.widthCells; ++col) {
-            const size_t cell = static_cast<size_t>(row) * static_cast<size_t>(grid.widthCells) +
-                                static_cast<size_t>(col);
-            if (grid.classId[cell] != toByte(ClassId::kObstacle)) continue;
-            ++obstacleCells;
-            const double xM = gridParams.xMinM + (row + 0.5) * gridParams.cellM;
-            const double yM = gridParams.yMinM + (col + 0.5) * gridParams.cellM;
-            EXPECT_NEAR(xM, box.xNearM + box.depthM / 2, box.depthM / 2 + gridParams.cellM)
-                << "row " << row;
-            EXPECT_NEAR(yM, yMidM, (box.yMaxM - box.yMinM) / 2 + gridParams.cellM) << "col " << col;
-            EXPECT_LE(grid.heightM[cell], box.heightM + 0.05);
-            EXPECT_EQ(grid.cost[cell], kCostLethal);
-        }
+    for (int cell = 0; cell < static_cast<int>(grid.cellCount()); ++cell) {
+        if (grid.classId[static_cast<size_t>(cell)] != toByte(ClassId::kObstacle)) continue;
+        ++obstacleCells;
+        const TerrainGrid::Point centre = grid.cellCentre(cell);
+        EXPECT_NEAR(centre.xM, box.xNearM + box.depthM / 2, box.depthM / 2 + gridParams.cellM)
+            << "cell " << cell;
+        EXPECT_NEAR(centre.yM, yMidM, (box.yMaxM - box.yMinM) / 2 + gridParams.cellM)
+            << "cell " << cell;
+        EXPECT_LE(grid.heightM[static_cast<size_t>(cell)], box.heightM + 0.05);
+        EXPECT_EQ(grid.cost[static_cast<size_t>(cell)], kCostLethal);
+    }
     EXPECT_GT(obstacleCells, 0);
     const size_t groundCell = cellAt(3.0, 1.5);
     EXPECT_EQ(grid.classId[groundCell], toByte(ClassId::kGround));
@@ -236,14 +230,14 @@ TEST(GridMapper, GapFillLeavesNoStripesOnFarGround) {
         sut->prepare(grid);
         sut->update(labels, confidence, disparity, geometry, grid);
         int unknown = 0;
-        const int col = static_cast<int>(std::floor((0.05 - params.yMinM) / params.cellM));
+        const int col = grid.colOf(grid.cellAt(params.xMinM, 0.05).value());
         for (int row = 0; row < grid.heightCells; ++row) {
-            const double xM = params.xMinM + (row + 0.5) * params.cellM;
+            const int cellIndex = grid.cellIndex(row, col);
+            const double xM = grid.cellCentre(cellIndex).xM;
             // Nearer rows are dense anyway; the last half metre borders pixels
             // beyond the grid, which do not take part in the fill.
             if (xM < 5.0 || xM > params.xMaxM - 0.5) continue;
-            const size_t cell = static_cast<size_t>(row) * static_cast<size_t>(grid.widthCells) +
-                                static_cast<size_t>(col);
+            const auto cell = static_cast<size_t>(cellIndex);
             unknown += grid.cost[cell] == kCostUnknown;
             EXPECT_NE(grid.cost[cell], kCostLethal) << "x " << xM;
         }
@@ -269,8 +263,7 @@ TEST(GridMapper, ObstacleWinsCellFromMinObstaclePixels) {
     const double dGround = camera.baselineM * geometry.rowHeightFactor(kRow) / camera.mountHeightM;
     auto cellOf = [&](int u) {
         const double x = geometry.forwardM(kRow, dGround), y = geometry.lateralM(u, dGround);
-        return static_cast<int>(std::floor((x - params.xMinM) / params.cellM)) * grid.widthCells +
-               static_cast<int>(std::floor((y - params.yMinM) / params.cellM));
+        return grid.cellAt(x, y).value();
     };
     const int u0 =
         static_cast<int>(camera.cxPx) + 1;  // y just right of 0: a cell edge lies at u = cx

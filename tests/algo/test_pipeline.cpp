@@ -13,7 +13,6 @@
 #include "canopy/algo/pipeline.h"
 #include "canopy/algo/rectifier.h"
 #include "canopy/common/class_ids.h"
-#include "canopy/common/clock.h"
 #include "synthetic_scene.h"
 
 namespace canopy::algo {
@@ -129,16 +128,11 @@ TEST_P(PipelineOnScene, RecoversGroundAndMapsTheBox) {
     int boxObstacleCells = 0;
     for (double xM = box.xNearM - 0.2; xM <= box.xNearM + box.depthM; xM += grid.cellM)
         for (double yM = box.yMinM; yM <= box.yMaxM; yM += grid.cellM) {
-            const auto row = static_cast<int>(std::floor((xM - grid.xMinM) / grid.cellM));
-            const auto col = static_cast<int>(std::floor((yM - grid.yMinM) / grid.cellM));
-            const size_t cell =
-                static_cast<size_t>(row) * static_cast<size_t>(result.grid.widthCells) +
-                static_cast<size_t>(col);
+            const auto cell = static_cast<size_t>(result.grid.cellAt(xM, yM).value());
             boxObstacleCells += result.grid.cost[cell] == 100;
         }
     EXPECT_GE(boxObstacleCells, 3);
-    const auto groundCell = static_cast<size_t>(30) * static_cast<size_t>(result.grid.widthCells) +
-                            115;  // x 3.0 m, y 1.5 m
+    const auto groundCell = static_cast<size_t>(result.grid.cellAt(3.05, 1.55).value());
     EXPECT_EQ(result.grid.cost[groundCell], 0);
     for (const Stage s : kPipelineStages) EXPECT_GE(result.stageNs[stageIndex(s)], 0);
 }
@@ -303,20 +297,6 @@ TEST(Pipeline, GroundSmoothingBlendsWithThePreviousFrame) {
     EXPECT_NEAR(result.ground.vdispSlope,
                 kAlpha * first.ground.vdispSlope + (1 - kAlpha) * second.ground.vdispSlope, kExact);
     EXPECT_LT(second.ground.cameraPitchDeg, result.ground.cameraPitchDeg);
-}
-
-TEST(Pipeline, TestStallBusyWaitsInTheGroundStage) {
-    constexpr int64_t kStallNs = 30 * kNsPerMs;
-    PipelineConfig stalled = config();
-    stalled.testStallNs = kStallNs;
-    auto sut = makePipeline(stalled);
-    ASSERT_TRUE(sut);
-    FrameResult result;
-    sut->prepareResult(result);
-
-    ASSERT_EQ(sut->process(renderedPair().left, renderedPair().right, result), FrameStatus::kOk);
-
-    EXPECT_GE(result.stageNs[stageIndex(Stage::kGround)], kStallNs);
 }
 
 TEST(Pipeline, ItsStagesAreTheAlgoRowsOfTheStageTable) {

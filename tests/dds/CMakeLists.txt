@@ -44,11 +44,6 @@ gtest_discover_tests(test_dds_shm
   PROPERTIES LABELS dds ENVIRONMENT "${CANOPY_DDS_TEST_ENV}" TIMEOUT 120
              RESOURCE_LOCK iceoryx FIXTURES_REQUIRED seq_small)
 
-# The daemon's obstacle-cell grouping (dds_sink.cpp, publish thread).
-add_executable(test_obstacle_cells test_obstacle_cells.cpp)
-target_link_libraries(test_obstacle_cells PRIVATE canopy_service canopy_dds GTest::gtest_main)
-gtest_discover_tests(test_obstacle_cells DISCOVERY_TIMEOUT 30 PROPERTIES LABELS dds)
-
 add_executable(test_map_image test_map_image.cpp)
 target_link_libraries(test_map_image PRIVATE canopy_dds canopy_map_image GTest::gtest_main)
 gtest_discover_tests(test_map_image DISCOVERY_TIMEOUT 30 PROPERTIES LABELS dds)

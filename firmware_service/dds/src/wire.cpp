@@ -155,11 +155,11 @@ bool fits(const algo::TerrainGrid& grid) {
 }
 
 void copyGrid(const algo::TerrainGrid& grid, canopy_msg_TerrainMap& sample, int previousCells) {
-    sample.info.resolution_m = grid.cellM;
+    sample.info.resolution_m = static_cast<float>(grid.cellM);
     sample.info.width = static_cast<uint32_t>(grid.widthCells);
     sample.info.height = static_cast<uint32_t>(grid.heightCells);
-    sample.info.origin_x_m = grid.originXM;
-    sample.info.origin_y_m = grid.originYM;
+    sample.info.origin_x_m = static_cast<float>(grid.originXM);
+    sample.info.origin_y_m = static_cast<float>(grid.originYM);
     const auto used = static_cast<size_t>(grid.widthCells) * static_cast<size_t>(grid.heightCells);
     const auto previous = static_cast<size_t>(std::max(previousCells, 0));
     copyLayer(grid.classId, sample.class_id, used, previous);
@@ -228,11 +228,12 @@ void copyRosGrid(const algo::TerrainGrid& grid, int64_t stampRealtimeNs,
     sample.header.stamp.sec = static_cast<int32_t>(clampedNs / kNsPerS);
     sample.header.stamp.nanosec = static_cast<uint32_t>(clampedNs % kNsPerS);
     sample.info.map_load_time = sample.header.stamp;  // the map is rebuilt every frame
-    sample.info.resolution = grid.cellM;
+    // The TerrainMap's float geometry, so both topics place the grid alike.
+    sample.info.resolution = static_cast<float>(grid.cellM);
     sample.info.width = static_cast<uint32_t>(grid.heightCells);
     sample.info.height = static_cast<uint32_t>(grid.widthCells);
-    sample.info.origin.position.x = static_cast<double>(grid.originXM);
-    sample.info.origin.position.y = static_cast<double>(grid.originYM);
+    sample.info.origin.position.x = static_cast<double>(static_cast<float>(grid.originXM));
+    sample.info.origin.position.y = static_cast<double>(static_cast<float>(grid.originYM));
     sample.info.origin.position.z = 0.0;
     const auto rows = static_cast<size_t>(grid.heightCells);  // ours, along x
     const auto cols = static_cast<size_t>(grid.widthCells);   // ours, along y

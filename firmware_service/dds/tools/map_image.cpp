@@ -35,9 +35,8 @@ const cv::Vec3b kObstacleBgr{0, 0, 255};
 
 // Image pixel of a vehicle-frame point: rows grow towards -x, columns towards -y.
 cv::Point toPixel(const algo::TerrainGrid& grid, double xM, double yM) {
-    const auto cellM = static_cast<double>(grid.cellM);
-    const double row = (xM - static_cast<double>(grid.originXM)) / cellM;
-    const double col = (yM - static_cast<double>(grid.originYM)) / cellM;
+    const double row = (xM - grid.originXM) / grid.cellM;
+    const double col = (yM - grid.originYM) / grid.cellM;
     return {static_cast<int>(std::lround((grid.widthCells - col) * kMapImagePxPerCell)),
             static_cast<int>(std::lround((grid.heightCells - row) * kMapImagePxPerCell))};
 }
@@ -48,8 +47,7 @@ cv::Mat drawCells(const algo::TerrainGrid& grid) {
     for (int row = 0; row < grid.heightCells; ++row) {
         auto* out = cells.ptr<cv::Vec3b>(grid.heightCells - 1 - row);
         for (int col = 0; col < grid.widthCells; ++col) {
-            const auto i = static_cast<size_t>(row) * static_cast<size_t>(grid.widthCells) +
-                           static_cast<size_t>(col);
+            const auto i = static_cast<size_t>(grid.cellIndex(row, col));
             out[grid.widthCells - 1 - col] = cellColour(grid.classId[i], grid.cost[i]);
         }
     }
@@ -59,9 +57,9 @@ cv::Mat drawCells(const algo::TerrainGrid& grid) {
 }
 
 void drawGridLines(const algo::TerrainGrid& grid, cv::Mat& image) {
-    const auto cellM = static_cast<double>(grid.cellM);
-    const auto xMinM = static_cast<double>(grid.originXM);
-    const auto yMinM = static_cast<double>(grid.originYM);
+    const double cellM = grid.cellM;
+    const double xMinM = grid.originXM;
+    const double yMinM = grid.originYM;
     const double xMaxM = xMinM + grid.heightCells * cellM;
     const double yMaxM = yMinM + grid.widthCells * cellM;
     for (double x = std::ceil(xMinM / kGridLineSpacingM) * kGridLineSpacingM; x <= xMaxM;
@@ -128,9 +126,8 @@ std::array<LegendEntry, 11> legendEntries() {
 }
 
 int scaleBarPx(const algo::TerrainGrid& grid) {
-    const double widthM = grid.widthCells * static_cast<double>(grid.cellM);
-    return static_cast<int>(
-        std::lround(scaleBarM(widthM) / static_cast<double>(grid.cellM) * kMapImagePxPerCell));
+    const double widthM = grid.widthCells * grid.cellM;
+    return static_cast<int>(std::lround(scaleBarM(widthM) / grid.cellM * kMapImagePxPerCell));
 }
 
 // The longest caption mapCaption() writes (20-digit sequence, 10-digit sensor).
@@ -198,7 +195,7 @@ cv::Vec3b cellColour(uint8_t classId, int8_t cost) {
 
 void drawObjects(const algo::TerrainGrid& grid, const ObstacleListInfo* obstacles,
                  const WaterBodiesInfo* water, cv::Mat& image) {
-    const double pxPerM = kMapImagePxPerCell / static_cast<double>(grid.cellM);
+    const double pxPerM = kMapImagePxPerCell / grid.cellM;
     if (obstacles != nullptr) {
         for (int i = 0; i < obstacles->obstacleCount; ++i) {
             const ObstacleInfo& o = obstacles->obstacles[static_cast<size_t>(i)];
@@ -293,8 +290,7 @@ cv::Mat annotateMap(const cv::Mat& map, const algo::TerrainGrid& grid, const Sam
     cv::Mat image(layout.image, CV_8UC3, kPaperBgr);
     map.copyTo(image(layout.map));
     drawLegend(layout.legend, image);
-    drawScaleBar(layout.scaleBar, scaleBarM(grid.widthCells * static_cast<double>(grid.cellM)),
-                 image);
+    drawScaleBar(layout.scaleBar, scaleBarM(grid.widthCells * grid.cellM), image);
     drawText(image, mapCaption(header), {layout.caption.x, layout.caption.br().y - 3});
     return image;
 }

@@ -124,12 +124,12 @@ std::vector<TrunkObject> extractObjects(const cv::Mat& labels, const cv::Mat& di
         object.uMinPx = part.uMin;
         object.uMaxPx = part.uMax;
         object.pixelCount = part.area;
-        object.rangeM =
+        object.depthM =
             part.disparitiesPx.empty() ? kNaN : geometry.rangeM(median(part.disparitiesPx));
         std::vector<double> rowCounts;
         rowCounts.reserve(part.rowCounts.size());
         for (const auto& [row, count] : part.rowCounts) rowCounts.push_back(count);
-        object.diameterM = median(rowCounts) * object.rangeM / geometry.focalPx;
+        object.diameterM = median(rowCounts) * object.depthM / geometry.focalPx;
         objects.push_back(object);
     }
     return objects;
@@ -150,17 +150,25 @@ Result<TrunkDetections> readTrunksCsv(const std::filesystem::path& path) {
     if (!std::getline(file, line)) return Error{path.string() + ": empty (no header line)"};
     const auto header = splitCsv(line);
     const std::vector<std::string> names = {"frame",   "u_min",      "u_max",
-                                            "range_m", "diameter_m", "confidence"};
-    std::vector<int> column(names.size(), -1);
-    for (size_t n = 0; n < names.size(); ++n) {
+                                            "depth_m", "diameter_m", "confidence"};
+    const auto columnOf = [&header](const std::string& wanted) {
         for (size_t h = 0; h < header.size(); ++h) {
             std::string name = header[h];
             std::erase_if(name, [](char ch) { return ch == ' ' || ch == '\r'; });
-            if (name == names[n]) column[n] = static_cast<int>(h);
+            if (name == wanted) return static_cast<int>(h);
         }
+        return -1;
+    };
+    std::vector<int> column(names.size(), -1);
+    for (size_t n = 0; n < names.size(); ++n) {
+        column[n] = columnOf(names[n]);
         if (column[n] < 0 && n < 3)
             return Error{path.string() + ": header lacks column '" + names[n] + "'"};
     }
+    if (column[3] < 0 && columnOf("range_m") >= 0)
+        return Error{path.string() +
+                     ": header has range_m but no depth_m: the depth scored is depth_m (range_m "
+                     "is the distance to the trunk axis; before depth_m, range_m held the depth)"};
     TrunkDetections detections;
     for (int lineNumber = 2; std::getline(file, line); ++lineNumber) {
         if (line.empty() || line == "\r") continue;
@@ -179,7 +187,7 @@ Result<TrunkDetections> readTrunksCsv(const std::filesystem::path& path) {
         TrunkObject object;
         object.uMinPx = static_cast<int>(values[1]);
         object.uMaxPx = static_cast<int>(values[2]);
-        object.rangeM = values[3];
+        object.depthM = values[3];
         object.diameterM = values[4];
         object.confidence = values[5];
         detections[static_cast<int>(values[0])].push_back(object);
@@ -208,13 +216,13 @@ TrunkRates ratesOf(const TrunkCounts& counts) {
 
 bool TrunkScorer::compatible(const TrunkObject& truth, const TrunkObject& detected) const {
     if (columnIou(truth, detected) < config_.minColumnIou) return false;
-    if (std::isnan(detected.rangeM) || std::isnan(truth.rangeM)) return true;
-    return std::abs(detected.rangeM - truth.rangeM) <=
-           config_.rangeToleranceFraction * truth.rangeM;
+    if (std::isnan(detected.depthM) || std::isnan(truth.depthM)) return true;
+    return std::abs(detected.depthM - truth.depthM) <=
+           config_.rangeToleranceFraction * truth.depthM;
 }
 
 bool TrunkScorer::inRange(const TrunkObject& object) const {
-    return std::isnan(object.rangeM) || object.rangeM < config_.maxRangeM;
+    return std::isnan(object.depthM) || object.depthM < config_.maxRangeM;
 }
 
 void TrunkScorer::addFrame(const std::vector<TrunkObject>& truth,
@@ -241,7 +249,7 @@ void TrunkScorer::addFrame(const std::vector<TrunkObject>& truth,
     }
     for (size_t t = 0; t < truth.size(); ++t) {
         // A GT trunk of unknown range cannot be placed in or out of range: not scored.
-        if (std::isnan(truth[t].rangeM) || !inRange(truth[t])) continue;
+        if (std::isnan(truth[t].depthM) || !inRange(truth[t])) continue;
         ++counts_.truthObjects;
         if (truthMatched[t]) ++counts_.matchedTruth;
         if (truth[t].diameterM < config_.narrowDiameterM) {

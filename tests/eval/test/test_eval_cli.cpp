@@ -181,8 +181,8 @@ TEST_F(EvalCli, aggregatesPairsAndUsesTrunksCsv) {
     const fs::path json = root_ / "eval.json";
     // Frame 1 adds a false trunk at columns 2-5.
     std::ofstream(result_ / "trunks.csv")
-        << "frame,u_min,u_max,range_m,bearing_deg,diameter_m,confidence\n"
-           "0,20,23,2.0,0,0.08,1\n1,20,23,2.0,0,0.08,1\n1,2,5,3.0,0,0.1,1\n";
+        << "frame,u_min,u_max,depth_m,range_m,bearing_deg,diameter_m,confidence\n"
+           "0,20,23,2.0,2.05,0,0.08,1\n1,20,23,2.0,2.05,0,0.08,1\n1,2,5,3.0,3.05,0,0.1,1\n";
 
     const int sut =
         run("--truth " + truth_.string() + " " + truth_.string() + " --result " + result_.string() +

@@ -167,11 +167,11 @@ TEST(TrunkObjects, extractsComponentsWithMedianRangeAndWidth) {
     EXPECT_EQ(sut[0].uMinPx, 8);
     EXPECT_EQ(sut[0].uMaxPx, 16);
     EXPECT_EQ(sut[0].pixelCount, 25 * 5 + 5 * 9);
-    EXPECT_NEAR(sut[0].rangeM, 2.0, kTol);
+    EXPECT_NEAR(sut[0].depthM, 2.0, kTol);
     EXPECT_NEAR(sut[0].diameterM, 5 * 2.0 / 100.0, kTol);  // median row width 5 px
     EXPECT_EQ(sut[1].uMinPx, 40);
     EXPECT_EQ(sut[1].uMaxPx, 43);
-    EXPECT_NEAR(sut[1].rangeM, 2.5, kTol);
+    EXPECT_NEAR(sut[1].depthM, 2.5, kTol);
     EXPECT_NEAR(sut[1].diameterM, 4 * 2.5 / 100.0, kTol);
 }
 
@@ -179,7 +179,7 @@ TEST(TrunkObjects, withoutDisparityRangeIsUnknown) {
     const TrunkScene scene;
     const auto sut = extractObjects(scene.labels, cv::Mat(), kGeometry, 1);
     ASSERT_EQ(sut.size(), 3U);
-    EXPECT_TRUE(std::isnan(sut[0].rangeM));
+    EXPECT_TRUE(std::isnan(sut[0].depthM));
     EXPECT_TRUE(std::isnan(sut[0].diameterM));
 }
 
@@ -192,8 +192,8 @@ TEST(TrunkObjects, columnIouOfSpans) {
     EXPECT_NEAR(columnIou(a, a), 1.0, kTol);
 }
 
-TrunkObject trunk(int uMin, int uMax, double rangeM, double diameterM) {
-    return TrunkObject{uMin, uMax, rangeM, diameterM, 1.0, 0};
+TrunkObject trunk(int uMin, int uMax, double depthM, double diameterM) {
+    return TrunkObject{uMin, uMax, depthM, diameterM, 1.0, 0};
 }
 
 TEST(TrunkScorer, countsMissFalseTrunkAndDiameterError) {
@@ -289,10 +289,10 @@ class TrunksCsv : public ::testing::Test {
 
 TEST_F(TrunksCsv, readsDetectionsPerFrame) {
     write(
-        "frame,u_min,u_max,range_m,bearing_deg,diameter_m,confidence\n"
-        "0,10,14,2.5,-3.0,0.21,0.9\n"
-        "0,40,43,5.0,4.0,,0.5\n"
-        "2,1,3,nan,0.0,nan,1\n");
+        "frame,u_min,u_max,depth_m,range_m,bearing_deg,diameter_m,confidence\n"
+        "0,10,14,2.5,2.7,-3.0,0.21,0.9\n"
+        "0,40,43,5.0,5.1,4.0,,0.5\n"
+        "2,1,3,nan,nan,0.0,nan,1\n");
 
     const auto sut = readTrunksCsv(path_);
 
@@ -301,17 +301,28 @@ TEST_F(TrunksCsv, readsDetectionsPerFrame) {
     ASSERT_EQ(sut->at(0).size(), 2U);
     EXPECT_EQ(sut->at(0)[0].uMinPx, 10);
     EXPECT_EQ(sut->at(0)[0].uMaxPx, 14);
-    EXPECT_NEAR(sut->at(0)[0].rangeM, 2.5, kTol);
+    EXPECT_NEAR(sut->at(0)[0].depthM, 2.5, kTol);  // depth_m, not range_m
     EXPECT_NEAR(sut->at(0)[0].diameterM, 0.21, kTol);
     EXPECT_NEAR(sut->at(0)[0].confidence, 0.9, kTol);
     EXPECT_TRUE(std::isnan(sut->at(0)[1].diameterM));
-    EXPECT_TRUE(std::isnan(sut->at(2)[0].rangeM));
+    EXPECT_TRUE(std::isnan(sut->at(2)[0].depthM));
+}
+
+TEST_F(TrunksCsv, rangeWithoutDepthIsRefusedNotTakenForTheDepth) {
+    // The layout before depth_m: its range_m held the depth, today's is the axis.
+    write("frame,u_min,u_max,range_m,bearing_deg,diameter_m,confidence\n0,10,14,2.5,0,0.2,1\n");
+
+    const auto sut = readTrunksCsv(path_);
+
+    ASSERT_FALSE(sut.ok());
+    EXPECT_NE(sut.error().message.find("no depth_m"), std::string::npos) << sut.error().message;
 }
 
 TEST_F(TrunksCsv, badLineNamesFileAndLine) {
     write(
-        "frame,u_min,u_max,range_m,bearing_deg,diameter_m,confidence\n0,10,14,2.5,0,0.2,1\n1,abc,3,"
-        "1,0,0.1,1\n");
+        "frame,u_min,u_max,depth_m,range_m,bearing_deg,diameter_m,confidence\n0,10,14,2.5,2.6,0,0."
+        "2,"
+        "1\n1,abc,3,1,1.1,0,0.1,1\n");
 
     const auto sut = readTrunksCsv(path_);
 

@@ -51,7 +51,7 @@ class GridMapper {
     GridMapper() = default;
     void clear(TerrainGrid& grid);
     void accumulate(int cell, uint8_t label, uint8_t confidence, float heightM, TerrainGrid& grid);
-    void fillGroundGap(int fromCell, int toCell, uint8_t confidence);
+    void fillGroundGap(const TerrainGrid& grid, int fromCell, int toCell, uint8_t confidence);
     void finalize(TerrainGrid& grid) const;
 
     GridParams params_;

@@ -188,9 +188,6 @@ struct PipelineConfig {
     TrunkParams trunk;
     WaterParams water;
     GridParams grid;
-    // Test-only: busy-waits this long inside the ground stage of every frame
-    // to simulate a stalled stage (integration tests of the watchdog).
-    int64_t testStallNs = 0;
 };
 
 // The pipeline's own stages, the kAlgo rows of the one stage table
@@ -217,7 +214,7 @@ struct TrunkObject {
     int vTopPx = 0;  // image row span, inclusive
     int vBottomPx = 0;
     double rangeM = 0.0;       // horizontal distance from the camera to the trunk axis
-    double depthM = 0.0;       // camera depth f*B/d of the visible surface (canopy-eval's range)
+    double depthM = 0.0;       // camera depth f*B/d of the visible surface (canopy-eval scores it)
     double rangeSigmaM = 0.0;  // 1-sigma of rangeM from the disparity spread
     double bearingDeg = 0.0;
     double xM = 0.0;  // vehicle frame position of the axis at ground level
@@ -242,6 +239,27 @@ struct WaterBody {
     std::array<float, kMaxWaterOutline> outlineYM{};
 };
 
+// A group of obstacle cells (class obstacle) of the map: one 4-connected
+// component of the grid (algo/obstacle_clusterer.h). Vehicle frame; float,
+// the precision the wire publishes.
+struct ObstacleGroup {
+    float xM = 0.0f;  // centroid of the cell centres
+    float yM = 0.0f;
+    float minXM = 0.0f;  // outer cell edges
+    float maxXM = 0.0f;
+    float minYM = 0.0f;
+    float maxYM = 0.0f;
+    float maxHeightM = 0.0f;  // highest point of its cells above the ground
+    uint32_t cellCount = 0;
+};
+
+// This frame's obstacle groups, in grid scan order (nearest row first).
+struct ObstacleGroups {
+    std::array<ObstacleGroup, kMaxObstacles> groups{};  // first count used
+    int count = 0;
+    uint32_t dropped = 0;  // groups beyond kMaxObstacles, only counted
+};
+
 // Everything process() writes for one frame. Sized once by prepareResult().
 struct FrameResult {
     cv::Mat labels;       // CV_8UC1, ClassId per pixel of the left image
@@ -254,6 +272,7 @@ struct FrameResult {
     std::array<WaterBody, kMaxWaterBodies>
         waterBodies{};  // first waterBodyCount used, nearest first
     int waterBodyCount = 0;
+    ObstacleGroups obstacles;  // obstacle cell groups of `grid`
     double polarizationGain = 1.0;  // estimated reference/polarized gain ratio G this frame
     // Wall time of each kPipelineStages stage this frame, by stageIndex();
     // the other stages' entries stay 0 (the daemon measures those).

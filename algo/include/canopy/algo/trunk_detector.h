@@ -125,6 +125,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "canopy/algo/connected_components.h"
 #include "canopy/algo/ground_geometry.h"
 #include "canopy/algo/pipeline.h"
 #include "canopy/common/result.h"
@@ -290,7 +291,7 @@ class TrunkDetector {
     double sinTilt_ = 0.0;  // this frame's camera tilt (down positive), for the width's growth
     double cosTilt_ = 1.0;
     cv::Mat open_;                  // CV_8UC1: 0 = not a candidate, 1 = open, 2 = in a region
-    std::vector<int> queue_;        // pixel indices of the region being grown (w*h)
+    ComponentGrower region_;        // the region being grown: its pixel indices (w*h)
     std::vector<int> rowLeft_;      // per row: leftmost column of the region, or -1
     std::vector<int> rowRight_;     // per row: rightmost column
     std::vector<int> columnCount_;  // per column: pixels of the region being split

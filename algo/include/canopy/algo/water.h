@@ -31,6 +31,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "canopy/algo/connected_components.h"
 #include "canopy/algo/ground_geometry.h"
 #include "canopy/algo/pipeline.h"
 #include "canopy/common/result.h"
@@ -92,6 +93,7 @@ class WaterDetector {
     void fillRows();
     double correspondingRatio(int uLeft, int uRight, int v, int slackPx) const;
     void extractBodies(WaterOutput& out);
+    void addToBody(int v, int u, BodyStats& stats);
     void addBody(const BodyStats& stats, WaterOutput& out);
     int outline(const BodyStats& stats, WaterBody& body);
     void writeLabels(cv::Mat& labels, cv::Mat& confidence) const;
@@ -120,7 +122,7 @@ class WaterDetector {
     cv::Mat mask_;     // CV_8UC1 water mask; after detect(): the final water (gain exclusion)
     cv::Mat maskTmp_;  // CV_8UC1 morphology scratch
     std::vector<int> gainHistogram_;      // log-ratio bins
-    std::vector<int> queue_;              // flood-fill queue / component pixel list, w*h
+    ComponentGrower components_;          // water components, w*h
     std::vector<int> rowMinU_, rowMaxU_;  // per-row extent of the current component
     std::vector<int> colLastWater_;       // column fill: last water row per column, -1 none
     std::vector<uint8_t> colBlocked_;     // column fill: a non-candidate pixel since then

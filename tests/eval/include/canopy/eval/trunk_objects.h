@@ -18,11 +18,11 @@
 
 namespace canopy::eval {
 
-// A trunk seen in one frame. Range and diameter are NaN when unknown.
+// A trunk seen in one frame. Depth and diameter are NaN when unknown.
 struct TrunkObject {
-    int uMinPx = 0;  // leftmost image column (inclusive)
-    int uMaxPx = 0;  // rightmost image column (inclusive)
-    double rangeM = 0.0;
+    int uMinPx = 0;       // leftmost image column (inclusive)
+    int uMaxPx = 0;       // rightmost image column (inclusive)
+    double depthM = 0.0;  // camera depth Z = f*B/d of the visible surface (not the axis range)
     double diameterM = 0.0;
     double confidence = 1.0;
     int pixelCount = 0;  // component size; 0 for trunks.csv detections
@@ -58,8 +58,11 @@ std::vector<TrunkObject> extractObjects(const cv::Mat& labels, const cv::Mat& di
 double columnIou(const TrunkObject& a, const TrunkObject& b);
 
 // Per-frame detections from a trunks.csv (columns by header name:
-// frame,u_min,u_max,range_m,bearing_deg,diameter_m,confidence; range_m and
-// diameter_m may be empty or "nan"). Errors name the file and line.
+// frame,u_min,u_max,depth_m,range_m,bearing_deg,diameter_m,confidence; depth_m
+// and diameter_m may be empty or "nan"). depth_m is what is scored; range_m
+// (the axis) is not read, and a file with range_m but no depth_m (the
+// layout before depth_m existed, whose range_m held the depth) is refused
+// rather than guessed. Errors name the file and line.
 using TrunkDetections = std::map<int, std::vector<TrunkObject>>;
 Result<TrunkDetections> readTrunksCsv(const std::filesystem::path& path);
 

@@ -1,11 +1,14 @@
-// ObstacleClusterer (firmware_service/src/dds_sink.cpp): the obstacle cells
-// of a TerrainGrid grouped into the "other obstacles" of canopy/obstacles.
+// ObstacleClusterer (algo/obstacle_clusterer.h): the obstacle cells of a
+// TerrainGrid grouped into the "other obstacles" of canopy/obstacles.
+#include "canopy/algo/obstacle_clusterer.h"
+
 #include <gtest/gtest.h>
 
-#include "canopy/common/class_ids.h"
-#include "canopy/service/dds_sink.h"
+#include <algorithm>
 
-namespace canopy::service {
+#include "canopy/common/class_ids.h"
+
+namespace canopy::algo {
 namespace {
 
 constexpr int kWidth = 20;   // cells along y
@@ -14,8 +17,8 @@ constexpr float kCellM = 0.5f;
 constexpr float kOriginXM = 1.0f;
 constexpr float kOriginYM = -5.0f;
 
-algo::TerrainGrid makeGround() {
-    algo::TerrainGrid grid;
+TerrainGrid makeGround() {
+    TerrainGrid grid;
     grid.allocate(kWidth, kHeight);
     grid.cellM = kCellM;
     grid.originXM = kOriginXM;
@@ -24,8 +27,8 @@ algo::TerrainGrid makeGround() {
     return grid;
 }
 
-void setCell(algo::TerrainGrid& grid, int row, int col, ClassId id, float heightM = 0.0f) {
-    const auto i = static_cast<size_t>(row * grid.widthCells + col);
+void setCell(TerrainGrid& grid, int row, int col, ClassId id, float heightM = 0.0f) {
+    const auto i = static_cast<size_t>(grid.cellIndex(row, col));
     grid.classId[i] = toByte(id);
     grid.heightM[i] = heightM;
 }
@@ -38,14 +41,14 @@ TEST(ObstacleClusterer, LShapedGroupGivesCentroidExtentAndMaxHeight) {
     setCell(grid, 5, 6, ClassId::kObstacle, 0.9f);
     setCell(grid, 6, 6, ClassId::kObstacle, 0.4f);
     setCell(grid, 6, 7, ClassId::kObstacle, 0.1f);
-    dds::ObstacleListInfo list;
+    ObstacleGroups list;
 
     // Act
     ASSERT_TRUE(sut.extract(grid, list));
 
     // Assert
-    ASSERT_EQ(list.obstacleCount, 1);
-    const dds::ObstacleInfo& o = list.obstacles[0];
+    ASSERT_EQ(list.count, 1);
+    const ObstacleGroup& o = list.groups[0];
     EXPECT_EQ(o.cellCount, 4u);
     const float meanRow = (4 + 5 + 6 + 6) / 4.0f;
     const float meanCol = (6 + 6 + 6 + 7) / 4.0f;
@@ -56,7 +59,7 @@ TEST(ObstacleClusterer, LShapedGroupGivesCentroidExtentAndMaxHeight) {
     EXPECT_FLOAT_EQ(o.minYM, kOriginYM + 6 * kCellM);
     EXPECT_FLOAT_EQ(o.maxYM, kOriginYM + 8 * kCellM);
     EXPECT_FLOAT_EQ(o.maxHeightM, 0.9f);
-    EXPECT_EQ(list.obstaclesDropped, 0u);
+    EXPECT_EQ(list.dropped, 0u);
 }
 
 TEST(ObstacleClusterer, DiagonalNeighboursAndOtherClassesAreSeparate) {
@@ -67,18 +70,18 @@ TEST(ObstacleClusterer, DiagonalNeighboursAndOtherClassesAreSeparate) {
     setCell(grid, 3, 3, ClassId::kObstacle);  // diagonal to (2,2)
     setCell(grid, 2, 3, ClassId::kTrunk);     // would bridge them if counted
     setCell(grid, 10, 10, ClassId::kWater);
-    dds::ObstacleListInfo list;
+    ObstacleGroups list;
 
     // Act
     ASSERT_TRUE(sut.extract(grid, list));
 
     // Assert: scan order, nearest row first
-    ASSERT_EQ(list.obstacleCount, 2);
-    EXPECT_EQ(list.obstacles[0].cellCount, 1u);
-    EXPECT_LT(list.obstacles[0].xM, list.obstacles[1].xM);
+    ASSERT_EQ(list.count, 2);
+    EXPECT_EQ(list.groups[0].cellCount, 1u);
+    EXPECT_LT(list.groups[0].xM, list.groups[1].xM);
 }
 
-TEST(ObstacleClusterer, GroupsBeyondTheWireCapacityAreCounted) {
+TEST(ObstacleClusterer, GroupsBeyondTheListCapacityAreCounted) {
     // Arrange: isolated cells on every other row and column
     ObstacleClusterer sut(kWidth * kHeight);
     auto grid = makeGround();
@@ -89,15 +92,15 @@ TEST(ObstacleClusterer, GroupsBeyondTheWireCapacityAreCounted) {
             ++groups;
         }
     }
-    dds::ObstacleListInfo list;
+    ObstacleGroups list;
 
     // Act
     ASSERT_TRUE(sut.extract(grid, list));
 
     // Assert
-    ASSERT_GT(groups, dds::kMaxObstacles);
-    EXPECT_EQ(list.obstacleCount, dds::kMaxObstacles);
-    EXPECT_EQ(list.obstaclesDropped, static_cast<uint32_t>(groups - dds::kMaxObstacles));
+    ASSERT_GT(groups, kMaxObstacles);
+    EXPECT_EQ(list.count, kMaxObstacles);
+    EXPECT_EQ(list.dropped, static_cast<uint32_t>(groups - kMaxObstacles));
 }
 
 TEST(ObstacleClusterer, WholeGridObstacleIsOneGroupAndTheNextFrameStartsClean) {
@@ -105,33 +108,33 @@ TEST(ObstacleClusterer, WholeGridObstacleIsOneGroupAndTheNextFrameStartsClean) {
     ObstacleClusterer sut(kWidth * kHeight);
     auto grid = makeGround();
     std::fill(grid.classId.begin(), grid.classId.end(), toByte(ClassId::kObstacle));
-    dds::ObstacleListInfo list;
+    ObstacleGroups list;
     ASSERT_TRUE(sut.extract(grid, list));
-    ASSERT_EQ(list.obstacleCount, 1);
-    EXPECT_EQ(list.obstacles[0].cellCount, static_cast<uint32_t>(kWidth * kHeight));
+    ASSERT_EQ(list.count, 1);
+    EXPECT_EQ(list.groups[0].cellCount, static_cast<uint32_t>(kWidth * kHeight));
 
     // Act: an empty frame after a full one
     const auto empty = makeGround();
     ASSERT_TRUE(sut.extract(empty, list));
 
     // Assert
-    EXPECT_EQ(list.obstacleCount, 0);
+    EXPECT_EQ(list.count, 0);
 }
 
 TEST(ObstacleClusterer, GridLargerThanItsBuffersIsRefused) {
     // Arrange
     ObstacleClusterer sut(kWidth * kHeight - 1);
     const auto grid = makeGround();
-    dds::ObstacleListInfo list;
-    list.obstacleCount = 3;  // stale content must not survive
+    ObstacleGroups list;
+    list.count = 3;  // stale content must not survive
 
     // Act
     const bool extracted = sut.extract(grid, list);
 
     // Assert
     EXPECT_FALSE(extracted);
-    EXPECT_EQ(list.obstacleCount, 0);
+    EXPECT_EQ(list.count, 0);
 }
 
 }  // namespace
-}  // namespace canopy::service
+}  // namespace canopy::algo
