@@ -194,7 +194,7 @@ constexpr Key<G> kGroundKeys[] = {
     inRange("track_hold_frames", &G::trackHoldFrames, 0, 1000, "frames", kLive),
     flag("profile_enabled", &G::profileEnabled, kLive),
     inRange("profile_search_px", &G::profileSearchPx, 0.1, 20.0, "px", kLive),
-    inRange("profile_window_rows", &G::profileWindowRows, 1, 101, "rows", kLive),
+    oddInRange("profile_window_rows", &G::profileWindowRows, 1, 101, "rows", kLive),
     inRange("profile_min_row_support", &G::profileMinRowSupport, 1, 100'000, "pixels", kLive),
     inRange("foot_disparity_tol_px", &G::footDisparityTolPx, 0.0, 5.0, "px", kLive),
     flag("fill_enabled", &G::fillEnabled, kLive),

@@ -22,14 +22,25 @@ struct DocKey {
     int line = 0;
 };
 
+std::string trimmed(const std::string& cell) {
+    const size_t b = cell.find_first_not_of(" \t");
+    const size_t e = cell.find_last_not_of(" \t");
+    return b == std::string::npos ? "" : cell.substr(b, e - b + 1);
+}
+
+// The cells of a table row; "\|" is a '|' inside a cell.
 std::vector<std::string> cells(const std::string& row) {
     std::vector<std::string> out;
-    std::stringstream in(row.substr(1));  // past the leading '|'
     std::string cell;
-    while (std::getline(in, cell, '|')) {
-        const size_t b = cell.find_first_not_of(" \t");
-        const size_t e = cell.find_last_not_of(" \t");
-        out.push_back(b == std::string::npos ? "" : cell.substr(b, e - b + 1));
+    for (size_t i = 1; i < row.size(); ++i) {  // past the leading '|'
+        if (row[i] == '\\' && i + 1 < row.size() && row[i + 1] == '|') {
+            cell += row[++i];
+        } else if (row[i] == '|') {
+            out.push_back(trimmed(cell));
+            cell.clear();
+        } else {
+            cell += row[i];
+        }
     }
     return out;
 }
@@ -105,7 +116,7 @@ TEST(ConfigDocsParser, ReadsMultiKeyCellsMultiTableHeadingsUnitsAndMarks) {
 ## [a]
 | key | type | unit | meaning |
 |---|---|---|---|
-| `x`, `y` | real | m | both *restart* |
+| `x`, `y` | real \| int | m | both *restart* |
 ## [t.p], [t.q]
 | key | type | meaning |
 | `z` | int | live |
