@@ -1,13 +1,20 @@
 # tests/soak: canopy-soak, the soak harness (docs/operations.md, "Soak runs").
 find_package(nlohmann_json 3 REQUIRED)
 
-# The fault schedule and the checks: no processes, unit-tested.
-add_library(canopy_soak_model STATIC soak_model.cpp daemon_status.cpp)
+# The fault plan, the checks and the STATUS= reader: no processes, unit-tested.
+add_library(canopy_soak_model STATIC soak_faults.cpp soak_checks.cpp daemon_status.cpp)
 target_include_directories(canopy_soak_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(canopy_soak_model PUBLIC canopy_common)
 
-add_executable(canopy-soak canopy_soak.cpp platform_probe.cpp soak_process.cpp)
-target_link_libraries(canopy-soak PRIVATE canopy_soak_model canopy_dds canopy_service nlohmann_json::nlohmann_json
+# canopy-soak's parts: the command line, the log, the supervisor (the
+# unit, canopy-view, /proc), the planner-side recorder (and the platform
+# probe), the fault schedule as it runs (and the daemon config it writes),
+# the checks at the end; canopy_soak.cpp only wires them.
+add_executable(canopy-soak canopy_soak.cpp soak_options.cpp soak_log.cpp soak_supervisor.cpp
+                           soak_process.cpp soak_recorder.cpp platform_probe.cpp soak_config.cpp
+                           soak_schedule.cpp soak_verdict.cpp)
+target_link_libraries(canopy-soak PRIVATE canopy_soak_model canopy_dds canopy_service
+                                          nlohmann_json::nlohmann_json
                                           Threads::Threads)
 target_compile_definitions(canopy-soak PRIVATE
     CANOPY_SOAK_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
@@ -47,6 +54,13 @@ add_test(NAME soak.report_names_malformed_line
          COMMAND canopy-report ${CMAKE_CURRENT_SOURCE_DIR}/testdata/malformed-soak-log.jsonl)
 set_tests_properties(soak.report_names_malformed_line PROPERTIES LABELS "soak;unit"
   PASS_REGULAR_EXPRESSION "malformed-soak-log\\.jsonl:2: not a JSON object")
+# The command line: --help exits 0, a bad value is refused naming the flag.
+add_test(NAME soak.cli_help COMMAND canopy-soak --help)
+set_tests_properties(soak.cli_help PROPERTIES LABELS "soak;unit"
+  PASS_REGULAR_EXPRESSION "usage: canopy-soak \\[--duration-s N\\].*Fault kinds: bus-reset")
+add_test(NAME soak.cli_rejects_bad_value COMMAND canopy-soak --fps 0)
+set_tests_properties(soak.cli_rejects_bad_value PROPERTIES LABELS "soak;unit"
+  PASS_REGULAR_EXPRESSION "--fps: bad value '0'")
 add_test(NAME soak.cli_rejects_unknown_fault COMMAND canopy-soak --faults explode@3)
 set_tests_properties(soak.cli_rejects_unknown_fault PROPERTIES LABELS "soak;unit"
   PASS_REGULAR_EXPRESSION "--faults: fault 'explode@3': unknown kind 'explode'")

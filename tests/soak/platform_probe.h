@@ -20,7 +20,7 @@
 #include <thread>
 #include <vector>
 
-#include "soak_model.h"
+#include "soak_checks.h"
 
 namespace canopy::soak {
 

@@ -2,7 +2,7 @@
 // check must pass on a clean record and fail on the defect it looks for.
 #include <gtest/gtest.h>
 
-#include "soak_model.h"
+#include "soak_checks.h"
 
 namespace canopy::soak {
 namespace {
