@@ -15,9 +15,12 @@ target_link_libraries(canopy_dds PUBLIC canopy_algo_headers PRIVATE canopy_idl C
 # instrumented, so TSan reports races inside them. Every executable that
 # links canopy_dds compiles these suppressions in (INTERFACE source: a
 # static archive member nobody references would be dropped by the linker).
+# Programs that use Cyclone without canopy_dds link canopy_tsan_suppressions.
+add_library(canopy_tsan_suppressions INTERFACE)
 if(CANOPY_SANITIZE STREQUAL "thread")
-  target_sources(canopy_dds INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src/tsan_suppressions.cpp)
+  target_sources(canopy_tsan_suppressions INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src/tsan_suppressions.cpp)
 endif()
+target_link_libraries(canopy_dds INTERFACE canopy_tsan_suppressions)
 
 # canopy-view: planner-side viewer/recorder of the two topics.
 add_library(canopy_map_image STATIC tools/map_image.cpp)

@@ -55,10 +55,8 @@ add_subdirectory(ros2)
 add_executable(ros2-grid-probe ros2_grid_probe.cpp)
 target_link_libraries(ros2-grid-probe PRIVATE canopy_ros2_reference_idl CycloneDDS::ddsc)
 set_target_properties(ros2-grid-probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-# It does not link canopy_dds, so TSan builds add Cyclone's suppressions here.
-if(CANOPY_SANITIZE STREQUAL "thread")
-  target_sources(ros2-grid-probe PRIVATE ${PROJECT_SOURCE_DIR}/firmware_service/dds/src/tsan_suppressions.cpp)
-endif()
+# It does not link canopy_dds, so it takes Cyclone's TSan suppressions on their own.
+target_link_libraries(ros2-grid-probe PRIVATE canopy_tsan_suppressions)
 
 add_executable(test_dds_ros2 test_dds_ros2.cpp)
 target_link_libraries(test_dds_ros2 PRIVATE canopy_dds GTest::gtest_main)
