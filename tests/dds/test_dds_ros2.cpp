@@ -225,7 +225,7 @@ TEST(DdsRos2, Ros2ShapedSubscriberMatchesAndDecodesTheCostLayer) {
     int mismatches = 0;
     for (int row = 0; row < kHeightCells; ++row) {
         for (int col = 0; col < kWidthCells; ++col) {
-            const int ours = grid.cost[static_cast<size_t>(row * kWidthCells + col)];
+            const int ours = grid.cost[static_cast<size_t>(grid.cellIndex(row, col))];
             mismatches += got.data[static_cast<size_t>(row + col * kHeightCells)] != ours;
         }
     }
@@ -283,7 +283,7 @@ TEST(DdsRos2, SubscriberReadsTheRosGridWhenAskedTo) {
     const int row = kHeightCells - 1;  // far corner: the last element of each layout
     const int col = kWidthCells - 2;
     EXPECT_EQ(received.data[static_cast<size_t>(row + col * kHeightCells)],
-              grid.cost[static_cast<size_t>(row * kWidthCells + col)]);
+              grid.cost[static_cast<size_t>(grid.cellIndex(row, col))]);
     EXPECT_GE(received.receiveRealtimeNs, received.sourceTimestampNs);
 }
 
