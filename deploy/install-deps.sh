@@ -20,6 +20,7 @@ packages=(
   libbenchmark-dev
   libosrf-testing-tools-cpp-dev
   nlohmann-json3-dev
+  libcli11-dev  # every tool's command line (firmware_service/tools/cli)
   python3
 )
 

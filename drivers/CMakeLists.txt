@@ -32,5 +32,6 @@ add_library(canopy_camera_info tools/camera_info.cpp)
 target_include_directories(canopy_camera_info PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)
 target_link_libraries(canopy_camera_info PUBLIC canopy_sequence opencv_core PRIVATE opencv_calib3d)
 add_executable(canopy-calibrate tools/canopy_calibrate.cpp)
-target_link_libraries(canopy-calibrate PRIVATE canopy_stereo_calibration canopy_camera_info)
+target_link_libraries(canopy-calibrate PRIVATE canopy_stereo_calibration canopy_camera_info
+                                               canopy_tool_cli)
 install(TARGETS canopy-calibrate RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

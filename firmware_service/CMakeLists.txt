@@ -40,7 +40,7 @@ target_link_libraries(canopy_service
 # canopyd is a libc-only launcher that blocks the daemon's signals and
 # execs canopyd-daemon (canopyd_launcher.cpp says why).
 add_executable(canopyd-daemon src/canopyd_main.cpp)
-target_link_libraries(canopyd-daemon PRIVATE canopy_service)
+target_link_libraries(canopyd-daemon PRIVATE canopy_service canopy_tool_cli)
 add_executable(canopyd src/canopyd_launcher.cpp)
 target_link_libraries(canopyd PRIVATE canopy_service_headers)
 file(RELATIVE_PATH canopy_daemon_from_bindir ${CMAKE_INSTALL_FULL_BINDIR}

@@ -24,11 +24,12 @@
 
 #include "camera_info.h"
 #include "canopy/drivers/stereo_calibration.h"
+#include "canopy/tools/cli.h"
 
 namespace {
 
-constexpr int kExitFailed = 1;
-constexpr int kExitUsage = 2;
+using canopy::tools::kExitUsage;
+constexpr int kExitFailed = canopy::tools::kExitData;
 // Plausible chessboard squares: a 1 mm micro-target to a 1 m panel. Outside
 // this the value is almost surely in the wrong unit (25 for 25 mm).
 constexpr double kMinSquareM = 0.001;
@@ -42,7 +43,7 @@ constexpr const char* kUsage =
     "           ROS camera_info pair -> the OpenCV YAML canopyd reads\n"
     "       canopy-calibrate --to-camera-info FILE --output-dir DIR\n"
     "           OpenCV YAML -> DIR/left.yaml, DIR/right.yaml (ROS camera_info)\n"
-    "       canopy-calibrate --help\n";
+    "       canopy-calibrate --help | --version\n";
 
 int usage(const std::string& why) {
     std::fprintf(stderr, "canopy-calibrate: %s\n%s", why.c_str(), kUsage);
@@ -54,22 +55,22 @@ int failed(const canopy::Error& error) {
     return kExitFailed;
 }
 
-bool parseNumber(const char* text, double& out) {
+bool parseNumber(const std::string& text, double& out) {
     char* end = nullptr;
-    out = std::strtod(text, &end);
-    return end != text && *end == '\0' && std::isfinite(out);
+    out = std::strtod(text.c_str(), &end);
+    return end != text.c_str() && *end == '\0' && std::isfinite(out);
 }
 
 // The --square-m value, or why it is refused.
-std::optional<std::string> checkSquareM(const char* text, double& squareM) {
+std::optional<std::string> checkSquareM(const std::string& text, double& squareM) {
     if (!parseNumber(text, squareM)) {
-        return std::string("--square-m: expected a number of metres, got '") + text + "'";
+        return "--square-m: expected a number of metres, got '" + text + "'";
     }
     if (squareM < kMinSquareM || squareM > kMaxSquareM) {
         char range[64];
         std::snprintf(range, sizeof range, "%g to %g m", kMinSquareM, kMaxSquareM);
-        return std::string("--square-m: ") + text + " m is not a plausible chessboard square (" +
-               range + "; give metres, e.g. 0.025 for 25 mm)";
+        return "--square-m: " + text + " m is not a plausible chessboard square (" + range +
+               "; give metres, e.g. 0.025 for 25 mm)";
     }
     return std::nullopt;
 }
@@ -84,42 +85,32 @@ struct Options {
     std::vector<std::string> fromCameraInfo;  // left, right
     std::string toCameraInfo;
     std::string outputDir;
-    bool help = false;
 };
 
-// Fills `o` from argv, or says why the arguments are refused.
-std::optional<std::string> parseArguments(int argc, char** argv, Options& o) {
-    for (int i = 1; i < argc; ++i) {
-        const std::string arg = argv[i];
-        auto next = [&](int n) { return i + n < argc; };
-        double v = 0.0;
-        if (arg == "--help" || arg == "-h") {
-            o.help = true;
-        } else if (arg == "--output" && next(1)) {
-            o.output = argv[++i];
-        } else if (arg == "--image-list" && next(1)) {
-            o.list = argv[++i];
-        } else if (arg == "--pair" && next(2)) {
-            o.pairs.emplace_back(argv[i + 1], argv[i + 2]);
-            i += 2;
-        } else if (arg == "--from-camera-info" && next(2)) {
-            o.fromCameraInfo = {argv[i + 1], argv[i + 2]};
-            i += 2;
-        } else if (arg == "--to-camera-info" && next(1)) {
-            o.toCameraInfo = argv[++i];
-        } else if (arg == "--output-dir" && next(1)) {
-            o.outputDir = argv[++i];
-        } else if (arg == "--square-m" && next(1)) {
-            if (auto why = checkSquareM(argv[++i], o.board.squareM)) return why;
-            o.squareGiven = true;
-        } else if ((arg == "--board-cols" || arg == "--board-rows") && next(1)) {
-            if (!parseNumber(argv[++i], v) || !(v > 0.0))
-                return arg + ": expected a positive number";
-            if (arg == "--board-cols") o.board.innerCornersX = static_cast<int>(v);
-            if (arg == "--board-rows") o.board.innerCornersY = static_cast<int>(v);
-        } else {
-            return "unknown or incomplete argument '" + arg + "'";
-        }
+// Fills `o` from argv: nullopt to run, otherwise the exit code.
+std::optional<int> parseArguments(int argc, char** argv, Options& o) {
+    canopy::tools::CommandLine cli("canopy-calibrate", kUsage);
+    CLI::App& app = cli.app();
+    std::string squareM;
+    std::vector<std::pair<std::string, std::string>> pairs;
+    app.add_option("--square-m", squareM, "printed edge of one chessboard square, metres");
+    app.add_option("--output", o.output, "the OpenCV calibration YAML to write");
+    app.add_option("--image-list", o.list, "OpenCV image list XML of left/right pairs");
+    app.add_option("--pair", pairs, "one LEFT RIGHT image pair (repeatable)")
+        ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+    app.add_option("--board-cols", o.board.innerCornersX, "inner corners across (default 9)")
+        ->check(CLI::PositiveNumber);
+    app.add_option("--board-rows", o.board.innerCornersY, "inner corners down (default 6)")
+        ->check(CLI::PositiveNumber);
+    app.add_option("--from-camera-info", o.fromCameraInfo, "ROS camera_info LEFT.yaml RIGHT.yaml")
+        ->expected(2);
+    app.add_option("--to-camera-info", o.toCameraInfo, "OpenCV calibration YAML to convert");
+    app.add_option("--output-dir", o.outputDir, "where --to-camera-info writes");
+    if (auto exit = cli.parse(argc, argv)) return exit;
+    for (auto& [left, right] : pairs) o.pairs.emplace_back(left, right);
+    if (app.count("--square-m") > 0) {
+        if (auto why = checkSquareM(squareM, o.board.squareM)) return usage(*why);
+        o.squareGiven = true;
     }
     return std::nullopt;
 }
@@ -199,11 +190,7 @@ int chessboard(Options o) {
 
 int main(int argc, char** argv) {
     Options o;
-    if (auto why = parseArguments(argc, argv, o)) return usage(*why);
-    if (o.help) {
-        std::fputs(kUsage, stdout);
-        return 0;
-    }
+    if (auto exit = parseArguments(argc, argv, o)) return *exit;
     const bool from = !o.fromCameraInfo.empty();
     const bool to = !o.toCameraInfo.empty();
     if (from && to) return usage("give --from-camera-info or --to-camera-info, not both");

@@ -23,14 +23,16 @@ endif()
 target_link_libraries(canopy_dds INTERFACE canopy_tsan_suppressions)
 
 # canopy-view: planner-side viewer/recorder of the two topics.
+find_package(nlohmann_json 3 REQUIRED)
 add_library(canopy_map_image STATIC tools/map_image.cpp)
 target_include_directories(canopy_map_image PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tools)
 target_link_libraries(canopy_map_image PUBLIC canopy_dds canopy_algo_headers opencv_core opencv_imgproc)
 
 add_executable(canopy-view tools/canopy_view.cpp)
-target_link_libraries(canopy-view PRIVATE canopy_dds canopy_map_image opencv_imgcodecs)
+target_link_libraries(canopy-view PRIVATE canopy_dds canopy_map_image opencv_imgcodecs canopy_tool_cli
+                                          nlohmann_json::nlohmann_json)
 install(TARGETS canopy-view RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # canopy-dds-bench: two-process publish-to-receive latency of every topic.
 add_executable(canopy-dds-bench tools/canopy_dds_bench.cpp)
-target_link_libraries(canopy-dds-bench PRIVATE canopy_dds)
+target_link_libraries(canopy-dds-bench PRIVATE canopy_dds canopy_tool_cli)

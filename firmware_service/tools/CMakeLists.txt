@@ -16,6 +16,8 @@ install(TARGETS canopy-report RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # The progress line of the long-running tools (header-only), and its test.
 add_subdirectory(progress)
+# The command-line parser of every tool (CLI11, header-only).
+add_subdirectory(cli)
 # canopy-replay and canopy-record are defined in the parent CMakeLists.
-target_link_libraries(canopy-replay PRIVATE canopy_tool_progress)
-target_link_libraries(canopy-record PRIVATE canopy_tool_progress)
+target_link_libraries(canopy-replay PRIVATE canopy_tool_progress canopy_tool_cli)
+target_link_libraries(canopy-record PRIVATE canopy_tool_progress canopy_tool_cli)

@@ -24,7 +24,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <optional>
 #include <string>
 
 #include <opencv2/imgcodecs.hpp>
@@ -35,8 +34,8 @@
 #include "canopy/drivers/sequence.h"
 #include "canopy/service/config.h"
 #include "canopy/service/pipeline_factory.h"
+#include "canopy/tools/cli.h"
 #include "canopy/tools/progress.h"
-#include "tool_args.h"
 
 namespace {
 
@@ -57,13 +56,9 @@ struct Options {
     fs::path fromRaw;
 };
 
-int usage(const std::string& why) {
-    return canopy::tools::usageError(
-        "canopy-record", why,
-        "usage: canopy-record --config FILE --output SEQ [--frames N] [--timeout-ms T] "
-        "[--keep-raw]\n"
-        "       canopy-record --from-raw SEQ --output OUT\n");
-}
+constexpr const char* kSynopsis =
+    "usage: canopy-record --config FILE --output SEQ [--frames N] [--timeout-ms T] [--keep-raw]\n"
+    "       canopy-record --from-raw SEQ --output OUT\n";
 
 canopy::drivers::SequenceInfo infoFor(const canopy::drivers::SourceGeometry& g, int frames) {
     canopy::drivers::SequenceInfo info;
@@ -277,37 +272,22 @@ int record(const Options& opt) {
 
 int runCommandLine(int argc, char** argv) {
     Options opt;
-    canopy::tools::ArgCursor args(argc, argv);
-    while (args.next()) {
-        const std::string a = args.current();
-        if (a == "--config" && args.hasValue()) {
-            opt.config = args.takeValue();
-        } else if (a == "--output" && args.hasValue()) {
-            opt.output = args.takeValue();
-        } else if ((a == "--frames" || a == "--timeout-ms") && args.hasValue()) {
-            const std::optional<int> v = canopy::tools::parseWholeNumber(args.takeValue());
-            if (!v) return usage(a + " needs a whole number");
-            if (*v <= 0) return usage(a + " must be > 0");
-            (a == "--frames" ? opt.frames : opt.timeoutMs) = *v;
-        } else if (a == "--keep-raw") {
-            opt.keepRaw = true;
-        } else if (a == "--from-raw" && args.hasValue()) {
-            opt.fromRaw = args.takeValue();
-        } else if (a == "--help") {
-            usage("");
-            return kExitOk;
-        } else {
-            return usage(canopy::tools::unknownArgument(a));
-        }
-    }
-    if (!opt.fromRaw.empty()) {
-        if (opt.output.empty() || !opt.config.empty() || opt.keepRaw) {
-            return usage("--from-raw takes only --output");
-        }
-        return fromRaw(opt);
-    }
-    if (opt.config.empty() || opt.output.empty())
-        return usage("--config and --output are required");
+    canopy::tools::CommandLine cli("canopy-record", kSynopsis,
+                                   "Records the frame source of a canopyd config to a "
+                                   "terrain-sequence/1 folder, or converts its raw/ frames back.");
+    CLI::App& app = cli.app();
+    app.add_option("--config", opt.config, "canopyd TOML config whose [source] is recorded");
+    app.add_option("--output", opt.output, "the sequence folder to write")->required();
+    app.add_option("--frames", opt.frames, "frames to record (default 100)")
+        ->check(CLI::PositiveNumber);
+    app.add_option("--timeout-ms", opt.timeoutMs, "wait per frame (default 1000)")
+        ->check(CLI::PositiveNumber);
+    app.add_flag("--keep-raw", opt.keepRaw, "also keep the camera's raw frames in SEQ/raw/");
+    app.add_option("--from-raw", opt.fromRaw, "convert SEQ/raw/ to a new sequence OUT")
+        ->excludes("--config", "--keep-raw");
+    if (auto exit = cli.parse(argc, argv)) return *exit;
+    if (!opt.fromRaw.empty()) return fromRaw(opt);
+    if (opt.config.empty()) return cli.usageError("--config and --output are required");
     return record(opt);
 }
 

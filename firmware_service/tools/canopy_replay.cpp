@@ -15,7 +15,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <optional>
 #include <string>
 
 #include <opencv2/core/utility.hpp>
@@ -26,8 +25,8 @@
 #include "canopy/drivers/sequence.h"
 #include "canopy/service/config.h"
 #include "canopy/service/pipeline_factory.h"
+#include "canopy/tools/cli.h"
 #include "canopy/tools/progress.h"
-#include "tool_args.h"
 
 namespace {
 
@@ -75,11 +74,8 @@ void writeTrunks(int frame, const canopy::algo::FrameResult& result, std::ofstre
     }
 }
 
-int usage(const std::string& why) {
-    return canopy::tools::usageError("canopy-replay", why,
-                                     "usage: canopy-replay --input SEQ --output OUT [--config "
-                                     "FILE] [--frames N] [--overlays]\n");
-}
+constexpr const char* kSynopsis =
+    "usage: canopy-replay --input SEQ --output OUT [--config FILE] [--frames N] [--overlays]\n";
 
 int run(const Options& opt) {
     auto info = canopy::drivers::readSequenceInfo(opt.input);
@@ -191,30 +187,17 @@ int run(const Options& opt) {
 
 int runCommandLine(int argc, char** argv) {
     Options opt;
-    canopy::tools::ArgCursor args(argc, argv);
-    while (args.next()) {
-        const std::string a = args.current();
-        if (a == "--input" && args.hasValue()) {
-            opt.input = args.takeValue();
-        } else if (a == "--output" && args.hasValue()) {
-            opt.output = args.takeValue();
-        } else if (a == "--config" && args.hasValue()) {
-            opt.config = args.takeValue();
-        } else if (a == "--frames" && args.hasValue()) {
-            const std::optional<int> frames = canopy::tools::parseWholeNumber(args.takeValue());
-            if (!frames) return usage("--frames needs a whole number");
-            if (*frames < 0) return usage("--frames must be >= 0");
-            opt.frames = *frames;
-        } else if (a == "--overlays") {
-            opt.overlays = true;
-        } else if (a == "--help") {
-            usage("");
-            return kExitOk;
-        } else {
-            return usage(canopy::tools::unknownArgument(a));
-        }
-    }
-    if (opt.input.empty() || opt.output.empty()) return usage("--input and --output are required");
+    canopy::tools::CommandLine cli("canopy-replay", kSynopsis,
+                                   "Runs canopyd's pipeline frame by frame over a sequence and "
+                                   "writes labels, disparity, timing.csv and trunks.csv.");
+    CLI::App& app = cli.app();
+    app.add_option("--input", opt.input, "the terrain-sequence/1 folder to replay")->required();
+    app.add_option("--output", opt.output, "the folder to write")->required();
+    app.add_option("--config", opt.config, "canopyd TOML config (default: built-in defaults)");
+    app.add_option("--frames", opt.frames, "replay at most N frames")
+        ->check(CLI::NonNegativeNumber);
+    app.add_flag("--overlays", opt.overlays, "also write overlay/NNNNNN.png");
+    if (auto exit = cli.parse(argc, argv)) return *exit;
     return run(opt);
 }
 

@@ -15,7 +15,9 @@
 #include <cstdlib>
 #include <cstring>
 #include <exception>
+#include <map>
 #include <numeric>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -37,6 +39,7 @@
 #include "canopy/common/class_ids.h"
 #include "canopy/common/clock.h"
 #include "canopy/drivers/sequence.h"
+#include "canopy/tools/cli.h"
 #include "synthetic_scene.h"
 #ifdef CANOPY_BENCH_HAVE_SIM
 #include "canopy/sim/renderer.h"
@@ -77,58 +80,42 @@ struct Options {
     GroundMethod groundMethod = GroundMethod::kRansac;
 };
 
-void usage() {
-    std::printf(
-        "usage: canopy-bench [--input SEQ | --sim PRESET] [--frames N] [--distinct M]\n"
-        "                    [--num-disparities D] [--algorithm bm|sgbm|sgbm3way]\n"
-        "                    [--ground-method ransac|kmeans]\n"
-        "  --input SEQ   terrain-sequence/1 folder (first M frames are loaded and cycled)\n"
-        "  --sim PRESET  render M frames with canopy_sim (if built in)\n"
-        "  default       built-in synthetic ground scene with a box obstacle\n");
-}
+constexpr const char* kSynopsis =
+    "usage: canopy-bench [--input SEQ | --sim PRESET] [--frames N] [--distinct M]\n"
+    "                    [--num-disparities D] [--algorithm bm|sgbm|sgbm3way]\n"
+    "                    [--ground-method ransac|kmeans]\n";
 
-bool parseAlgorithm(const std::string& s, DisparityAlgorithm& out) {
-    if (s == "bm")
-        out = DisparityAlgorithm::kBlockMatching;
-    else if (s == "sgbm")
-        out = DisparityAlgorithm::kSgbm;
-    else if (s == "sgbm3way")
-        out = DisparityAlgorithm::kSgbm3Way;
-    else
-        return false;
-    return true;
-}
+constexpr const char* kDescription =
+    "Pipeline latency and accuracy benchmark. Input: --input SEQ (a terrain-sequence/1\n"
+    "folder, the first M frames loaded and cycled), --sim PRESET (M frames rendered with\n"
+    "canopy_sim, if built in), or by default a built-in synthetic ground scene with a box.";
 
-bool parseOptions(int argc, char** argv, Options& o) {
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        auto next = [&]() -> const char* { return i + 1 < argc ? argv[++i] : nullptr; };
-        const char* v = nullptr;
-        if (a == "--help" || a == "-h") return false;
-        if ((a == "--input" || a == "--sim" || a == "--frames" || a == "--distinct" ||
-             a == "--num-disparities" || a == "--algorithm" || a == "--ground-method") &&
-            (v = next()) == nullptr)
-            return false;
-        if (a == "--input")
-            o.inputDir = v;
-        else if (a == "--sim")
-            o.simPreset = v;
-        else if (a == "--frames")
-            o.frames = std::atoi(v);
-        else if (a == "--distinct")
-            o.distinct = std::atoi(v);
-        else if (a == "--num-disparities")
-            o.numDisparities = std::atoi(v);
-        else if (a == "--ground-method") {
-            if (std::strcmp(v, "ransac") != 0 && std::strcmp(v, "kmeans") != 0) return false;
-            o.groundMethod =
-                std::strcmp(v, "kmeans") == 0 ? GroundMethod::kKmeans : GroundMethod::kRansac;
-        } else if (a == "--algorithm") {
-            if (!parseAlgorithm(v, o.pipelineAlgorithm)) return false;
-        } else
-            return false;
-    }
-    return o.frames > 0 && o.distinct > 0;
+// Fills `o` from argv; nullopt to run, otherwise the exit code.
+std::optional<int> parseOptions(int argc, char** argv, Options& o) {
+    canopy::tools::CommandLine cli("canopy-bench", kSynopsis, kDescription);
+    CLI::App& app = cli.app();
+    const std::map<std::string, DisparityAlgorithm> algorithms{
+        {"bm", DisparityAlgorithm::kBlockMatching},
+        {"sgbm", DisparityAlgorithm::kSgbm},
+        {"sgbm3way", DisparityAlgorithm::kSgbm3Way}};
+    const std::map<std::string, GroundMethod> groundMethods{{"ransac", GroundMethod::kRansac},
+                                                            {"kmeans", GroundMethod::kKmeans}};
+    std::string algorithm;
+    std::string groundMethod;
+    app.add_option("--input", o.inputDir, "terrain-sequence/1 folder");
+    app.add_option("--sim", o.simPreset, "canopy-sim preset to render");
+    app.add_option("--frames", o.frames, "frames to time")->check(CLI::PositiveNumber);
+    app.add_option("--distinct", o.distinct, "distinct input frames, cycled")
+        ->check(CLI::PositiveNumber);
+    app.add_option("--num-disparities", o.numDisparities, "disparity search range");
+    app.add_option("--algorithm", algorithm, "the pipeline's matcher: bm, sgbm or sgbm3way")
+        ->check(CLI::IsMember(algorithms));
+    app.add_option("--ground-method", groundMethod, "ransac or kmeans")
+        ->check(CLI::IsMember(groundMethods));
+    if (auto exit = cli.parse(argc, argv)) return exit;
+    if (!algorithm.empty()) o.pipelineAlgorithm = algorithms.at(algorithm);
+    if (!groundMethod.empty()) o.groundMethod = groundMethods.at(groundMethod);
+    return std::nullopt;
 }
 
 const char* algorithmName(DisparityAlgorithm a) {
@@ -732,10 +719,7 @@ void references(const Input& in, const Options& o, const std::vector<cv::Mat>& l
 
 int run(int argc, char** argv) {
     Options o;
-    if (!parseOptions(argc, argv, o)) {
-        usage();
-        return 2;
-    }
+    if (auto exit = parseOptions(argc, argv, o)) return *exit;
     cv::setNumThreads(0);
     Input in;
     if (!o.inputDir.empty()) {

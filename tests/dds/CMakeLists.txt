@@ -53,7 +53,7 @@ gtest_discover_tests(test_map_image DISCOVERY_TIMEOUT 30 PROPERTIES LABELS dds)
 # the Publisher and spawns it. Domain ids 180-184.
 add_subdirectory(ros2)
 add_executable(ros2-grid-probe ros2_grid_probe.cpp)
-target_link_libraries(ros2-grid-probe PRIVATE canopy_ros2_reference_idl CycloneDDS::ddsc)
+target_link_libraries(ros2-grid-probe PRIVATE canopy_ros2_reference_idl CycloneDDS::ddsc canopy_tool_cli)
 set_target_properties(ros2-grid-probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 # It does not link canopy_dds, so it takes Cyclone's TSan suppressions on their own.
 target_link_libraries(ros2-grid-probe PRIVATE canopy_tsan_suppressions)

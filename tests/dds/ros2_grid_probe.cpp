@@ -13,15 +13,14 @@
 
 #include <cstdint>
 #include <cstdio>
-#include <cstdlib>
 #include <string>
 
+#include "canopy/tools/cli.h"  // the command line only: no Canopy types
 #include "ros2_reference.h"
 
 namespace {
 
 constexpr int kExitDdsError = 1;
-constexpr int kExitUsage = 2;
 constexpr int kExitTimeout = 3;
 constexpr int32_t kRosDefaultDepth = 10;
 constexpr size_t kEncapsulationBytes = 4;  // RTPS encapsulation id + options
@@ -156,11 +155,19 @@ int run(uint32_t domainId, const char* topicName, double timeoutS, bool markers)
 }  // namespace
 
 int main(int argc, char** argv) {
-    const bool markers = argc == 5 && std::string(argv[4]) == "--markers";
-    if (argc != 4 && !markers) {
-        std::fprintf(stderr, "usage: ros2-grid-probe DOMAIN TOPIC TIMEOUT_S [--markers]\n");
-        return kExitUsage;
-    }
-    return run(static_cast<uint32_t>(std::strtoul(argv[1], nullptr, 10)), argv[2],
-               std::strtod(argv[3], nullptr), markers);
+    canopy::tools::CommandLine cli("ros2-grid-probe",
+                                   "usage: ros2-grid-probe DOMAIN TOPIC TIMEOUT_S [--markers]\n",
+                                   "Waits for one ROS 2 OccupancyGrid (or MarkerArray) sample on "
+                                   "rt/TOPIC with the ROS 2 reference types and prints it.");
+    CLI::App& app = cli.app();
+    uint32_t domainId = 0;
+    std::string topic;
+    double timeoutS = 0.0;
+    bool markers = false;
+    app.add_option("DOMAIN", domainId, "DDS domain")->required()->check(canopy::tools::kUnsigned);
+    app.add_option("TOPIC", topic, "ROS 2 topic name, without rt/")->required();
+    app.add_option("TIMEOUT_S", timeoutS, "give up after this many seconds")->required();
+    app.add_flag("--markers", markers, "read a visualization_msgs/MarkerArray instead");
+    if (auto exit = cli.parse(argc, argv)) return *exit;
+    return run(domainId, topic.c_str(), timeoutS, markers);
 }

@@ -2,7 +2,6 @@
 # executable canopy-eval, and its tests (LABELS eval).
 add_library(canopy_eval
   src/disparity_metrics.cpp
-  src/json_writer.cpp
   src/label_metrics.cpp
   src/middlebury.cpp
   src/plots.cpp
@@ -12,10 +11,12 @@ add_library(canopy_eval
   src/trunk_objects.cpp
 )
 target_include_directories(canopy_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(canopy_eval PUBLIC canopy_sequence opencv_core opencv_imgproc opencv_imgcodecs)
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(canopy_eval PUBLIC canopy_sequence opencv_core opencv_imgproc opencv_imgcodecs
+                                  PRIVATE nlohmann_json::nlohmann_json)
 
 add_executable(canopy-eval src/main.cpp)
-target_link_libraries(canopy-eval PRIVATE canopy_eval canopy_tool_progress)
+target_link_libraries(canopy-eval PRIVATE canopy_eval canopy_tool_progress canopy_tool_cli)
 
 # Tests (LABELS eval). The Middlebury tests skip when the shared data is absent.
 set(CANOPY_MIDDLEBURY_ROOT "/work/shared/data/middlebury-v2" CACHE PATH "Middlebury v2 scenes for the eval tests")
@@ -35,7 +36,7 @@ gtest_discover_tests(test_eval_cli PROPERTIES LABELS eval)
 # canopy-stereo: the project's disparity stage on Middlebury v2, scored by
 # canopy-eval (regression label; skipped without the shared data).
 add_executable(canopy-stereo tools/canopy_stereo.cpp)
-target_link_libraries(canopy-stereo PRIVATE canopy_algo canopy_sequence opencv_imgcodecs)
+target_link_libraries(canopy-stereo PRIVATE canopy_algo canopy_sequence opencv_imgcodecs canopy_tool_cli)
 if(EXISTS ${CANOPY_MIDDLEBURY_ROOT})
   foreach(alg bm sgbm sgbm3way)
     set(dir ${CMAKE_BINARY_DIR}/regression/middlebury-${alg})

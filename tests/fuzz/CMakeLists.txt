@@ -31,7 +31,7 @@ set(canopy_fuzz_libs_bumblebee_raw canopy_bumblebee_raw)
 add_executable(fuzz_seed_gen fuzz_seed_gen.cpp)
 target_compile_options(fuzz_seed_gen PRIVATE -Werror)
 target_link_libraries(fuzz_seed_gen PRIVATE canopy_sequence canopy_stereo_calibration
-                                            canopy_bumblebee_raw opencv_imgcodecs)
+                                            canopy_bumblebee_raw opencv_imgcodecs canopy_tool_cli)
 add_test(NAME fuzz.seeds COMMAND fuzz_seed_gen ${CANOPY_FUZZ_SEEDS})
 set_tests_properties(fuzz.seeds PROPERTIES FIXTURES_SETUP fuzz_seeds LABELS fuzz)
 

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -15,6 +16,7 @@
 #include "canopy/drivers/bumblebee_raw.h"
 #include "canopy/drivers/sequence.h"
 #include "canopy/drivers/stereo_calibration.h"
+#include "canopy/tools/cli.h"
 
 namespace {
 
@@ -154,11 +156,13 @@ bool rawSeeds(const fs::path& dir) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    if (argc != 2) {
-        std::fprintf(stderr, "usage: fuzz_seed_gen OUT_DIR\n");
-        return 2;
-    }
-    const fs::path out = argv[1];
+    canopy::tools::CommandLine cli(
+        "fuzz_seed_gen", "usage: fuzz_seed_gen OUT_DIR\n",
+        "Writes the seed corpus of every libFuzzer target under OUT_DIR.");
+    std::string outDir;
+    cli.app().add_option("OUT_DIR", outDir, "the corpus root")->required();
+    if (auto exit = cli.parse(argc, argv)) return *exit;
+    const fs::path out = outDir;
     for (const char* target :
          {"config", "calibration", "sequence_yaml", "timestamps", "frame_png", "bumblebee_raw"})
         fs::create_directories(out / target);

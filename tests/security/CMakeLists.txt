@@ -42,7 +42,7 @@ gtest_discover_tests(test_security
 # measurement, not a timed test: it fails only if maps do not arrive. For a
 # real number run it by hand with --samples 600 on an idle machine.
 add_executable(canopy-security-bench canopy_security_bench.cpp)
-target_link_libraries(canopy-security-bench PRIVATE canopy_dds)
+target_link_libraries(canopy-security-bench PRIVATE canopy_dds canopy_tool_cli)
 add_test(NAME security.latency_bench
   COMMAND canopy-security-bench --loopback ${CANOPY_SEC_LOOPBACK}
           --credentials ${CANOPY_SEC_CREDENTIALS} --samples 45 --domain 206)

@@ -24,8 +24,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <string>
 #include <thread>
@@ -34,14 +32,15 @@
 #include "canopy/common/clock.h"
 #include "canopy/dds/publisher.h"
 #include "canopy/dds/subscriber.h"
+#include "canopy/tools/cli.h"
 #include "security_harness.h"
 
 namespace canopy::security_test {
 namespace {
 
-constexpr int kExitOk = 0;
-constexpr int kExitFailed = 1;
-constexpr int kExitUsage = 2;
+using canopy::tools::kExitOk;
+using canopy::tools::kExitUsage;
+constexpr int kExitFailed = canopy::tools::kExitData;
 constexpr int kGridCells = 200;
 constexpr float kCellM = 0.1f;
 constexpr int kClassCount = 5;
@@ -215,36 +214,46 @@ bool runConfiguration(const Options& options, const std::string& name, const std
            publisherCode == std::optional<int>(kExitOk);
 }
 
-int usage() {
-    std::fprintf(stderr,
-                 "usage: canopy-security-bench --loopback XML --credentials DIR [--samples N] "
-                 "[--rate-hz F] [--domain D]\n");
-    return kExitUsage;
+constexpr const char* kSynopsis =
+    "usage: canopy-security-bench --loopback XML --credentials DIR [--samples N] [--rate-hz F] "
+    "[--domain D]\n";
+
+// The child roles this binary runs itself as (runConfiguration).
+int runRole(const std::vector<std::string>& role) {
+    struct sigaction action {};
+    action.sa_handler = onStopSignal;
+    sigaction(SIGTERM, &action, nullptr);
+    sigaction(SIGINT, &action, nullptr);
+    const auto domainId = static_cast<uint32_t>(std::stoul(role[1]));
+    if (role[0] == "publisher") return runPublisher(domainId, std::stod(role[2]));
+    return runPlanner(domainId, std::stoi(role[2]));
 }
 
 int benchMain(int argc, char** argv) {
     Options options;
-    for (int i = 1; i < argc; ++i) {
-        const std::string arg = argv[i];
-        const bool hasValue = i + 1 < argc;
-        if (arg == "--loopback" && hasValue) {
-            options.loopback = argv[++i];
-        } else if (arg == "--credentials" && hasValue) {
-            options.credentials = argv[++i];
-        } else if (arg == "--samples" && hasValue) {
-            options.samples = std::atoi(argv[++i]);
-        } else if (arg == "--rate-hz" && hasValue) {
-            options.rateHz = std::atof(argv[++i]);
-        } else if (arg == "--domain" && hasValue) {
-            options.domainId = static_cast<uint32_t>(std::atoi(argv[++i]));
-        } else {
-            std::fprintf(stderr, "canopy-security-bench: bad argument '%s'\n", arg.c_str());
-            return usage();
+    canopy::tools::CommandLine cli("canopy-security-bench", kSynopsis,
+                                   "Map latency over the loopback config, plain and with DDS "
+                                   "Security (publisher and planner processes).");
+    CLI::App& app = cli.app();
+    app.add_option("--loopback", options.loopback, "Cyclone loopback XML");
+    app.add_option("--credentials", options.credentials, "make-security.sh output");
+    app.add_option("--samples", options.samples, "maps per configuration")
+        ->check(CLI::PositiveNumber);
+    app.add_option("--rate-hz", options.rateHz, "publish rate")->check(CLI::PositiveNumber);
+    app.add_option("--domain", options.domainId, "DDS domain")->check(canopy::tools::kUnsigned);
+    // Internal, not in --help: the child processes runConfiguration starts,
+    // "--role publisher DOMAIN RATE_HZ" and "--role planner DOMAIN SAMPLES".
+    std::vector<std::string> role;
+    app.add_option("--role", role)->expected(3)->group("");
+    if (auto exit = cli.parse(argc, argv)) return *exit;
+    if (!role.empty()) {
+        if (role[0] != "publisher" && role[0] != "planner") {
+            return cli.usageError("--role: publisher or planner, got '" + role[0] + "'");
         }
+        return runRole(role);
     }
-    if (options.loopback.empty() || options.credentials.empty() || options.samples <= 0 ||
-        options.rateHz <= 0.0) {
-        return usage();
+    if (options.loopback.empty() || options.credentials.empty()) {
+        return cli.usageError("--loopback and --credentials are required");
     }
     for (const std::string& path :
          {options.loopback, options.credentials + "/canopyd/cyclonedds-security.xml",
@@ -272,16 +281,6 @@ int benchMain(int argc, char** argv) {
 }  // namespace canopy::security_test
 
 int main(int argc, char** argv) {
-    using namespace canopy::security_test;
-    if (argc == 5 && std::strcmp(argv[1], "--role") == 0) {
-        struct sigaction action {};
-        action.sa_handler = onStopSignal;
-        sigaction(SIGTERM, &action, nullptr);
-        sigaction(SIGINT, &action, nullptr);
-        const auto domainId = static_cast<uint32_t>(std::atoi(argv[3]));
-        if (std::strcmp(argv[2], "publisher") == 0)
-            return runPublisher(domainId, std::atof(argv[4]));
-        if (std::strcmp(argv[2], "planner") == 0) return runPlanner(domainId, std::atoi(argv[4]));
-    }
-    return benchMain(argc, argv);
+    return canopy::tools::runMain("canopy-security-bench",
+                                  [&] { return canopy::security_test::benchMain(argc, argv); });
 }

@@ -10,7 +10,7 @@ target_include_directories(canopy_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
 target_link_libraries(canopy_sim PUBLIC canopy_sequence canopy_bumblebee_raw opencv_core
                                         opencv_imgcodecs Threads::Threads)
 add_executable(canopy-sim tools/canopy_sim_main.cpp)
-target_link_libraries(canopy-sim PRIVATE canopy_sim canopy_tool_progress)
+target_link_libraries(canopy-sim PRIVATE canopy_sim canopy_tool_progress canopy_tool_cli)
 # Installed: canopy-soak runs it, and it renders replay or sim-camera sequences on the vehicle.
 install(TARGETS canopy-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
@@ -41,4 +41,5 @@ set_tests_properties(sim_cli_rejects_bad_argument PROPERTIES
 
 # Contact sheet of sequences (docs/images/presets.png).
 add_executable(canopy-contact-sheet tools/contact_sheet.cpp)
-target_link_libraries(canopy-contact-sheet PRIVATE canopy_sequence opencv_imgproc opencv_imgcodecs)
+target_link_libraries(canopy-contact-sheet PRIVATE canopy_sequence opencv_imgproc opencv_imgcodecs
+                                                   canopy_tool_cli)

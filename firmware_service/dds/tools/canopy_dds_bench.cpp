@@ -48,6 +48,7 @@
 #include "canopy/common/clock.h"
 #include "canopy/dds/publisher.h"
 #include "canopy/dds/subscriber.h"
+#include "canopy/tools/cli.h"
 
 namespace {
 
@@ -55,7 +56,6 @@ using namespace canopy;
 using namespace canopy::dds;
 
 constexpr int kExitFailed = 1;
-constexpr int kExitUsage = 2;
 constexpr int64_t kDiscoveryTimeoutNs = 10 * kNsPerS;
 constexpr int64_t kMarginNs = 5 * kNsPerS;
 constexpr std::chrono::milliseconds kShmConnectTime{500};  // 5 RouDi discovery rounds
@@ -88,40 +88,29 @@ struct BenchOptions {
     bool wakeProbe = true;
 };
 
-bool parseArgs(int argc, char** argv, BenchOptions& options) {
-    std::vector<std::string> args(argv + 1, argv + argc);
-    struct Switch {
-        const char* flag;
-        bool* option;
-        bool value;
-    };
-    for (const Switch& s : {Switch{"--shm", &options.sharedMemory, true},
-                            Switch{"--no-probe", &options.wakeProbe, false}}) {
-        const auto at = std::find(args.begin(), args.end(), s.flag);
-        if (at != args.end()) {
-            *s.option = s.value;
-            args.erase(at);
-        }
-    }
-    for (size_t i = 0; i + 1 < args.size(); i += 2) {
-        const std::string& flag = args[i];
-        const char* value = args[i + 1].c_str();
-        if (flag == "--samples") {
-            options.samples = std::atoi(value);
-        } else if (flag == "--domain") {
-            options.domainId = static_cast<uint32_t>(std::strtoul(value, nullptr, 10));
-        } else if (flag == "--rate-hz") {
-            options.rateHz = std::strtod(value, nullptr);
-        } else if (flag == "--realtime") {
-            options.realtimePriority = std::atoi(value);
-            if (options.realtimePriority < sched_get_priority_min(SCHED_FIFO) ||
-                options.realtimePriority > sched_get_priority_max(SCHED_FIFO))
-                return false;
-        } else {
-            return false;
-        }
-    }
-    return args.size() % 2 == 0 && options.samples > 0 && options.rateHz > 0.0;
+constexpr const char* kSynopsis =
+    "usage: canopy-dds-bench [--samples N] [--domain D] [--rate-hz F] [--shm] [--realtime PRIO] "
+    "[--no-probe]\n";
+
+// Fills `options` from argv; nullopt to run, otherwise the exit code.
+std::optional<int> parseArgs(int argc, char** argv, BenchOptions& options) {
+    canopy::tools::CommandLine cli("canopy-dds-bench", kSynopsis,
+                                   "Two-process publish-to-receive latency of every topic.");
+    CLI::App& app = cli.app();
+    app.add_option("--samples", options.samples, "samples per topic (default 150)")
+        ->check(CLI::PositiveNumber);
+    app.add_option("--domain", options.domainId, "DDS domain (default 42)")
+        ->check(canopy::tools::kUnsigned);
+    app.add_option("--rate-hz", options.rateHz, "publish rate (default 15)")
+        ->check(CLI::PositiveNumber);
+    app.add_flag("--shm", options.sharedMemory, "request iceoryx shared memory");
+    app.add_option("--realtime", options.realtimePriority, "run both processes SCHED_FIFO PRIO")
+        ->check(CLI::Range(sched_get_priority_min(SCHED_FIFO), sched_get_priority_max(SCHED_FIFO)));
+    bool noProbe = false;
+    app.add_flag("--no-probe", noProbe, "do not run the 1 ms wake-up probe");
+    if (auto exit = cli.parse(argc, argv)) return exit;
+    options.wakeProbe = !noProbe;
+    return std::nullopt;
 }
 
 int64_t runBoundNs(const BenchOptions& options) {
@@ -730,12 +719,7 @@ int runPublisher(const BenchOptions& options, pid_t child, int readyFd, int star
 
 int main(int argc, char** argv) {
     BenchOptions options;
-    if (!parseArgs(argc, argv, options)) {
-        std::fprintf(stderr,
-                     "usage: canopy-dds-bench [--samples N] [--domain D] [--rate-hz F] [--shm] "
-                     "[--realtime PRIO] [--no-probe]\n");
-        return kExitUsage;
-    }
+    if (auto exit = parseArgs(argc, argv, options)) return *exit;
     if (options.realtimePriority > 0) {
         const sched_param param{options.realtimePriority};
         if (sched_setscheduler(0, SCHED_FIFO, &param) != 0) {

@@ -25,10 +25,12 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "canopy/common/clock.h"
 #include "canopy/dds/subscriber.h"
+#include "canopy/tools/cli.h"
 #include "map_image.h"
 
 namespace {
@@ -37,7 +39,6 @@ using namespace canopy;
 using namespace canopy::dds;
 
 constexpr int kExitDdsError = 1;
-constexpr int kExitUsage = 2;
 constexpr int64_t kWaitSliceNs = 100 * kNsPerMs;  // bounds the reaction to signals
 constexpr int64_t kReportPeriodNs = kNsPerS;
 constexpr int kPngCompression = 1;  // fast: a map a frame must keep up
@@ -66,180 +67,174 @@ struct ViewOptions {
     bool deadline = true;       // --no-deadline: match a daemon on shared memory
 };
 
-void printUsage() {
-    std::fprintf(
-        stderr,
-        "usage: canopy-view [--domain N] [--prefix canopy] [--sensor-id N|any] [--fps F]\n"
-        "                   [--duration-s S] [--max-maps N] [--output DIR] [--quiet]\n"
-        "                   [--ros-grid canopy/costmap|none] [--ros-markers NAME|none]\n"
-        "                   [--shm] [--no-deadline]\n"
-        "--ros-grid: also read the ROS 2 OccupancyGrid on rt/<name> and count it.\n"
-        "--ros-markers: also read the ROS 2 MarkerArray (default canopy/obstacle_markers).\n"
-        "--shm: receive over iceoryx shared memory if iox-roudi runs (no DEADLINE requested).\n"
-        "--no-deadline: request no map DEADLINE (needed for a daemon with dds.shared_memory).\n"
-        "--fps: the daemon's frame rate (default 15); the map DEADLINE we request is 2 periods,\n"
-        "       which must not be shorter than the daemon's.\n"
-        "Set CYCLONEDDS_URI (e.g. file://.../deploy/cyclonedds-loopback.xml) to pick the "
-        "network.\n");
+constexpr const char* kSynopsis =
+    "usage: canopy-view [--domain N] [--prefix canopy] [--sensor-id N|any] [--fps F]\n"
+    "                   [--duration-s S] [--max-maps N] [--output DIR] [--quiet]\n"
+    "                   [--ros-grid canopy/costmap|none] [--ros-markers NAME|none]\n"
+    "                   [--shm] [--no-deadline]\n";
+
+constexpr const char* kDescription =
+    "The planner's view of a running canopyd: rates, latencies and gaps of every topic.\n"
+    "Set CYCLONEDDS_URI (e.g. file://.../deploy/cyclonedds-loopback.xml) to pick the network.";
+
+// "none" turns an optional ROS topic off.
+std::string topicOrNone(const std::string& name) {
+    return name == "none" ? std::string() : name;
 }
 
-bool parseUnsigned(const char* text, uint64_t& out) {
-    char* end = nullptr;
-    errno = 0;
-    const unsigned long long value = std::strtoull(text, &end, 10);
-    if (errno != 0 || end == text || *end != '\0' || text[0] == '-') {
-        return false;
-    }
-    out = value;
-    return true;
+// Fills `options` from argv; nullopt to run, otherwise the exit code.
+std::optional<int> parseArgs(int argc, char** argv, ViewOptions& options) {
+    canopy::tools::CommandLine cli("canopy-view", kSynopsis, kDescription);
+    CLI::App& app = cli.app();
+    std::string sensorId = "any";
+    app.add_option("--domain", options.domainId, "DDS domain (default 0)")
+        ->check(canopy::tools::kUnsigned);
+    app.add_option("--prefix", options.prefix, "topic prefix (default canopy)")
+        ->check(canopy::tools::kNonEmpty);
+    app.add_option("--sensor-id", sensorId, "read only this sensor (default any)")
+        ->check(CLI::IsMember({"any"}) |
+                (canopy::tools::kUnsigned & CLI::Range(0U, std::numeric_limits<uint32_t>::max())));
+    app.add_option("--fps", options.fps,
+                   "the daemon's frame rate (default 15); the map DEADLINE we request is 2 "
+                   "periods, which must not be shorter than the daemon's")
+        ->check(CLI::PositiveNumber);
+    app.add_option("--duration-s", options.durationS, "stop after S seconds (default: never)")
+        ->check(CLI::PositiveNumber);
+    app.add_option("--max-maps", options.maxMaps, "stop after N maps (default: no limit)")
+        ->check(canopy::tools::kUnsigned);
+    app.add_option("--output", options.outputDir, "save what is received under DIR")
+        ->check(canopy::tools::kNonEmpty);
+    std::string rosGrid = options.rosGridTopic;
+    std::string rosMarkers = options.rosObstacleTopic;
+    app.add_option("--ros-grid", rosGrid, "also read the ROS 2 OccupancyGrid on rt/<name>")
+        ->check(canopy::tools::kNonEmpty);
+    app.add_option("--ros-markers", rosMarkers,
+                   "also read the ROS 2 MarkerArray (default canopy/obstacle_markers)")
+        ->check(canopy::tools::kNonEmpty);
+    app.add_flag("--quiet", options.quiet, "print only the summary at the end");
+    app.add_flag("--shm", options.sharedMemory,
+                 "receive over iceoryx shared memory if iox-roudi runs");
+    bool noDeadline = false;
+    app.add_flag("--no-deadline", noDeadline,
+                 "request no map DEADLINE (needed for a daemon with dds.shared_memory)");
+    if (auto exit = cli.parse(argc, argv)) return exit;
+    options.sensorId.reset();
+    if (sensorId != "any") options.sensorId = static_cast<uint32_t>(std::stoul(sensorId));
+    options.rosGridTopic = topicOrNone(rosGrid);
+    options.rosObstacleTopic = topicOrNone(rosMarkers);
+    options.deadline = !noDeadline;
+    return std::nullopt;
 }
 
-bool parsePositive(const char* text, double& out) {
-    char* end = nullptr;
-    out = std::strtod(text, &end);
-    return end != text && *end == '\0' && out > 0.0;
-}
+using Json = nlohmann::ordered_json;  // keys in the order written here
 
-// Applies one "--flag value" pair; false if the flag or value is bad.
-bool applyOption(const std::string& flag, const char* value, ViewOptions& options) {
-    uint64_t number = 0;
-    if (flag == "--domain" && parseUnsigned(value, number) &&
-        number <= std::numeric_limits<uint32_t>::max()) {
-        options.domainId = static_cast<uint32_t>(number);
-    } else if (flag == "--prefix" && value[0] != '\0') {
-        options.prefix = value;
-    } else if (flag == "--sensor-id" && std::string(value) == "any") {
-        options.sensorId.reset();
-    } else if (flag == "--sensor-id" && parseUnsigned(value, number) &&
-               number <= std::numeric_limits<uint32_t>::max()) {
-        options.sensorId = static_cast<uint32_t>(number);
-    } else if (flag == "--duration-s") {
-        return parsePositive(value, options.durationS);
-    } else if (flag == "--fps") {
-        return parsePositive(value, options.fps);
-    } else if (flag == "--max-maps" && parseUnsigned(value, number)) {
-        options.maxMaps = number;
-    } else if (flag == "--output" && value[0] != '\0') {
-        options.outputDir = value;
-    } else if (flag == "--ros-grid" && value[0] != '\0') {
-        options.rosGridTopic = std::string(value) == "none" ? "" : value;
-    } else if (flag == "--ros-markers" && value[0] != '\0') {
-        options.rosObstacleTopic = std::string(value) == "none" ? "" : value;
-    } else {
-        return false;
-    }
-    return true;
-}
-
-std::optional<ViewOptions> parseArgs(int argc, char** argv) {
-    ViewOptions options;
-    for (int i = 1; i < argc; ++i) {
-        const std::string flag = argv[i];
-        if (flag == "--quiet" || flag == "--shm" || flag == "--no-deadline") {
-            options.quiet = options.quiet || flag == "--quiet";
-            options.sharedMemory = options.sharedMemory || flag == "--shm";
-            options.deadline = options.deadline && flag != "--no-deadline";
-            continue;
-        }
-        if (flag == "--help" || flag == "-h") {
-            printUsage();
-            std::exit(EXIT_SUCCESS);
-        }
-        if (i + 1 >= argc || !applyOption(flag, argv[i + 1], options)) {
-            std::fprintf(stderr, "canopy-view: bad or incomplete option '%s'\n", flag.c_str());
-            return std::nullopt;
-        }
-        ++i;
-    }
-    return options;
-}
-
-std::string jsonNumber(float value) {
-    if (!std::isfinite(value)) {
-        return "null";  // NaN: unknown
+// A number rounded to 6 significant digits (the wire's float precision), or
+// null for NaN (unknown) and infinities.
+template <typename Real>
+Json jsonNumber(Real value) {
+    const auto wide = static_cast<double>(value);
+    if (!std::isfinite(wide)) {
+        return nullptr;
     }
     char text[32];
-    std::snprintf(text, sizeof(text), "%.6g", static_cast<double>(value));
-    return text;
+    std::snprintf(text, sizeof(text), "%.6g", wide);
+    return std::strtod(text, nullptr);
 }
 
+Json headerJson(const SampleHeader& header) {
+    return Json{{"sensor_id", header.sensorId},
+                {"sequence", header.sequence},
+                {"stamp_ns", header.stampRealtimeNs},
+                {"frame_id", header.frameId},
+                {"capture_to_publish_us", header.captureToPublishNs / kNsPerUs}};
+}
+
+// health.json: indented, one key per line at the top level.
 void writeHealthJson(std::ostream& out, const ReceivedHealth& received) {
+    constexpr int kIndent = 2;
     const Health& h = received.health;
-    out << "{\n  \"sensor_id\": " << received.header.sensorId
-        << ",\n  \"sequence\": " << received.header.sequence
-        << ",\n  \"stamp_ns\": " << received.header.stampRealtimeNs
-        << ",\n  \"receive_ns\": " << received.receiveRealtimeNs << ",\n  \"frame_id\": \""
-        << received.header.frameId << "\",\n  \"fps\": " << jsonNumber(h.fps)
-        << ",\n  \"frames_captured\": " << h.framesCaptured
-        << ",\n  \"frames_processed\": " << h.framesProcessed
-        << ",\n  \"frames_published\": " << h.framesPublished
-        << ",\n  \"drops_ring_full\": " << h.dropsRingFull()
-        << ",\n  \"source_faults\": " << h.sourceFaults
-        << ",\n  \"deadline_misses\": " << h.deadlineMisses << ",\n  \"stages\": {";
+    Json stages = Json::object();
     for (size_t i = 0; i < h.stages.size(); ++i) {
-        out << (i == 0 ? "\n" : ",\n") << "    \"" << kStages[i].name
-            << "\": {\"p50_us\": " << h.stages[i].p50Ns / kNsPerUs
-            << ", \"p99_us\": " << h.stages[i].p99Ns / kNsPerUs
-            << ", \"max_us\": " << h.stages[i].maxNs / kNsPerUs << "}";
+        const auto& stage = h.stages[i];
+        stages[kStages[i].name] = Json{{"p50_us", stage.p50Ns / kNsPerUs},
+                                       {"p99_us", stage.p99Ns / kNsPerUs},
+                                       {"max_us", stage.maxNs / kNsPerUs}};
     }
-    out << "\n  },\n  \"source_state\": \"" << toString(h.sourceState)
-        << "\",\n  \"stalled_stage\": \"" << h.stalledStage.data()
-        << "\",\n  \"camera_gain_db\": " << jsonNumber(h.cameraGainDb)
-        << ",\n  \"camera_shutter_ms\": " << jsonNumber(h.cameraShutterMs)
-        << ",\n  \"camera_temperature_c\": " << jsonNumber(h.cameraTemperatureC) << "\n}\n";
+    const Json health{{"sensor_id", received.header.sensorId},
+                      {"sequence", received.header.sequence},
+                      {"stamp_ns", received.header.stampRealtimeNs},
+                      {"receive_ns", received.receiveRealtimeNs},
+                      {"frame_id", received.header.frameId},
+                      {"fps", jsonNumber(h.fps)},
+                      {"frames_captured", h.framesCaptured},
+                      {"frames_processed", h.framesProcessed},
+                      {"frames_published", h.framesPublished},
+                      {"drops_ring_full", h.dropsRingFull()},
+                      {"source_faults", h.sourceFaults},
+                      {"deadline_misses", h.deadlineMisses},
+                      {"stages", stages},
+                      {"source_state", toString(h.sourceState)},
+                      {"stalled_stage", h.stalledStage.data()},
+                      {"camera_gain_db", jsonNumber(h.cameraGainDb)},
+                      {"camera_shutter_ms", jsonNumber(h.cameraShutterMs)},
+                      {"camera_temperature_c", jsonNumber(h.cameraTemperatureC)}};
+    out << health.dump(kIndent) << '\n';
 }
 
+// One obstacles.jsonl line.
 void writeObstaclesJson(std::ostream& out, const ReceivedObstacles& received) {
     const ObstacleListInfo& list = received.list;
-    out << "{\"sensor_id\": " << received.header.sensorId
-        << ", \"sequence\": " << received.header.sequence
-        << ", \"stamp_ns\": " << received.header.stampRealtimeNs << ", \"frame_id\": \""
-        << received.header.frameId
-        << "\", \"capture_to_publish_us\": " << received.header.captureToPublishNs / kNsPerUs
-        << ", \"receive_ns\": " << received.receiveRealtimeNs << ", \"trunks\": [";
+    Json line = headerJson(received.header);
+    line["receive_ns"] = received.receiveRealtimeNs;
+    Json trunks = Json::array();
     for (int i = 0; i < list.trunkCount; ++i) {
         const TrunkInfo& t = list.trunks[static_cast<size_t>(i)];
-        out << (i == 0 ? "" : ", ") << "{\"x_m\": " << jsonNumber(t.xM)
-            << ", \"y_m\": " << jsonNumber(t.yM) << ", \"diameter_m\": " << jsonNumber(t.diameterM)
-            << ", \"range_m\": " << jsonNumber(t.rangeM)
-            << ", \"range_sigma_m\": " << jsonNumber(t.rangeSigmaM)
-            << ", \"bearing_deg\": " << jsonNumber(t.bearingDeg)
-            << ", \"tilt_deg\": " << jsonNumber(t.tiltDeg)
-            << ", \"confidence\": " << jsonNumber(t.confidence) << "}";
+        trunks.push_back(Json{{"x_m", jsonNumber(t.xM)},
+                              {"y_m", jsonNumber(t.yM)},
+                              {"diameter_m", jsonNumber(t.diameterM)},
+                              {"range_m", jsonNumber(t.rangeM)},
+                              {"range_sigma_m", jsonNumber(t.rangeSigmaM)},
+                              {"bearing_deg", jsonNumber(t.bearingDeg)},
+                              {"tilt_deg", jsonNumber(t.tiltDeg)},
+                              {"confidence", jsonNumber(t.confidence)}});
     }
-    out << "], \"obstacles_dropped\": " << list.obstaclesDropped << ", \"obstacles\": [";
+    line["trunks"] = std::move(trunks);
+    line["obstacles_dropped"] = list.obstaclesDropped;
+    Json obstacles = Json::array();
     for (int i = 0; i < list.obstacleCount; ++i) {
         const ObstacleInfo& o = list.obstacles[static_cast<size_t>(i)];
-        out << (i == 0 ? "" : ", ") << "{\"x_m\": " << jsonNumber(o.xM)
-            << ", \"y_m\": " << jsonNumber(o.yM) << ", \"min_x_m\": " << jsonNumber(o.minXM)
-            << ", \"max_x_m\": " << jsonNumber(o.maxXM) << ", \"min_y_m\": " << jsonNumber(o.minYM)
-            << ", \"max_y_m\": " << jsonNumber(o.maxYM)
-            << ", \"max_height_m\": " << jsonNumber(o.maxHeightM)
-            << ", \"cell_count\": " << o.cellCount << "}";
+        obstacles.push_back(Json{{"x_m", jsonNumber(o.xM)},
+                                 {"y_m", jsonNumber(o.yM)},
+                                 {"min_x_m", jsonNumber(o.minXM)},
+                                 {"max_x_m", jsonNumber(o.maxXM)},
+                                 {"min_y_m", jsonNumber(o.minYM)},
+                                 {"max_y_m", jsonNumber(o.maxYM)},
+                                 {"max_height_m", jsonNumber(o.maxHeightM)},
+                                 {"cell_count", o.cellCount}});
     }
-    out << "]}\n";
+    line["obstacles"] = std::move(obstacles);
+    out << line.dump() << '\n';
 }
 
+// One water_bodies.jsonl line.
 void writeWaterJson(std::ostream& out, const ReceivedWaterBodies& received) {
     const WaterBodiesInfo& water = received.water;
-    out << "{\"sensor_id\": " << received.header.sensorId
-        << ", \"sequence\": " << received.header.sequence
-        << ", \"stamp_ns\": " << received.header.stampRealtimeNs << ", \"frame_id\": \""
-        << received.header.frameId
-        << "\", \"capture_to_publish_us\": " << received.header.captureToPublishNs / kNsPerUs
-        << ", \"bodies\": [";
+    Json line = headerJson(received.header);
+    Json bodies = Json::array();
     for (int i = 0; i < water.bodyCount; ++i) {
         const WaterBodyInfo& b = water.bodies[static_cast<size_t>(i)];
-        out << (i == 0 ? "" : ", ") << "{\"nearest_range_m\": " << jsonNumber(b.nearestRangeM)
-            << ", \"area_m2\": " << jsonNumber(b.areaM2)
-            << ", \"confidence\": " << jsonNumber(b.confidence) << ", \"outline\": [";
+        Json outline = Json::array();
         for (int v = 0; v < b.outlineCount; ++v) {
-            out << (v == 0 ? "[" : ", [") << jsonNumber(b.outlineXM[static_cast<size_t>(v)]) << ", "
-                << jsonNumber(b.outlineYM[static_cast<size_t>(v)]) << "]";
+            outline.push_back(Json::array({jsonNumber(b.outlineXM[static_cast<size_t>(v)]),
+                                           jsonNumber(b.outlineYM[static_cast<size_t>(v)])}));
         }
-        out << "]}";
+        bodies.push_back(Json{{"nearest_range_m", jsonNumber(b.nearestRangeM)},
+                              {"area_m2", jsonNumber(b.areaM2)},
+                              {"confidence", jsonNumber(b.confidence)},
+                              {"outline", std::move(outline)}});
     }
-    out << "]}\n";
+    line["bodies"] = std::move(bodies);
+    out << line.dump() << '\n';
 }
 
 // Saves what arrives under --output: maps/NNNNNN.png (receive order, with
@@ -673,21 +668,18 @@ void installSignalHandlers() {
 }  // namespace
 
 int main(int argc, char** argv) {
-    const std::optional<ViewOptions> options = parseArgs(argc, argv);
-    if (!options) {
-        printUsage();
-        return kExitUsage;
-    }
+    ViewOptions options;
+    if (auto exit = parseArgs(argc, argv, options)) return *exit;
     installSignalHandlers();
     SubscriberConfig config;
-    config.domainId = options->domainId;
-    config.topicPrefix = options->prefix;
-    config.sensorId = options->sensorId;
-    config.framePeriodS = 1.0 / options->fps;
-    config.rosGridTopic = options->rosGridTopic;
-    config.rosObstacleTopic = options->rosObstacleTopic;
-    config.sharedMemory = options->sharedMemory;
-    config.deadline = options->deadline;
+    config.domainId = options.domainId;
+    config.topicPrefix = options.prefix;
+    config.sensorId = options.sensorId;
+    config.framePeriodS = 1.0 / options.fps;
+    config.rosGridTopic = options.rosGridTopic;
+    config.rosObstacleTopic = options.rosObstacleTopic;
+    config.sharedMemory = options.sharedMemory;
+    config.deadline = options.deadline;
     auto sub = Subscriber::create(config);
     if (!sub) {
         std::fprintf(stderr, "canopy-view: %s\n", sub.error().message.c_str());
@@ -696,6 +688,6 @@ int main(int argc, char** argv) {
     if (!(*sub)->transportNote().empty()) {
         std::fprintf(stderr, "canopy-view: warning: %s\n", (*sub)->transportNote().c_str());
     }
-    Viewer viewer(*options, **sub);
+    Viewer viewer(options, **sub);
     return viewer.run();
 }

@@ -3,7 +3,6 @@
 //
 // Exit codes: 0 ok, 1 data error (missing/mis-sized frame, count mismatch),
 // 2 usage error.
-#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <optional>
@@ -15,6 +14,7 @@
 #include "canopy/eval/plots.h"
 #include "canopy/eval/report.h"
 #include "canopy/eval/sequence_eval.h"
+#include "canopy/tools/cli.h"
 #include "canopy/tools/progress.h"
 
 namespace {
@@ -23,9 +23,8 @@ namespace fs = std::filesystem;
 using namespace canopy;
 using namespace canopy::eval;
 
-constexpr int kExitOk = 0;
-constexpr int kExitDataError = 1;
-constexpr int kExitUsage = 2;
+using tools::kExitOk;
+constexpr int kExitDataError = tools::kExitData;
 
 constexpr const char* kUsage =
     "usage: canopy-eval --truth SEQ... --result OUT... [--max-range M] [--json FILE] [--plots "
@@ -44,45 +43,8 @@ struct Options {
     double maxRangeM = kDefaultMaxRangeM;
 };
 
-bool isFlag(const std::string& arg) {
-    return arg.rfind("--", 0) == 0;
-}
-
-// Collects the values after a list flag up to the next flag.
-size_t takeList(const std::vector<std::string>& args, size_t i, std::vector<fs::path>& out) {
-    while (i + 1 < args.size() && !isFlag(args[i + 1])) out.emplace_back(args[++i]);
-    return i;
-}
-
-// Returns an empty string on success, else the usage problem.
-std::string parse(const std::vector<std::string>& args, Options& options) {
-    for (size_t i = 0; i < args.size(); ++i) {
-        const std::string& arg = args[i];
-        const bool hasValue = i + 1 < args.size() && !isFlag(args[i + 1]);
-        if (arg == "--truth") {
-            i = takeList(args, i, options.truth);
-        } else if (arg == "--result") {
-            i = takeList(args, i, options.results);
-        } else if (arg == "--middlebury" || arg == "--json" || arg == "--plots" ||
-                   arg == "--max-range") {
-            if (!hasValue) return arg + " needs a value";
-            const std::string& value = args[++i];
-            if (arg == "--middlebury") options.middleburyRoot = value;
-            if (arg == "--json") options.jsonPath = value;
-            if (arg == "--plots") options.plotsDir = value;
-            if (arg == "--max-range") {
-                char* end = nullptr;
-                options.maxRangeM = std::strtod(value.c_str(), &end);
-                if (end == value.c_str() || *end != '\0' || !(options.maxRangeM > 0.0)) {
-                    return "--max-range needs a positive number of metres, got '" + value + "'";
-                }
-            }
-        } else if (arg == "--help" || arg == "-h") {
-            return "help";
-        } else {
-            return "unknown argument '" + arg + "'";
-        }
-    }
+// The usage problem of a parsed command line, or "" when it is sound.
+std::string checkCombination(const Options& options) {
     if (options.results.empty()) return "--result is required";
     if (!options.middleburyRoot.empty()) {
         if (!options.truth.empty()) return "--middlebury and --truth exclude each other";
@@ -96,6 +58,24 @@ std::string parse(const std::vector<std::string>& args, Options& options) {
                " folder(s) but --result lists " + std::to_string(options.results.size());
     }
     return {};
+}
+
+// Fills `options` from argv; nullopt to run, otherwise the exit code.
+std::optional<int> parse(int argc, char** argv, Options& options) {
+    tools::CommandLine cli("canopy-eval", kUsage);
+    CLI::App& app = cli.app();
+    app.add_option("--truth", options.truth, "ground-truth sequences, in order");
+    app.add_option("--result", options.results, "canopy-replay outputs, paired with --truth");
+    app.add_option("--middlebury", options.middleburyRoot, "Middlebury v2 root (scene folders)");
+    app.add_option("--json", options.jsonPath, "also write the scores as JSON");
+    app.add_option("--plots", options.plotsDir, "also write the plots (sequence mode)");
+    app.add_option("--max-range", options.maxRangeM, "score up to M metres (default 10)")
+        ->check(CLI::PositiveNumber);
+    if (auto exit = cli.parse(argc, argv)) return exit;
+    if (const std::string problem = checkCombination(options); !problem.empty()) {
+        return cli.usageError(problem);
+    }
+    return std::nullopt;
 }
 
 int fail(const Error& error) {
@@ -168,16 +148,9 @@ int runMiddlebury(const Options& options) {
     return kExitOk;
 }
 
-int run(const std::vector<std::string>& args) {
+int run(int argc, char** argv) {
     Options options;
-    if (const std::string problem = parse(args, options); !problem.empty()) {
-        if (problem == "help") {
-            std::cout << kUsage;
-            return kExitOk;
-        }
-        std::cerr << "canopy-eval: " << problem << '\n' << kUsage;
-        return kExitUsage;
-    }
+    if (auto exit = parse(argc, argv, options)) return *exit;
     return options.middleburyRoot.empty() ? runSequences(options) : runMiddlebury(options);
 }
 
@@ -187,7 +160,7 @@ int main(int argc, char** argv) {
     // Offline tool edge: anything thrown below (OpenCV, allocation, filesystem)
     // becomes a data error with its message instead of an abort.
     try {
-        return run(std::vector<std::string>(argv + 1, argv + argc));
+        return run(argc, argv);
     } catch (const std::exception& e) {
         std::cerr << "canopy-eval: error: " << e.what() << '\n';
         return kExitDataError;

@@ -2,11 +2,13 @@
 #include "canopy/eval/report.h"
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <string>
 
-#include "canopy/eval/json_writer.h"
+#include <nlohmann/json.hpp>
 
 namespace canopy::eval {
 
@@ -148,91 +150,112 @@ void printDisparity(std::ostream& out, const SequenceEvaluator& evaluator) {
     out << disparityRow(text, evaluator.disparityWithinRange());
 }
 
-void writeCounts(JsonWriter& json, const ConfusionCounts& c) {
+using Json = nlohmann::ordered_json;  // keys in the order written here
+
+// A rate or length as canopy-eval/1 writes it: 10 significant digits, a
+// whole number without a fraction ("6", not "6.0"), null when not finite
+// (an undefined rate).
+Json number(double value) {
+    if (!std::isfinite(value)) return nullptr;
+    char text[32];
+    std::snprintf(text, sizeof(text), "%.10g", value);
+    const double rounded = std::strtod(text, nullptr);
+    constexpr double kExactIntegerLimit = 9007199254740992.0;  // 2^53
+    if (rounded == std::floor(rounded) && std::fabs(rounded) < kExactIntegerLimit) {
+        return static_cast<int64_t>(rounded);
+    }
+    return rounded;
+}
+
+void addCounts(Json& out, const ConfusionCounts& c) {
     const ClassRates r = ratesOf(c);
-    json.key("tp").value(c.tp).key("fp").value(c.fp).key("fn").value(c.fn).key("tn").value(c.tn);
-    json.key("tpr").value(r.tpr).key("fpr").value(r.fpr).key("fnr").value(r.fnr).key("tnr").value(
-        r.tnr);
-    json.key("accuracy").value(r.accuracy).key("iou").value(r.iou);
+    out["tp"] = c.tp;
+    out["fp"] = c.fp;
+    out["fn"] = c.fn;
+    out["tn"] = c.tn;
+    out["tpr"] = number(r.tpr);
+    out["fpr"] = number(r.fpr);
+    out["fnr"] = number(r.fnr);
+    out["tnr"] = number(r.tnr);
+    out["accuracy"] = number(r.accuracy);
+    out["iou"] = number(r.iou);
 }
 
-void writeClass(JsonWriter& json, const LabelScorer& labels, int k) {
-    json.beginObject();
-    json.key("id").value(static_cast<int64_t>(toByte(kScoredClasses[static_cast<size_t>(k)])));
-    json.key("bins").beginArray();
+Json classJson(const LabelScorer& labels, int k) {
+    Json out{{"id", toByte(kScoredClasses[static_cast<size_t>(k)])}};
+    Json bins = Json::array();
     for (int bin = 0; bin < kRangeBinCount; ++bin) {
-        json.beginObject()
-            .key("min_m")
-            .value(bin * kRangeBinWidthM)
-            .key("max_m")
-            .value((bin + 1) * kRangeBinWidthM);
-        writeCounts(json, labels.binCounts(k, bin));
-        json.endObject();
+        Json entry{{"min_m", number(bin * kRangeBinWidthM)},
+                   {"max_m", number((bin + 1) * kRangeBinWidthM)}};
+        addCounts(entry, labels.binCounts(k, bin));
+        bins.push_back(std::move(entry));
     }
-    json.endArray();
-    json.key("beyond").beginObject().key("min_m").value(kRangeBinCount * kRangeBinWidthM);
-    writeCounts(json, labels.binCounts(k, kBeyondBin));
-    json.endObject();
-    json.key("no_range").beginObject();
-    writeCounts(json, labels.binCounts(k, kNoRangeBin));
-    json.endObject();
-    json.key("within").beginArray();
+    out["bins"] = std::move(bins);
+    Json beyond{{"min_m", number(kRangeBinCount * kRangeBinWidthM)}};
+    addCounts(beyond, labels.binCounts(k, kBeyondBin));
+    out["beyond"] = std::move(beyond);
+    Json noRange = Json::object();
+    addCounts(noRange, labels.binCounts(k, kNoRangeBin));
+    out["no_range"] = std::move(noRange);
+    Json within = Json::array();
     for (size_t s = 0; s < labels.summaryRangesM().size(); ++s) {
-        json.beginObject().key("max_range_m").value(labels.summaryRangesM()[s]);
-        writeCounts(json, labels.summaryCounts(s)[static_cast<size_t>(k)]);
-        json.endObject();
+        Json entry{{"max_range_m", number(labels.summaryRangesM()[s])}};
+        addCounts(entry, labels.summaryCounts(s)[static_cast<size_t>(k)]);
+        within.push_back(std::move(entry));
     }
-    json.endArray();
-    json.key("overall").beginObject();
-    writeCounts(json, labels.overallCounts()[static_cast<size_t>(k)]);
-    json.endObject();
-    json.endObject();
+    out["within"] = std::move(within);
+    Json overall = Json::object();
+    addCounts(overall, labels.overallCounts()[static_cast<size_t>(k)]);
+    out["overall"] = std::move(overall);
+    return out;
 }
 
-void writeTrunks(JsonWriter& json, const TrunkScorer& trunks) {
+Json trunksJson(const TrunkScorer& trunks) {
     const auto& c = trunks.counts();
     const auto& config = trunks.config();
     const TrunkRates r = ratesOf(c);
-    json.beginObject();
-    json.key("max_range_m")
-        .value(config.maxRangeM)
-        .key("min_column_iou")
-        .value(config.minColumnIou);
-    json.key("range_tolerance_fraction").value(config.rangeToleranceFraction);
-    json.key("min_component_px").value(static_cast<int64_t>(config.minComponentPixels));
-    json.key("truth_objects").value(c.truthObjects).key("matched_truth").value(c.matchedTruth);
-    json.key("narrow_diameter_m").value(config.narrowDiameterM);
-    json.key("narrow_truth_objects").value(c.narrowTruth);
-    json.key("narrow_matched_truth").value(c.narrowMatchedTruth);
-    json.key("detections").value(c.detections).key("matched_detections").value(c.matchedDetections);
-    json.key("false_trunks")
-        .value(c.falseTrunks())
-        .key("frames")
-        .value(static_cast<int64_t>(c.frames));
-    json.key("recall").value(r.recall).key("precision").value(r.precision);
-    json.key("recall_without_narrow").value(r.recallWithoutNarrow);
-    json.key("false_trunks_per_frame").value(r.falseTrunksPerFrame);
-    json.key("median_diameter_rel_error").value(r.medianDiameterRelError);
-    json.key("diameter_pairs").value(static_cast<int64_t>(c.diameterRelErrors.size()));
-    json.endObject();
+    return Json{{"max_range_m", number(config.maxRangeM)},
+                {"min_column_iou", number(config.minColumnIou)},
+                {"range_tolerance_fraction", number(config.rangeToleranceFraction)},
+                {"min_component_px", config.minComponentPixels},
+                {"truth_objects", c.truthObjects},
+                {"matched_truth", c.matchedTruth},
+                {"narrow_diameter_m", number(config.narrowDiameterM)},
+                {"narrow_truth_objects", c.narrowTruth},
+                {"narrow_matched_truth", c.narrowMatchedTruth},
+                {"detections", c.detections},
+                {"matched_detections", c.matchedDetections},
+                {"false_trunks", c.falseTrunks()},
+                {"frames", c.frames},
+                {"recall", number(r.recall)},
+                {"precision", number(r.precision)},
+                {"recall_without_narrow", number(r.recallWithoutNarrow)},
+                {"false_trunks_per_frame", number(r.falseTrunksPerFrame)},
+                {"median_diameter_rel_error", number(r.medianDiameterRelError)},
+                {"diameter_pairs", c.diameterRelErrors.size()}};
 }
 
-void writeRates(JsonWriter& json, const DisparityRates& r) {
-    json.key("bad1_all").value(r.badAll[0]).key("bad2_all").value(r.badAll[1]);
-    json.key("bad1_valid").value(r.badValid[0]).key("bad2_valid").value(r.badValid[1]);
-    json.key("density").value(r.density);
+void addRates(Json& out, const DisparityRates& r) {
+    out["bad1_all"] = number(r.badAll[0]);
+    out["bad2_all"] = number(r.badAll[1]);
+    out["bad1_valid"] = number(r.badValid[0]);
+    out["bad2_valid"] = number(r.badValid[1]);
+    out["density"] = number(r.density);
 }
 
-void writeDisparity(JsonWriter& json, const DisparityCounts& c) {
-    json.beginObject().key("truth_valid").value(c.truthValid).key("estimated").value(c.estimated);
-    writeRates(json, ratesOf(c));
-    json.endObject();
+Json disparityJson(const DisparityCounts& c) {
+    Json out{{"truth_valid", c.truthValid}, {"estimated", c.estimated}};
+    addRates(out, ratesOf(c));
+    return out;
 }
 
-Status saveJson(const std::filesystem::path& path, const JsonWriter& json) {
+// Indented by 2, one value per line; a path that is not UTF-8 is written
+// with U+FFFD in place of the bad bytes.
+Status saveJson(const std::filesystem::path& path, const Json& json) {
+    constexpr int kIndent = 2;
     std::ofstream file(path);
     if (!file) return Error{path.string() + ": cannot write"};
-    file << json.text() << '\n';
+    file << json.dump(kIndent, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
     if (!file) return Error{path.string() + ": write failed"};
     return Status::success();
 }
@@ -256,38 +279,32 @@ void printSequenceReport(std::ostream& out, const SequenceEvaluator& evaluator) 
 
 Status writeSequenceJson(const std::filesystem::path& path, const SequenceEvaluator& evaluator) {
     const auto& labels = evaluator.labels();
-    JsonWriter json;
-    json.beginObject().key("schema").value("canopy-eval/1").key("mode").value("sequence");
-    json.key("max_range_m").value(evaluator.config().maxRangeM);
-    json.key("frames").value(static_cast<int64_t>(labels.frameCount()));
-    json.key("ignored_pixels").value(labels.ignoredPixels());
-    json.key("inputs").beginArray();
+    Json json{{"schema", "canopy-eval/1"},
+              {"mode", "sequence"},
+              {"max_range_m", number(evaluator.config().maxRangeM)},
+              {"frames", labels.frameCount()},
+              {"ignored_pixels", labels.ignoredPixels()}};
+    Json inputs = Json::array();
     for (const auto& pair : evaluator.pairs()) {
-        json.beginObject().key("truth").value(pair.truthDir).key("result").value(pair.resultDir);
-        json.key("frames").value(static_cast<int64_t>(pair.frames));
-        json.key("result_disparity").value(pair.hasResultDisparity);
-        json.key("trunks_source").value(pair.trunksFromCsv ? kTrunksCsvName : "labels").endObject();
+        inputs.push_back(Json{{"truth", pair.truthDir},
+                              {"result", pair.resultDir},
+                              {"frames", pair.frames},
+                              {"result_disparity", pair.hasResultDisparity},
+                              {"trunks_source", pair.trunksFromCsv ? kTrunksCsvName : "labels"}});
     }
-    json.endArray();
-    json.key("classes").beginObject();
+    json["inputs"] = std::move(inputs);
+    Json classes = Json::object();
     for (size_t k = 0; k < kScoredClasses.size(); ++k) {
-        json.key(className(kScoredClasses[k]));
-        writeClass(json, labels, static_cast<int>(k));
+        classes[className(kScoredClasses[k])] = classJson(labels, static_cast<int>(k));
     }
-    json.endObject();
-    json.key("trunks");
-    writeTrunks(json, evaluator.trunks());
-    json.key("disparity");
+    json["classes"] = std::move(classes);
+    json["trunks"] = trunksJson(evaluator.trunks());
+    json["disparity"] = nullptr;
     if (evaluator.hasDisparity()) {
-        json.beginObject().key("all");
-        writeDisparity(json, evaluator.disparityAll());
-        json.key("within_max_range");
-        writeDisparity(json, evaluator.disparityWithinRange());
-        json.endObject();
-    } else {
-        json.null();
+        json["disparity"] =
+            Json{{"all", disparityJson(evaluator.disparityAll())},
+                 {"within_max_range", disparityJson(evaluator.disparityWithinRange())}};
     }
-    json.endObject();
     return saveJson(path, json);
 }
 
@@ -307,28 +324,26 @@ void printMiddleburyReport(std::ostream& out, const std::vector<MiddleburyEntry>
 
 Status writeMiddleburyJson(const std::filesystem::path& path, const std::filesystem::path& root,
                            const std::vector<MiddleburyEntry>& entries) {
-    JsonWriter json;
-    json.beginObject().key("schema").value("canopy-eval/1").key("mode").value("middlebury");
-    json.key("root").value(root.string());
-    json.key("scenes").beginArray();
+    Json json{{"schema", "canopy-eval/1"}, {"mode", "middlebury"}, {"root", root.string()}};
+    Json scenes = Json::array();
     for (const auto& entry : entries) {
-        json.beginObject().key("name").value(entry.score.scene).key("scale").value(entry.scale);
-        json.key("max_disparity_px").value(static_cast<int64_t>(entry.maxDisparityPx));
-        json.key("regions").beginObject();
+        Json regions = Json::object();
         for (auto region : kMiddleburyRegions) {
-            json.key(regionName(region));
-            writeDisparity(json, entry.score.region(region));
+            regions[regionName(region)] = disparityJson(entry.score.region(region));
         }
-        json.endObject().endObject();
+        scenes.push_back(Json{{"name", entry.score.scene},
+                              {"scale", number(entry.scale)},
+                              {"max_disparity_px", entry.maxDisparityPx},
+                              {"regions", std::move(regions)}});
     }
-    json.endArray();
-    json.key("mean").beginObject();
+    json["scenes"] = std::move(scenes);
+    Json mean = Json::object();
     for (auto region : kMiddleburyRegions) {
-        json.key(regionName(region)).beginObject();
-        writeRates(json, meanRates(entries, region));
-        json.endObject();
+        Json rates = Json::object();
+        addRates(rates, meanRates(entries, region));
+        mean[regionName(region)] = std::move(rates);
     }
-    json.endObject().endObject();
+    json["mean"] = std::move(mean);
     return saveJson(path, json);
 }
 

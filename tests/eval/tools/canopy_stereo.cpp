@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <string>
 
 #include <opencv2/core/utility.hpp>
@@ -14,19 +15,15 @@
 #include "canopy/algo/disparity.h"
 #include "canopy/common/clock.h"
 #include "canopy/drivers/sequence.h"
+#include "canopy/tools/cli.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 constexpr int kDisparityStep = 16;
 
-int usage(const char* why) {
-    std::fprintf(stderr,
-                 "canopy-stereo: %s\nusage: canopy-stereo --middlebury ROOT --output DIR "
-                 "[--algorithm bm|sgbm|sgbm3way]\n",
-                 why);
-    return 2;
-}
+constexpr const char* kSynopsis =
+    "usage: canopy-stereo --middlebury ROOT --output DIR [--algorithm bm|sgbm|sgbm3way]\n";
 
 }  // namespace
 
@@ -34,28 +31,21 @@ int main(int argc, char** argv) {
     fs::path root;
     fs::path output;
     canopy::algo::DisparityParams params;
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        if (a == "--middlebury" && i + 1 < argc) {
-            root = argv[++i];
-        } else if (a == "--output" && i + 1 < argc) {
-            output = argv[++i];
-        } else if (a == "--algorithm" && i + 1 < argc) {
-            const std::string alg = argv[++i];
-            if (alg == "bm") {
-                params.algorithm = canopy::algo::DisparityAlgorithm::kBlockMatching;
-            } else if (alg == "sgbm") {
-                params.algorithm = canopy::algo::DisparityAlgorithm::kSgbm;
-            } else if (alg == "sgbm3way") {
-                params.algorithm = canopy::algo::DisparityAlgorithm::kSgbm3Way;
-            } else {
-                return usage("--algorithm must be bm, sgbm or sgbm3way");
-            }
-        } else {
-            return usage(("unknown argument " + a).c_str());
-        }
-    }
-    if (root.empty() || output.empty()) return usage("--middlebury and --output are required");
+    canopy::tools::CommandLine cli("canopy-stereo", kSynopsis,
+                                   "Runs algo's disparity stage on the Middlebury v2 scenes "
+                                   "(DIR/<scene>.png, 16-bit KITTI) for canopy-eval --middlebury.");
+    CLI::App& app = cli.app();
+    const std::map<std::string, canopy::algo::DisparityAlgorithm> algorithms{
+        {"bm", canopy::algo::DisparityAlgorithm::kBlockMatching},
+        {"sgbm", canopy::algo::DisparityAlgorithm::kSgbm},
+        {"sgbm3way", canopy::algo::DisparityAlgorithm::kSgbm3Way}};
+    app.add_option("--middlebury", root, "Middlebury v2 root (scene folders)")->required();
+    app.add_option("--output", output, "the folder to write")->required();
+    std::string algorithm;
+    app.add_option("--algorithm", algorithm, "bm, sgbm or sgbm3way (default: algo's)")
+        ->check(CLI::IsMember(algorithms));
+    if (auto exit = cli.parse(argc, argv)) return *exit;
+    if (!algorithm.empty()) params.algorithm = algorithms.at(algorithm);
     cv::setNumThreads(0);
     fs::create_directories(output);
     int scenes = 0;

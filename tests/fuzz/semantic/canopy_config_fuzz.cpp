@@ -18,6 +18,7 @@
 #include <random>
 #include <string>
 
+#include "canopy/tools/cli.h"
 #include "case_generator.h"
 #include "child_run.h"
 
@@ -38,7 +39,6 @@ using Clock = std::chrono::steady_clock;
 
 constexpr int kExitAccepted = 0;
 constexpr int kExitRefused = 1;
-constexpr int kExitUsage = 2;
 constexpr double kCheckKillS = 20.0;   // --check-config: longest allowed run
 constexpr double kDaemonTermS = 10.0;  // run_duration_s is ~1 s; then SIGTERM
 constexpr double kDaemonKillS = 25.0;  // no exit 15 s after SIGTERM: hung
@@ -59,52 +59,42 @@ struct Options {
     bool parity = true;
 };
 
-void usage() {
-    std::fprintf(stderr,
-                 "usage: canopy-config-fuzz [--seed N] [--cases N] [--max-seconds S] [--case K]\n"
-                 "         [--out DIR] [--canopyd PATH] [--sequence DIR] [--cyclonedds-uri URI]\n"
-                 "         [--domain-base D] [--keep] [--no-parity]\n");
-}
+constexpr uint32_t kLastDomain = 232;  // DDS domain ids with a port in range
+constexpr const char* kSynopsis =
+    "usage: canopy-config-fuzz [--seed N] [--cases N] [--max-seconds S] [--case K]\n"
+    "         [--out DIR] [--canopyd PATH] [--sequence DIR] [--cyclonedds-uri URI]\n"
+    "         [--domain-base D] [--keep] [--no-parity]\n";
 
-std::optional<Options> parseArgs(int argc, char** argv) {
-    Options o;
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        const bool hasValue = i + 1 < argc;
-        try {
-            if (a == "--keep") {
-                o.keep = true;
-            } else if (a == "--no-parity") {
-                o.parity = false;
-            } else if (!hasValue) {
-                return std::nullopt;
-            } else if (a == "--seed") {
-                o.seed = std::stoull(argv[++i]);
-            } else if (a == "--case") {
-                o.onlyCase = std::stoull(argv[++i]);
-            } else if (a == "--cases") {
-                o.cases = std::stoull(argv[++i]);
-            } else if (a == "--max-seconds") {
-                o.maxSeconds = std::stod(argv[++i]);
-            } else if (a == "--out") {
-                o.out = argv[++i];
-            } else if (a == "--canopyd") {
-                o.canopyd = argv[++i];
-            } else if (a == "--sequence") {
-                o.sequence = argv[++i];
-            } else if (a == "--cyclonedds-uri") {
-                o.cycloneUri = argv[++i];
-            } else if (a == "--domain-base") {
-                o.domainBase = static_cast<uint32_t>(std::stoul(argv[++i]));
-            } else {
-                return std::nullopt;
-            }
-        } catch (const std::exception&) {
-            return std::nullopt;
-        }
-    }
-    if (o.domainBase + kDomainCount > 232) return std::nullopt;
-    return o;
+// Fills `o` from argv; nullopt to run, otherwise the exit code.
+std::optional<int> parseArgs(int argc, char** argv, Options& o) {
+    canopy::tools::CommandLine cli("canopy-config-fuzz", kSynopsis,
+                                   "Semantic fuzzer: generated configs through canopyd "
+                                   "--check-config and a short daemon run, checked for parity.");
+    CLI::App& app = cli.app();
+    uint64_t seed = 0;
+    uint64_t onlyCase = 0;
+    bool noParity = false;
+    app.add_option("--seed", seed, "the run's seed (default: random)")
+        ->check(canopy::tools::kUnsigned);
+    app.add_option("--case", onlyCase, "run only case K of the seed")
+        ->check(canopy::tools::kUnsigned);
+    app.add_option("--cases", o.cases, "cases to run (default 40)")
+        ->check(canopy::tools::kUnsigned);
+    app.add_option("--max-seconds", o.maxSeconds, "stop starting cases after S seconds");
+    app.add_option("--out", o.out, "where cases and failures are kept");
+    app.add_option("--canopyd", o.canopyd, "the canopyd to test");
+    app.add_option("--sequence", o.sequence, "the replay sequence of the cases");
+    app.add_option("--cyclonedds-uri", o.cycloneUri, "CYCLONEDDS_URI of the daemon runs");
+    app.add_option("--domain-base", o.domainBase, "first of the 40 DDS domains used")
+        ->check(canopy::tools::kUnsigned & CLI::Range(0U, kLastDomain - kDomainCount));
+    app.add_flag("--keep", o.keep, "keep the folders of passing cases");
+    app.add_flag("--no-parity", noParity,
+                 "do not require the daemon to refuse what the check refuses");
+    if (auto exit = cli.parse(argc, argv)) return exit;
+    if (app.count("--seed") > 0) o.seed = seed;
+    if (app.count("--case") > 0) o.onlyCase = onlyCase;
+    o.parity = !noParity;
+    return std::nullopt;
 }
 
 std::string readTail(const fs::path& p) {
@@ -207,7 +197,7 @@ int fuzzMain(const Options& o) {
     if (o.sequence.empty() || !fs::exists(o.sequence / "sequence.yaml")) {
         std::fprintf(stderr, "canopy-config-fuzz: no sequence at '%s' (--sequence)\n",
                      o.sequence.c_str());
-        return kExitUsage;
+        return canopy::tools::kExitUsage;
     }
     const uint64_t seed =
         o.seed ? *o.seed : (uint64_t{std::random_device{}()} << 32) | std::random_device{}();
@@ -241,10 +231,7 @@ int fuzzMain(const Options& o) {
 }  // namespace canopy::fuzz
 
 int main(int argc, char** argv) {
-    const auto options = canopy::fuzz::parseArgs(argc, argv);
-    if (!options) {
-        canopy::fuzz::usage();
-        return canopy::fuzz::kExitUsage;
-    }
-    return canopy::fuzz::fuzzMain(*options);
+    canopy::fuzz::Options options;
+    if (auto exit = canopy::fuzz::parseArgs(argc, argv, options)) return *exit;
+    return canopy::fuzz::fuzzMain(options);
 }

@@ -1,18 +1,18 @@
 // canopy-sim: renders a polarized-stereo forest sequence with exact ground
 // truth and writes it as terrain-sequence/1 (optionally with raw Bumblebee2
 // frames). Usage: canopy-sim --help.
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <ctime>
-#include <exception>
+#include <optional>
 #include <string>
-#include <string_view>
 
 #include "canopy/sim/renderer.h"
 #include "canopy/sim/sim_sequence.h"
+#include "canopy/tools/cli.h"
 #include "canopy/tools/progress.h"
 
 namespace {
@@ -28,7 +28,8 @@ constexpr const char* kUsage =
     "                  [--polarizer-left-deg A --polarizer-right-deg A]\n"
     "                  [--raw] [--bayer RGGB|GBRG|GRBG|BGGR] [--image-order "
     "left-first|right-first]\n"
-    "                  [--frame-info] [--threads N] [--bench] [--list-presets] [--help]\n"
+    "                  [--frame-info] [--threads N] [--bench] [--list-presets] [--help] "
+    "[--version]\n"
     "  --bench renders without writing and prints the frame rate (no --output needed).\n";
 
 struct Options {
@@ -40,110 +41,51 @@ struct Options {
     bool haveSeed = false;
     bool bench = false;
     bool listPresets = false;
-    bool help = false;
 };
 
-Status parseInt(std::string_view name, const char* text, long lo, long hi, long& out) {
-    char* end = nullptr;
-    errno = 0;
-    const long v = std::strtol(text, &end, 10);
-    if (errno != 0 || end == text || *end != '\0' || v < lo || v > hi) {
-        return Error{std::string(name) + ": expected an integer in [" + std::to_string(lo) + ", " +
-                     std::to_string(hi) + "], got '" + text + "'"};
-    }
-    out = v;
-    return {};
-}
-
-Status parseDouble(std::string_view name, const char* text, double& out) {
-    char* end = nullptr;
-    errno = 0;
-    const double v = std::strtod(text, &end);
-    if (errno != 0 || end == text || *end != '\0' || !std::isfinite(v)) {
-        return Error{std::string(name) + ": expected a number, got '" + text + "'"};
-    }
-    out = v;
-    return {};
-}
-
-Status parseArgs(int argc, char** argv, Options& o) {
-    for (int i = 1; i < argc; ++i) {
-        const std::string_view a = argv[i];
-        auto value = [&](const char*& v) -> Status {
-            if (i + 1 >= argc) return Error{std::string(a) + ": missing value"};
-            v = argv[++i];
+// The value must be a whole number in [lo, hi]: "<option>: expected an integer in [lo, hi], got
+// 'x'".
+CLI::Validator integerIn(long lo, long hi) {
+    const std::string range = "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+    return CLI::Validator(
+        [lo, hi, range](const std::string& text) -> std::string {
+            char* end = nullptr;
+            errno = 0;
+            const long v = std::strtol(text.c_str(), &end, 10);
+            if (errno != 0 || end == text.c_str() || *end != '\0' || v < lo || v > hi) {
+                return "expected an integer in " + range + ", got '" + text + "'";
+            }
             return {};
-        };
-        const char* v = nullptr;
-        long n = 0;
-        Status s;
-        if (a == "--help" || a == "-h") {
-            o.help = true;
-        } else if (a == "--list-presets") {
-            o.listPresets = true;
-        } else if (a == "--raw") {
-            o.raw.enabled = true;
-        } else if (a == "--frame-info") {
-            o.raw.frameInfo = true;
-        } else if (a == "--bench") {
-            o.bench = true;
-        } else if (a == "--preset") {
-            if (!(s = value(v))) return s;
-            o.config.preset = v;
-        } else if (a == "--output") {
-            if (!(s = value(v))) return s;
-            o.output = v;
-        } else if (a == "--ground") {
-            if (!(s = value(v))) return s;
-            o.ground = v;
-        } else if (a == "--seed") {
-            if (!(s = value(v)) || !(s = parseInt(a, v, 0, 4294967295L, n))) return s;
-            o.config.seed = static_cast<uint32_t>(n);
-            o.haveSeed = true;
-        } else if (a == "--frames") {
-            if (!(s = value(v)) || !(s = parseInt(a, v, 1, 999999, n))) return s;
-            o.frames = static_cast<int>(n);
-        } else if (a == "--width") {
-            if (!(s = value(v)) || !(s = parseInt(a, v, 16, 4096, n))) return s;
-            o.config.widthPx = static_cast<int>(n);
-        } else if (a == "--height") {
-            if (!(s = value(v)) || !(s = parseInt(a, v, 16, 4096, n))) return s;
-            o.config.heightPx = static_cast<int>(n);
-        } else if (a == "--threads") {
-            if (!(s = value(v)) || !(s = parseInt(a, v, 1, 64, n))) return s;
-            o.config.threads = static_cast<int>(n);
-        } else if (a == "--focal-px") {
-            if (!(s = value(v)) || !(s = parseDouble(a, v, o.config.focalPx))) return s;
-            if (!(o.config.focalPx > 0.0)) return Error{"--focal-px: must be > 0"};
-        } else if (a == "--baseline-m") {
-            if (!(s = value(v)) || !(s = parseDouble(a, v, o.config.baselineM))) return s;
-        } else if (a == "--fps") {
-            if (!(s = value(v)) || !(s = parseDouble(a, v, o.config.fps))) return s;
-        } else if (a == "--speed-mps") {
-            if (!(s = value(v)) || !(s = parseDouble(a, v, o.config.speedMps))) return s;
-        } else if (a == "--mount-height-m") {
-            if (!(s = value(v)) || !(s = parseDouble(a, v, o.config.mountHeightM))) return s;
-        } else if (a == "--mount-pitch-deg") {
-            if (!(s = value(v)) || !(s = parseDouble(a, v, o.config.mountPitchDeg))) return s;
-        } else if (a == "--polarizer-left-deg") {
-            if (!(s = value(v)) || !(s = parseDouble(a, v, o.config.polarizerLeftDeg))) return s;
-        } else if (a == "--polarizer-right-deg") {
-            if (!(s = value(v)) || !(s = parseDouble(a, v, o.config.polarizerRightDeg))) return s;
-        } else if (a == "--bayer") {
-            if (!(s = value(v))) return s;
-            auto p = canopy::drivers::parseBayerPattern(v);
-            if (!p) return Error{"--bayer: " + p.error().message};
-            o.raw.pattern = p.value();
-        } else if (a == "--image-order") {
-            if (!(s = value(v))) return s;
-            auto p = canopy::drivers::parseStereoOrder(v);
-            if (!p) return Error{"--image-order: " + p.error().message};
-            o.raw.order = p.value();
-        } else {
-            return Error{std::string(a) + ": unknown argument (see --help)"};
+        },
+        "INT in " + range);
+}
+
+// The value must be a finite number: "<option>: expected a number, got 'x'".
+const CLI::Validator kFiniteNumber(
+    [](const std::string& text) -> std::string {
+        char* end = nullptr;
+        errno = 0;
+        const double v = std::strtod(text.c_str(), &end);
+        if (errno != 0 || end == text.c_str() || *end != '\0' || !std::isfinite(v)) {
+            return "expected a number, got '" + text + "'";
         }
-    }
-    return {};
+        return {};
+    },
+    "NUMBER");
+
+// Converts a named choice (--bayer, --image-order) with the drivers' parser.
+template <typename T, typename Parse>
+void addChoice(CLI::App& app, const char* name, T& out, Parse parse, const char* help) {
+    app.add_option_function<std::string>(
+        name,
+        [&out, parse, name](const std::string& text) {
+            auto parsed = parse(text);
+            if (!parsed) {
+                throw CLI::ValidationError(name, parsed.error().message);
+            }
+            out = parsed.value();
+        },
+        help);
 }
 
 Status checkRequired(const Options& o) {
@@ -151,6 +93,53 @@ Status checkRequired(const Options& o) {
     if (o.frames <= 0) return Error{"--frames: required (>= 1)"};
     if (!o.bench && o.output.empty()) return Error{"--output: required"};
     return {};
+}
+
+// Fills `o` from argv; nullopt to run, otherwise the exit code.
+std::optional<int> parseArgs(int argc, char** argv, Options& o) {
+    canopy::tools::CommandLine cli("canopy-sim", kUsage,
+                                   "Renders a polarized-stereo forest sequence with exact ground "
+                                   "truth as terrain-sequence/1.");
+    CLI::App& app = cli.app();
+    canopy::sim::SimConfig& c = o.config;
+    app.add_option("--preset", c.preset, "scene preset (--list-presets)");
+    app.add_option("--seed", c.seed, "scene seed")->check(integerIn(0, 4294967295L));
+    app.add_option("--frames", o.frames, "frames to render")->check(integerIn(1, 999999));
+    app.add_option("--output", o.output, "the sequence folder to write");
+    app.add_option("--width", c.widthPx, "image width, px")->check(integerIn(16, 4096));
+    app.add_option("--height", c.heightPx, "image height, px")->check(integerIn(16, 4096));
+    app.add_option("--focal-px", c.focalPx, "focal length, px")->check(kFiniteNumber);
+    app.add_option("--baseline-m", c.baselineM, "stereo baseline, m")->check(kFiniteNumber);
+    app.add_option("--fps", c.fps, "frame rate")->check(kFiniteNumber);
+    app.add_option("--speed-mps", c.speedMps, "forward speed, m/s")->check(kFiniteNumber);
+    app.add_option("--mount-height-m", c.mountHeightM, "camera height, m")->check(kFiniteNumber);
+    app.add_option("--mount-pitch-deg", c.mountPitchDeg, "camera pitch, degrees")
+        ->check(kFiniteNumber);
+    app.add_option("--ground", o.ground, "flat|sloped|downhill|bumpy");
+    app.add_option("--polarizer-left-deg", c.polarizerLeftDeg, "left polarizer angle, degrees")
+        ->check(kFiniteNumber);
+    app.add_option("--polarizer-right-deg", c.polarizerRightDeg, "right polarizer angle, degrees")
+        ->check(kFiniteNumber);
+    app.add_flag("--raw", o.raw.enabled, "also write raw Bumblebee2 frames");
+    addChoice(app, "--bayer", o.raw.pattern, canopy::drivers::parseBayerPattern,
+              "RGGB|GBRG|GRBG|BGGR");
+    addChoice(app, "--image-order", o.raw.order, canopy::drivers::parseStereoOrder,
+              "left-first|right-first");
+    app.add_flag("--frame-info", o.raw.frameInfo, "raw frames carry a FRAME_INFO header");
+    app.add_option("--threads", c.threads, "render threads")->check(integerIn(1, 64));
+    app.add_flag("--bench", o.bench, "render without writing and print the frame rate");
+    app.add_flag("--list-presets", o.listPresets, "print the preset names and exit");
+    if (auto exit = cli.parse(argc, argv)) return exit;
+    if (app.count("--focal-px") > 0 && !(c.focalPx > 0.0)) {
+        return cli.usageError("--focal-px: must be > 0");
+    }
+    if (o.listPresets) {
+        for (const auto& name : canopy::sim::presetNames()) std::printf("%s\n", name.c_str());
+        return 0;
+    }
+    o.haveSeed = app.count("--seed") > 0;
+    if (Status s = checkRequired(o); !s) return cli.usageError(s.error().message);
+    return std::nullopt;
 }
 
 int run(const Options& o) {
@@ -203,32 +192,13 @@ int run(const Options& o) {
 
 int mainImpl(int argc, char** argv) {
     Options o;
-    if (Status s = parseArgs(argc, argv, o); !s) {
-        std::fprintf(stderr, "canopy-sim: %s\n%s", s.error().message.c_str(), kUsage);
-        return 2;
-    }
-    if (o.help) {
-        std::printf("%s", kUsage);
-        return 0;
-    }
-    if (o.listPresets) {
-        for (const auto& name : canopy::sim::presetNames()) std::printf("%s\n", name.c_str());
-        return 0;
-    }
-    if (Status s = checkRequired(o); !s) {
-        std::fprintf(stderr, "canopy-sim: %s\n%s", s.error().message.c_str(), kUsage);
-        return 2;
-    }
+    if (auto exit = parseArgs(argc, argv, o)) return *exit;
     return run(o);
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-    try {
-        return mainImpl(argc, argv);
-    } catch (const std::exception& e) {  // start-up edge: turn into a message
-        std::fprintf(stderr, "canopy-sim: %s\n", e.what());
-        return 1;
-    }
+    // Start-up edge: an exception becomes a message and exit 1.
+    return canopy::tools::runMain("canopy-sim", [&] { return mainImpl(argc, argv); });
 }

@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "canopy/drivers/sequence.h"
+#include "canopy/tools/cli.h"
 
 namespace {
 
@@ -50,20 +51,15 @@ int main(int argc, char** argv) {
     std::string output;
     double scale = 0.25;
     std::vector<std::string> seqs;
-    for (int i = 1; i < argc; ++i) {
-        const std::string a = argv[i];
-        if (a == "--output" && i + 1 < argc) {
-            output = argv[++i];
-        } else if (a == "--scale" && i + 1 < argc) {
-            scale = std::stod(argv[++i]);
-        } else {
-            seqs.push_back(a);
-        }
-    }
-    if (output.empty() || seqs.empty()) {
-        std::fputs("usage: canopy-contact-sheet --output FILE.png [--scale S] SEQ...\n", stderr);
-        return 2;
-    }
+    canopy::tools::CommandLine cli(
+        "canopy-contact-sheet",
+        "usage: canopy-contact-sheet --output FILE.png [--scale S] SEQ...\n",
+        "One row per sequence (frame 0): left, right, truth labels and truth disparity.");
+    CLI::App& app = cli.app();
+    app.add_option("--output", output, "the PNG to write")->required();
+    app.add_option("--scale", scale, "tile scale (default 0.25)")->check(CLI::PositiveNumber);
+    app.add_option("SEQ", seqs, "terrain-sequence/1 folders")->required();
+    if (auto exit = cli.parse(argc, argv)) return *exit;
     std::vector<cv::Mat> rows;
     for (const auto& seq : seqs) {
         auto info = canopy::drivers::readSequenceInfo(seq);
