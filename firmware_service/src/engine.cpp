@@ -446,15 +446,7 @@ void Engine::fillSnapshot(Health& out) const {
     out.sourceSkipped = sc.skipped.load();
     out.cameraGainDb = source_->gainDbNow();
     out.cameraShutterMs = source_->shutterMsNow();
-    for (int s = 0; s < kStageCount; ++s) {
-        const LatencySummary sum = histograms_[static_cast<size_t>(s)].summary();
-        StageLatency& l = out.stages[static_cast<size_t>(s)];
-        l.p50Ns = sum.p50Ns;
-        l.p99Ns = sum.p99Ns;
-        l.p999Ns = sum.p999Ns;
-        l.maxNs = sum.maxNs;
-        l.count = sum.count;
-    }
+    for (size_t s = 0; s < histograms_.size(); ++s) out.stages[s] = histograms_[s].summary();
     out.sourceState = source_->state();
 }
 

@@ -177,7 +177,7 @@ void copyHealth(const Health& health, canopy_msg_Health& sample) {
     sample.source_faults = health.sourceFaults;
     sample.deadline_misses = health.deadlineMisses;
     for (size_t i = 0; i < health.stages.size(); ++i) {
-        const StageLatency& stage = health.stages[i];
+        const LatencySummary& stage = health.stages[i];
         sample.stages[i].p50_us = toClampedUs(stage.p50Ns);
         sample.stages[i].p99_us = toClampedUs(stage.p99Ns);
         sample.stages[i].max_us = toClampedUs(stage.maxNs);
@@ -529,7 +529,7 @@ void readHealth(const canopy_msg_Health& sample, Health& out) {
     out.sourceFaults = sample.source_faults;
     out.deadlineMisses = sample.deadline_misses;
     for (size_t i = 0; i < out.stages.size(); ++i) {
-        StageLatency& stage = out.stages[i];
+        LatencySummary& stage = out.stages[i];
         stage.p50Ns = static_cast<int64_t>(nsFromUs(sample.stages[i].p50_us));
         stage.p99Ns = static_cast<int64_t>(nsFromUs(sample.stages[i].p99_us));
         stage.maxNs = static_cast<int64_t>(nsFromUs(sample.stages[i].max_us));

@@ -12,17 +12,9 @@
 #include <memory>
 #include <vector>
 
-namespace canopy::service {
+#include "canopy/common/health.h"  // LatencySummary
 
-struct LatencySummary {
-    uint64_t count = 0;
-    int64_t p50Ns = 0;
-    int64_t p90Ns = 0;
-    int64_t p99Ns = 0;
-    int64_t p999Ns = 0;
-    int64_t maxNs = 0;
-    double meanNs = 0.0;
-};
+namespace canopy::service {
 
 class LatencyHistogram {
   public:

@@ -15,15 +15,18 @@
 
 namespace canopy {
 
-// Latency of one stage over the daemon's run so far, nanoseconds. The wire
-// carries p50, p99 and max in microseconds; p999Ns and count stay 0 on a
+// Latency of one stage over the daemon's run so far, as its histogram
+// summarises it (service::LatencyHistogram::summary()), nanoseconds. The wire
+// carries p50, p99 and max in microseconds; the other fields stay 0 on a
 // received sample.
-struct StageLatency {
+struct LatencySummary {
+    uint64_t count = 0;
     int64_t p50Ns = 0;
+    int64_t p90Ns = 0;
     int64_t p99Ns = 0;
     int64_t p999Ns = 0;
     int64_t maxNs = 0;
-    uint64_t count = 0;
+    double meanNs = 0.0;
 };
 
 // Capacity of Health::stalledStage, including the terminating NUL (the
@@ -48,8 +51,8 @@ struct Health {
     uint64_t sourceTimeouts = 0;  // not on the wire
     uint64_t sourceSkipped = 0;   // not on the wire
     uint64_t deadlineMisses = 0;
-    uint64_t publishFailures = 0;                    // not on the wire
-    std::array<StageLatency, kStageCount> stages{};  // indexed by stageIndex()
+    uint64_t publishFailures = 0;                      // not on the wire
+    std::array<LatencySummary, kStageCount> stages{};  // indexed by stageIndex()
     SourceState sourceState = SourceState::kStarting;
     // Frame-path threads without progress ("perception", ...), comma-separated;
     // "" when none.
