@@ -11,6 +11,11 @@ add_executable(test_posix_call test_posix_call.cpp)
 target_link_libraries(test_posix_call PRIVATE canopy_common GTest::gtest_main)
 gtest_discover_tests(test_posix_call PROPERTIES LABELS unit)
 
+# The bottom layer's vocabulary: stage table, source state, health sample.
+add_executable(test_vocabulary test_vocabulary.cpp)
+target_link_libraries(test_vocabulary PRIVATE canopy_common GTest::gtest_main)
+gtest_discover_tests(test_vocabulary PROPERTIES LABELS "unit;service")
+
 add_executable(test_service_units test_latency_histogram.cpp test_config.cpp test_config_docs.cpp
                test_deadline_blame.cpp)
 target_link_libraries(test_service_units PRIVATE canopy_service GTest::gtest_main)

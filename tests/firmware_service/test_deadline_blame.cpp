@@ -2,9 +2,6 @@
 // the part most over its share of the deadline, never "end_to_end".
 #include <gtest/gtest.h>
 
-#include <array>
-#include <cstring>
-
 #include "canopy/service/health.h"
 
 namespace canopy::service {
@@ -68,43 +65,6 @@ TEST(DeadlineBlame, EndToEndItselfIsNeverBlamed) {
     StageTimes sut{};
     sut[at(Stage::kEndToEnd)] = 10 * kDeadlineNs;
     EXPECT_NE(blamedPart(sut, kDeadlineNs), Stage::kEndToEnd);
-}
-
-// The one stage table (canopy/common/stages.h) the wire, the report and
-// algo all index by.
-TEST(StageTable, NamesAreUniqueAndFitTheWire) {
-    constexpr size_t kWireNameCapacity = 16;  // canopy.idl STAGE_NAME_CAPACITY
-    for (size_t i = 0; i < kStages.size(); ++i) {
-        EXPECT_LT(std::strlen(kStages[i].name), kWireNameCapacity) << kStages[i].name;
-        for (size_t j = i + 1; j < kStages.size(); ++j) {
-            EXPECT_STRNE(kStages[i].name, kStages[j].name);
-        }
-    }
-}
-
-TEST(StageTable, KeepsTheWireOrder) {
-    // Health.stages and DeadlineMiss.stage_us order (canopy.idl, version 1).
-    const std::array<const char*, 11> wireOrder = {
-        "capture", "queue_wait", "rectify",      "disparity", "vdisparity", "ground",
-        "labels",  "map",        "publish_wait", "publish",   "end_to_end"};
-    ASSERT_EQ(kStages.size(), wireOrder.size());
-    for (size_t i = 0; i < wireOrder.size(); ++i) {
-        EXPECT_STREQ(kStages[i].name, wireOrder[i]) << "index " << i;
-    }
-}
-
-TEST(StageTable, KindsRunSourceAlgoPublishThenTheWhole) {
-    // Each kind is one run, in frame-path order: the parts add up to the whole.
-    const std::array<StageKind, 4> order = {StageKind::kSource, StageKind::kAlgo,
-                                            StageKind::kPublish, StageKind::kWhole};
-    size_t k = 0;
-    for (const StageInfo& stage : kStages) {
-        while (k < order.size() && stage.kind != order[k]) ++k;
-        ASSERT_LT(k, order.size()) << stage.name << " is out of kind order";
-    }
-    EXPECT_EQ(stageCountOf(StageKind::kWhole), 1);
-    EXPECT_EQ(stagesOf<StageKind::kWhole>()[0], Stage::kEndToEnd);
-    EXPECT_STREQ(stageName(Stage::kCount), "unknown");
 }
 
 }  // namespace
