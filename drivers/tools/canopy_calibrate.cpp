@@ -186,9 +186,7 @@ int chessboard(Options o) {
     return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
     Options o;
     if (auto exit = parseArguments(argc, argv, o)) return *exit;
     const bool from = !o.fromCameraInfo.empty();
@@ -205,4 +203,10 @@ int main(int argc, char** argv) {
     if (from) return fromCameraInfo(o);
     if (to) return toCameraInfo(o);
     return chessboard(std::move(o));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    return canopy::tools::runMain("canopy-calibrate", [&] { return run(argc, argv); });
 }

@@ -26,12 +26,7 @@ constexpr const char* kDescription =
     "SIGUSR1 writes a deadline-miss report; SIGUSR2 and other unused signals\n"
     "are logged and ignored.";
 
-}  // namespace
-
-int main(int argc, char** argv) {
-    // The launcher (canopyd) blocked them before this binary was loaded;
-    // again here for a daemon started directly.
-    canopy::service::blockDaemonSignals();
+int run(int argc, char** argv) {
     canopy::service::DaemonOptions options;
     std::string checkFile;
     bool printCatalog = false;
@@ -66,4 +61,13 @@ int main(int argc, char** argv) {
         return cli.usageError("--config FILE or --check-config FILE is required");
     }
     return canopy::service::runDaemon(options);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    // The launcher (canopyd) blocked them before this binary was loaded;
+    // again here for a daemon started directly.
+    canopy::service::blockDaemonSignals();
+    return canopy::tools::runMain("canopyd", [&] { return run(argc, argv); });
 }

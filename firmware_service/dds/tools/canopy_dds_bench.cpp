@@ -715,9 +715,7 @@ int runPublisher(const BenchOptions& options, pid_t child, int readyFd, int star
     return ok ? EXIT_SUCCESS : kExitFailed;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
     BenchOptions options;
     if (auto exit = parseArgs(argc, argv, options)) return *exit;
     if (options.realtimePriority > 0) {
@@ -755,4 +753,10 @@ int main(int argc, char** argv) {
     close(readyPipe[1]);
     close(startPipe[0]);
     return runPublisher(options, child, readyPipe[0], startPipe[1]);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    return canopy::tools::runMain("canopy-dds-bench", [&] { return run(argc, argv); });
 }

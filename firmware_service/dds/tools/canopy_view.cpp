@@ -665,9 +665,7 @@ void installSignalHandlers() {
     sigaction(SIGTERM, &action, nullptr);
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
     ViewOptions options;
     if (auto exit = parseArgs(argc, argv, options)) return *exit;
     installSignalHandlers();
@@ -690,4 +688,10 @@ int main(int argc, char** argv) {
     }
     Viewer viewer(options, **sub);
     return viewer.run();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    return canopy::tools::runMain("canopy-view", [&] { return run(argc, argv); });
 }
