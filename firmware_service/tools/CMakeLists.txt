@@ -11,7 +11,7 @@ target_link_libraries(canopy_report PUBLIC canopy_common
                       PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc
                               opencv_imgcodecs)
 add_executable(canopy-report canopy_report.cpp)
-target_link_libraries(canopy-report PRIVATE canopy_report)
+target_link_libraries(canopy-report PRIVATE canopy_report canopy_tool_cli)
 install(TARGETS canopy-report RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # The progress line of the long-running tools (header-only), and its test.

@@ -13,7 +13,7 @@ target_link_libraries(canopy_soak_model PUBLIC canopy_common)
 add_executable(canopy-soak canopy_soak.cpp soak_options.cpp soak_log.cpp soak_supervisor.cpp
                            soak_process.cpp soak_recorder.cpp platform_probe.cpp soak_config.cpp
                            soak_schedule.cpp soak_verdict.cpp)
-target_link_libraries(canopy-soak PRIVATE canopy_soak_model canopy_dds canopy_service
+target_link_libraries(canopy-soak PRIVATE canopy_soak_model canopy_dds canopy_service canopy_tool_cli
                                           nlohmann_json::nlohmann_json
                                           Threads::Threads)
 target_compile_definitions(canopy-soak PRIVATE
@@ -54,7 +54,9 @@ add_test(NAME soak.report_names_malformed_line
          COMMAND canopy-report ${CMAKE_CURRENT_SOURCE_DIR}/testdata/malformed-soak-log.jsonl)
 set_tests_properties(soak.report_names_malformed_line PROPERTIES LABELS "soak;unit"
   PASS_REGULAR_EXPRESSION "malformed-soak-log\\.jsonl:2: not a JSON object")
-# The command line: --help exits 0, a bad value is refused naming the flag.
+# The command line (CLI11, canopy/tools/cli.h; --help, --version and an
+# unknown option: tool_cli.canopy-soak): the help lists the fault kinds, a
+# bad value is refused naming the flag.
 add_test(NAME soak.cli_help COMMAND canopy-soak --help)
 set_tests_properties(soak.cli_help PROPERTIES LABELS "soak;unit"
   PASS_REGULAR_EXPRESSION "usage: canopy-soak \\[--duration-s N\\].*Fault kinds: bus-reset")

@@ -16,7 +16,8 @@ target_link_libraries(canopy_tool_cli INTERFACE CLI11::CLI11)
 set(CANOPY_CLI_TOOLS
     canopyd canopyd-daemon canopy-replay canopy-record canopy-view canopy-dds-bench
     canopy-calibrate canopy-sim canopy-contact-sheet canopy-eval canopy-stereo canopy-bench
-    canopy-security-bench canopy-config-fuzz fuzz_seed_gen ros2-grid-probe
+    canopy-security-bench canopy-config-fuzz fuzz_seed_gen ros2-grid-probe canopy-report
+    canopy-soak
     CACHE INTERNAL "tools on canopy_tool_cli")
 function(canopy_add_tool_cli_tests)
   foreach(tool IN LISTS CANOPY_CLI_TOOLS)
