@@ -1,4 +1,6 @@
-# Tests mirror the source tree. Each folder owns its CMakeLists.
+# Tests mirror the source tree (tests/algo/common tests algo/common, tests/firmware_service/dds
+# tests firmware_service/dds, ...). Each folder owns its CMakeLists. The tools under tests/
+# (sim, eval, bench, soak, fuzz, security, regression, deploy) exist only to test: see README.md.
 include(GoogleTest)
 
 # Test data is rendered at test time by the project's own generator, never
@@ -15,7 +17,6 @@ add_subdirectory(sim)
 add_subdirectory(eval)
 add_subdirectory(algo)
 add_subdirectory(drivers)
-add_subdirectory(dds)
 add_subdirectory(firmware_service)
 add_subdirectory(bench)
 add_subdirectory(regression)

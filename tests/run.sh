@@ -3,7 +3,7 @@
 #   tests/run.sh                      full suite, RelWithDebInfo build in build/
 #   tests/run.sh --sanitize address   ASan+UBSan build in build-asan/, unit + integration subset
 #   tests/run.sh --sanitize thread    TSan build in build-tsan/, threaded subset
-#   tests/run.sh --lint               clang-format check and clang-tidy on the daemon sources
+#   tests/run.sh --lint               clang-format check and clang-tidy on every non-test source
 #   tests/run.sh --fuzz [SECONDS]     libFuzzer build in build-fuzz/ (clang), each target SECONDS (20),
 #                                     then the semantic fuzzer from build/ for SECONDS
 set -euo pipefail
@@ -40,12 +40,13 @@ case "$mode" in
     mapfile -t files < <(cd "$root" && git ls-files '*.cpp' '*.h')
     (cd "$root" && clang-format --dry-run --Werror "${files[@]}")
     echo "clang-format: ${#files[@]} files clean"
-    # clang-tidy (.clang-tidy) over the daemon and driver sources, warnings as
-    # errors; needs build/compile_commands.json from the main build.
+    # clang-tidy (.clang-tidy) over every non-test source (algo, drivers, the
+    # service, the DDS adapter and their tools), warnings as errors, two at a
+    # time; needs build/compile_commands.json from the main build.
     [ -f "$root/build/compile_commands.json" ] || "$root/deploy/build.sh" "$root/build"
-    mapfile -t tidy < <(cd "$root" && ls firmware_service/src/*.cpp firmware_service/tools/*.cpp \
-                          drivers/src/replay_source.cpp drivers/src/sequence.cpp)
-    (cd "$root" && clang-tidy -p build --quiet --warnings-as-errors='*' "${tidy[@]}" 2>/dev/null)
+    mapfile -t tidy < <(cd "$root" && git ls-files 'algo/*.cpp' 'drivers/*.cpp' 'firmware_service/*.cpp')
+    (cd "$root" && printf '%s\0' "${tidy[@]}" |
+       xargs -0 -P2 -n4 clang-tidy -p build --quiet --warnings-as-errors='*' 2>/dev/null)
     echo "clang-tidy: ${#tidy[@]} files clean"
     ;;
   --fuzz)

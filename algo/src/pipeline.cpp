@@ -200,7 +200,7 @@ class PipelineImpl final : public Pipeline {
     WaterOutput waterOut_;
     cv::Mat noColour_;  // empty: no rectified colour image this frame
     GridMapper mapper_;
-    ObstacleClusterer obstacles_;  // the map's obstacle cell groups
+    ObstacleClusterer obstacles_;    // the map's obstacle cell groups
     cv::Mat leftGray_, rightGray_;   // CV_8UC1 matcher input
     cv::Mat leftColour_;             // CV_8UC3 rectified left colour (with a calibration)
     cv::Mat vdisp_, udisp_;          // CV_32SC1 histograms

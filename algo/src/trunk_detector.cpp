@@ -728,7 +728,8 @@ void TrunkDetector::splitByColumns(const cv::Mat& disparityPx, const cv::Mat& le
         RegionStats part;
         part.reset(*pixels % cols, *pixels / cols);
         const auto* d = disparityPx.ptr<float>(0);
-        for (auto it = pixels; it != runEnd; ++it) part.add(*it % cols, *it / cols, d[*it], cols);
+        for (auto it = pixels; it != runEnd; ++it)
+            part.add(*it % cols, *it / cols, static_cast<double>(d[*it]), cols);
         tryCandidate(disparityPx, leftGray, part);
         u0 = u1 + 1;
     }
@@ -840,7 +841,7 @@ void TrunkDetector::growOne(const cv::Mat& disparityPx, int seedIndex, RegionSta
         const int u = index % cols;
         const int v = index / cols;
         const float d = dAll[index];
-        stats.add(u, v, d, cols);
+        stats.add(u, v, static_cast<double>(d), cols);
         const float step = std::max(minStep, stepFraction * d);
         const auto meanD = static_cast<float>(stats.sd / stats.count);
         const auto spread = static_cast<float>(kMaxRegionDisparitySpread) * meanD;

@@ -269,8 +269,9 @@ void WaterDetector::prepareRows(const GroundGeometry& geometry) {
         row.heightFactor = camera_.baselineM * geometry.rowHeightFactor(v);
         row.groundDispPx =
             line.slope > 0.0 ? static_cast<float>((v - line.intercept) / line.slope) : 0.0f;
-        row.forwardM =
-            row.groundDispPx > kMinGroundDispPx ? geometry.forwardM(v, row.groundDispPx) : 0.0;
+        row.forwardM = row.groundDispPx > kMinGroundDispPx
+                           ? geometry.forwardM(v, static_cast<double>(row.groundDispPx))
+                           : 0.0;
         // Rows are searched bottom-up while the plane stays within range.
         if (firstRow_ == v + 1 && row.groundDispPx > kMinGroundDispPx &&
             row.forwardM <= params_.maxRangeM)
@@ -301,7 +302,9 @@ double WaterDetector::estimateGain(const cv::Mat& disparityPx, const cv::Mat& la
         const uint8_t* water = mask_.ptr<uint8_t>(v);
         for (int u = 0; u < camera_.widthPx; u += kGainStridePx) {
             if (label[u] != toByte(ClassId::kGround) || !(d[u] > 0.0f) || water[u] != 0) continue;
-            const int uRight = u - static_cast<int>(d[u] + 0.5f);
+            // Disparities are >= 0 here: truncating d + 0.5 rounds half up.
+            const int uRight =
+                u - static_cast<int>(d[u] + 0.5f);  // NOLINT(bugprone-incorrect-roundings)
             if (uRight < halfWindowPx_) continue;
             const double ref = boxMean(sumRef_, referenceIsLeft_ ? u : uRight, v);
             const double pol = boxMean(sumPol_, referenceIsLeft_ ? uRight : u, v);
@@ -334,7 +337,8 @@ inline float WaterDetector::pixelEvidence(const cv::Mat& leftBgr, float dispPx, 
     }
     // The correspondence: the pixel's own match, else where the plane puts it.
     const float corrPx = dispPx > 0.0f ? dispPx : row.groundDispPx;
-    const int uRight = u - static_cast<int>(corrPx + 0.5f);
+    // corrPx >= 0: truncating corrPx + 0.5 rounds half up.
+    const int uRight = u - static_cast<int>(corrPx + 0.5f);  // NOLINT(bugprone-incorrect-roundings)
     if (uRight < halfWindowPx_) return vote;  // the other view does not see this pixel
     const int uPol = referenceIsLeft_ ? uRight : u;
     const double pol = boxMean(sumPol_, uPol, v);
@@ -342,15 +346,15 @@ inline float WaterDetector::pixelEvidence(const cv::Mat& leftBgr, float dispPx, 
         correspondingRatio(u, uRight, v, dispPx > 0.0f ? kCorrespondenceSlackPx : kPlaneSlackPx);
     if (ratio > 0.0) {
         const double polVote = (ratio - 1.0) / (params_.minPolarizationRatio - 1.0);
-        vote += static_cast<float>(
-            std::clamp<double>(polVote, kMinPolarizationVote, kMaxPolarizationVote));
+        vote += static_cast<float>(std::clamp(polVote, static_cast<double>(kMinPolarizationVote),
+                                              static_cast<double>(kMaxPolarizationVote)));
     }
     const double variance = boxMean(sumPolSq_, uPol, v) - pol * pol;
     const double limit = params_.maxTextureStdDev * params_.maxTextureStdDev;
     if (variance < limit) vote += kSmoothVote;  // one-sided: ripples texture running water
     // Colour only matters when it can tip the decision (HSV is the costly part).
     if (!leftBgr.empty() && vote < kWaterEvidence && vote + kSkyVote >= kWaterEvidence &&
-        skyReflection(leftBgr.ptr<uint8_t>(v) + 3 * u))
+        skyReflection(leftBgr.ptr<uint8_t>(v) + ptrdiff_t{3} * u))
         vote += kSkyVote;
     return vote;
 }
@@ -551,7 +555,7 @@ int WaterDetector::outline(const BodyStats& stats, WaterBody& body) {
         const int uMax = rowMaxU_[static_cast<size_t>(r)];
         if (uMax < 0) continue;
         const RowGeometry& row = rows_[static_cast<size_t>(r)];
-        const double d = row.groundDispPx;
+        const double d = static_cast<double>(row.groundDispPx);
         const double x = row.forwardM;
         const double yRight = -(uMax + 0.5 - camera_.cxPx) * b / d;  // pixel edges
         const double yLeft = -(rowMinU_[static_cast<size_t>(r)] - 0.5 - camera_.cxPx) * b / d;

@@ -20,7 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr size_t kMaxCameraInfoBytes = size_t{64} * 1024;  // a camera_info file is < 2 KiB
-constexpr double kProjectionTol = 1e-9;            // P's exact zeros and ones, as ROS writes them
+constexpr double kProjectionTol = 1e-9;  // P's exact zeros and ones, as ROS writes them
 constexpr int kPlumbBobCoefficients = 5;
 constexpr int kRationalPolynomialCoefficients = 8;
 // The rectification the chessboard calibration writes (stereo_calibration.cpp):

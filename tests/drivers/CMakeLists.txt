@@ -12,17 +12,6 @@ add_executable(test_bumblebee2_transfer test_bumblebee2_transfer.cpp)
 target_link_libraries(test_bumblebee2_transfer PRIVATE canopy_drivers GTest::gtest_main)
 gtest_discover_tests(test_bumblebee2_transfer PROPERTIES LABELS "drivers;unit;tsan" DISCOVERY_TIMEOUT 30)
 
-# The lock-free settings mailbox (supervisor -> capture thread).
-add_executable(test_latest_value_mailbox test_latest_value_mailbox.cpp)
-target_link_libraries(test_latest_value_mailbox PRIVATE canopy_common GTest::gtest_main)
-gtest_discover_tests(test_latest_value_mailbox PROPERTIES LABELS "drivers;unit;tsan")
-
-# [source.camera] keys and makeSource() for kind = "sim" / "dc1394".
-add_executable(test_camera_source_config test_camera_source_config.cpp)
-target_link_libraries(test_camera_source_config PRIVATE canopy_service canopy_sim opencv_imgcodecs
-                                                       GTest::gtest_main)
-gtest_discover_tests(test_camera_source_config PROPERTIES LABELS "drivers;unit" DISCOVERY_TIMEOUT 30)
-
 # canopy-calibrate on Debian's opencv-doc chessboard set (package opencv-doc).
 add_executable(test_stereo_calibration test_stereo_calibration.cpp)
 target_link_libraries(test_stereo_calibration PRIVATE canopy_stereo_calibration canopy_service
@@ -94,3 +83,8 @@ target_compile_definitions(test_daemon_sim_camera PRIVATE
 add_dependencies(test_daemon_sim_camera canopyd)
 gtest_discover_tests(test_daemon_sim_camera
   PROPERTIES LABELS "drivers;integration" TIMEOUT 120 DISCOVERY_TIMEOUT 30)
+
+# The raw Bumblebee2 frame conversion (drivers/src/bumblebee_raw.cpp) on simulated frames.
+add_executable(test_bumblebee_raw test_bumblebee_raw.cpp)
+target_link_libraries(test_bumblebee_raw PRIVATE canopy_sim GTest::gtest_main)
+gtest_discover_tests(test_bumblebee_raw PROPERTIES LABELS sim DISCOVERY_TIMEOUT 30)

@@ -2,20 +2,6 @@
 # integration, alloc (normal builds only), tsan (also run in the TSan pass).
 set(CANOPY_OSRF_INTERPOSE /usr/lib/x86_64-linux-gnu/libosrf_memory_tools_interpose.so)
 
-add_executable(test_spsc_ring test_spsc_ring.cpp)
-target_link_libraries(test_spsc_ring PRIVATE canopy_common GTest::gtest_main Threads::Threads)
-gtest_discover_tests(test_spsc_ring PROPERTIES LABELS tsan)
-
-# posixCall (canopy/common/posix_call.h) on real calls, EINTR included.
-add_executable(test_posix_call test_posix_call.cpp)
-target_link_libraries(test_posix_call PRIVATE canopy_common GTest::gtest_main)
-gtest_discover_tests(test_posix_call PROPERTIES LABELS unit)
-
-# The bottom layer's vocabulary: stage table, source state, health sample.
-add_executable(test_vocabulary test_vocabulary.cpp)
-target_link_libraries(test_vocabulary PRIVATE canopy_common GTest::gtest_main)
-gtest_discover_tests(test_vocabulary PROPERTIES LABELS "unit;service")
-
 add_executable(test_service_units test_latency_histogram.cpp test_config.cpp test_config_docs.cpp
                test_deadline_blame.cpp)
 target_link_libraries(test_service_units PRIVATE canopy_service GTest::gtest_main)
@@ -98,3 +84,13 @@ target_compile_definitions(test_operator_signals PRIVATE ${CANOPY_DAEMON_TEST_DE
 add_dependencies(test_operator_signals canopyd)
 gtest_discover_tests(test_operator_signals
   PROPERTIES LABELS integration FIXTURES_REQUIRED seq_small TIMEOUT 120)
+
+# [source.camera] keys and makeSource() for kind = "sim" / "dc1394".
+add_executable(test_camera_source_config test_camera_source_config.cpp)
+target_link_libraries(test_camera_source_config PRIVATE canopy_service canopy_sim opencv_imgcodecs
+                                                       GTest::gtest_main)
+gtest_discover_tests(test_camera_source_config PROPERTIES LABELS "drivers;unit" DISCOVERY_TIMEOUT 30)
+
+
+# The DDS adapter (firmware_service/dds): real Cyclone DDS on loopback.
+add_subdirectory(dds)

@@ -21,7 +21,7 @@ target_include_directories(canopy_sim_test_support INTERFACE ${CMAKE_CURRENT_SOU
 target_link_libraries(canopy_sim_test_support INTERFACE canopy_sim)
 
 # Tests (label: sim). Small images (160x120) keep the whole set to a few seconds.
-foreach(name test_sim_geometry test_sim_determinism test_sim_polarization test_bumblebee_raw)
+foreach(name test_sim_geometry test_sim_determinism test_sim_polarization)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE canopy_sim GTest::gtest_main)
   gtest_discover_tests(${name} PROPERTIES LABELS sim DISCOVERY_TIMEOUT 30)

@@ -5,9 +5,11 @@
 // Reports with our code on the stack are not suppressed.
 
 // TSan looks this symbol up at start-up (sanitizer interface, C linkage).
-extern "C" const char* __tsan_default_suppressions();  // NOLINT(bugprone-reserved-identifier,readability-identifier-naming)
+extern "C" const char*
+__tsan_default_suppressions();  // NOLINT(bugprone-reserved-identifier,readability-identifier-naming)
 
-extern "C" const char* __tsan_default_suppressions() {  // NOLINT(bugprone-reserved-identifier,readability-identifier-naming)
+extern "C" const char*
+__tsan_default_suppressions() {  // NOLINT(bugprone-reserved-identifier,readability-identifier-naming)
     return "called_from_lib:libddsc.so\n"
            "race:libddsc.so\n"
            "mutex:libddsc.so\n"

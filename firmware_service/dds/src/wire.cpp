@@ -507,9 +507,9 @@ bool readMap(const canopy_msg_TerrainMap& sample, algo::TerrainGrid& grid) {
     }
     grid.widthCells = static_cast<int>(sample.info.width);
     grid.heightCells = static_cast<int>(sample.info.height);
-    grid.cellM = sample.info.resolution_m;
-    grid.originXM = sample.info.origin_x_m;
-    grid.originYM = sample.info.origin_y_m;
+    grid.cellM = static_cast<double>(sample.info.resolution_m);
+    grid.originXM = static_cast<double>(sample.info.origin_x_m);
+    grid.originYM = static_cast<double>(sample.info.origin_y_m);
     // assign() reuses the vectors' capacity: no allocation for a same-size grid.
     grid.classId.assign(sample.class_id, sample.class_id + cells);
     grid.confidence.assign(sample.confidence, sample.confidence + cells);

@@ -35,6 +35,7 @@
 #include <atomic>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -164,21 +165,21 @@ size_t cdrString(size_t at, size_t length) {
 }
 // One visualization_msgs/Marker as Canopy fills it (empty strings and sequences).
 size_t markerBytes(size_t at, size_t frameIdLength, size_t nsLength) {
-    at = align(at, 4) + 8;                    // header.stamp
-    at = cdrString(at, frameIdLength);        // header.frame_id
-    at = cdrString(at, nsLength);             // ns
-    at = align(at, 4) + size_t{12};           // id, type, action
-    at = align(at, 8) + size_t{(7 + 3) * 8};  // pose, scale
-    at += size_t{16} + 8 + 1;                 // color, lifetime, frame_locked
-    at = align(at, 4) + size_t{8};            // points, colors (empty)
-    at = cdrString(at, 0);                    // texture_resource
-    at = align(at, 4) + 8;                    // texture.header.stamp
-    at = cdrString(at, 0);                    // texture.header.frame_id
-    at = cdrString(at, 0);                    // texture.format
-    at = align(at, 4) + size_t{8};            // texture.data, uv_coordinates
-    at = cdrString(cdrString(at, 0), 0);      // text, mesh_resource
-    at = cdrString(at, 0);                    // mesh_file.filename
-    return align(at, 4) + 4 + 1;              // mesh_file.data, mesh_use_embedded_materials
+    at = align(at, 4) + 8;                  // header.stamp
+    at = cdrString(at, frameIdLength);      // header.frame_id
+    at = cdrString(at, nsLength);           // ns
+    at = align(at, 4) + size_t{12};         // id, type, action
+    at = align(at, 8) + size_t{7 + 3} * 8;  // pose, scale
+    at += size_t{16} + 8 + 1;               // color, lifetime, frame_locked
+    at = align(at, 4) + size_t{8};          // points, colors (empty)
+    at = cdrString(at, 0);                  // texture_resource
+    at = align(at, 4) + 8;                  // texture.header.stamp
+    at = cdrString(at, 0);                  // texture.header.frame_id
+    at = cdrString(at, 0);                  // texture.format
+    at = align(at, 4) + size_t{8};          // texture.data, uv_coordinates
+    at = cdrString(cdrString(at, 0), 0);    // text, mesh_resource
+    at = cdrString(at, 0);                  // mesh_file.filename
+    return align(at, 4) + 4 + 1;            // mesh_file.data, mesh_use_embedded_materials
 }
 // DELETEALL + kTrunks cylinders + kObstacles cubes.
 size_t markerArrayBytes(size_t frameIdLength, int trunks, int obstacles) {
@@ -210,7 +211,8 @@ Summary summarise(std::vector<int64_t> ns) {
     }
     std::sort(ns.begin(), ns.end());
     const auto at = [&](double fraction) {
-        const auto index = static_cast<size_t>(fraction * static_cast<double>(ns.size() - 1) + 0.5);
+        const auto index =
+            static_cast<size_t>(std::llround(fraction * static_cast<double>(ns.size() - 1)));
         return static_cast<double>(ns[index]) / kNsPerMsD;
     };
     return {at(0.5), at(0.99), static_cast<double>(ns.back()) / kNsPerMsD};
@@ -562,7 +564,7 @@ int runSubscriber(const BenchOptions& options, int readyFd, int startFd) {
 algo::TerrainGrid makeGrid() {
     algo::TerrainGrid grid;
     grid.allocate(kGridCells, kGridCells);
-    grid.cellM = kCellM;
+    grid.cellM = static_cast<double>(kCellM);
     for (size_t i = 0; i < grid.cellCount(); ++i) {
         grid.cost[i] = static_cast<int8_t>(static_cast<int>(i % kCostLevels) - 1);
         grid.heightM[i] = static_cast<float>(i % kCostLevels) * kCellM;

@@ -609,7 +609,7 @@ void Viewer::printSummary() const {
         static_cast<unsigned long long>(obstacleCount_.total),
         static_cast<unsigned long long>(waterCount_.total),
         static_cast<unsigned long long>(labelCount_.total),
-        static_cast<unsigned long long>(obstacleCount_.gaps + waterCount_.gaps + labelCount_.gaps),
+        static_cast<unsigned long long>(obstacleCount_.gaps) + waterCount_.gaps + labelCount_.gaps,
         static_cast<unsigned long long>(rosMarkerArrays_), sub_.sharedMemoryActive() ? 1 : 0);
     std::fflush(stdout);
 }

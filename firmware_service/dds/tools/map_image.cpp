@@ -41,6 +41,11 @@ cv::Point toPixel(const algo::TerrainGrid& grid, double xM, double yM) {
             static_cast<int>(std::lround((grid.heightCells - row) * kMapImagePxPerCell))};
 }
 
+// Positions on the wire are float; the conversion to double is exact.
+cv::Point toPixel(const algo::TerrainGrid& grid, float xM, float yM) {
+    return toPixel(grid, static_cast<double>(xM), static_cast<double>(yM));
+}
+
 // One pixel per cell, flipped so forward is up and left is left, then scaled.
 cv::Mat drawCells(const algo::TerrainGrid& grid) {
     cv::Mat cells(grid.heightCells, grid.widthCells, CV_8UC3);
@@ -214,6 +219,7 @@ void drawObjects(const algo::TerrainGrid& grid, const ObstacleListInfo* obstacle
         for (int i = 0; i < water->bodyCount; ++i) {
             const WaterBodyInfo& body = water->bodies[static_cast<size_t>(i)];
             std::vector<cv::Point> outline;
+            outline.reserve(static_cast<size_t>(body.outlineCount));
             for (int v = 0; v < body.outlineCount; ++v) {
                 outline.push_back(toPixel(grid, body.outlineXM[static_cast<size_t>(v)],
                                           body.outlineYM[static_cast<size_t>(v)]));

@@ -272,7 +272,7 @@ struct FrameResult {
     std::array<WaterBody, kMaxWaterBodies>
         waterBodies{};  // first waterBodyCount used, nearest first
     int waterBodyCount = 0;
-    ObstacleGroups obstacles;  // obstacle cell groups of `grid`
+    ObstacleGroups obstacles;       // obstacle cell groups of `grid`
     double polarizationGain = 1.0;  // estimated reference/polarized gain ratio G this frame
     // Wall time of each kPipelineStages stage this frame, by stageIndex();
     // the other stages' entries stay 0 (the daemon measures those).
