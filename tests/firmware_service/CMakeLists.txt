@@ -2,6 +2,9 @@
 # integration, alloc (normal builds only), tsan (also run in the TSan pass).
 set(CANOPY_OSRF_INTERPOSE /usr/lib/x86_64-linux-gnu/libosrf_memory_tools_interpose.so)
 
+# GCC 12 with -fsanitize=address reports std::regex's own std::function members as
+# maybe-uninitialized (a false positive inside libstdc++); only this file uses std::regex here.
+set_source_files_properties(test_config_docs.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
 add_executable(test_service_units test_latency_histogram.cpp test_config.cpp test_config_docs.cpp
                test_deadline_blame.cpp)
 target_link_libraries(test_service_units PRIVATE canopy_service GTest::gtest_main)
