@@ -70,6 +70,41 @@ ClassRates ratesOf(const ConfusionCounts& c) {
     return rates;
 }
 
+int64_t ConfusionMatrix::truthTotal(ClassId truth) const {
+    int64_t sum = 0;
+    for (int64_t count : counts_[indexOf(toByte(truth))]) sum += count;
+    return sum;
+}
+
+int64_t ConfusionMatrix::total() const {
+    int64_t sum = 0;
+    for (const auto& row : counts_) {
+        for (int64_t count : row) sum += count;
+    }
+    return sum;
+}
+
+ConfusionMatrix& ConfusionMatrix::operator+=(const ConfusionMatrix& other) {
+    for (size_t t = 0; t < counts_.size(); ++t) {
+        for (size_t p = 0; p < counts_[t].size(); ++p) counts_[t][p] += other.counts_[t][p];
+    }
+    return *this;
+}
+
+HazardFigures hazardFiguresOf(const ConfusionMatrix& m) {
+    using enum ClassId;
+    const auto asHazard = [&m](ClassId truth) {
+        return m.at(truth, kTrunk) + m.at(truth, kObstacle);
+    };
+    HazardFigures figures;
+    figures.hazardRecall = ratio(asHazard(kTrunk) + asHazard(kObstacle),
+                                 m.truthTotal(kTrunk) + m.truthTotal(kObstacle));
+    figures.obstacleAsTrunk = ratio(m.at(kObstacle, kTrunk), m.truthTotal(kObstacle));
+    figures.obstacleAsObstacle = ratio(m.at(kObstacle, kObstacle), m.truthTotal(kObstacle));
+    figures.groundAsHazard = ratio(asHazard(kGround), m.truthTotal(kGround));
+    return figures;
+}
+
 LabelScorer::LabelScorer(const std::vector<double>& extraSummaryRangesM)
     : summaryRangesM_(kStandardSummaryRangesM.begin(), kStandardSummaryRangesM.end()) {
     for (double limit : extraSummaryRangesM) {
@@ -79,6 +114,7 @@ LabelScorer::LabelScorer(const std::vector<double>& extraSummaryRangesM)
         }
     }
     summaries_.resize(summaryRangesM_.size(), ClassCounts{});
+    summaryMatrices_.resize(summaryRangesM_.size());
 }
 
 int LabelScorer::binOf(double disparityPx, const StereoGeometry& geometry) {
@@ -118,6 +154,13 @@ Status LabelScorer::addFrame(const cv::Mat& truthLabels, const cv::Mat& truthDis
 }
 
 void LabelScorer::addPixel(uint8_t truth, uint8_t result, int bin, double rangeM) {
+    binMatrices_[static_cast<size_t>(bin)].add(truth, result);
+    overallMatrix_.add(truth, result);
+    if (bin != kNoRangeBin) {
+        for (size_t s = 0; s < summaryRangesM_.size(); ++s) {
+            if (rangeM < summaryRangesM_[s]) summaryMatrices_[s].add(truth, result);
+        }
+    }
     for (size_t k = 0; k < kScoredClasses.size(); ++k) {
         const uint8_t id = toByte(kScoredClasses[k]);
         ConfusionCounts delta;

@@ -75,6 +75,67 @@ void printSummaries(std::ostream& out, const LabelScorer& labels) {
     }
 }
 
+std::string hazardRow(const std::string& name, const ConfusionMatrix& m) {
+    const HazardFigures h = hazardFiguresOf(m);
+    char text[256];
+    std::snprintf(text, sizeof(text), "  %-9s %12lld %s %s %s %s\n", name.c_str(),
+                  static_cast<long long>(m.total()), pct(h.hazardRecall).c_str(),
+                  pct(h.obstacleAsTrunk).c_str(), pct(h.obstacleAsObstacle).c_str(),
+                  pct(h.groundAsHazard).c_str());
+    return text;
+}
+
+constexpr const char* kHazardHeader =
+    "  %-9s       pixels  hazR%%  O>T%%   O>O%%   G>H%%\n"
+    "  (hazR: truth trunk|obstacle labelled trunk|obstacle; O>T, O>O: truth obstacle labelled\n"
+    "   trunk, obstacle; G>H: truth ground labelled trunk|obstacle)\n";
+
+void printHazards(std::ostream& out, const LabelScorer& labels) {
+    char text[512];
+    out << "Hazard figures (from the confusion matrix), per GT range bin\n";
+    std::snprintf(text, sizeof(text), kHazardHeader, "range");
+    out << text;
+    for (int bin = 0; bin < kAllBinCount; ++bin) {
+        if (labels.binMatrix(bin).total() > 0)
+            out << hazardRow(binName(bin), labels.binMatrix(bin));
+    }
+    for (size_t s = 0; s < labels.summaryRangesM().size(); ++s) {
+        std::snprintf(text, sizeof(text), "< %.1f m", labels.summaryRangesM()[s]);
+        out << hazardRow(text, labels.summaryMatrix(s));
+    }
+    out << hazardRow("overall", labels.overallMatrix()) << '\n';
+}
+
+void printMatrix(std::ostream& out, const std::string& title, const ConfusionMatrix& m) {
+    out << title << " (rows: truth, columns: predicted; pixels)\n  truth\\pred";
+    char text[64];
+    for (ClassId predicted : kMatrixClasses) {
+        std::snprintf(text, sizeof(text), " %10s", className(predicted));
+        out << text;
+    }
+    out << '\n';
+    for (ClassId truth : kMatrixClasses) {
+        std::snprintf(text, sizeof(text), "  %-10s", className(truth));
+        out << text;
+        for (ClassId predicted : kMatrixClasses) {
+            std::snprintf(text, sizeof(text), " %10lld",
+                          static_cast<long long>(m.at(truth, predicted)));
+            out << text;
+        }
+        out << '\n';
+    }
+    out << '\n';
+}
+
+void printMatrices(std::ostream& out, const LabelScorer& labels) {
+    char text[64];
+    for (size_t s = 0; s < labels.summaryRangesM().size(); ++s) {
+        std::snprintf(text, sizeof(text), "Confusion matrix within %.1f m",
+                      labels.summaryRangesM()[s]);
+        printMatrix(out, text, labels.summaryMatrix(s));
+    }
+}
+
 void printTrunks(std::ostream& out, const TrunkScorer& trunks) {
     const auto& c = trunks.counts();
     const TrunkRates r = ratesOf(c);
@@ -210,6 +271,52 @@ Json classJson(const LabelScorer& labels, int k) {
     return out;
 }
 
+void addMatrix(Json& out, const ConfusionMatrix& m) {
+    Json rows = Json::array();
+    for (ClassId truth : kMatrixClasses) {
+        Json row = Json::array();
+        for (ClassId predicted : kMatrixClasses) row.push_back(m.at(truth, predicted));
+        rows.push_back(std::move(row));
+    }
+    out["matrix"] = std::move(rows);
+    const HazardFigures h = hazardFiguresOf(m);
+    out["hazard_recall"] = number(h.hazardRecall);
+    out["obstacle_as_trunk"] = number(h.obstacleAsTrunk);
+    out["obstacle_as_obstacle"] = number(h.obstacleAsObstacle);
+    out["ground_as_hazard"] = number(h.groundAsHazard);
+}
+
+Json confusionJson(const LabelScorer& labels) {
+    Json classes = Json::array();
+    for (ClassId id : kMatrixClasses) classes.push_back(className(id));
+    Json out{{"classes", std::move(classes)}};
+    Json bins = Json::array();
+    for (int bin = 0; bin < kRangeBinCount; ++bin) {
+        Json entry{{"min_m", number(bin * kRangeBinWidthM)},
+                   {"max_m", number((bin + 1) * kRangeBinWidthM)}};
+        addMatrix(entry, labels.binMatrix(bin));
+        bins.push_back(std::move(entry));
+    }
+    out["bins"] = std::move(bins);
+    Json beyond{{"min_m", number(kRangeBinCount * kRangeBinWidthM)}};
+    addMatrix(beyond, labels.binMatrix(kBeyondBin));
+    out["beyond"] = std::move(beyond);
+    Json noRange = Json::object();
+    addMatrix(noRange, labels.binMatrix(kNoRangeBin));
+    out["no_range"] = std::move(noRange);
+    Json within = Json::array();
+    for (size_t s = 0; s < labels.summaryRangesM().size(); ++s) {
+        Json entry{{"max_range_m", number(labels.summaryRangesM()[s])}};
+        addMatrix(entry, labels.summaryMatrix(s));
+        within.push_back(std::move(entry));
+    }
+    out["within"] = std::move(within);
+    Json overall = Json::object();
+    addMatrix(overall, labels.overallMatrix());
+    out["overall"] = std::move(overall);
+    return out;
+}
+
 Json trunksJson(const TrunkScorer& trunks) {
     const auto& c = trunks.counts();
     const auto& config = trunks.config();
@@ -273,6 +380,8 @@ void printSequenceReport(std::ostream& out, const SequenceEvaluator& evaluator) 
     out << "Rates in %; range Z = f*B/d from GT disparity; '-' = undefined (empty denominator)\n\n";
     printClassBins(out, labels);
     printSummaries(out, labels);
+    printHazards(out, labels);
+    printMatrices(out, labels);
     printTrunks(out, evaluator.trunks());
     printDisparity(out, evaluator);
 }
@@ -298,6 +407,7 @@ Status writeSequenceJson(const std::filesystem::path& path, const SequenceEvalua
         classes[className(kScoredClasses[k])] = classJson(labels, static_cast<int>(k));
     }
     json["classes"] = std::move(classes);
+    json["confusion"] = confusionJson(labels);
     json["trunks"] = trunksJson(evaluator.trunks());
     json["disparity"] = nullptr;
     if (evaluator.hasDisparity()) {

@@ -1,5 +1,6 @@
 // Per-pixel label scoring for canopy-eval: one-vs-rest confusion counts per
-// class and per 1 m range bin, range taken from the GROUND-TRUTH disparity.
+// class and the full confusion matrix (with the hazard figures drawn from it)
+// per 1 m range bin, range taken from the GROUND-TRUTH disparity.
 //
 // Offline code (not on the frame path): allocates freely, never throws.
 // Definitions are in tests/eval/README.md.
@@ -71,6 +72,44 @@ ClassRates ratesOf(const ConfusionCounts& counts);
 // Counts per class, one summary range.
 using ClassCounts = std::array<ConfusionCounts, kScoredClassCount>;
 
+// Rows and columns of the full confusion matrix, in id order: unknown (0),
+// ground (1), trunk (2), water (3), obstacle (4). A value outside 0..4 (other
+// than the skipped 255) counts as unknown, as it is "not c" for every class in
+// the one-vs-rest counts.
+inline constexpr int kMatrixClassCount = 5;
+inline constexpr std::array<ClassId, kMatrixClassCount> kMatrixClasses = {
+    ClassId::kUnknown, ClassId::kGround, ClassId::kTrunk, ClassId::kWater, ClassId::kObstacle};
+
+// Pixel counts, ground-truth class rows, predicted class columns.
+class ConfusionMatrix {
+  public:
+    void add(uint8_t truth, uint8_t predicted) { ++counts_[indexOf(truth)][indexOf(predicted)]; }
+    int64_t at(ClassId truth, ClassId predicted) const {
+        return counts_[indexOf(toByte(truth))][indexOf(toByte(predicted))];
+    }
+    // Pixels whose ground truth is `truth`, whatever was predicted.
+    int64_t truthTotal(ClassId truth) const;
+    int64_t total() const;
+    ConfusionMatrix& operator+=(const ConfusionMatrix& other);
+
+  private:
+    static size_t indexOf(uint8_t id) { return id < kMatrixClassCount ? id : 0; }
+
+    std::array<std::array<int64_t, kMatrixClassCount>, kMatrixClassCount> counts_{};
+};
+
+// What the planner needs from the labels, as fractions (NaN when the truth
+// class is absent). A hazard is a trunk or an obstacle; obstacle truth holds
+// the negative obstacles too (a ditch is class 4 in the label image).
+struct HazardFigures {
+    double hazardRecall = 0.0;        // truth trunk|obstacle labelled trunk|obstacle
+    double obstacleAsTrunk = 0.0;     // truth obstacle labelled trunk
+    double obstacleAsObstacle = 0.0;  // truth obstacle labelled obstacle
+    double groundAsHazard = 0.0;      // truth ground labelled trunk|obstacle
+};
+
+HazardFigures hazardFiguresOf(const ConfusionMatrix& matrix);
+
 // Accumulates label scores over frames (and sequences: each frame brings its
 // own geometry). Pixels whose GT label is 255 (ignore) are skipped.
 class LabelScorer {
@@ -90,6 +129,14 @@ class LabelScorer {
     const ConfusionCounts& binCounts(int classIndex, int bin) const {
         return bins_[static_cast<size_t>(classIndex)][static_cast<size_t>(bin)];
     }
+    const ConfusionMatrix& binMatrix(int bin) const {
+        return binMatrices_[static_cast<size_t>(bin)];
+    }
+    // The matrix within summaryRangesM()[i], and over all scored pixels.
+    const ConfusionMatrix& summaryMatrix(size_t summaryIndex) const {
+        return summaryMatrices_[summaryIndex];
+    }
+    const ConfusionMatrix& overallMatrix() const { return overallMatrix_; }
     const std::vector<double>& summaryRangesM() const { return summaryRangesM_; }
     // Counts within summaryRangesM()[i] (Z < limit; pixels without range excluded).
     const ClassCounts& summaryCounts(size_t summaryIndex) const { return summaries_[summaryIndex]; }
@@ -105,6 +152,9 @@ class LabelScorer {
     std::vector<double> summaryRangesM_;
     std::vector<ClassCounts> summaries_;
     ClassCounts overall_{};
+    std::array<ConfusionMatrix, kAllBinCount> binMatrices_{};
+    std::vector<ConfusionMatrix> summaryMatrices_;
+    ConfusionMatrix overallMatrix_;
     int64_t ignoredPixels_ = 0;
     int frameCount_ = 0;
 };
