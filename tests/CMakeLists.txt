@@ -2,6 +2,10 @@
 # tests firmware_service/dds, ...). Each folder owns its CMakeLists. The tools under tests/
 # (sim, eval, bench, soak, fuzz, security, regression, deploy) exist only to test: see README.md.
 include(GoogleTest)
+include(${CMAKE_CURRENT_SOURCE_DIR}/dds_domains.cmake)
+add_test(NAME tests.dds_domains_from_the_registry
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_dds_domains.sh ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(tests.dds_domains_from_the_registry PROPERTIES LABELS unit TIMEOUT 30)
 
 # Test data is rendered at test time by the project's own generator, never
 # committed. Fixtures: seq_small (320x240, moderate preset, 24 frames).

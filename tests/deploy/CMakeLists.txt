@@ -23,7 +23,7 @@ add_test(NAME deploy.report COMMAND ${here}/report_check.sh $<TARGET_FILE:canopy
 # canopyd's real system calls and socket families against the unit's filters.
 add_test(NAME deploy.unit_syscalls
          COMMAND ${here}/syscalls_check.sh ${canopy_unit} $<TARGET_FILE:canopyd> ${CANOPY_TEST_SEQ}
-                 ${CANOPY_LOOPBACK_URI})
+                 ${CANOPY_LOOPBACK_URI} ${CANOPY_DOMAIN_SYSCALLS_CHECK})
 set_tests_properties(deploy.unit_syscalls PROPERTIES FIXTURES_REQUIRED seq_small SKIP_RETURN_CODE 77)
 
 set_tests_properties(deploy.unit_verify deploy.unit_security deploy.install deploy.report

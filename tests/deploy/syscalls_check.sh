@@ -5,12 +5,13 @@
 # socket family it used must be allowed by the unit. (With
 # SystemCallErrorNumber=EPERM a missing one would not kill canopyd, it would
 # silently fail a call.) Exit 77 (skip) without strace.
-#   syscalls_check.sh UNIT CANOPYD SEQUENCE CYCLONEDDS_URI
+#   syscalls_check.sh UNIT CANOPYD SEQUENCE CYCLONEDDS_URI DOMAIN
 set -euo pipefail
 unit=$1
 canopyd=$2
 seq=$3
 export CYCLONEDDS_URI=$4
+domain=$5
 command -v strace > /dev/null || { echo "SKIP: strace not installed"; exit 77; }
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -50,6 +51,8 @@ image_width = 320
 image_height = 240
 [source.replay]
 path = "$seq"
+[dds]
+domain_id = $domain
 [threads.capture]
 policy = "fifo"
 [threads.perception]

@@ -76,7 +76,7 @@ set_tests_properties(bumblebee2_hardware PROPERTIES LABELS "drivers;hardware" SK
 
 # canopyd on the simulated camera with a fault schedule (real child process, NOTIFY_SOCKET, DDS).
 add_executable(test_daemon_sim_camera test_daemon_sim_camera.cpp)
-target_link_libraries(test_daemon_sim_camera PRIVATE canopy_sim GTest::gtest_main)
+target_link_libraries(test_daemon_sim_camera PRIVATE canopy_test_dds_domains canopy_sim GTest::gtest_main)
 target_compile_definitions(test_daemon_sim_camera PRIVATE
     CANOPY_DEFAULT_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
     CANOPY_DEFAULT_CYCLONEDDS_URI="${CANOPY_LOOPBACK_URI}")

@@ -13,6 +13,7 @@
 
 #include "../firmware_service/process_harness.h"
 #include "canopy/sim/sim_sequence.h"
+#include "canopy/test/dds_domains.h"
 
 namespace canopy::test {
 namespace {
@@ -66,7 +67,9 @@ sim_faults = ")" +
 num_disparities = 16
 block_size_px = 5
 [dds]
-domain_id = 71
+domain_id = )" +
+           std::to_string(canopy::test::domain::kDaemonSimCamera) +
+           R"(
 [threads.capture]
 policy = "other"
 [threads.perception]

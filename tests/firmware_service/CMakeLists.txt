@@ -22,7 +22,7 @@ set(CANOPY_DAEMON_TEST_DEFS
     CANOPY_DEFAULT_OSRF_INTERPOSE="${CANOPY_OSRF_INTERPOSE}")
 
 add_executable(test_daemon_integration test_daemon_integration.cpp)
-target_link_libraries(test_daemon_integration PRIVATE canopy_dds GTest::gtest_main)
+target_link_libraries(test_daemon_integration PRIVATE canopy_test_dds_domains canopy_dds GTest::gtest_main)
 target_compile_definitions(test_daemon_integration PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
 add_dependencies(test_daemon_integration canopyd)
 gtest_discover_tests(test_daemon_integration
@@ -31,7 +31,7 @@ gtest_discover_tests(test_daemon_integration
 
 # The watchdog margin against a model of systemd's watchdog (issue 19).
 add_executable(test_watchdog test_watchdog.cpp)
-target_link_libraries(test_watchdog PRIVATE GTest::gtest_main)
+target_link_libraries(test_watchdog PRIVATE canopy_test_dds_domains GTest::gtest_main)
 target_compile_definitions(test_watchdog PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
 add_dependencies(test_watchdog canopyd)
 gtest_discover_tests(test_watchdog
@@ -43,7 +43,7 @@ gtest_discover_tests(test_watchdog
 if(CANOPY_SANITIZE STREQUAL "")
   find_package(nlohmann_json 3 REQUIRED)
   add_executable(test_frame_path_allocations test_frame_path_allocations.cpp)
-  target_link_libraries(test_frame_path_allocations PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json)
+  target_link_libraries(test_frame_path_allocations PRIVATE canopy_test_dds_domains GTest::gtest_main nlohmann_json::nlohmann_json)
   target_compile_definitions(test_frame_path_allocations PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
   add_dependencies(test_frame_path_allocations canopyd)
   gtest_discover_tests(test_frame_path_allocations
@@ -66,7 +66,7 @@ gtest_discover_tests(test_canopy_record
 
 # canopyd --check-config against the daemon's own start-up (issue 19).
 add_executable(test_check_config test_check_config.cpp)
-target_link_libraries(test_check_config PRIVATE GTest::gtest_main)
+target_link_libraries(test_check_config PRIVATE canopy_test_dds_domains GTest::gtest_main)
 target_compile_definitions(test_check_config PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
 add_dependencies(test_check_config canopyd)
 gtest_discover_tests(test_check_config
@@ -74,7 +74,7 @@ gtest_discover_tests(test_check_config
 
 # Structured journal lines and the catalog (issue 19).
 add_executable(test_journal test_journal.cpp)
-target_link_libraries(test_journal PRIVATE canopy_service GTest::gtest_main)
+target_link_libraries(test_journal PRIVATE canopy_test_dds_domains canopy_service GTest::gtest_main)
 target_compile_definitions(test_journal PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
 add_dependencies(test_journal canopyd)
 gtest_discover_tests(test_journal
@@ -82,7 +82,7 @@ gtest_discover_tests(test_journal
 
 # Signals, reloads and report failures as an operator meets them (issue 19).
 add_executable(test_operator_signals test_operator_signals.cpp)
-target_link_libraries(test_operator_signals PRIVATE GTest::gtest_main)
+target_link_libraries(test_operator_signals PRIVATE canopy_test_dds_domains GTest::gtest_main)
 target_compile_definitions(test_operator_signals PRIVATE ${CANOPY_DAEMON_TEST_DEFS})
 add_dependencies(test_operator_signals canopyd)
 gtest_discover_tests(test_operator_signals

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "canopy/test/dds_domains.h"
 #include "process_harness.h"
 
 namespace canopy::test {
@@ -18,7 +19,7 @@ constexpr int64_t kCheckTimeoutNs = 30 * kSecondNs;
 constexpr int64_t kReadyTimeoutNs = 30 * kSecondNs;
 constexpr int kExitOk = 0;
 constexpr int kExitRefused = 1;
-constexpr uint32_t kDomain = 71;
+constexpr uint32_t kDomain = canopy::test::domain::kCheckConfig;
 
 struct Outcome {
     int exitCode = -1;

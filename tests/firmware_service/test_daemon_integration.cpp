@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "canopy/dds/subscriber.h"
+#include "canopy/test/dds_domains.h"
 #include "process_harness.h"
 
 namespace canopy::test {
@@ -69,7 +70,7 @@ class DaemonTest : public ::testing::Test {
 };
 
 TEST_F(DaemonTest, LifecycleReadyStatusWatchdogReloadAndDrain) {
-    constexpr uint32_t kDomain = 61;
+    constexpr uint32_t kDomain = canopy::test::domain::kDaemonLifecycle;
     auto sub = subscribe(kDomain);
     ASSERT_TRUE(sub);
     startDaemon(kDomain);
@@ -146,7 +147,7 @@ TEST_F(DaemonTest, LifecycleReadyStatusWatchdogReloadAndDrain) {
 }
 
 TEST_F(DaemonTest, StalledPerceptionWithholdsWatchdogUntilItRecovers) {
-    constexpr uint32_t kDomain = 62;
+    constexpr uint32_t kDomain = canopy::test::domain::kDaemonStall;
     constexpr int kStallFrame = 20;
     constexpr int64_t kStallMs = 2500;
     auto sub = subscribe(kDomain);
@@ -207,7 +208,7 @@ TEST_F(DaemonTest, StalledPerceptionWithholdsWatchdogUntilItRecovers) {
 }
 
 TEST_F(DaemonTest, BadConfigAtStartExitsNonZeroNamingTheKey) {
-    constexpr uint32_t kDomain = 63;
+    constexpr uint32_t kDomain = canopy::test::domain::kDaemonBadConfig;
     startDaemon(kDomain, "[servce]\nbogus_key = 1\n");
     EXPECT_EQ(daemon_->waitExit(kExitTimeoutNs), 1);
     EXPECT_NE(daemon_->log().find("unknown key"), std::string::npos) << daemon_->log();

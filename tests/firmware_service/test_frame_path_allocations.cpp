@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "canopy/test/dds_domains.h"
 #include "process_harness.h"
 
 namespace canopy::test {
@@ -27,8 +28,9 @@ TEST(FramePathAllocations, ZeroAfterWarmupOver300Frames) {
                           "[source.replay]\npath = \"" +
                           testSequence() +
                           "\"\nloop = true\npace = \"fast\"\nexit_at_end = true\nmax_frames = " +
-                          std::to_string(kFrames) +
-                          "\n[dds]\ndomain_id = 65\n"
+                          std::to_string(kFrames) + "\n[dds]\ndomain_id = " +
+                          std::to_string(canopy::test::domain::kFramePathAllocations) +
+                          "\n"
                           "[threads.capture]\npolicy = \"other\"\n"
                           "[threads.perception]\npolicy = \"other\"\n");
     ChildProcess daemon({binPath("canopyd"), "--config", config.string(), "--count-allocations"},

@@ -14,6 +14,7 @@
 #include <set>
 
 #include "canopy/service/log_events.h"
+#include "canopy/test/dds_domains.h"
 #include "process_harness.h"
 
 namespace canopy::test {
@@ -25,7 +26,7 @@ using service::logEventInfo;
 
 constexpr int64_t kSecondNs = 1'000'000'000;
 constexpr uint32_t kSensorId = 42;
-constexpr uint32_t kDomain = 73;
+constexpr uint32_t kDomain = canopy::test::domain::kJournal;
 constexpr size_t kIdHexDigits = 32;
 constexpr const char* kJournalSocket = "/run/systemd/journal/socket";
 

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <fstream>
 
+#include "canopy/test/dds_domains.h"
 #include "process_harness.h"
 
 namespace canopy::test {
@@ -62,7 +63,7 @@ bool blocksSigterm(pid_t pid) {
 }
 
 TEST_F(OperatorSignals, SigtermAtOnceAfterStartDrainsAndWritesTheReport) {
-    start(81);
+    start(canopy::test::domain::kOperatorSigterm);
     // The launcher blocks the signals within microseconds of exec, long
     // before the daemon's ~160 libraries are loaded (~100 ms): SIGTERM then.
     // (Before the process's first instruction no program can catch it.)
@@ -82,7 +83,7 @@ TEST_F(OperatorSignals, SigtermAtOnceAfterStartDrainsAndWritesTheReport) {
 }
 
 TEST_F(OperatorSignals, SigusrTwoIsLoggedAndIgnored) {
-    start(82);
+    start(canopy::test::domain::kOperatorSigusr2);
     const auto ready = notify_->waitFor("READY=1", kReadyTimeoutNs);
     ASSERT_TRUE(ready) << daemon_->log();
     daemon_->signal(SIGUSR2);
@@ -99,7 +100,7 @@ TEST_F(OperatorSignals, SigusrTwoIsLoggedAndIgnored) {
 }
 
 TEST_F(OperatorSignals, AReloadAddingRunDurationAppliesIt) {
-    start(83);
+    start(canopy::test::domain::kOperatorReloadRunDuration);
     ASSERT_TRUE(notify_->waitFor("READY=1", kReadyTimeoutNs)) << daemon_->log();
     // The same file with run_duration_s added to [service]: a live key.
     std::string config = replayDaemonConfig(stateDir(), 83);
@@ -113,7 +114,7 @@ TEST_F(OperatorSignals, AReloadAddingRunDurationAppliesIt) {
 }
 
 TEST_F(OperatorSignals, AReloadChangingARestartKeyIsRejectedAndStaysInStatus) {
-    start(84);
+    start(canopy::test::domain::kOperatorReloadRestartKey);
     const auto ready = notify_->waitFor("READY=1", kReadyTimeoutNs);
     ASSERT_TRUE(ready) << daemon_->log();
     std::string config = replayDaemonConfig(stateDir(), 84);
@@ -136,7 +137,7 @@ TEST_F(OperatorSignals, AReloadChangingARestartKeyIsRejectedAndStaysInStatus) {
 }
 
 TEST_F(OperatorSignals, AReportThatCannotBeWrittenShowsWithErrnoAndLeavesNoTempFile) {
-    start(85);
+    start(canopy::test::domain::kOperatorReportUnwritable);
     const auto ready = notify_->waitFor("READY=1", kReadyTimeoutNs);
     ASSERT_TRUE(ready) << daemon_->log();
     // `latest` cannot be replaced: a directory stands in its place.

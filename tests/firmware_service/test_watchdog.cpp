@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "canopy/test/dds_domains.h"
 #include "process_harness.h"
 
 namespace canopy::test {
@@ -106,7 +107,7 @@ class WatchdogTest : public ::testing::Test {
 };
 
 TEST_F(WatchdogTest, StallShorterThanWatchdogLessOneCheckIsNotKilled) {
-    constexpr uint32_t kDomain = 66;
+    constexpr uint32_t kDomain = canopy::test::domain::kWatchdogShortStall;
     WatchdogVerdict verdict;
     ASSERT_NO_FATAL_FAILURE(watchStall(kDomain, kShortStallNs, verdict));
 
@@ -117,7 +118,7 @@ TEST_F(WatchdogTest, StallShorterThanWatchdogLessOneCheckIsNotKilled) {
 }
 
 TEST_F(WatchdogTest, StallLongerThanWatchdogIsKilled) {
-    constexpr uint32_t kDomain = 67;
+    constexpr uint32_t kDomain = canopy::test::domain::kWatchdogLongStall;
     WatchdogVerdict verdict;
     ASSERT_NO_FATAL_FAILURE(watchStall(kDomain, kLongStallNs, verdict));
 

@@ -1,16 +1,19 @@
 # DDS Security (docs/security.md): multi-process tests on loopback with
 # credentials made at test time by deploy/security/make-security.sh.
-# Label `security` (the latency benchmark also `bench`). Domain ids 200-209.
+# Label `security` (the latency benchmark also `bench`). Domain ids: the
+# SECURITY_* entries of tests/dds_domains.cmake.
 set(CANOPY_MAKE_SECURITY ${PROJECT_SOURCE_DIR}/deploy/security/make-security.sh)
 set(CANOPY_SEC_CREDENTIALS ${CMAKE_CURRENT_BINARY_DIR}/credentials)
 # A second, unrelated installation: its identities come from another CA.
 set(CANOPY_SEC_FOREIGN ${CMAKE_CURRENT_BINARY_DIR}/foreign-credentials)
 set(CANOPY_SEC_LOOPBACK ${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml)
 
-# Fixture: both sets of credentials, domains 200-208 (209 stays outside).
+# Fixture: both sets of credentials, governing SECURITY_FIRST..SECURITY_LAST
+# (SECURITY_OUTSIDE_RANGE stays outside).
+set(canopy_sec_domains ${CANOPY_DOMAIN_SECURITY_FIRST}-${CANOPY_DOMAIN_SECURITY_LAST})
 add_test(NAME fixture.security_credentials
-  COMMAND sh -c "\"$0\" --out \"$1\" --domains 200-208 >/dev/null && \"$0\" --out \"$2\" --domains 200-208 >/dev/null"
-          ${CANOPY_MAKE_SECURITY} ${CANOPY_SEC_CREDENTIALS} ${CANOPY_SEC_FOREIGN})
+  COMMAND sh -c "\"$0\" --out \"$1\" --domains $3 >/dev/null && \"$0\" --out \"$2\" --domains $3 >/dev/null"
+          ${CANOPY_MAKE_SECURITY} ${CANOPY_SEC_CREDENTIALS} ${CANOPY_SEC_FOREIGN} ${canopy_sec_domains})
 # It also requires seq_small (the replay canopyd runs on), so the tests need
 # name one fixture only: gtest_discover_tests splits a list-valued property.
 set_tests_properties(fixture.security_credentials PROPERTIES
@@ -22,7 +25,7 @@ add_test(NAME security.make_security_script
 set_tests_properties(security.make_security_script PROPERTIES LABELS security TIMEOUT 240)
 
 add_executable(test_security test_security.cpp)
-target_link_libraries(test_security PRIVATE canopy_dds GTest::gtest)
+target_link_libraries(test_security PRIVATE canopy_test_dds_domains canopy_dds GTest::gtest)
 target_compile_definitions(test_security PRIVATE
   CANOPYD_PATH="$<TARGET_FILE:canopyd>"
   CANOPY_TEST_SEQ="${CANOPY_TEST_SEQ}"
@@ -42,10 +45,10 @@ gtest_discover_tests(test_security
 # measurement, not a timed test: it fails only if maps do not arrive. For a
 # real number run it by hand with --samples 600 on an idle machine.
 add_executable(canopy-security-bench canopy_security_bench.cpp)
-target_link_libraries(canopy-security-bench PRIVATE canopy_dds canopy_tool_cli)
+target_link_libraries(canopy-security-bench PRIVATE canopy_test_dds_domains canopy_dds canopy_tool_cli)
 add_test(NAME security.latency_bench
   COMMAND canopy-security-bench --loopback ${CANOPY_SEC_LOOPBACK}
-          --credentials ${CANOPY_SEC_CREDENTIALS} --samples 45 --domain 206)
+          --credentials ${CANOPY_SEC_CREDENTIALS} --samples 45 --domain ${CANOPY_DOMAIN_SECURITY_BENCH})
 set_tests_properties(security.latency_bench PROPERTIES
   LABELS "security;bench" FIXTURES_REQUIRED security_credentials TIMEOUT 120
   RUN_SERIAL TRUE)  # a latency measurement: nothing else may load the machine meanwhile

@@ -32,6 +32,7 @@
 #include "canopy/common/clock.h"
 #include "canopy/dds/publisher.h"
 #include "canopy/dds/subscriber.h"
+#include "canopy/test/dds_domains.h"
 #include "canopy/tools/cli.h"
 #include "security_harness.h"
 
@@ -185,7 +186,7 @@ struct Options {
     std::string credentials;
     int samples = 150;
     double rateHz = 15.0;
-    uint32_t domainId = 206;
+    uint32_t domainId = canopy::test::domain::kSecurityBench;
 };
 
 std::string selfPath() {

@@ -29,6 +29,7 @@
 #include "canopy/common/clock.h"
 #include "canopy/dds/publisher.h"
 #include "canopy/dds/subscriber.h"
+#include "canopy/test/dds_domains.h"
 #include "security_harness.h"
 
 namespace canopy::security_test {
@@ -39,15 +40,16 @@ constexpr int kExitTimeout = 1;
 constexpr int kExitUsage = 2;
 constexpr int kExitDenied = 3;
 
-constexpr uint32_t kDomainPermitted = 200;
-constexpr uint32_t kDomainNoIdentityReaders = 201;
-constexpr uint32_t kDomainInjection = 202;
-constexpr uint32_t kDomainPlannerPublishes = 203;
-constexpr uint32_t kDomainPlainControl = 204;
-constexpr uint32_t kDomainForeignControl = 205;
-constexpr uint32_t kDomainSniffSecure = 207;
-constexpr uint32_t kDomainSniffPlain = 208;
-constexpr uint32_t kDomainOutsideRange = 209;  // the fixture's credentials cover 200-208
+constexpr uint32_t kDomainPermitted = canopy::test::domain::kSecurityPermitted;
+constexpr uint32_t kDomainNoIdentityReaders = canopy::test::domain::kSecurityNoIdentityReaders;
+constexpr uint32_t kDomainInjection = canopy::test::domain::kSecurityInjection;
+constexpr uint32_t kDomainPlannerPublishes = canopy::test::domain::kSecurityPlannerPublishes;
+constexpr uint32_t kDomainPlainControl = canopy::test::domain::kSecurityPlainControl;
+constexpr uint32_t kDomainForeignControl = canopy::test::domain::kSecurityForeignControl;
+constexpr uint32_t kDomainSniffSecure = canopy::test::domain::kSecuritySniffSecure;
+constexpr uint32_t kDomainSniffPlain = canopy::test::domain::kSecuritySniffPlain;
+constexpr uint32_t kDomainOutsideRange =
+    canopy::test::domain::kSecurityOutsideRange;  // the fixture's credentials cover 200-208
 
 constexpr uint32_t kSensorId = 4;  // canopyd's and the impersonating intruder's
 constexpr const char* kGenuineFrame = "base_link";

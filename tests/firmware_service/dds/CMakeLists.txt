@@ -1,18 +1,16 @@
 # DDS tests: real Cyclone DDS on loopback (deploy/cyclonedds-loopback.xml).
-# Each executable owns a range of domain ids so parallel ctest runs never
-# talk to each other: test_dds_pubsub 150-169, test_dds_view 170-179,
-# test_dds_ros2 180-184 (+ markers 186-189), canopy-dds-bench smoke 185,
-# test_dds_objects 190-199, test_dds_shm 200-209.
+# Every test's domain id comes from tests/dds_domains.cmake, so parallel
+# ctest runs never talk to each other.
 set(CANOPY_DDS_TEST_ENV "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml")
 
 add_executable(test_dds_pubsub test_dds_pubsub.cpp)
-target_link_libraries(test_dds_pubsub PRIVATE canopy_dds GTest::gtest_main)
+target_link_libraries(test_dds_pubsub PRIVATE canopy_test_dds_domains canopy_dds GTest::gtest_main)
 gtest_discover_tests(test_dds_pubsub
   DISCOVERY_TIMEOUT 30
   PROPERTIES LABELS dds ENVIRONMENT "${CANOPY_DDS_TEST_ENV}" TIMEOUT 60)
 
 add_executable(test_dds_view test_dds_view.cpp)
-target_link_libraries(test_dds_view PRIVATE canopy_dds canopy_map_image opencv_imgcodecs GTest::gtest)
+target_link_libraries(test_dds_view PRIVATE canopy_test_dds_domains canopy_dds canopy_map_image opencv_imgcodecs GTest::gtest)
 target_compile_definitions(test_dds_view PRIVATE CANOPY_VIEW_PATH="$<TARGET_FILE:canopy-view>")
 add_dependencies(test_dds_view canopy-view)
 gtest_discover_tests(test_dds_view
@@ -21,7 +19,7 @@ gtest_discover_tests(test_dds_view
 
 find_package(nlohmann_json 3 REQUIRED)
 add_executable(test_dds_objects test_dds_objects.cpp)
-target_link_libraries(test_dds_objects PRIVATE canopy_dds nlohmann_json::nlohmann_json opencv_imgcodecs
+target_link_libraries(test_dds_objects PRIVATE canopy_test_dds_domains canopy_dds nlohmann_json::nlohmann_json opencv_imgcodecs
                                                GTest::gtest_main)
 target_compile_definitions(test_dds_objects PRIVATE CANOPY_VIEW_PATH="$<TARGET_FILE:canopy-view>")
 add_dependencies(test_dds_objects canopy-view)
@@ -32,7 +30,7 @@ gtest_discover_tests(test_dds_objects
 # Shared memory (iceoryx): the tests start and stop iox-roudi themselves, so
 # they run one at a time; the daemon case needs canopyd and the test sequence.
 add_executable(test_dds_shm test_dds_shm.cpp)
-target_link_libraries(test_dds_shm PRIVATE canopy_dds GTest::gtest_main)
+target_link_libraries(test_dds_shm PRIVATE canopy_test_dds_domains canopy_dds GTest::gtest_main)
 target_compile_definitions(test_dds_shm PRIVATE
   CANOPY_DDS_BENCH_PATH="$<TARGET_FILE:canopy-dds-bench>"
   CANOPYD_PATH="$<TARGET_FILE:canopyd>"
@@ -59,7 +57,7 @@ set_target_properties(ros2-grid-probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAK
 target_link_libraries(ros2-grid-probe PRIVATE canopy_tsan_suppressions)
 
 add_executable(test_dds_ros2 test_dds_ros2.cpp)
-target_link_libraries(test_dds_ros2 PRIVATE canopy_dds GTest::gtest_main)
+target_link_libraries(test_dds_ros2 PRIVATE canopy_test_dds_domains canopy_dds GTest::gtest_main)
 target_compile_definitions(test_dds_ros2 PRIVATE CANOPY_ROS2_PROBE_PATH="$<TARGET_FILE:ros2-grid-probe>")
 add_dependencies(test_dds_ros2 ros2-grid-probe)
 gtest_discover_tests(test_dds_ros2
@@ -69,7 +67,7 @@ gtest_discover_tests(test_dds_ros2
 # A 5-sample smoke run of the benchmark (not a measurement): it must find
 # the child subscriber and deliver every sample on every topic.
 add_test(NAME canopy_dds_bench_smoke
-  COMMAND $<TARGET_FILE:canopy-dds-bench> --samples 5 --domain 185)
+  COMMAND $<TARGET_FILE:canopy-dds-bench> --samples 5 --domain ${CANOPY_DOMAIN_DDS_BENCH_SMOKE})
 set_tests_properties(canopy_dds_bench_smoke PROPERTIES
   LABELS "bench;dds" ENVIRONMENT "${CANOPY_DDS_TEST_ENV}" TIMEOUT 60
   RUN_SERIAL TRUE)  # a latency benchmark: nothing else may load the machine meanwhile

@@ -160,7 +160,7 @@ int main(int argc, char** argv) {
                                    "Waits for one ROS 2 OccupancyGrid (or MarkerArray) sample on "
                                    "rt/TOPIC with the ROS 2 reference types and prints it.");
     CLI::App& app = cli.app();
-    uint32_t domainId = 0;
+    uint32_t domainId = 0;  // set by the required DOMAIN argument
     std::string topic;
     double timeoutS = 0.0;
     bool markers = false;

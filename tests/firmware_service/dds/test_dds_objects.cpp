@@ -14,6 +14,7 @@
 
 #include "canopy/dds/publisher.h"
 #include "canopy/dds/subscriber.h"
+#include "canopy/test/dds_domains.h"
 #include "child_process.h"
 #include "dds_test_util.h"
 
@@ -23,12 +24,12 @@ namespace {
 using test::Child;
 using test::waitUntil;
 
-constexpr uint32_t kDomainObstacles = 190;
-constexpr uint32_t kDomainWater = 191;
-constexpr uint32_t kDomainLabels = 192;
-constexpr uint32_t kDomainLabelsOff = 193;
-constexpr uint32_t kDomainLabelsLarge = 194;
-constexpr uint32_t kDomainView = 195;
+constexpr uint32_t kDomainObstacles = canopy::test::domain::kObstacles;
+constexpr uint32_t kDomainWater = canopy::test::domain::kWater;
+constexpr uint32_t kDomainLabels = canopy::test::domain::kLabels;
+constexpr uint32_t kDomainLabelsOff = canopy::test::domain::kLabelsOff;
+constexpr uint32_t kDomainLabelsLarge = canopy::test::domain::kLabelsLarge;
+constexpr uint32_t kDomainView = canopy::test::domain::kObjectsView;
 
 constexpr double kFramePeriodS = 1.0 / 15;
 constexpr uint32_t kSensorId = 31;

@@ -11,6 +11,7 @@
 
 #include "canopy/dds/publisher.h"
 #include "canopy/dds/subscriber.h"
+#include "canopy/test/dds_domains.h"
 #include "dds_test_util.h"
 
 namespace canopy::dds {
@@ -22,17 +23,17 @@ using test::receiveMap;
 using test::waitUntil;
 
 // Domain ids 150..169 belong to test_dds_pubsub (170..179: test_dds_view).
-constexpr uint32_t kDomainMapRoundTrip = 150;
-constexpr uint32_t kDomainHealthRoundTrip = 151;
-constexpr uint32_t kDomainLateJoiner = 152;
-constexpr uint32_t kDomainTwoSensors = 153;
-constexpr uint32_t kDomainDestroyed = 154;
-constexpr uint32_t kDomainSilent = 155;
-constexpr uint32_t kDomainLatency = 157;
-constexpr uint32_t kDomainReject = 158;
-constexpr uint32_t kDomainIncompatible = 159;
-constexpr uint32_t kDomainDeadlineMiss = 165;
-constexpr uint32_t kDomainDeadlineMissBurst = 166;
+constexpr uint32_t kDomainMapRoundTrip = canopy::test::domain::kMapRoundTrip;
+constexpr uint32_t kDomainHealthRoundTrip = canopy::test::domain::kHealthRoundTrip;
+constexpr uint32_t kDomainLateJoiner = canopy::test::domain::kLateJoiner;
+constexpr uint32_t kDomainTwoSensors = canopy::test::domain::kTwoSensors;
+constexpr uint32_t kDomainDestroyed = canopy::test::domain::kDestroyed;
+constexpr uint32_t kDomainSilent = canopy::test::domain::kSilent;
+constexpr uint32_t kDomainLatency = canopy::test::domain::kLatency;
+constexpr uint32_t kDomainReject = canopy::test::domain::kReject;
+constexpr uint32_t kDomainIncompatible = canopy::test::domain::kIncompatible;
+constexpr uint32_t kDomainDeadlineMiss = canopy::test::domain::kPubsubDeadlineMiss;
+constexpr uint32_t kDomainDeadlineMissBurst = canopy::test::domain::kPubsubDeadlineMissBurst;
 
 constexpr double kFramePeriodS = 1.0 / 15;
 constexpr int64_t kFramePeriodNs = kNsPerS / 15;

@@ -13,6 +13,7 @@
 
 #include "canopy/dds/publisher.h"
 #include "canopy/dds/subscriber.h"
+#include "canopy/test/dds_domains.h"
 #include "child_process.h"
 #include "dds_test_util.h"
 
@@ -23,13 +24,13 @@ using test::Child;
 using test::makeGrid;
 using test::waitUntil;
 
-constexpr uint32_t kDomainRosGrid = 180;
-constexpr uint32_t kDomainRosDisabled = 181;
-constexpr uint32_t kDomainRosSubscriber = 182;
-constexpr uint32_t kDomainRosAbsoluteName = 183;
-constexpr uint32_t kDomainRosMarkers = 186;
-constexpr uint32_t kDomainRosMarkersSubscriber = 187;
-constexpr uint32_t kDomainRosMarkersDisabled = 188;
+constexpr uint32_t kDomainRosGrid = canopy::test::domain::kRosGrid;
+constexpr uint32_t kDomainRosDisabled = canopy::test::domain::kRosDisabled;
+constexpr uint32_t kDomainRosSubscriber = canopy::test::domain::kRosSubscriber;
+constexpr uint32_t kDomainRosAbsoluteName = canopy::test::domain::kRosAbsoluteName;
+constexpr uint32_t kDomainRosMarkers = canopy::test::domain::kRosMarkers;
+constexpr uint32_t kDomainRosMarkersSubscriber = canopy::test::domain::kRosMarkersSubscriber;
+constexpr uint32_t kDomainRosMarkersDisabled = canopy::test::domain::kRosMarkersDisabled;
 
 constexpr int64_t kFramePeriodNs = kNsPerS / 15;
 constexpr int64_t kProbeTimeoutNs = 10 * kNsPerS * test::kTimingScale;

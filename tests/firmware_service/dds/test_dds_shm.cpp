@@ -23,6 +23,7 @@
 
 #include "canopy/dds/publisher.h"
 #include "canopy/dds/subscriber.h"
+#include "canopy/test/dds_domains.h"
 #include "child_process.h"
 #include "dds_test_util.h"
 
@@ -32,10 +33,10 @@ namespace {
 using test::Child;
 using test::waitUntil;
 
-constexpr uint32_t kDomainBenchShm = 200;
-constexpr uint32_t kDomainPublisherFallback = 201;
-constexpr uint32_t kDomainBenchFallback = 202;
-constexpr uint32_t kDomainDaemonFallback = 203;
+constexpr uint32_t kDomainBenchShm = canopy::test::domain::kShmBench;
+constexpr uint32_t kDomainPublisherFallback = canopy::test::domain::kShmPublisherFallback;
+constexpr uint32_t kDomainBenchFallback = canopy::test::domain::kShmBenchFallback;
+constexpr uint32_t kDomainDaemonFallback = canopy::test::domain::kShmDaemonFallback;
 
 constexpr const char* kRoudiPath = "/usr/bin/iox-roudi";
 constexpr int64_t kRoudiStartNs = 15 * kNsPerS * test::kTimingScale;

@@ -24,6 +24,7 @@
 
 #include "canopy/dds/publisher.h"
 #include "canopy/dds/subscriber.h"
+#include "canopy/test/dds_domains.h"
 #include "child_process.h"
 #include "dds_test_util.h"
 #include "map_image.h"
@@ -40,12 +41,12 @@ using test::receiveMap;
 using test::waitUntil;
 
 // Domain ids 170..179 belong to test_dds_view.
-constexpr uint32_t kDomainRecord = 170;
-constexpr uint32_t kDomainSigterm = 171;
-constexpr uint32_t kDomainKilled = 172;
-constexpr uint32_t kDomainSlowReader = 173;
-constexpr uint32_t kDomainDeadlineMiss = 174;
-constexpr uint32_t kDomainAcks = 175;
+constexpr uint32_t kDomainRecord = canopy::test::domain::kViewRecord;
+constexpr uint32_t kDomainSigterm = canopy::test::domain::kViewSigterm;
+constexpr uint32_t kDomainKilled = canopy::test::domain::kViewKilled;
+constexpr uint32_t kDomainSlowReader = canopy::test::domain::kViewSlowReader;
+constexpr uint32_t kDomainDeadlineMiss = canopy::test::domain::kViewDeadlineMiss;
+constexpr uint32_t kDomainAcks = canopy::test::domain::kViewAcks;
 constexpr uint32_t kInvalidDomain = 300;
 
 constexpr uint32_t kSensorId = 7;
