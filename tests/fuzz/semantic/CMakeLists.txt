@@ -8,7 +8,7 @@ target_compile_definitions(canopy-config-fuzz PRIVATE
   CANOPY_FUZZ_CANOPYD="$<TARGET_FILE:canopyd>"
   CANOPY_FUZZ_SEQUENCE="${CANOPY_TEST_SEQ}"
   CANOPY_FUZZ_CYCLONEDDS_URI="${CANOPY_LOOPBACK_URI}")
-target_link_libraries(canopy-config-fuzz PRIVATE canopy_tool_cli)
+target_link_libraries(canopy-config-fuzz PRIVATE canopy_tool_cli canopy_test_dds_domains)
 add_dependencies(canopy-config-fuzz canopyd)
 
 # A short run with a seed drawn at run time (printed; a failure names the

@@ -18,6 +18,7 @@
 #include <random>
 #include <string>
 
+#include "canopy/test/dds_domains.h"
 #include "canopy/tools/cli.h"
 #include "case_generator.h"
 #include "child_run.h"
@@ -42,7 +43,8 @@ constexpr int kExitRefused = 1;
 constexpr double kCheckKillS = 20.0;   // --check-config: longest allowed run
 constexpr double kDaemonTermS = 10.0;  // run_duration_s is ~1 s; then SIGTERM
 constexpr double kDaemonKillS = 25.0;  // no exit 15 s after SIGTERM: hung
-constexpr uint32_t kDomainCount = 40;  // domains base .. base+39, one per case
+// One DDS domain per case: base .. base + kDomainCount - 1 (tests/dds_domains.cmake).
+constexpr uint32_t kDomainCount = canopy::test::domain::kFuzzSemanticCount;
 constexpr size_t kLogTailBytes = 1500;
 
 struct Options {
@@ -54,7 +56,7 @@ struct Options {
     std::string canopyd = CANOPY_FUZZ_CANOPYD;
     fs::path sequence = CANOPY_FUZZ_SEQUENCE;
     std::string cycloneUri = CANOPY_FUZZ_CYCLONEDDS_URI;
-    uint32_t domainBase = 180;
+    uint32_t domainBase = canopy::test::domain::kFuzzSemanticFirst;
     bool keep = false;
     bool parity = true;
 };
@@ -85,7 +87,7 @@ std::optional<int> parseArgs(int argc, char** argv, Options& o) {
     app.add_option("--canopyd", o.canopyd, "the canopyd to test");
     app.add_option("--sequence", o.sequence, "the replay sequence of the cases");
     app.add_option("--cyclonedds-uri", o.cycloneUri, "CYCLONEDDS_URI of the daemon runs");
-    app.add_option("--domain-base", o.domainBase, "first of the 40 DDS domains used")
+    app.add_option("--domain-base", o.domainBase, "first of the DDS domains used, one per case")
         ->check(canopy::tools::kUnsigned & CLI::Range(0U, kLastDomain - kDomainCount));
     app.add_flag("--keep", o.keep, "keep the folders of passing cases");
     app.add_flag("--no-parity", noParity,

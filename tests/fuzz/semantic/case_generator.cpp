@@ -2,6 +2,7 @@
 // firmware_service/src/config.cpp, /work spec sequence-format.md) and the
 // case writer.
 #include "case_generator.h"
+#include "canopy/test/dds_domains.h"
 
 #include <sys/stat.h>
 
@@ -137,7 +138,10 @@ const std::vector<KeySpec>& keyTable() {
         {"perception.grid", "cell_m", Kind::kReal, 0.01, 10},
         {"perception.grid", "min_obstacle_pixels", Kind::kInt, 1, 100000},
         {"perception.grid", "fill_gap_m", Kind::kReal, 0, 20},
-        {"dds", "domain_id", Kind::kInt, 0, 232},
+        // Valid draws stay in the fuzzer's own domains (tests/dds_domains.cmake):
+        // fuzz_semantic.short runs beside the DDS tests.
+        {"dds", "domain_id", Kind::kInt, canopy::test::domain::kFuzzSemanticFirst,
+         canopy::test::domain::kFuzzSemanticFirst + canopy::test::domain::kFuzzSemanticCount - 1},
         {"dds", "topic_prefix", Kind::kText},
         {"dds", "frame_id", Kind::kText},
         {"dds", "ros_grid_topic", Kind::kText},

@@ -43,7 +43,7 @@ class TomlDoc {
 struct CaseInputs {
     std::filesystem::path dir;       // the case's folder (config, state, seq copy)
     std::filesystem::path sequence;  // the valid replay sequence
-    uint32_t domainId = 0;
+    uint32_t domainId = 0;           // set by the runner, one domain per case
 };
 
 struct GeneratedCase {
