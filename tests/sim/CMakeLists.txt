@@ -1,4 +1,5 @@
 # canopy-sim: polarized-stereo scene renderer with exact ground truth (issue 3).
+find_package(nlohmann_json 3 REQUIRED)
 add_library(canopy_sim
   src/presets.cpp
   src/world.cpp
@@ -8,7 +9,8 @@ add_library(canopy_sim
 target_include_directories(canopy_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                       PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(canopy_sim PUBLIC canopy_sequence canopy_bumblebee_raw opencv_core
-                                        opencv_imgcodecs Threads::Threads)
+                                        opencv_imgcodecs Threads::Threads
+                                 PRIVATE nlohmann_json::nlohmann_json)
 add_executable(canopy-sim tools/canopy_sim_main.cpp)
 target_link_libraries(canopy-sim PRIVATE canopy_sim canopy_tool_progress canopy_tool_cli)
 # Installed: canopy-soak runs it, and it renders replay or sim-camera sequences on the vehicle.
@@ -26,6 +28,11 @@ foreach(name test_sim_geometry test_sim_determinism test_sim_polarization)
   target_link_libraries(${name} PRIVATE canopy_sim GTest::gtest_main)
   gtest_discover_tests(${name} PROPERTIES LABELS sim DISCOVERY_TIMEOUT 30)
 endforeach()
+# Written scene.json / poses.txt read back as canopy-eval reads them.
+add_executable(test_sim_scene_truth test_sim_scene_truth.cpp)
+target_link_libraries(test_sim_scene_truth PRIVATE canopy_sim nlohmann_json::nlohmann_json
+                                                   GTest::gtest_main)
+gtest_discover_tests(test_sim_scene_truth PROPERTIES LABELS sim DISCOVERY_TIMEOUT 30)
 
 # The CLI itself: a tiny sequence with raw frames, and a bad argument that must fail.
 add_test(NAME sim_cli_writes_sequence

@@ -168,6 +168,8 @@ struct Renderer::Impl {
     double timeS(int frame) const { return frame / config.fps; }
     double smoothJitter(uint32_t tag, int frame, double f1Hz, double f2Hz) const;
     CameraFrame leftCamera(int frame) const;
+    // The sequence world frame's origin: the ground below the camera at frame 0.
+    Vec3 sequenceOrigin() const;
     double autoGain(int frame) const;
     double rightRatio(int frame) const;
     void buildTiles(const CameraFrame& cam, int marginPx, TileGrid& grid) const;
@@ -666,6 +668,78 @@ CameraPose Renderer::cameraPose(int frameIndex) const {
         dst[i][2] = src[i]->z;
     }
     return pose;
+}
+
+namespace {
+
+// Unit quaternion (qx, qy, qz, qw) of the rotation whose matrix has columns
+// a, b, c (Shepperd's method: the largest diagonal term avoids cancellation).
+void quaternionFromColumns(Vec3 a, Vec3 b, Vec3 c, double q[4]) {
+    const double trace = a.x + b.y + c.z;
+    if (trace > 0.0) {
+        const double s = 2.0 * std::sqrt(1.0 + trace);
+        q[3] = 0.25 * s;
+        q[0] = (b.z - c.y) / s;
+        q[1] = (c.x - a.z) / s;
+        q[2] = (a.y - b.x) / s;
+    } else if (a.x > b.y && a.x > c.z) {
+        const double s = 2.0 * std::sqrt(1.0 + a.x - b.y - c.z);
+        q[3] = (b.z - c.y) / s;
+        q[0] = 0.25 * s;
+        q[1] = (b.x + a.y) / s;
+        q[2] = (c.x + a.z) / s;
+    } else if (b.y > c.z) {
+        const double s = 2.0 * std::sqrt(1.0 + b.y - a.x - c.z);
+        q[3] = (c.x - a.z) / s;
+        q[0] = (b.x + a.y) / s;
+        q[1] = 0.25 * s;
+        q[2] = (c.y + b.z) / s;
+    } else {
+        const double s = 2.0 * std::sqrt(1.0 + c.z - a.x - b.y);
+        q[3] = (a.y - b.x) / s;
+        q[0] = (c.x + a.z) / s;
+        q[1] = (c.y + b.z) / s;
+        q[2] = 0.25 * s;
+    }
+}
+
+}  // namespace
+
+Vec3 Renderer::Impl::sequenceOrigin() const {
+    const Vec3 at = leftCamera(0).origin;
+    return {at.x, at.y, world.groundHeight(at.x, at.y)};
+}
+
+SequencePose Renderer::sequencePose(int frameIndex) const {
+    const CameraFrame cam = impl_->leftCamera(frameIndex);
+    const Vec3 p = cam.origin - impl_->sequenceOrigin();
+    SequencePose pose;
+    pose.positionM[0] = p.x;
+    pose.positionM[1] = p.y;
+    pose.positionM[2] = p.z;
+    quaternionFromColumns(cam.x, cam.y, cam.z, pose.quaternion);
+    return pose;
+}
+
+SceneTruth Renderer::sceneTruth(int frameCount) const {
+    const Impl& im = *impl_;
+    double xMin = 1e30, xMax = -1e30, yMin = 1e30, yMax = -1e30;
+    for (int i = 0; i < std::max(1, frameCount); ++i) {
+        const Vec3 at = im.leftCamera(i).origin;
+        xMin = std::min(xMin, at.x - kGatherBehindM);
+        xMax = std::max(xMax, at.x + kLabelRangeM);
+        yMin = std::min(yMin, at.y - kLabelRangeM);
+        yMax = std::max(yMax, at.y + kLabelRangeM);
+    }
+    SceneTruth truth;
+    const Vec3 origin = im.sequenceOrigin();
+    truth.originM[0] = origin.x;
+    truth.originM[1] = origin.y;
+    truth.originM[2] = origin.z;
+    im.world.truthObjects(xMin, xMax, yMin, yMax, origin, truth.trunks, truth.obstacles);
+    truth.drawn.push_back({"right_left_gain_ratio_frame0", im.rightRatio(0)});
+    im.world.drawnValues(xMin, xMax, origin, truth.drawn);
+    return truth;
 }
 
 double Renderer::rightGain(int frameIndex) const {

@@ -6,6 +6,7 @@
 #include <system_error>
 #include <vector>
 
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 namespace canopy::sim {
@@ -14,6 +15,9 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kRawFolder = "raw";
+constexpr const char* kPosesFile = "poses.txt";
+constexpr const char* kSceneFile = "scene.json";
+constexpr const char* kSceneFormat = "terrain-scene/1";
 constexpr const char* kRawInfoFile = "raw.yaml";
 constexpr const char* kRawFormat = "bumblebee2-format7-mode3-raw16";
 
@@ -79,6 +83,131 @@ class RawWriter {
     cv::Mat leftBayer_, rightBayer_, raw_;
 };
 
+const char* toString(WaterKind kind) {
+    switch (kind) {
+        case WaterKind::kNone:
+            return "none";
+        case WaterKind::kStanding:
+            return "standing";
+        case WaterKind::kRunning:
+            return "running";
+    }
+    return "none";
+}
+
+// Every field of the scene description (for --preset random: the draw).
+nlohmann::ordered_json sceneParameters(const ScenePreset& p) {
+    nlohmann::ordered_json j;
+    j["name"] = p.name;
+    j["ground"] = toString(p.ground);
+    j["bump_amplitude_m"] = p.bumpAmplitudeM;
+    j["bump_wavelength_m"] = p.bumpWavelengthM;
+    j["slope_along"] = p.slopeAlong;
+    j["slope_lateral"] = p.slopeLateral;
+    j["crest_distance_m"] = p.crestDistanceM;
+    j["downhill_slope"] = p.downhillSlope;
+    j["trunk_density_per_100m2"] = p.trunkDensity;
+    j["max_trunk_tilt_deg"] = p.maxTrunkTiltDeg;
+    j["lane_trunks"] = p.laneTrunks;
+    j["rock_density_per_100m2"] = p.rockDensity;
+    j["bush_density_per_100m2"] = p.bushDensity;
+    j["water"] = toString(p.water);
+    j["canopy_height_m"] = p.canopyHeightM;
+    j["canopy_gap_fraction"] = p.canopyGapFraction;
+    j["sun_elevation_deg"] = p.sunElevationDeg;
+    j["sun_azimuth_deg"] = p.sunAzimuthDeg;
+    j["sun_radiance"] = p.sunRadiance;
+    j["ambient_radiance"] = p.ambientRadiance;
+    j["sky_radiance"] = p.skyRadiance;
+    j["glare_strength"] = p.glareStrength;
+    j["exposure"] = p.exposure;
+    j["jitter_pitch_deg"] = p.jitterPitchDeg;
+    j["jitter_roll_deg"] = p.jitterRollDeg;
+    j["jitter_height_m"] = p.jitterHeightM;
+    j["random_objects"] = p.randomObjects;
+    return j;
+}
+
+nlohmann::ordered_json rigParameters(const SimConfig& c) {
+    nlohmann::ordered_json j;
+    j["seed"] = c.seed;
+    j["width_px"] = c.widthPx;
+    j["height_px"] = c.heightPx;
+    j["focal_px"] = c.effectiveFocalPx();
+    j["baseline_m"] = c.baselineM;
+    j["fps"] = c.fps;
+    j["speed_mps"] = c.speedMps;
+    j["mount_height_m"] = c.mountHeightM;
+    j["mount_pitch_deg"] = c.mountPitchDeg;
+    j["polarizer_left_deg"] = c.polarizerLeftDeg;
+    j["polarizer_right_deg"] = c.polarizerRightDeg;
+    return j;
+}
+
+nlohmann::ordered_json sceneJson(const Renderer& renderer, int frameCount) {
+    const SceneTruth truth = renderer.sceneTruth(frameCount);
+    nlohmann::ordered_json j;
+    j["format"] = kSceneFormat;
+    j["generator"] = {{"name", kGeneratorName}, {"version", kGeneratorVersion}};
+    j["preset"] = renderer.config().preset;
+    j["seed"] = renderer.config().seed;
+    j["rig"] = rigParameters(renderer.config());
+    j["scene"] = sceneParameters(renderer.scene());
+    nlohmann::ordered_json drawn = nlohmann::ordered_json::object();
+    for (const DrawnValue& d : truth.drawn) drawn[d.name] = d.value;
+    j["drawn"] = drawn;
+    j["generator_frame_origin_m"] = {truth.originM[0], truth.originM[1], truth.originM[2]};
+    nlohmann::ordered_json trunks = nlohmann::ordered_json::array();
+    for (const TrunkTruth& t : truth.trunks) {
+        trunks.push_back({{"x", t.xM},
+                          {"y", t.yM},
+                          {"z", t.zM},
+                          {"diameter_m", t.diameterM},
+                          {"height_m", t.heightM},
+                          {"tilt_deg", t.tiltDeg},
+                          {"tilt_dir_deg", t.tiltDirDeg}});
+    }
+    j["trunks"] = trunks;
+    nlohmann::ordered_json obstacles = nlohmann::ordered_json::array();
+    for (const ObstacleTruth& o : truth.obstacles) {
+        obstacles.push_back({{"kind", o.kind},
+                             {"x", o.xM},
+                             {"y", o.yM},
+                             {"z", o.zM},
+                             {"size_x_m", o.sizeXM},
+                             {"size_y_m", o.sizeYM},
+                             {"size_z_m", o.sizeZM},
+                             {"yaw_deg", o.yawDeg}});
+    }
+    j["obstacles"] = obstacles;
+    return j;
+}
+
+Status writeSceneJson(const Renderer& renderer, int frameCount, const fs::path& sequenceDir) {
+    const fs::path file = sequenceDir / kSceneFile;
+    std::ofstream out(file);
+    out << sceneJson(renderer, frameCount).dump(1) << "\n";
+    if (!out) return Error{file.string() + ": write failed"};
+    return {};
+}
+
+Status writePoses(const Renderer& renderer, int frameCount, const fs::path& sequenceDir) {
+    const fs::path file = sequenceDir / kPosesFile;
+    std::FILE* out = std::fopen(file.string().c_str(), "w");
+    if (out == nullptr) return Error{file.string() + ": cannot open for writing"};
+    bool ok = true;
+    for (int i = 0; i < frameCount; ++i) {
+        const SequencePose p = renderer.sequencePose(i);
+        ok = std::fprintf(out, "%d %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n", i, p.positionM[0],
+                          p.positionM[1], p.positionM[2], p.quaternion[0], p.quaternion[1],
+                          p.quaternion[2], p.quaternion[3]) > 0 &&
+             ok;
+    }
+    ok = std::fclose(out) == 0 && ok;
+    if (!ok) return Error{file.string() + ": write failed"};
+    return {};
+}
+
 }  // namespace
 
 fs::path rawFramePath(const fs::path& sequenceDir, int frameIndex) {
@@ -123,7 +252,9 @@ Status writeSimSequence(Renderer& renderer, int frameCount, const fs::path& sequ
         stamps.push_back({i, frame.captureUs});
         if (onFrameWritten) onFrameWritten(i + 1);
     }
-    return drivers::writeTimestamps(sequenceDir, stamps);
+    if (Status s = drivers::writeTimestamps(sequenceDir, stamps); !s) return s;
+    if (Status s = writePoses(renderer, frameCount, sequenceDir); !s) return s;
+    return writeSceneJson(renderer, frameCount, sequenceDir);
 }
 
 }  // namespace canopy::sim

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "canopy/sim/renderer.h"
 #include "noise.h"
 
 namespace canopy::sim {
@@ -601,6 +602,90 @@ void World::gatherPrimitives(double xMin, double xMax, double yMin, double yMax,
     const int iy1 = static_cast<int>(std::floor(yMax / kCellM));
     for (int ix = ix0; ix <= ix1; ++ix) {
         for (int iy = iy0; iy <= iy1; ++iy) addCellObjects(ix, iy, out);
+    }
+}
+
+namespace {
+
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+TrunkTruth trunkTruth(const Primitive& p, Vec3 origin) {
+    const Vec3 base = p.anchor + p.axis * kTrunkBuryM - origin;
+    TrunkTruth t;
+    t.xM = base.x;
+    t.yM = base.y;
+    t.zM = base.z;
+    t.diameterM = 2.0 * p.radiusM;
+    t.heightM = p.lengthM - kTrunkBuryM;
+    t.tiltDeg = std::acos(std::clamp(p.axis.z, -1.0, 1.0)) * kRadToDeg;
+    const double lean = std::hypot(p.axis.x, p.axis.y);
+    t.tiltDirDeg = lean > 1e-9 ? std::atan2(p.axis.y, p.axis.x) * kRadToDeg : 0.0;
+    if (t.tiltDirDeg < 0.0) t.tiltDirDeg += 360.0;
+    return t;
+}
+
+// An axis-aligned ellipsoid sunk into the ground at height groundZ: its
+// base is where it leaves the ground; the footprint is its widest section
+// above that level.
+ObstacleTruth blobTruth(const Primitive& p, double groundZ, Vec3 origin) {
+    ObstacleTruth o;
+    o.kind = p.kind == Primitive::Kind::kRock ? "rock" : "bush";
+    const double below = (groundZ - p.anchor.z) / p.radii.z;  // > 0: centre under ground
+    const double widest = below > 0.0 ? std::sqrt(std::max(0.0, 1.0 - below * below)) : 1.0;
+    o.xM = p.anchor.x - origin.x;
+    o.yM = p.anchor.y - origin.y;
+    o.zM = groundZ - origin.z;
+    o.sizeXM = 2.0 * p.radii.x * widest;
+    o.sizeYM = 2.0 * p.radii.y * widest;
+    o.sizeZM = p.anchor.z + p.radii.z - groundZ;
+    return o;
+}
+
+}  // namespace
+
+void World::truthObjects(double xMin, double xMax, double yMin, double yMax, Vec3 origin,
+                         std::vector<TrunkTruth>& trunks,
+                         std::vector<ObstacleTruth>& obstacles) const {
+    std::vector<Primitive> prims;
+    gatherPrimitives(xMin, xMax, yMin, yMax, prims);
+    for (const Primitive& p : prims) {
+        if (p.anchor.x < xMin || p.anchor.x >= xMax || p.anchor.y < yMin || p.anchor.y >= yMax) {
+            continue;
+        }
+        if (p.kind == Primitive::Kind::kTrunk) {
+            trunks.push_back(trunkTruth(p, origin));
+        } else {
+            obstacles.push_back(blobTruth(p, groundHeight(p.anchor.x, p.anchor.y), origin));
+        }
+    }
+}
+
+void World::drawnValues(double xMin, double xMax, Vec3 origin, std::vector<DrawnValue>& out) const {
+    if (preset_.ground == GroundKind::kDownhill) out.push_back({"crest_x_m", crestX_ - origin.x});
+    out.push_back({"water_level_z_m", waterLevel_ - origin.z});
+    int index = 0;
+    for (const Pond& p : ponds_) {
+        if (p.cx + p.rx < xMin || p.cx - p.rx > xMax) continue;
+        const std::string key = "pond" + std::to_string(index++) + "_";
+        out.push_back({key + "x_m", p.cx - origin.x});
+        out.push_back({key + "y_m", p.cy - origin.y});
+        out.push_back({key + "radius_x_m", p.rx});
+        out.push_back({key + "radius_y_m", p.ry});
+        out.push_back({key + "depth_m", p.depthM});
+    }
+    index = 0;
+    for (const StreamChannel& s : streams_) {
+        if (s.x0 + s.meanderAmpM + s.halfWidthM < xMin ||
+            s.x0 - s.meanderAmpM - s.halfWidthM > xMax)
+            continue;
+        const std::string key = "stream" + std::to_string(index++) + "_";
+        out.push_back({key + "x_m", s.x0 - origin.x});
+        out.push_back({key + "half_width_m", s.halfWidthM});
+        out.push_back({key + "meander_amplitude_m", s.meanderAmpM});
+        out.push_back({key + "meander_period_m", s.meanderPeriodM});
+        out.push_back({key + "meander_phase_rad", s.phase});
+        out.push_back({key + "depth_m", s.depthM});
+        out.push_back({key + "flow_sign", s.flowSign});
     }
 }
 

@@ -12,6 +12,10 @@
 
 namespace canopy::sim {
 
+struct TrunkTruth;
+struct ObstacleTruth;
+struct DrawnValue;
+
 // Trunks start this far below their base point on the ground (metres along
 // the axis), so a slanted trunk on sloped ground leaves no gap.
 inline constexpr double kTrunkBuryM = 0.5;
@@ -89,6 +93,13 @@ class World {
     // Objects whose anchors lie in the given x/y window.
     void gatherPrimitives(double xMin, double xMax, double yMin, double yMax,
                           std::vector<Primitive>& out) const;
+
+    // Ground truth of the objects whose anchors lie in the window, shifted
+    // by -origin (the sequence's world frame), and the world's own draws
+    // (crest, water bodies with their centres within the window).
+    void truthObjects(double xMin, double xMax, double yMin, double yMax, Vec3 origin,
+                      std::vector<TrunkTruth>& trunks, std::vector<ObstacleTruth>& obstacles) const;
+    void drawnValues(double xMin, double xMax, Vec3 origin, std::vector<DrawnValue>& out) const;
 
     // Linear-RGB albedos. `footprintM`: pixel size on the surface (texture LOD).
     Vec3 groundAlbedo(double x, double y, double footprintM) const;

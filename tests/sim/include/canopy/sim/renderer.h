@@ -10,6 +10,8 @@
 
 #include <cstdint>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -37,6 +39,51 @@ struct CameraPose {
     double zAxis[3] = {1.0, 0.0, 0.0};
 };
 
+// Ground-truth objects in the sequence's world frame (sequence-format.md:
+// ROS odom, x forward and y left at frame 0, z up, origin on the ground
+// below the left camera at frame 0), the scene.json "trunks" and
+// "obstacles" fields. Field meanings: tests/sim/README.md.
+struct TrunkTruth {
+    double xM = 0.0;  // where the axis meets the ground
+    double yM = 0.0;
+    double zM = 0.0;
+    double diameterM = 0.0;
+    double heightM = 0.0;     // along the axis, from the ground to the top
+    double tiltDeg = 0.0;     // axis from vertical
+    double tiltDirDeg = 0.0;  // azimuth of the lean, from +x towards +y
+};
+
+struct ObstacleTruth {
+    std::string kind;  // rock, bush, fern, log, ditch, drop-off
+    double xM = 0.0;   // base centre
+    double yM = 0.0;
+    double zM = 0.0;      // height of the base centre (ditch: its bottom, negative)
+    double sizeXM = 0.0;  // extent along the object's own x axis (yawed by yawDeg)
+    double sizeYM = 0.0;
+    double sizeZM = 0.0;  // height above its base (ditch: depth)
+    double yawDeg = 0.0;  // object x axis from world +x towards +y
+};
+
+// One drawn scene parameter (scene.json "drawn").
+struct DrawnValue {
+    std::string name;
+    double value = 0.0;
+};
+
+struct SceneTruth {
+    double originM[3] = {0.0, 0.0, 0.0};  // the world frame's origin in the renderer's frame
+    std::vector<TrunkTruth> trunks;
+    std::vector<ObstacleTruth> obstacles;
+    std::vector<DrawnValue> drawn;  // per-sequence draws beyond the preset's fields
+};
+
+// poses.txt line: left optical centre and orientation (camera axes OpenCV
+// optical) in the sequence's world frame.
+struct SequencePose {
+    double positionM[3] = {0.0, 0.0, 0.0};
+    double quaternion[4] = {0.0, 0.0, 0.0, 1.0};  // qx qy qz qw, camera -> world
+};
+
 class Renderer {
   public:
     // Validates the config and builds the world of `config.preset`.
@@ -55,7 +102,13 @@ class Renderer {
     // sequence.yaml contents for a sequence of `frameCount` frames.
     drivers::SequenceInfo sequenceInfo(int frameCount) const;
 
+    // Left-camera pose in the renderer's own frame (the world.h frame).
     CameraPose cameraPose(int frameIndex) const;
+    // The same pose in the sequence's world frame (poses.txt).
+    SequencePose sequencePose(int frameIndex) const;
+    // Objects a sequence of `frameCount` frames can see (within the label
+    // range of any of its poses), in the sequence's world frame.
+    SceneTruth sceneTruth(int frameCount) const;
     // Right/left sensor gain ratio at this frame (1 when mismatch is off).
     double rightGain(int frameIndex) const;
     const SimConfig& config() const;

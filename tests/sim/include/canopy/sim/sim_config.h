@@ -15,6 +15,11 @@
 
 namespace canopy::sim {
 
+// scene.json "generator": canopy-sim and the version of its scene model;
+// bumped whenever the same (preset, seed, options) renders differently.
+inline constexpr const char* kGeneratorName = "canopy-sim";
+inline constexpr const char* kGeneratorVersion = "2";
+
 // Reference focal length at the reference width (Bumblebee2, 3.8 mm lens).
 inline constexpr double kReferenceFocalPx = 500.0;
 inline constexpr int kReferenceWidthPx = 640;
