@@ -446,8 +446,13 @@ void Engine::fillSnapshot(Health& out) const {
     out.sourceSkipped = sc.skipped.load();
     out.cameraGainDb = source_->gainDbNow();
     out.cameraShutterMs = source_->shutterMsNow();
-    for (size_t s = 0; s < histograms_.size(); ++s) out.stages[s] = histograms_[s].summary();
+    for (size_t s = 0; s < histograms_.size(); ++s)
+        out.stages[s] = histograms_[s].total().summary();
     out.sourceState = source_->state();
+}
+
+void Engine::closeHealthPeriod(std::array<LatencySummary, kStageCount>& out) {
+    for (size_t s = 0; s < histograms_.size(); ++s) out[s] = histograms_[s].closePeriod();
 }
 
 std::vector<MissEvent> Engine::missEvents() const {

@@ -68,4 +68,12 @@ std::vector<std::pair<int64_t, uint64_t>> LatencyHistogram::nonEmptyBins() const
     return out;
 }
 
+LatencySummary StageLatency::closePeriod() {
+    const uint32_t retired = current_.load(std::memory_order_relaxed);
+    const uint32_t next = 1U - retired;
+    period_[next].reset();  // idle since the previous call
+    current_.store(next, std::memory_order_release);
+    return period_[retired].summary();
+}
+
 }  // namespace canopy::service

@@ -348,7 +348,7 @@ void Supervisor::checkProgress(int64_t nowNs) {
 
 std::string Supervisor::statusLine(const Health& s) const {
     char line[256];
-    const uint64_t drops = s.dropsRingFull();
+    const uint64_t drops = s.dropsTotal();
     const auto& e2e = s.stages[stageIndex(Stage::kEndToEnd)];
     // Camera sources add the gain and shutter in effect (not for replay).
     char exposure[64] = "";
@@ -379,6 +379,7 @@ std::string Supervisor::statusLine(const Health& s) const {
 void Supervisor::publishStatus(int64_t nowNs) {
     Health snap;
     engine_->fillSnapshot(snap);
+    engine_->closeHealthPeriod(snap.stages);  // the wire's stages: this period only
     snap.sequence = healthSequence_++;
     snap.stampRealtimeNs = realtimeNs();
     const double dtS = static_cast<double>(nowNs - lastStatusNs_) / static_cast<double>(kNsPerS);

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <condition_variable>
 #include <mutex>
 #include <vector>
@@ -165,6 +166,41 @@ TEST(Engine, TestStallArmedForAPassedFrameFiresOnceOnTheNextOne) {
     const auto stalls =
         std::count_if(gaps.begin(), gaps.end(), [&](int64_t gap) { return gap >= stalledGap; });
     EXPECT_EQ(stalls, 1);
+}
+
+TEST(Engine, HealthPeriodStatisticsShowAStallInItsOwnPeriodAndNotLater) {
+    // The Health topic's stages cover one period (Engine::closeHealthPeriod,
+    // as the supervisor calls it); the deadline report's histograms keep
+    // everything. The test stall lands in the rectify stage.
+    constexpr int kFrames = 40;
+    // Far above a frame's rectify time, even under TSan (see above).
+    constexpr int64_t kStallNs = 3 * kNsPerS;
+    constexpr int kCleanPeriodsAfter = 2;
+    const size_t rectify = stageIndex(Stage::kRectify);
+    Rig sut = makeRig(drivers::ReplayPacing::kAsFastAsConsumed, kFrames, true);
+    ASSERT_TRUE(sut.engine->start().ok());
+    ASSERT_TRUE(sut.sink->waitUntil([](RecordingSink& s) { return s.published() >= 5; }));
+    std::array<LatencySummary, kStageCount> period{};
+    sut.engine->closeHealthPeriod(period);  // before the stall
+    sut.engine->setTestStall(0, kStallNs);
+    int stalledPeriods = 0;
+    int cleanPeriodsAfter = 0;
+    const int64_t until = monotonicNs() + kWaitNs;
+    while (cleanPeriodsAfter < kCleanPeriodsAfter && !sut.engine->finished() &&
+           monotonicNs() < until) {
+        WakeSignal idle;
+        idle.waitFor(idle.generation(), 20 * kNsPerMs);
+        sut.engine->closeHealthPeriod(period);
+        if (period[rectify].maxNs >= kStallNs) {
+            ++stalledPeriods;
+        } else if (stalledPeriods > 0 && period[rectify].count > 0) {
+            ++cleanPeriodsAfter;
+        }
+    }
+    sut.engine->stopAndDrain();
+    EXPECT_EQ(stalledPeriods, 1);
+    EXPECT_EQ(cleanPeriodsAfter, kCleanPeriodsAfter);
+    EXPECT_GE(sut.engine->histogram(Stage::kRectify).maxNs(), kStallNs);  // the report's
 }
 
 TEST(Engine, StalledPublisherMakesPerceptionDropNotWaitAndCaptureGoesOn) {

@@ -50,5 +50,40 @@ TEST(LatencyHistogram, ResetClears) {
     EXPECT_TRUE(sut.nonEmptyBins().empty());
 }
 
+TEST(StageLatency, AStallSetsTheMaxOfItsPeriodOnlyAndStaysInTheTotal) {
+    // Arrange
+    StageLatency sut;
+    constexpr int64_t kFrameNs = 5 * kMs;
+    constexpr int64_t kStallNs = 300 * kMs;
+    constexpr int kLaterFrames = 3;
+    sut.record(kFrameNs);
+    sut.record(kStallNs);
+    // Act
+    const LatencySummary stalled = sut.closePeriod();
+    for (int i = 0; i < kLaterFrames; ++i) sut.record(kFrameNs);
+    const LatencySummary later = sut.closePeriod();
+    // Assert
+    EXPECT_EQ(stalled.maxNs, kStallNs);
+    EXPECT_EQ(stalled.count, 2u);
+    EXPECT_EQ(later.maxNs, kFrameNs);
+    EXPECT_EQ(later.p99Ns, kFrameNs);
+    EXPECT_EQ(later.count, static_cast<uint64_t>(kLaterFrames));
+    EXPECT_EQ(sut.total().maxNs(), kStallNs);
+    EXPECT_EQ(sut.total().count(), static_cast<uint64_t>(2 + kLaterFrames));
+}
+
+TEST(StageLatency, APeriodWithoutSamplesIsAllZeroEvenAfterBothHalvesWereUsed) {
+    StageLatency sut;
+    sut.record(7 * kMs);
+    (void)sut.closePeriod();
+    sut.record(9 * kMs);
+    (void)sut.closePeriod();
+    const LatencySummary empty = sut.closePeriod();
+    EXPECT_EQ(empty.count, 0u);
+    EXPECT_EQ(empty.maxNs, 0);
+    EXPECT_EQ(empty.p50Ns, 0);
+    EXPECT_EQ(sut.total().count(), 2u);
+}
+
 }  // namespace
 }  // namespace canopy::service

@@ -174,6 +174,9 @@ void copyHealth(const Health& health, canopy_msg_Health& sample) {
     sample.frames_processed = health.framesProcessed;
     sample.frames_published = health.framesPublished;
     sample.drops_ring_full = health.dropsRingFull();
+    sample.drops_no_frame_slot = health.dropsNoFrameSlot;
+    sample.drops_no_map_slot = health.dropsNoMapSlot;
+    sample.drops_stale = health.dropsStale;
     sample.source_faults = health.sourceFaults;
     sample.deadline_misses = health.deadlineMisses;
     for (size_t i = 0; i < health.stages.size(); ++i) {
@@ -525,7 +528,9 @@ void readHealth(const canopy_msg_Health& sample, Health& out) {
     out.framesCaptured = sample.frames_captured;
     out.framesProcessed = sample.frames_processed;
     out.framesPublished = sample.frames_published;
-    out.dropsNoFrameSlot = sample.drops_ring_full;  // the wire's sum (see Health)
+    out.dropsNoFrameSlot = sample.drops_no_frame_slot;
+    out.dropsNoMapSlot = sample.drops_no_map_slot;
+    out.dropsStale = sample.drops_stale;
     out.sourceFaults = sample.source_faults;
     out.deadlineMisses = sample.deadline_misses;
     for (size_t i = 0; i < out.stages.size(); ++i) {

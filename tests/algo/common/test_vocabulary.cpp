@@ -64,12 +64,13 @@ TEST(SourceStateNames, AValueOffTheEnumIsUnknown) {
     EXPECT_STREQ(toString(sut), "unknown");
 }
 
-TEST(Health, DropsRingFullIsTheSumOfTheRings) {
+TEST(Health, DropsRingFullIsTheSumOfTheRingsAndStaleDropsAreApart) {
     Health sut;
     sut.dropsNoFrameSlot = 1;
     sut.dropsNoMapSlot = 2;
     sut.dropsStale = 4;
-    EXPECT_EQ(sut.dropsRingFull(), 7u);
+    EXPECT_EQ(sut.dropsRingFull(), 3u);  // a stale drop is not a full ring
+    EXPECT_EQ(sut.dropsTotal(), 7u);
 }
 
 }  // namespace

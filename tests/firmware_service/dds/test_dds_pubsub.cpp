@@ -192,7 +192,9 @@ TEST(DdsPubSub, HealthRoundTripCarriesEveryField) {
     EXPECT_EQ(got.framesCaptured, health.framesCaptured);
     EXPECT_EQ(got.framesProcessed, health.framesProcessed);
     EXPECT_EQ(got.framesPublished, health.framesPublished);
-    EXPECT_EQ(got.dropsRingFull(), health.dropsRingFull());  // the wire carries the sum
+    EXPECT_EQ(got.dropsNoFrameSlot, health.dropsNoFrameSlot);  // each cause on the wire
+    EXPECT_EQ(got.dropsNoMapSlot, health.dropsNoMapSlot);
+    EXPECT_EQ(got.dropsStale, health.dropsStale);
     EXPECT_EQ(got.sourceFaults, health.sourceFaults);
     EXPECT_EQ(got.deadlineMisses, health.deadlineMisses);
     for (size_t i = 0; i < health.stages.size(); ++i) {

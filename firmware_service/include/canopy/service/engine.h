@@ -101,11 +101,18 @@ class Engine {
     bool submitHealth(const Health& health);
 
     std::array<uint64_t, kThreadCount> heartbeats() const;
-    // Fills counters and latency summaries; leaves identity fields alone.
+    // Fills counters and the latency summaries since start (the deadline
+    // report's); leaves identity fields alone.
     void fillSnapshot(Health& out) const;
+    // Supervisor thread only: each stage's latency over the health period
+    // since the previous call (the Health topic's stages), starting a new one.
+    void closeHealthPeriod(std::array<LatencySummary, kStageCount>& out);
     const std::vector<std::string>& startWarnings() const { return startWarnings_; }
     const drivers::FrameSource& source() const { return *source_; }
-    const LatencyHistogram& histogram(Stage stage) const { return histograms_[stageIndex(stage)]; }
+    // Since start, for the deadline report.
+    const LatencyHistogram& histogram(Stage stage) const {
+        return histograms_[stageIndex(stage)].total();
+    }
     std::vector<MissEvent> missEvents() const;
     const EngineCounters& counters() const { return counters_; }
 
@@ -163,7 +170,7 @@ class Engine {
     WakeSignal mapReady_;
     WakeSignal mapFreed_;
 
-    std::array<LatencyHistogram, kStageCount> histograms_;
+    std::array<StageLatency, kStageCount> histograms_;
     std::vector<MissEventSlot> missEvents_;
     std::atomic<uint64_t> missEventCount_{0};
     EngineCounters counters_;

@@ -7,6 +7,7 @@
 // writer from any thread (a read racing a record is off by that one sample).
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -44,6 +45,36 @@ class LatencyHistogram {
     std::atomic<uint64_t> count_{0};
     std::atomic<int64_t> max_{0};
     std::atomic<int64_t> sumNs_{0};
+};
+
+// One stage's latency kept twice: since the daemon started (total(), for the
+// deadline report) and over the current health period (closePeriod(), for
+// the Health topic and STATUS=), so a stall shows in the period it happened
+// in and in the report, never in a later period's statistics.
+//
+// The period histogram is double-buffered: the writer records into the
+// current half, closePeriod() clears the idle half, makes it current and
+// summarises the half it retired. Nothing is reset under a writer, so
+// record() stays wait-free. A record() that read the old half just before the
+// switch lands in the retired half (that period's summary may miss it, off
+// by one sample as any racing read).
+class StageLatency {
+  public:
+    // The stage's one writer thread (wait-free).
+    void record(int64_t latencyNs) {
+        total_.record(latencyNs);
+        period_[current_.load(std::memory_order_acquire)].record(latencyNs);
+    }
+    // Any thread: everything since start.
+    const LatencyHistogram& total() const { return total_; }
+    // Supervisor thread only: the summary of the period since the previous
+    // call (or since start), and a new period begins.
+    LatencySummary closePeriod();
+
+  private:
+    LatencyHistogram total_;
+    std::array<LatencyHistogram, 2> period_;
+    std::atomic<uint32_t> current_{0};
 };
 
 }  // namespace canopy::service

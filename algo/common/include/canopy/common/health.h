@@ -15,8 +15,10 @@
 
 namespace canopy {
 
-// Latency of one stage over the daemon's run so far, as its histogram
-// summarises it (service::LatencyHistogram::summary()), nanoseconds. The wire
+// Latency of one stage, as its histogram summarises it
+// (service::LatencyHistogram::summary()), nanoseconds: over one health
+// period in Health::stages of a published sample, since start in the
+// deadline report's snapshot. The wire
 // carries p50, p99 and max in microseconds; the other fields stay 0 on a
 // received sample.
 struct LatencySummary {
@@ -37,13 +39,11 @@ inline constexpr int kStalledTextBytes = 32;
 struct Health {
     uint64_t sequence = 0;  // health samples taken by this daemon (not on the wire)
     int64_t stampRealtimeNs = 0;
-    double fps = 0.0;  // published maps per second over the last interval
+    double fps = 0.0;  // published maps per second over the last period
     uint64_t framesCaptured = 0;
     uint64_t framesProcessed = 0;
     uint64_t framesPublished = 0;
-    // Frames dropped at each hand-off ring; the wire carries their sum
-    // (drops_ring_full), so a received sample has the sum in dropsNoFrameSlot
-    // and the other two at 0 (dropsRingFull() is right on both sides).
+    // Frames dropped, by cause (the wire carries each, and drops_ring_full).
     uint64_t dropsNoFrameSlot = 0;
     uint64_t dropsNoMapSlot = 0;
     uint64_t dropsStale = 0;
@@ -51,8 +51,9 @@ struct Health {
     uint64_t sourceTimeouts = 0;  // not on the wire
     uint64_t sourceSkipped = 0;   // not on the wire
     uint64_t deadlineMisses = 0;
-    uint64_t publishFailures = 0;                      // not on the wire
-    std::array<LatencySummary, kStageCount> stages{};  // indexed by stageIndex()
+    uint64_t publishFailures = 0;  // not on the wire
+    // Indexed by stageIndex(); the period's on the wire (Engine::closeHealthPeriod).
+    std::array<LatencySummary, kStageCount> stages{};
     SourceState sourceState = SourceState::kStarting;
     // Frame-path threads without progress ("perception", ...), comma-separated;
     // "" when none.
@@ -62,7 +63,9 @@ struct Health {
     float cameraTemperatureC = std::numeric_limits<float>::quiet_NaN();
 
     // Frames dropped because a hand-off ring was full: the wire's drops_ring_full.
-    uint64_t dropsRingFull() const { return dropsNoFrameSlot + dropsNoMapSlot + dropsStale; }
+    uint64_t dropsRingFull() const { return dropsNoFrameSlot + dropsNoMapSlot; }
+    // Frames dropped for any cause (STATUS= drops).
+    uint64_t dropsTotal() const { return dropsRingFull() + dropsStale; }
 };
 
 }  // namespace canopy
