@@ -6,6 +6,8 @@ add_library(canopy_eval
   src/middlebury.cpp
   src/plots.cpp
   src/report.cpp
+  src/scene.cpp
+  src/scene_objects.cpp
   src/sequence_eval.cpp
   src/stats.cpp
   src/trunk_objects.cpp
@@ -22,7 +24,7 @@ target_link_libraries(canopy-eval PRIVATE canopy_eval canopy_tool_progress canop
 set(CANOPY_MIDDLEBURY_ROOT "/work/shared/data/middlebury-v2" CACHE PATH "Middlebury v2 scenes for the eval tests")
 
 add_executable(test_eval_metrics test/test_eval_metrics.cpp test/test_eval_middlebury.cpp
-                                 test/test_eval_confusion.cpp)
+                                 test/test_eval_confusion.cpp test/test_eval_scene.cpp)
 target_link_libraries(test_eval_metrics PRIVATE canopy_eval GTest::gtest_main)
 target_compile_definitions(test_eval_metrics PRIVATE CANOPY_MIDDLEBURY_ROOT="${CANOPY_MIDDLEBURY_ROOT}")
 gtest_discover_tests(test_eval_metrics PROPERTIES LABELS eval)

@@ -1,6 +1,7 @@
 // Text tables and JSON for canopy-eval (report.h).
 #include "canopy/eval/report.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -158,6 +159,51 @@ void printTrunks(std::ostream& out, const TrunkScorer& trunks) {
         static_cast<long long>(c.falseTrunks()), r.falseTrunksPerFrame, c.frames,
         pct(r.medianDiameterRelError).c_str(), c.diameterRelErrors.size());
     out << text;
+}
+
+constexpr size_t kMissesPrinted = 20;
+
+void printObstacles(std::ostream& out, const SequenceEvaluator& evaluator) {
+    if (!evaluator.hasSceneObjects()) {
+        out << "Obstacle objects: no scene.json in the truth, not scored\n\n";
+        return;
+    }
+    const ObstacleScorer& scorer = evaluator.obstacles();
+    const ObstacleRule& rule = scorer.rule();
+    char text[512];
+    std::snprintf(text, sizeof(text),
+                  "Obstacle objects (scene.json; found = >= %.0f %% of its >= %d visible truth "
+                  "pixels labelled trunk|obstacle)\n",
+                  rule.foundShare * kPercent, rule.minVisiblePixels);
+    out << text;
+    const auto printGroup = [&out](const std::string& name,
+                                   const std::vector<ObjectRecall>& group) {
+        char line[512];
+        for (const auto& recall : group) {
+            std::snprintf(line, sizeof(line),
+                          "  %s within %.1f m: %lld of %lld found, recall %s %%\n", name.c_str(),
+                          recall.maxRangeM, static_cast<long long>(recall.found),
+                          static_cast<long long>(recall.instances), pct(recall.recall()).c_str());
+            out << line;
+        }
+    };
+    std::snprintf(text, sizeof(text), "obstacles >= %.2f m tall", rule.minHeightM);
+    printGroup(text, scorer.positive());
+    std::snprintf(text, sizeof(text), "negative obstacles >= %.2f m deep, >= %.2f m wide",
+                  rule.minNegativeDepthM, rule.minNegativeWidthM);
+    printGroup(text, scorer.negative());
+    out << "  misses: " << scorer.misses().size() << '\n';
+    for (size_t i = 0; i < std::min(kMissesPrinted, scorer.misses().size()); ++i) {
+        const ObstacleMiss& m = scorer.misses()[i];
+        std::snprintf(text, sizeof(text),
+                      "    %s frame %d: %s #%d %.2fx%.2fx%.2f m at %.2f m, %d px, %s %% hazard\n",
+                      m.sequence.c_str(), m.frame, m.obstacle.kind.c_str(), m.obstacleIndex,
+                      m.obstacle.sizeXM, m.obstacle.sizeYM, m.obstacle.sizeZM, m.rangeM,
+                      m.visiblePixels, pct(m.hazardShare).c_str());
+        out << text;
+    }
+    if (scorer.misses().size() > kMissesPrinted) out << "    ... (all in the JSON)\n";
+    out << '\n';
 }
 
 std::string ratesRow(const std::string& name, const std::string& truthValid,
@@ -342,6 +388,45 @@ Json trunksJson(const TrunkScorer& trunks) {
                 {"diameter_pairs", c.diameterRelErrors.size()}};
 }
 
+Json recallJson(const std::vector<ObjectRecall>& group) {
+    Json out = Json::array();
+    for (const auto& recall : group) {
+        out.push_back(Json{{"max_range_m", number(recall.maxRangeM)},
+                           {"instances", recall.instances},
+                           {"found", recall.found},
+                           {"recall", number(recall.recall())}});
+    }
+    return out;
+}
+
+Json obstaclesJson(const ObstacleScorer& scorer) {
+    const ObstacleRule& rule = scorer.rule();
+    Json misses = Json::array();
+    for (const auto& m : scorer.misses()) {
+        misses.push_back(Json{{"sequence", m.sequence},
+                              {"frame", m.frame},
+                              {"obstacle", m.obstacleIndex},
+                              {"kind", m.obstacle.kind},
+                              {"negative", m.obstacle.isNegative()},
+                              {"size_x_m", number(m.obstacle.sizeXM)},
+                              {"size_y_m", number(m.obstacle.sizeYM)},
+                              {"size_z_m", number(m.obstacle.sizeZM)},
+                              {"range_m", number(m.rangeM)},
+                              {"visible_px", m.visiblePixels},
+                              {"hazard_share", number(m.hazardShare)}});
+    }
+    return Json{{"box_margin_m", number(rule.boxMarginM)},
+                {"min_visible_px", rule.minVisiblePixels},
+                {"found_share", number(rule.foundShare)},
+                {"min_height_m", number(rule.minHeightM)},
+                {"min_negative_depth_m", number(rule.minNegativeDepthM)},
+                {"min_negative_width_m", number(rule.minNegativeWidthM)},
+                {"frames", scorer.frames()},
+                {"obstacles", recallJson(scorer.positive())},
+                {"negative_obstacles", recallJson(scorer.negative())},
+                {"misses", std::move(misses)}};
+}
+
 void addRates(Json& out, const DisparityRates& r) {
     out["bad1_all"] = number(r.badAll[0]);
     out["bad2_all"] = number(r.badAll[1]);
@@ -383,6 +468,7 @@ void printSequenceReport(std::ostream& out, const SequenceEvaluator& evaluator) 
     printHazards(out, labels);
     printMatrices(out, labels);
     printTrunks(out, evaluator.trunks());
+    printObstacles(out, evaluator);
     printDisparity(out, evaluator);
 }
 
@@ -395,11 +481,13 @@ Status writeSequenceJson(const std::filesystem::path& path, const SequenceEvalua
               {"ignored_pixels", labels.ignoredPixels()}};
     Json inputs = Json::array();
     for (const auto& pair : evaluator.pairs()) {
-        inputs.push_back(Json{{"truth", pair.truthDir},
-                              {"result", pair.resultDir},
-                              {"frames", pair.frames},
-                              {"result_disparity", pair.hasResultDisparity},
-                              {"trunks_source", pair.trunksFromCsv ? kTrunksCsvName : "labels"}});
+        inputs.push_back(
+            Json{{"truth", pair.truthDir},
+                 {"result", pair.resultDir},
+                 {"frames", pair.frames},
+                 {"result_disparity", pair.hasResultDisparity},
+                 {"trunks_source", pair.trunksFromCsv ? kTrunksCsvName : "labels"},
+                 {"truth_objects", pair.objectsFromScene ? kSceneJsonName : "labels"}});
     }
     json["inputs"] = std::move(inputs);
     Json classes = Json::object();
@@ -409,6 +497,8 @@ Status writeSequenceJson(const std::filesystem::path& path, const SequenceEvalua
     json["classes"] = std::move(classes);
     json["confusion"] = confusionJson(labels);
     json["trunks"] = trunksJson(evaluator.trunks());
+    json["objects"] = nullptr;
+    if (evaluator.hasSceneObjects()) json["objects"] = obstaclesJson(evaluator.obstacles());
     json["disparity"] = nullptr;
     if (evaluator.hasDisparity()) {
         json["disparity"] =

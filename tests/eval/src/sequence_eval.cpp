@@ -40,14 +40,46 @@ struct SequenceEvaluator::PairInputs {
     StereoGeometry geometry;
     bool hasResultDisparity = false;
     std::optional<TrunkDetections> detections;
+    std::optional<Scene> scene;
+    std::vector<CameraPose> poses;
+    PinholeCamera camera;
 };
 
+namespace {
+
+// scene.json and poses.txt of a truth sequence, when scene.json is there.
+Status readSceneTruth(const fs::path& truthDir, int frameCount, std::optional<Scene>& scene,
+                      std::vector<CameraPose>& poses) {
+    std::error_code ec;
+    if (!fs::exists(truthDir / kSceneJsonName, ec)) return Status::success();
+    auto read = readScene(truthDir / kSceneJsonName);
+    if (!read) return read.error();
+    if (!fs::exists(truthDir / kPosesTxtName, ec))
+        return Error{(truthDir / kPosesTxtName).string() + ": missing (" + kSceneJsonName +
+                     " is there: its objects are placed in the frames by the poses)"};
+    auto readPosesOk = readPoses(truthDir / kPosesTxtName, frameCount);
+    if (!readPosesOk) return readPosesOk.error();
+    scene = std::move(read.value());
+    poses = std::move(readPosesOk.value());
+    return Status::success();
+}
+
+}  // namespace
+
 SequenceEvaluator::SequenceEvaluator(EvalConfig config)
-    : config_(config), labels_({config.maxRangeM}), trunks_([&config] {
+    : config_(config),
+      labels_({config.maxRangeM}),
+      trunks_([&config] {
           TrunkMatchConfig trunkConfig = config.trunks;
           trunkConfig.maxRangeM = config.maxRangeM;
           return trunkConfig;
-      }()) {}
+      }()),
+      obstacles_(config.obstacles) {}
+
+bool SequenceEvaluator::hasSceneObjects() const {
+    return std::any_of(pairs_.begin(), pairs_.end(),
+                       [](const PairSummary& p) { return p.objectsFromScene; });
+}
 
 bool SequenceEvaluator::hasDisparity() const {
     return std::any_of(pairs_.begin(), pairs_.end(),
@@ -58,8 +90,11 @@ Status SequenceEvaluator::addSequence(const fs::path& truthDir, const fs::path& 
                                       const FramesScored& onFrameScored) {
     auto info = drivers::readSequenceInfo(truthDir);
     if (!info) return info.error();
-    PairInputs inputs{truthDir, resultDir,   info.value(), {info->focalPx, info->baselineM},
-                      false,    std::nullopt};
+    PairInputs inputs;
+    inputs.truthDir = truthDir;
+    inputs.resultDir = resultDir;
+    inputs.info = info.value();
+    inputs.geometry = {info->focalPx, info->baselineM};
     std::error_code ec;
     const fs::path resultLabels = resultDir / drivers::streamFolder(SequenceStream::kLabels);
     if (!fs::is_directory(resultLabels, ec))
@@ -82,12 +117,18 @@ Status SequenceEvaluator::addSequence(const fs::path& truthDir, const fs::path& 
         if (!detections) return detections.error();
         inputs.detections = std::move(detections.value());
     }
+    if (auto status = readSceneTruth(truthDir, info->frameCount, inputs.scene, inputs.poses);
+        !status)
+        return status;
+    inputs.camera = {info->focalPx,      info->cxPx,          info->cyPx,
+                     info->imageWidthPx, info->imageHeightPx, info->baselineM};
     for (int frame = 0; frame < info->frameCount; ++frame) {
         if (auto status = scoreFrame(inputs, frame); !status) return status;
         if (onFrameScored) onFrameScored(frame + 1, info->frameCount);
     }
     pairs_.push_back({truthDir.string(), resultDir.string(), info->frameCount,
-                      inputs.hasResultDisparity, inputs.detections.has_value()});
+                      inputs.hasResultDisparity, inputs.detections.has_value(),
+                      inputs.scene.has_value()});
     return Status::success();
 }
 
@@ -120,7 +161,18 @@ Status SequenceEvaluator::scoreFrame(const PairInputs& in, int frameIndex) {
         return status;
     }
     const int minPixels = trunks_.config().minComponentPixels;
-    const auto truthTrunks = extractObjects(*truthLabels, *truthDisparity, in.geometry, minPixels);
+    std::vector<TrunkObject> truthTrunks;
+    if (in.scene) {
+        const CameraPose& pose = in.poses[static_cast<size_t>(frameIndex)];
+        truthTrunks = truthTrunksInFrame(in.scene->trunks, pose, in.camera, *truthLabels,
+                                         *truthDisparity, minPixels);
+        obstacles_.addFrame(
+            in.truthDir.string(), frameIndex, in.scene->obstacles,
+            sightObstacles(in.scene->obstacles, pose, in.camera, *truthLabels, *truthDisparity,
+                           *resultLabels, obstacles_.rule().boxMarginM));
+    } else {
+        truthTrunks = extractObjects(*truthLabels, *truthDisparity, in.geometry, minPixels);
+    }
     std::vector<TrunkObject> detected;
     if (in.detections) {
         if (auto it = in.detections->find(frameIndex); it != in.detections->end())

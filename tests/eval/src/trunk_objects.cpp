@@ -243,13 +243,14 @@ void TrunkScorer::addFrame(const std::vector<TrunkObject>& truth,
         truthMatched[t] = detectedMatched[d] = true;
         const double truthD = truth[t].diameterM;
         const double detD = detected[d].diameterM;
-        if (inRange(truth[t]) && std::isfinite(truthD) && std::isfinite(detD) && truthD > 0.0) {
+        if (truth[t].scored && inRange(truth[t]) && std::isfinite(truthD) && std::isfinite(detD) &&
+            truthD > 0.0) {
             counts_.diameterRelErrors.push_back(std::abs(detD - truthD) / truthD);
         }
     }
     for (size_t t = 0; t < truth.size(); ++t) {
         // A GT trunk of unknown range cannot be placed in or out of range: not scored.
-        if (std::isnan(truth[t].depthM) || !inRange(truth[t])) continue;
+        if (!truth[t].scored || std::isnan(truth[t].depthM) || !inRange(truth[t])) continue;
         ++counts_.truthObjects;
         if (truthMatched[t]) ++counts_.matchedTruth;
         if (truth[t].diameterM < config_.narrowDiameterM) {

@@ -199,6 +199,52 @@ TEST_F(EvalCli, aggregatesPairsAndUsesTrunksCsv) {
         2 * kFrames * (kGroundPerFrame - kMissedGroundPerFrame));
 }
 
+// The truth's trunk (columns 20-23, surface at 2 m, 0.08 m wide) as a scene
+// object: the camera 1 m up looking along world +x (optical x = -y, y = -z),
+// the axis 2.04 m ahead and 0.1122 m right so that it projects onto column 21.5.
+constexpr const char* kSceneJson = R"({"format": "terrain-scene/1", "generator": "test",
+  "trunks": [{"x": 2.04, "y": -0.1122, "diameter_m": 0.08, "height_m": 3, "tilt_deg": 0,
+              "tilt_dir_deg": 0}],
+  "obstacles": [{"kind": "rock", "x": 6, "y": 0, "z": 0, "size_x_m": 0.5, "size_y_m": 0.5,
+                 "size_z_m": 0.4, "yaw_deg": 0}]})";
+constexpr const char* kForwardPose = " 0 0 1 -0.5 0.5 -0.5 0.5\n";
+
+TEST_F(EvalCli, sceneJsonGivesExactTrunksAndObstacleObjects) {
+    const fs::path json = root_ / "eval.json";
+    std::ofstream(truth_ / "scene.json") << kSceneJson;
+    std::ofstream(truth_ / "poses.txt") << "0" << kForwardPose << "1" << kForwardPose;
+
+    const int sut = run("--truth " + truth_.string() + " --result " + result_.string() +
+                        " --json " + json.string());
+
+    ASSERT_EQ(sut, kExitOk) << stderr_;
+    const std::string text = slurp(json);
+    EXPECT_NE(text.find("\"truth_objects\": \"scene.json\""), std::string::npos);
+    EXPECT_DOUBLE_EQ(numberAfter(text, {"trunks", "truth_objects"}), kFrames);
+    EXPECT_DOUBLE_EQ(numberAfter(text, {"trunks", "recall"}), 1.0);
+    EXPECT_DOUBLE_EQ(numberAfter(text, {"objects", "obstacles", "instances"}), 0);
+    EXPECT_NE(stdout_.find("Obstacle objects (scene.json"), std::string::npos);
+}
+
+TEST_F(EvalCli, sceneJsonWithoutPosesIsDataErrorNamingPoses) {
+    std::ofstream(truth_ / "scene.json") << kSceneJson;
+
+    const int sut = run("--truth " + truth_.string() + " --result " + result_.string());
+
+    EXPECT_EQ(sut, kExitDataError);
+    EXPECT_NE(stderr_.find("poses.txt: missing"), std::string::npos) << stderr_;
+}
+
+TEST_F(EvalCli, badPoseLineIsDataErrorNamingFileAndLine) {
+    std::ofstream(truth_ / "scene.json") << kSceneJson;
+    std::ofstream(truth_ / "poses.txt") << "0" << kForwardPose << "1 0 0 one\n";
+
+    const int sut = run("--truth " + truth_.string() + " --result " + result_.string());
+
+    EXPECT_EQ(sut, kExitDataError);
+    EXPECT_NE(stderr_.find("poses.txt:2: expected"), std::string::npos) << stderr_;
+}
+
 TEST_F(EvalCli, missingTruthFrameIsDataErrorNamingTheFile) {
     const fs::path missing = drivers::framePath(truth_, SequenceStream::kDisparity, 1);
     fs::remove(missing);

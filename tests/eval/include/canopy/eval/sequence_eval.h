@@ -6,6 +6,8 @@
 //   OUT/labels/NNNNNN.png     8-bit class ids (required, one per truth frame)
 //   OUT/disparity/NNNNNN.png  16-bit KITTI disparity (optional)
 //   OUT/trunks.csv            trunk detections (optional; else class-2 components)
+// A truth sequence with scene.json (and then poses.txt) is scored against its
+// exact object lists: trunks projected per frame, obstacle objects.
 // Offline code: never throws; errors name the path.
 #pragma once
 
@@ -17,6 +19,7 @@
 #include "canopy/common/result.h"
 #include "canopy/eval/disparity_metrics.h"
 #include "canopy/eval/label_metrics.h"
+#include "canopy/eval/scene_objects.h"
 #include "canopy/eval/trunk_objects.h"
 
 namespace canopy::eval {
@@ -27,6 +30,7 @@ inline constexpr const char* kTrunksCsvName = "trunks.csv";
 struct EvalConfig {
     double maxRangeM = kDefaultMaxRangeM;  // --max-range: extra summary + trunk/disparity limit
     TrunkMatchConfig trunks;               // its maxRangeM is overwritten by maxRangeM
+    ObstacleRule obstacles;                // obstacle objects (truth with scene.json only)
 };
 
 // What one truth/result pair contributed.
@@ -36,6 +40,9 @@ struct PairSummary {
     int frames = 0;
     bool hasResultDisparity = false;
     bool trunksFromCsv = false;
+    // Truth objects from scene.json + poses.txt (else trunks from GT label
+    // components, and no obstacle objects).
+    bool objectsFromScene = false;
 };
 
 class SequenceEvaluator {
@@ -54,6 +61,9 @@ class SequenceEvaluator {
     const EvalConfig& config() const { return config_; }
     const LabelScorer& labels() const { return labels_; }
     const TrunkScorer& trunks() const { return trunks_; }
+    const ObstacleScorer& obstacles() const { return obstacles_; }
+    // True when at least one pair had scene.json truth.
+    bool hasSceneObjects() const;
     const DisparityCounts& disparityAll() const { return disparityAll_; }
     const DisparityCounts& disparityWithinRange() const { return disparityWithinRange_; }
     const std::vector<PairSummary>& pairs() const { return pairs_; }
@@ -67,6 +77,7 @@ class SequenceEvaluator {
     EvalConfig config_;
     LabelScorer labels_;
     TrunkScorer trunks_;
+    ObstacleScorer obstacles_;
     DisparityCounts disparityAll_;
     DisparityCounts disparityWithinRange_;
     std::vector<PairSummary> pairs_;

@@ -26,6 +26,10 @@ struct TrunkObject {
     double diameterM = 0.0;
     double confidence = 1.0;
     int pixelCount = 0;  // component size; 0 for trunks.csv detections
+    // Truth only: false for a trunk in view but hidden (scene.json truth with
+    // too few visible pixels). It takes part in matching, so a detection of it
+    // is no false trunk, but is itself neither counted nor missed.
+    bool scored = true;
 };
 
 struct TrunkMatchConfig {
