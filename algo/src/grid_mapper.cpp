@@ -29,10 +29,6 @@ int cellsAlong(double minM, double maxM, double cellM) {
 
 // Each parameter's own range is the config's [perception.grid] table's; here
 // the extent and the cell count it makes (cell_m > 0 so that count means it).
-// Each parameter's own range is the config's [perception.grid] table's; here
-// the extent and the cell count it makes (cell_m > 0 so that count means it).
-// Each parameter's own range is the config's [perception.grid] table's; here
-// the extent and the cell count it makes (cell_m > 0 so that count means it).
 Status GridMapper::validate(const GridParams& p) {
     if (!(p.cellM > 0.0)) return Error{"grid.cell_m: must be > 0"};
     if (!(p.xMaxM > p.xMinM)) return Error{"grid.x_max_m: must be > grid.x_min_m"};
@@ -53,6 +49,7 @@ Result<GridMapper> GridMapper::create(const GridParams& params, int imageWidthPx
         static_cast<size_t>(mapper.widthCells_) * static_cast<size_t>(mapper.heightCells_);
     mapper.classCount_.assign(n, {});
     mapper.confidenceSum_.assign(n, {});
+    mapper.obstacleHeightM_.assign(n, {});
     mapper.previousGroundCell_.assign(static_cast<size_t>(imageWidthPx), -1);
     mapper.maxFillCells_ = static_cast<int>(std::floor(params.fillGapM / params.cellM));
     return mapper;
@@ -68,6 +65,7 @@ void GridMapper::prepare(TerrainGrid& grid) const {
 void GridMapper::clear(TerrainGrid& grid) {
     std::fill(classCount_.begin(), classCount_.end(), std::array<uint16_t, 4>{});
     std::fill(confidenceSum_.begin(), confidenceSum_.end(), std::array<uint32_t, 4>{});
+    std::fill(obstacleHeightM_.begin(), obstacleHeightM_.end(), HeightRange{});
     std::fill(grid.classId.begin(), grid.classId.end(), toByte(ClassId::kUnknown));
     std::fill(grid.confidence.begin(), grid.confidence.end(), uint8_t{0});
     std::fill(grid.heightM.begin(), grid.heightM.end(), 0.0f);
@@ -82,6 +80,11 @@ void GridMapper::accumulate(int cell, uint8_t label, uint8_t confidence, float h
     if (count[static_cast<size_t>(slot)] == std::numeric_limits<uint16_t>::max()) return;
     ++count[static_cast<size_t>(slot)];
     confidenceSum_[static_cast<size_t>(cell)][static_cast<size_t>(slot)] += confidence;
+    if (label == toByte(ClassId::kObstacle)) {
+        HeightRange& range = obstacleHeightM_[static_cast<size_t>(cell)];
+        range.lowM = std::min(range.lowM, heightM);
+        range.highM = std::max(range.highM, heightM);
+    }
     auto& observations = grid.observations[static_cast<size_t>(cell)];
     if (observations == 0 || heightM > grid.heightM[static_cast<size_t>(cell)])
         grid.heightM[static_cast<size_t>(cell)] = heightM;
@@ -160,6 +163,11 @@ void GridMapper::finalize(TerrainGrid& grid) const {
         grid.confidence[cell] =
             static_cast<uint8_t>(confidenceSum_[cell][best] / std::max<uint32_t>(count[best], 1));
         grid.cost[cell] = best == ground ? kCostFree : kCostLethal;
+        // A cell whose obstacle pixels all lie below the ground is a negative
+        // obstacle (ditch, drop-off): it carries its depth, a negative height.
+        const HeightRange& obstacle = obstacleHeightM_[cell];
+        if (kSlotClass[best] == ClassId::kObstacle && obstacle.highM < 0.0f)
+            grid.heightM[cell] = obstacle.lowM;
     }
 }
 

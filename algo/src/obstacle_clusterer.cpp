@@ -5,6 +5,7 @@
 #include <cstring>
 #include <limits>
 
+#include "canopy/algo/grid_mapper.h"
 #include "canopy/common/class_ids.h"
 
 namespace canopy::algo {
@@ -21,13 +22,15 @@ struct ObstacleClusterer::Group {
     uint32_t cells = 0;
 };
 
-ObstacleClusterer::ObstacleClusterer(int maxCells)
-    : taken_(static_cast<size_t>(std::max(maxCells, 0))),
+ObstacleClusterer::ObstacleClusterer(int maxCells, double minSizeM)
+    : minSizeM_(minSizeM),
+      taken_(static_cast<size_t>(std::max(maxCells, 0))),
       components_(static_cast<size_t>(std::max(maxCells, 0))) {}
 
-bool ObstacleClusterer::extract(const TerrainGrid& grid, ObstacleGroups& out) {
+bool ObstacleClusterer::extract(TerrainGrid& grid, ObstacleGroups& out) {
     out.count = 0;
     out.dropped = 0;
+    out.specks = 0;
     const int64_t cells = static_cast<int64_t>(grid.widthCells) * grid.heightCells;
     if (cells <= 0 || cells > static_cast<int64_t>(taken_.size()) ||
         grid.classId.size() < static_cast<size_t>(cells) ||
@@ -47,6 +50,11 @@ bool ObstacleClusterer::extract(const TerrainGrid& grid, ObstacleGroups& out) {
         Group group;
         components_.grow4(seed, grid.widthCells, 0, grid.heightCells, claim,
                           [&](int cell) { addCell(grid, cell, group); });
+        if (isSpeck(grid, group)) {
+            clearSpeck(grid);
+            ++out.specks;
+            continue;
+        }
         if (out.count >= kMaxObstacles) {
             ++out.dropped;
             continue;
@@ -54,6 +62,22 @@ bool ObstacleClusterer::extract(const TerrainGrid& grid, ObstacleGroups& out) {
         out.groups[static_cast<size_t>(out.count++)] = toObstacle(grid, group);
     }
     return true;
+}
+
+// The group's larger horizontal extent, cell edges to cell edges.
+bool ObstacleClusterer::isSpeck(const TerrainGrid& grid, const Group& group) const {
+    const int extentCells = std::max(group.maxRow - group.minRow, group.maxCol - group.minCol) + 1;
+    return static_cast<double>(extentCells) * grid.cellM < minSizeM_;
+}
+
+// A speck is no hazard, and no ground either: its cells become unknown.
+void ObstacleClusterer::clearSpeck(TerrainGrid& grid) const {
+    for (const int cell : components_.members()) {
+        const auto at = static_cast<size_t>(cell);
+        grid.classId[at] = toByte(ClassId::kUnknown);
+        grid.confidence[at] = 0;
+        grid.cost[at] = kCostUnknown;
+    }
 }
 
 void ObstacleClusterer::addCell(const TerrainGrid& grid, int cell, Group& group) const {

@@ -65,7 +65,7 @@ class PipelineImpl final : public Pipeline {
           filler_(std::move(ground.filler)),
           water_(std::move(water)),
           mapper_(std::move(mapper)),
-          obstacles_(mapper_.widthCells() * mapper_.heightCells()) {
+          obstacles_(mapper_.widthCells() * mapper_.heightCells(), config.grid.minObstacleSizeM) {
         const cv::Size size(config.camera.widthPx, config.camera.heightPx);
         leftGray_.create(size, CV_8UC1);
         rightGray_.create(size, CV_8UC1);

@@ -46,7 +46,8 @@ constexpr Choice kFeatureModes[] = {{"manual", drivers::FeatureMode::kManual},
 constexpr Choice kMeterSides[] = {{"reference", true}, {"polarized", false}};
 constexpr Choice kDisparityAlgorithms[] = {{"bm", algo::DisparityAlgorithm::kBlockMatching},
                                            {"sgbm", algo::DisparityAlgorithm::kSgbm},
-                                           {"sgbm3way", algo::DisparityAlgorithm::kSgbm3Way}};
+                                           {"sgbm3way", algo::DisparityAlgorithm::kSgbm3Way},
+                                           {"sgm", algo::DisparityAlgorithm::kSgm}};
 constexpr Choice kGroundMethods[] = {{"ransac", algo::GroundMethod::kRansac},
                                      {"kmeans", algo::GroundMethod::kKmeans}};
 constexpr Choice kSchedPolicies[] = {
@@ -181,6 +182,7 @@ using G = algo::GroundParams;
 constexpr Key<G> kGroundKeys[] = {
     inRange("max_height_above_ground_m", &G::maxHeightAboveGroundM, 0.0, 5.0, "m", kLive),
     inRange("below_ground_disparity_px", &G::belowGroundDisparityPx, 0.0, 5.0, "px", kLive),
+    inRange("max_step_down_m", &G::maxStepDownM, 0.0, 5.0, "m", kLive),
     inRange("max_slope_deviation", &G::maxSlopeDeviation, 0.0, 1.0, "fraction", kLive),
     inRange("ransac_iterations", &G::ransacIterations, 1, kMaxIterations, "-", kLive),
     inRange("ransac_inlier_px", &G::ransacInlierPx, 0.1, 50.0, "px", kLive),
@@ -250,6 +252,7 @@ constexpr Key<Grid> kGridKeys[] = {
     inRange("y_max_m", &Grid::yMaxM, -100.0, 100.0, "m", kRestart),
     inRange("cell_m", &Grid::cellM, 0.01, 10.0, "m", kRestart),
     inRange("min_obstacle_pixels", &Grid::minObstaclePixels, 1, 100'000, "px", kLive),
+    inRange("min_obstacle_size_m", &Grid::minObstacleSizeM, 0.0, 10.0, "m", kLive),
     inRange("fill_gap_m", &Grid::fillGapM, 0.0, 20.0, "m", kLive),
 };
 
@@ -263,6 +266,7 @@ constexpr Key<Dds> kDdsKeys[] = {
     text("ros_obstacle_topic", &Dds::rosObstacleTopic, "-", kRestart),
     flag("publish_label_image", &Dds::publishLabelImage, kRestart),
     flag("shared_memory", &Dds::sharedMemory, kRestart),
+    flag("refuse_duplicate_sensor", &Dds::refuseDuplicateSensor, kRestart),
 };
 
 // [threads.<name>], one per thread of the thread table: 1-99 for fifo/rr is

@@ -11,6 +11,10 @@ add_executable(test_algo_ground test_ground.cpp)
 target_link_libraries(test_algo_ground PRIVATE canopy_algo canopy_algo_testscene GTest::gtest_main)
 gtest_discover_tests(test_algo_ground PROPERTIES LABELS algo)
 
+add_executable(test_algo_hazards test_hazards.cpp)
+target_link_libraries(test_algo_hazards PRIVATE canopy_algo canopy_algo_testscene GTest::gtest_main)
+gtest_discover_tests(test_algo_hazards PROPERTIES LABELS algo)
+
 add_executable(test_algo_water test_water.cpp)
 target_link_libraries(test_algo_water PRIVATE canopy_algo canopy_algo_testscene GTest::gtest_main)
 gtest_discover_tests(test_algo_water PROPERTIES LABELS algo)

@@ -627,7 +627,7 @@ TEST_F(GroundScene, TrunkFootStaysObstacleWithTheFootRule) {
 
 // Far ground matched a little too far lies below the plane by metres' worth
 // of height (groundY * error / d): it stays ground; a mirror image well
-// below stays unknown.
+// below is no ground (a negative hazard unless the water stage claims it).
 TEST_F(GroundScene, FarGroundMatchedSlightlyTooFarIsStillGround) {
     const GroundGeometry geometry(camera_, kTrueHeightM, kTruePitchDeg * M_PI / 180.0);
     auto profile = GroundProfile::create(GroundParams{}, camera_.heightPx);
@@ -636,9 +636,9 @@ TEST_F(GroundScene, FarGroundMatchedSlightlyTooFarIsStillGround) {
     const GroundParams defaults;
     const double tooFarPx = 0.9 * defaults.belowGroundDisparityPx;
     constexpr double kMirrorPx = 3.0;
-    // Ground pixels where that error makes 1.2 times the metric tolerance
+    // Ground pixels where that error makes 1.2 times the step down
     // (flat ground: groundY is the camera height).
-    const double maxDisparityPx = kTrueHeightM * tooFarPx / (1.2 * defaults.maxHeightAboveGroundM);
+    const double maxDisparityPx = kTrueHeightM * tooFarPx / (1.2 * defaults.maxStepDownM);
     cv::Mat shifted = disparity_.clone(), mirrored = disparity_.clone();
     int farGround = 0;
     for (int v = 0; v < shifted.rows; ++v)

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 
+#include "canopy/algo/grid_mapper.h"
 #include "canopy/common/class_ids.h"
 
 namespace canopy::algo {
@@ -16,6 +17,7 @@ constexpr int kHeight = 30;  // cells along x
 constexpr float kCellM = 0.5f;
 constexpr float kOriginXM = 1.0f;
 constexpr float kOriginYM = -5.0f;
+constexpr double kNoMinSizeM = 0.0;  // every group is listed
 
 TerrainGrid makeGround() {
     TerrainGrid grid;
@@ -35,7 +37,7 @@ void setCell(TerrainGrid& grid, int row, int col, ClassId id, float heightM = 0.
 
 TEST(ObstacleClusterer, LShapedGroupGivesCentroidExtentAndMaxHeight) {
     // Arrange: cells (row, col) (4,6) (5,6) (6,6) (6,7)
-    ObstacleClusterer sut(kWidth * kHeight);
+    ObstacleClusterer sut(kWidth * kHeight, kNoMinSizeM);
     auto grid = makeGround();
     setCell(grid, 4, 6, ClassId::kObstacle, 0.2f);
     setCell(grid, 5, 6, ClassId::kObstacle, 0.9f);
@@ -64,7 +66,7 @@ TEST(ObstacleClusterer, LShapedGroupGivesCentroidExtentAndMaxHeight) {
 
 TEST(ObstacleClusterer, DiagonalNeighboursAndOtherClassesAreSeparate) {
     // Arrange: 4-connectivity, trunk and water cells are not "other obstacles"
-    ObstacleClusterer sut(kWidth * kHeight);
+    ObstacleClusterer sut(kWidth * kHeight, kNoMinSizeM);
     auto grid = makeGround();
     setCell(grid, 2, 2, ClassId::kObstacle);
     setCell(grid, 3, 3, ClassId::kObstacle);  // diagonal to (2,2)
@@ -83,7 +85,7 @@ TEST(ObstacleClusterer, DiagonalNeighboursAndOtherClassesAreSeparate) {
 
 TEST(ObstacleClusterer, GroupsBeyondTheListCapacityAreCounted) {
     // Arrange: isolated cells on every other row and column
-    ObstacleClusterer sut(kWidth * kHeight);
+    ObstacleClusterer sut(kWidth * kHeight, kNoMinSizeM);
     auto grid = makeGround();
     int groups = 0;
     for (int row = 0; row < kHeight; row += 2) {
@@ -105,7 +107,7 @@ TEST(ObstacleClusterer, GroupsBeyondTheListCapacityAreCounted) {
 
 TEST(ObstacleClusterer, WholeGridObstacleIsOneGroupAndTheNextFrameStartsClean) {
     // Arrange
-    ObstacleClusterer sut(kWidth * kHeight);
+    ObstacleClusterer sut(kWidth * kHeight, kNoMinSizeM);
     auto grid = makeGround();
     std::fill(grid.classId.begin(), grid.classId.end(), toByte(ClassId::kObstacle));
     ObstacleGroups list;
@@ -114,7 +116,7 @@ TEST(ObstacleClusterer, WholeGridObstacleIsOneGroupAndTheNextFrameStartsClean) {
     EXPECT_EQ(list.groups[0].cellCount, static_cast<uint32_t>(kWidth * kHeight));
 
     // Act: an empty frame after a full one
-    const auto empty = makeGround();
+    auto empty = makeGround();
     ASSERT_TRUE(sut.extract(empty, list));
 
     // Assert
@@ -123,8 +125,8 @@ TEST(ObstacleClusterer, WholeGridObstacleIsOneGroupAndTheNextFrameStartsClean) {
 
 TEST(ObstacleClusterer, GridLargerThanItsBuffersIsRefused) {
     // Arrange
-    ObstacleClusterer sut(kWidth * kHeight - 1);
-    const auto grid = makeGround();
+    ObstacleClusterer sut(kWidth * kHeight - 1, kNoMinSizeM);
+    auto grid = makeGround();
     ObstacleGroups list;
     list.count = 3;  // stale content must not survive
 
@@ -134,6 +136,34 @@ TEST(ObstacleClusterer, GridLargerThanItsBuffersIsRefused) {
     // Assert
     EXPECT_FALSE(extracted);
     EXPECT_EQ(list.count, 0);
+}
+
+TEST(ObstacleClusterer, SpecksUnderTheMinimumSizeAreNotListedAndLeaveTheMap) {
+    // Arrange: the default map cell and minimum size; a 2-cell speck (0.2 m)
+    // and a 3-cell row (0.3 m) at the default 0.1 m cells
+    const GridParams params;
+    ObstacleClusterer sut(kWidth * kHeight, params.minObstacleSizeM);
+    auto grid = makeGround();
+    grid.cellM = params.cellM;
+    setCell(grid, 2, 2, ClassId::kObstacle);
+    setCell(grid, 2, 3, ClassId::kObstacle);
+    setCell(grid, 10, 4, ClassId::kObstacle);
+    setCell(grid, 10, 5, ClassId::kObstacle);
+    setCell(grid, 10, 6, ClassId::kObstacle);
+    ObstacleGroups list;
+
+    // Act
+    ASSERT_TRUE(sut.extract(grid, list));
+
+    // Assert
+    ASSERT_EQ(list.count, 1);
+    EXPECT_EQ(list.groups[0].cellCount, 3u);
+    EXPECT_EQ(list.specks, 1u);
+    EXPECT_EQ(list.dropped, 0u);
+    const auto speck = static_cast<size_t>(grid.cellIndex(2, 2));
+    EXPECT_EQ(grid.classId[speck], toByte(ClassId::kUnknown));
+    EXPECT_EQ(grid.cost[speck], kCostUnknown);
+    EXPECT_EQ(grid.classId[static_cast<size_t>(grid.cellIndex(10, 5))], toByte(ClassId::kObstacle));
 }
 
 }  // namespace

@@ -4,18 +4,20 @@
 // Per cell: class by majority, except that obstacle/trunk pixels win over
 // ground from GridParams::minObstaclePixels on (a rock is small); confidence
 // is the mean pixel confidence of the winning class; heightM the highest
-// point above ground; cost 0 ground, 100 obstacle/trunk/water, -1 unknown
-// (nav_msgs/OccupancyGrid).
-// Far away, consecutive image rows land several cells apart along x; the
-// cells between two vertically adjacent ground pixels of one image column
-// (at most fillGapM apart) get a ground vote so the map has no stripes.
-// Such cells have class ground and cost 0 but observations 0.
+// point above ground (the plane), except in an obstacle cell whose obstacle
+// pixels all lie below it (a ditch bottom, the ground beyond a drop-off, see
+// labeler.h): there the lowest, a negative height; cost 0 ground, 100 obstacle/trunk/water, -1
+// unknown (nav_msgs/OccupancyGrid). Far away, consecutive image rows land several cells apart along
+// x; the cells between two vertically adjacent ground pixels of one image column (at most fillGapM
+// apart) get a ground vote so the map has no stripes. Such cells have class ground and cost 0 but
+// observations 0.
 //
 // Frame path: create() and prepare() allocate; update() only writes.
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -60,6 +62,12 @@ class GridMapper {
     // Per-cell scratch, indexed like the grid. Class slots: ground, trunk, water, obstacle.
     std::vector<std::array<uint16_t, 4>> classCount_;
     std::vector<std::array<uint32_t, 4>> confidenceSum_;
+    // Heights of the obstacle-labelled pixels, metres: negative obstacles.
+    struct HeightRange {
+        float lowM = std::numeric_limits<float>::max();
+        float highM = std::numeric_limits<float>::lowest();
+    };
+    std::vector<HeightRange> obstacleHeightM_;
     // Gap fill: per image column, the cell of the ground pixel one row up
     // (-1: that pixel was not mapped ground).
     std::vector<int> previousGroundCell_;

@@ -24,13 +24,19 @@ namespace canopy::algo {
 void labelPixels(const cv::Mat& disparityPx, const GroundGeometry& geometry,
                  const GroundParams& params, cv::Mat& labels, cv::Mat& confidence);
 
-// The frame-path labeller: heights above the piecewise ground profile
-// (ground_profile.h) instead of the plane, Y_ground(v) - Y = B*k(v)*(1/dG(v)
-// - 1/d), which equals the plane's formula on flat ground; plus the foot
-// rule: below an obstacle run (of at least kMinFootRunPx rows) in a column,
-// ground-height pixels whose disparity stays within footDisparityTolPx of
-// the run's bottom disparity are the lower part of the same upright surface
-// (a trunk base) and stay obstacle.
+// The frame-path labeller, hazards by geometry: heights above a ground
+// reference that follows slopes and cross-slopes, the piecewise profile
+// (ground_profile.h) plus a per-frame lateral term, dG(u, v) = dG(v) + a*(u -
+// cx) (a sideways-tilted plane is linear in u), Y_ground - Y = B*k(v)*(1/dG -
+// 1/d), which equals the plane's formula on flat ground. Whatever its shape, a
+// point higher than maxHeightAboveGroundM (the traversable step up) is an
+// obstacle, one lower than maxStepDownM (the traversable step down, plus the
+// disparity-error margin) below the profile is a negative obstacle (class
+// obstacle too); between the two it is ground. Plus the foot rule: below an
+// obstacle run (of at least kMinFootRunPx rows) in a column, ground-height
+// pixels whose disparity stays within footDisparityTolPx of the run's bottom
+// disparity are the lower part of the same upright surface (a trunk base) and
+// stay obstacle.
 class PixelLabeler {
   public:
     static Result<PixelLabeler> create(const GroundParams& params, cv::Size imageSizePx);
@@ -38,11 +44,22 @@ class PixelLabeler {
     void label(const cv::Mat& disparityPx, const GroundGeometry& geometry,
                const GroundProfile& profile, cv::Mat& labels, cv::Mat& confidence);
 
+    // This frame's cross-slope term a, px of ground disparity per column.
+    double lateralGradient() const { return lateralGradient_; }
+
   private:
     PixelLabeler() = default;
+    double fitLateralGradient(const cv::Mat& disparityPx, const GroundGeometry& geometry,
+                              const GroundProfile& profile);
+    void spreadRowOffsets(double gradient, const CameraModel& camera);
+    void labelRow(int v, const cv::Mat& disparityPx, const GroundGeometry& geometry,
+                  const GroundProfile& profile, cv::Mat& labels, cv::Mat& confidence);
+
     GroundParams params_;
+    double lateralGradient_ = 0.0;
     std::vector<float> footAnchorPx_;  // per column: bottom disparity of the current obstacle run
     std::vector<int> runRows_;         // per column: length of that run, rows
+    std::vector<double> rowOffsetPx_;  // per row: the cross-slope fit's offset from the profile
 };
 
 }  // namespace canopy::algo

@@ -42,7 +42,7 @@ struct StereoCalibration {
     bool empty() const { return K1.empty(); }
 };
 
-enum class DisparityAlgorithm { kBlockMatching, kSgbm, kSgbm3Way };
+enum class DisparityAlgorithm { kBlockMatching, kSgbm, kSgbm3Way, kSgm };
 
 struct DisparityParams {
     DisparityAlgorithm algorithm = DisparityAlgorithm::kBlockMatching;
@@ -75,6 +75,11 @@ struct GroundParams {
     // plane in metres (0.17 m per px at 8 m with a 0.12 m baseline), and
     // nothing solid stands below the ground, px.
     double belowGroundDisparityPx = 1.0;
+    // Traversable step down: a pixel lower than the ground reference by more
+    // than this (plus the disparity-error margin above) is a negative hazard
+    // (ditch bottom, the far side of a drop-off), labelled obstacle, metres.
+    // The step up is maxHeightAboveGroundM.
+    double maxStepDownM = 0.2;
     double maxObstacleHeightM = 2.5;  // above this (canopy, sky) a pixel stays unknown, metres
     double maxSlopeDeviation = 0.35;  // allowed |m - m_prior| / m_prior of the V-disparity line
     int ransacIterations = 200;
@@ -173,6 +178,9 @@ struct GridParams {
     double yMaxM = 10.0;
     double cellM = 0.1;
     int minObstaclePixels = 3;  // obstacle wins a cell over ground from this many pixels
+    // Obstacle cell groups whose larger horizontal extent is below this are
+    // specks, not hazards: left out of the ObstacleList, cells unknown, metres.
+    double minObstacleSizeM = 0.25;
     double fillGapM = 1.0;  // fill ground between vertically adjacent ground pixels up to this far
                             // apart, m; 0 = off
 
@@ -258,6 +266,7 @@ struct ObstacleGroups {
     std::array<ObstacleGroup, kMaxObstacles> groups{};  // first count used
     int count = 0;
     uint32_t dropped = 0;  // groups beyond kMaxObstacles, only counted
+    uint32_t specks = 0;   // groups under GridParams::minObstacleSizeM: no hazards, not listed
 };
 
 // Everything process() writes for one frame. Sized once by prepareResult().
