@@ -28,11 +28,12 @@ foreach(name test_sim_geometry test_sim_determinism test_sim_polarization)
   target_link_libraries(${name} PRIVATE canopy_sim GTest::gtest_main)
   gtest_discover_tests(${name} PROPERTIES LABELS sim DISCOVERY_TIMEOUT 30)
 endforeach()
-# Written scene.json / poses.txt read back as canopy-eval reads them.
-add_executable(test_sim_scene_truth test_sim_scene_truth.cpp)
-target_link_libraries(test_sim_scene_truth PRIVATE canopy_sim nlohmann_json::nlohmann_json
-                                                   GTest::gtest_main)
-gtest_discover_tests(test_sim_scene_truth PROPERTIES LABELS sim DISCOVERY_TIMEOUT 30)
+# Written scene.json / poses.txt read back as canopy-eval reads them; --preset random.
+foreach(name test_sim_scene_truth test_sim_random)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE canopy_sim nlohmann_json::nlohmann_json GTest::gtest_main)
+  gtest_discover_tests(${name} PROPERTIES LABELS sim DISCOVERY_TIMEOUT 30)
+endforeach()
 
 # The CLI itself: a tiny sequence with raw frames, and a bad argument that must fail.
 add_test(NAME sim_cli_writes_sequence

@@ -4,6 +4,7 @@
 // coordinates), so output never depends on time, threads or addresses.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 
@@ -102,6 +103,31 @@ inline double gaussianFromHash(uint32_t h) {
     const double b = unitFromHash(hash32(h ^ 0x68e31da4U));
     const double c = unitFromHash(hash32(h ^ 0xb5297a4dU));
     return (a + b + c - 1.5) * kUnitVarianceScale;
+}
+
+// Deterministic uniform stream from a base hash.
+class HashStream {
+  public:
+    explicit HashStream(uint32_t state) : state_(state) {}
+    double next() {
+        state_ = hash32(state_ + 0x9e3779b9U);
+        return unitFromHash(state_);
+    }
+    double range(double lo, double hi) { return lo + (hi - lo) * next(); }
+    uint32_t nextHash() {
+        next();
+        return hash32(state_);
+    }
+
+  private:
+    uint32_t state_;
+};
+
+// Normal(0, 1) draw from a stream (Box-Muller on two uniforms).
+inline double gaussian(HashStream& rng) {
+    const double u1 = std::max(rng.next(), 1e-12);
+    const double u2 = rng.next();
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
 }
 
 }  // namespace canopy::sim

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "canopy/sim/sim_config.h"
+#include "noise.h"
 
 namespace canopy::sim {
 namespace {
@@ -91,15 +92,134 @@ ScenePreset backlitPreset() {
     return p;
 }
 
+// Stream tags of the random draw, one per group, so adding a parameter to
+// one group leaves the others' draws unchanged.
+enum RandomTag : uint32_t {
+    kTagRandomGround = 201,
+    kTagRandomObjects,
+    kTagRandomWater,
+    kTagRandomLight,
+    kTagRandomMount,
+    kTagRandomSurface,
+};
+
+void drawGround(HashStream& rng, ScenePreset& p) {
+    const double kind = rng.next();
+    p.bumpWavelengthM = rng.range(1.3, 2.5);
+    p.bumpAmplitudeM = rng.range(0.01, 0.06);
+    p.slopeAlong = rng.range(-0.2, 0.2);
+    p.slopeLateral = rng.range(-0.12, 0.12);
+    p.crestDistanceM = rng.range(5.0, 15.0);
+    p.downhillSlope = rng.range(-0.2, -0.06);
+    if (kind < 0.25) {
+        p.ground = GroundKind::kFlat;
+    } else if (kind < 0.6) {
+        p.ground = GroundKind::kSloped;
+    } else if (kind < 0.8) {
+        p.ground = GroundKind::kDownhill;
+    } else {
+        p.ground = GroundKind::kBumpy;
+        p.bumpAmplitudeM = rng.range(0.06, 0.14);
+    }
+}
+
+void drawLight(HashStream& rng, ScenePreset& p) {
+    const double kind = rng.next();
+    p.sunElevationDeg = rng.range(35.0, 75.0);
+    p.sunAzimuthDeg = rng.range(0.0, 360.0);
+    p.canopyHeightM = rng.range(8.0, 16.0);
+    if (kind < 0.25) {
+        p.light = "overcast";
+        p.canopyGapFraction = rng.range(0.3, 0.5);
+        p.sunRadiance = rng.range(0.2, 0.6);
+        p.ambientRadiance = rng.range(0.8, 1.1);
+        p.exposure = rng.range(1.6, 2.2);
+    } else if (kind < 0.6) {
+        p.light = "dappled";
+        p.canopyGapFraction = rng.range(0.1, 0.35);
+        p.sunRadiance = rng.range(2.0, 3.2);
+        p.ambientRadiance = rng.range(0.4, 0.65);
+        p.exposure = rng.range(1.8, 2.8);
+    } else if (kind < 0.8) {
+        p.light = "backlit";
+        p.sunElevationDeg = rng.range(3.0, 12.0);
+        p.sunAzimuthDeg = rng.range(-15.0, 15.0);
+        p.canopyGapFraction = rng.range(0.3, 0.5);
+        p.sunRadiance = 3.0;
+        p.glareStrength = rng.range(0.3, 0.8);
+        p.exposure = rng.range(2.8, 3.6);
+    } else {
+        p.light = "dusk";
+        p.sunElevationDeg = rng.range(2.0, 8.0);
+        p.canopyGapFraction = rng.range(0.2, 0.45);
+        p.sunRadiance = rng.range(0.3, 0.8);
+        p.ambientRadiance = rng.range(0.12, 0.25);
+        p.skyRadiance = rng.range(0.4, 0.8);
+        p.exposure = rng.range(5.0, 9.0);
+        p.noiseScale = rng.range(2.0, 3.5);
+    }
+}
+
+void drawMount(HashStream& rng, ScenePreset& p) {
+    constexpr double kHeightErrorSdM = 0.03;
+    constexpr double kMaxHeightErrorM = 0.08;
+    constexpr double kPitchErrorSdDeg = 1.5;
+    constexpr double kMaxPitchErrorDeg = 4.0;
+    p.drawnMount = true;
+    p.mountHeightM = rng.range(0.8, 1.8);
+    p.mountPitchDeg = rng.range(-25.0, -5.0);
+    p.nominalMountHeightM = p.mountHeightM + std::clamp(kHeightErrorSdM * gaussian(rng),
+                                                        -kMaxHeightErrorM, kMaxHeightErrorM);
+    p.nominalMountPitchDeg = p.mountPitchDeg + std::clamp(kPitchErrorSdDeg * gaussian(rng),
+                                                          -kMaxPitchErrorDeg, kMaxPitchErrorDeg);
+    p.jitterPitchDeg = rng.range(0.3, 2.0);
+    p.jitterRollDeg = rng.range(0.2, 1.5);
+    p.jitterHeightM = rng.range(0.005, 0.04);
+}
+
 }  // namespace
 
+ScenePreset randomPreset(uint32_t seed) {
+    ScenePreset p;
+    p.name = kRandomPresetName;
+    const uint32_t base = hash32(seed ^ 0x7a2d0f1bU);
+    HashStream ground(hashCombine(base, kTagRandomGround));
+    drawGround(ground, p);
+    HashStream water(hashCombine(base, kTagRandomWater));
+    const double waterKind = water.next();
+    if (waterKind < 0.25) {
+        p.water = WaterKind::kStanding;
+    } else if (waterKind < 0.5) {
+        p.water = WaterKind::kRunning;
+    }
+    if (p.water != WaterKind::kNone) {
+        // One water level per world: water needs ground near that level.
+        p.ground = GroundKind::kFlat;
+        p.bumpAmplitudeM = std::min(p.bumpAmplitudeM, 0.04);
+    }
+    HashStream objects(hashCombine(base, kTagRandomObjects));
+    p.trunkDensity = objects.range(0.5, 7.0);
+    p.maxTrunkTiltDeg = objects.range(5.0, 30.0);
+    p.rockDensity = objects.range(0.0, 2.5);
+    p.bushDensity = objects.range(0.0, 3.0);
+    HashStream light(hashCombine(base, kTagRandomLight));
+    drawLight(light, p);
+    HashStream mount(hashCombine(base, kTagRandomMount));
+    drawMount(mount, p);
+    HashStream surface(hashCombine(base, kTagRandomSurface));
+    p.mudFraction = surface.range(0.0, 0.4);
+    p.coverFraction = surface.range(0.0, 0.5);
+    return p;
+}
+
 const std::vector<std::string>& presetNames() {
-    static const std::vector<std::string> kNames = {"simple",         "moderate",      "complex",
-                                                    "standing-water", "running-water", "backlit"};
+    static const std::vector<std::string> kNames = {
+        "simple", "moderate", "complex", "standing-water", "running-water", "backlit", "random"};
     return kNames;
 }
 
-Result<ScenePreset> findPreset(std::string_view name) {
+Result<ScenePreset> findPreset(std::string_view name, uint32_t seed) {
+    if (name == kRandomPresetName) return randomPreset(seed);
     if (name == "simple") return simplePreset();
     if (name == "moderate") return moderatePreset();
     if (name == "complex") return complexPreset();

@@ -155,6 +155,10 @@ struct Renderer::Impl {
 
     Impl(const SimConfig& c, const ScenePreset& s)
         : config(c), scene(s), world(s, c.seed), seed(hash32(c.seed ^ 0x5eedU)) {
+        if (s.drawnMount) {
+            config.mountHeightM = s.mountHeightM;
+            config.mountPitchDeg = s.mountPitchDeg;
+        }
         focalPx = c.effectiveFocalPx();
         cxPx = 0.5 * (c.widthPx - 1);
         cyPx = 0.5 * (c.heightPx - 1);
@@ -559,6 +563,7 @@ void Renderer::Impl::renderRows(int side, const CameraFrame& cam, int frame, int
                 double value = rgb[c] * gain;
                 if (config.physics.sensorNoise) {
                     const double sigma =
+                        scene.noiseScale *
                         std::sqrt(kReadNoise * kReadNoise + kShotNoise * std::max(0.0, value));
                     value += sigma * gaussianFromHash(hash32(h + static_cast<uint32_t>(c)));
                 }
@@ -582,7 +587,7 @@ Renderer& Renderer::operator=(Renderer&&) noexcept = default;
 Renderer::~Renderer() = default;
 
 Result<Renderer> Renderer::create(const SimConfig& config) {
-    auto preset = findPreset(config.preset);
+    auto preset = findPreset(config.preset, config.seed);
     if (!preset) return preset.error();
     return create(config, preset.value());
 }
@@ -649,8 +654,11 @@ drivers::SequenceInfo Renderer::sequenceInfo(int frameCount) const {
     info.cxPx = impl_->cxPx;
     info.cyPx = impl_->cyPx;
     info.baselineM = impl_->config.baselineM;
-    info.mountHeightM = impl_->config.mountHeightM;
-    info.mountPitchDeg = impl_->config.mountPitchDeg;
+    // A drawn mount is known to the vehicle only as its nominal values.
+    const ScenePreset& scene = impl_->scene;
+    info.mountHeightM = scene.drawnMount ? scene.nominalMountHeightM : impl_->config.mountHeightM;
+    info.mountPitchDeg =
+        scene.drawnMount ? scene.nominalMountPitchDeg : impl_->config.mountPitchDeg;
     info.polarizerLeftDeg = impl_->config.polarizerLeftDeg;
     info.polarizerRightDeg = impl_->config.polarizerRightDeg;
     info.frameCount = frameCount;

@@ -125,6 +125,15 @@ nlohmann::ordered_json sceneParameters(const ScenePreset& p) {
     j["jitter_roll_deg"] = p.jitterRollDeg;
     j["jitter_height_m"] = p.jitterHeightM;
     j["random_objects"] = p.randomObjects;
+    j["light"] = p.light;
+    j["drawn_mount"] = p.drawnMount;
+    j["true_mount_height_m"] = p.drawnMount ? p.mountHeightM : 0.0;
+    j["true_mount_pitch_deg"] = p.drawnMount ? p.mountPitchDeg : 0.0;
+    j["nominal_mount_height_m"] = p.drawnMount ? p.nominalMountHeightM : 0.0;
+    j["nominal_mount_pitch_deg"] = p.drawnMount ? p.nominalMountPitchDeg : 0.0;
+    j["mud_fraction"] = p.mudFraction;
+    j["cover_fraction"] = p.coverFraction;
+    j["noise_scale"] = p.noiseScale;
     return j;
 }
 

@@ -48,6 +48,8 @@ enum SeedTag : uint32_t {
     kTagShore,
     kTagBark,
     kTagRipple,
+    kTagMud,
+    kTagCover,
 };
 
 // Linear-RGB albedos (x = R, y = G, z = B). Bark spans the soil's range on
@@ -67,25 +69,11 @@ constexpr Vec3 kBushDark{0.04, 0.12, 0.03};
 constexpr Vec3 kBushLight{0.12, 0.24, 0.06};
 constexpr Vec3 kCanopyDark{0.02, 0.05, 0.015};
 constexpr Vec3 kCanopyLight{0.07, 0.14, 0.04};
+constexpr Vec3 kMud{0.09, 0.07, 0.05};
+constexpr Vec3 kMudWet{0.05, 0.04, 0.03};
+constexpr Vec3 kCoverDark{0.05, 0.13, 0.03};
+constexpr Vec3 kCoverLight{0.14, 0.26, 0.07};
 }  // namespace palette
-
-// Deterministic uniform stream from a base hash.
-class HashStream {
-  public:
-    explicit HashStream(uint32_t state) : state_(state) {}
-    double next() {
-        state_ = hash32(state_ + 0x9e3779b9U);
-        return unitFromHash(state_);
-    }
-    double range(double lo, double hi) { return lo + (hi - lo) * next(); }
-    uint32_t nextHash() {
-        next();
-        return hash32(state_);
-    }
-
-  private:
-    uint32_t state_;
-};
 
 int poisson(double lambda, HashStream& rng) {
     const double limit = std::exp(-lambda);
@@ -720,7 +708,41 @@ Vec3 World::groundAlbedo(double x, double y, double footprintM) const {
     const int octaves = lodOctaves(kGrainWavelengthM, footprintM, 5);
     const double grain =
         fbm(hashCombine(seed_, kTagGrain), x / kGrainWavelengthM, y / kGrainWavelengthM, octaves);
-    return base * (0.35 + 1.3 * grain);
+    const Vec3 albedo = base * (0.35 + 1.3 * grain);
+    if (preset_.mudFraction <= 0.0 && preset_.coverFraction <= 0.0) return albedo;
+    return surfaceCover(x, y, footprintM, grain, albedo);
+}
+
+// Mud (smooth, dark, wet hollows) and low green cover (small leaves, flat:
+// it stays ground) over the litter, as patches covering the preset's shares.
+Vec3 World::surfaceCover(double x, double y, double footprintM, double grain, Vec3 albedo) const {
+    constexpr double kPatchScale = 0.4;  // patches of a few metres
+    constexpr double kEdge = 0.06;
+    // fbm of 2 octaves is roughly normal around 0.5 with sd ~0.12: the
+    // threshold that covers a share f sits near 0.5 + 0.12 * probit(1 - f).
+    auto threshold = [](double share) { return 0.5 + 0.3 * (0.5 - share); };
+    if (preset_.mudFraction > 0.0) {
+        const double m = fbm(hashCombine(seed_, kTagMud), x * kPatchScale, y * kPatchScale, 2);
+        const double w = smoothStep(threshold(preset_.mudFraction) - kEdge,
+                                    threshold(preset_.mudFraction) + kEdge, m);
+        const Vec3 mud = mixColor(palette::kMud, palette::kMudWet, smoothStep(0.6, 0.8, m)) *
+                         (0.75 + 0.5 * grain);
+        albedo = mixColor(albedo, mud, w);
+    }
+    if (preset_.coverFraction > 0.0) {
+        const double c = fbm(hashCombine(seed_, kTagCover), x * kPatchScale, y * kPatchScale, 2);
+        const double w = smoothStep(threshold(preset_.coverFraction) - kEdge,
+                                    threshold(preset_.coverFraction) + kEdge, c);
+        constexpr double kLeafletM = 0.03;
+        const double leafWeight = 1.0 - smoothStep(0.4 * kLeafletM, 1.2 * kLeafletM, footprintM);
+        const double leaflets =
+            valueNoise(hashCombine(seed_, kTagCover + 3U), x / kLeafletM, y / (1.5 * kLeafletM));
+        const Vec3 cover = mixColor(palette::kCoverDark, palette::kCoverLight,
+                                    0.5 + leafWeight * (leaflets - 0.5)) *
+                           (0.6 + 0.8 * grain);
+        albedo = mixColor(albedo, cover, w);
+    }
+    return albedo;
 }
 
 Vec3 World::primitiveAlbedo(const Primitive& prim, Vec3 p, double footprintM) const {

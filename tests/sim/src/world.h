@@ -109,6 +109,7 @@ class World {
   private:
     void buildFeatures();
     double depression(double x, double y) const;
+    Vec3 surfaceCover(double x, double y, double footprintM, double grain, Vec3 albedo) const;
     void addLaneTrunk(int slot, double xMin, double xMax, double yMin, double yMax,
                       std::vector<Primitive>& out) const;
     void addCellObjects(int ix, int iy, std::vector<Primitive>& out) const;

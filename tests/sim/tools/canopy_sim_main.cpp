@@ -143,7 +143,7 @@ std::optional<int> parseArgs(int argc, char** argv, Options& o) {
 }
 
 int run(const Options& o) {
-    auto scene = canopy::sim::findPreset(o.config.preset);
+    auto scene = canopy::sim::findPreset(o.config.preset, o.config.seed);
     if (!scene) {
         std::fprintf(stderr, "canopy-sim: --preset: %s\n", scene.error().message.c_str());
         return 2;

@@ -111,11 +111,27 @@ struct ScenePreset {
     double jitterHeightM = 0.02;
     std::vector<PlacedTrunk> placedTrunks;  // added to the random ones
     bool randomObjects = true;              // false: only placedTrunks (tests)
+
+    // Drawn by --preset random (tests/sim/README.md lists the distributions);
+    // the defaults keep the fixed presets' output byte for byte.
+    std::string light = "preset";      // overcast, dappled, backlit, dusk (random)
+    bool drawnMount = false;           // true: the mount below replaces SimConfig's
+    double mountHeightM = 1.3;         // true camera height above the ground
+    double mountPitchDeg = -15.0;      // true pitch, negative looks down
+    double nominalMountHeightM = 1.3;  // what sequence.yaml says: the truth plus a mount error
+    double nominalMountPitchDeg = -15.0;
+    double mudFraction = 0.0;    // share of the ground that is bare wet mud
+    double coverFraction = 0.0;  // share under low green cover (flat texture: ground)
+    double noiseScale = 1.0;     // sensor noise multiplier (dusk: high gain)
 };
 
-// Built-in preset names, in a stable order.
+// Built-in preset names, in a stable order ("random" last).
 const std::vector<std::string>& presetNames();
-Result<ScenePreset> findPreset(std::string_view name);
+// `seed` matters only for "random": every scene parameter drawn from it.
+Result<ScenePreset> findPreset(std::string_view name, uint32_t seed = 1);
+// The draw of --preset random for `seed` (a pure function of it).
+ScenePreset randomPreset(uint32_t seed);
+inline constexpr const char* kRandomPresetName = "random";
 
 // Fresnel reflectance of a dielectric interface for the s (perpendicular)
 // and p (parallel) components; `cosIncidence` in (0, 1], `n` relative index.

@@ -1,0 +1,107 @@
+// --preset random: a pure function of the seed (two renders bit-identical,
+// scene.json replays the draw), different seeds draw different scenes, and
+// the draw stays inside its documented ranges (tests/sim/README.md).
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "canopy/sim/sim_sequence.h"
+
+namespace canopy::sim {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kWidthPx = 96;
+constexpr int kHeightPx = 72;
+constexpr int kFrames = 2;
+constexpr int kDrawSeeds = 400;
+
+std::string readFile(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+fs::path writeRandom(uint32_t seed, const std::string& tag) {
+    SimConfig config;
+    config.preset = kRandomPresetName;
+    config.seed = seed;
+    config.widthPx = kWidthPx;
+    config.heightPx = kHeightPx;
+    const fs::path dir = fs::temp_directory_path() / ("canopy_sim_random_" + tag);
+    fs::remove_all(dir);
+    auto renderer = Renderer::create(config);
+    EXPECT_TRUE(renderer.ok());
+    if (renderer.ok()) {
+        EXPECT_TRUE(writeSimSequence(renderer.value(), kFrames, dir, {}).ok());
+    }
+    return dir;
+}
+
+TEST(SimRandom, IsListedAsAPreset) {
+    const auto& names = presetNames();
+    EXPECT_NE(std::find(names.begin(), names.end(), kRandomPresetName), names.end());
+}
+
+TEST(SimRandom, OneSeedRendersBitIdenticalSequences) {
+    const fs::path a = writeRandom(17, "a");
+    const fs::path b = writeRandom(17, "b");
+    int compared = 0;
+    for (const auto& entry : fs::recursive_directory_iterator(a)) {
+        if (!entry.is_regular_file()) continue;
+        const fs::path other = b / fs::relative(entry.path(), a);
+        EXPECT_EQ(readFile(entry.path()), readFile(other)) << other;
+        ++compared;
+    }
+    EXPECT_GE(compared, 4 * kFrames + 3);  // 4 images a frame, yaml, poses, scene
+    fs::remove_all(a);
+    fs::remove_all(b);
+}
+
+TEST(SimRandom, DifferentSeedsDrawDifferentScenes) {
+    const fs::path a = writeRandom(17, "c");
+    const fs::path b = writeRandom(18, "d");
+    const auto sceneA = nlohmann::json::parse(readFile(a / "scene.json"));
+    const auto sceneB = nlohmann::json::parse(readFile(b / "scene.json"));
+    EXPECT_EQ(sceneA["preset"], kRandomPresetName);
+    EXPECT_NE(sceneA["scene"], sceneB["scene"]);
+    EXPECT_NE(sceneA["trunks"], sceneB["trunks"]);
+    EXPECT_NE(readFile(a / "left" / "000000.png"), readFile(b / "left" / "000000.png"));
+    fs::remove_all(a);
+    fs::remove_all(b);
+}
+
+TEST(SimRandom, DrawStaysInItsRanges) {
+    constexpr double kMaxSlope = 0.2;
+    int water = 0;
+    int dusk = 0;
+    for (uint32_t seed = 1; seed <= kDrawSeeds; ++seed) {
+        const ScenePreset p = randomPreset(seed);
+        SCOPED_TRACE(seed);
+        ASSERT_TRUE(p.drawnMount);
+        EXPECT_GE(p.mountHeightM, 0.8);
+        EXPECT_LE(p.mountHeightM, 1.8);
+        EXPECT_GE(p.mountPitchDeg, -25.0);
+        EXPECT_LE(p.mountPitchDeg, -5.0);
+        EXPECT_LE(std::fabs(p.nominalMountHeightM - p.mountHeightM), 0.08 + 1e-9);
+        EXPECT_LE(std::fabs(p.nominalMountPitchDeg - p.mountPitchDeg), 4.0 + 1e-9);
+        EXPECT_LE(std::fabs(p.slopeAlong), kMaxSlope);
+        EXPECT_LE(std::fabs(p.downhillSlope), kMaxSlope);
+        EXPECT_LE(p.maxTrunkTiltDeg, 30.0);
+        water += p.water != WaterKind::kNone ? 1 : 0;
+        dusk += p.light == "dusk" ? 1 : 0;
+        EXPECT_EQ(randomPreset(seed).mountHeightM, p.mountHeightM);  // pure function
+    }
+    // Half the draws hold water (so water is scored), a fifth are dusk.
+    EXPECT_NEAR(static_cast<double>(water) / kDrawSeeds, 0.5, 0.08);
+    EXPECT_NEAR(static_cast<double>(dusk) / kDrawSeeds, 0.2, 0.06);
+}
+
+}  // namespace
+}  // namespace canopy::sim
