@@ -10,6 +10,7 @@ add_library(canopy_eval
   src/scene_objects.cpp
   src/sequence_eval.cpp
   src/stats.cpp
+  src/summary.cpp
   src/trunk_objects.cpp
 )
 target_include_directories(canopy_eval PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -24,7 +25,8 @@ target_link_libraries(canopy-eval PRIVATE canopy_eval canopy_tool_progress canop
 set(CANOPY_MIDDLEBURY_ROOT "/work/shared/data/middlebury-v2" CACHE PATH "Middlebury v2 scenes for the eval tests")
 
 add_executable(test_eval_metrics test/test_eval_metrics.cpp test/test_eval_middlebury.cpp
-                                 test/test_eval_confusion.cpp test/test_eval_scene.cpp)
+                                 test/test_eval_confusion.cpp test/test_eval_scene.cpp
+                                 test/test_eval_summary.cpp)
 target_link_libraries(test_eval_metrics PRIVATE canopy_eval GTest::gtest_main)
 target_compile_definitions(test_eval_metrics PRIVATE CANOPY_MIDDLEBURY_ROOT="${CANOPY_MIDDLEBURY_ROOT}")
 gtest_discover_tests(test_eval_metrics PROPERTIES LABELS eval)
@@ -41,7 +43,7 @@ gtest_discover_tests(test_eval_cli PROPERTIES LABELS eval)
 add_executable(canopy-stereo tools/canopy_stereo.cpp)
 target_link_libraries(canopy-stereo PRIVATE canopy_algo canopy_sequence opencv_imgcodecs canopy_tool_cli)
 if(EXISTS ${CANOPY_MIDDLEBURY_ROOT})
-  foreach(alg bm sgbm sgbm3way)
+  foreach(alg bm sgbm sgbm3way sgm)
     set(dir ${CMAKE_BINARY_DIR}/regression/middlebury-${alg})
     add_test(NAME regression.middlebury.${alg}
              COMMAND sh -c "$<TARGET_FILE:canopy-stereo> --middlebury ${CANOPY_MIDDLEBURY_ROOT} --output ${dir} --algorithm ${alg} && $<TARGET_FILE:canopy-eval> --middlebury ${CANOPY_MIDDLEBURY_ROOT} --result ${dir} --json ${dir}.json > ${dir}.txt && cat ${dir}.txt && grep mean/nonocc ${dir}.txt | awk '{print \"middlebury ${alg} nonocc mean: bad1_all=\" $3 \"% bad1_valid=\" $5 \"% density=\" $7 \"%\"}' > ${dir}.summary.txt")

@@ -14,6 +14,7 @@
 #include "canopy/eval/plots.h"
 #include "canopy/eval/report.h"
 #include "canopy/eval/sequence_eval.h"
+#include "canopy/eval/summary.h"
 #include "canopy/tools/cli.h"
 #include "canopy/tools/progress.h"
 
@@ -30,9 +31,12 @@ constexpr const char* kUsage =
     "usage: canopy-eval --truth SEQ... --result OUT... [--max-range M] [--json FILE] [--plots "
     "DIR]\n"
     "       canopy-eval --middlebury ROOT --result DIR [--json FILE]\n"
+    "       canopy-eval --summary JSON... [--labels NAME...] [--pooled JSON] [--table CSV]\n"
     "  Sequence mode: truth and result folders pair up in order; scores are aggregated.\n"
     "  Middlebury mode: DIR/<scene>.png is a 16-bit KITTI disparity (d*256) of the scene's left "
-    "image.\n";
+    "image.\n"
+    "  Summary mode: per-sequence canopy-eval JSON files to each figure's pooled value, median,\n"
+    "  10th-percentile and worst sequence; --table writes one CSV row per sequence.\n";
 
 struct Options {
     std::vector<fs::path> truth;
@@ -40,11 +44,28 @@ struct Options {
     fs::path middleburyRoot;
     fs::path jsonPath;
     fs::path plotsDir;
+    std::vector<fs::path> summaryJson;
+    std::vector<std::string> labels;
+    fs::path pooledJson;
+    fs::path tablePath;
     double maxRangeM = kDefaultMaxRangeM;
 };
 
 // The usage problem of a parsed command line, or "" when it is sound.
+std::string checkSummary(const Options& options) {
+    if (!options.truth.empty() || !options.results.empty() || !options.middleburyRoot.empty() ||
+        !options.plotsDir.empty() || !options.jsonPath.empty())
+        return "--summary excludes --truth, --result, --middlebury, --json and --plots";
+    if (!options.labels.empty() && options.labels.size() != options.summaryJson.size())
+        return "--labels lists " + std::to_string(options.labels.size()) +
+               " name(s) but --summary lists " + std::to_string(options.summaryJson.size());
+    return {};
+}
+
 std::string checkCombination(const Options& options) {
+    if (!options.summaryJson.empty()) return checkSummary(options);
+    if (!options.labels.empty() || !options.pooledJson.empty() || !options.tablePath.empty())
+        return "--labels, --pooled and --table apply to --summary only";
     if (options.results.empty()) return "--result is required";
     if (!options.middleburyRoot.empty()) {
         if (!options.truth.empty()) return "--middlebury and --truth exclude each other";
@@ -69,6 +90,10 @@ std::optional<int> parse(int argc, char** argv, Options& options) {
     app.add_option("--middlebury", options.middleburyRoot, "Middlebury v2 root (scene folders)");
     app.add_option("--json", options.jsonPath, "also write the scores as JSON");
     app.add_option("--plots", options.plotsDir, "also write the plots (sequence mode)");
+    app.add_option("--summary", options.summaryJson, "per-sequence canopy-eval JSON files");
+    app.add_option("--labels", options.labels, "a name per --summary file (default: file stem)");
+    app.add_option("--pooled", options.pooledJson, "canopy-eval JSON of all sequences together");
+    app.add_option("--table", options.tablePath, "write the per-sequence figures as CSV");
     app.add_option("--max-range", options.maxRangeM, "score up to M metres (default 10)")
         ->check(CLI::PositiveNumber);
     if (auto exit = cli.parse(argc, argv)) return exit;
@@ -148,9 +173,33 @@ int runMiddlebury(const Options& options) {
     return kExitOk;
 }
 
+int runSummary(const Options& options) {
+    std::vector<ScoredDocument> sequences;
+    for (size_t i = 0; i < options.summaryJson.size(); ++i) {
+        const fs::path& path = options.summaryJson[i];
+        auto document = readScoredDocument(
+            path, options.labels.empty() ? path.stem().string() : options.labels[i]);
+        if (!document) return fail(document.error());
+        sequences.push_back(std::move(document.value()));
+    }
+    std::optional<ScoredDocument> pooled;
+    if (!options.pooledJson.empty()) {
+        auto document = readScoredDocument(options.pooledJson, "pooled");
+        if (!document) return fail(document.error());
+        pooled = std::move(document.value());
+    }
+    printSummary(std::cout, summarize(sequences, pooled ? &*pooled : nullptr), sequences.size());
+    if (!options.tablePath.empty()) {
+        if (auto status = writeSequenceTable(options.tablePath, sequences); !status)
+            return fail(status.error());
+    }
+    return kExitOk;
+}
+
 int run(int argc, char** argv) {
     Options options;
     if (auto exit = parse(argc, argv, options)) return *exit;
+    if (!options.summaryJson.empty()) return runSummary(options);
     return options.middleburyRoot.empty() ? runSequences(options) : runMiddlebury(options);
 }
 

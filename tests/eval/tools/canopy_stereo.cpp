@@ -1,6 +1,6 @@
 // canopy-stereo: runs the project's DisparityStage (algo/) on the Middlebury v2
 // scenes, writing DIR/<scene>.png (16-bit KITTI) for `canopy-eval --middlebury`.
-//   canopy-stereo --middlebury ROOT --output DIR [--algorithm bm|sgbm|sgbm3way]
+//   canopy-stereo --middlebury ROOT --output DIR [--algorithm bm|sgbm|sgbm3way|sgm]
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -23,7 +23,7 @@ namespace fs = std::filesystem;
 constexpr int kDisparityStep = 16;
 
 constexpr const char* kSynopsis =
-    "usage: canopy-stereo --middlebury ROOT --output DIR [--algorithm bm|sgbm|sgbm3way]\n";
+    "usage: canopy-stereo --middlebury ROOT --output DIR [--algorithm bm|sgbm|sgbm3way|sgm]\n";
 
 }  // namespace
 
@@ -38,11 +38,12 @@ int main(int argc, char** argv) {
     const std::map<std::string, canopy::algo::DisparityAlgorithm> algorithms{
         {"bm", canopy::algo::DisparityAlgorithm::kBlockMatching},
         {"sgbm", canopy::algo::DisparityAlgorithm::kSgbm},
-        {"sgbm3way", canopy::algo::DisparityAlgorithm::kSgbm3Way}};
+        {"sgbm3way", canopy::algo::DisparityAlgorithm::kSgbm3Way},
+        {"sgm", canopy::algo::DisparityAlgorithm::kSgm}};
     app.add_option("--middlebury", root, "Middlebury v2 root (scene folders)")->required();
     app.add_option("--output", output, "the folder to write")->required();
     std::string algorithm;
-    app.add_option("--algorithm", algorithm, "bm, sgbm or sgbm3way (default: algo's)")
+    app.add_option("--algorithm", algorithm, "bm, sgbm, sgbm3way or sgm (default: algo's)")
         ->check(CLI::IsMember(algorithms));
     if (auto exit = cli.parse(argc, argv)) return *exit;
     if (!algorithm.empty()) params.algorithm = algorithms.at(algorithm);
