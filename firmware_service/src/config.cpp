@@ -46,8 +46,7 @@ constexpr Choice kFeatureModes[] = {{"manual", drivers::FeatureMode::kManual},
 constexpr Choice kMeterSides[] = {{"reference", true}, {"polarized", false}};
 constexpr Choice kDisparityAlgorithms[] = {{"bm", algo::DisparityAlgorithm::kBlockMatching},
                                            {"sgbm", algo::DisparityAlgorithm::kSgbm},
-                                           {"sgbm3way", algo::DisparityAlgorithm::kSgbm3Way},
-                                           {"sgm", algo::DisparityAlgorithm::kSgm}};
+                                           {"sgbm3way", algo::DisparityAlgorithm::kSgbm3Way}};
 constexpr Choice kGroundMethods[] = {{"ransac", algo::GroundMethod::kRansac},
                                      {"kmeans", algo::GroundMethod::kKmeans}};
 constexpr Choice kSchedPolicies[] = {
@@ -266,7 +265,6 @@ constexpr Key<Dds> kDdsKeys[] = {
     text("ros_obstacle_topic", &Dds::rosObstacleTopic, "-", kRestart),
     flag("publish_label_image", &Dds::publishLabelImage, kRestart),
     flag("shared_memory", &Dds::sharedMemory, kRestart),
-    flag("refuse_duplicate_sensor", &Dds::refuseDuplicateSensor, kRestart),
 };
 
 // [threads.<name>], one per thread of the thread table: 1-99 for fifo/rr is
