@@ -28,8 +28,9 @@ struct TrunkTrace {
     int viewMax = -1;
     int seenMin = std::numeric_limits<int>::max();
     int seenMax = -1;
-    std::vector<double> viewDepthsM;  // axis depth minus the radius, in-view samples
-    std::vector<double> seenDepthsM;  // truth depths of the matching pixels
+    std::vector<double> viewDepthsM;    // axis depth minus the radius, in-view samples
+    std::vector<double> seenDepthsM;    // truth depths of the matching pixels
+    std::vector<double> seenRowPixels;  // matching pixels per seen row
     int seenPixels = 0;
 };
 
@@ -41,6 +42,7 @@ void traceRow(const cv::Mat& truthLabels, const cv::Mat& truthDisparityPx,
     const double tolM = kSurfaceDepthFraction * zM + kSurfaceDepthM;
     const auto* labels = truthLabels.ptr<uint8_t>(row);
     const auto* disparity = truthDisparityPx.ptr<float>(row);
+    const int before = trace.seenPixels;
     for (int c = c0; c <= c1; ++c) {
         if (labels[c] != toByte(ClassId::kTrunk) || !(disparity[c] > 0.0F)) continue;
         const double depthM = camera.focalPx * camera.baselineM / static_cast<double>(disparity[c]);
@@ -50,6 +52,7 @@ void traceRow(const cv::Mat& truthLabels, const cv::Mat& truthDisparityPx,
         trace.seenMin = std::min(trace.seenMin, c0);
         trace.seenMax = std::max(trace.seenMax, c1);
     }
+    if (trace.seenPixels > before) trace.seenRowPixels.push_back(trace.seenPixels - before);
 }
 
 TrunkTrace traceTrunk(const SceneTrunk& trunk, const CameraPose& pose, const PinholeCamera& camera,
@@ -144,6 +147,7 @@ std::vector<TrunkObject> truthTrunksInFrame(const std::vector<SceneTrunk>& trunk
             object.uMinPx = trace.seenMin;
             object.uMaxPx = trace.seenMax;
             object.depthM = median(trace.seenDepthsM);
+            object.seenWidthM = median(trace.seenRowPixels) * object.depthM / camera.focalPx;
         } else {
             object.uMinPx = trace.viewMin;
             object.uMaxPx = trace.viewMax;

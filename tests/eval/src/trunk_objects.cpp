@@ -253,7 +253,9 @@ void TrunkScorer::addFrame(const std::vector<TrunkObject>& truth,
         if (!truth[t].scored || std::isnan(truth[t].depthM) || !inRange(truth[t])) continue;
         ++counts_.truthObjects;
         if (truthMatched[t]) ++counts_.matchedTruth;
-        if (truth[t].diameterM < config_.narrowDiameterM) {
+        const double seenM =
+            std::isnan(truth[t].seenWidthM) ? truth[t].diameterM : truth[t].seenWidthM;
+        if (seenM < config_.narrowDiameterM) {
             ++counts_.narrowTruth;
             if (truthMatched[t]) ++counts_.narrowMatchedTruth;
         }

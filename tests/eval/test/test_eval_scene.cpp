@@ -197,6 +197,8 @@ TEST(SceneTrunks, projectsTheAxisAndMeasuresTheVisibleSurface) {
     EXPECT_NEAR(sut[0].depthM, kSurfaceDepthM, 1e-4);
     EXPECT_NEAR(sut[0].diameterM, kTrunkDiameterM, kTol);  // exact, from scene.json
     EXPECT_EQ(sut[0].pixelCount, kTrunkPixels.area());
+    // 5 px a row at 3.8 m, f = 50 px: the width seen, for the narrow split.
+    EXPECT_NEAR(sut[0].seenWidthM, kTrunkPixels.width * kSurfaceDepthM / kCamera.focalPx, 1e-4);
 }
 
 TEST(SceneTrunks, trunkHiddenBehindAnotherIsKeptButNotScored) {

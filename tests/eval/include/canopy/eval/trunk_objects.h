@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <vector>
 
@@ -30,6 +31,9 @@ struct TrunkObject {
     // too few visible pixels). It takes part in matching, so a detection of it
     // is no false trunk, but is itself neither counted nor missed.
     bool scored = true;
+    // Truth only: the width seen in the image (m) when diameterM is the exact
+    // one (scene.json); the narrow split uses it. NaN: diameterM is the seen width.
+    double seenWidthM = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct TrunkMatchConfig {
