@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -101,6 +102,35 @@ TEST(SimRandom, DrawStaysInItsRanges) {
     // Half the draws hold water (so water is scored), a fifth are dusk.
     EXPECT_NEAR(static_cast<double>(water) / kDrawSeeds, 0.5, 0.08);
     EXPECT_NEAR(static_cast<double>(dusk) / kDrawSeeds, 0.2, 0.06);
+}
+
+// Over a handful of seeds the draw holds every obstacle kind the presets
+// lack, in their size ranges, and logs lie near horizontal.
+TEST(SimRandom, DrawsUndergrowthRocksAndLogs) {
+    constexpr int kSeeds = 12;
+    constexpr int kFramesSeen = 30;
+    std::map<std::string, int> kinds;
+    for (uint32_t seed = 1; seed <= kSeeds; ++seed) {
+        SimConfig config;
+        config.preset = kRandomPresetName;
+        config.seed = seed;
+        auto sut = Renderer::create(config);
+        ASSERT_TRUE(sut.ok());
+        for (const ObstacleTruth& o : sut->sceneTruth(kFramesSeen).obstacles) {
+            ++kinds[o.kind];
+            if (o.kind == "log") {
+                EXPECT_GE(o.sizeYM, 0.15 - 1e-9);
+                EXPECT_LE(o.sizeYM, 0.6 + 1e-9);
+                EXPECT_LT(o.sizeZM, o.sizeYM + 0.5 + 1e-9);  // propped at most 0.5 m
+            }
+            if (o.kind == "bush" || o.kind == "fern") {
+                EXPECT_LE(o.sizeZM, 1.5 + 1e-6);
+            }
+        }
+    }
+    for (const char* kind : {"rock", "bush", "fern", "log"}) {
+        EXPECT_GT(kinds[kind], 0) << kind;
+    }
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include <numbers>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -202,7 +203,7 @@ TEST_F(SceneTruthTest, FilesFollowTheSpec) {
 }
 
 TEST_F(SceneTruthTest, ReprojectedTrunksLandOnTrunkLabels) {
-    for (const char* preset : {"moderate", "complex", "standing-water"}) {
+    for (const char* preset : {"moderate", "complex", "standing-water", "random"}) {
         SCOPED_TRACE(preset);
         render(preset, 5);
         const Tally onAxis = tally(trunkProbes(0.0), {ClassId::kTrunk});
@@ -215,12 +216,16 @@ TEST_F(SceneTruthTest, ReprojectedTrunksLandOnTrunkLabels) {
 }
 
 TEST_F(SceneTruthTest, ReprojectedObstaclesLandOnObstacleLabels) {
-    render("complex", 6);
-    const Tally t = tally(obstacleProbes(), {ClassId::kObstacle, ClassId::kTrunk});
-    EXPECT_GE(t.probes, kMinProbes);
-    EXPECT_GE(t.share(), kMinObstacleHitShare) << t.hits << "/" << t.probes;
-    const Tally obstacle = tally(obstacleProbes(), {ClassId::kObstacle});
-    EXPECT_GE(obstacle.share(), 0.6) << obstacle.hits << "/" << obstacle.probes;
+    for (const auto& [preset, seed] :
+         {std::pair{"complex", 6U}, std::pair{"random", 3U}, std::pair{"random", 8U}}) {
+        SCOPED_TRACE(std::string(preset) + " " + std::to_string(seed));
+        render(preset, seed);
+        const Tally t = tally(obstacleProbes(), {ClassId::kObstacle, ClassId::kTrunk});
+        EXPECT_GE(t.probes, kMinProbes);
+        EXPECT_GE(t.share(), kMinObstacleHitShare) << t.hits << "/" << t.probes;
+        const Tally obstacle = tally(obstacleProbes(), {ClassId::kObstacle});
+        EXPECT_GE(obstacle.share(), 0.6) << obstacle.hits << "/" << obstacle.probes;
+    }
 }
 
 }  // namespace

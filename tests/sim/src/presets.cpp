@@ -202,6 +202,13 @@ ScenePreset randomPreset(uint32_t seed) {
     p.maxTrunkTiltDeg = objects.range(5.0, 30.0);
     p.rockDensity = objects.range(0.0, 2.5);
     p.bushDensity = objects.range(0.0, 3.0);
+    p.stepRuleLabels = true;
+    p.bushClumpDensity = objects.range(0.0, 2.5);
+    p.trunkBaseBushChance = objects.range(0.0, 0.6);
+    p.bigRockDensity = objects.range(0.0, 2.0);
+    p.rockFieldDensity = objects.next() < 0.4 ? objects.range(0.1, 0.6) : 0.0;
+    p.logDensity = objects.range(0.0, 1.5);
+    p.proppedLogShare = objects.range(0.0, 0.5);
     HashStream light(hashCombine(base, kTagRandomLight));
     drawLight(light, p);
     HashStream mount(hashCombine(base, kTagRandomMount));

@@ -515,6 +515,7 @@ Sample Renderer::Impl::tracePrimary(const CameraFrame& cam, const TileGrid& grid
         case SurfaceKind::kPrimitive:
             s.radiance = shadePrimitive(*hitPrim, p, footprintM);
             s.label = toByte(hitPrim->kind == Primitive::Kind::kTrunk ? ClassId::kTrunk
+                             : hitPrim->groundLabel                   ? ClassId::kGround
                                                                       : ClassId::kObstacle);
             break;
         case SurfaceKind::kWater:

@@ -50,6 +50,9 @@ enum SeedTag : uint32_t {
     kTagRipple,
     kTagMud,
     kTagCover,
+    kTagUndergrowth,
+    kTagBaseBush,
+    kTagLog,
 };
 
 // Linear-RGB albedos (x = R, y = G, z = B). Bark spans the soil's range on
@@ -69,6 +72,8 @@ constexpr Vec3 kBushDark{0.04, 0.12, 0.03};
 constexpr Vec3 kBushLight{0.12, 0.24, 0.06};
 constexpr Vec3 kCanopyDark{0.02, 0.05, 0.015};
 constexpr Vec3 kCanopyLight{0.07, 0.14, 0.04};
+constexpr Vec3 kFernDark{0.06, 0.16, 0.03};
+constexpr Vec3 kFernLight{0.2, 0.33, 0.08};
 constexpr Vec3 kMud{0.09, 0.07, 0.05};
 constexpr Vec3 kMudWet{0.05, 0.04, 0.03};
 constexpr Vec3 kCoverDark{0.05, 0.13, 0.03};
@@ -164,8 +169,110 @@ Primitive makeBlob(Primitive::Kind kind, Vec3 centre, Vec3 radii, uint32_t seed)
     return p;
 }
 
+Primitive makeLog(Vec3 a, Vec3 b, double radiusM, uint32_t seed) {
+    Primitive p;
+    p.kind = Primitive::Kind::kLog;
+    p.anchor = a;
+    p.lengthM = length(b - a);
+    p.axis = (b - a) * (1.0 / p.lengthM);
+    p.radiusM = radiusM;
+    // Bark angle measured from "up", so moss and seams sit the same on every log.
+    p.textureU = normalize(Vec3{0, 0, 1} - p.axis * p.axis.z);
+    p.textureV = cross(p.axis, p.textureU);
+    p.seed = seed;
+    boxOfSegment(a, b, radiusM, p.boxMin, p.boxMax);
+    return p;
+}
+
+Primitive makeBox(Vec3 centre, Vec3 half, double yawDeg, uint32_t seed) {
+    Primitive p;
+    p.kind = Primitive::Kind::kBox;
+    p.anchor = centre;
+    p.radii = half;
+    const double yaw = yawDeg * kDegToRad;
+    p.textureU = {std::cos(yaw), std::sin(yaw), 0.0};
+    p.textureV = {-std::sin(yaw), std::cos(yaw), 0.0};
+    p.seed = seed;
+    const Vec3 extent{std::fabs(p.textureU.x) * half.x + std::fabs(p.textureV.x) * half.y,
+                      std::fabs(p.textureU.y) * half.x + std::fabs(p.textureV.y) * half.y, half.z};
+    p.boxMin = centre - extent;
+    p.boxMax = centre + extent;
+    return p;
+}
+
+namespace {
+
+// Capped cylinder (a log): the side, then the two end discs.
+bool intersectLog(const Primitive& prim, Vec3 origin, Vec3 dir, double tMin, double tMax,
+                  double& t) {
+    const Vec3 w = origin - prim.anchor;
+    const double wa = dot(w, prim.axis);
+    const double da = dot(dir, prim.axis);
+    const Vec3 wp = w - prim.axis * wa;
+    const Vec3 dp = dir - prim.axis * da;
+    const double a = dot(dp, dp);
+    const double b = dot(wp, dp);
+    const double r2 = prim.radiusM * prim.radiusM;
+    const double c = dot(wp, wp) - r2;
+    double best = tMax;
+    bool found = false;
+    if (c >= 0.0 && a > 1e-12) {
+        const double disc = b * b - a * c;
+        if (disc >= 0.0) {
+            const double hit = (-b - std::sqrt(disc)) / a;
+            const double s = wa + hit * da;
+            if (hit > tMin && hit < best && s >= 0.0 && s <= prim.lengthM) {
+                best = hit;
+                found = true;
+            }
+        }
+    }
+    if (std::fabs(da) > 1e-12) {
+        for (const double cap : {0.0, prim.lengthM}) {
+            const double hit = (cap - wa) / da;
+            if (hit <= tMin || hit >= best) continue;
+            const Vec3 q = wp + dp * hit;
+            if (dot(q, q) <= r2) {
+                best = hit;
+                found = true;
+            }
+        }
+    }
+    if (found) t = best;
+    return found;
+}
+
+// Box yawed about z: slab test in its own frame.
+bool intersectBox(const Primitive& prim, Vec3 origin, Vec3 dir, double tMin, double tMax,
+                  double& t) {
+    const Vec3 w = origin - prim.anchor;
+    const double o[3] = {dot(w, prim.textureU), dot(w, prim.textureV), w.z};
+    const double d[3] = {dot(dir, prim.textureU), dot(dir, prim.textureV), dir.z};
+    const double h[3] = {prim.radii.x, prim.radii.y, prim.radii.z};
+    double enter = -1e30;
+    double exit = 1e30;
+    for (int i = 0; i < 3; ++i) {
+        if (std::fabs(d[i]) < 1e-12) {
+            if (std::fabs(o[i]) > h[i]) return false;
+            continue;
+        }
+        double t0 = (-h[i] - o[i]) / d[i];
+        double t1 = (h[i] - o[i]) / d[i];
+        if (t0 > t1) std::swap(t0, t1);
+        enter = std::max(enter, t0);
+        exit = std::min(exit, t1);
+    }
+    if (enter > exit || enter <= tMin || enter >= tMax) return false;
+    t = enter;
+    return true;
+}
+
+}  // namespace
+
 bool intersectPrimitive(const Primitive& prim, Vec3 origin, Vec3 dir, double tMin, double tMax,
                         double& t) {
+    if (prim.kind == Primitive::Kind::kLog) return intersectLog(prim, origin, dir, tMin, tMax, t);
+    if (prim.kind == Primitive::Kind::kBox) return intersectBox(prim, origin, dir, tMin, tMax, t);
     if (prim.kind == Primitive::Kind::kTrunk) {
         const Vec3 w = origin - prim.anchor;
         const double wa = dot(w, prim.axis);
@@ -202,6 +309,21 @@ bool intersectPrimitive(const Primitive& prim, Vec3 origin, Vec3 dir, double tMi
 
 Vec3 primitiveNormal(const Primitive& prim, Vec3 point) {
     const Vec3 w = point - prim.anchor;
+    if (prim.kind == Primitive::Kind::kLog) {
+        constexpr double kCapToleranceM = 1e-6;
+        const double s = dot(w, prim.axis);
+        if (s < kCapToleranceM) return prim.axis * -1.0;
+        if (s > prim.lengthM - kCapToleranceM) return prim.axis;
+        return normalize(w - prim.axis * s);
+    }
+    if (prim.kind == Primitive::Kind::kBox) {
+        const double l[3] = {dot(w, prim.textureU) / prim.radii.x,
+                             dot(w, prim.textureV) / prim.radii.y, w.z / prim.radii.z};
+        const Vec3 axes[3] = {prim.textureU, prim.textureV, {0, 0, 1}};
+        int k = 0;
+        for (int i = 1; i < 3; ++i) k = std::fabs(l[i]) > std::fabs(l[k]) ? i : k;
+        return l[k] < 0.0 ? axes[k] * -1.0 : axes[k];
+    }
     if (prim.kind == Primitive::Kind::kTrunk) return normalize(w - prim.axis * dot(w, prim.axis));
     const Vec3 r2{prim.radii.x * prim.radii.x, prim.radii.y * prim.radii.y,
                   prim.radii.z * prim.radii.z};
@@ -544,6 +666,10 @@ void World::addCellObjects(int ix, int iy, std::vector<Primitive>& out) const {
             if (inWaterArea(x, y, r + 0.2)) continue;
             out.push_back(makeTrunk({x, y, groundHeight(x, y)}, r, preset_.canopyHeightM + 1.0,
                                     tilt, az, texSeed));
+            if (preset_.trunkBaseBushChance > 0.0) {
+                const Primitive trunk = out.back();
+                addBaseBushes(trunk, hash2(hashCombine(seed_, kTagBaseBush), ix * 64 + i, iy), out);
+            }
         }
     }
     for (const bool bush : {false, true}) {
@@ -562,7 +688,152 @@ void World::addCellObjects(int ix, int iy, std::vector<Primitive>& out) const {
             const Vec3 c{x, y, groundHeight(x, y) + radii.z * (1.0 - 2.0 * sink)};
             out.push_back(makeBlob(bush ? Primitive::Kind::kBush : Primitive::Kind::kRock, c, radii,
                                    texSeed));
+            out.back().groundLabel =
+                preset_.stepRuleLabels && 2.0 * radii.z * (1.0 - sink) <= kTraversableStepM;
         }
+    }
+    addUndergrowth(ix, iy, out);
+}
+
+bool World::freeForObject(double x, double y, double radiusM, double topM) const {
+    constexpr double kCameraClearanceM = 0.25;  // nothing reaches this close below the camera
+    constexpr double kRigHalfWidthM = 0.6;
+    auto nearStart = [](double px, double py) {
+        return px > -3.0 && px < 2.5 && std::fabs(py) < 2.0;
+    };
+    if (nearStart(x, y) || inWaterArea(x, y, radiusM)) return false;
+    const double mount = preset_.drawnMount ? preset_.mountHeightM : 1.3;
+    const bool tall = topM > mount - kCameraClearanceM;
+    return !(tall && std::fabs(y) < radiusM + kRigHalfWidthM);
+}
+
+// A rock of visible height h: rounded (ellipsoid, 30 % sunk) or angular (a
+// yawed box sunk by 15 % of h plus what the slope needs), grey or mossy.
+void World::addRock(Vec3 at, double h, uint32_t hash, std::vector<Primitive>& out) const {
+    HashStream rng(hash);
+    const double wide = h * rng.range(0.5, 1.1);
+    const double deep = h * rng.range(0.5, 1.1);
+    const bool angular = rng.next() < 0.5;
+    const uint8_t style = rng.next() < 0.45 ? Primitive::kMossy : Primitive::kPlain;
+    const double yaw = rng.range(0.0, 180.0);
+    if (!freeForObject(at.x, at.y, std::max(wide, deep), at.z + h)) return;
+    if (angular) {
+        const double sinkM = 0.15 * h + 0.25 * std::max(wide, deep) + preset_.bumpAmplitudeM;
+        const Vec3 half{wide, deep, 0.5 * (h + sinkM)};
+        out.push_back(makeBox({at.x, at.y, at.z + h - half.z}, half, yaw, rng.nextHash()));
+    } else {
+        constexpr double kSink = 0.3;
+        const double rz = h / (2.0 - 2.0 * kSink);
+        out.push_back(makeBlob(Primitive::Kind::kRock,
+                               {at.x, at.y, at.z + rz * (1.0 - 2.0 * kSink)}, {wide, deep, rz},
+                               rng.nextHash()));
+    }
+    out.back().style = style;
+    out.back().groundLabel = h <= kTraversableStepM;
+}
+
+// A bush (round) or fern (wide, flat, bright fronds) of visible height h.
+void World::addBush(Vec3 at, double h, uint32_t hash, std::vector<Primitive>& out) const {
+    HashStream rng(hash);
+    constexpr double kSink = 0.3;
+    const bool fern = rng.next() < 0.4;
+    const double spread = fern ? rng.range(0.8, 1.3) : rng.range(0.4, 0.8);
+    const Vec3 radii{h * spread, h * spread * rng.range(0.8, 1.2), h / (2.0 - 2.0 * kSink)};
+    if (!freeForObject(at.x, at.y, std::max(radii.x, radii.y), at.z + h)) return;
+    out.push_back(makeBlob(Primitive::Kind::kBush,
+                           {at.x, at.y, at.z + radii.z * (1.0 - 2.0 * kSink)}, radii,
+                           rng.nextHash()));
+    out.back().style = fern ? Primitive::kFern : Primitive::kPlain;
+}
+
+// 1-3 bushes or ferns hugging a trunk's base, on any side (also in front).
+void World::addBaseBushes(const Primitive& trunk, uint32_t hash,
+                          std::vector<Primitive>& out) const {
+    HashStream rng(hash);
+    if (rng.next() >= preset_.trunkBaseBushChance) return;
+    const int n = 1 + static_cast<int>(rng.next() * 3.0);
+    const Vec3 base = trunk.anchor + trunk.axis * kTrunkBuryM;
+    for (int k = 0; k < n; ++k) {
+        const double angle = rng.range(0.0, 2.0 * std::numbers::pi);
+        const double h = rng.range(0.3, 1.2);
+        const double dist = trunk.radiusM + rng.range(0.0, 0.4);
+        const double x = base.x + dist * std::cos(angle);
+        const double y = base.y + dist * std::sin(angle);
+        addBush({x, y, groundHeight(x, y)}, h, rng.nextHash(), out);
+    }
+}
+
+// A fallen log: a capped cylinder lying on the ground (sunk by a fifth of
+// its radius at both ends) or with one end propped on a rock.
+void World::addLog(double x, double y, uint32_t hash, std::vector<Primitive>& out) const {
+    HashStream rng(hash);
+    const double lengthM = rng.range(1.5, 7.0);
+    const double radius = 0.5 * rng.range(0.15, 0.6);
+    const double yaw = rng.range(0.0, std::numbers::pi);
+    const bool propped = rng.next() < preset_.proppedLogShare;
+    const double lift = propped ? rng.range(0.2, 0.5) : 0.0;
+    const Vec3 dir{std::cos(yaw), std::sin(yaw), 0.0};
+    const double ax = x - 0.5 * lengthM * dir.x;
+    const double ay = y - 0.5 * lengthM * dir.y;
+    const double bx = x + 0.5 * lengthM * dir.x;
+    const double by = y + 0.5 * lengthM * dir.y;
+    const double sunk = 0.8 * radius;
+    const Vec3 a{ax, ay, groundHeight(ax, ay) + sunk};
+    const Vec3 b{bx, by, groundHeight(bx, by) + sunk + lift};
+    // The whole log must be clear of water, the start and the camera.
+    for (const double w : {0.0, 0.5, 1.0}) {
+        const Vec3 q = lerp(a, b, w);
+        if (!freeForObject(q.x, q.y, radius, q.z + radius)) return;
+    }
+    const uint32_t texSeed = rng.nextHash();
+    out.push_back(makeLog(a, b, radius, texSeed));
+    out.back().style = rng.next() < 0.5 ? Primitive::kMossy : Primitive::kPlain;
+    if (propped) {  // the support under the raised end, its top at the log's underside
+        const double support = groundHeight(bx, by);
+        addRock({bx, by, support}, b.z - radius - support + 0.05, rng.nextHash(), out);
+    }
+}
+
+void World::addUndergrowth(int ix, int iy, std::vector<Primitive>& out) const {
+    const double x0 = ix * kCellM;
+    const double y0 = iy * kCellM;
+    HashStream rng(hash2(hashCombine(seed_, kTagUndergrowth), ix, iy));
+    const int clumps = poisson(preset_.bushClumpDensity * kCellAreaPer100M2, rng);
+    for (int i = 0; i < clumps; ++i) {
+        const double cx = x0 + rng.range(0.0, kCellM);
+        const double cy = y0 + rng.range(0.0, kCellM);
+        const int n = 2 + static_cast<int>(rng.next() * 4.0);
+        for (int k = 0; k < n; ++k) {
+            const double x = cx + rng.range(-1.2, 1.2);
+            const double y = cy + rng.range(-1.2, 1.2);
+            addBush({x, y, groundHeight(x, y)}, rng.range(0.3, 1.5), rng.nextHash(), out);
+        }
+    }
+    const int rocks = poisson(preset_.bigRockDensity * kCellAreaPer100M2, rng);
+    for (int i = 0; i < rocks; ++i) {
+        const double x = x0 + rng.range(0.0, kCellM);
+        const double y = y0 + rng.range(0.0, kCellM);
+        const double u = rng.next();
+        addRock({x, y, groundHeight(x, y)}, 0.1 + 1.1 * u * u, rng.nextHash(), out);
+    }
+    const int fields = poisson(preset_.rockFieldDensity * kCellAreaPer100M2, rng);
+    for (int i = 0; i < fields; ++i) {
+        const double cx = x0 + rng.range(0.0, kCellM);
+        const double cy = y0 + rng.range(0.0, kCellM);
+        const double radius = rng.range(1.5, 4.0);
+        const int n = 5 + static_cast<int>(rng.next() * 11.0);
+        for (int k = 0; k < n; ++k) {
+            const double x = cx + rng.range(-radius, radius);
+            const double y = cy + rng.range(-radius, radius);
+            addRock({x, y, groundHeight(x, y)}, rng.range(0.1, 0.45), rng.nextHash(), out);
+        }
+    }
+    HashStream logs(hash2(hashCombine(seed_, kTagLog), ix, iy));
+    const int n = poisson(preset_.logDensity * kCellAreaPer100M2, logs);
+    for (int i = 0; i < n; ++i) {
+        const double x = x0 + logs.range(0.0, kCellM);
+        const double y = y0 + logs.range(0.0, kCellM);
+        addLog(x, y, logs.nextHash(), out);
     }
 }
 
@@ -617,7 +888,9 @@ TrunkTruth trunkTruth(const Primitive& p, Vec3 origin) {
 // above that level.
 ObstacleTruth blobTruth(const Primitive& p, double groundZ, Vec3 origin) {
     ObstacleTruth o;
-    o.kind = p.kind == Primitive::Kind::kRock ? "rock" : "bush";
+    o.kind = p.kind == Primitive::Kind::kRock ? "rock"
+             : p.style == Primitive::kFern    ? "fern"
+                                              : "bush";
     const double below = (groundZ - p.anchor.z) / p.radii.z;  // > 0: centre under ground
     const double widest = below > 0.0 ? std::sqrt(std::max(0.0, 1.0 - below * below)) : 1.0;
     o.xM = p.anchor.x - origin.x;
@@ -626,6 +899,36 @@ ObstacleTruth blobTruth(const Primitive& p, double groundZ, Vec3 origin) {
     o.sizeXM = 2.0 * p.radii.x * widest;
     o.sizeYM = 2.0 * p.radii.y * widest;
     o.sizeZM = p.anchor.z + p.radii.z - groundZ;
+    return o;
+}
+
+// A log: base centre on the ground under its midpoint, x along its axis.
+ObstacleTruth logTruth(const Primitive& p, const World& world, Vec3 origin) {
+    const Vec3 mid = p.anchor + p.axis * (0.5 * p.lengthM);
+    const double groundZ = world.groundHeight(mid.x, mid.y);
+    ObstacleTruth o;
+    o.kind = "log";
+    o.xM = mid.x - origin.x;
+    o.yM = mid.y - origin.y;
+    o.zM = groundZ - origin.z;
+    o.sizeXM = p.lengthM * std::hypot(p.axis.x, p.axis.y) + 2.0 * p.radiusM * std::fabs(p.axis.z);
+    o.sizeYM = 2.0 * p.radiusM;
+    o.sizeZM = mid.z + p.radiusM - groundZ;
+    o.yawDeg = std::atan2(p.axis.y, p.axis.x) * kRadToDeg;
+    return o;
+}
+
+// An angular rock (box): base centre where its axis leaves the ground.
+ObstacleTruth boxTruth(const Primitive& p, double groundZ, Vec3 origin) {
+    ObstacleTruth o;
+    o.kind = "rock";
+    o.xM = p.anchor.x - origin.x;
+    o.yM = p.anchor.y - origin.y;
+    o.zM = groundZ - origin.z;
+    o.sizeXM = 2.0 * p.radii.x;
+    o.sizeYM = 2.0 * p.radii.y;
+    o.sizeZM = p.anchor.z + p.radii.z - groundZ;
+    o.yawDeg = std::atan2(p.textureU.y, p.textureU.x) * kRadToDeg;
     return o;
 }
 
@@ -640,10 +943,20 @@ void World::truthObjects(double xMin, double xMax, double yMin, double yMax, Vec
         if (p.anchor.x < xMin || p.anchor.x >= xMax || p.anchor.y < yMin || p.anchor.y >= yMax) {
             continue;
         }
-        if (p.kind == Primitive::Kind::kTrunk) {
-            trunks.push_back(trunkTruth(p, origin));
-        } else {
-            obstacles.push_back(blobTruth(p, groundHeight(p.anchor.x, p.anchor.y), origin));
+        switch (p.kind) {
+            case Primitive::Kind::kTrunk:
+                trunks.push_back(trunkTruth(p, origin));
+                break;
+            case Primitive::Kind::kRock:
+            case Primitive::Kind::kBush:
+                obstacles.push_back(blobTruth(p, groundHeight(p.anchor.x, p.anchor.y), origin));
+                break;
+            case Primitive::Kind::kLog:
+                obstacles.push_back(logTruth(p, *this, origin));
+                break;
+            case Primitive::Kind::kBox:
+                obstacles.push_back(boxTruth(p, groundHeight(p.anchor.x, p.anchor.y), origin));
+                break;
         }
     }
 }
@@ -747,7 +1060,7 @@ Vec3 World::surfaceCover(double x, double y, double footprintM, double grain, Ve
 
 Vec3 World::primitiveAlbedo(const Primitive& prim, Vec3 p, double footprintM) const {
     const Vec3 w = p - prim.anchor;
-    if (prim.kind == Primitive::Kind::kTrunk) {
+    if (prim.kind == Primitive::Kind::kTrunk || prim.kind == Primitive::Kind::kLog) {
         const double along = dot(w, prim.axis);
         const double angle = std::atan2(dot(w, prim.textureV), dot(w, prim.textureU));
         const double arc = angle * prim.radiusM;
@@ -761,15 +1074,33 @@ Vec3 World::primitiveAlbedo(const Primitive& prim, Vec3 p, double footprintM) co
         const double lichen =
             smoothStep(0.62, 0.7, fbm(hashCombine(prim.seed, kTagLeaf), arc * 2.0, along * 1.0, 2));
         Vec3 c = bark * (0.45 + 0.7 * furrows) * (0.7 + 0.6 * grain);
-        return mixColor(c, palette::kLichen, 0.5 * lichen);
+        c = mixColor(c, palette::kLichen, 0.5 * lichen);
+        if (prim.style != Primitive::kMossy) return c;
+        return mossOver(prim, p, c, furrows);
     }
     const double n = fbm(prim.seed, p.x * 6.0, (p.y + p.z) * 6.0, lodOctaves(0.16, footprintM, 4));
-    if (prim.kind == Primitive::Kind::kRock) {
-        return mixColor(palette::kRockDark, palette::kRockLight, n);
+    if (prim.kind == Primitive::Kind::kRock || prim.kind == Primitive::Kind::kBox) {
+        const Vec3 rock = mixColor(palette::kRockDark, palette::kRockLight, n);
+        if (prim.style != Primitive::kMossy) return rock;
+        return mossOver(prim, p, rock, n);
+    }
+    if (prim.style == Primitive::kFern) {
+        // Fronds: fine stripes radiating from the centre, bright green.
+        const double angle = std::atan2(w.y, w.x);
+        const double fronds = fbm(hashCombine(prim.seed, kTagLeaf), angle * 9.0, length(w) * 20.0,
+                                  lodOctaves(0.05, footprintM, 3));
+        return mixColor(palette::kFernDark, palette::kFernLight, 0.3 * n + 0.7 * fronds);
     }
     const double leaves = fbm(hashCombine(prim.seed, kTagLeaf), p.x * 14.0, (p.y - p.z) * 14.0,
                               lodOctaves(0.07, footprintM, 3));
     return mixColor(palette::kBushDark, palette::kBushLight, 0.5 * n + 0.5 * leaves);
+}
+
+Vec3 World::mossOver(const Primitive& prim, Vec3 p, Vec3 albedo, double noise) const {
+    // Moss on the upper, wetter side.
+    const Vec3 n = primitiveNormal(prim, p);
+    const double w = smoothStep(0.0, 0.7, n.z) * smoothStep(0.3, 0.6, noise);
+    return mixColor(albedo, palette::kMoss * 1.3, 0.85 * w);
 }
 
 Vec3 World::canopyAlbedo(double x, double y) const {

@@ -20,18 +20,22 @@ struct DrawnValue;
 // the axis), so a slanted trunk on sloped ground leaves no gap.
 inline constexpr double kTrunkBuryM = 0.5;
 
-// One scene object. Trunks are finite cylinders; rocks and bushes are
-// axis-aligned ellipsoids.
+// One scene object. Trunks and logs are finite cylinders (logs capped);
+// rocks and bushes axis-aligned ellipsoids; angular rocks boxes yawed about
+// z (textureU = their local x axis, radii = half extents).
 struct Primitive {
-    enum class Kind : uint8_t { kTrunk, kRock, kBush };
+    enum class Kind : uint8_t { kTrunk, kRock, kBush, kLog, kBox };
+    enum Style : uint8_t { kPlain = 0, kMossy = 1, kFern = 2 };
     Kind kind = Kind::kTrunk;
-    Vec3 anchor;           // trunk: base point on the axis; blob: centre
-    Vec3 axis{0, 0, 1};    // trunk axis (unit)
-    Vec3 radii;            // blob semi-axes
-    Vec3 textureU;         // trunk: unit radial reference for the bark angle
-    Vec3 textureV;         // trunk: axis x textureU
-    double radiusM = 0.0;  // trunk radius
-    double lengthM = 0.0;  // trunk length along the axis
+    uint8_t style = kPlain;
+    bool groundLabel = false;  // no taller than the step: labelled ground
+    Vec3 anchor;               // trunk: base point on the axis; blob: centre
+    Vec3 axis{0, 0, 1};        // trunk axis (unit)
+    Vec3 radii;                // blob semi-axes
+    Vec3 textureU;             // trunk: unit radial reference for the bark angle
+    Vec3 textureV;             // trunk: axis x textureU
+    double radiusM = 0.0;      // trunk radius
+    double lengthM = 0.0;      // trunk length along the axis
     uint32_t seed = 0;
     Vec3 boxMin;  // world bounding box
     Vec3 boxMax;
@@ -109,10 +113,18 @@ class World {
   private:
     void buildFeatures();
     double depression(double x, double y) const;
+    Vec3 mossOver(const Primitive& prim, Vec3 p, Vec3 albedo, double noise) const;
     Vec3 surfaceCover(double x, double y, double footprintM, double grain, Vec3 albedo) const;
     void addLaneTrunk(int slot, double xMin, double xMax, double yMin, double yMax,
                       std::vector<Primitive>& out) const;
     void addCellObjects(int ix, int iy, std::vector<Primitive>& out) const;
+    // Undergrowth, rocks and logs of --preset random (the presets have none).
+    void addUndergrowth(int ix, int iy, std::vector<Primitive>& out) const;
+    void addBaseBushes(const Primitive& trunk, uint32_t hash, std::vector<Primitive>& out) const;
+    void addRock(Vec3 at, double heightM, uint32_t hash, std::vector<Primitive>& out) const;
+    void addBush(Vec3 at, double heightM, uint32_t hash, std::vector<Primitive>& out) const;
+    void addLog(double x, double y, uint32_t hash, std::vector<Primitive>& out) const;
+    bool freeForObject(double x, double y, double radiusM, double topM) const;
     bool inWaterArea(double x, double y, double marginM) const;
     // Height of the ray above (base + offset) on one side of the crest: g0 + g1 * t.
     void segmentLinear(Vec3 origin, Vec3 dir, bool beforeCrest, double offset, double& g0,
@@ -137,5 +149,9 @@ class World {
 Primitive makeTrunk(Vec3 base, double radiusM, double lengthM, double tiltDeg, double azimuthDeg,
                     uint32_t seed);
 Primitive makeBlob(Primitive::Kind kind, Vec3 centre, Vec3 radii, uint32_t seed);
+// Capped cylinder from a to b (a fallen log).
+Primitive makeLog(Vec3 a, Vec3 b, double radiusM, uint32_t seed);
+// Box of half extents `half`, its x axis yawDeg from world x (an angular rock).
+Primitive makeBox(Vec3 centre, Vec3 half, double yawDeg, uint32_t seed);
 
 }  // namespace canopy::sim

@@ -20,6 +20,13 @@ namespace canopy::sim {
 inline constexpr const char* kGeneratorName = "canopy-sim";
 inline constexpr const char* kGeneratorVersion = "2";
 
+// Ground-truth traversable step (tests/sim/README.md, labelling rules): a
+// rigid thing whose top stands more than this above the ground under it is
+// an obstacle, ground lying more than this below the surrounding ground is
+// a negative obstacle. Metres. (The detector's own tolerances are
+// algo config keys, tuned separately.)
+inline constexpr double kTraversableStepM = 0.15;
+
 // Reference focal length at the reference width (Bumblebee2, 3.8 mm lens).
 inline constexpr double kReferenceFocalPx = 500.0;
 inline constexpr int kReferenceWidthPx = 640;
@@ -123,6 +130,17 @@ struct ScenePreset {
     double mudFraction = 0.0;    // share of the ground that is bare wet mud
     double coverFraction = 0.0;  // share under low green cover (flat texture: ground)
     double noiseScale = 1.0;     // sensor noise multiplier (dusk: high gain)
+    // Labels follow the step rule for every object (a rock no taller than
+    // kTraversableStepM is ground). Off in the fixed presets, whose few
+    // 0.13-0.15 m rocks stay obstacle so their output is unchanged.
+    bool stepRuleLabels = false;
+    // Undergrowth, rocks and logs (per 100 m^2; tests/sim/README.md).
+    double bushClumpDensity = 0.0;     // clumps of 2-5 bushes and ferns, 0.3-1.5 m
+    double trunkBaseBushChance = 0.0;  // probability of 1-3 bushes around a trunk's base
+    double bigRockDensity = 0.0;       // single rocks 0.1-1.2 m, rounded or angular
+    double rockFieldDensity = 0.0;     // fields of 5-15 rocks of 0.1-0.45 m
+    double logDensity = 0.0;           // fallen logs, 0.15-0.6 m diameter
+    double proppedLogShare = 0.0;      // share of logs with one end propped on a rock
 };
 
 // Built-in preset names, in a stable order ("random" last).
