@@ -20,6 +20,7 @@ add_library(canopy_algo
   src/obstacle_clusterer.cpp
   src/pipeline.cpp
   src/rectifier.cpp
+  src/sgm_matcher.cpp
   src/trunk_detector.cpp
   src/vdisparity.cpp
   src/water.cpp

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "block_matcher.h"
+#include "sgm_matcher.h"
 
 namespace canopy::algo {
 
@@ -115,6 +116,8 @@ Status DisparityStage::validate(const DisparityParams& p, cv::Size size) {
         p.blockSizePx > detail::kBmMaxBlockSizePx)
         return paramError("block_size_px",
                           "must be <= 31 for block matching, got " + std::to_string(p.blockSizePx));
+    if (p.algorithm == DisparityAlgorithm::kSgm && p.numDisparities > detail::kSgmMaxDisparities)
+        return paramError("num_disparities", "must be <= 256 for sgm");
     if (p.blockSizePx >= size.height || p.blockSizePx >= size.width)
         return paramError("block_size_px", "must be smaller than the image");
     if (p.textureThreshold < 0) return paramError("texture_threshold", "must be >= 0");
@@ -143,6 +146,9 @@ Result<DisparityStage> DisparityStage::create(const DisparityParams& params, cv:
                                       kPreFilterCap);
         stage.leftPre_.create(imageSizePx, CV_8UC1);
         stage.rightPre_.create(imageSizePx, CV_8UC1);
+    } else if (params.algorithm == DisparityAlgorithm::kSgm) {
+        stage.sgmMatcher_ = std::make_unique<detail::SgmMatcher>();
+        stage.sgmMatcher_->allocate(imageSizePx, params.numDisparities);
     } else {
         stage.sgbm_ = makeSgbm(params);
     }
@@ -165,6 +171,9 @@ void DisparityStage::compute(const cv::Mat& leftGray, const cv::Mat& rightGray,
         detail::prefilterXSobel(rightGray, kPreFilterCap, rightPre_);
         blockMatcher_->match(leftPre_, rightPre_, params_.uniquenessRatioPct, params_.lrMaxDiffPx,
                              params_.matchLeftBand, kInvalid16, disp16_);
+    } else if (params_.algorithm == DisparityAlgorithm::kSgm) {
+        sgmMatcher_->match(leftGray, rightGray, params_.uniquenessRatioPct, params_.lrMaxDiffPx,
+                           params_.matchLeftBand, kInvalid16, disp16_);
     } else {
         sgbm_->compute(leftGray, rightGray, disp16_);  // LR check inside (disp12MaxDiff)
     }

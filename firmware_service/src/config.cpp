@@ -46,7 +46,8 @@ constexpr Choice kFeatureModes[] = {{"manual", drivers::FeatureMode::kManual},
 constexpr Choice kMeterSides[] = {{"reference", true}, {"polarized", false}};
 constexpr Choice kDisparityAlgorithms[] = {{"bm", algo::DisparityAlgorithm::kBlockMatching},
                                            {"sgbm", algo::DisparityAlgorithm::kSgbm},
-                                           {"sgbm3way", algo::DisparityAlgorithm::kSgbm3Way}};
+                                           {"sgbm3way", algo::DisparityAlgorithm::kSgbm3Way},
+                                           {"sgm", algo::DisparityAlgorithm::kSgm}};
 constexpr Choice kGroundMethods[] = {{"ransac", algo::GroundMethod::kRansac},
                                      {"kmeans", algo::GroundMethod::kKmeans}};
 constexpr Choice kSchedPolicies[] = {

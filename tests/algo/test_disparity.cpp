@@ -8,6 +8,7 @@
 
 #include "block_matcher.h"  // algo/src: the matcher's kernels, pinned per instruction set
 #include "canopy/algo/disparity.h"
+#include "sgm_matcher.h"
 #include "synthetic_scene.h"
 
 namespace canopy::algo {
@@ -52,8 +53,8 @@ TEST_P(DisparityAccuracy, RandomDotShiftRecoveredWithinQuarterPixel) {
 
 INSTANTIATE_TEST_SUITE_P(AllMatchers, DisparityAccuracy,
                          ::testing::Values(DisparityAlgorithm::kBlockMatching,
-                                           DisparityAlgorithm::kSgbm,
-                                           DisparityAlgorithm::kSgbm3Way));
+                                           DisparityAlgorithm::kSgbm, DisparityAlgorithm::kSgbm3Way,
+                                           DisparityAlgorithm::kSgm));
 
 // 80 disparities has no compile-time kernel: exercises the generic one.
 TEST(DisparityStage, BlockMatchingWithUncommonDisparityCount) {
@@ -183,6 +184,79 @@ TEST(BlockMatcherKernels, EveryInstructionSetGivesTheSameDisparities) {
         }
     }
     if (compared == 0) GTEST_SKIP() << "only the baseline kernels are built or supported here";
+}
+
+// The semi-global matcher's kernels, the same way: baseline and AVX2 agree
+// bit for bit on clean matches, ties, uniqueness rejections, the left band
+// and the left-right check.
+TEST(SgmMatcherKernels, EveryInstructionSetGivesTheSameDisparities) {
+    constexpr int kUniquenessPct = 5;
+    constexpr int kLrMaxDiffPx = 1;
+    constexpr int16_t kInvalid = -16;
+    cv::Mat shiftedLeft, shiftedRight, unrelatedLeft, unrelatedRight;
+    test::randomDotPair(kSize, kShiftPx, kSeed, shiftedLeft, shiftedRight);
+    test::randomDotPair(kSize, kShiftPx, kSeed + 1, unrelatedLeft, unrelatedRight);
+    unrelatedRight = shiftedRight.clone();  // independent of unrelatedLeft
+    const std::pair<const cv::Mat*, const cv::Mat*> pairs[] = {{&shiftedLeft, &shiftedRight},
+                                                               {&unrelatedLeft, &unrelatedRight}};
+    int compared = 0;
+    for (const int numDisparities : {64, 80}) {  // 80: the runtime-count kernel
+        for (const bool leftBand : {true, false}) {
+            for (const auto& [leftGray, rightGray] : pairs) {
+                auto run = [&](detail::BmIsa isa) {
+                    detail::SgmMatcher sut;
+                    EXPECT_TRUE(sut.setIsa(isa));
+                    sut.allocate(kSize, numDisparities);
+                    cv::Mat disp16(kSize, CV_16SC1);
+                    sut.match(*leftGray, *rightGray, kUniquenessPct, kLrMaxDiffPx, leftBand,
+                              kInvalid, disp16);
+                    return disp16;
+                };
+                const cv::Mat reference = run(detail::BmIsa::kBaseline);
+                ASSERT_GT(cv::countNonZero(reference != kInvalid), 0);
+                ASSERT_GT(cv::countNonZero(reference == kInvalid), 0);
+                if (!detail::bmIsaSupported(detail::BmIsa::kAvx2)) continue;
+                EXPECT_EQ(cv::norm(run(detail::BmIsa::kAvx2), reference, cv::NORM_INF), 0.0)
+                    << numDisparities << " disparities, left band " << leftBand;
+                ++compared;
+            }
+        }
+    }
+    if (compared == 0) GTEST_SKIP() << "only the baseline kernels are built or supported here";
+}
+
+// Semi-global aggregation fills a textureless band between textured ones
+// with the shift, where block matching has no evidence; the band is as wide
+// as two block-matching windows, so no block reaches across it.
+TEST(SgmMatcher, FillsATexturelessBandThatBlockMatchingLeaves) {
+    constexpr int kBandRows = 24;
+    cv::Mat left, right;
+    test::randomDotPair(kSize, kShiftPx, kSeed, left, right);
+    const cv::Rect band(0, kSize.height / 2 - kBandRows / 2, kSize.width, kBandRows);
+    constexpr int kFlatGrey = 128;
+    left(band).setTo(kFlatGrey);
+    right(band).setTo(kFlatGrey);
+    DisparityParams params;
+    params.algorithm = DisparityAlgorithm::kSgm;
+    params.textureThreshold = 0;
+    auto sut = DisparityStage::create(params, kSize);
+    ASSERT_TRUE(sut.ok()) << sut.error().message;
+    cv::Mat disparity;
+
+    sut->compute(left, right, disparity);
+
+    const cv::Mat inner =
+        disparity(cv::Rect(params.numDisparities, band.y + kBandRows / 4,
+                           kSize.width - 2 * params.numDisparities, kBandRows / 2));
+    const cv::Mat right1 = cv::abs(inner - kShiftPx) <= 1.0;
+    EXPECT_GT(cv::countNonZero(right1), static_cast<int>(kMinAccurateFraction * inner.total()));
+    DisparityParams bmParams = params;
+    bmParams.algorithm = DisparityAlgorithm::kBlockMatching;
+    auto bm = DisparityStage::create(bmParams, kSize);
+    ASSERT_TRUE(bm.ok()) << bm.error().message;
+    bm->compute(left, right, disparity);
+    EXPECT_LT(cv::countNonZero(cv::abs(inner - kShiftPx) <= 1.0),
+              static_cast<int>((1.0 - kMinAccurateFraction) * inner.total()));
 }
 
 struct BadParam {

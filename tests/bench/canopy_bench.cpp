@@ -26,7 +26,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "block_matcher.h"  // algo/src: the matcher's kernels per instruction set
+#include "block_matcher.h"  // algo/src: the matchers' kernels per instruction set
 #include "canopy/algo/disparity.h"
 #include "canopy/algo/ground_fill.h"
 #include "canopy/algo/ground_fit.h"
@@ -40,6 +40,7 @@
 #include "canopy/common/clock.h"
 #include "canopy/drivers/sequence.h"
 #include "canopy/tools/cli.h"
+#include "sgm_matcher.h"
 #include "synthetic_scene.h"
 #ifdef CANOPY_BENCH_HAVE_SIM
 #include "canopy/sim/renderer.h"
@@ -82,7 +83,7 @@ struct Options {
 
 constexpr const char* kSynopsis =
     "usage: canopy-bench [--input SEQ | --sim PRESET] [--frames N] [--distinct M]\n"
-    "                    [--num-disparities D] [--algorithm bm|sgbm|sgbm3way]\n"
+    "                    [--num-disparities D] [--algorithm bm|sgbm|sgbm3way|sgm]\n"
     "                    [--ground-method ransac|kmeans]\n";
 
 constexpr const char* kDescription =
@@ -97,7 +98,8 @@ std::optional<int> parseOptions(int argc, char** argv, Options& o) {
     const std::map<std::string, DisparityAlgorithm> algorithms{
         {"bm", DisparityAlgorithm::kBlockMatching},
         {"sgbm", DisparityAlgorithm::kSgbm},
-        {"sgbm3way", DisparityAlgorithm::kSgbm3Way}};
+        {"sgbm3way", DisparityAlgorithm::kSgbm3Way},
+        {"sgm", DisparityAlgorithm::kSgm}};
     const std::map<std::string, GroundMethod> groundMethods{{"ransac", GroundMethod::kRansac},
                                                             {"kmeans", GroundMethod::kKmeans}};
     std::string algorithm;
@@ -108,7 +110,7 @@ std::optional<int> parseOptions(int argc, char** argv, Options& o) {
     app.add_option("--distinct", o.distinct, "distinct input frames, cycled")
         ->check(CLI::PositiveNumber);
     app.add_option("--num-disparities", o.numDisparities, "disparity search range");
-    app.add_option("--algorithm", algorithm, "the pipeline's matcher: bm, sgbm or sgbm3way")
+    app.add_option("--algorithm", algorithm, "the pipeline's matcher: bm, sgbm, sgbm3way or sgm")
         ->check(CLI::IsMember(algorithms));
     app.add_option("--ground-method", groundMethod, "ransac or kmeans")
         ->check(CLI::IsMember(groundMethods));
@@ -126,6 +128,8 @@ const char* algorithmName(DisparityAlgorithm a) {
             return "sgbm";
         case DisparityAlgorithm::kSgbm3Way:
             return "sgbm3way";
+        case DisparityAlgorithm::kSgm:
+            return "sgm";
     }
     return "?";
 }
@@ -328,10 +332,12 @@ void compareMatchers(const Input& in, const Options& o, const std::vector<cv::Ma
                     100 * a.validFraction, a.meanAbsErrorPx, 100 * a.badFraction);
     };
     const size_t n = leftGray.size();
+    // sgm: the block size is only the texture check's window (11: the default).
     for (auto algorithm : {DisparityAlgorithm::kBlockMatching, DisparityAlgorithm::kSgbm,
-                           DisparityAlgorithm::kSgbm3Way}) {
-        for (int block : {algorithm == DisparityAlgorithm::kBlockMatching ? 11 : 5,
-                          algorithm == DisparityAlgorithm::kBlockMatching ? 15 : 7}) {
+                           DisparityAlgorithm::kSgbm3Way, DisparityAlgorithm::kSgm}) {
+        const bool sgbm =
+            algorithm == DisparityAlgorithm::kSgbm || algorithm == DisparityAlgorithm::kSgbm3Way;
+        for (int block : {sgbm ? 5 : 11, sgbm ? 7 : 15}) {
             DisparityParams p;
             p.algorithm = algorithm;
             p.numDisparities = o.numDisparities;
@@ -395,6 +401,24 @@ void compareMatchers(const Input& in, const Options& o, const std::vector<cv::Ma
         out16.convertTo(disparity, CV_32F, 1.0 / 16.0);
         disparity.setTo(0.0F, disparity < 0.0F);
         const std::string name = std::string("BlockMatcher kernels ") + detail::bmIsaName(isa) +
+                                 (isa == detail::bmBestIsa() ? " (used)" : "");
+        report(name.c_str(), kernelNs, disparity, static_cast<size_t>(runs - 1) % n);
+    }
+    for (const auto isa : {detail::BmIsa::kBaseline, detail::BmIsa::kAvx2}) {
+        detail::SgmMatcher matcher;
+        if (!matcher.setIsa(isa)) continue;
+        matcher.allocate(size, o.numDisparities);
+        cv::Mat out16(size, CV_16SC1);
+        const auto runMatch = [&](int i) {
+            matcher.match(leftGray[static_cast<size_t>(i) % n],
+                          rightGray[static_cast<size_t>(i) % n], defaults.uniquenessRatioPct,
+                          defaults.lrMaxDiffPx, true, kInvalid16, out16);
+        };
+        runMatch(0);
+        const auto kernelNs = timeRuns(runs, runMatch);
+        out16.convertTo(disparity, CV_32F, 1.0 / 16.0);
+        disparity.setTo(0.0F, disparity < 0.0F);
+        const std::string name = std::string("SgmMatcher kernels ") + detail::bmIsaName(isa) +
                                  (isa == detail::bmBestIsa() ? " (used)" : "");
         report(name.c_str(), kernelNs, disparity, static_cast<size_t>(runs - 1) % n);
     }

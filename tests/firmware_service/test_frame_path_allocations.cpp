@@ -3,8 +3,11 @@
 // more than 300 frames with osrf_testing_tools_cpp's malloc interposer
 // preloaded and --count-allocations; its report gives the per-thread counts.
 // dds_write's allocations on the publish thread are measured and printed
-// separately (they are Cyclone's, outside the real-time path).
+// separately (they are Cyclone's, outside the real-time path). Once per
+// allocation-free matcher: the block matcher (default) and "sgm".
 #include <gtest/gtest.h>
+
+#include <string>
 
 #include <nlohmann/json.hpp>
 
@@ -17,7 +20,9 @@ namespace {
 constexpr int kFrames = 330;
 constexpr int64_t kRunTimeoutNs = 300LL * 1'000'000'000;
 
-TEST(FramePathAllocations, ZeroAfterWarmupOver300Frames) {
+class FramePathAllocations : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(FramePathAllocations, ZeroAfterWarmupOver300Frames) {
     useLoopbackDds();
     TempDir dir;
     const auto state = dir.path() / "state";
@@ -32,7 +37,9 @@ TEST(FramePathAllocations, ZeroAfterWarmupOver300Frames) {
                           std::to_string(canopy::test::domain::kFramePathAllocations) +
                           "\n"
                           "[threads.capture]\npolicy = \"other\"\n"
-                          "[threads.perception]\npolicy = \"other\"\n");
+                          "[threads.perception]\npolicy = \"other\"\n"
+                          "[perception.disparity]\nalgorithm = \"" +
+                          GetParam() + "\"\n");
     ChildProcess daemon({binPath("canopyd"), "--config", config.string(), "--count-allocations"},
                         {{"LD_PRELOAD", osrfInterposer()}}, dir.path() / "canopyd.log");
     ASSERT_TRUE(daemon.spawned());
@@ -54,6 +61,11 @@ TEST(FramePathAllocations, ZeroAfterWarmupOver300Frames) {
                 static_cast<unsigned long long>(allocs.at("publish").get<uint64_t>()),
                 allocs.at("publish_per_map").get<double>());
 }
+
+INSTANTIATE_TEST_SUITE_P(Matchers, FramePathAllocations, ::testing::Values("bm", "sgm"),
+                         [](const ::testing::TestParamInfo<const char*>& param) {
+                             return std::string(param.param);
+                         });
 
 }  // namespace
 }  // namespace canopy::test

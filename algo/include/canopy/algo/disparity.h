@@ -1,10 +1,11 @@
 // Dense disparity for one rectified grey stereo pair: block matching (our
-// allocation-free SAD matcher on x-gradient images, StereoBM semantics) or
-// OpenCV StereoSGBM (full / 3-way), with left-right consistency, uniqueness,
+// allocation-free SAD matcher on x-gradient images, StereoBM semantics),
+// our allocation-free semi-global matcher (census, 5 paths) or OpenCV
+// StereoSGBM (full / 3-way), with left-right consistency, uniqueness,
 // texture and speckle filtering, subpixel float output.
 //
 // Threading: one instance per thread. create() allocates every buffer;
-// compute() with kBlockMatching never allocates. OpenCV 4.6's SGBM
+// compute() with kBlockMatching or kSgm never allocates. OpenCV 4.6's SGBM
 // allocates its working buffers (cv::utils::BufferArea) inside every
 // compute() call, so kSgbm / kSgbm3Way are not allocation-free.
 #pragma once
@@ -21,7 +22,8 @@ namespace canopy::algo {
 
 namespace detail {
 class BlockMatcher;
-}
+class SgmMatcher;
+}  // namespace detail
 
 class DisparityStage {
   public:
@@ -50,6 +52,7 @@ class DisparityStage {
     DisparityParams params_;
     cv::Size sizePx_;
     std::unique_ptr<detail::BlockMatcher> blockMatcher_;  // kBlockMatching (own, allocation-free)
+    std::unique_ptr<detail::SgmMatcher> sgmMatcher_;      // kSgm (own, allocation-free)
     cv::Ptr<cv::StereoMatcher> sgbm_;                     // kSgbm / kSgbm3Way (OpenCV)
     cv::Mat disp16_;              // CV_16SC1, 1/16 px fixed point, left reference
     cv::Mat leftPre_, rightPre_;  // CV_8UC1 x-gradient prefiltered

@@ -42,7 +42,7 @@ struct StereoCalibration {
     bool empty() const { return K1.empty(); }
 };
 
-enum class DisparityAlgorithm { kBlockMatching, kSgbm, kSgbm3Way };
+enum class DisparityAlgorithm { kBlockMatching, kSgbm, kSgbm3Way, kSgm };
 
 struct DisparityParams {
     DisparityAlgorithm algorithm = DisparityAlgorithm::kBlockMatching;
