@@ -79,7 +79,12 @@ set(canopy_test_domains
     SHM_BENCH=210
     SHM_PUBLISHER_FALLBACK=211
     SHM_BENCH_FALLBACK=212
-    SHM_DAEMON_FALLBACK=213)
+    SHM_DAEMON_FALLBACK=213
+    # duplicate sensor ids (issue 23)
+    DUPLICATE_PUBLISHERS=214
+    DUPLICATE_SENSOR=215
+    DUPLICATE_SENSOR_REFUSED=216
+    VIEW_INTERLEAVED=217)
 set(canopy_test_domain_ranges
     # canopy-config-fuzz: one domain per case (fuzz_semantic.short runs in
     # the suite beside the DDS tests)

@@ -266,6 +266,7 @@ constexpr Key<Dds> kDdsKeys[] = {
     text("ros_obstacle_topic", &Dds::rosObstacleTopic, "-", kRestart),
     flag("publish_label_image", &Dds::publishLabelImage, kRestart),
     flag("shared_memory", &Dds::sharedMemory, kRestart),
+    flag("refuse_duplicate_sensor", &Dds::refuseDuplicateSensor, kRestart),
 };
 
 // [threads.<name>], one per thread of the thread table: 1-99 for fifo/rr is

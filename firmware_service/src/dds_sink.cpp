@@ -47,7 +47,7 @@ void copyWater(const algo::FrameResult& result, dds::WaterBodiesInfo& out) {
     }
 }
 
-class DdsSink final : public MapSink {
+class DdsSink final : public MapSink, public SensorIdWatch {
   public:
     explicit DdsSink(std::unique_ptr<dds::Publisher> publisher)
         : publisher_(std::move(publisher)) {}
@@ -64,6 +64,11 @@ class DdsSink final : public MapSink {
 
     // The health goes to the adapter as it is: canopy_dds converts it once.
     bool publishHealth(const Health& health) override { return publisher_->publishHealth(health); }
+
+    // Supervisor thread: the watch reads its own DDS reader only.
+    dds::DuplicateSensor check(double waitS) override {
+        return publisher_->checkDuplicateSensor(waitS);
+    }
 
     bool publishDeadlineMiss(const MissEvent& miss, const MapHeader& header) override {
         dds::DeadlineMissInfo info;
@@ -143,7 +148,8 @@ Status checkDdsSink(const ServiceConfig& config, double sourceFps) {
     return dds::checkCycloneEnvironment(std::getenv("CYCLONEDDS_URI"));
 }
 
-Result<std::unique_ptr<MapSink>> makeDdsSink(const ServiceConfig& config, double sourceFps) {
+Result<std::unique_ptr<MapSink>> makeDdsSink(const ServiceConfig& config, double sourceFps,
+                                             SensorIdWatch** watch) {
     if (Status s = checkDdsSink(config, sourceFps); !s) return s.error();
     const dds::DdsConfig d = ddsConfigFrom(config, sourceFps);
     auto publisher = dds::Publisher::create(d);
@@ -156,7 +162,12 @@ Result<std::unique_ptr<MapSink>> makeDdsSink(const ServiceConfig& config, double
                        ? "shared memory (iceoryx) in use for the map topics; DEADLINE off"
                        : "shared memory requested, RouDi found, but the map writer is not on it");
     }
-    return std::unique_ptr<MapSink>(new DdsSink(std::move(publisher.value())));
+    if (!publisher.value()->duplicateWatchNote().empty()) {
+        logMessage(LogLevel::kWarning, kLog, publisher.value()->duplicateWatchNote());
+    }
+    auto sink = std::make_unique<DdsSink>(std::move(publisher.value()));
+    if (watch != nullptr) *watch = sink.get();
+    return std::unique_ptr<MapSink>(std::move(sink));
 }
 
 }  // namespace canopy::service

@@ -48,6 +48,12 @@ void logInfo(const std::string& m) {
 
 // The supervisor's POSIX calls. poll: EINTR is an outcome, as the loop
 // recomputes its timeout and polls again.
+// With dds.refuse_duplicate_sensor, how long start-up waits for another
+// writer with our sensor_id: DDS discovery on one host or LAN takes well
+// under this, and a running canopyd's last health arrives with it
+// (TRANSIENT_LOCAL). The wait ends as soon as one is seen.
+constexpr double kDuplicateDiscoveryS = 2.0;
+
 constexpr PosixCall kMlockall{.name = "mlockall"};
 constexpr PosixCall kSigmask{.name = "pthread_sigmask", .failure = PosixFailure::kReturnsErrno};
 constexpr PosixCall kSignalfd{.name = "signalfd"};
@@ -109,6 +115,8 @@ class Supervisor {
     void checkProgress(int64_t nowNs);
     void publishStatus(int64_t nowNs);
     void noteSourceState();
+    void noteDuplicateSensor(const dds::DuplicateSensor& duplicate);
+    std::string duplicateText(const dds::DuplicateSensor& duplicate) const;
     bool writeReport(const char* reason);
     void applySupervisorKeys();
     std::string statusLine(const Health& snap) const;
@@ -117,6 +125,8 @@ class Supervisor {
     ServiceConfig config_;
     SystemdNotifier notifier_;
     std::unique_ptr<Engine> engine_;
+    SensorIdWatch* sensorWatch_ = nullptr;  // the engine's sink's; set with engine_
+    uint32_t duplicateWriters_ = 0;         // as the last check found them
     ReportContext report_;
     int signalFd_ = -1;
     bool stopRequested_ = false;
@@ -200,14 +210,22 @@ Status Supervisor::startUp() {
     if (!pipeline) return Error{"perception: " + pipeline.error().message};
     const double fps = source.value()->geometry().fps;
     report_.framePeriodNs = static_cast<int64_t>(static_cast<double>(kNsPerS) / fps);
-    auto sink = makeDdsSink(config_, fps);
+    SensorIdWatch* watch = nullptr;
+    auto sink = makeDdsSink(config_, fps, &watch);
     if (!sink) return Error{"dds: " + sink.error().message};
+    if (config_.dds.refuseDuplicateSensor) {
+        if (const dds::DuplicateSensor d = watch->check(kDuplicateDiscoveryS); d.writers > 0) {
+            return Error{duplicateText(d) + ": refusing to start (dds.refuse_duplicate_sensor)"};
+        }
+    }
     report_.sourceKind = source.value()->kind();
     auto engine =
         Engine::create(engineConfigFrom(config_, checkIntervalNs_), std::move(source.value()),
                        std::move(pipeline.value()), std::move(sink.value()));
     if (!engine) return engine.error();
     engine_ = std::move(engine.value());
+    sensorWatch_ = watch;
+    noteDuplicateSensor(sensorWatch_->check(0.0));
     if (Status s = engine_->start(); !s) return s;
     for (const auto& w : engine_->startWarnings()) logWarning(w);
     if (std::string w =
@@ -373,7 +391,30 @@ std::string Supervisor::statusLine(const Health& s) const {
         out += " (" + detail + ")";
     }
     if (!lastReload_.empty()) out += " last_reload=" + lastReload_;
+    if (duplicateWriters_ > 0) {
+        out += " DUPLICATE_SENSOR_ID=" + std::to_string(config_.sensorId) +
+               " writers=" + std::to_string(duplicateWriters_);
+    }
     return out;
+}
+
+std::string Supervisor::duplicateText(const dds::DuplicateSensor& duplicate) const {
+    return "dds: sensor_id " + std::to_string(config_.sensorId) + " is also published on domain " +
+           std::to_string(config_.dds.domainId) + " by " + std::to_string(duplicate.writers) +
+           " other writer(s) (first: GUID " + duplicate.writerGuid +
+           "), so the two streams interleave; give each canopyd its own service.sensor_id";
+}
+
+// Supervisor thread: logs when another writer with our sensor_id appears or
+// the last one goes; STATUS= and health carry the count meanwhile.
+void Supervisor::noteDuplicateSensor(const dds::DuplicateSensor& duplicate) {
+    if (duplicate.writers > duplicateWriters_) {
+        logError(duplicateText(duplicate));
+    } else if (duplicate.writers == 0 && duplicateWriters_ > 0) {
+        logInfo("dds: no other writer with sensor_id " + std::to_string(config_.sensorId) +
+                " any more");
+    }
+    duplicateWriters_ = duplicate.writers;
 }
 
 void Supervisor::publishStatus(int64_t nowNs) {
@@ -387,6 +428,8 @@ void Supervisor::publishStatus(int64_t nowNs) {
     lastPublished_ = snap.framesPublished;
     lastStatusNs_ = nowNs;
     std::strncpy(snap.stalledStage.data(), stalled_.c_str(), snap.stalledStage.size() - 1);
+    noteDuplicateSensor(sensorWatch_->check(0.0));
+    snap.duplicateWriters = duplicateWriters_;
     if (!engine_->submitHealth(snap)) logWarning("health: publish thread behind, sample dropped");
     if (stalled_.empty()) notifier_.status(statusLine(snap));
     engine_->collectRetired();

@@ -4,6 +4,7 @@
 // (CANOPY_TEST_SEQ).
 #include <gtest/gtest.h>
 
+#include "canopy/dds/publisher.h"
 #include "canopy/dds/subscriber.h"
 #include "canopy/test/dds_domains.h"
 #include "process_harness.h"
@@ -205,6 +206,61 @@ TEST_F(DaemonTest, StalledPerceptionWithholdsWatchdogUntilItRecovers) {
     EXPECT_GT(miss.deadlineNs, 0);
     daemon_->signal(SIGTERM);
     EXPECT_EQ(daemon_->waitExit(kExitTimeoutNs), 0) << daemon_->log();
+}
+
+// A writer standing in for a second canopyd with the default sensor_id
+// (0, as the test daemon's): its health stays in its cache (TRANSIENT_LOCAL).
+std::unique_ptr<dds::Publisher> otherDaemonWithSensorZero(uint32_t domain) {
+    dds::DdsConfig config;
+    config.domainId = domain;
+    auto created = dds::Publisher::create(config);
+    EXPECT_TRUE(created.ok()) << (created.ok() ? "" : created.error().message);
+    if (!created.ok()) return nullptr;
+    EXPECT_TRUE(created.value()->publishHealth(Health{}));
+    return std::move(created.value());
+}
+
+TEST_F(DaemonTest, AnotherWriterWithItsSensorIdIsLoggedAndReportedInStatusAndHealth) {
+    constexpr uint32_t kDomain = canopy::test::domain::kDuplicateSensor;
+    auto other = otherDaemonWithSensorZero(kDomain);
+    ASSERT_TRUE(other);
+    startDaemon(kDomain);
+    const auto ready = notify_->waitFor("READY=1", kReadyTimeoutNs);
+    ASSERT_TRUE(ready) << daemon_->log();
+    EXPECT_TRUE(notify_->waitFor("DUPLICATE_SENSOR_ID=0 writers=1", 10 * kSecondNs, *ready))
+        << daemon_->log();
+    EXPECT_NE(daemon_->log().find("sensor_id 0 is also published on domain"), std::string::npos)
+        << daemon_->log();
+    // The daemon's own health says so (the stand-in's says 0).
+    auto sub = subscribe(kDomain);
+    ASSERT_TRUE(sub);
+    bool reported = false;
+    dds::ReceivedHealth health;
+    const int64_t until = steadyNowNs() + 10 * kSecondNs;
+    while (!reported && steadyNowNs() < until) {
+        if (!sub->waitForData(until - steadyNowNs(), dds::WaitFor::kHealth)) continue;
+        while (sub->takeHealth(health)) reported |= health.health.duplicateWriters == 1;
+    }
+    EXPECT_TRUE(reported);
+    daemon_->signal(SIGTERM);
+    EXPECT_EQ(daemon_->waitExit(kExitTimeoutNs), 0) << daemon_->log();
+}
+
+TEST_F(DaemonTest, RefuseDuplicateSensorExitsAtStartNamingTheOtherWriter) {
+    constexpr uint32_t kDomain = canopy::test::domain::kDuplicateSensorRefused;
+    auto other = otherDaemonWithSensorZero(kDomain);
+    ASSERT_TRUE(other);
+    configPath_ = dir_.path() / "refuse.toml";
+    std::string config = replayDaemonConfig(dir_.path() / "state", kDomain);
+    const std::string table = "[dds]\n";
+    config.replace(config.find(table), table.size(), table + "refuse_duplicate_sensor = true\n");
+    writeFile(configPath_, config);
+    ChildProcess sut({binPath("canopyd"), "--config", configPath_.string()}, {},
+                     dir_.path() / "refuse.log");
+    EXPECT_EQ(sut.waitExit(kExitTimeoutNs), 1) << sut.log();
+    EXPECT_NE(sut.log().find("refusing to start (dds.refuse_duplicate_sensor)"), std::string::npos)
+        << sut.log();
+    EXPECT_NE(sut.log().find("GUID "), std::string::npos) << sut.log();
 }
 
 TEST_F(DaemonTest, BadConfigAtStartExitsNonZeroNamingTheKey) {

@@ -4,6 +4,7 @@
 #include <dds/ddsc/dds_loan_api.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cstring>
 #include <vector>
@@ -18,6 +19,23 @@ namespace {
 
 // ROS markers outlive one late frame, then vanish if no update comes.
 constexpr double kMarkerLifetimeFramePeriods = 2.0;
+// Health samples taken per dds_take in checkDuplicateSensor(), and the most
+// duplicate writers it keeps track of (more are counted as this many).
+constexpr size_t kWatchTakeBatch = 4;
+constexpr size_t kMaxDuplicateWriters = 16;
+
+// "0123abcd:..." : the 16-byte GUID as 4 groups of 8 hex digits.
+std::string guidText(const dds_guid_t& guid) {
+    std::string out;
+    constexpr int kGroupBytes = 4;
+    constexpr char kHex[] = "0123456789abcdef";
+    for (size_t i = 0; i < sizeof(guid.v); ++i) {
+        if (i > 0 && i % kGroupBytes == 0) out += ':';
+        out += kHex[guid.v[i] >> 4];
+        out += kHex[guid.v[i] & 0xF];
+    }
+    return out;
+}
 
 // Written by Cyclone's listener thread, read by stats() on any thread.
 struct WriterEvents {
@@ -103,7 +121,16 @@ struct Publisher::Impl {
     uint64_t missSequence = 0;
     int usedCells = 0;  // cells of mapSample written by the previous publishMap()
 
+    // The duplicate-sensor watch (supervisor thread): a reader of the health
+    // topic that ignores this participant's own writer.
+    uint32_t sensorId = 0;
+    std::array<canopy_msg_Health, kWatchTakeBatch> watchSamples{};
+    std::vector<dds_instance_handle_t> duplicateWriters;
+    std::string watchNote;  // why there is no watch, "" if there is
+
     cyclone::Participant participant;
+    dds_entity_t healthWatchReader = 0;
+    dds_entity_t healthWatchWaitset = 0;
     dds_entity_t mapWriter = 0;
     dds_entity_t healthWriter = 0;
     dds_entity_t deadlineMissWriter = 0;
@@ -117,6 +144,9 @@ struct Publisher::Impl {
     Status openObjectWriters(const DdsConfig& config, const dds_qos_t* mapQos);
     Status openRosMarkerWriter(const DdsConfig& config);
     Status openEventWriters(const DdsConfig& config);
+    Status openHealthWatch(const DdsConfig& config);
+    void takeForeignHealth();
+    void forgetUnmatchedWriters();
     Result<dds_entity_t> openWriter(const dds_topic_descriptor_t* descriptor,
                                     const std::string& topicName, const dds_qos_t* qos,
                                     WriterEvents& events);
@@ -253,7 +283,71 @@ Status Publisher::Impl::open(const DdsConfig& config) {
     if (Status opened = openObjectWriters(config, mapQos.get()); !opened) {
         return opened;
     }
+    // Optional: a participant whose permissions (DDS Security) allow
+    // publishing only cannot read the health topic; it runs without the watch.
+    if (Status watching = openHealthWatch(config); !watching) {
+        healthWatchReader = 0;
+        watchNote = "duplicate sensor_id check off: " + watching.error().message;
+    }
     return openEventWriters(config);
+}
+
+Status Publisher::Impl::openHealthWatch(const DdsConfig& config) {
+    sensorId = config.sensorId;
+    duplicateWriters.reserve(kMaxDuplicateWriters);
+    auto topic = cyclone::createTopic(participant.get(), &canopy_msg_Health_desc,
+                                      cyclone::healthTopicName(config.topicPrefix));
+    if (!topic) {
+        return topic.error();
+    }
+    const auto qos = cyclone::healthQos(config.writeMaxBlockingS);
+    dds_qset_ignorelocal(qos.get(), DDS_IGNORELOCAL_PARTICIPANT);
+    auto reader = cyclone::createReader(participant.get(), *topic, qos.get(), nullptr);
+    if (!reader) {
+        return reader.error();
+    }
+    healthWatchReader = *reader;
+    auto waitset = cyclone::createWaitset(participant.get());
+    if (!waitset) {
+        return waitset.error();
+    }
+    healthWatchWaitset = *waitset;
+    return cyclone::attachReadCondition(healthWatchWaitset, healthWatchReader);
+}
+
+// Notes every writer whose health carries our sensor_id.
+void Publisher::Impl::takeForeignHealth() {
+    std::array<void*, kWatchTakeBatch> buffers{};
+    std::array<dds_sample_info_t, kWatchTakeBatch> infos{};
+    for (size_t i = 0; i < kWatchTakeBatch; ++i) buffers[i] = &watchSamples[i];
+    for (;;) {
+        const dds_return_t n = dds_take(healthWatchReader, buffers.data(), infos.data(),
+                                        kWatchTakeBatch, static_cast<uint32_t>(kWatchTakeBatch));
+        if (n <= 0) return;
+        for (size_t i = 0; i < static_cast<size_t>(n); ++i) {
+            const dds_instance_handle_t writer = infos[i].publication_handle;
+            if (!infos[i].valid_data || watchSamples[i].header.sensor_id != sensorId ||
+                std::find(duplicateWriters.begin(), duplicateWriters.end(), writer) !=
+                    duplicateWriters.end() ||
+                duplicateWriters.size() >= kMaxDuplicateWriters) {
+                continue;
+            }
+            duplicateWriters.push_back(writer);
+        }
+    }
+}
+
+// A writer that is gone (its daemon stopped) no longer counts.
+void Publisher::Impl::forgetUnmatchedWriters() {
+    std::array<dds_instance_handle_t, kMaxDuplicateWriters * 4> matched{};
+    const dds_return_t n =
+        dds_get_matched_publications(healthWatchReader, matched.data(), matched.size());
+    const auto end = matched.begin() + std::clamp<dds_return_t>(n, 0, matched.size());
+    duplicateWriters.erase(std::remove_if(duplicateWriters.begin(), duplicateWriters.end(),
+                                          [&](dds_instance_handle_t h) {
+                                              return std::find(matched.begin(), end, h) == end;
+                                          }),
+                           duplicateWriters.end());
 }
 
 Result<std::unique_ptr<Publisher>> Publisher::create(const DdsConfig& config) {
@@ -392,6 +486,38 @@ bool Publisher::sharedMemoryActive() const {
 
 const std::string& Publisher::transportNote() const {
     return impl_->transport.note;
+}
+
+DuplicateSensor Publisher::checkDuplicateSensor(double waitS) {
+    Impl& s = *impl_;
+    if (s.healthWatchReader == 0) {
+        return {};
+    }
+    constexpr double kMaxWaitS = 3600.0;
+    const int64_t untilNs =
+        monotonicNs() + static_cast<int64_t>(std::clamp(waitS, 0.0, kMaxWaitS) * kNsPerS);
+    for (;;) {
+        s.takeForeignHealth();
+        s.forgetUnmatchedWriters();
+        const int64_t leftNs = untilNs - monotonicNs();
+        if (!s.duplicateWriters.empty() || leftNs <= 0) break;
+        (void)dds_waitset_wait(s.healthWatchWaitset, nullptr, 0, leftNs);
+    }
+    DuplicateSensor out;
+    out.writers = static_cast<uint32_t>(s.duplicateWriters.size());
+    if (!s.duplicateWriters.empty()) {
+        dds_builtintopic_endpoint_t* endpoint =
+            dds_get_matched_publication_data(s.healthWatchReader, s.duplicateWriters.front());
+        if (endpoint != nullptr) {
+            out.writerGuid = guidText(endpoint->key);
+            dds_builtintopic_free_endpoint(endpoint);
+        }
+    }
+    return out;
+}
+
+const std::string& Publisher::duplicateWatchNote() const {
+    return impl_->watchNote;
 }
 
 PublisherStats Publisher::stats() const {

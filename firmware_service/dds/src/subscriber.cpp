@@ -309,6 +309,7 @@ bool Subscriber::takeMap(ReceivedMap& out) {
         if (wire::readMap(*impl_->mapSample, out.grid)) {
             wire::readHeader(impl_->mapSample->header, out.header);
             impl_->stampReceived(out, info);
+            out.writerHandle = info.publication_handle;
             return true;
         }
     }

@@ -177,6 +177,7 @@ void copyHealth(const Health& health, canopy_msg_Health& sample) {
     sample.drops_no_frame_slot = health.dropsNoFrameSlot;
     sample.drops_no_map_slot = health.dropsNoMapSlot;
     sample.drops_stale = health.dropsStale;
+    sample.duplicate_writers = health.duplicateWriters;
     sample.source_faults = health.sourceFaults;
     sample.deadline_misses = health.deadlineMisses;
     for (size_t i = 0; i < health.stages.size(); ++i) {
@@ -531,6 +532,7 @@ void readHealth(const canopy_msg_Health& sample, Health& out) {
     out.dropsNoFrameSlot = sample.drops_no_frame_slot;
     out.dropsNoMapSlot = sample.drops_no_map_slot;
     out.dropsStale = sample.drops_stale;
+    out.duplicateWriters = sample.duplicate_writers;
     out.sourceFaults = sample.source_faults;
     out.deadlineMisses = sample.deadline_misses;
     for (size_t i = 0; i < out.stages.size(); ++i) {

@@ -173,6 +173,7 @@ void writeHealthJson(std::ostream& out, const ReceivedHealth& received) {
                       {"drops_no_frame_slot", h.dropsNoFrameSlot},
                       {"drops_no_map_slot", h.dropsNoMapSlot},
                       {"drops_stale", h.dropsStale},
+                      {"duplicate_writers", h.duplicateWriters},
                       {"source_faults", h.sourceFaults},
                       {"deadline_misses", h.deadlineMisses},
                       {"stages", stages},
@@ -326,6 +327,29 @@ class Recorder {
     std::ofstream water_;
 };
 
+// Maps of one sensor_id from more than one writer, taking turns: two
+// daemons with one sensor_id. A restart changes the writer once and never
+// back; interleaved streams return to a writer seen before.
+class InterleaveDetector {
+  public:
+    // True if this map's writer is one this sensor had before another one.
+    bool note(uint32_t sensorId, uint64_t writer) {
+        Writers& w = sensors_[sensorId];
+        if (w.last == writer) return false;
+        const bool returning = std::find(w.seen.begin(), w.seen.end(), writer) != w.seen.end();
+        if (!returning) w.seen.push_back(writer);
+        w.last = writer;
+        return returning;
+    }
+
+  private:
+    struct Writers {
+        uint64_t last = 0;
+        std::vector<uint64_t> seen;
+    };
+    std::map<uint32_t, Writers> sensors_;
+};
+
 // Count, sequence gaps and publish->receive latency of one object topic.
 struct TopicCounter {
     uint64_t total = 0;
@@ -409,6 +433,8 @@ class Viewer {
     uint64_t healthCount_ = 0;
     uint64_t gaps_ = 0;        // missing sequence numbers
     uint64_t outOfOrder_ = 0;  // sequence not above the previous one
+    InterleaveDetector interleave_;
+    uint64_t interleaved_ = 0;  // maps that returned to an earlier writer of their sensor_id
     uint64_t windowMaps_ = 0;
     uint64_t windowHealth_ = 0;
     LatencyWindow window_;
@@ -448,6 +474,12 @@ bool sameFrame(const SampleHeader& a, const SampleHeader& b) {
 }
 
 void Viewer::onMap(const ReceivedMap& map) {
+    if (interleave_.note(map.header.sensorId, map.writerHandle) && interleaved_++ == 0) {
+        std::fprintf(stderr,
+                     "canopy-view: warning: sensor_id %u: maps from two or more DDS writers "
+                     "interleave (two daemons with one sensor_id?)\n",
+                     map.header.sensorId);
+    }
     const auto [it, first] = lastSequence_.try_emplace(map.header.sensorId, map.header.sequence);
     if (!first) {
         const uint64_t previous = it->second;
@@ -602,7 +634,7 @@ void Viewer::printSummary() const {
     std::printf(
         "canopy-view: maps=%llu health=%llu gaps=%llu out_of_order=%llu deadline_missed=%llu "
         "liveliness_lost=%llu deadline_miss_events=%llu ros_grids=%llu obstacles=%llu water=%llu "
-        "labels=%llu object_gaps=%llu ros_markers=%llu shm=%d\n",
+        "labels=%llu object_gaps=%llu ros_markers=%llu shm=%d interleaved=%llu\n",
         static_cast<unsigned long long>(maps_), static_cast<unsigned long long>(healthCount_),
         static_cast<unsigned long long>(gaps_), static_cast<unsigned long long>(outOfOrder_),
         static_cast<unsigned long long>(events.deadlineMissed),
@@ -613,7 +645,8 @@ void Viewer::printSummary() const {
         static_cast<unsigned long long>(waterCount_.total),
         static_cast<unsigned long long>(labelCount_.total),
         static_cast<unsigned long long>(obstacleCount_.gaps) + waterCount_.gaps + labelCount_.gaps,
-        static_cast<unsigned long long>(rosMarkerArrays_), sub_.sharedMemoryActive() ? 1 : 0);
+        static_cast<unsigned long long>(rosMarkerArrays_), sub_.sharedMemoryActive() ? 1 : 0,
+        static_cast<unsigned long long>(interleaved_));
     std::fflush(stdout);
 }
 

@@ -84,6 +84,7 @@ Health makeHealth(int salt) {
     health.dropsNoFrameSlot = 1;
     health.dropsNoMapSlot = 2;
     health.dropsStale = 4;
+    health.duplicateWriters = 1;
     health.sourceFaults = 2;
     health.deadlineMisses = 1;
     for (size_t i = 0; i < health.stages.size(); ++i) {
@@ -195,6 +196,7 @@ TEST(DdsPubSub, HealthRoundTripCarriesEveryField) {
     EXPECT_EQ(got.dropsNoFrameSlot, health.dropsNoFrameSlot);  // each cause on the wire
     EXPECT_EQ(got.dropsNoMapSlot, health.dropsNoMapSlot);
     EXPECT_EQ(got.dropsStale, health.dropsStale);
+    EXPECT_EQ(got.duplicateWriters, health.duplicateWriters);
     EXPECT_EQ(got.sourceFaults, health.sourceFaults);
     EXPECT_EQ(got.deadlineMisses, health.deadlineMisses);
     for (size_t i = 0; i < health.stages.size(); ++i) {
@@ -263,6 +265,44 @@ TEST(DdsPubSub, TwoSensorsOnOneDomainAreToldApart) {
     ASSERT_TRUE(gotFiltered);
     EXPECT_EQ(filtered.header.sensorId, kSensorB);
     EXPECT_FALSE(sut->takeMap(filtered));
+}
+
+TEST(DdsPubSub, AnotherWriterWithOurSensorIdIsFoundAndAnotherIdIsNot) {
+    // Arrange: two publishers share sensor A (two daemons with one id), a
+    // third has sensor B; each has written its health.
+    constexpr double kDiscoveryWaitS = 10.0;  // ends as soon as the other one is seen
+    constexpr double kNoDuplicateWaitS = 1.0;
+    constexpr size_t kGuidChars = 35;  // 32 hex digits and 3 colons
+    const uint32_t domain = canopy::test::domain::kDuplicatePublishers;
+    auto first = makePublisher(publisherConfig(domain, kSensorA));
+    auto second = makePublisher(publisherConfig(domain, kSensorA));
+    auto other = makePublisher(publisherConfig(domain, kSensorB));
+    ASSERT_TRUE(first && second && other);
+    ASSERT_TRUE(first->publishHealth(makeHealth(1)));
+    ASSERT_TRUE(second->publishHealth(makeHealth(2)));
+    ASSERT_TRUE(other->publishHealth(makeHealth(3)));
+
+    // Act
+    const DuplicateSensor seenByFirst = first->checkDuplicateSensor(kDiscoveryWaitS);
+    const DuplicateSensor seenBySecond = second->checkDuplicateSensor(kDiscoveryWaitS);
+    const DuplicateSensor seenByOther = other->checkDuplicateSensor(kNoDuplicateWaitS);
+
+    // Assert: each of the pair sees the other (never itself), B sees no one.
+    EXPECT_EQ(seenByFirst.writers, 1u);
+    EXPECT_EQ(seenBySecond.writers, 1u);
+    EXPECT_EQ(seenByFirst.writerGuid.size(), kGuidChars);
+    EXPECT_NE(seenByFirst.writerGuid, seenBySecond.writerGuid);
+    EXPECT_EQ(seenByOther.writers, 0u);
+    EXPECT_EQ(seenByOther.writerGuid, "");
+
+    // The other one stops: it no longer counts.
+    second.reset();
+    const int64_t untilNs = monotonicNs() + static_cast<int64_t>(kDiscoveryWaitS * kNsPerS);
+    uint32_t writers = first->checkDuplicateSensor(0.0).writers;
+    while (writers > 0 && monotonicNs() < untilNs) {
+        writers = first->checkDuplicateSensor(kNoDuplicateWaitS / 10).writers;
+    }
+    EXPECT_EQ(writers, 0u);
 }
 
 TEST(DdsPubSub, DestroyedPublisherTriggersLivelinessLost) {

@@ -166,7 +166,8 @@ TEST(DdsView, CanopyViewReceivesMapsAndSavesOutputs) {
     EXPECT_GE(summaryValue(out, "health"), 1) << out;  // the TRANSIENT_LOCAL health got through
     EXPECT_EQ(summaryValue(out, "out_of_order"), 0) << out;
     EXPECT_EQ(summaryValue(out, "liveliness_lost"), 0) << out;
-    EXPECT_GE(summaryValue(out, "ros_grids"), 1) << out;  // the ROS 2 cost layer too
+    EXPECT_GE(summaryValue(out, "ros_grids"), 1) << out;    // the ROS 2 cost layer too
+    EXPECT_EQ(summaryValue(out, "interleaved"), 0) << out;  // one writer per sensor_id
     const int expectedPx = test::kGridCells * kMapImagePxPerCell;
     for (int i = 0; i < kMaxMaps; ++i) {
         char name[16];
@@ -300,6 +301,39 @@ TEST(DdsView, AcknowledgementWaitEndsOnlyOnceTheViewHasTheSample) {
     EXPECT_TRUE(ackedAfterwards);
     ASSERT_EQ(exitCode, 0) << sut->err();
     EXPECT_EQ(summaryValue(sut->out(), "deadline_miss_events"), 1) << sut->out();
+    std::filesystem::remove_all(dir);
+}
+
+TEST(DdsView, CanopyViewFlagsTwoWritersInterleavingOneSensorId) {
+    // Arrange: two publishers with one sensor_id (two daemons), maps taking turns.
+    constexpr int kMaps = 10;
+    const uint32_t domain = canopy::test::domain::kViewInterleaved;
+    const auto dir = freshDir("interleaved");
+    auto first = Publisher::create(publisherConfig(domain, kSensorId));
+    auto second = Publisher::create(publisherConfig(domain, kSensorId));
+    ASSERT_TRUE(first.ok() && second.ok());
+    auto sut = Child::spawn(
+        viewArgs(domain, {"--duration-s", "20", "--max-maps", std::to_string(kMaps)}), dir);
+    ASSERT_TRUE(sut);
+    ASSERT_TRUE(waitUntil([&] {
+        return (*first)->stats().mapSubscribers >= 1 && (*second)->stats().mapSubscribers >= 1;
+    }));
+
+    // Act: the two take turns at 15 Hz until the view has its maps.
+    const auto grid = makeGrid();
+    const int64_t untilNs = monotonicNs() + kChildTimeoutNs;
+    auto next = std::chrono::steady_clock::now();
+    for (uint64_t i = 0; !sut->poll().has_value() && monotonicNs() < untilNs; ++i) {
+        Publisher& pub = i % 2 == 0 ? **first : **second;
+        pub.publishMap({realtimeNs(), i / 2, 0}, grid);
+        std::this_thread::sleep_until(next += std::chrono::nanoseconds(kFramePeriodNs));
+    }
+    const std::optional<int> exitCode = sut->waitExit(kExitTimeoutNs);
+
+    // Assert: the view saw the stream return to a writer it had before.
+    ASSERT_EQ(exitCode, 0) << sut->err();
+    EXPECT_GE(summaryValue(sut->out(), "interleaved"), 1) << sut->out();
+    EXPECT_NE(sut->err().find("interleave"), std::string::npos) << sut->err();
     std::filesystem::remove_all(dir);
 }
 

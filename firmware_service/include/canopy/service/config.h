@@ -45,6 +45,9 @@ struct DdsSettings {
     std::string rosObstacleTopic = "canopy/obstacle_markers";  // "" = no ROS 2 MarkerArray
     bool publishLabelImage = false;  // <prefix>/label_image (~300 KB a frame)
     bool sharedMemory = false;       // iceoryx if iox-roudi runs, else loopback + warning
+    // Another writer with our sensor_id on the domain at start: exit 1
+    // instead of running beside it (it is always logged and reported).
+    bool refuseDuplicateSensor = false;
 };
 
 // Test-only switches (integration tests of the supervision).

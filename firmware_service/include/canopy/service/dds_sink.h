@@ -13,10 +13,21 @@
 
 namespace canopy::service {
 
+// Other writers on the domain with this daemon's sensor_id (see
+// dds::Publisher::checkDuplicateSensor). Supervisor thread only; valid as
+// long as the sink it came with (the engine owns that).
+class SensorIdWatch {
+  public:
+    virtual ~SensorIdWatch() = default;
+    virtual dds::DuplicateSensor check(double waitS) = 0;
+};
+
 // Logs a warning (start-up thread) when dds.shared_memory is on but
 // iox-roudi is not running, and falls back to the network.
 // sourceFps: the source's frame rate, for the map writer's DEADLINE QoS.
-Result<std::unique_ptr<MapSink>> makeDdsSink(const ServiceConfig& config, double sourceFps);
+// `watch`, if given, receives the sink's duplicate-sensor watch.
+Result<std::unique_ptr<MapSink>> makeDdsSink(const ServiceConfig& config, double sourceFps,
+                                             SensorIdWatch** watch = nullptr);
 
 // What makeDdsSink checks before it opens a participant (canopyd
 // --check-config runs it alone): the [dds] names, the grid against the wire's

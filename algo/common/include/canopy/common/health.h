@@ -61,6 +61,9 @@ struct Health {
     float cameraGainDb = std::numeric_limits<float>::quiet_NaN();
     float cameraShutterMs = std::numeric_limits<float>::quiet_NaN();
     float cameraTemperatureC = std::numeric_limits<float>::quiet_NaN();
+    // Other writers publishing this daemon's sensor_id on its topics (the
+    // wire's duplicate_writers): 0 unless two daemons share one sensor_id.
+    uint32_t duplicateWriters = 0;
 
     // Frames dropped because a hand-off ring was full: the wire's drops_ring_full.
     uint64_t dropsRingFull() const { return dropsNoFrameSlot + dropsNoMapSlot; }

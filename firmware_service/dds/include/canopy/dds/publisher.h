@@ -105,6 +105,19 @@ class Publisher {
     bool waitForAcknowledgements(double timeoutS) const;
 
     PublisherStats stats() const;
+
+    // Supervisor thread (never the publish thread's calls; it only reads its
+    // own reader): takes the health samples other writers sent (our own are
+    // ignored: the reader ignores its participant) and returns the writers
+    // seen with our sensor_id that are still matched. Waits up to waitS for
+    // the first one (0: no wait), returning early when one is seen; a
+    // running canopyd's last health reaches us at once (TRANSIENT_LOCAL).
+    DuplicateSensor checkDuplicateSensor(double waitS);
+    // "" normally; why checkDuplicateSensor() always finds nothing when the
+    // health reader could not be created (e.g. DDS Security permissions that
+    // grant this identity publish only).
+    const std::string& duplicateWatchNote() const;
+
     // True if the terrain_map writer delivers over iceoryx shared memory.
     bool sharedMemoryActive() const;
     // Why shared memory is off although DdsConfig::sharedMemory asked for it

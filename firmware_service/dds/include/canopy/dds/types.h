@@ -62,6 +62,14 @@ struct DdsConfig {
     bool sharedMemory = false;
 };
 
+// Other DDS writers publishing this publisher's sensor_id on its health
+// topic: another canopyd (or any writer) with the same sensor_id on the same
+// domain, whose samples would interleave with ours.
+struct DuplicateSensor {
+    uint32_t writers = 0;    // such writers currently matched
+    std::string writerGuid;  // the first one's DDS GUID (32 hex digits), "" if none
+};
+
 // One tree trunk, as canopy::msg::Trunk (vehicle frame, metres).
 struct TrunkInfo {
     float xM = 0.0f;
@@ -150,6 +158,9 @@ struct ReceivedMap {
     int64_t sourceTimestampNs = 0;  // writer's CLOCK_REALTIME at dds_write (DDS sample info)
     int64_t receiveRealtimeNs = 0;  // our CLOCK_REALTIME when the sample was taken
     algo::TerrainGrid grid;         // observations layer is not on the wire (left empty)
+    // The DDS writer's instance handle (sample info publication_handle): tells
+    // two writers of one sensor_id apart (two daemons with one id).
+    uint64_t writerHandle = 0;
 };
 
 struct ReceivedDeadlineMiss {
