@@ -84,7 +84,9 @@ set(canopy_test_domains
     DUPLICATE_PUBLISHERS=214
     DUPLICATE_SENSOR=215
     DUPLICATE_SENSOR_REFUSED=216
-    VIEW_INTERLEAVED=217)
+    VIEW_INTERLEAVED=217
+    ROS_GRID_LATCHED=218
+    ROS_GRID_VOLATILE_NAV2=219)
 set(canopy_test_domain_ranges
     # canopy-config-fuzz: one domain per case (fuzz_semantic.short runs in
     # the suite beside the DDS tests)

@@ -263,6 +263,7 @@ constexpr Key<Dds> kDdsKeys[] = {
     nonEmptyText("topic_prefix", &Dds::topicPrefix, kRestart),
     text("frame_id", &Dds::frameId, "-", kRestart),
     text("ros_grid_topic", &Dds::rosGridTopic, "-", kRestart),
+    flag("ros_grid_transient_local", &Dds::rosGridTransientLocal, kRestart),
     text("ros_obstacle_topic", &Dds::rosObstacleTopic, "-", kRestart),
     flag("publish_label_image", &Dds::publishLabelImage, kRestart),
     flag("shared_memory", &Dds::sharedMemory, kRestart),

@@ -122,6 +122,7 @@ dds::DdsConfig ddsConfigFrom(const ServiceConfig& config, double sourceFps) {
     d.frameId = config.dds.frameId;
     d.framePeriodS = 1.0 / sourceFps;  // the map writer's DEADLINE QoS follows the real rate
     d.rosGridTopic = config.dds.rosGridTopic;
+    d.rosGridTransientLocal = config.dds.rosGridTransientLocal;
     d.rosObstacleTopic = config.dds.rosObstacleTopic;
     d.publishLabelImage = config.dds.publishLabelImage;
     d.sharedMemory = config.dds.sharedMemory;

@@ -109,6 +109,13 @@ QosPtr rosDefaultQos(double maxBlockingS) {
     return qos;
 }
 
+QosPtr rosLatchedQos(double maxBlockingS) {
+    QosPtr qos = rosDefaultQos(maxBlockingS);
+    dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 1);
+    dds_qset_durability(qos.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
+    return qos;
+}
+
 std::string deadlineMissTopicName(const std::string& prefix) {
     return prefix + "/deadline_miss";
 }

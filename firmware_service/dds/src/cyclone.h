@@ -65,6 +65,11 @@ QosPtr deadlineMissQos(double maxBlockingS);
 // ROS 2 default QoS (rmw_qos_profile_default): RELIABLE, VOLATILE,
 // KEEP_LAST 10, no deadline or lease; data representation XCDR1 only.
 QosPtr rosDefaultQos(double maxBlockingS);
+// A latched ROS 2 topic, as nav2's map_server writes /map: RELIABLE,
+// TRANSIENT_LOCAL, KEEP_LAST 1, XCDR1. Matches readers with the ROS 2
+// default QoS and the transient-local ones of nav2's static layer and rviz,
+// and hands a late joiner the newest sample.
+QosPtr rosLatchedQos(double maxBlockingS);
 
 std::string mapTopicName(const std::string& prefix);
 std::string deadlineMissTopicName(const std::string& prefix);

@@ -181,7 +181,9 @@ Status Publisher::Impl::openEventWriters(const DdsConfig& config) {
     rosFrameId.push_back('\0');
     wire::initRosGrid(rosGridSample, rosFrameId.data(), rosGridData.data(),
                       static_cast<uint32_t>(rosGridData.size()));
-    const auto rosQos = cyclone::rosDefaultQos(config.writeMaxBlockingS);
+    const auto rosQos = config.rosGridTransientLocal
+                            ? cyclone::rosLatchedQos(config.writeMaxBlockingS)
+                            : cyclone::rosDefaultQos(config.writeMaxBlockingS);
     writer = openWriter(&nav_msgs_msg_dds__OccupancyGrid__desc,
                         cyclone::rosTopicName(config.rosGridTopic), rosQos.get(), rosGridEvents);
     if (!writer) {

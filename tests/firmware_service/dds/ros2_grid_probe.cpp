@@ -29,11 +29,15 @@ constexpr double kNsPerS = 1e9;
 using Grid = nav_msgs_msg_dds__OccupancyGrid_;
 using Markers = visualization_msgs_msg_dds__MarkerArray_;
 
-dds_qos_t* rosDefaultQos() {
+// ROS 2 default QoS, or with `transientLocal` what nav2's static layer
+// (map_subscribe_transient_local: true) and rviz's Map display ask for:
+// RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1.
+dds_qos_t* rosReaderQos(bool transientLocal) {
     dds_qos_t* qos = dds_create_qos();
     dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
-    dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, kRosDefaultDepth);
-    dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
+    dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, transientLocal ? 1 : kRosDefaultDepth);
+    dds_qset_durability(qos,
+                        transientLocal ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
     const dds_data_representation_id_t xcdr1 = DDS_DATA_REPRESENTATION_XCDR1;
     dds_qset_data_representation(qos, 1, &xcdr1);
     return qos;
@@ -119,7 +123,8 @@ bool takeOne(dds_entity_t reader, bool markers) {
     return printed;
 }
 
-int run(uint32_t domainId, const char* topicName, double timeoutS, bool markers) {
+int run(uint32_t domainId, const char* topicName, double timeoutS, bool markers,
+        bool transientLocal) {
     const dds_entity_t participant = dds_create_participant(domainId, nullptr, nullptr);
     if (participant < 0) {
         return kExitDdsError;
@@ -129,7 +134,7 @@ int run(uint32_t domainId, const char* topicName, double timeoutS, bool markers)
                          markers ? &visualization_msgs_msg_dds__MarkerArray__desc
                                  : &nav_msgs_msg_dds__OccupancyGrid__desc,
                          topicName, nullptr, nullptr);
-    dds_qos_t* qos = rosDefaultQos();
+    dds_qos_t* qos = rosReaderQos(transientLocal);
     const dds_entity_t reader = dds_create_reader(participant, topic, qos, nullptr);
     dds_delete_qos(qos);
     const dds_entity_t waitset = dds_create_waitset(participant);
@@ -155,19 +160,23 @@ int run(uint32_t domainId, const char* topicName, double timeoutS, bool markers)
 }  // namespace
 
 int main(int argc, char** argv) {
-    canopy::tools::CommandLine cli("ros2-grid-probe",
-                                   "usage: ros2-grid-probe DOMAIN TOPIC TIMEOUT_S [--markers]\n",
-                                   "Waits for one ROS 2 OccupancyGrid (or MarkerArray) sample on "
-                                   "rt/TOPIC with the ROS 2 reference types and prints it.");
+    canopy::tools::CommandLine cli(
+        "ros2-grid-probe",
+        "usage: ros2-grid-probe DOMAIN TOPIC TIMEOUT_S [--markers] [--transient-local]\n",
+        "Waits for one ROS 2 OccupancyGrid (or MarkerArray) sample on "
+        "rt/TOPIC with the ROS 2 reference types and prints it.");
     CLI::App& app = cli.app();
     uint32_t domainId = 0;  // set by the required DOMAIN argument
     std::string topic;
     double timeoutS = 0.0;
     bool markers = false;
+    bool transientLocal = false;
     app.add_option("DOMAIN", domainId, "DDS domain")->required()->check(canopy::tools::kUnsigned);
     app.add_option("TOPIC", topic, "ROS 2 topic name, without rt/")->required();
     app.add_option("TIMEOUT_S", timeoutS, "give up after this many seconds")->required();
     app.add_flag("--markers", markers, "read a visualization_msgs/MarkerArray instead");
+    app.add_flag("--transient-local", transientLocal,
+                 "subscribe as nav2's static layer does: TRANSIENT_LOCAL, KEEP_LAST 1");
     if (auto exit = cli.parse(argc, argv)) return *exit;
-    return run(domainId, topic.c_str(), timeoutS, markers);
+    return run(domainId, topic.c_str(), timeoutS, markers, transientLocal);
 }

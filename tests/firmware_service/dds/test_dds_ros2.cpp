@@ -236,6 +236,55 @@ TEST(DdsRos2, Ros2ShapedSubscriberMatchesAndDecodesTheCostLayer) {
     std::filesystem::remove_all(dir);
 }
 
+TEST(DdsRos2, LatchedGridReachesANav2StaticLayerSubscriberThatJoinsLate) {
+    // Arrange: dds.ros_grid_transient_local; one grid written before anyone listens.
+    const auto dir = makeTempDir("ros2_latched");
+    const uint32_t domain = canopy::test::domain::kRosGridLatched;
+    DdsConfig config = publisherConfig(domain);
+    config.rosGridTransientLocal = true;
+    auto created = Publisher::create(config);
+    ASSERT_TRUE(created.ok()) << created.error().message;
+    Publisher& sut = **created;
+    const auto grid = makeGrid(0, kWidthCells, kHeightCells);
+    ASSERT_TRUE(sut.publishMap({kCaptureRealtimeNs, 0, 0}, grid));
+
+    // Act: a reader with nav2's static-layer QoS (TRANSIENT_LOCAL, KEEP_LAST 1).
+    const double timeoutS = static_cast<double>(kProbeTimeoutNs) / kNsPerS;
+    auto probe = Child::spawn({CANOPY_ROS2_PROBE_PATH, std::to_string(domain), "rt/canopy/costmap",
+                               std::to_string(timeoutS), "--transient-local"},
+                              dir);
+    ASSERT_TRUE(probe.has_value());
+    const std::optional<int> exitCode = probe->waitExit(kProbeTimeoutNs + kNsPerS);
+
+    // Assert: it got the one grid from the writer's cache, nothing written since.
+    ASSERT_EQ(exitCode, 0) << probe->err();
+    const ProbedGrid got = parseProbe(probe->out());
+    EXPECT_EQ(got.stampSec, kCaptureRealtimeNs / kNsPerS);
+    EXPECT_EQ(got.data.size(), grid.cost.size());
+    EXPECT_EQ(sut.stats().rosGridsWritten, 1u);
+    std::filesystem::remove_all(dir);
+}
+
+TEST(DdsRos2, DefaultVolatileGridDoesNotMatchANav2StaticLayerSubscriber) {
+    // The issue this key answers: nav2 with its defaults receives nothing.
+    constexpr double kProbeWaitS = 1.5;
+    constexpr int kProbeExitTimeout = 3;  // ros2-grid-probe: nothing received
+    const auto dir = makeTempDir("ros2_volatile_nav2");
+    const uint32_t domain = canopy::test::domain::kRosGridVolatileNav2;
+    auto created = Publisher::create(publisherConfig(domain));
+    ASSERT_TRUE(created.ok()) << created.error().message;
+    Publisher& sut = **created;
+    const auto grid = makeGrid(0, kWidthCells, kHeightCells);
+    auto probe = Child::spawn({CANOPY_ROS2_PROBE_PATH, std::to_string(domain), "rt/canopy/costmap",
+                               std::to_string(kProbeWaitS), "--transient-local"},
+                              dir);
+    ASSERT_TRUE(probe.has_value());
+    const std::optional<int> exitCode = publishUntilExit(sut, *probe, grid);
+    EXPECT_EQ(exitCode, kProbeExitTimeout) << probe->err();
+    EXPECT_EQ(sut.stats().rosGridSubscribers, 0);
+    std::filesystem::remove_all(dir);
+}
+
 TEST(DdsRos2, EmptyTopicNameDisablesTheRosGrid) {
     DdsConfig config = publisherConfig(kDomainRosDisabled);
     config.rosGridTopic.clear();

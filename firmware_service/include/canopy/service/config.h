@@ -41,7 +41,8 @@ struct DdsSettings {
     uint32_t domainId = 0;
     std::string topicPrefix = "canopy";
     std::string frameId = "base_link";
-    std::string rosGridTopic = "canopy/costmap";               // "" = no ROS 2 OccupancyGrid
+    std::string rosGridTopic = "canopy/costmap";  // "" = no ROS 2 OccupancyGrid
+    bool rosGridTransientLocal = false;           // latched grid writer (nav2 static layer, rviz)
     std::string rosObstacleTopic = "canopy/obstacle_markers";  // "" = no ROS 2 MarkerArray
     bool publishLabelImage = false;  // <prefix>/label_image (~300 KB a frame)
     bool sharedMemory = false;       // iceoryx if iox-roudi runs, else loopback + warning

@@ -46,6 +46,10 @@ struct DdsConfig {
     // "rt/" + rosGridTopic (ROS 2 name /canopy/costmap; a leading '/' is
     // accepted). Empty: not published.
     std::string rosGridTopic = "canopy/costmap";
+    // The grid writer latched (RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1), as
+    // nav2's static layer and rviz subscribe by default; false: the ROS 2
+    // default QoS (VOLATILE, KEEP_LAST 10).
+    bool rosGridTransientLocal = false;
     std::string frameId = "base_link";  // at most 31 characters
     double framePeriodS = 1.0 / 15;     // map DEADLINE is 2 frame periods
     double livelinessLeaseS = 1.0;      // AUTOMATIC liveliness lease of the map writer
