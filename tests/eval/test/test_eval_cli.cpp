@@ -245,6 +245,35 @@ TEST_F(EvalCli, badPoseLineIsDataErrorNamingFileAndLine) {
     EXPECT_NE(stderr_.find("poses.txt:2: expected"), std::string::npos) << stderr_;
 }
 
+TEST_F(EvalCli, summaryOfPerSequenceScoresNamesTheWorstAndWritesTheTable) {
+    const fs::path json = root_ / "eval.json";
+    const fs::path table = root_ / "sequences.csv";
+    ASSERT_EQ(run("--truth " + truth_.string() + " --result " + result_.string() + " --json " +
+                  json.string()),
+              kExitOk);
+
+    const int sut =
+        run("--summary " + json.string() + " " + json.string() +
+            " --labels first second --pooled " + json.string() + " --table " + table.string());
+
+    ASSERT_EQ(sut, kExitOk) << stderr_;
+    EXPECT_NE(stdout_.find("Acceptance figures over 2 sequence(s)"), std::string::npos);
+    EXPECT_NE(stdout_.find("ground.tpr@10m"), std::string::npos);
+    EXPECT_NE(stdout_.find("first"), std::string::npos);  // ties: the first one is the worst
+    const std::string csv = slurp(table);
+    EXPECT_EQ(csv.rfind("sequence,json,ground.tpr@10m", 0), 0U) << csv;
+    EXPECT_NE(csv.find("\nsecond,"), std::string::npos);
+}
+
+TEST_F(EvalCli, summaryUsageErrorsExitTwo) {
+    EXPECT_EQ(run("--summary a.json --labels one two"), kExitUsage);
+    EXPECT_NE(stderr_.find("--labels lists 2"), std::string::npos) << stderr_;
+    EXPECT_EQ(run("--summary a.json --truth " + truth_.string()), kExitUsage);
+    EXPECT_EQ(
+        run("--truth " + truth_.string() + " --result " + result_.string() + " --table t.csv"),
+        kExitUsage);
+}
+
 TEST_F(EvalCli, missingTruthFrameIsDataErrorNamingTheFile) {
     const fs::path missing = drivers::framePath(truth_, SequenceStream::kDisparity, 1);
     fs::remove(missing);
