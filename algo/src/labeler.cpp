@@ -71,7 +71,11 @@ constexpr int kMinFootRunPx = 3;  // obstacle rows in a column before the foot r
 constexpr double kMaxCrossSlope = 0.35;
 constexpr int kLateralSampleStepPx = 4;  // every n-th row and column feeds the fit
 constexpr int kLateralFitPasses = 3;     // one wide pass, then trimmed to the profile band
-constexpr int kMinLateralSamples = 200;  // fewer: no cross-slope term this frame
+constexpr int kMinLateralSamples = 200;  // fewer (pooled or per image half): no cross-slope term
+// The halves' slopes must agree within this fraction of the larger plus a
+// noise floor (0.002 px/px: 0.6 px of disparity at the image side).
+constexpr double kMaxHalfDisagreement = 0.5;
+constexpr double kHalfSlopeNoisePxPerPx = 0.002;
 
 }  // namespace
 
@@ -87,12 +91,56 @@ Result<PixelLabeler> PixelLabeler::create(const GroundParams& params, cv::Size i
     return labeler;
 }
 
+namespace {
+
+// Running sums of one row's (x, r) samples, x = u - cx.
+struct RowSums {
+    double n = 0.0, sx = 0.0, sr = 0.0, xx = 0.0, xr = 0.0;
+    void add(double x, double r) {
+        n += 1.0;
+        sx += x;
+        sr += r;
+        xx += x * x;
+        xr += x * r;
+    }
+    RowSums operator+(const RowSums& o) const {
+        return {n + o.n, sx + o.sx, sr + o.sr, xx + o.xx, xr + o.xr};
+    }
+};
+
+// Slope sums pooled over rows, each row centred on its own means.
+struct SlopeSums {
+    double xx = 0.0, xr = 0.0;
+    int samples = 0;
+    void addRow(const RowSums& row) {
+        if (row.n < 2.0) return;
+        xx += row.xx - row.sx * row.sx / row.n;
+        xr += row.xr - row.sx * row.sr / row.n;
+        samples += static_cast<int>(row.n);
+    }
+    bool enough() const { return samples >= kMinLateralSamples && xx > 0.0; }
+    double slope() const { return xr / xx; }
+};
+
+// A plane gives both image halves the same slope; an obstacle field or a
+// bank on one side does not (it would tilt the reference under itself).
+bool halvesAgree(const SlopeSums& left, const SlopeSums& right) {
+    if (!left.enough() || !right.enough()) return false;
+    const double a = left.slope();
+    const double b = right.slope();
+    return std::abs(a - b) <=
+           kMaxHalfDisagreement * std::max(std::abs(a), std::abs(b)) + kHalfSlopeNoisePxPerPx;
+}
+
+}  // namespace
+
 // Least squares of r = d - dG(v) against (u - cx) on a sparse sample, with
 // an offset of its own per sampled row (the profile may sit off the centre of
 // a row whose ground disparities a cross-slope spreads, so only the slope
 // within each row is pooled): first over everything the largest cross-slope
 // could put on the ground, then over the pixels within the profile's band of
-// the last fit (obstacles, ditches and mismatches leave the sample).
+// the last fit (obstacles, ditches and mismatches leave the sample). No term
+// (0) unless the left and right image halves agree on it.
 double PixelLabeler::fitLateralGradient(const cv::Mat& disparityPx, const GroundGeometry& geometry,
                                         const GroundProfile& profile) {
     const double cxPx = geometry.camera().cxPx;
@@ -101,39 +149,32 @@ double PixelLabeler::fitLateralGradient(const cv::Mat& disparityPx, const Ground
     std::fill(rowOffsetPx_.begin(), rowOffsetPx_.end(), 0.0);
     for (int pass = 0; pass < kLateralFitPasses; ++pass) {
         const double spread = pass == 0 ? maxGradient : 0.0;
-        double sxr = 0.0;
-        double sxx = 0.0;
-        int samples = 0;
+        SlopeSums all, left, right;
         for (int v = disparityPx.rows - 1; v >= 0; v -= kLateralSampleStepPx) {
             const auto groundPx = static_cast<double>(profile.groundDisparityPx(v));
             if (!(groundPx > 0.0)) break;  // the profile has ended: above the horizon
             const float* d = disparityPx.ptr<float>(v);
             double& offset = rowOffsetPx_[static_cast<size_t>(v)];
-            double n = 0.0, sx = 0.0, sr = 0.0, rowXx = 0.0, rowXr = 0.0;
+            RowSums rowLeft, rowRight;
             for (int u = 0; u < disparityPx.cols; u += kLateralSampleStepPx) {
                 if (!(d[u] > 0.0f)) continue;
                 const double x = u - cxPx;
                 const double r = static_cast<double>(d[u]) - groundPx;
-                if (std::abs(r - gradient * x - offset) >
+                if (std::abs(r - gradient * x - offset) <=
                     spread * std::abs(x) + params_.profileSearchPx)
-                    continue;
-                n += 1.0;
-                sx += x;
-                sr += r;
-                rowXx += x * x;
-                rowXr += x * r;
+                    (x < 0.0 ? rowLeft : rowRight).add(x, r);
             }
-            if (n < 2.0) continue;
-            sxx += rowXx - sx * sx / n;
-            sxr += rowXr - sx * sr / n;
-            samples += static_cast<int>(n);
-            offset = (sr - gradient * sx) / n;  // for the next pass's band only
+            const RowSums row = rowLeft + rowRight;
+            all.addRow(row);
+            left.addRow(rowLeft);
+            right.addRow(rowRight);
+            if (row.n > 0.0) offset = (row.sr - gradient * row.sx) / row.n;  // next pass's band
         }
-        if (samples < kMinLateralSamples || !(sxx > 0.0)) {
+        if (!all.enough() || (pass == kLateralFitPasses - 1 && !halvesAgree(left, right))) {
             std::fill(rowOffsetPx_.begin(), rowOffsetPx_.end(), 0.0);
             return 0.0;
         }
-        gradient = std::clamp(sxr / sxx, -maxGradient, maxGradient);
+        gradient = std::clamp(all.slope(), -maxGradient, maxGradient);
     }
     spreadRowOffsets(gradient, geometry.camera());
     return gradient;
