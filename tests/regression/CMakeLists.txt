@@ -17,3 +17,14 @@ foreach(preset IN LISTS CANOPY_REGRESSION_PRESETS)
   set_tests_properties(regression.${preset} PROPERTIES LABELS "regression" TIMEOUT 600
                                                        PROCESSORS 2)
 endforeach()
+
+# The random world: seeds drawn when the test runs (printed; replay with
+# CANOPY_RANDOM_SEEDS="a b c"), floors in floors.cmake (CANOPY_FLOORS_random).
+add_test(NAME regression.random
+         COMMAND ${CMAKE_COMMAND}
+                 -DPRESET=random
+                 -DBIN_DIR=${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
+                 -DWORK_DIR=${CANOPY_REGRESSION_DIR}
+                 -DFLOORS=${CMAKE_CURRENT_SOURCE_DIR}/floors.cmake
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/run_regression.cmake)
+set_tests_properties(regression.random PROPERTIES LABELS "regression" TIMEOUT 120 PROCESSORS 2)

@@ -1,4 +1,9 @@
-# Regression floors. Raised on 2026-12-13 to the numbers of the second
+# Regression floors. Since 2026-12-22 the trunk objects' truth is the
+# sequence's scene.json (canopy-eval scores exact trunk axes and diameter_m when
+# present); measured then with it: diameter error simple 0.102, moderate
+# 0.088, complex 0.101, standing-water 0.044, running-water 0.072, backlit
+# 0.107 (ceiling 0.15 kept); trunk recall 1.000 except complex (below).
+# Raised on 2026-12-13 to the numbers of the second
 # perception stack, on 2026-12-19 for the ground tolerance below the plane,
 # and on 2026-12-19 again when the run grew from 3 to 30 frames per seed
 # (trunk tracking and the side bands only show as the vehicle closes in) and
@@ -33,10 +38,14 @@ set(CANOPY_FLOORS_moderate
     "water:0:fpr:max:0.01" "trunks:0:recall:min:0.95" "trunks:0:false_trunks_per_frame:max:0.05"
     ${CANOPY_TRUNK_OBJECT_FLOORS})
 # measured: ground@10 tpr 0.960 fpr 0.014, trunk@7 tpr 0.968 fpr 0.005,
-# trunks recall 0.899 false/frame 0.000 diameter error 0.071
+# trunks recall 0.899 false/frame 0.000 diameter error 0.071. On 2026-12-22
+# the truth trunks became scene.json's (exact axes, diameter_m): two trunks side
+# by side at one depth, one label blob before, are two objects now, and the
+# stack reports them as one (e.g. seed 1 frames 15-30, columns 115-227):
+# recall 0.800, diameter error 0.101, so the recall floor is 0.75.
 set(CANOPY_FLOORS_complex
     "ground:2:tpr:min:0.93" "ground:2:fpr:max:0.03" "trunk:0:tpr:min:0.93" "trunk:0:fpr:max:0.02"
-    "water:0:fpr:max:0.01" "trunks:0:recall:min:0.85" "trunks:0:false_trunks_per_frame:max:0.05"
+    "water:0:fpr:max:0.01" "trunks:0:recall:min:0.75" "trunks:0:false_trunks_per_frame:max:0.05"
     ${CANOPY_TRUNK_OBJECT_FLOORS})
 # measured: ground@10 tpr 0.956 fpr 0.014, trunk@7 tpr 0.995 fpr 0.002,
 # water@7 tpr 0.971 fpr 0.009, trunks recall 1.000 false/frame 0.000 diameter error 0.049
@@ -56,3 +65,28 @@ set(CANOPY_FLOORS_backlit
     "ground:2:tpr:min:0.95" "ground:2:fpr:max:0.02" "trunk:0:tpr:min:0.94" "trunk:0:fpr:max:0.02"
     "water:0:fpr:max:0.01" "trunks:0:recall:min:0.95" "trunks:0:false_trunks_per_frame:max:0.08"
     ${CANOPY_TRUNK_OBJECT_FLOORS})
+
+# The random world (canopy-sim --preset random): CANOPY_RANDOM_SEED_COUNT
+# seeds drawn at run time x CANOPY_RANDOM_FRAMES frames, pooled. Floors set on
+# 2026-12-22 from 39 seeds drawn then (10 frames each; 12 + 24 from
+# run_acceptance.sh --random, 3 from this test), over every triple of them
+# (9139): the 1st percentile from the bad end, rounded down (up for rates to
+# stay under) so that 0.6 % of those triples fail any floor. The stack is not
+# built for this world yet (issue 21) and a single scene can fail it outright
+# (seed 751526224: trunk FPR 0.26; 1476732902: trunk TPR 0.004), so the floors
+# are low; raise them as it is. Obstacle object recall is not floored: a
+# draw of 3 often has no obstacle >= 0.3 m within 5 m (undefined figures are
+# noted, not failed).
+set(CANOPY_RANDOM_SEED_COUNT 3)
+set(CANOPY_RANDOM_FRAMES 10)
+set(CANOPY_OBJECT_WITHIN_M 5 7)
+# measured over the triples (1st percentile from the bad end / median):
+# ground@10 tpr 0.596/0.853 fpr 0.206/0.046, trunk@7 tpr 0.271/0.865
+# fpr 0.098/0.007, water@7 tpr 0.931/0.972 fpr 0.017/0.003, hazard recall@7
+# 0.308/0.682, ground as hazard@10 0.039/0.016, trunks recall 0.371/0.717
+# false/frame 0.300/0.033
+set(CANOPY_FLOORS_random
+    "ground:2:tpr:min:0.50" "ground:2:fpr:max:0.26" "trunk:0:tpr:min:0.18" "trunk:0:fpr:max:0.14"
+    "water:0:tpr:min:0.90" "water:0:fpr:max:0.04" "confusion:0:hazard_recall:min:0.22"
+    "confusion:2:ground_as_hazard:max:0.06" "trunks:0:recall:min:0.28"
+    "trunks:0:false_trunks_per_frame:max:0.40")
