@@ -7,11 +7,13 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <numbers>
 #include <string>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "canopy/common/class_ids.h"
 #include "canopy/sim/sim_sequence.h"
 
 namespace canopy::sim {
@@ -131,6 +133,82 @@ TEST(SimRandom, DrawsUndergrowthRocksAndLogs) {
     for (const char* kind : {"rock", "bush", "fern", "log"}) {
         EXPECT_GT(kinds[kind], 0) << kind;
     }
+}
+
+// A deep ditch a few metres ahead: every pixel whose ground-truth 3D point
+// (disparity from the true surface) lies in its footprint, lower than the
+// step below the surrounding ground, is class 4. From a camera 1-2 m high
+// most of a narrow ditch's bottom hides behind its near lip: what shows is
+// the far wall.
+TEST(SimRandom, DitchBottomIsLabelledObstacle) {
+    constexpr double kMinDepthM = 0.5;
+    constexpr double kBumpMarginM = 0.13;  // flat draws: bumps of at most +/-0.06 m
+    constexpr int kMaxSeed = 500;
+    uint32_t seed = 0;
+    NegativeObstacle ditch;
+    for (uint32_t s = 1; s <= kMaxSeed && seed == 0; ++s) {
+        const ScenePreset draw = randomPreset(s);
+        if (draw.ground != GroundKind::kFlat) continue;  // a level bottom: z tells bottom from wall
+        for (const NegativeObstacle& n : draw.negativeObstacles) {
+            if (n.kind == NegativeObstacle::Kind::kDitch && n.depthM >= kMinDepthM && n.xM > 3.0 &&
+                n.xM < 7.0 && std::fabs(n.yM) < 1.0 && n.widthM > 1.2) {
+                seed = s;
+                ditch = n;
+                break;
+            }
+        }
+    }
+    ASSERT_NE(seed, 0U) << "no seed in 1.." << kMaxSeed << " draws a near ditch";
+    SimConfig config;
+    config.preset = kRandomPresetName;
+    config.seed = seed;
+    config.widthPx = 320;
+    config.heightPx = 240;
+    auto sut = Renderer::create(config);
+    ASSERT_TRUE(sut.ok());
+    RenderedFrame frame;
+    sut->render(0, frame);
+    const CameraPose pose = sut->cameraPose(0);
+    const double f = config.effectiveFocalPx();
+    const double cx = 0.5 * (config.widthPx - 1);
+    const double cy = 0.5 * (config.heightPx - 1);
+    const double yaw = ditch.yawDeg * std::numbers::pi / 180.0;
+    const SceneTruth truth = sut->sceneTruth(1);
+    double bottomZ = 0.0;
+    for (const ObstacleTruth& o : truth.obstacles) {
+        if (o.kind == "ditch" && std::fabs(o.xM + truth.originM[0] - ditch.xM) < 1e-9) {
+            bottomZ = o.zM + truth.originM[2];
+        }
+    }
+    int onBottom = 0;
+    int obstacle = 0;
+    for (int v = 0; v < frame.labels.rows; ++v) {
+        for (int u = 0; u < frame.labels.cols; ++u) {
+            const double d = frame.disparityPx.at<float>(v, u);
+            if (d <= 0.0) continue;
+            const double z = f * config.baselineM / d;
+            double p[3];
+            for (int i = 0; i < 3; ++i) {
+                p[i] = pose.positionM[i] + z * (pose.zAxis[i] + pose.xAxis[i] * (u - cx) / f +
+                                                pose.yAxis[i] * (v - cy) / f);
+            }
+            const double dx = p[0] - ditch.xM;
+            const double dy = p[1] - ditch.yM;
+            const double across = dx * std::cos(yaw) + dy * std::sin(yaw);
+            const double along = -dx * std::sin(yaw) + dy * std::cos(yaw);
+            if (std::fabs(across) > 0.5 * ditch.widthM ||
+                std::fabs(along) > 0.5 * ditch.lengthM - ditch.wallM) {
+                continue;
+            }
+            // Below the rim by more than the step (and not a trunk standing in it).
+            if (p[2] > bottomZ + ditch.depthM - kTraversableStepM - kBumpMarginM) continue;
+            ++onBottom;
+            obstacle += frame.labels.at<uint8_t>(v, u) == toByte(ClassId::kObstacle) ? 1 : 0;
+        }
+    }
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    EXPECT_GE(onBottom, 40);
+    EXPECT_EQ(obstacle, onBottom);
 }
 
 }  // namespace

@@ -101,7 +101,43 @@ enum RandomTag : uint32_t {
     kTagRandomLight,
     kTagRandomMount,
     kTagRandomSurface,
+    kTagRandomNegative,
 };
+
+// Ditches and drop-offs across the first metres of the path (dry draws).
+void drawNegatives(HashStream& rng, ScenePreset& p) {
+    using Kind = NegativeObstacle::Kind;
+    auto ditch = [&](double xLo, double xHi) {
+        NegativeObstacle n;
+        n.kind = Kind::kDitch;
+        n.xM = rng.range(xLo, xHi);
+        n.yM = rng.range(-2.0, 2.0);
+        n.yawDeg = rng.range(-30.0, 30.0);
+        n.widthM = rng.range(0.5, 2.0);
+        n.lengthM = rng.range(3.0, 20.0);
+        n.depthM = rng.range(0.15, 1.0);
+        n.wallM = std::min(0.3 * n.widthM, rng.range(0.05, 0.4));
+        return n;
+    };
+    const double first = rng.next();
+    const double second = rng.next();
+    const double drop = rng.next();
+    if (first < 0.5) p.negativeObstacles.push_back(ditch(3.0, 12.0));
+    if (second < 0.3) p.negativeObstacles.push_back(ditch(15.0, 35.0));
+    if (drop < 0.25) {
+        NegativeObstacle n;
+        n.kind = Kind::kDropOff;
+        n.xM = rng.range(6.0, 16.0);
+        n.yM = rng.range(-3.0, 3.0);
+        n.yawDeg = rng.range(-30.0, 30.0);
+        n.widthM = rng.range(3.0, 6.0);
+        n.lengthM = rng.range(6.0, 25.0);
+        n.depthM = rng.range(0.2, 1.2);
+        n.wallM = rng.range(0.05, 0.3);
+        n.rampM = rng.range(1.5, 2.5);
+        p.negativeObstacles.push_back(n);
+    }
+}
 
 void drawGround(HashStream& rng, ScenePreset& p) {
     const double kind = rng.next();
@@ -213,6 +249,10 @@ ScenePreset randomPreset(uint32_t seed) {
     drawLight(light, p);
     HashStream mount(hashCombine(base, kTagRandomMount));
     drawMount(mount, p);
+    if (p.water == WaterKind::kNone) {  // a dry cut would fill with water: one level per world
+        HashStream negative(hashCombine(base, kTagRandomNegative));
+        drawNegatives(negative, p);
+    }
     HashStream surface(hashCombine(base, kTagRandomSurface));
     p.mudFraction = surface.range(0.0, 0.4);
     p.coverFraction = surface.range(0.0, 0.5);
@@ -236,6 +276,10 @@ Result<ScenePreset> findPreset(std::string_view name, uint32_t seed) {
     std::string known;
     for (const auto& n : presetNames()) known += (known.empty() ? "" : ", ") + n;
     return Error{"preset '" + std::string(name) + "': unknown (known: " + known + ")"};
+}
+
+const char* toString(NegativeObstacle::Kind kind) {
+    return kind == NegativeObstacle::Kind::kDitch ? "ditch" : "drop-off";
 }
 
 Result<GroundKind> parseGroundKind(std::string_view name) {

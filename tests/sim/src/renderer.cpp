@@ -510,7 +510,11 @@ Sample Renderer::Impl::tracePrimary(const CameraFrame& cam, const TileGrid& grid
     switch (kind) {
         case SurfaceKind::kGround:
             s.radiance = shadeGround(p, footprintM);
-            s.label = toByte(ClassId::kGround);
+            // Ground more than the step below the surrounding ground: a ditch
+            // or drop-off (tests/sim/README.md, labelling rules).
+            s.label = world.hasNegatives() && world.negativeDepth(p.x, p.y) > kTraversableStepM
+                          ? toByte(ClassId::kObstacle)
+                          : toByte(ClassId::kGround);
             break;
         case SurfaceKind::kPrimitive:
             s.radiance = shadePrimitive(*hitPrim, p, footprintM);
@@ -746,6 +750,7 @@ SceneTruth Renderer::sceneTruth(int frameCount) const {
     truth.originM[1] = origin.y;
     truth.originM[2] = origin.z;
     im.world.truthObjects(xMin, xMax, yMin, yMax, origin, truth.trunks, truth.obstacles);
+    im.world.negativeTruth(origin, truth.obstacles);
     truth.drawn.push_back({"right_left_gain_ratio_frame0", im.rightRatio(0)});
     im.world.drawnValues(xMin, xMax, origin, truth.drawn);
     return truth;

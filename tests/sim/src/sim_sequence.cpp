@@ -134,6 +134,26 @@ nlohmann::ordered_json sceneParameters(const ScenePreset& p) {
     j["mud_fraction"] = p.mudFraction;
     j["cover_fraction"] = p.coverFraction;
     j["noise_scale"] = p.noiseScale;
+    j["step_rule_labels"] = p.stepRuleLabels;
+    j["bush_clump_density_per_100m2"] = p.bushClumpDensity;
+    j["trunk_base_bush_chance"] = p.trunkBaseBushChance;
+    j["big_rock_density_per_100m2"] = p.bigRockDensity;
+    j["rock_field_density_per_100m2"] = p.rockFieldDensity;
+    j["log_density_per_100m2"] = p.logDensity;
+    j["propped_log_share"] = p.proppedLogShare;
+    nlohmann::ordered_json cuts = nlohmann::ordered_json::array();
+    for (const NegativeObstacle& n : p.negativeObstacles) {
+        cuts.push_back({{"kind", toString(n.kind)},
+                        {"x_m_renderer_frame", n.xM},
+                        {"y_m_renderer_frame", n.yM},
+                        {"yaw_deg", n.yawDeg},
+                        {"width_m", n.widthM},
+                        {"length_m", n.lengthM},
+                        {"depth_m", n.depthM},
+                        {"wall_m", n.wallM},
+                        {"ramp_m", n.rampM}});
+    }
+    j["negative_obstacles"] = cuts;
     return j;
 }
 

@@ -358,7 +358,9 @@ World::World(const ScenePreset& preset, uint32_t seed) : preset_(preset), seed_(
     double maxDepth = 0.0;
     for (const auto& p : ponds_) maxDepth = std::max(maxDepth, p.depthM);
     for (const auto& s : streams_) maxDepth = std::max(maxDepth, s.depthM);
-    reliefMin_ = -preset_.bumpAmplitudeM - maxDepth;
+    double maxCut = 0.0;
+    for (const NegativeObstacle& n : preset_.negativeObstacles) maxCut += n.depthM;
+    reliefMin_ = -preset_.bumpAmplitudeM - maxDepth - maxCut;
     reliefMax_ = preset_.bumpAmplitudeM;
 }
 
@@ -451,7 +453,31 @@ double World::relief(double x, double y) const {
             (2.0 * fbm(hashCombine(seed_, kTagBumps), x * inv, y * inv, 2) - 1.0);
     }
     if (hasWater()) r -= depression(x, y);
+    if (hasNegatives()) r -= negativeDepth(x, y);
     return r;
+}
+
+double World::negativeDepth(double x, double y) const {
+    double depth = 0.0;
+    for (const NegativeObstacle& n : preset_.negativeObstacles) {
+        const double yaw = n.yawDeg * kDegToRad;
+        const double dx = x - n.xM;
+        const double dy = y - n.yM;
+        const double u = dx * std::cos(yaw) + dy * std::sin(yaw);   // across
+        const double v = -dx * std::sin(yaw) + dy * std::cos(yaw);  // along
+        const double hw = 0.5 * n.widthM;
+        const double hl = 0.5 * n.lengthM;
+        if (std::fabs(u) >= hw || std::fabs(v) >= hl) continue;
+        const double ends = 1.0 - smoothStep(hl - n.wallM, hl, std::fabs(v));
+        double across = 0.0;
+        if (n.kind == NegativeObstacle::Kind::kDitch) {
+            across = 1.0 - smoothStep(hw - n.wallM, hw, std::fabs(u));
+        } else {  // steep near edge, flat lower ground, gentle ramp back up
+            across = smoothStep(-hw, -hw + n.wallM, u) * (1.0 - smoothStep(hw - n.rampM, hw, u));
+        }
+        depth += n.depthM * across * ends;
+    }
+    return depth;
 }
 
 Vec3 World::groundNormal(double x, double y) const {
@@ -702,6 +728,13 @@ bool World::freeForObject(double x, double y, double radiusM, double topM) const
         return px > -3.0 && px < 2.5 && std::fabs(py) < 2.0;
     };
     if (nearStart(x, y) || inWaterArea(x, y, radiusM)) return false;
+    if (hasNegatives()) {
+        for (const double dx : {-radiusM, 0.0, radiusM}) {
+            for (const double dy : {-radiusM, 0.0, radiusM}) {
+                if (negativeDepth(x + dx, y + dy) > 0.0) return false;
+            }
+        }
+    }
     const double mount = preset_.drawnMount ? preset_.mountHeightM : 1.3;
     const bool tall = topM > mount - kCameraClearanceM;
     return !(tall && std::fabs(y) < radiusM + kRigHalfWidthM);
@@ -958,6 +991,29 @@ void World::truthObjects(double xMin, double xMax, double yMin, double yMax, Vec
                 obstacles.push_back(boxTruth(p, groundHeight(p.anchor.x, p.anchor.y), origin));
                 break;
         }
+    }
+}
+
+void World::negativeTruth(Vec3 origin, std::vector<ObstacleTruth>& obstacles) const {
+    for (const NegativeObstacle& n : preset_.negativeObstacles) {
+        ObstacleTruth o;
+        o.kind = toString(n.kind);
+        double bx = n.xM;
+        double by = n.yM;
+        if (n.kind == NegativeObstacle::Kind::kDropOff) {  // centre of the lower ground
+            const double yaw = n.yawDeg * kDegToRad;
+            const double shift = 0.5 * (n.wallM - n.rampM);
+            bx += shift * std::cos(yaw);
+            by += shift * std::sin(yaw);
+        }
+        o.xM = n.xM - origin.x;
+        o.yM = n.yM - origin.y;
+        o.zM = groundHeight(bx, by) - origin.z;
+        o.sizeXM = n.widthM;
+        o.sizeYM = n.lengthM;
+        o.sizeZM = n.depthM;
+        o.yawDeg = n.yawDeg;
+        obstacles.push_back(o);
     }
 }
 

@@ -70,6 +70,10 @@ class World {
     double baseSlopeAlong(double x) const;
     double relief(double x, double y) const;
     double groundHeight(double x, double y) const { return baseHeight(x, y) + relief(x, y); }
+    // Depth of the ground below the surrounding (traversable) ground at
+    // (x, y): ditches and drop-offs, 0 elsewhere. Metres, >= 0.
+    double negativeDepth(double x, double y) const;
+    bool hasNegatives() const { return !preset_.negativeObstacles.empty(); }
     Vec3 groundNormal(double x, double y) const;
     // Same, given the ground height at (x, y) (saves one evaluation).
     Vec3 groundNormal(double x, double y, double heightM) const;
@@ -103,6 +107,7 @@ class World {
     // (crest, water bodies with their centres within the window).
     void truthObjects(double xMin, double xMax, double yMin, double yMax, Vec3 origin,
                       std::vector<TrunkTruth>& trunks, std::vector<ObstacleTruth>& obstacles) const;
+    void negativeTruth(Vec3 origin, std::vector<ObstacleTruth>& obstacles) const;
     void drawnValues(double xMin, double xMax, Vec3 origin, std::vector<DrawnValue>& out) const;
 
     // Linear-RGB albedos. `footprintM`: pixel size on the surface (texture LOD).

@@ -88,6 +88,22 @@ struct PlacedTrunk {
 
 enum class WaterKind { kNone, kStanding, kRunning };
 
+// A negative obstacle cut into the ground (tests/sim/README.md). Local x
+// (yawDeg from world x towards y) runs across it, away from the start.
+struct NegativeObstacle {
+    enum class Kind { kDitch, kDropOff };
+    Kind kind = Kind::kDitch;
+    double xM = 0.0;  // centre, renderer frame
+    double yM = 0.0;
+    double yawDeg = 0.0;
+    double widthM = 1.0;   // across (local x); a drop-off's lower ground included
+    double lengthM = 6.0;  // along (local y)
+    double depthM = 0.4;   // below the surrounding ground
+    double wallM = 0.1;    // horizontal run of the steep walls
+    double rampM = 0.0;    // drop-off: gentle rise back up at the far side
+};
+const char* toString(NegativeObstacle::Kind kind);
+
 // Everything that makes a scene. Densities per 100 m^2 of ground.
 struct ScenePreset {
     std::string name;
@@ -141,6 +157,7 @@ struct ScenePreset {
     double rockFieldDensity = 0.0;     // fields of 5-15 rocks of 0.1-0.45 m
     double logDensity = 0.0;           // fallen logs, 0.15-0.6 m diameter
     double proppedLogShare = 0.0;      // share of logs with one end propped on a rock
+    std::vector<NegativeObstacle> negativeObstacles;  // ditches and drop-offs
 };
 
 // Built-in preset names, in a stable order ("random" last).
