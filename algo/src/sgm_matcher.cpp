@@ -22,6 +22,11 @@ constexpr int kCensusSidePx = 2 * kSgmCensusRadiusPx + 1;
 constexpr int kVerticalPaths = 3;
 // A guard beside every pixel's path costs: never the minimum, and +P1 stays in 8 bits.
 constexpr uint8_t kPathGuard = 255 - kSgmP1;
+constexpr int kHorizontalPaths = 2;
+static_assert(kVerticalPaths * (kSgmMaxCost + kSgmP2) <= 255 &&
+                  kHorizontalPaths * (kSgmMaxCost + kSgmP2) <= 255,
+              "the partial sums fit 8 bits");
+static_assert(kVerticalPaths + kHorizontalPaths == kSgmPaths);
 static_assert(kCensusSidePx * kCensusSidePx - 1 == 8 * kSgmCensusBytes,
               "census bits fill the planes");
 
@@ -53,9 +58,10 @@ struct SgmRowContext {
     const uint8_t* prevVerticalMin;
     uint8_t* curVertical;
     uint8_t* curVerticalMin;
-    uint16_t* sum;
+    uint8_t* sumVertical;    // [x][d] the 3 downward paths' costs summed
+    uint8_t* sumHorizontal;  // [x][d] the 2 horizontal paths' costs summed
     uint16_t* rightBestCost;
-    uint8_t* rightBestD;
+    uint16_t* rightBestD;
     int* leftBestD;
     int16_t* out;
 };
@@ -98,10 +104,11 @@ void SgmMatcher::allocate(cv::Size sizePx, int numDisparities) {
     // by the maximum, so its value does not matter.
     rightReversed_.assign(kSgmCensusBytes * (w + nd), 0);
     cost_.assign(w * nd, 0);
-    horizontal_.assign(2 * stride, kPathGuard);
+    horizontal_.assign(4 * stride, kPathGuard);  // two pixels per direction
     vertical_.assign(size_t{2} * kVerticalPaths * w * stride, kPathGuard);
     verticalMin_.assign(size_t{2} * kVerticalPaths * w, 0);
-    sum_.assign(w * nd, 0);
+    sumVertical_.assign(w * nd, 0);
+    sumHorizontal_.assign(w * nd, 0);
     rightBestCost_.assign(w, 0);
     rightBestD_.assign(w, 0);
     leftBestD_.assign(w, -1);
@@ -185,7 +192,8 @@ void SgmMatcher::match(const cv::Mat& leftGray, const cv::Mat& rightGray, int un
     c.leftBand = leftBand;
     c.cost = cost_.data();
     c.horizontal = horizontal_.data();
-    c.sum = sum_.data();
+    c.sumVertical = sumVertical_.data();
+    c.sumHorizontal = sumHorizontal_.data();
     c.rightBestCost = rightBestCost_.data();
     c.rightBestD = rightBestD_.data();
     c.leftBestD = leftBestD_.data();

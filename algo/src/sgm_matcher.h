@@ -7,7 +7,8 @@
 // semi-global (Hirschmueller 2008) over 5 paths in one top-down sweep
 // (left-right, right-left, top-down and the two downward diagonals), so only
 // a few rows of path costs are held and everything stays in cache; 8-bit path
-// costs (bounded by kSgmMaxCost + kSgmP2, no saturation needed), 16-bit sum.
+// costs (bounded by kSgmMaxCost + kSgmP2, no saturation needed), summed in
+// 8 bits per group (3 downward, 2 horizontal), the total in 16 bits.
 // Decision: the first disparity holding the minimum sum, uniqueness against
 // every non-adjacent disparity, left-right check against the right-reference
 // winners of the same sums, parabola subpixel fit, output as the block
@@ -30,10 +31,11 @@ inline constexpr int kSgmCensusRadiusPx = 2;  // 5x5 census window
 inline constexpr int kSgmCensusBytes = 3;     // 24 neighbour bits
 inline constexpr int kSgmMaxCost = 8 * kSgmCensusBytes;
 // Smoothness penalties in census bits: P1 for a 1 px disparity change along a
-// path (slanted ground), P2 for a jump (depth step). Scaled from the usual
-// census SGM values (P1 ~ cost range / 6, P2 ~ 2 x cost range).
-inline constexpr int kSgmP1 = 4;
-inline constexpr int kSgmP2 = 44;
+// path (slanted ground), P2 for a jump (depth step). Measured on Middlebury v2
+// (nonocc bad-1px after the 3x3 median, P1 2-10 x P2 32-56): P1 = 8, P2 = 32
+// gave 6.6 % (P1 4 / P2 44: 8.6 %); a third of the cost range per step, P2 = 4 P1.
+inline constexpr int kSgmP1 = 8;
+inline constexpr int kSgmP2 = 32;
 inline constexpr int kSgmPaths = 5;
 inline constexpr int kSgmMaxDisparities = 256;  // winners stored as uint8
 static_assert(kSgmMaxCost + kSgmP2 + kSgmP1 < 255, "8-bit path costs must not overflow");
@@ -69,13 +71,15 @@ class SgmMatcher {
     std::vector<uint8_t> rightCensus_;     // [plane][y][x]
     std::vector<uint8_t> rightReversed_;   // [plane][j]: one row reversed, then nd pad
     std::vector<uint8_t> cost_;            // [x][d] census Hamming cost of the current row
-    std::vector<uint8_t> horizontal_;      // two pixels of horizontal path costs
+    std::vector<uint8_t> horizontal_;      // two pixels of path costs per horizontal direction
     std::vector<uint8_t> vertical_;        // [2 rows][3 paths][x][stride]
     std::vector<uint8_t> verticalMin_;     // [2 rows][3 paths][x]
-    std::vector<uint16_t> sum_;            // [x][d] summed path costs of the current row
+    std::vector<uint8_t> sumVertical_;     // [x][d] current row: the 3 downward paths summed
+    std::vector<uint8_t> sumHorizontal_;   // [x][d] current row: the 2 horizontal paths summed
     std::vector<uint16_t> rightBestCost_;  // per reversed right column of the current row
-    std::vector<uint8_t> rightBestD_;      // its winning disparity
-    std::vector<int> leftBestD_;           // integer winner per left column, -1 none
+    std::vector<uint16_t>
+        rightBestD_;              // its winning disparity (16 bits: vectorises with the costs)
+    std::vector<int> leftBestD_;  // integer winner per left column, -1 none
 };
 
 }  // namespace canopy::algo::detail

@@ -54,7 +54,7 @@ void costRow(const SgmRowContext& c) {
 // Adds L to sum (Assign: stores it, the first path of the row). Returns min L.
 template <int ND, bool Assign>
 inline uint8_t pathStep(const uint8_t* __restrict cost, const uint8_t* __restrict prev, uint8_t prevMin, int nd,
-                        uint8_t* __restrict cur, uint16_t* __restrict sum) {
+                        uint8_t* __restrict cur, uint8_t* __restrict sum) {
     const int n = ND > 0 ? ND : nd;
     const auto jump = static_cast<uint8_t>(prevMin + kSgmP2);
     uint8_t minL = 255;
@@ -67,14 +67,14 @@ inline uint8_t pathStep(const uint8_t* __restrict cost, const uint8_t* __restric
         if (Assign)
             sum[d] = l;
         else
-            sum[d] = static_cast<uint16_t>(sum[d] + l);
+            sum[d] = static_cast<uint8_t>(sum[d] + l);
     }
     return minL;
 }
 
 // A path's first pixel: L = C.
 template <int ND, bool Assign>
-inline uint8_t pathStart(const uint8_t* __restrict cost, int nd, uint8_t* __restrict cur, uint16_t* __restrict sum) {
+inline uint8_t pathStart(const uint8_t* __restrict cost, int nd, uint8_t* __restrict cur, uint8_t* __restrict sum) {
     const int n = ND > 0 ? ND : nd;
     uint8_t minL = 255;
     for (int d = 0; d < n; ++d) {
@@ -83,27 +83,33 @@ inline uint8_t pathStart(const uint8_t* __restrict cost, int nd, uint8_t* __rest
         if (Assign)
             sum[d] = cost[d];
         else
-            sum[d] = static_cast<uint16_t>(sum[d] + cost[d]);
+            sum[d] = static_cast<uint8_t>(sum[d] + cost[d]);
     }
     return minL;
 }
 
-// Left-right (Assign: the row's first path) or right-left along the row.
-template <int ND, bool Reverse>
-void horizontalPath(const SgmRowContext& c) {
+// Left-right and right-left along the row, interleaved: each step waits
+// for the previous one's minimum, so two independent chains keep the core busy.
+template <int ND>
+void horizontalPaths(const SgmRowContext& c) {
     const int nd = ND > 0 ? ND : c.numDisparities;
     const auto ndz = static_cast<size_t>(nd);
-    uint8_t* prev = c.horizontal + 1;
-    uint8_t* cur = c.horizontal + c.stride + 1;
-    const int x0 = Reverse ? c.width - 1 : 0;
-    const int step = Reverse ? -1 : 1;
-    uint8_t prevMin = pathStart<ND, !Reverse>(c.cost + static_cast<size_t>(x0) * ndz, nd, prev,
-                                              c.sum + static_cast<size_t>(x0) * ndz);
-    for (int i = 1; i < c.width; ++i) {
-        const int xi = x0 + i * step;
-        const auto x = static_cast<size_t>(xi);
-        prevMin = pathStep<ND, !Reverse>(c.cost + x * ndz, prev, prevMin, nd, cur, c.sum + x * ndz);
-        std::swap(prev, cur);
+    const auto stride = static_cast<size_t>(c.stride);
+    uint8_t* prevLr = c.horizontal + 1;
+    uint8_t* curLr = c.horizontal + stride + 1;
+    uint8_t* prevRl = c.horizontal + 2 * stride + 1;
+    uint8_t* curRl = c.horizontal + 3 * stride + 1;
+    const auto last = static_cast<size_t>(c.width - 1);
+    uint8_t* sum = c.sumHorizontal;
+    std::fill(sum, sum + static_cast<size_t>(c.width) * ndz, uint8_t{0});
+    uint8_t minLr = pathStart<ND, false>(c.cost, nd, prevLr, sum);
+    uint8_t minRl = pathStart<ND, false>(c.cost + last * ndz, nd, prevRl, sum + last * ndz);
+    for (size_t i = 1; i <= last; ++i) {
+        const size_t xRl = last - i;
+        minLr = pathStep<ND, false>(c.cost + i * ndz, prevLr, minLr, nd, curLr, sum + i * ndz);
+        minRl = pathStep<ND, false>(c.cost + xRl * ndz, prevRl, minRl, nd, curRl, sum + xRl * ndz);
+        std::swap(prevLr, curLr);
+        std::swap(prevRl, curRl);
     }
 }
 
@@ -117,47 +123,65 @@ void verticalPaths(const SgmRowContext& c) {
     const auto plane = static_cast<size_t>(c.width) * stride;
     for (int x = 0; x < c.width; ++x) {
         const uint8_t* cost = c.cost + static_cast<size_t>(x) * ndz;
-        uint16_t* sum = c.sum + static_cast<size_t>(x) * ndz;
+        uint8_t* sum = c.sumVertical + static_cast<size_t>(x) * ndz;
         for (int p = 0; p < 3; ++p) {
             const int px = x + p - 1;  // the previous pixel's column on path p
             uint8_t* cur = c.curVertical + static_cast<size_t>(p) * plane + static_cast<size_t>(x) * stride + 1;
             uint8_t& curMin = c.curVerticalMin[static_cast<size_t>(p * c.width + x)];
-            if (c.firstRow || px < 0 || px >= c.width) {
+            const bool start = c.firstRow || px < 0 || px >= c.width;
+            if (start && p == 0)
+                curMin = pathStart<ND, true>(cost, nd, cur, sum);
+            else if (start)
                 curMin = pathStart<ND, false>(cost, nd, cur, sum);
-                continue;
-            }
+            if (start) continue;
             const uint8_t* prev = c.prevVertical + static_cast<size_t>(p) * plane + static_cast<size_t>(px) * stride + 1;
-            curMin = pathStep<ND, false>(cost, prev, c.prevVerticalMin[static_cast<size_t>(p * c.width + px)], nd,
-                                         cur, sum);
+            const uint8_t prevMin = c.prevVerticalMin[static_cast<size_t>(p * c.width + px)];
+            if (p == 0)
+                curMin = pathStep<ND, true>(cost, prev, prevMin, nd, cur, sum);
+            else
+                curMin = pathStep<ND, false>(cost, prev, prevMin, nd, cur, sum);
         }
     }
 }
 
-// The decision at pixel x over the sums s[0 .. n): updates the
+// The decision at pixel x over the sums s[0 .. n) of its two partial sums
+// (3 downward paths, 2 horizontal, each fits 8 bits): updates the
 // right-reference winners (right pixel x - d, stored reversed), then the
 // first disparity holding the minimum wins if it beats every non-adjacent
 // disparity by the uniqueness ratio and lies strictly inside the range;
 // subpixel offset from a parabola through it and its neighbours.
 template <int ND>
-inline void decidePixel(const SgmRowContext& c, const uint16_t* __restrict s, int x, int rangeN) {
+inline void decidePixel(const SgmRowContext& c, const uint8_t* __restrict vertical,
+                        const uint8_t* __restrict horizontal, int x, int rangeN) {
     const int n = ND > 0 ? ND : rangeN;
+    uint16_t s[ND > 0 ? ND : kSgmMaxDisparities] = {};
+    for (int d = 0; d < n; ++d) s[d] = static_cast<uint16_t>(vertical[d] + horizontal[d]);
     const auto j = static_cast<size_t>(c.width - 1 - x);
     uint16_t* __restrict rightCost = c.rightBestCost + j;
-    uint8_t* __restrict rightD = c.rightBestD + j;
+    uint16_t* __restrict rightD = c.rightBestD + j;
     uint16_t best = s[0];
     for (int d = 0; d < n; ++d) {
         const bool better = s[d] < rightCost[d];
         rightCost[d] = better ? s[d] : rightCost[d];
-        rightD[d] = better ? static_cast<uint8_t>(d) : rightD[d];
+        rightD[d] = better ? static_cast<uint16_t>(d) : rightD[d];
         best = s[d] < best ? s[d] : best;
     }
-    int bestD = 0;
-    while (s[bestD] != best) ++bestD;
+    // The first disparity holding the minimum, as a min-reduction (vectorises).
+    uint16_t firstBest = static_cast<uint16_t>(n);
+    for (int d = 0; d < n; ++d) {
+        const auto index = s[d] == best ? static_cast<uint16_t>(d) : static_cast<uint16_t>(n);
+        firstBest = std::min(firstBest, index);
+    }
+    const int bestD = firstBest;
     if (c.uniquenessPct > 0) {
-        const int threshold = best + best * c.uniquenessPct / kSgmPercent;
-        int rivals = 0;
-        for (int d = 0; d < n; ++d) rivals += (s[d] <= threshold) & ((d < bestD - 1) | (d > bestD + 1));
-        if (rivals > 0) return;
+        // Every disparity within the ratio, less the winner and its neighbours.
+        const auto threshold = static_cast<uint16_t>(best + best * c.uniquenessPct / kSgmPercent);
+        uint16_t within = 0;
+        for (int d = 0; d < n; ++d) within = static_cast<uint16_t>(within + (s[d] <= threshold ? 1 : 0));
+        int near = 1;
+        if (bestD > 0) near += s[bestD - 1] <= threshold ? 1 : 0;
+        if (bestD < n - 1) near += s[bestD + 1] <= threshold ? 1 : 0;
+        if (within > near) return;
     }
     if (bestD == 0 || bestD == n - 1) return;
     const int next = s[bestD + 1], prev = s[bestD - 1];
@@ -172,20 +196,21 @@ template <int ND>
 void decideRow(const SgmRowContext& c) {
     const int nd = ND > 0 ? ND : c.numDisparities;
     for (int x = 0; x < c.width; ++x) {
-        const uint16_t* s = c.sum + static_cast<size_t>(x) * static_cast<size_t>(nd);
+        const size_t offset = static_cast<size_t>(x) * static_cast<size_t>(nd);
+        const uint8_t* vertical = c.sumVertical + offset;
+        const uint8_t* horizontal = c.sumHorizontal + offset;
         if (x >= nd - 1)
-            decidePixel<ND>(c, s, x, nd);
+            decidePixel<ND>(c, vertical, horizontal, x, nd);
         else if (c.leftBand && x + 1 >= kSgmMinBandRange)
-            decidePixel<0>(c, s, x, x + 1);
+            decidePixel<0>(c, vertical, horizontal, x, x + 1);
     }
 }
 
 template <int ND>
 void processRow(const SgmRowContext& c) {
     costRow<ND>(c);
-    horizontalPath<ND, false>(c);  // assigns the sums
-    horizontalPath<ND, true>(c);
-    verticalPaths<ND>(c);
+    verticalPaths<ND>(c);  // assigns the sums
+    horizontalPaths<ND>(c);
     decideRow<ND>(c);
 }
 

@@ -55,6 +55,7 @@ class DisparityStage {
     std::unique_ptr<detail::SgmMatcher> sgmMatcher_;      // kSgm (own, allocation-free)
     cv::Ptr<cv::StereoMatcher> sgbm_;                     // kSgbm / kSgbm3Way (OpenCV)
     cv::Mat disp16_;              // CV_16SC1, 1/16 px fixed point, left reference
+    cv::Mat sgmRaw_;              // CV_16SC1, kSgm before its median filter
     cv::Mat leftPre_, rightPre_;  // CV_8UC1 x-gradient prefiltered
     cv::Mat gradient_;            // CV_32SC1, texture check scratch
     cv::Mat colAcc_;              // 1 x cols CV_32SC1, texture check scratch
