@@ -201,7 +201,12 @@ void PixelLabeler::spreadRowOffsets(double gradient, const CameraModel& camera) 
 
 void PixelLabeler::label(const cv::Mat& disparityPx, const GroundGeometry& geometry,
                          const GroundProfile& profile, cv::Mat& labels, cv::Mat& confidence) {
-    lateralGradient_ = fitLateralGradient(disparityPx, geometry, profile);
+    if (params_.crossSlopeEnabled) {
+        lateralGradient_ = fitLateralGradient(disparityPx, geometry, profile);
+    } else {
+        lateralGradient_ = 0.0;
+        std::fill(rowOffsetPx_.begin(), rowOffsetPx_.end(), 0.0);
+    }
     std::fill(runRows_.begin(), runRows_.end(), 0);
     for (int v = 0; v < disparityPx.rows; ++v)
         labelRow(v, disparityPx, geometry, profile, labels, confidence);

@@ -183,6 +183,7 @@ constexpr Key<G> kGroundKeys[] = {
     inRange("max_height_above_ground_m", &G::maxHeightAboveGroundM, 0.0, 5.0, "m", kLive),
     inRange("below_ground_disparity_px", &G::belowGroundDisparityPx, 0.0, 5.0, "px", kLive),
     inRange("max_step_down_m", &G::maxStepDownM, 0.0, 5.0, "m", kLive),
+    flag("cross_slope_enabled", &G::crossSlopeEnabled, kLive),
     inRange("max_slope_deviation", &G::maxSlopeDeviation, 0.0, 1.0, "fraction", kLive),
     inRange("ransac_iterations", &G::ransacIterations, 1, kMaxIterations, "-", kLive),
     inRange("ransac_inlier_px", &G::ransacInlierPx, 0.1, 50.0, "px", kLive),

@@ -43,10 +43,10 @@ class Hazards : public ::testing::Test {
         cv::Mat vdisp, udisp;
         allocateHistograms(disparity.size(), kNumDisparities, vdisp, udisp);
         computeUVDisparity(disparity, vdisp, udisp);
-        auto profile = GroundProfile::create(GroundParams{}, disparity.rows);
+        auto profile = GroundProfile::create(params_, disparity.rows);
         EXPECT_TRUE(profile.ok());
         profile->build(vdisp, geometry().line(), true);
-        auto sut = PixelLabeler::create(GroundParams{}, disparity.size());
+        auto sut = PixelLabeler::create(params_, disparity.size());
         EXPECT_TRUE(sut.ok());
         cv::Mat labels(disparity.size(), CV_8UC1), confidence(disparity.size(), CV_8UC1);
         sut->label(disparity, geometry(), *profile, labels, confidence);
@@ -63,6 +63,7 @@ class Hazards : public ::testing::Test {
     }
 
     test::SceneSpec scene_;
+    GroundParams params_;
     double lateralGradient_ = 0.0;
     cv::Mat confidence_;
 };
@@ -166,12 +167,11 @@ TEST_F(Hazards, ShallowDipStaysGround) {
     EXPECT_GT(share(labels, dip, ClassId::kGround), kMinShare);
 }
 
-TEST_F(Hazards, CrossSlopeStaysGround) {
-    // Ground falling to the right by kCrossSlope: d = B*(k(v) - s*(u - cx))/h
-    // (a plane is linear in u, v, d).
-    constexpr double kCrossSlope = 0.15;
-    const GroundGeometry g = geometry();
-    const CameraModel& camera = scene_.camera;
+constexpr double kCrossSlope = 0.15;
+
+// Ground falling to the right by kCrossSlope: d = B*(k(v) - s*(u - cx))/h
+// (a plane is linear in u, v, d).
+cv::Mat crossSlopeDisparity(const CameraModel& camera, const GroundGeometry& g) {
     cv::Mat disparity(camera.heightPx, camera.widthPx, CV_32FC1, cv::Scalar(-1.0));
     for (int v = 0; v < disparity.rows; ++v)
         for (int u = 0; u < disparity.cols; ++u) {
@@ -180,11 +180,26 @@ TEST_F(Hazards, CrossSlopeStaysGround) {
             if (d > 1.0 && d < kNumDisparities - 1)
                 disparity.at<float>(v, u) = static_cast<float>(d);
         }
+    return disparity;
+}
+
+TEST_F(Hazards, CrossSlopeStaysGroundWithTheCrossSlopeTerm) {
+    params_.crossSlopeEnabled = true;
+    const cv::Mat disparity = crossSlopeDisparity(scene_.camera, geometry());
 
     const cv::Mat labels = label(disparity);
 
-    EXPECT_NEAR(lateralGradient_, -kCrossSlope * camera.baselineM / kHeightM, 1e-3);
+    EXPECT_NEAR(lateralGradient_, -kCrossSlope * scene_.camera.baselineM / kHeightM, 1e-3);
     EXPECT_GT(share(labels, disparity > 0.0f, ClassId::kGround), kMinShare);
+}
+
+TEST_F(Hazards, CrossSlopeTermIsOffByDefault) {
+    const cv::Mat disparity = crossSlopeDisparity(scene_.camera, geometry());
+
+    const cv::Mat labels = label(disparity);
+
+    EXPECT_EQ(lateralGradient_, 0.0);
+    EXPECT_LT(share(labels, disparity > 0.0f, ClassId::kGround), kMinShare);
 }
 
 }  // namespace

@@ -80,6 +80,9 @@ struct GroundParams {
     // (ditch bottom, the far side of a drop-off), labelled obstacle, metres.
     // The step up is maxHeightAboveGroundM.
     double maxStepDownM = 0.2;
+    // Cross-slope term of the ground reference (labeler.h): off by default
+    // until it stops costing obstacle pixels on the random world (issue 21).
+    bool crossSlopeEnabled = false;
     double maxObstacleHeightM = 2.5;  // above this (canopy, sky) a pixel stays unknown, metres
     double maxSlopeDeviation = 0.35;  // allowed |m - m_prior| / m_prior of the V-disparity line
     int ransacIterations = 200;
