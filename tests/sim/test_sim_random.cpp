@@ -107,18 +107,26 @@ TEST(SimRandom, DrawStaysInItsRanges) {
 }
 
 // Over a handful of seeds the draw holds every obstacle kind the presets
-// lack, in their size ranges, and logs lie near horizontal.
+// lack, in their size ranges, saplings and trunks leaning past 20 deg.
 TEST(SimRandom, DrawsUndergrowthRocksAndLogs) {
     constexpr int kSeeds = 12;
     constexpr int kFramesSeen = 30;
     std::map<std::string, int> kinds;
+    int saplings = 0;
+    int leaning = 0;
     for (uint32_t seed = 1; seed <= kSeeds; ++seed) {
         SimConfig config;
         config.preset = kRandomPresetName;
         config.seed = seed;
         auto sut = Renderer::create(config);
         ASSERT_TRUE(sut.ok());
-        for (const ObstacleTruth& o : sut->sceneTruth(kFramesSeen).obstacles) {
+        const SceneTruth truth = sut->sceneTruth(kFramesSeen);
+        for (const TrunkTruth& t : truth.trunks) {
+            EXPECT_LE(t.tiltDeg, 30.0 + 1e-9);
+            saplings += t.diameterM >= 0.03 && t.diameterM <= 0.08 ? 1 : 0;
+            leaning += t.tiltDeg > 20.0 ? 1 : 0;
+        }
+        for (const ObstacleTruth& o : truth.obstacles) {
             ++kinds[o.kind];
             if (o.kind == "log") {
                 EXPECT_GE(o.sizeYM, 0.15 - 1e-9);
@@ -130,7 +138,9 @@ TEST(SimRandom, DrawsUndergrowthRocksAndLogs) {
             }
         }
     }
-    for (const char* kind : {"rock", "bush", "fern", "log"}) {
+    EXPECT_GT(saplings, 0);
+    EXPECT_GT(leaning, 0);
+    for (const char* kind : {"rock", "bush", "fern", "log", "ditch"}) {
         EXPECT_GT(kinds[kind], 0) << kind;
     }
 }

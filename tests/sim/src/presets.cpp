@@ -245,6 +245,9 @@ ScenePreset randomPreset(uint32_t seed) {
     p.rockFieldDensity = objects.next() < 0.4 ? objects.range(0.1, 0.6) : 0.0;
     p.logDensity = objects.range(0.0, 1.5);
     p.proppedLogShare = objects.range(0.0, 0.5);
+    p.buttressChance = objects.range(0.0, 0.7);
+    p.variedBark = true;
+    p.saplingDensity = objects.range(0.0, 4.0);
     HashStream light(hashCombine(base, kTagRandomLight));
     drawLight(light, p);
     HashStream mount(hashCombine(base, kTagRandomMount));

@@ -141,6 +141,9 @@ nlohmann::ordered_json sceneParameters(const ScenePreset& p) {
     j["rock_field_density_per_100m2"] = p.rockFieldDensity;
     j["log_density_per_100m2"] = p.logDensity;
     j["propped_log_share"] = p.proppedLogShare;
+    j["buttress_chance"] = p.buttressChance;
+    j["varied_bark"] = p.variedBark;
+    j["sapling_density_per_100m2"] = p.saplingDensity;
     nlohmann::ordered_json cuts = nlohmann::ordered_json::array();
     for (const NegativeObstacle& n : p.negativeObstacles) {
         cuts.push_back({{"kind", toString(n.kind)},

@@ -53,6 +53,8 @@ enum SeedTag : uint32_t {
     kTagUndergrowth,
     kTagBaseBush,
     kTagLog,
+    kTagVariety,
+    kTagSapling,
 };
 
 // Linear-RGB albedos (x = R, y = G, z = B). Bark spans the soil's range on
@@ -72,6 +74,8 @@ constexpr Vec3 kBushDark{0.04, 0.12, 0.03};
 constexpr Vec3 kBushLight{0.12, 0.24, 0.06};
 constexpr Vec3 kCanopyDark{0.02, 0.05, 0.015};
 constexpr Vec3 kCanopyLight{0.07, 0.14, 0.04};
+constexpr Vec3 kVine{0.05, 0.12, 0.03};
+constexpr Vec3 kSmoothBark{0.3, 0.28, 0.24};
 constexpr Vec3 kFernDark{0.06, 0.16, 0.03};
 constexpr Vec3 kFernLight{0.2, 0.33, 0.08};
 constexpr Vec3 kMud{0.09, 0.07, 0.05};
@@ -692,9 +696,14 @@ void World::addCellObjects(int ix, int iy, std::vector<Primitive>& out) const {
             if (inWaterArea(x, y, r + 0.2)) continue;
             out.push_back(makeTrunk({x, y, groundHeight(x, y)}, r, preset_.canopyHeightM + 1.0,
                                     tilt, az, texSeed));
+            const size_t trunkIndex = out.size() - 1;
             if (preset_.trunkBaseBushChance > 0.0) {
-                const Primitive trunk = out.back();
+                const Primitive trunk = out[trunkIndex];
                 addBaseBushes(trunk, hash2(hashCombine(seed_, kTagBaseBush), ix * 64 + i, iy), out);
+            }
+            if (preset_.variedBark || preset_.buttressChance > 0.0) {
+                addTrunkVariety(trunkIndex, hash2(hashCombine(seed_, kTagVariety), ix * 64 + i, iy),
+                                out);
             }
         }
     }
@@ -779,6 +788,40 @@ void World::addBush(Vec3 at, double h, uint32_t hash, std::vector<Primitive>& ou
     out.back().style = fern ? Primitive::kFern : Primitive::kPlain;
 }
 
+// Bark kind, and 3-5 buttress roots: cylinders from the trunk at 0.4-1.1 m
+// height slanting out and down into the ground at 50-70 deg from vertical.
+void World::addTrunkVariety(size_t index, uint32_t hash, std::vector<Primitive>& out) const {
+    HashStream rng(hash);
+    if (preset_.variedBark) {
+        const double kind = rng.next();
+        out[index].style = kind < 0.35   ? Primitive::kPlain
+                           : kind < 0.55 ? Primitive::kSmooth
+                           : kind < 0.8  ? Primitive::kMossy
+                                         : Primitive::kVine;
+    }
+    const Primitive trunk = out[index];
+    constexpr double kMinButtressRadiusM = 0.15;
+    if (trunk.radiusM < kMinButtressRadiusM || rng.next() >= preset_.buttressChance) return;
+    const Vec3 base = trunk.anchor + trunk.axis * kTrunkBuryM;
+    const int n = 3 + static_cast<int>(rng.next() * 3.0);
+    const double phase = rng.range(0.0, 360.0);
+    for (int k = 0; k < n; ++k) {
+        const double az = phase + 360.0 * k / n + rng.range(-20.0, 20.0);
+        const double slant = rng.range(50.0, 70.0);
+        const double top = rng.range(0.4, 1.1) * (trunk.radiusM / 0.3);
+        const double reach = top * std::tan(slant * kDegToRad);
+        const double x = base.x + reach * std::cos(az * kDegToRad);
+        const double y = base.y + reach * std::sin(az * kDegToRad);
+        const double radius = trunk.radiusM * rng.range(0.25, 0.4);
+        Primitive root =
+            makeTrunk({x, y, groundHeight(x, y)}, radius, top / std::cos(slant * kDegToRad), slant,
+                      az + 180.0, trunk.seed);
+        root.root = true;
+        root.style = trunk.style;
+        out.push_back(root);
+    }
+}
+
 // 1-3 bushes or ferns hugging a trunk's base, on any side (also in front).
 void World::addBaseBushes(const Primitive& trunk, uint32_t hash,
                           std::vector<Primitive>& out) const {
@@ -860,6 +903,22 @@ void World::addUndergrowth(int ix, int iy, std::vector<Primitive>& out) const {
             const double y = cy + rng.range(-radius, radius);
             addRock({x, y, groundHeight(x, y)}, rng.range(0.1, 0.45), rng.nextHash(), out);
         }
+    }
+    HashStream saplings(hash2(hashCombine(seed_, kTagSapling), ix, iy));
+    const int young = poisson(preset_.saplingDensity * kCellAreaPer100M2, saplings);
+    for (int i = 0; i < young; ++i) {
+        const double x = x0 + saplings.range(0.0, kCellM);
+        const double y = y0 + saplings.range(0.0, kCellM);
+        const double radius = 0.5 * saplings.range(0.03, 0.08);
+        const double heightM = saplings.range(2.0, 6.0);
+        const double tilt = saplings.range(0.0, 10.0);
+        const double az = saplings.range(0.0, 360.0);
+        const uint32_t texSeed = saplings.nextHash();
+        if (std::fabs(y) < radius + kCorridorHalfWidthM || !freeForObject(x, y, radius, 0.0)) {
+            continue;
+        }
+        out.push_back(makeTrunk({x, y, groundHeight(x, y)}, radius, heightM, tilt, az, texSeed));
+        out.back().style = Primitive::kSmooth;
     }
     HashStream logs(hash2(hashCombine(seed_, kTagLog), ix, iy));
     const int n = poisson(preset_.logDensity * kCellAreaPer100M2, logs);
@@ -978,7 +1037,7 @@ void World::truthObjects(double xMin, double xMax, double yMin, double yMax, Vec
         }
         switch (p.kind) {
             case Primitive::Kind::kTrunk:
-                trunks.push_back(trunkTruth(p, origin));
+                if (!p.root) trunks.push_back(trunkTruth(p, origin));
                 break;
             case Primitive::Kind::kRock:
             case Primitive::Kind::kBush:
@@ -1131,8 +1190,8 @@ Vec3 World::primitiveAlbedo(const Primitive& prim, Vec3 p, double footprintM) co
             smoothStep(0.62, 0.7, fbm(hashCombine(prim.seed, kTagLeaf), arc * 2.0, along * 1.0, 2));
         Vec3 c = bark * (0.45 + 0.7 * furrows) * (0.7 + 0.6 * grain);
         c = mixColor(c, palette::kLichen, 0.5 * lichen);
-        if (prim.style != Primitive::kMossy) return c;
-        return mossOver(prim, p, c, furrows);
+        if (prim.style == Primitive::kPlain) return c;
+        return barkStyle(prim, p, c, angle, along, furrows);
     }
     const double n = fbm(prim.seed, p.x * 6.0, (p.y + p.z) * 6.0, lodOctaves(0.16, footprintM, 4));
     if (prim.kind == Primitive::Kind::kRock || prim.kind == Primitive::Kind::kBox) {
@@ -1150,6 +1209,32 @@ Vec3 World::primitiveAlbedo(const Primitive& prim, Vec3 p, double footprintM) co
     const double leaves = fbm(hashCombine(prim.seed, kTagLeaf), p.x * 14.0, (p.y - p.z) * 14.0,
                               lodOctaves(0.07, footprintM, 3));
     return mixColor(palette::kBushDark, palette::kBushLight, 0.5 * n + 0.5 * leaves);
+}
+
+Vec3 World::barkStyle(const Primitive& prim, Vec3 p, Vec3 bark, double angle, double along,
+                      double furrows) const {
+    if (prim.kind == Primitive::Kind::kLog || prim.style == Primitive::kFern) {
+        return mossOver(prim, p, bark, furrows);
+    }
+    switch (prim.style) {
+        case Primitive::kSmooth:  // thin, pale, few furrows
+            return palette::kSmoothBark * (0.8 + 0.4 * furrows);
+        case Primitive::kMossy: {  // moss on one side, thickest low down
+            const Vec3 n = primitiveNormal(prim, p);
+            const double side = smoothStep(-0.2, 0.6, dot(n, prim.textureV));
+            const double low = 1.0 - smoothStep(1.0, 4.0, along - kTrunkBuryM);
+            return mixColor(bark, palette::kMoss * 1.3,
+                            0.9 * smoothStep(0.35, 0.55, furrows) * std::max(side, low));
+        }
+        case Primitive::kVine: {  // two helical vines with leaves
+            constexpr double kVinePitchM = 1.6;
+            const double phase = 2.0 * angle + along * (2.0 * std::numbers::pi / kVinePitchM);
+            const double vine = smoothStep(0.75, 0.9, std::cos(phase) * 0.7 + 0.3 * furrows + 0.2);
+            return mixColor(bark, palette::kVine * (0.7 + 0.6 * furrows), vine);
+        }
+        default:
+            return bark;
+    }
 }
 
 Vec3 World::mossOver(const Primitive& prim, Vec3 p, Vec3 albedo, double noise) const {

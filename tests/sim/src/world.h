@@ -25,10 +25,11 @@ inline constexpr double kTrunkBuryM = 0.5;
 // z (textureU = their local x axis, radii = half extents).
 struct Primitive {
     enum class Kind : uint8_t { kTrunk, kRock, kBush, kLog, kBox };
-    enum Style : uint8_t { kPlain = 0, kMossy = 1, kFern = 2 };
+    enum Style : uint8_t { kPlain = 0, kMossy = 1, kFern = 2, kVine = 3, kSmooth = 4 };
     Kind kind = Kind::kTrunk;
     uint8_t style = kPlain;
     bool groundLabel = false;  // no taller than the step: labelled ground
+    bool root = false;         // a buttress root: trunk class, not a listed trunk
     Vec3 anchor;               // trunk: base point on the axis; blob: centre
     Vec3 axis{0, 0, 1};        // trunk axis (unit)
     Vec3 radii;                // blob semi-axes
@@ -125,6 +126,9 @@ class World {
     void addCellObjects(int ix, int iy, std::vector<Primitive>& out) const;
     // Undergrowth, rocks and logs of --preset random (the presets have none).
     void addUndergrowth(int ix, int iy, std::vector<Primitive>& out) const;
+    void addTrunkVariety(size_t index, uint32_t hash, std::vector<Primitive>& out) const;
+    Vec3 barkStyle(const Primitive& prim, Vec3 p, Vec3 bark, double angle, double along,
+                   double furrows) const;
     void addBaseBushes(const Primitive& trunk, uint32_t hash, std::vector<Primitive>& out) const;
     void addRock(Vec3 at, double heightM, uint32_t hash, std::vector<Primitive>& out) const;
     void addBush(Vec3 at, double heightM, uint32_t hash, std::vector<Primitive>& out) const;

@@ -158,6 +158,10 @@ struct ScenePreset {
     double logDensity = 0.0;           // fallen logs, 0.15-0.6 m diameter
     double proppedLogShare = 0.0;      // share of logs with one end propped on a rock
     std::vector<NegativeObstacle> negativeObstacles;  // ditches and drop-offs
+    // Trunk variety: buttress roots, bark kinds, thin saplings.
+    double buttressChance = 0.0;  // probability of 3-5 buttress roots (trunks >= 0.15 m radius)
+    bool variedBark = false;      // plain, smooth, mossy or vine-covered bark per trunk
+    double saplingDensity = 0.0;  // per 100 m^2, 3-8 cm thick
 };
 
 // Built-in preset names, in a stable order ("random" last).
