@@ -224,6 +224,17 @@ void PixelLabeler::label(const cv::Mat& disparityPx, const GroundGeometry& geome
 //       than the ground predicts for that pixel).
 // The margin is the height error of a ground pixel matched
 // belowGroundDisparityPx too far: dY/dd = rowFactor / dG^2.
+// The ground reference at ground disparity groundPx: Y of the ground (the
+// plane's height where the profile has ended) and the depth below it that is
+// still ground.
+PixelLabeler::Reference PixelLabeler::reference(double groundPx, double rowFactor,
+                                                double planeHeightM) const {
+    if (!(groundPx > 0.0)) return {false, planeHeightM, 0.0};
+    const double groundY = rowFactor / groundPx;
+    return {true, groundY,
+            params_.maxStepDownM + params_.belowGroundDisparityPx * groundY / groundPx};
+}
+
 void PixelLabeler::labelRow(int v, const cv::Mat& disparityPx, const GroundGeometry& geometry,
                             const GroundProfile& profile, cv::Mat& labels, cv::Mat& confidence) {
     const double tol = params_.maxHeightAboveGroundM;
@@ -236,16 +247,18 @@ void PixelLabeler::labelRow(int v, const cv::Mat& disparityPx, const GroundGeome
     const auto profilePx = static_cast<double>(profile.groundDisparityPx(v));
     const double rowGroundPx =
         profilePx > 0.0 ? profilePx + rowOffsetPx_[static_cast<size_t>(v)] : 0.0;
+    // Without a cross-slope term the reference is the row's: no division per pixel.
+    const bool lateral = lateralGradient_ != 0.0 && rowGroundPx > 0.0;
+    Reference ref = reference(rowGroundPx, rowFactor, geometry.heightM());
     for (int u = 0; u < disparityPx.cols; ++u) {
         label[u] = toByte(ClassId::kUnknown);
         conf[u] = 0;
         if (!(d[u] > 0.0f)) continue;
         const auto col = static_cast<size_t>(u);
-        const double groundPx = rowGroundPx + lateralGradient_ * (u - cxPx);
-        const bool belowHorizon = rowGroundPx > 0.0 && groundPx > 0.0;
-        // Y of the ground at this pixel (plane height where the profile has ended).
-        const double groundY = belowHorizon ? rowFactor / groundPx : geometry.heightM();
-        const double heightM = groundY - rowFactor / static_cast<double>(d[u]);
+        if (lateral)
+            ref = reference(rowGroundPx + lateralGradient_ * (u - cxPx), rowFactor,
+                            geometry.heightM());
+        const double heightM = ref.groundY - rowFactor / static_cast<double>(d[u]);
         if (heightM > tol) {
             if (heightM > params_.maxObstacleHeightM) continue;  // canopy, sky: unknown
             label[u] = toByte(ClassId::kObstacle);
@@ -254,9 +267,8 @@ void PixelLabeler::labelRow(int v, const cv::Mat& disparityPx, const GroundGeome
             ++runRows_[col];
             continue;
         }
-        if (!belowHorizon) continue;
-        const double down =
-            params_.maxStepDownM + params_.belowGroundDisparityPx * groundY / groundPx;
+        if (!ref.belowHorizon) continue;
+        const double down = ref.down;
         if (heightM < -down) {
             label[u] = toByte(ClassId::kObstacle);
             conf[u] = obstacleConfidence(-heightM, down);

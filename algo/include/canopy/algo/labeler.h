@@ -51,6 +51,12 @@ class PixelLabeler {
     PixelLabeler() = default;
     double fitLateralGradient(const cv::Mat& disparityPx, const GroundGeometry& geometry,
                               const GroundProfile& profile);
+    struct Reference {
+        bool belowHorizon = false;  // the profile holds here
+        double groundY = 0.0;       // metres, the camera's level frame
+        double down = 0.0;          // step down plus the disparity-error margin, metres
+    };
+    Reference reference(double groundPx, double rowFactor, double planeHeightM) const;
     void spreadRowOffsets(double gradient, const CameraModel& camera);
     void labelRow(int v, const cv::Mat& disparityPx, const GroundGeometry& geometry,
                   const GroundProfile& profile, cv::Mat& labels, cv::Mat& confidence);
