@@ -79,7 +79,7 @@ struct GroundParams {
     // than this (plus the disparity-error margin above) is a negative hazard
     // (ditch bottom, the far side of a drop-off), labelled obstacle, metres.
     // The step up is maxHeightAboveGroundM.
-    double maxStepDownM = 0.12;
+    double maxStepDownM = 0.2;
     // Cross-slope term of the ground reference (labeler.h): off by default
     // until it stops costing obstacle pixels on the random world (issue 21).
     bool crossSlopeEnabled = false;
