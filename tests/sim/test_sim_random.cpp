@@ -145,6 +145,46 @@ TEST(SimRandom, DrawsUndergrowthRocksAndLogs) {
     }
 }
 
+// Driven motion: speeds within 0-3 m/s with stops, yaw rates within
+// 30 deg/s with real turns, heading 0 at frame 0 (the odom frame's x).
+TEST(SimRandom, MotionTurnsStopsAndStaysInRange) {
+    constexpr int kSeeds = 8;
+    constexpr int kFramesDriven = 120;
+    constexpr double kMaxSpeedMps = 3.0;
+    constexpr double kMaxYawRateDegS = 30.0;
+    double fastestTurn = 0.0;
+    int stoppedFrames = 0;
+    for (uint32_t seed = 1; seed <= kSeeds; ++seed) {
+        SimConfig config;
+        config.preset = kRandomPresetName;
+        config.seed = seed;
+        auto sut = Renderer::create(config);
+        ASSERT_TRUE(sut.ok());
+        double previousHeading = 0.0;
+        SequencePose previous = sut->sequencePose(0);
+        for (int f = 1; f < kFramesDriven; ++f) {
+            const CameraPose pose = sut->cameraPose(f);
+            const SequencePose now = sut->sequencePose(f);
+            const double speed = std::hypot(now.positionM[0] - previous.positionM[0],
+                                            now.positionM[1] - previous.positionM[1]) *
+                                 config.fps;
+            const double heading =
+                std::atan2(pose.zAxis[1], pose.zAxis[0]) * 180.0 / std::numbers::pi;
+            const double yawRate = std::fabs(heading - previousHeading) * config.fps;
+            EXPECT_LE(speed, kMaxSpeedMps + 1e-6);
+            if (f > 1) {
+                EXPECT_LE(yawRate, kMaxYawRateDegS + 1e-6);
+                fastestTurn = std::max(fastestTurn, yawRate);
+            }
+            stoppedFrames += speed < 1e-3 ? 1 : 0;
+            previous = now;
+            previousHeading = heading;
+        }
+    }
+    EXPECT_GT(fastestTurn, 5.0);
+    EXPECT_GT(stoppedFrames, 0);
+}
+
 // A deep ditch a few metres ahead: every pixel whose ground-truth 3D point
 // (disparity from the true surface) lies in its footprint, lower than the
 // step below the surrounding ground, is class 4. From a camera 1-2 m high

@@ -102,6 +102,7 @@ enum RandomTag : uint32_t {
     kTagRandomMount,
     kTagRandomSurface,
     kTagRandomNegative,
+    kTagRandomMotion,
 };
 
 // Ditches and drop-offs across the first metres of the path (dry draws).
@@ -256,6 +257,11 @@ ScenePreset randomPreset(uint32_t seed) {
         HashStream negative(hashCombine(base, kTagRandomNegative));
         drawNegatives(negative, p);
     }
+    HashStream motion(hashCombine(base, kTagRandomMotion));
+    p.drivenMotion = true;
+    p.cruiseMps = motion.range(0.5, 2.5);
+    p.stopShare = motion.range(0.0, 0.3);
+    p.maxYawRateDegS = motion.range(10.0, 30.0);
     HashStream surface(hashCombine(base, kTagRandomSurface));
     p.mudFraction = surface.range(0.0, 0.4);
     p.coverFraction = surface.range(0.0, 0.5);

@@ -50,7 +50,28 @@ constexpr Vec3 kWaterMurk{0.06, 0.05, 0.035};      // light from below the surfa
 constexpr Vec3 kUp{0.0, 0.0, 1.0};
 
 // Random-but-fixed sequence parameters, all from the seed.
-enum ParamTag : uint32_t { kTagGain = 101, kTagJitter, kTagNoise, kTagAutoGain };
+enum ParamTag : uint32_t {
+    kTagGain = 101,
+    kTagJitter,
+    kTagNoise,
+    kTagAutoGain,
+    kTagSpeed,
+    kTagYaw
+};
+
+// Driven motion (ScenePreset::drivenMotion).
+constexpr int kDriveSubsteps = 4;       // integration steps per frame
+constexpr double kSpeedSegmentS = 3.0;  // one drawn speed per segment
+constexpr double kYawSegmentS = 2.0;    // one drawn yaw rate per segment
+constexpr double kMaxSpeedMps = 3.0;
+constexpr double kWheelbaseM = 1.0;  // pitch from the ground under front and rear wheels
+constexpr double kTrackM = 0.8;      // roll from the ground under left and right wheels
+
+struct DriveState {
+    double x = 0.0;
+    double y = 0.0;
+    double yaw = 0.0;  // radians from +x towards +y
+};
 
 // Objects binned by screen tile for one camera; `always` holds objects
 // straddling the camera plane (their projection is unbounded).
@@ -172,6 +193,9 @@ struct Renderer::Impl {
     double timeS(int frame) const { return frame / config.fps; }
     double smoothJitter(uint32_t tag, int frame, double f1Hz, double f2Hz) const;
     CameraFrame leftCamera(int frame) const;
+    double segmentValue(uint32_t tag, double tS, double segmentS, int which) const;
+    DriveState drive(int frame) const;
+    CameraFrame drivenCamera(int frame) const;
     // The sequence world frame's origin: the ground below the camera at frame 0.
     Vec3 sequenceOrigin() const;
     double autoGain(int frame) const;
@@ -207,7 +231,73 @@ double Renderer::Impl::smoothJitter(uint32_t tag, int frame, double f1Hz, double
            0.3 * std::sin(2.0 * std::numbers::pi * f2Hz * t + ph2) + 0.1 * kick;
 }
 
+// Speed (which 0) or yaw rate (which 1) at time tS: one draw per segment,
+// eased into the next over the segment's last 40 %.
+double Renderer::Impl::segmentValue(uint32_t tag, double tS, double segmentS, int which) const {
+    const double pos = tS / segmentS;
+    const int k = static_cast<int>(std::floor(pos));
+    auto draw = [&](int segment) {
+        HashStream rng(hash2(seed, static_cast<int32_t>(tag), segment));
+        const double u = rng.next();
+        if (which == 0) {
+            if (u < scene.stopShare) return 0.0;
+            return std::min(kMaxSpeedMps, scene.cruiseMps * rng.range(0.5, 1.5));
+        }
+        return u < 0.4 ? 0.0 : rng.range(-scene.maxYawRateDegS, scene.maxYawRateDegS) * kDegToRad;
+    };
+    return draw(k) + (draw(k + 1) - draw(k)) * smoothStep(0.6, 1.0, pos - k);
+}
+
+DriveState Renderer::Impl::drive(int frame) const {
+    const double dt = 1.0 / (config.fps * kDriveSubsteps);
+    const double limit = scene.maxHeadingDeg * kDegToRad;
+    DriveState s;
+    for (int i = 0; i < frame * kDriveSubsteps; ++i) {
+        const double t = i * dt;
+        const double v = segmentValue(kTagSpeed, t, kSpeedSegmentS, 0);
+        double w = segmentValue(kTagYaw, t, kYawSegmentS, 1);
+        if (w * s.yaw > 0.0) w *= 1.0 - smoothStep(0.5 * limit, limit, std::fabs(s.yaw));
+        s.x += v * std::cos(s.yaw) * dt;
+        s.y += v * std::sin(s.yaw) * dt;
+        s.yaw += w * dt;
+    }
+    return s;
+}
+
+// The rig on its wheels: height, pitch and roll from the ground under them.
+CameraFrame Renderer::Impl::drivenCamera(int frame) const {
+    const DriveState d = drive(frame);
+    const double c = std::cos(d.yaw);
+    const double sy = std::sin(d.yaw);
+    const double hf = world.groundHeight(d.x + 0.5 * kWheelbaseM * c, d.y + 0.5 * kWheelbaseM * sy);
+    const double hr = world.groundHeight(d.x - 0.5 * kWheelbaseM * c, d.y - 0.5 * kWheelbaseM * sy);
+    const double hl = world.groundHeight(d.x - 0.5 * kTrackM * sy, d.y + 0.5 * kTrackM * c);
+    const double hrt = world.groundHeight(d.x + 0.5 * kTrackM * sy, d.y - 0.5 * kTrackM * c);
+    const bool jitter = config.physics.poseJitter;
+    const double pitchJ =
+        jitter ? scene.jitterPitchDeg * smoothJitter(kTagJitter, frame, 0.7, 1.9) : 0.0;
+    const double rollJ =
+        jitter ? scene.jitterRollDeg * smoothJitter(kTagJitter + 10, frame, 0.5, 1.3) : 0.0;
+    const double dh =
+        jitter ? scene.jitterHeightM * smoothJitter(kTagJitter + 20, frame, 0.9, 2.3) : 0.0;
+    const double pitch =
+        config.mountPitchDeg * kDegToRad + std::atan2(hf - hr, kWheelbaseM) + pitchJ * kDegToRad;
+    const double roll = std::atan2(hl - hrt, kTrackM) + rollJ * kDegToRad;
+    const double cp = std::cos(pitch);
+    const double sp = std::sin(pitch);
+    const Vec3 forward{cp * c, cp * sy, sp};
+    const Vec3 right0{sy, -c, 0.0};
+    const Vec3 down0{sp * c, sp * sy, -cp};
+    CameraFrame cam;
+    cam.z = forward;
+    cam.x = right0 * std::cos(roll) - down0 * std::sin(roll);
+    cam.y = right0 * std::sin(roll) + down0 * std::cos(roll);
+    cam.origin = {d.x, d.y, 0.25 * (hf + hr + hl + hrt) + config.mountHeightM + dh};
+    return cam;
+}
+
 CameraFrame Renderer::Impl::leftCamera(int frame) const {
+    if (scene.drivenMotion) return drivenCamera(frame);
     const bool jitter = config.physics.poseJitter;
     const double x = config.speedMps * timeS(frame);
     const double pitchJ =

@@ -141,6 +141,11 @@ nlohmann::ordered_json sceneParameters(const ScenePreset& p) {
     j["rock_field_density_per_100m2"] = p.rockFieldDensity;
     j["log_density_per_100m2"] = p.logDensity;
     j["propped_log_share"] = p.proppedLogShare;
+    j["driven_motion"] = p.drivenMotion;
+    j["cruise_mps"] = p.cruiseMps;
+    j["stop_share"] = p.stopShare;
+    j["max_yaw_rate_deg_s"] = p.maxYawRateDegS;
+    j["max_heading_deg"] = p.maxHeadingDeg;
     j["buttress_chance"] = p.buttressChance;
     j["varied_bark"] = p.variedBark;
     j["sapling_density_per_100m2"] = p.saplingDensity;

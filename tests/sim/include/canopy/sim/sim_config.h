@@ -162,6 +162,14 @@ struct ScenePreset {
     double buttressChance = 0.0;  // probability of 3-5 buttress roots (trunks >= 0.15 m radius)
     bool variedBark = false;      // plain, smooth, mossy or vine-covered bark per trunk
     double saplingDensity = 0.0;  // per 100 m^2, 3-8 cm thick
+    // Driven motion (replaces SimConfig's constant speed along x): speed
+    // and yaw-rate segments drawn per segment from the seed, pitch and roll
+    // from the ground under the wheels.
+    bool drivenMotion = false;
+    double cruiseMps = 1.0;       // mean speed of a moving segment
+    double stopShare = 0.0;       // share of 3 s segments standing still
+    double maxYawRateDegS = 0.0;  // yaw-rate segments drawn in +/- this
+    double maxHeadingDeg = 20.0;  // turning eases off beyond half of this
 };
 
 // Built-in preset names, in a stable order ("random" last).
