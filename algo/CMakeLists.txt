@@ -22,10 +22,19 @@ add_library(canopy_algo
   src/rectifier.cpp
   src/sgm_matcher.cpp
   src/trunk_detector.cpp
+  src/trunks/edge_fit.cpp
+  src/trunks/labelling.cpp
+  src/trunks/merge.cpp
+  src/trunks/region_growing.cpp
+  src/trunks/shape_test.cpp
+  src/trunks/thesis_columns.cpp
+  src/trunks/tracking.cpp
   src/vdisparity.cpp
   src/water.cpp
 )
 target_link_libraries(canopy_algo PUBLIC canopy_algo_headers opencv_core opencv_imgproc opencv_calib3d)
+# The stages' private headers (src/trunks/*.h) by their folder: "trunks/...".
+target_include_directories(canopy_algo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # The per-pixel loops (the matcher's over disparity, box sums, morphology,
 # colour and mask passes) are written to be vectorised, which GCC does at
 # -O3 only (its -O2 cost model leaves loops with runtime alias checks

@@ -184,7 +184,7 @@ Rendered render(const Scene& scene) {
 }
 
 TrunkDetector makeDetector(const TrunkParams& params = TrunkParams{}) {
-    auto created = TrunkDetector::create(params, camera());
+    auto created = TrunkDetector::create(params, camera(), DisparityParams{});
     EXPECT_TRUE(created.ok());
     return std::move(created.value());
 }
@@ -1329,7 +1329,7 @@ TEST(TrunkDetector, CreateRejectsBadParamsByName) {
     TrunkParams bad;
     bad.maxDiameterM = bad.minDiameterM;
 
-    auto sut = TrunkDetector::create(bad, camera());
+    auto sut = TrunkDetector::create(bad, camera(), DisparityParams{});
 
     ASSERT_FALSE(sut.ok());
     EXPECT_NE(sut.error().message.find("trunk.min_diameter_m"), std::string::npos);

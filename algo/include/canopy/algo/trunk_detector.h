@@ -21,7 +21,7 @@
 //     frame's first row with disparity, or >= 0.4 * minHeightM when its top
 //     is cut off by the image's left/right side: a close trunk leaning out
 //     of the image, or >= 0.6 * minHeightM when its top ends instead on the
-//     left band's line, u - d within 8 px, where matching stops: a trunk
+//     left band's line, u - d within half a block plus 3 px, where matching stops: a trunk
 //     whose upper part runs into the band, seen whole in the left image;
 //     more than at the side, because the band also cuts a bush or a rock
 //     into a narrow upright strip), elongated (or, tall but thick and close, it goes on up
@@ -114,18 +114,19 @@
 //     continues a track, or a track at its depth is leaving the image at
 //     that side.
 //
+// Code: each step is a stage of its own under algo/src/trunks/ (region_growing:
+// 1-2, shape_test: 3, merge: 3b, edge_fit: 4-4b, labelling: 5, tracking: 6);
+// TrunkDetector::detect() runs them in order.
+//
 // Threading: one thread at a time per instance (the perception thread).
 // Frame path: create() sizes every buffer; detect() does not allocate.
 #pragma once
 
-#include <algorithm>
 #include <array>
-#include <utility>
-#include <vector>
+#include <memory>
 
 #include <opencv2/core.hpp>
 
-#include "canopy/algo/connected_components.h"
 #include "canopy/algo/ground_geometry.h"
 #include "canopy/algo/pipeline.h"
 #include "canopy/common/result.h"
@@ -140,13 +141,18 @@ struct TrunkOutput {
 class TrunkDetector {
   public:
     // Validates params (errors name the trunk.* key) and sizes the buffers
-    // for the camera's image.
-    static Result<TrunkDetector> create(const TrunkParams& params, const CameraModel& camera);
+    // for the camera's image; the margins that block matching leaves at
+    // depth steps and image sides follow the matcher's window (matcher).
+    static Result<TrunkDetector> create(const TrunkParams& params, const CameraModel& camera,
+                                        const DisparityParams& matcher);
     // The checks of create(), without allocating.
     static Status validate(const TrunkParams& params, const CameraModel& camera);
 
     // An empty detector (finds nothing); assign a create()d one.
-    TrunkDetector() = default;
+    TrunkDetector();
+    ~TrunkDetector();
+    TrunkDetector(TrunkDetector&&) noexcept;
+    TrunkDetector& operator=(TrunkDetector&&) noexcept;
 
     // leftGray: CV_8UC1 rectified left image (edge positions). disparityPx:
     // CV_32FC1 (<= 0 invalid). labels/confidence: CV_8UC1 from labelPixels,
@@ -154,165 +160,13 @@ class TrunkDetector {
     void detect(const cv::Mat& leftGray, const cv::Mat& disparityPx, const GroundGeometry& geometry,
                 cv::Mat& labels, cv::Mat& confidence, TrunkOutput& out);
 
-    // A trunk found in one frame, before it becomes a TrunkObject: its axis
-    // u = centre + slope * (v - vRef), its edge lines (first and last trunk
-    // column) through leftEdge/rightEdge at vRef, spreading from the axis
-    // with the width (step 4), and its disparity d = dRef + dSlope * (v - vRef).
-    struct Candidate {
-        double vRef = 0.0;
-        double slope = 0.0;  // columns per row (tan of the image tilt)
-        double leftEdge = 0.0;
-        double rightEdge = 0.0;
-        double dRef = 0.0;
-        double dSlope = 0.0;
-        double dSigmaPx = 0.0;  // residual of the disparity fit
-        double meanDisparityPx = 0.0;
-        int vTop = 0;
-        int vBottom = 0;
-        int pixelCount = 0;
-        double edgeStrength = 0.0;  // mean |intensity step| along both edges, grey levels
-        double visibleHeightM = 0.0;
-        double regionWidthPx = 0.0;    // the grown region's width from its second moments
-        double confidenceScale = 1.0;  // < 1: carried by tracking, not found this frame
-        bool carried = false;
-        // Its strip reaches the image's left/right side: the edge lies where
-        // matching stops, with no silhouette seen beyond it (step 4b).
-        bool openLeft = false;
-        bool openRight = false;
-        // Short and at the image side with another depth above it: a trunk
-        // only as the continuation of a track (step 6), else dropped.
-        bool needsTrack = false;
-
-        // Relative change of the image width per row (step 4): width(v) =
-        // width(vRef) * (1 + widthGrowthPerRow * (v - vRef)).
-        double widthGrowthPerRow = 0.0;
-
-        double disparityAt(double v) const { return dRef + dSlope * (v - vRef); }
-        // Columns per row of one edge line: the axis's slant, minus (left)
-        // or plus (right) half the width's change per row.
-        double edgeSlope(bool left) const {
-            const double spread = 0.5 * (rightEdge - leftEdge + 1.0) * widthGrowthPerRow;
-            return left ? slope - spread : slope + spread;
-        }
-        // The edge line's column at row v (not clamped to the image).
-        double edgeAt(bool left, double v) const {
-            return (left ? leftEdge : rightEdge) + edgeSlope(left) * (v - vRef);
-        }
-        // The edge line's outermost column over rows vTop..vBottom.
-        double outerColumn(bool left) const {
-            const double top = edgeAt(left, vTop), bottom = edgeAt(left, vBottom);
-            return left ? std::min(top, bottom) : std::max(top, bottom);
-        }
-        // widthGrowthPerRow for a reference row moved to v.
-        double widthGrowthAt(double v) const {
-            const double factor = 1.0 + widthGrowthPerRow * (v - vRef);
-            return factor > 0.0 ? widthGrowthPerRow / factor : 0.0;
-        }
-    };
-
     // Forgets every track (a new sequence, or the camera moved away).
-    void resetTracks() {
-        trackCount_ = 0;
-        motionKnown_ = false;
-        stepPerFrameM_ = 0.0;
-    }
-    int trackCount() const { return trackCount_; }
+    void resetTracks();
+    int trackCount() const;
 
   private:
-    // A trunk followed across frames (step 6).
-    struct Track {
-        Candidate last;               // as labelled in the last frame it was found or carried
-        double growthPerFrame = 1.0;  // disparity ratio between its last two frames
-        int seen = 0;                 // frames the detector found it in
-        int carried = 0;              // frames in a row carried by prediction since
-    };
-    struct RegionStats;
-    struct CarrySupport;
-    void markCandidates(const cv::Mat& disparityPx, const cv::Mat& labels,
-                        const GroundGeometry& geometry);
-    void growRegions(const cv::Mat& disparityPx, const cv::Mat& leftGray);
-    void growOne(const cv::Mat& disparityPx, int seedIndex, RegionStats& stats);
-    bool isTrunkShaped(const cv::Mat& disparityPx, const RegionStats& stats,
-                       Candidate& candidate) const;
-    bool tryCandidate(const cv::Mat& disparityPx, const cv::Mat& leftGray,
-                      const RegionStats& stats);
-    void splitByColumns(const cv::Mat& disparityPx, const cv::Mat& leftGray,
-                        const RegionStats& region);
-    void mergeSplitCandidates(const cv::Mat& disparityPx, const cv::Mat& labels);
-    bool sameTrunk(const cv::Mat& disparityPx, const cv::Mat& labels, const Candidate& a,
-                   const Candidate& b, Candidate& merged) const;
-    bool continuesToTheTop(const cv::Mat& disparityPx, int topRow, double centreU, double widthPx,
-                           double dTrunk) const;
-    void fitEdges(const RegionStats& stats, const cv::Mat& leftGray, Candidate& candidate);
-    void collectRowExtents(const RegionStats& stats);
-    template <typename RowFilter, typename RowColumn>
-    double fitSlope(const RegionStats& stats, RowFilter selected, RowColumn columnOf, double vRef,
-                    double fallback) const;
-    void slantByClosedEdge(const RegionStats& stats, const cv::Mat& leftGray,
-                           Candidate& candidate) const;
-    double stepAlong(const cv::Mat& leftGray, const Candidate& candidate, double offset,
-                     double lineSlope, bool left, int slackPx, int& used) const;
-    double refineEdge(const cv::Mat& leftGray, const Candidate& candidate, double edge, bool left,
-                      double& meanStep) const;
-    void openToImageSides(const cv::Mat& leftGray, Candidate& candidate) const;
-    int foreignPixels(const cv::Mat& disparityPx, const cv::Mat& labels, const Candidate& candidate,
-                      int v, int& stripWidth) const;
-    void extendUp(const cv::Mat& disparityPx, const cv::Mat& labels, Candidate& candidate) const;
-    void extendDown(const cv::Mat& disparityPx, const cv::Mat& labels,
-                    const GroundGeometry& geometry, Candidate& candidate) const;
-    double tolerancePx(const Candidate& candidate, double dExpected) const;
-    static int lastTrunkColumnBeyond(const float* disparityRow, const uint8_t* labelRow, int cols,
-                                     int first, int direction, double dExpected, double tol);
-    void fill(const Candidate& candidate, double confidence, const cv::Mat& disparityPx,
-              cv::Mat& labels, cv::Mat& confidenceImage) const;
-    TrunkObject toObject(const Candidate& candidate, const GroundGeometry& geometry) const;
-    void followTracks(const cv::Mat& disparityPx, int detected);
-    bool carryTrack(const cv::Mat& disparityPx, const Track& track, const Candidate& predicted,
-                    Candidate& carried);
-    void countCarrySupport(const cv::Mat& disparityPx, const Candidate& strip, bool byColumn,
-                           CarrySupport& support);
-    std::pair<int, int> overhangColumns(const Candidate& strip) const;
-    void stripColumns(const Candidate& candidate, int v, int& u0, int& u1) const;
-    std::pair<double, double> edgesAt(const Candidate& candidate, double v) const;
-    void updateTracks();
-    void updateMotion();
-    void dropUnconfirmed(int detected);
-    bool leavesWithATrack(const Candidate& candidate) const;
-    double growthOf(const Track& track) const;
-    Candidate scaledAbout(const Candidate& candidate, double scale) const;
-    double columnOverlap(const Candidate& a, const Candidate& b) const;
-    double visibleWidthPx(const Candidate& candidate) const;
-    bool whereDetectionFails(const Candidate& candidate) const;
-    double depthOf(double disparityPx) const;
-
-    TrunkParams params_;
-    CameraModel camera_;
-    double minDisparityPx_ = 0.0;
-    double sinTilt_ = 0.0;  // this frame's camera tilt (down positive), for the width's growth
-    double cosTilt_ = 1.0;
-    cv::Mat open_;                  // CV_8UC1: 0 = not a candidate, 1 = open, 2 = in a region
-    ComponentGrower region_;        // the region being grown: its pixel indices (w*h)
-    std::vector<int> rowLeft_;      // per row: leftmost column of the region, or -1
-    std::vector<int> rowRight_;     // per row: rightmost column
-    std::vector<int> columnCount_;  // per column: pixels of the region being split
-    // Per column of a carried strip (entry widthPx: its left edge line),
-    // each row mapped onto the strip's width at vRef: pixels at the
-    // predicted depth, and pixels behind it.
-    std::vector<int> stripAgree_;
-    std::vector<int> stripBehind_;
-    std::vector<double> scratch_;        // per row values for medians
-    std::vector<Candidate> candidates_;  // fixed capacity, first candidateCount_ used
-    int candidateCount_ = 0;
-    int firstDisparityRow_ = 0;  // this frame's first row with any disparity (BM: half a block)
-    std::vector<std::pair<double, int>> order_;  // (range, candidate index), sorted per frame
-    std::vector<Track> tracks_;                  // fixed capacity, first trackCount_ used
-    std::vector<Track> nextTracks_;              // the next frame's, built in updateTracks()
-    int trackCount_ = 0;
-    std::vector<int> trackOf_;  // per candidate of this frame: the track it continues, or -1
-    std::vector<int> matchOf_;  // per track: the candidate of this frame that continues it, or -1
-    std::vector<double> stepScratch_;  // per track: its range decrease this frame, m
-    double stepPerFrameM_ = 0.0;       // the camera's forward step per frame (step 6), m
-    bool motionKnown_ = false;
+    class Stages;  // the steps' stages (algo/src/trunks/), sized by create()
+    std::unique_ptr<Stages> stages_;
 };
 
 // The thesis's column test, kept as the baseline TrunkDetector is measured
