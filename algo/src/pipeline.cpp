@@ -1,4 +1,5 @@
-// Pipeline: rectify -> disparity -> U/V-disparity -> ground -> labels -> map
+// Pipeline: rectify -> disparity -> U/V-disparity -> ground -> labels -> trunks -> water ->
+// fill -> map -> obstacles (the stage table, canopy/common/stages.h)
 // (see pipeline.h for the contract and README.md for the method).
 #include "canopy/algo/pipeline.h"
 
@@ -141,12 +142,14 @@ class PipelineImpl final : public Pipeline {
         const GroundGeometry geometry = estimateGround(leftColour, result);
         lap(Stage::kGround);
         labeler_.label(result.disparityPx, geometry, profile_, result.labels, result.confidence);
+        lap(Stage::kLabels);
         trunkOut_.count = 0;
         if (config_.trunk.enabled)
             trunks_.detect(leftGray_, result.disparityPx, geometry, result.labels,
                            result.confidence, trunkOut_);
         result.trunkCount = trunkOut_.count;
         result.trunks = trunkOut_.trunks;
+        lap(Stage::kTrunks);
         if (config_.water.enabled) {
             // Colour is available when the input needs no rectification.
             water_.detect(leftColour, leftGray_, rightGray_, result.disparityPx, geometry,
@@ -155,14 +158,16 @@ class PipelineImpl final : public Pipeline {
             result.waterBodies = waterOut_.bodies;
             result.polarizationGain = waterOut_.gainRatio;
         }
+        lap(Stage::kWater);
         // After water: the fill never overwrites water, trunk or obstacle.
         if (config_.ground.fillEnabled)
             filler_.fill(leftColour, result.disparityPx, result.ground.horizonRow, result.labels,
                          result.confidence);
-        lap(Stage::kLabels);
+        lap(Stage::kFill);
         mapper_.update(result.labels, result.confidence, result.disparityPx, geometry, result.grid);
-        obstacles_.extract(result.grid, result.obstacles);  // sized for this grid: cannot refuse
         lap(Stage::kMap);
+        obstacles_.extract(result.grid, result.obstacles);  // sized for this grid: cannot refuse
+        lap(Stage::kObstacles);
     }
 
     // Ground line (RANSAC or the thesis K-means), tracked across frames,

@@ -65,7 +65,11 @@ const std::array<cv::Scalar, canopy::kStageCount> kStageBgr = {{
     {189, 103, 148},  // vdisparity
     {75, 86, 140},    // ground
     {194, 119, 227},  // labels
+    {96, 164, 244},   // trunks
+    {232, 162, 0},    // water
+    {112, 200, 150},  // fill
     {34, 189, 188},   // map
+    {60, 60, 160},    // obstacles
     {207, 190, 23},   // publish_wait
     {127, 127, 127},  // publish
     {0, 0, 0},        // end_to_end

@@ -300,15 +300,20 @@ TEST(Pipeline, GroundSmoothingBlendsWithThePreviousFrame) {
 }
 
 TEST(Pipeline, ItsStagesAreTheAlgoRowsOfTheStageTable) {
-    const std::array<Stage, 6> expected = {Stage::kRectify, Stage::kDisparity, Stage::kVDisparity,
-                                           Stage::kGround,  Stage::kLabels,    Stage::kMap};
+    const std::array<Stage, 10> expected = {
+        Stage::kRectify, Stage::kDisparity, Stage::kVDisparity, Stage::kGround, Stage::kLabels,
+        Stage::kTrunks,  Stage::kWater,     Stage::kFill,       Stage::kMap,    Stage::kObstacles};
     EXPECT_EQ(kPipelineStages, expected);
     EXPECT_STREQ(stageName(Stage::kRectify), "rectify");
     EXPECT_STREQ(stageName(Stage::kDisparity), "disparity");
     EXPECT_STREQ(stageName(Stage::kVDisparity), "vdisparity");
     EXPECT_STREQ(stageName(Stage::kGround), "ground");
     EXPECT_STREQ(stageName(Stage::kLabels), "labels");
+    EXPECT_STREQ(stageName(Stage::kTrunks), "trunks");
+    EXPECT_STREQ(stageName(Stage::kWater), "water");
+    EXPECT_STREQ(stageName(Stage::kFill), "fill");
     EXPECT_STREQ(stageName(Stage::kMap), "map");
+    EXPECT_STREQ(stageName(Stage::kObstacles), "obstacles");
 }
 
 TEST(Pipeline, TimesOnlyItsOwnStages) {

@@ -26,9 +26,10 @@ TEST(StageTable, NamesAreUniqueAndFitTheWire) {
 
 TEST(StageTable, KeepsTheWireOrder) {
     // Health.stages and DeadlineMiss.stage_us order (canopy.idl, version 1).
-    const std::array<const char*, 11> wireOrder = {
-        "capture", "queue_wait", "rectify",      "disparity", "vdisparity", "ground",
-        "labels",  "map",        "publish_wait", "publish",   "end_to_end"};
+    const std::array<const char*, 15> wireOrder = {
+        "capture", "queue_wait", "rectify",      "disparity", "vdisparity",
+        "ground",  "labels",     "trunks",       "water",     "fill",
+        "map",     "obstacles",  "publish_wait", "publish",   "end_to_end"};
     ASSERT_EQ(kStages.size(), wireOrder.size());
     for (size_t i = 0; i < wireOrder.size(); ++i) {
         EXPECT_STREQ(kStages[i].name, wireOrder[i]) << "index " << i;

@@ -19,7 +19,8 @@ namespace canopy::service {
 // add up to more than the deadline at least one of them is over its share.
 // Sized from the camera path at 640x480, 15 fps: exposure plus a full-speed
 // Format7 transfer (~20-30 ms), block matching (~12 ms), the other
-// perception stages (~10 ms), publish (~2 ms).
+// perception stages (~16 ms: trunks and water ~4 ms each, fill ~2 ms, map
+// ~2.5 ms), publish (~2 ms).
 inline constexpr std::array<double, kStageCount> kDeadlineShare = {
     0.40,  // capture
     0.05,  // queue_wait
@@ -27,8 +28,12 @@ inline constexpr std::array<double, kStageCount> kDeadlineShare = {
     0.20,  // disparity
     0.03,  // vdisparity
     0.05,  // ground
-    0.10,  // labels
-    0.04,  // map
+    0.01,  // labels
+    0.04,  // trunks
+    0.03,  // water
+    0.02,  // fill
+    0.03,  // map
+    0.01,  // obstacles
     0.03,  // publish_wait
     0.05,  // publish
     1.00,  // end_to_end

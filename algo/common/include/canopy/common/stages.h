@@ -21,7 +21,11 @@ enum class Stage : uint8_t {
     kVDisparity,
     kGround,
     kLabels,
+    kTrunks,
+    kWater,
+    kFill,
     kMap,
+    kObstacles,
     kPublishWait,
     kPublish,
     kEndToEnd,
@@ -50,8 +54,12 @@ inline constexpr std::array<StageInfo, kStageCount> kStages = {{
     {Stage::kDisparity, "disparity", StageKind::kAlgo},
     {Stage::kVDisparity, "vdisparity", StageKind::kAlgo},
     {Stage::kGround, "ground", StageKind::kAlgo},
-    {Stage::kLabels, "labels", StageKind::kAlgo},
-    {Stage::kMap, "map", StageKind::kAlgo},
+    {Stage::kLabels, "labels", StageKind::kAlgo},        // per-pixel ground / obstacle labels
+    {Stage::kTrunks, "trunks", StageKind::kAlgo},        // TrunkDetector
+    {Stage::kWater, "water", StageKind::kAlgo},          // WaterDetector
+    {Stage::kFill, "fill", StageKind::kAlgo},            // GroundFiller
+    {Stage::kMap, "map", StageKind::kAlgo},              // GridMapper
+    {Stage::kObstacles, "obstacles", StageKind::kAlgo},  // ObstacleClusterer
     {Stage::kPublishWait, "publish_wait", StageKind::kPublish},  // map done -> publish started
     {Stage::kPublish, "publish", StageKind::kPublish},           // the DDS writes
     {Stage::kEndToEnd, "end_to_end", StageKind::kWhole},         // exposure end -> map written
