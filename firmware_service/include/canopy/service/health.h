@@ -19,8 +19,8 @@ namespace canopy::service {
 // add up to more than the deadline at least one of them is over its share.
 // Sized from the camera path at 640x480, 15 fps: exposure plus a full-speed
 // Format7 transfer (~20-30 ms), block matching (~12 ms), the other
-// perception stages (~16 ms: trunks and water ~4 ms each, fill ~2 ms, map
-// ~2.5 ms), publish (~2 ms).
+// perception stages (~13 ms: water ~5 ms, map ~2.5 ms, fill ~2.3 ms, trunks
+// ~1.5 ms, labels ~0.8 ms on moderate-1), publish (~2 ms).
 inline constexpr std::array<double, kStageCount> kDeadlineShare = {
     0.40,  // capture
     0.05,  // queue_wait
@@ -29,9 +29,9 @@ inline constexpr std::array<double, kStageCount> kDeadlineShare = {
     0.03,  // vdisparity
     0.05,  // ground
     0.01,  // labels
-    0.04,  // trunks
-    0.03,  // water
-    0.02,  // fill
+    0.02,  // trunks
+    0.04,  // water
+    0.03,  // fill
     0.03,  // map
     0.01,  // obstacles
     0.03,  // publish_wait
