@@ -29,6 +29,7 @@ add_library(canopy_algo
   src/trunks/shape_test.cpp
   src/trunks/thesis_columns.cpp
   src/trunks/tracking.cpp
+  src/trunks/verification.cpp
   src/vdisparity.cpp
   src/water.cpp
 )

@@ -72,8 +72,9 @@ class PipelineImpl final : public Pipeline {
         rightGray_.create(size, CV_8UC1);
         leftColour_.create(size, CV_8UC3);
         allocateHistograms(size, config.disparity.numDisparities, vdisp_, udisp_);
-        trunks_ = TrunkDetector::create(config.trunk, config.camera, config.disparity)
-                      .value();  // validated in create()
+        trunks_ =
+            TrunkDetector::create(config.trunk, config.camera, config.disparity, config.ground)
+                .value();  // validated in create()
     }
 
     void prepareResult(FrameResult& result) const override {

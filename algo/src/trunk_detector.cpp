@@ -35,7 +35,8 @@ using trunks::TrunkTracker;
 
 class TrunkDetector::Stages {
   public:
-    Stages(const TrunkParams& params, const CameraModel& camera, const DisparityParams& matcher)
+    Stages(const TrunkParams& params, const CameraModel& camera, const DisparityParams& matcher,
+           const GroundParams& ground)
         : regions_(camera),
           shapes_(camera),
           edges_(camera, MatcherWindow::of(matcher)),
@@ -47,6 +48,7 @@ class TrunkDetector::Stages {
         context_.camera = camera;
         context_.window = MatcherWindow::of(matcher);
         context_.minDisparityPx = camera.focalPx * camera.baselineM / params.maxRangeM;
+        context_.obstacleLimitM = ground.maxObstacleHeightM;
     }
 
     void detect(const cv::Mat& leftGray, const cv::Mat& disparityPx, const GroundGeometry& geometry,
@@ -70,6 +72,7 @@ class TrunkDetector::Stages {
         context_.sinTilt = std::sin(-geometry.pitchRad());
         context_.cosTilt = std::cos(-geometry.pitchRad());
         context_.firstDisparityRow = firstRowWithDisparity(disparityPx);
+        context_.geometry = &geometry;
     }
 
     // Steps 2-4: each grown region that is trunk-shaped, else each of its
@@ -142,10 +145,11 @@ Status TrunkDetector::validate(const TrunkParams& params, const CameraModel& cam
 }
 
 Result<TrunkDetector> TrunkDetector::create(const TrunkParams& params, const CameraModel& camera,
-                                            const DisparityParams& matcher) {
+                                            const DisparityParams& matcher,
+                                            const GroundParams& ground) {
     if (Status valid = validate(params, camera); !valid) return valid.error();
     TrunkDetector sut;
-    sut.stages_ = std::make_unique<Stages>(params, camera, matcher);
+    sut.stages_ = std::make_unique<Stages>(params, camera, matcher, ground);
     return sut;
 }
 

@@ -184,7 +184,7 @@ Rendered render(const Scene& scene) {
 }
 
 TrunkDetector makeDetector(const TrunkParams& params = TrunkParams{}) {
-    auto created = TrunkDetector::create(params, camera(), DisparityParams{});
+    auto created = TrunkDetector::create(params, camera(), DisparityParams{}, GroundParams{});
     EXPECT_TRUE(created.ok());
     return std::move(created.value());
 }
@@ -392,6 +392,33 @@ TEST(TrunkDetector, RockIsNotATrunk) {
 
     EXPECT_EQ(out.count, 0);
     EXPECT_EQ(falseTrunkPixels(scene), 0);
+}
+
+TEST(TrunkDetector, UprightPostBelowTheObstacleLimitIsNotATrunk) {
+    // Tall enough for trunk.min_height_m and wholly in view at 8 m (the
+    // image's top row sees 2.8 m up there), but its top stays below
+    // ground.max_obstacle_height_m: an obstacle, not a trunk. With the limit
+    // below its top, the same post is one.
+    constexpr double kPostHeightM = 2.0;
+    const Cylinder post{{8.0, 0.0, 0.0}, 0.15, 0.0, 0.0, kPostHeightM};
+    GroundParams lowLimit;
+    lowLimit.maxObstacleHeightM = kPostHeightM - 0.3;
+    ASSERT_GT(GroundParams{}.maxObstacleHeightM, kPostHeightM);
+    Rendered scene = render({{post}, {}});
+    Rendered control = render({{post}, {}});
+    auto sut = TrunkDetector::create(TrunkParams{}, camera(), DisparityParams{}, GroundParams{});
+    auto withLowLimit = TrunkDetector::create(TrunkParams{}, camera(), DisparityParams{}, lowLimit);
+    ASSERT_TRUE(sut.ok() && withLowLimit.ok());
+    TrunkOutput out, controlOut;
+
+    sut.value().detect(scene.gray, scene.disparity, geometry(), scene.labels, scene.confidence,
+                       out);
+    withLowLimit.value().detect(control.gray, control.disparity, geometry(), control.labels,
+                                control.confidence, controlOut);
+
+    EXPECT_EQ(out.count, 0);
+    EXPECT_EQ(cv::countNonZero(scene.labels == toByte(ClassId::kTrunk)), 0);
+    EXPECT_EQ(controlOut.count, 1);
 }
 
 TEST(TrunkDetector, TrunkBehindARockKeepsTheRockAsObstacle) {
@@ -1329,7 +1356,7 @@ TEST(TrunkDetector, CreateRejectsBadParamsByName) {
     TrunkParams bad;
     bad.maxDiameterM = bad.minDiameterM;
 
-    auto sut = TrunkDetector::create(bad, camera(), DisparityParams{});
+    auto sut = TrunkDetector::create(bad, camera(), DisparityParams{}, GroundParams{});
 
     ASSERT_FALSE(sut.ok());
     EXPECT_NE(sut.error().message.find("trunk.min_diameter_m"), std::string::npos);

@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "canopy/algo/ground_geometry.h"
 #include "canopy/algo/pipeline.h"
 #include "trunks/candidate.h"
 
@@ -61,10 +62,12 @@ struct TrunkContext {
     CameraModel camera;
     MatcherWindow window;
     double minDisparityPx = 0.0;  // f*B/maxRangeM
+    double obstacleLimitM = 0.0;  // ground.max_obstacle_height_m: a trunk's top stands above it
     // This frame's.
     double sinTilt = 0.0;  // camera tilt (down positive), for the width's growth
     double cosTilt = 1.0;
-    int firstDisparityRow = 0;  // first row with any disparity (BM: half a block)
+    int firstDisparityRow = 0;                 // first row with any disparity (BM: half a block)
+    const GroundGeometry* geometry = nullptr;  // the fitted ground plane
 
     // Camera depth (m) of a point at this disparity: Z = f * B / d.
     double depthOf(double disparityPx) const {

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "trunks/verification.h"
+
 namespace canopy::algo::trunks {
 
 namespace {
@@ -105,7 +107,15 @@ bool ShapeTest::isTrunkShaped(const TrunkContext& context, const cv::Mat& dispar
     c.visibleHeightM = heightM;
     c.regionWidthPx = widthPx;
     c.needsTrack = needsTrack;
-    return true;
+    // Verified (step 3c): taller than an obstacle can be, unless the image
+    // cuts its top off (the image's top row, where block matching leaves
+    // half a block: not merely the frame's first row with disparity, which
+    // is the top of a post against the sky), or it is close (nearer than kInvalidBridgeRangeM:
+    // bark without texture there) and goes on up through rows without
+    // disparity.
+    const bool closeAndUp = context.depthOf(md) <= kInvalidBridgeRangeM && upToTheTop();
+    const bool atImageTop = s.minV <= context.window.halfBlockPx + kTopMarginRows;
+    return reachesAboveObstacles(context, c, atImageTop || topAtSide || topAtBand || closeAndUp);
 }
 
 // The rows above a region's top, up to the frame's first row with

@@ -115,7 +115,8 @@
 //     that side.
 //
 // Code: each step is a stage of its own under algo/src/trunks/ (region_growing:
-// 1-2, shape_test: 3, merge: 3b, edge_fit: 4-4b, labelling: 5, tracking: 6);
+// 1-2, shape_test: 3 with verification: 3c (the top above the obstacle
+// limit), merge: 3b, edge_fit: 4-4b, labelling: 5, tracking: 6);
 // TrunkDetector::detect() runs them in order.
 //
 // Threading: one thread at a time per instance (the perception thread).
@@ -142,9 +143,10 @@ class TrunkDetector {
   public:
     // Validates params (errors name the trunk.* key) and sizes the buffers
     // for the camera's image; the margins that block matching leaves at
-    // depth steps and image sides follow the matcher's window (matcher).
+    // depth steps and image sides follow the matcher's window (matcher);
+    // a trunk's top stands above ground.maxObstacleHeightM.
     static Result<TrunkDetector> create(const TrunkParams& params, const CameraModel& camera,
-                                        const DisparityParams& matcher);
+                                        const DisparityParams& matcher, const GroundParams& ground);
     // The checks of create(), without allocating.
     static Status validate(const TrunkParams& params, const CameraModel& camera);
 
