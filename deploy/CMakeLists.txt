@@ -47,4 +47,5 @@ install(FILES ${PROJECT_SOURCE_DIR}/docs/security.md DESTINATION ${CMAKE_INSTALL
 # RouDi's memory pools and the script that starts RouDi with them.
 install(FILES cyclonedds-shm.xml roudi.toml DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/canopy)
 install(PROGRAMS canopy-roudi.sh DESTINATION ${CMAKE_INSTALL_BINDIR} RENAME canopy-roudi)
-install(FILES ${PROJECT_SOURCE_DIR}/docs/dds.md DESTINATION ${CMAKE_INSTALL_DOCDIR} OPTIONAL)
+install(FILES ${PROJECT_SOURCE_DIR}/docs/dds.md ${PROJECT_SOURCE_DIR}/docs/ros2.md
+        DESTINATION ${CMAKE_INSTALL_DOCDIR} OPTIONAL)

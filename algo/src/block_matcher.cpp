@@ -2,6 +2,7 @@
 // [x][d] with d innermost, so each inner loop runs over contiguous d and the
 // compiler vectorises it (this file is built with -O3).
 #include "block_matcher.h"
+#include "left_right_check.h"
 
 #include <algorithm>
 #include <cstdlib>
@@ -181,18 +182,9 @@ void BlockMatcher::evaluateRow(int uniquenessPct, bool leftBand, int16_t invalid
     }
 }
 
-// Left-right consistency at integer precision (as StereoSGBM's
-// disp12MaxDiff): the right pixel a left pixel lands on must pick the same
-// disparity within lrMaxDiffPx. Right pixels without any candidate (image
-// border) give no evidence and keep the left pixel.
 void BlockMatcher::checkRow(int lrMaxDiffPx, int16_t invalidValue, int16_t* out) const {
-    for (int x = 0; x < width_; ++x) {
-        const int d = leftBestD_[static_cast<size_t>(x)];
-        if (d < 0) continue;
-        const auto j = static_cast<size_t>(width_ - 1 - (x - d));
-        if (rightBestCost_[j] == std::numeric_limits<uint16_t>::max()) continue;
-        if (std::abs(static_cast<int>(rightBestD_[j]) - d) > lrMaxDiffPx) out[x] = invalidValue;
-    }
+    leftRightCheckRow(width_, leftBestD_.data(), rightBestCost_.data(), rightBestD_.data(),
+                      lrMaxDiffPx, invalidValue, out);
 }
 
 void BlockMatcher::match(const cv::Mat& leftPre, const cv::Mat& rightPre, int uniquenessPct,

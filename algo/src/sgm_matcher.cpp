@@ -3,6 +3,7 @@
 // compiler vectorises it (this file is built with -O3). Only the current
 // row's costs and sums and two rows of downward path costs are held.
 #include "sgm_matcher.h"
+#include "left_right_check.h"
 
 #include <algorithm>
 #include <array>
@@ -162,15 +163,9 @@ void SgmMatcher::reverseRightRow(int y) {
     }
 }
 
-// Left-right consistency at integer precision, as the block matcher's.
 void SgmMatcher::checkRow(int lrMaxDiffPx, int16_t invalidValue, int16_t* out) const {
-    for (int x = 0; x < width_; ++x) {
-        const int d = leftBestD_[static_cast<size_t>(x)];
-        if (d < 0) continue;
-        const auto j = static_cast<size_t>(width_ - 1 - (x - d));
-        if (rightBestCost_[j] == std::numeric_limits<uint16_t>::max()) continue;
-        if (std::abs(static_cast<int>(rightBestD_[j]) - d) > lrMaxDiffPx) out[x] = invalidValue;
-    }
+    leftRightCheckRow(width_, leftBestD_.data(), rightBestCost_.data(), rightBestD_.data(),
+                      lrMaxDiffPx, invalidValue, out);
 }
 
 void SgmMatcher::match(const cv::Mat& leftGray, const cv::Mat& rightGray, int uniquenessPct,
